@@ -1,0 +1,134 @@
+//! APF force fields (MODEL.md 3.1-3.4). Magnitudes are returned as accelerations `|F| / M`
+//! (m/s^2), capped at `a_cap` (MODEL.md 3.10), so that f32 never overflows; multiply by the mass
+//! for newtons.
+
+use crate::model::Params;
+use crate::real::{Real, V2};
+
+/// Attraction `F_att / M = -(k/M) (x - x_g)` (m/s^2), MODEL.md 3.1.
+#[inline(always)]
+pub fn attraction<T: Real>(p: &Params<T>, x: V2<T>, target: V2<T>) -> V2<T> {
+    (x - target).scale(-(p.k * p.inv_mass))
+}
+
+/// Conventional (Khatib) repulsion magnitude `m (1/d - 1/d0) / d^2 / M` (m/s^2) for `d < d0`,
+/// else 0. `d` is the centre distance (m), clamped at `d_eps`. MODEL.md 3.2.
+#[inline(always)]
+pub fn repulsion_conventional<T: Real>(p: &Params<T>, d: T) -> T {
+    if d >= p.d0 {
+        return T::zero();
+    }
+    let d = d.max(p.d_eps);
+    let a = p.m * (T::one() / d - p.inv_d0) / (d * d) * p.inv_mass;
+    a.min(p.a_cap)
+}
+
+/// Improved (power-function) repulsion magnitude `m (1/d - 1/d0) (d0/d)^beta / M` (m/s^2) for
+/// `d < d0`, else 0, evaluated in log space so that `(d0/d)^beta` cannot overflow. MODEL.md 3.3.
+#[inline(always)]
+pub fn repulsion_improved<T: Real>(p: &Params<T>, d: T) -> T {
+    if d >= p.d0 {
+        return T::zero();
+    }
+    let d = d.max(p.d_eps);
+    let gap = T::one() / d - p.inv_d0;
+    if gap <= T::zero() {
+        return T::zero();
+    }
+    let ln_a = p.ln_m + gap.ln() + p.beta * (p.ln_d0 - d.ln()) - p.ln_mass;
+    ln_a.min(p.ln_a_cap).exp()
+}
+
+/// Obstacle repulsion magnitude of the configured law (m/s^2).
+#[inline(always)]
+pub fn repulsion<T: Real>(p: &Params<T>, d: T) -> T {
+    if p.improved {
+        repulsion_improved(p, d)
+    } else {
+        repulsion_conventional(p, d)
+    }
+}
+
+/// Inter-UAV repulsion magnitude `k_c (p0/r)^mu / M` (m/s^2) for `r < p0`, else 0; with
+/// `fc_smooth` the field is `k_c ((p0/r)^mu - 1) / M`, continuous at `p0`. MODEL.md 3.4, 8.7.
+#[inline(always)]
+pub fn inter_uav<T: Real>(p: &Params<T>, r: T) -> T {
+    if r >= p.p0 {
+        return T::zero();
+    }
+    let r = r.max(p.d_eps);
+    let mut s = (p.p0 / r).powf(p.mu);
+    if p.fc_smooth {
+        s = s - T::one();
+    }
+    (p.k_c * s * p.inv_mass).min(p.a_cap)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::{ControllerConfig, PhysParams, SimSettings};
+
+    fn params() -> Params<f64> {
+        Params::new(&SimSettings::default(), &PhysParams::default(), &ControllerConfig::default())
+    }
+
+    #[test]
+    fn improved_repulsion_matches_model_magnitudes() {
+        // MODEL.md 3.3: d = 4.5 -> 7.3 N, 4.0 -> 174 N, 3.5 -> 4.3e3 N, 3.0 -> 1.5e5 N, 2.0 -> 1.1e9 N.
+        let p = params();
+        for (d, newtons) in [(4.5, 7.3), (4.0, 174.0), (3.5, 4.3e3), (3.0, 1.5e5), (2.0, 1.1e9)] {
+            let f = repulsion_improved(&p, d) * 50.0;
+            assert!((f / newtons - 1.0).abs() < 0.03, "d={d}: {f} N vs {newtons} N");
+        }
+        // Hand value at d = 4: 40 * (1/4 - 1/5) * (5/4)^20 = 2 * 86.736...
+        let exact = 40.0 * (0.25 - 0.2) * 1.25f64.powi(20);
+        assert!((repulsion_improved(&p, 4.0) * 50.0 - exact).abs() < 1e-9 * exact);
+    }
+
+    #[test]
+    fn improved_repulsion_is_continuous_at_d0() {
+        let p = params();
+        assert_eq!(repulsion_improved(&p, 5.0), 0.0);
+        let just_inside = repulsion_improved(&p, 5.0 - 1e-9);
+        assert!(just_inside >= 0.0 && just_inside < 1e-7, "{just_inside}");
+        // Monotone inside the field.
+        let mut last = 0.0;
+        for k in 1..400 {
+            let d = 5.0 - k as f64 * 0.01;
+            let a = repulsion_improved(&p, d);
+            assert!(a >= last, "not monotone at d = {d}");
+            last = a;
+        }
+    }
+
+    #[test]
+    fn conventional_repulsion_by_hand() {
+        let p = params();
+        // 40 (1/2 - 1/5) / 4 = 3 N.
+        assert!((repulsion_conventional(&p, 2.0) * 50.0 - 3.0).abs() < 1e-12);
+        assert_eq!(repulsion_conventional(&p, 5.0), 0.0);
+        // Balance with 100 N of attraction near 0.70 m (MODEL.md 3.3).
+        let f = repulsion_conventional(&p, 0.70) * 50.0;
+        assert!((f - 100.0).abs() < 10.0, "{f}");
+    }
+
+    #[test]
+    fn huge_fields_are_capped_not_infinite_in_f32() {
+        let p: Params<f32> =
+            Params::new(&SimSettings::default(), &PhysParams::default(), &ControllerConfig::default());
+        for d in [0.0f32, 1e-6, 0.01, 0.05, 0.5] {
+            let a = repulsion_improved(&p, d);
+            assert!(a.is_finite() && a <= 1e6, "d={d}: {a}");
+        }
+    }
+
+    #[test]
+    fn inter_uav_by_hand() {
+        let p = params();
+        // k_c (0.8/0.4)^2 / M = 50 * 4 / 50 = 4 m/s^2.
+        assert!((inter_uav(&p, 0.4) - 4.0).abs() < 1e-12);
+        assert_eq!(inter_uav(&p, 0.8), 0.0);
+        assert_eq!(inter_uav(&p, 1.0), 0.0);
+    }
+}

@@ -1,0 +1,9 @@
+//! The controller: APF/IAPF force fields, the optimal-consensus protocol, the avoidance barrier
+//! and the hybrid switching law. Every formula lives here once, generic over [`crate::Real`].
+
+pub mod avoidance;
+pub mod consensus;
+pub mod fields;
+pub mod law;
+
+pub use law::{control_law, Memory, Mode, ModeUpdate, NumericFault};

@@ -1,0 +1,17 @@
+//! swarmfield: design and validation of multi-UAV formation controllers after Li et al.,
+//! "Multi-UAV Obstacle Avoidance and Formation Control in Unknown Environments" (Drones 2024).
+//!
+//! Layout: [`model`] (graph, parameters, formation) -> [`control`] (fields, consensus,
+//! avoidance barrier, hybrid law) -> [`sim`] (integrator, episode runner, metrics) ->
+//! [`scenario`] (files, presets) -> [`tune`] (random fields, RSHO) -> [`output`] (CSV/JSON).
+
+pub mod control;
+pub mod model;
+pub mod output;
+pub mod real;
+pub mod scenario;
+pub mod sim;
+pub mod tune;
+
+pub use real::{Real, V2};
+pub use scenario::{Preset, Scenario, ScenarioError};

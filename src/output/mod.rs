@@ -1,0 +1,3 @@
+//! Output: trajectory traces, CSV and JSON writers.
+
+pub mod trace;

@@ -1,0 +1,133 @@
+//! The float type the model is written in. Scenario runs use `f64`, sweeps `f32`; the WGSL kernel
+//! mirrors the `f32` instantiation. Everything numeric in `control` and `sim` is generic over
+//! [`Real`] so that there is one source of truth per formula.
+
+use num_traits::Float;
+use std::fmt::Debug;
+use std::ops::{Add, AddAssign, Mul, Neg, Sub, SubAssign};
+
+/// A float usable by the controller and simulator (`f32` or `f64`).
+pub trait Real: Float + Debug + Default + Send + Sync + AddAssign + SubAssign + 'static {
+    /// Lossy conversion from a scenario value (always stored as `f64`).
+    fn of(x: f64) -> Self;
+    /// Widening conversion for reporting.
+    fn f64(self) -> f64;
+}
+
+impl Real for f32 {
+    #[inline(always)]
+    fn of(x: f64) -> Self {
+        x as f32
+    }
+    #[inline(always)]
+    fn f64(self) -> f64 {
+        self as f64
+    }
+}
+
+impl Real for f64 {
+    #[inline(always)]
+    fn of(x: f64) -> Self {
+        x
+    }
+    #[inline(always)]
+    fn f64(self) -> f64 {
+        self
+    }
+}
+
+/// A planar vector (m, m/s, m/s^2 or N depending on use). Plain `#[repr(C)]` pair so that it maps
+/// one-to-one onto a WGSL `vec2<f32>`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[repr(C)]
+pub struct V2<T> {
+    pub x: T,
+    pub y: T,
+}
+
+impl<T: Real> V2<T> {
+    #[inline(always)]
+    pub fn new(x: T, y: T) -> Self {
+        Self { x, y }
+    }
+    #[inline(always)]
+    pub fn zero() -> Self {
+        Self::new(T::zero(), T::zero())
+    }
+    #[inline(always)]
+    pub fn of(p: [f64; 2]) -> Self {
+        Self::new(T::of(p[0]), T::of(p[1]))
+    }
+    #[inline(always)]
+    pub fn to_f64(self) -> [f64; 2] {
+        [self.x.f64(), self.y.f64()]
+    }
+    #[inline(always)]
+    pub fn dot(self, o: Self) -> T {
+        self.x * o.x + self.y * o.y
+    }
+    #[inline(always)]
+    pub fn norm2(self) -> T {
+        self.x * self.x + self.y * self.y
+    }
+    #[inline(always)]
+    pub fn norm(self) -> T {
+        self.norm2().sqrt()
+    }
+    /// Counter-clockwise perpendicular `(-y, x)`.
+    #[inline(always)]
+    pub fn perp(self) -> Self {
+        Self::new(-self.y, self.x)
+    }
+    #[inline(always)]
+    pub fn scale(self, s: T) -> Self {
+        Self::new(self.x * s, self.y * s)
+    }
+    #[inline(always)]
+    pub fn is_finite(self) -> bool {
+        self.x.is_finite() && self.y.is_finite()
+    }
+}
+
+impl<T: Real> Add for V2<T> {
+    type Output = Self;
+    #[inline(always)]
+    fn add(self, o: Self) -> Self {
+        Self::new(self.x + o.x, self.y + o.y)
+    }
+}
+impl<T: Real> Sub for V2<T> {
+    type Output = Self;
+    #[inline(always)]
+    fn sub(self, o: Self) -> Self {
+        Self::new(self.x - o.x, self.y - o.y)
+    }
+}
+impl<T: Real> Neg for V2<T> {
+    type Output = Self;
+    #[inline(always)]
+    fn neg(self) -> Self {
+        Self::new(-self.x, -self.y)
+    }
+}
+impl<T: Real> Mul<T> for V2<T> {
+    type Output = Self;
+    #[inline(always)]
+    fn mul(self, s: T) -> Self {
+        self.scale(s)
+    }
+}
+impl<T: Real> AddAssign for V2<T> {
+    #[inline(always)]
+    fn add_assign(&mut self, o: Self) {
+        self.x += o.x;
+        self.y += o.y;
+    }
+}
+impl<T: Real> SubAssign for V2<T> {
+    #[inline(always)]
+    fn sub_assign(&mut self, o: Self) {
+        self.x -= o.x;
+        self.y -= o.y;
+    }
+}

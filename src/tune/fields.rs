@@ -1,0 +1,190 @@
+//! Random obstacle fields (MODEL.md section 5). Field `k` of a sweep depends only on
+//! `(seed, k)`: the generator is a ChaCha stream selected by `k`, so results never depend on
+//! thread count, shard split or evaluation order.
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+/// Constraints of the random-field generator.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FieldSpec {
+    /// Number of obstacles.
+    pub count: u32,
+    /// Obstacle radius (m).
+    pub radius: f64,
+    /// Centres are uniform in `[region_min, region_max]` (m).
+    pub region_min: [f64; 2],
+    pub region_max: [f64; 2],
+    /// Minimum centre distance to every start and every target (m).
+    pub min_clearance: f64,
+    /// Minimum distance between two centres (m).
+    pub min_separation: f64,
+    /// Obstacle 0 lies within this distance of the start-centroid to target-centroid segment (m).
+    pub on_path_distance: f64,
+    /// Rejection-sampling budget per obstacle.
+    pub max_tries: u32,
+}
+
+impl FieldSpec {
+    /// The default generator: 5 obstacles of 0.5 m in [-4, 24]^2, >= 5.5 m from starts and
+    /// targets, >= 8 m apart, obstacle 0 within 2 m of the path.
+    pub fn standard() -> Self {
+        Self {
+            count: 5,
+            radius: 0.5,
+            region_min: [-4.0, -4.0],
+            region_max: [24.0, 24.0],
+            min_clearance: 5.5,
+            min_separation: 8.0,
+            on_path_distance: 2.0,
+            max_tries: 5000,
+        }
+    }
+
+    /// The dense stress variant: region [2, 18]^2, centres >= 3 m apart.
+    pub fn dense() -> Self {
+        Self { region_min: [2.0, 2.0], region_max: [18.0, 18.0], min_separation: 3.0, ..Self::standard() }
+    }
+
+    pub fn variant(name: &str) -> Option<Self> {
+        match name {
+            "default" | "standard" => Some(Self::standard()),
+            "dense" => Some(Self::dense()),
+            _ => None,
+        }
+    }
+}
+
+/// Why a field could not be drawn.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum FieldError {
+    #[error("random field {field}: could not place obstacle {obstacle} after {tries} tries (constraints too tight: region, min_clearance, min_separation or on_path_distance)")]
+    Infeasible { field: u64, obstacle: u32, tries: u32 },
+    #[error("random field: region_min must be below region_max in both coordinates")]
+    EmptyRegion,
+}
+
+/// One generated field: obstacle centres (m) and radius (m).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Field {
+    pub index: u64,
+    pub centers: Vec<[f64; 2]>,
+    pub radius: f64,
+}
+
+fn dist_to_segment(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
+    let ab = [b[0] - a[0], b[1] - a[1]];
+    let ap = [p[0] - a[0], p[1] - a[1]];
+    let l2 = ab[0] * ab[0] + ab[1] * ab[1];
+    let t = if l2 > 0.0 { ((ap[0] * ab[0] + ap[1] * ab[1]) / l2).clamp(0.0, 1.0) } else { 0.0 };
+    let q = [a[0] + t * ab[0] - p[0], a[1] + t * ab[1] - p[1]];
+    (q[0] * q[0] + q[1] * q[1]).sqrt()
+}
+
+fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
+}
+
+fn centroid(p: &[[f64; 2]]) -> [f64; 2] {
+    let n = p.len().max(1) as f64;
+    [p.iter().map(|q| q[0]).sum::<f64>() / n, p.iter().map(|q| q[1]).sum::<f64>() / n]
+}
+
+/// Draws field `index` of the sweep with master `seed`, for the given starts and targets.
+pub fn generate(
+    spec: &FieldSpec,
+    seed: u64,
+    index: u64,
+    starts: &[[f64; 2]],
+    targets: &[[f64; 2]],
+) -> Result<Field, FieldError> {
+    if !(spec.region_min[0] < spec.region_max[0] && spec.region_min[1] < spec.region_max[1]) {
+        return Err(FieldError::EmptyRegion);
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    // Stream 0 is reserved for candidates' sampler; fields use streams 2^32 + k.
+    rng.set_stream((1u64 << 32) | index);
+    let a = centroid(starts);
+    let b = centroid(targets);
+    let mut centers: Vec<[f64; 2]> = Vec::with_capacity(spec.count as usize);
+    for o in 0..spec.count {
+        let mut placed = false;
+        for _ in 0..spec.max_tries {
+            let c = [
+                rng.random_range(spec.region_min[0]..spec.region_max[0]),
+                rng.random_range(spec.region_min[1]..spec.region_max[1]),
+            ];
+            if starts.iter().chain(targets).any(|&p| dist(p, c) < spec.min_clearance) {
+                continue;
+            }
+            if centers.iter().any(|&q| dist(q, c) < spec.min_separation) {
+                continue;
+            }
+            if o == 0 && dist_to_segment(c, a, b) > spec.on_path_distance {
+                continue;
+            }
+            centers.push(c);
+            placed = true;
+            break;
+        }
+        if !placed {
+            return Err(FieldError::Infeasible { field: index, obstacle: o, tries: spec.max_tries });
+        }
+    }
+    Ok(Field { index, centers, radius: spec.radius })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const STARTS: [[f64; 2]; 4] = [[0.0, 0.0], [-1.0, 0.0], [0.0, -1.0], [-1.0, -1.0]];
+    const TARGETS: [[f64; 2]; 4] = [[20.0, 20.0], [19.0, 20.0], [20.0, 19.0], [19.0, 19.0]];
+
+    fn check(spec: &FieldSpec, f: &Field) {
+        assert_eq!(f.centers.len(), spec.count as usize);
+        for (o, &c) in f.centers.iter().enumerate() {
+            assert!(c[0] >= spec.region_min[0] && c[0] < spec.region_max[0]);
+            assert!(c[1] >= spec.region_min[1] && c[1] < spec.region_max[1]);
+            for &p in STARTS.iter().chain(&TARGETS) {
+                assert!(dist(p, c) >= spec.min_clearance);
+            }
+            for &q in &f.centers[..o] {
+                assert!(dist(q, c) >= spec.min_separation);
+            }
+        }
+        let a = centroid(&STARTS);
+        let b = centroid(&TARGETS);
+        assert!(dist_to_segment(f.centers[0], a, b) <= spec.on_path_distance);
+    }
+
+    #[test]
+    fn ten_thousand_fields_honour_every_constraint() {
+        for spec in [FieldSpec::standard(), FieldSpec::dense()] {
+            for k in 0..5000 {
+                let f = generate(&spec, 99, k, &STARTS, &TARGETS).unwrap();
+                check(&spec, &f);
+            }
+        }
+    }
+
+    #[test]
+    fn field_depends_only_on_seed_and_index() {
+        let s = FieldSpec::standard();
+        let a = generate(&s, 7, 12, &STARTS, &TARGETS).unwrap();
+        let b = generate(&s, 7, 12, &STARTS, &TARGETS).unwrap();
+        assert_eq!(a, b);
+        let c = generate(&s, 8, 12, &STARTS, &TARGETS).unwrap();
+        assert_ne!(a.centers, c.centers);
+        let d = generate(&s, 7, 13, &STARTS, &TARGETS).unwrap();
+        assert_ne!(a.centers, d.centers);
+    }
+
+    #[test]
+    fn impossible_constraints_give_typed_error() {
+        let spec = FieldSpec { min_separation: 100.0, max_tries: 200, ..FieldSpec::standard() };
+        let e = generate(&spec, 1, 0, &STARTS, &TARGETS).unwrap_err();
+        assert!(matches!(e, FieldError::Infeasible { obstacle: 1, .. }), "{e}");
+    }
+}

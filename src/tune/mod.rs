@@ -1,0 +1,4 @@
+//! The tuner (RSHO): random obstacle fields, candidate sampling, scoring and the evaluation
+//! backends.
+
+pub mod fields;
