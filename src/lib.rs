@@ -5,7 +5,9 @@
 //! avoidance barrier, hybrid law) -> [`sim`] (integrator, episode runner, metrics) ->
 //! [`scenario`] (files, presets) -> [`tune`] (random fields, RSHO) -> [`output`] (CSV/JSON).
 
+pub mod cli;
 pub mod control;
+pub mod error;
 pub mod model;
 pub mod output;
 pub mod real;
@@ -13,5 +15,6 @@ pub mod scenario;
 pub mod sim;
 pub mod tune;
 
+pub use error::{Error, Result};
 pub use real::{Real, V2};
 pub use scenario::{Preset, Scenario, ScenarioError};

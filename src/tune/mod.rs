@@ -1,4 +1,5 @@
 //! The tuner (RSHO): random obstacle fields, candidate sampling, scoring and the evaluation
 //! backends.
 
+pub mod evaluate;
 pub mod fields;

@@ -1,0 +1,78 @@
+//! Options shared by several subcommands.
+
+use crate::error::{Error, Result};
+use crate::output::weights;
+use crate::scenario::{Preset, Scenario};
+use clap::{Args, ValueEnum};
+use std::path::PathBuf;
+
+/// Which scenario and controller to fly.
+#[derive(Args, Debug, Clone)]
+pub struct ScenarioArgs {
+    /// Scenario file (TOML, see scenarios/README.md). Default: the built-in paper scenario
+    /// (scenarios/paper_known.toml, embedded in the binary).
+    pub scenario: Option<PathBuf>,
+    /// Controller preset; replaces the file's preset and its explicit repulsion / escape /
+    /// inter-UAV / weight settings.
+    #[arg(long, value_enum)]
+    pub controller: Option<Preset>,
+    /// Weights file (e.g. a sweep's best.toml: [controller] wp, wv, wc) overriding the weights.
+    #[arg(long, value_name = "FILE")]
+    pub weights: Option<PathBuf>,
+}
+
+impl ScenarioArgs {
+    /// Loads the scenario and applies --controller and --weights; prints loader warnings.
+    pub fn load(&self) -> Result<Scenario> {
+        let mut sc = match &self.scenario {
+            Some(p) => Scenario::load(p)?,
+            None => Scenario::default_paper(),
+        };
+        for w in &sc.warnings {
+            eprintln!("warning: {}: {w}", sc.source);
+        }
+        if let Some(p) = self.controller {
+            sc = sc.with_preset(p);
+        }
+        if let Some(path) = &self.weights {
+            sc = sc.with_weights(weights::load(path)?);
+        }
+        Ok(sc)
+    }
+}
+
+#[derive(ValueEnum, Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Format {
+    /// Readable summary.
+    #[default]
+    Text,
+    /// Machine-readable JSON on stdout (stable keys, see README).
+    Json,
+}
+
+/// Evaluation-function coefficients (MODEL.md section 5).
+#[derive(Args, Debug, Clone, Copy)]
+pub struct RewardArgs {
+    /// Formation-integrity coefficient c1 of the Reward (1/m).
+    #[arg(long, default_value_t = 0.5)]
+    pub c1: f64,
+    /// Mission-time coefficient c2 of the Reward (1/s).
+    #[arg(long, default_value_t = 0.1)]
+    pub c2: f64,
+}
+
+impl RewardArgs {
+    pub fn check(&self) -> Result<()> {
+        for (n, v) in [("--c1", self.c1), ("--c2", self.c2)] {
+            if !v.is_finite() || v < 0.0 {
+                return Err(Error::Usage(format!("{n} must be a finite number >= 0, got {v}")));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Formats an optional time.
+pub fn fmt_t(t: Option<f64>) -> String {
+    t.map(|t| format!("{t:.2}")).unwrap_or_else(|| "-".into())
+}

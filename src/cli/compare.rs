@@ -1,0 +1,77 @@
+//! `swarmfield compare`: the paper's controller variants on one scenario.
+
+use super::common::{fmt_t, Format, RewardArgs, ScenarioArgs};
+use super::run::fly_traced;
+use crate::error::Result;
+use crate::output::metrics_json::metrics_json;
+use crate::scenario::{Preset, Scenario};
+use crate::sim::{EpisodeSummary, Outcome};
+use clap::Args;
+
+#[derive(Args, Debug)]
+pub struct CompareArgs {
+    /// Scenario file (default: the built-in paper scenario).
+    pub scenario: Option<std::path::PathBuf>,
+    #[arg(long, value_enum, default_value_t = Format::Text)]
+    pub format: Format,
+    #[command(flatten)]
+    pub reward: RewardArgs,
+}
+
+/// Flies every preset on `sc`.
+pub fn compare(sc: &Scenario) -> Result<Vec<(Preset, EpisodeSummary)>> {
+    Preset::ALL.iter().map(|&p| Ok((p, fly_traced(&sc.clone().with_preset(p))?.0))).collect()
+}
+
+/// Short outcome cell, e.g. "collided (UAV1-obst 1)".
+pub fn outcome_cell(s: &EpisodeSummary) -> String {
+    match (s.outcome, s.collision) {
+        (Outcome::Collided, Some(c)) => match c.kind {
+            crate::sim::CollisionKind::UavObstacle => format!("collided UAV{}-obstacle {}", c.uav + 1, c.other + 1),
+            crate::sim::CollisionKind::UavUav => format!("collided UAV{}-UAV{}", c.uav + 1, c.other + 1),
+        },
+        (o, _) => o.name().to_string(),
+    }
+}
+
+pub fn run(a: CompareArgs) -> Result<()> {
+    a.reward.check()?;
+    let args = ScenarioArgs { scenario: a.scenario.clone(), controller: None, weights: None };
+    let sc = args.load()?;
+    let rows = compare(&sc)?;
+    if a.format == Format::Json {
+        let docs: Vec<_> = rows
+            .iter()
+            .map(|(p, s)| {
+                let mut d = metrics_json(&sc.clone().with_preset(*p), s, a.reward.c1, a.reward.c2);
+                d["preset"] = serde_json::json!(p.name());
+                d
+            })
+            .collect();
+        println!("{}", serde_json::to_string_pretty(&docs).expect("json"));
+        return Ok(());
+    }
+    println!("scenario {} ({} UAVs, {} obstacles), c1 = {}, c2 = {}", sc.name, sc.n(), sc.obstacles.len(), a.reward.c1, a.reward.c2);
+    println!(
+        "{:<26} {:<28} {:>7} {:>7} {:>7} {:>7} {:>8} {:>9}  escape",
+        "preset", "outcome", "t [s]", "max d", "min d", "max chg", "min clr", "Reward"
+    );
+    for (p, s) in &rows {
+        let r = s.reward(a.reward.c1, a.reward.c2);
+        let esc = s.escape_uavs().iter().map(|i| (i + 1).to_string()).collect::<Vec<_>>().join(",");
+        println!(
+            "{:<26} {:<28} {:>7} {:>7.2} {:>7.2} {:>7.2} {:>8.2} {:>9}  {}",
+            p.name(),
+            outcome_cell(s),
+            fmt_t(Some(s.t_end)),
+            s.max_spacing,
+            s.min_spacing,
+            s.max_spacing_change,
+            s.min_obstacle_distance,
+            if r.is_finite() { format!("{r:.3}") } else { "-inf".into() },
+            if esc.is_empty() { "-".into() } else { esc }
+        );
+    }
+    println!("(t = mission time when arrived, else the time the run ended; min clr = closest approach to an obstacle centre)");
+    Ok(())
+}

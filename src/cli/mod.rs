@@ -1,0 +1,47 @@
+//! Command-line interface: one file per subcommand. Typed errors become one line on stderr and
+//! exit code 2 for bad input.
+
+pub mod common;
+pub mod compare;
+pub mod run;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "swarmfield",
+    version,
+    about = "Design and validate multi-UAV formation controllers (IAPF + optimal consensus, RSHO tuning)",
+    long_about = "Design and validate multi-UAV formation controllers after Li et al., Drones 2024, 8, 714: \
+                  an improved artificial potential field with an escape mode on top of an optimal-consensus \
+                  formation protocol. Units: metres, seconds, m/s, m/s^2."
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Fly one scenario with the fast simulator and print (or write) its metrics.
+    Run(run::RunArgs),
+    /// Fly the paper's five controller variants on one scenario, side by side.
+    Compare(compare::CompareArgs),
+}
+
+/// Parses the command line, dispatches, prints errors as one line.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let res = match cli.command {
+        Command::Run(a) => run::run(a),
+        Command::Compare(a) => compare::run(a),
+    };
+    match res {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(e.exit_code())
+        }
+    }
+}

@@ -1,0 +1,135 @@
+//! The backend-neutral evaluation interface of the tuner: a [`Job`] is every candidate on every
+//! field (common random numbers), an [`Evaluator`] flies all of its episodes and returns one
+//! [`EpisodeResult`] per (candidate, field). The CPU backend and the GPU backend both implement
+//! it; [`episode_f32`] is the reference the GPU kernel mirrors.
+
+use crate::error::Result;
+use crate::model::{Obstacle, Weights};
+use crate::real::V2;
+use crate::scenario::Scenario;
+use crate::sim::{run_episode, Episode, NoObserver, Outcome, Scratch};
+use crate::tune::fields::Field;
+
+/// One candidate of a sweep.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Candidate {
+    /// Global candidate index (stable across shards).
+    pub id: u64,
+    pub weights: Weights,
+}
+
+/// The result of one episode, as both backends produce it (f32 throughout, since both fly the
+/// f32 path). Keep in sync with `EpisodeResult` in `shaders/episode.wgsl`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct EpisodeResult {
+    /// [`Outcome::code`].
+    pub outcome: u32,
+    /// Steps flown.
+    pub steps: u32,
+    /// Bit i: UAV i entered ESCAPE (UAVs 0..31).
+    pub escape_mask: u32,
+    /// For collisions: `uav | other << 8 | kind << 16` (kind 0 = obstacle, 1 = UAV); else 0.
+    pub collision: u32,
+    /// Time at the end of the run (s); the mission time when arrived.
+    pub t_end: f32,
+    /// Integral of sum_{i<j} |d_ij - delta_ij| (m s).
+    pub formation_error_integral: f32,
+    pub min_spacing: f32,
+    pub max_spacing: f32,
+    pub max_spacing_change: f32,
+    /// Min gap UAV body to obstacle surface (m).
+    pub min_clearance: f32,
+    pub _pad: [u32; 2],
+}
+const _: () = assert!(std::mem::size_of::<EpisodeResult>() == 48);
+
+impl EpisodeResult {
+    pub fn outcome(&self) -> Outcome {
+        Outcome::from_code(self.outcome)
+    }
+    /// Reward with the given coefficients (MODEL.md section 5), computed in f64 from the f32
+    /// record so that both backends score identically given identical records.
+    pub fn reward(&self, c1: f64, c2: f64) -> f64 {
+        crate::sim::reward(self.outcome(), self.t_end as f64, self.formation_error_integral as f64, c1, c2)
+    }
+}
+
+/// Everything to evaluate: each candidate on each field.
+#[derive(Debug, Clone, Copy)]
+pub struct Job<'a> {
+    /// Supplies the formation, parameters, controller switches, starts and targets.
+    pub scenario: &'a Scenario,
+    pub candidates: &'a [Candidate],
+    pub fields: &'a [Field],
+}
+
+impl Job<'_> {
+    pub fn episodes(&self) -> u64 {
+        self.candidates.len() as u64 * self.fields.len() as u64
+    }
+}
+
+/// A compute backend for sweeps.
+pub trait Evaluator {
+    /// Human-readable backend name, e.g. `cpu (2 threads)` or `gpu: llvmpipe (Vulkan)`.
+    fn name(&self) -> String;
+    /// Flies every episode of `job`; results are candidate-major: `out[c * fields + f]`.
+    /// `progress` is called with the number of episodes finished since the last call.
+    fn evaluate(&mut self, job: &Job<'_>, progress: &(dyn Fn(u64) + Sync)) -> Result<Vec<EpisodeResult>>;
+}
+
+/// The reference f32 episode: candidate weights on a field's obstacles, the scenario's
+/// formation. Both backends must agree with this.
+pub fn episode_f32(sc: &Scenario, c: &Candidate, field: &Field, scratch: &mut Scratch<f32>) -> EpisodeResult {
+    let sc_w = sc.clone().with_weights(c.weights);
+    let params = sc_w.params::<f32>();
+    let formation = sc.formation::<f32>();
+    let obstacles: Vec<Obstacle<f32>> = field.centers.iter().map(|&p| Obstacle::of(p, field.radius)).collect();
+    let x0: Vec<V2<f32>> = sc.x0();
+    let v0: Vec<V2<f32>> = sc.v0();
+    let ep = Episode {
+        params: &params,
+        formation: &formation,
+        obstacles: &obstacles,
+        x0: &x0,
+        v0: &v0,
+        max_steps: sc.max_steps(),
+        trap_steps: sc.trap_steps(),
+    };
+    let s = run_episode(&ep, scratch, &mut NoObserver);
+    summary_to_result(&s)
+}
+
+/// Packs an episode summary into the shared record.
+pub fn summary_to_result(s: &crate::sim::EpisodeSummary) -> EpisodeResult {
+    let mut escape_mask = 0u32;
+    for (i, t) in s.escape_entry.iter().enumerate().take(32) {
+        if t.is_some() {
+            escape_mask |= 1 << i;
+        }
+    }
+    let collision = s
+        .collision
+        .map(|c| {
+            let kind = match c.kind {
+                crate::sim::CollisionKind::UavObstacle => 0u32,
+                crate::sim::CollisionKind::UavUav => 1,
+            };
+            (c.uav as u32 & 0xff) | ((c.other as u32 & 0xff) << 8) | (kind << 16)
+        })
+        .unwrap_or(0);
+    EpisodeResult {
+        outcome: s.outcome.code(),
+        steps: s.steps,
+        escape_mask,
+        collision,
+        t_end: s.t_end as f32,
+        formation_error_integral: s.formation_error_integral as f32,
+        min_spacing: s.min_spacing as f32,
+        max_spacing: s.max_spacing as f32,
+        max_spacing_change: s.max_spacing_change as f32,
+        min_clearance: s.min_clearance.min(f32::MAX as f64) as f32,
+        _pad: [0; 2],
+    }
+}
