@@ -79,6 +79,34 @@ pub struct ModeUpdate {
     pub escape_entered: u64,
 }
 
+/// Where the law takes the centre distances of the current state from. [`Direct`] computes them;
+/// the episode runner passes the table it already filled while measuring the state, so every
+/// distance is computed once per step. Both must return exactly `(x_i - Ob_o).norm()` and
+/// `(x_i - x_j).norm()`, so the law's result does not depend on the source.
+pub trait Distances<T> {
+    /// `||x_i - Ob_o||` (m).
+    fn obstacle(&self, i: usize, o: usize) -> T;
+    /// `||x_i - x_j||` (m), `i != j`.
+    fn uav(&self, i: usize, j: usize) -> T;
+}
+
+/// Distances computed on the fly from the state.
+pub struct Direct<'a, T> {
+    pub x: &'a [V2<T>],
+    pub obstacles: &'a [Obstacle<T>],
+}
+
+impl<T: Real> Distances<T> for Direct<'_, T> {
+    #[inline(always)]
+    fn obstacle(&self, i: usize, o: usize) -> T {
+        (self.x[i] - self.obstacles[o].center).norm()
+    }
+    #[inline(always)]
+    fn uav(&self, i: usize, j: usize) -> T {
+        (self.x[i] - self.x[j]).norm()
+    }
+}
+
 /// Computes `u` (m/s^2) for every UAV from the state at step `step` (Jacobi: all from the same
 /// state) and advances each UAV's [`Memory`]. Summation order: neighbours and other UAVs by
 /// ascending index, obstacles in list order.
@@ -92,6 +120,23 @@ pub fn control_law<T: Real>(
     mem: &mut [Memory<T>],
     step: u32,
     u: &mut [V2<T>],
+) -> Result<ModeUpdate, NumericFault> {
+    control_law_with(p, f, obstacles, x, v, mem, step, u, &Direct { x, obstacles })
+}
+
+/// [`control_law`] with the state's distances supplied by `dist` (bit-identical results).
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub fn control_law_with<T: Real, D: Distances<T>>(
+    p: &Params<T>,
+    f: &Formation<T>,
+    obstacles: &[Obstacle<T>],
+    x: &[V2<T>],
+    v: &[V2<T>],
+    mem: &mut [Memory<T>],
+    step: u32,
+    u: &mut [V2<T>],
+    dist: &D,
 ) -> Result<ModeUpdate, NumericFault> {
     let n = x.len();
     let mut upd = ModeUpdate::default();
@@ -109,18 +154,17 @@ pub fn control_law<T: Real>(
         let mut g_sum = T::zero();
         let mut in_field = false;
         let mut nearest_d = T::infinity();
-        let mut nearest_n = V2::new(T::one(), T::zero());
-        for ob in obstacles {
+        let mut nearest_rel = V2::zero();
+        for (o, ob) in obstacles.iter().enumerate() {
             let rel = xi - ob.center;
-            let d_raw = rel.norm();
-            let n_io = if d_raw > T::zero() { rel.scale(T::one() / d_raw) } else { V2::new(T::one(), T::zero()) };
+            let d_raw = dist.obstacle(i, o);
             if d_raw < p.d0 {
                 in_field = true;
-                f_rep += n_io.scale(repulsion(p, d_raw));
+                f_rep += unit(rel, d_raw).scale(repulsion(p, d_raw));
             }
             if d_raw < nearest_d {
                 nearest_d = d_raw;
-                nearest_n = n_io;
+                nearest_rel = rel;
             }
             let r_cs = ob.radius + p.body_radius;
             grad += barrier_gradient(r_cs, p.detection_radius, rel);
@@ -128,6 +172,9 @@ pub fn control_law<T: Real>(
                 g_sum += barrier(r_cs, p.detection_radius, rel.norm2());
             }
         }
+        // Unit vector away from the nearest obstacle ((1, 0) without obstacles); only ESCAPE
+        // reads it, so it is normalised once here rather than for every obstacle.
+        let nearest_n = if nearest_d < T::infinity() { unit(nearest_rel, nearest_d) } else { V2::new(T::one(), T::zero()) };
         let att = attraction(p, xi, target);
 
         // Mode update.
@@ -190,12 +237,10 @@ pub fn control_law<T: Real>(
                 if j == i {
                     continue;
                 }
-                let rel = xi - x[j];
-                let r = rel.norm();
+                let r = dist.uav(i, j);
                 let a = inter_uav(p, r);
                 if a > T::zero() {
-                    let e = if r > T::zero() { rel.scale(T::one() / r) } else { V2::new(T::one(), T::zero()) };
-                    fc += e.scale(a);
+                    fc += unit(xi - x[j], r).scale(a);
                 }
             }
         }
@@ -233,6 +278,16 @@ pub fn control_law<T: Real>(
         u[i] = ui;
     }
     Ok(upd)
+}
+
+/// `rel / d` with `d = ||rel||`, and `(1, 0)` when `d == 0` (MODEL.md 3.10).
+#[inline(always)]
+fn unit<T: Real>(rel: V2<T>, d: T) -> V2<T> {
+    if d > T::zero() {
+        rel.scale(T::one() / d)
+    } else {
+        V2::new(T::one(), T::zero())
+    }
 }
 
 /// Velocity saturation (MODEL.md 1): per axis or on the norm.

@@ -6,4 +6,4 @@ pub mod consensus;
 pub mod fields;
 pub mod law;
 
-pub use law::{control_law, Memory, Mode, ModeUpdate, NumericFault};
+pub use law::{control_law, control_law_with, Direct, Distances, Memory, Mode, ModeUpdate, NumericFault};

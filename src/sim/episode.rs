@@ -2,7 +2,7 @@
 //! collision judge, arrival / trap / timeout, and on-line metrics. Generic over the float type;
 //! the `f32` instantiation is the path `shaders/episode.wgsl` mirrors (keep in sync).
 
-use crate::control::law::{control_law, saturate, Memory};
+use crate::control::law::{control_law_with, saturate, Distances, Memory};
 use crate::model::{Formation, Obstacle, Params};
 use crate::real::{Real, V2};
 use crate::sim::metrics::{Collision, CollisionKind, EpisodeSummary, Outcome};
@@ -10,12 +10,25 @@ use crate::sim::metrics::{Collision, CollisionKind, EpisodeSummary, Outcome};
 /// Receives every simulated state (for traces). `u` is the control applied from that state
 /// (zero for the final state).
 pub trait Observer<T> {
+    /// Whether the runner accumulates the diagnostics that only reports read: control effort,
+    /// path length, peak speeds and time per mode. Sweeps set it to `false`; those fields of the
+    /// summary are then zero. Nothing else (trajectory, outcome, spacing, Reward) depends on it.
+    const DIAGNOSTICS: bool = true;
     fn state(&mut self, step: u32, t: f64, x: &[V2<T>], v: &[V2<T>], u: &[V2<T>], mem: &[Memory<T>]);
 }
 
-/// Observer that records nothing (sweeps).
+/// Observer that records nothing; the summary is complete.
 pub struct NoObserver;
 impl<T> Observer<T> for NoObserver {
+    #[inline(always)]
+    fn state(&mut self, _: u32, _: f64, _: &[V2<T>], _: &[V2<T>], _: &[V2<T>], _: &[Memory<T>]) {}
+}
+
+/// Observer for sweeps: records nothing and skips the report-only diagnostics
+/// ([`Observer::DIAGNOSTICS`] is `false`).
+pub struct Lean;
+impl<T> Observer<T> for Lean {
+    const DIAGNOSTICS: bool = false;
     #[inline(always)]
     fn state(&mut self, _: u32, _: f64, _: &[V2<T>], _: &[V2<T>], _: &[V2<T>], _: &[Memory<T>]) {}
 }
@@ -49,13 +62,40 @@ pub struct Scratch<T> {
     mode_steps: Vec<[u32; 3]>,
     arrival: Vec<u32>,
     escape: Vec<u32>,
+    /// Distances of the current state, filled by the measurement and read by the law:
+    /// `d_obs[i * obstacles + o] = ||x_i - Ob_o||`, `d_uav[i * n + j] = ||x_i - x_j||` (m).
+    d_obs: Vec<T>,
+    d_uav: Vec<T>,
+}
+
+/// The distance table of [`Scratch`] as the law's [`Distances`] source.
+struct Table<'a, T> {
+    d_obs: &'a [T],
+    d_uav: &'a [T],
+    n: usize,
+    n_obs: usize,
+}
+
+impl<T: Real> Distances<T> for Table<'_, T> {
+    #[inline(always)]
+    fn obstacle(&self, i: usize, o: usize) -> T {
+        self.d_obs[i * self.n_obs + o]
+    }
+    #[inline(always)]
+    fn uav(&self, i: usize, j: usize) -> T {
+        self.d_uav[i * self.n + j]
+    }
 }
 
 const NEVER: u32 = u32::MAX;
 
 impl<T: Real> Scratch<T> {
-    fn reset(&mut self, x0: &[V2<T>], v0: &[V2<T>]) {
+    fn reset(&mut self, x0: &[V2<T>], v0: &[V2<T>], n_obs: usize) {
         let n = x0.len();
+        self.d_obs.clear();
+        self.d_obs.resize(n * n_obs, T::zero());
+        self.d_uav.clear();
+        self.d_uav.resize(n * n, T::zero());
         let pairs = n * n.saturating_sub(1) / 2;
         self.x.clear();
         self.x.extend_from_slice(x0);
@@ -91,12 +131,44 @@ pub fn integrate<T: Real>(p: &Params<T>, x: &mut [V2<T>], v: &mut [V2<T>], u: &[
     }
 }
 
+/// `min` for values known not to be NaN (every distance and gap of a finite state): one compare
+/// instead of the NaN-aware `Float::min`, with the same result.
+#[inline(always)]
+fn lower<T: Real>(a: T, b: T) -> T {
+    if b < a {
+        b
+    } else {
+        a
+    }
+}
+
+/// `max` for values known not to be NaN (see [`lower`]).
+#[inline(always)]
+fn upper<T: Real>(a: T, b: T) -> T {
+    if b > a {
+        b
+    } else {
+        a
+    }
+}
+
 /// Flies one episode to arrival, collision, trap or timeout and returns its metrics.
 pub fn run_episode<T: Real, O: Observer<T>>(ep: &Episode<'_, T>, s: &mut Scratch<T>, obs: &mut O) -> EpisodeSummary {
     let p = ep.params;
     let f = ep.formation;
     let n = ep.x0.len();
-    s.reset(ep.x0, ep.v0);
+    let obstacles = ep.obstacles;
+    let n_obs = obstacles.len();
+    s.reset(ep.x0, ep.v0, n_obs);
+    // Local slices: the optimiser then knows the buffers do not alias each other.
+    let Scratch { x, v, u, mem, pair_min, pair_max, trap_ref, path, mode_steps, arrival, escape, d_obs, d_uav } = s;
+    let (x, v, u, mem) = (&mut x[..n], &mut v[..n], &mut u[..n], &mut mem[..n]);
+    let (pair_min, pair_max) = (&mut pair_min[..], &mut pair_max[..]);
+    let (trap_ref, path, mode_steps) = (&mut trap_ref[..n], &mut path[..n], &mut mode_steps[..n]);
+    let (arrival, escape) = (&mut arrival[..n], &mut escape[..n]);
+    let (d_obs, d_uav) = (&mut d_obs[..n * n_obs], &mut d_uav[..n * n]);
+    let desired = &f.desired[..pair_min.len()];
+    let targets = &f.targets[..n];
     let dt = p.dt;
     let two_rho = p.body_radius + p.body_radius;
 
@@ -113,37 +185,51 @@ pub fn run_episode<T: Real, O: Observer<T>>(ep: &Episode<'_, T>, s: &mut Scratch
     let time = |k: u32| k as f64 * p.dt.f64();
 
     loop {
-        // Measure state k.
+        // Measure state k. The first touching pair (row order) and the first obstacle contact
+        // (UAV-major, obstacles in list order) are kept; an obstacle contact takes precedence
+        // over a UAV pair touching at the same step.
         let mut e = T::zero();
         let mut pi = 0;
+        let mut hit_pair: Option<(usize, usize)> = None;
         for i in 0..n {
+            let xi = x[i];
             for j in (i + 1)..n {
-                let d = (s.x[i] - s.x[j]).norm();
-                e += (d - f.desired[pi]).abs();
-                s.pair_min[pi] = s.pair_min[pi].min(d);
-                s.pair_max[pi] = s.pair_max[pi].max(d);
-                if collision.is_none() && d <= two_rho {
-                    collision = Some(Collision { t: time(k), kind: CollisionKind::UavUav, uav: i, other: j });
+                let d = (xi - x[j]).norm();
+                d_uav[i * n + j] = d;
+                d_uav[j * n + i] = d;
+                e += (d - desired[pi]).abs();
+                pair_min[pi] = lower(pair_min[pi], d);
+                pair_max[pi] = upper(pair_max[pi], d);
+                if d <= two_rho && hit_pair.is_none() {
+                    hit_pair = Some((i, j));
                 }
                 pi += 1;
             }
         }
+        let mut hit_obs: Option<(usize, usize)> = None;
         for i in 0..n {
-            for (o, ob) in ep.obstacles.iter().enumerate() {
-                let d = (s.x[i] - ob.center).norm();
-                min_dist = min_dist.min(d);
+            let xi = x[i];
+            let row = &mut d_obs[i * n_obs..(i + 1) * n_obs];
+            for (o, (ob, slot)) in obstacles.iter().zip(row.iter_mut()).enumerate() {
+                let d = (xi - ob.center).norm();
+                *slot = d;
+                min_dist = lower(min_dist, d);
                 let gap = d - ob.radius - p.body_radius;
-                min_clear = min_clear.min(gap);
-                if gap <= T::zero() {
-                    // Obstacle contacts take precedence over a UAV pair touching at the same step.
-                    if collision.is_none_or(|c| c.kind == CollisionKind::UavUav && c.t == time(k)) {
-                        collision = Some(Collision { t: time(k), kind: CollisionKind::UavObstacle, uav: i, other: o });
-                    }
+                min_clear = lower(min_clear, gap);
+                if gap <= T::zero() && hit_obs.is_none() {
+                    hit_obs = Some((i, o));
                 }
             }
-            let vi = s.v[i];
-            peak = peak.max(vi.norm());
-            peak_axis = peak_axis.max(vi.x.abs().max(vi.y.abs()));
+            if O::DIAGNOSTICS {
+                let vi = v[i];
+                peak = peak.max(vi.norm());
+                peak_axis = peak_axis.max(vi.x.abs().max(vi.y.abs()));
+            }
+        }
+        if let Some((uav, other)) = hit_obs {
+            collision = Some(Collision { t: time(k), kind: CollisionKind::UavObstacle, uav, other });
+        } else if let Some((uav, other)) = hit_pair {
+            collision = Some(Collision { t: time(k), kind: CollisionKind::UavUav, uav, other });
         }
         if collision.is_some() {
             outcome = Outcome::Collided;
@@ -151,9 +237,9 @@ pub fn run_episode<T: Real, O: Observer<T>>(ep: &Episode<'_, T>, s: &mut Scratch
         }
         let mut all_arrived = true;
         for i in 0..n {
-            if (s.x[i] - f.targets[i]).norm() < p.arrival_tolerance {
-                if s.arrival[i] == NEVER {
-                    s.arrival[i] = k;
+            if (x[i] - targets[i]).norm() < p.arrival_tolerance {
+                if arrival[i] == NEVER {
+                    arrival[i] = k;
                 }
             } else {
                 all_arrived = false;
@@ -170,11 +256,11 @@ pub fn run_episode<T: Real, O: Observer<T>>(ep: &Episode<'_, T>, s: &mut Scratch
         if k > 0 && ep.trap_steps > 0 && k % ep.trap_steps == 0 {
             let mut stuck = true;
             for i in 0..n {
-                let away = (s.x[i] - f.targets[i]).norm() >= p.arrival_tolerance;
-                if away && (s.x[i] - s.trap_ref[i]).norm() >= p.stall_distance {
+                let away = (x[i] - targets[i]).norm() >= p.arrival_tolerance;
+                if away && (x[i] - trap_ref[i]).norm() >= p.stall_distance {
                     stuck = false;
                 }
-                s.trap_ref[i] = s.x[i];
+                trap_ref[i] = x[i];
             }
             if stuck {
                 outcome = Outcome::Trapped;
@@ -182,12 +268,13 @@ pub fn run_episode<T: Real, O: Observer<T>>(ep: &Episode<'_, T>, s: &mut Scratch
             }
         }
 
-        match control_law(p, f, ep.obstacles, &s.x, &s.v, &mut s.mem, k, &mut s.u) {
+        let table = Table { d_obs, d_uav, n, n_obs };
+        match control_law_with(p, f, obstacles, x, v, mem, k, u, &table) {
             Ok(upd) => {
                 if upd.escape_entered != 0 {
-                    for i in 0..n.min(64) {
-                        if upd.escape_entered & (1u64 << i) != 0 && s.escape[i] == NEVER {
-                            s.escape[i] = k;
+                    for (i, first) in escape.iter_mut().enumerate().take(64) {
+                        if upd.escape_entered & (1u64 << i) != 0 && *first == NEVER {
+                            *first = k;
                         }
                     }
                 }
@@ -198,35 +285,39 @@ pub fn run_episode<T: Real, O: Observer<T>>(ep: &Episode<'_, T>, s: &mut Scratch
                 break;
             }
         }
-        obs.state(k, time(k), &s.x, &s.v, &s.u, &s.mem);
+        obs.state(k, time(k), x, v, u, mem);
         err_int += e * dt;
-        for i in 0..n {
-            effort += s.u[i].norm2() * dt;
-            s.mode_steps[i][s.mem[i].mode as usize] += 1;
+        if O::DIAGNOSTICS {
+            for i in 0..n {
+                effort += u[i].norm2() * dt;
+                mode_steps[i][mem[i].mode as usize] += 1;
+            }
         }
-        integrate(p, &mut s.x, &mut s.v, &s.u);
-        for i in 0..n {
-            s.path[i] += s.v[i].norm() * dt;
+        integrate(p, x, v, u);
+        if O::DIAGNOSTICS {
+            for i in 0..n {
+                path[i] += v[i].norm() * dt;
+            }
         }
         k += 1;
     }
-    for u in s.u.iter_mut() {
-        *u = V2::zero();
+    for ui in u.iter_mut() {
+        *ui = V2::zero();
     }
-    obs.state(k, time(k), &s.x, &s.v, &s.u, &s.mem);
+    obs.state(k, time(k), x, v, u, mem);
 
     let t_end = time(k);
     let mut min_sp = T::infinity();
     let mut max_sp = T::zero();
     let mut max_change = T::zero();
-    for q in 0..s.pair_min.len() {
-        min_sp = min_sp.min(s.pair_min[q]);
-        max_sp = max_sp.max(s.pair_max[q]);
-        max_change = max_change.max(s.pair_max[q] - s.pair_min[q]);
+    for q in 0..pair_min.len() {
+        min_sp = min_sp.min(pair_min[q]);
+        max_sp = max_sp.max(pair_max[q]);
+        max_change = max_change.max(pair_max[q] - pair_min[q]);
     }
     let at = |k: u32| if k == NEVER { None } else { Some(time(k)) };
     let stuck = if matches!(outcome, Outcome::Trapped | Outcome::Timeout) {
-        (0..n).filter(|&i| (s.x[i] - f.targets[i]).norm() >= p.arrival_tolerance).collect()
+        (0..n).filter(|&i| (x[i] - targets[i]).norm() >= p.arrival_tolerance).collect()
     } else {
         Vec::new()
     };
@@ -244,16 +335,15 @@ pub fn run_episode<T: Real, O: Observer<T>>(ep: &Episode<'_, T>, s: &mut Scratch
         max_spacing: max_sp.f64(),
         max_spacing_change: max_change.f64(),
         control_effort: effort.f64(),
-        path_length: s.path.iter().map(|l| l.f64()).collect(),
+        path_length: path.iter().map(|l| l.f64()).collect(),
         peak_speed: peak.f64(),
         peak_axis_speed: peak_axis.f64(),
-        mode_time: s
-            .mode_steps
+        mode_time: mode_steps
             .iter()
             .map(|m| [m[0] as f64 * dt64, m[1] as f64 * dt64, m[2] as f64 * dt64])
             .collect(),
-        arrival_time: s.arrival.iter().map(|&k| at(k)).collect(),
-        escape_entry: s.escape.iter().map(|&k| at(k)).collect(),
+        arrival_time: arrival.iter().map(|&k| at(k)).collect(),
+        escape_entry: escape.iter().map(|&k| at(k)).collect(),
         stuck,
         numeric_fault: fault.map(|f| f.to_string()),
     }

@@ -4,5 +4,5 @@
 pub mod episode;
 pub mod metrics;
 
-pub use episode::{integrate, run_episode, Episode, NoObserver, Observer, Scratch};
+pub use episode::{integrate, run_episode, Episode, Lean, NoObserver, Observer, Scratch};
 pub use metrics::{reward, Collision, CollisionKind, EpisodeSummary, Outcome};

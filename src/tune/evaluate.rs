@@ -7,7 +7,7 @@ use crate::error::Result;
 use crate::model::{Obstacle, Weights};
 use crate::real::V2;
 use crate::scenario::Scenario;
-use crate::sim::{run_episode, Episode, NoObserver, Outcome, Scratch};
+use crate::sim::{run_episode, Episode, Lean, Outcome, Scratch};
 use crate::tune::fields::Field;
 
 /// One candidate of a sweep.
@@ -97,7 +97,7 @@ pub fn episode_f32(sc: &Scenario, c: &Candidate, field: &Field, scratch: &mut Sc
         max_steps: sc.max_steps(),
         trap_steps: sc.trap_steps(),
     };
-    let s = run_episode(&ep, scratch, &mut NoObserver);
+    let s = run_episode(&ep, scratch, &mut Lean);
     summary_to_result(&s)
 }
 
