@@ -4,6 +4,8 @@
 pub mod common;
 pub mod compare;
 pub mod run;
+pub mod merge;
+pub mod sweep;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -28,6 +30,10 @@ pub enum Command {
     Run(run::RunArgs),
     /// Fly the paper's five controller variants on one scenario, side by side.
     Compare(compare::CompareArgs),
+    /// RSHO: random search of the consensus weights over random obstacle fields.
+    Sweep(sweep::SweepArgs),
+    /// Combine the shard directories of one sweep into the output of a single run.
+    Merge(merge::MergeArgs),
 }
 
 /// Parses the command line, dispatches, prints errors as one line.
@@ -36,6 +42,8 @@ pub fn main() -> ExitCode {
     let res = match cli.command {
         Command::Run(a) => run::run(a),
         Command::Compare(a) => compare::run(a),
+        Command::Sweep(a) => sweep::run(a),
+        Command::Merge(a) => merge::run(a),
     };
     match res {
         Ok(()) => ExitCode::SUCCESS,

@@ -84,10 +84,10 @@ pub struct ModeUpdate {
 /// distance is computed once per step. Both must return exactly `(x_i - Ob_o).norm()` and
 /// `(x_i - x_j).norm()`, so the law's result does not depend on the source.
 pub trait Distances<T> {
-    /// `||x_i - Ob_o||` (m).
-    fn obstacle(&self, i: usize, o: usize) -> T;
-    /// `||x_i - x_j||` (m), `i != j`.
-    fn uav(&self, i: usize, j: usize) -> T;
+    /// `||x_i - Ob_o||` (m) for every obstacle `o`, in list order.
+    fn obstacles(&self, i: usize) -> impl Iterator<Item = T>;
+    /// `||x_i - x_j||` (m) for every UAV `j` in index order (0 for `j == i`).
+    fn uavs(&self, i: usize) -> impl Iterator<Item = T>;
 }
 
 /// Distances computed on the fly from the state.
@@ -98,12 +98,14 @@ pub struct Direct<'a, T> {
 
 impl<T: Real> Distances<T> for Direct<'_, T> {
     #[inline(always)]
-    fn obstacle(&self, i: usize, o: usize) -> T {
-        (self.x[i] - self.obstacles[o].center).norm()
+    fn obstacles(&self, i: usize) -> impl Iterator<Item = T> {
+        let xi = self.x[i];
+        self.obstacles.iter().map(move |ob| (xi - ob.center).norm())
     }
     #[inline(always)]
-    fn uav(&self, i: usize, j: usize) -> T {
-        (self.x[i] - self.x[j]).norm()
+    fn uavs(&self, i: usize) -> impl Iterator<Item = T> {
+        let xi = self.x[i];
+        self.x.iter().map(move |&xj| (xi - xj).norm())
     }
 }
 
@@ -141,6 +143,10 @@ pub fn control_law_with<T: Real, D: Distances<T>>(
     let n = x.len();
     let mut upd = ModeUpdate::default();
     let tick = p.stall_fallback && step > 0 && step % p.stall_steps == 0;
+    // Obstacles farther than this are outside the repulsive field (d0) and the barrier's range
+    // (R) with a margin that covers rounding (d > 1.0001 R implies s = ||x - Ob||^2 >= R^2 in
+    // either precision), so they contribute exactly nothing and are skipped.
+    let far = p.d0.max(p.detection_radius) * T::of(1.0001);
     for i in 0..n {
         let xi = x[i];
         let target = f.targets[i];
@@ -154,17 +160,19 @@ pub fn control_law_with<T: Real, D: Distances<T>>(
         let mut g_sum = T::zero();
         let mut in_field = false;
         let mut nearest_d = T::infinity();
-        let mut nearest_rel = V2::zero();
-        for (o, ob) in obstacles.iter().enumerate() {
+        let mut nearest = usize::MAX;
+        for (o, (ob, d_raw)) in obstacles.iter().zip(dist.obstacles(i)).enumerate() {
+            if d_raw < nearest_d {
+                nearest_d = d_raw;
+                nearest = o;
+            }
+            if d_raw > far {
+                continue;
+            }
             let rel = xi - ob.center;
-            let d_raw = dist.obstacle(i, o);
             if d_raw < p.d0 {
                 in_field = true;
                 f_rep += unit(rel, d_raw).scale(repulsion(p, d_raw));
-            }
-            if d_raw < nearest_d {
-                nearest_d = d_raw;
-                nearest_rel = rel;
             }
             let r_cs = ob.radius + p.body_radius;
             grad += barrier_gradient(r_cs, p.detection_radius, rel);
@@ -173,8 +181,11 @@ pub fn control_law_with<T: Real, D: Distances<T>>(
             }
         }
         // Unit vector away from the nearest obstacle ((1, 0) without obstacles); only ESCAPE
-        // reads it, so it is normalised once here rather than for every obstacle.
-        let nearest_n = if nearest_d < T::infinity() { unit(nearest_rel, nearest_d) } else { V2::new(T::one(), T::zero()) };
+        // reads it, so it is formed only there.
+        let nearest_n = || match obstacles.get(nearest) {
+            Some(ob) => unit(xi - ob.center, nearest_d),
+            None => V2::new(T::one(), T::zero()),
+        };
         let att = attraction(p, xi, target);
 
         // Mode update.
@@ -218,7 +229,7 @@ pub fn control_law_with<T: Real, D: Distances<T>>(
                     m.cause = cause;
                     m.entry = xi;
                     let dg = to_goal.norm();
-                    let s = if dg > T::zero() { nearest_n.perp().dot(to_goal) / dg } else { T::zero() };
+                    let s = if dg > T::zero() { nearest_n().perp().dot(to_goal) / dg } else { T::zero() };
                     m.sigma = if s.abs() < T::of(1e-6) || s > T::zero() { T::one() } else { -T::one() };
                 }
             }
@@ -233,14 +244,13 @@ pub fn control_law_with<T: Real, D: Distances<T>>(
         // Inter-UAV repulsion, j ascending.
         let mut fc = V2::zero();
         if p.inter_uav {
-            for j in 0..n {
+            for (j, (r, &xj)) in dist.uavs(i).zip(x).enumerate() {
                 if j == i {
                     continue;
                 }
-                let r = dist.uav(i, j);
                 let a = inter_uav(p, r);
                 if a > T::zero() {
-                    fc += unit(xi - x[j], r).scale(a);
+                    fc += unit(xi - xj, r).scale(a);
                 }
             }
         }
@@ -264,7 +274,7 @@ pub fn control_law_with<T: Real, D: Distances<T>>(
                 let mut out = phi + esc;
                 if p.tie_break {
                     let mag = (p.kappa_t * grad.norm() * p.inv_2wc2).min(p.a_cap);
-                    out += nearest_n.perp().scale(mag * m.sigma);
+                    out += nearest_n().perp().scale(mag * m.sigma);
                 }
                 if p.fc_everywhere {
                     out += fc;

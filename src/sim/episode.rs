@@ -11,8 +11,9 @@ use crate::sim::metrics::{Collision, CollisionKind, EpisodeSummary, Outcome};
 /// (zero for the final state).
 pub trait Observer<T> {
     /// Whether the runner accumulates the diagnostics that only reports read: control effort,
-    /// path length, peak speeds and time per mode. Sweeps set it to `false`; those fields of the
-    /// summary are then zero. Nothing else (trajectory, outcome, spacing, Reward) depends on it.
+    /// path length, peak speeds, time per mode and the closest obstacle-centre distance. Sweeps set it to `false`; those fields of the
+    /// summary then keep their initial values (0, or +inf for the distance). Nothing else
+    /// (trajectory, outcome, spacing, clearance, Reward) depends on it.
     const DIAGNOSTICS: bool = true;
     fn state(&mut self, step: u32, t: f64, x: &[V2<T>], v: &[V2<T>], u: &[V2<T>], mem: &[Memory<T>]);
 }
@@ -78,12 +79,12 @@ struct Table<'a, T> {
 
 impl<T: Real> Distances<T> for Table<'_, T> {
     #[inline(always)]
-    fn obstacle(&self, i: usize, o: usize) -> T {
-        self.d_obs[i * self.n_obs + o]
+    fn obstacles(&self, i: usize) -> impl Iterator<Item = T> {
+        self.d_obs[i * self.n_obs..(i + 1) * self.n_obs].iter().copied()
     }
     #[inline(always)]
-    fn uav(&self, i: usize, j: usize) -> T {
-        self.d_uav[i * self.n + j]
+    fn uavs(&self, i: usize) -> impl Iterator<Item = T> {
+        self.d_uav[i * self.n..(i + 1) * self.n].iter().copied()
     }
 }
 
@@ -188,9 +189,11 @@ pub fn run_episode<T: Real, O: Observer<T>>(ep: &Episode<'_, T>, s: &mut Scratch
         // Measure state k. The first touching pair (row order) and the first obstacle contact
         // (UAV-major, obstacles in list order) are kept; an obstacle contact takes precedence
         // over a UAV pair touching at the same step.
+        // The closest pair and the smallest gap of this step decide whether anything touched;
+        // only then is the first contact looked up (min is exact, so the order does not matter).
         let mut e = T::zero();
         let mut pi = 0;
-        let mut hit_pair: Option<(usize, usize)> = None;
+        let mut step_pair = T::infinity();
         for i in 0..n {
             let xi = x[i];
             for j in (i + 1)..n {
@@ -200,25 +203,21 @@ pub fn run_episode<T: Real, O: Observer<T>>(ep: &Episode<'_, T>, s: &mut Scratch
                 e += (d - desired[pi]).abs();
                 pair_min[pi] = lower(pair_min[pi], d);
                 pair_max[pi] = upper(pair_max[pi], d);
-                if d <= two_rho && hit_pair.is_none() {
-                    hit_pair = Some((i, j));
-                }
+                step_pair = lower(step_pair, d);
                 pi += 1;
             }
         }
-        let mut hit_obs: Option<(usize, usize)> = None;
+        let mut step_gap = T::infinity();
         for i in 0..n {
             let xi = x[i];
             let row = &mut d_obs[i * n_obs..(i + 1) * n_obs];
-            for (o, (ob, slot)) in obstacles.iter().zip(row.iter_mut()).enumerate() {
+            for (ob, slot) in obstacles.iter().zip(row.iter_mut()) {
                 let d = (xi - ob.center).norm();
                 *slot = d;
-                min_dist = lower(min_dist, d);
-                let gap = d - ob.radius - p.body_radius;
-                min_clear = lower(min_clear, gap);
-                if gap <= T::zero() && hit_obs.is_none() {
-                    hit_obs = Some((i, o));
+                if O::DIAGNOSTICS {
+                    min_dist = lower(min_dist, d);
                 }
+                step_gap = lower(step_gap, d - ob.radius - p.body_radius);
             }
             if O::DIAGNOSTICS {
                 let vi = v[i];
@@ -226,9 +225,19 @@ pub fn run_episode<T: Real, O: Observer<T>>(ep: &Episode<'_, T>, s: &mut Scratch
                 peak_axis = peak_axis.max(vi.x.abs().max(vi.y.abs()));
             }
         }
-        if let Some((uav, other)) = hit_obs {
+        min_clear = lower(min_clear, step_gap);
+        if step_gap <= T::zero() {
+            // The first contact in UAV-major, obstacle-list order.
+            let (uav, other) = (0..n)
+                .flat_map(|i| (0..n_obs).map(move |o| (i, o)))
+                .find(|&(i, o)| d_obs[i * n_obs + o] - obstacles[o].radius - p.body_radius <= T::zero())
+                .expect("a gap <= 0 exists");
             collision = Some(Collision { t: time(k), kind: CollisionKind::UavObstacle, uav, other });
-        } else if let Some((uav, other)) = hit_pair {
+        } else if step_pair <= two_rho {
+            let (uav, other) = (0..n)
+                .flat_map(|i| ((i + 1)..n).map(move |j| (i, j)))
+                .find(|&(i, j)| d_uav[i * n + j] <= two_rho)
+                .expect("a pair <= 2 rho exists");
             collision = Some(Collision { t: time(k), kind: CollisionKind::UavUav, uav, other });
         }
         if collision.is_some() {

@@ -77,6 +77,12 @@ pub trait Evaluator {
     /// Flies every episode of `job`; results are candidate-major: `out[c * fields + f]`.
     /// `progress` is called with the number of episodes finished since the last call.
     fn evaluate(&mut self, job: &Job<'_>, progress: &(dyn Fn(u64) + Sync)) -> Result<Vec<EpisodeResult>>;
+    /// About how many episodes one `evaluate` call should carry. The sweep hands the backend
+    /// whole candidates in chunks of about this size, writes their rows when a chunk returns
+    /// and checks for Ctrl-C between chunks, so a chunk should take of the order of a second.
+    fn chunk_episodes(&self) -> u64 {
+        4096
+    }
 }
 
 /// The reference f32 episode: candidate weights on a field's obstacles, the scenario's

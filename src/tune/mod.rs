@@ -3,3 +3,10 @@
 
 pub mod evaluate;
 pub mod fields;
+pub mod backend;
+pub mod cpu;
+pub mod files;
+pub mod merge;
+pub mod sampler;
+pub mod score;
+pub mod sweep;

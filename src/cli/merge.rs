@@ -1,0 +1,41 @@
+//! `swarmfield merge`: combine the shard directories of one sweep.
+
+use crate::error::Result;
+use crate::tune::merge::merge;
+use crate::tune::sweep::top_table;
+use clap::Args;
+use std::path::PathBuf;
+
+#[derive(Args, Debug)]
+pub struct MergeArgs {
+    /// Shard output directories (each a finished `sweep --shard i/N --out DIR`).
+    #[arg(required = true, value_name = "DIR")]
+    pub dirs: Vec<PathBuf>,
+    /// Directory for the merged candidates.csv, fields.json, best.toml, sweep.json.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Rows of the top table.
+    #[arg(long, default_value_t = 10)]
+    pub top: usize,
+}
+
+pub fn run(a: MergeArgs) -> Result<()> {
+    let r = merge(&a.dirs, &a.out, a.top)?;
+    println!(
+        "merged {} directories: {} candidates x {} fields, seed {}, backend {}",
+        r.shards,
+        r.stats.len(),
+        r.fields,
+        r.seed,
+        r.backends.join(" + ")
+    );
+    print!("{}", top_table(&r.stats, a.top));
+    println!(
+        "shards together: {} UAV-steps in {:.2} s of sweep time ({:.3e} UAV-steps/s)",
+        r.uav_steps,
+        r.wall_s,
+        if r.wall_s > 0.0 { r.uav_steps as f64 / r.wall_s } else { 0.0 }
+    );
+    println!("wrote {0}/candidates.csv, {0}/fields.json, {0}/best.toml, {0}/sweep.json", a.out.display());
+    Ok(())
+}

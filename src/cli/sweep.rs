@@ -1,0 +1,248 @@
+//! `swarmfield sweep`: RSHO random search of the consensus weights over random obstacle fields.
+
+use super::common::RewardArgs;
+use crate::error::{Error, Result};
+use crate::model::Weights;
+use crate::scenario::Scenario;
+use crate::tune::backend::{make_evaluator, BackendKind, BackendOptions};
+use crate::tune::fields::FieldSpec;
+use crate::tune::files::SweepSettings;
+use crate::tune::sampler::{parse_include, SamplerKind, SamplerSpec};
+use crate::tune::sweep::{sweep, sweep_fields, top_table, validate_top, Shard, SweepOptions};
+use clap::Args;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
+fn parse_range(s: &str) -> std::result::Result<[f64; 2], String> {
+    let bad = || format!("`{s}`: give LOW,HIGH as two finite numbers with 0 <= LOW < HIGH, e.g. 0.5,5");
+    let (a, b) = s.split_once(',').ok_or_else(bad)?;
+    let lo: f64 = a.trim().parse().map_err(|_| bad())?;
+    let hi: f64 = b.trim().parse().map_err(|_| bad())?;
+    if !(lo.is_finite() && hi.is_finite() && lo >= 0.0 && lo < hi) {
+        return Err(bad());
+    }
+    Ok([lo, hi])
+}
+
+fn parse_positive_u64(s: &str) -> std::result::Result<u64, String> {
+    match s.parse::<u64>() {
+        Ok(0) => Err("must be at least 1".into()),
+        Ok(v) => Ok(v),
+        Err(_) => Err(format!("`{s}` is not a whole number >= 1")),
+    }
+}
+
+fn parse_shard(s: &str) -> std::result::Result<Shard, String> {
+    Shard::parse(s)
+}
+
+#[derive(Args, Debug)]
+pub struct SweepArgs {
+    /// Scenario file (formation, parameters, controller switches and the [random_field] block).
+    /// Default: the built-in paper scenario.
+    pub scenario: Option<PathBuf>,
+    /// Candidates in the whole sweep, including --include ones.
+    #[arg(long, default_value_t = 256, value_parser = parse_positive_u64)]
+    pub candidates: u64,
+    /// Random obstacle fields every candidate flies (common random numbers).
+    #[arg(long, default_value_t = 10, value_parser = parse_positive_u64)]
+    pub fields: u64,
+    /// Master seed: field k depends only on (seed, k), candidate c only on (seed, c).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    #[command(flatten)]
+    pub reward: RewardArgs,
+    /// Range of wp as LOW,HIGH.
+    #[arg(long, value_name = "LOW,HIGH", default_value = "0.5,5", value_parser = parse_range)]
+    pub wp_range: [f64; 2],
+    /// Range of wv as LOW,HIGH.
+    #[arg(long, value_name = "LOW,HIGH", default_value = "0.5,10", value_parser = parse_range)]
+    pub wv_range: [f64; 2],
+    /// The fixed wc of drawn candidates.
+    #[arg(long, default_value_t = 0.5)]
+    pub wc: f64,
+    /// How (wp, wv) are drawn.
+    #[arg(long, value_enum, default_value_t = SamplerKind::Uniform)]
+    pub sampler: SamplerKind,
+    /// Reject draws violating wv^2 lambda_2 >= 2 wp wc (R1 >= 0, MODEL.md 3.7); the count is reported.
+    #[arg(long)]
+    pub reject_r1: bool,
+    /// A fixed candidate wp,wv (with --wc) or wp,wv,wc; repeatable; evaluated first (ids 0, 1, ...).
+    #[arg(long, value_name = "WP,WV[,WC]")]
+    pub include: Vec<String>,
+    /// Random-field generator: default (MODEL.md 5) or dense (stress). Default: the scenario's
+    /// [random_field] block, else `default`.
+    #[arg(long, value_name = "default|dense")]
+    pub field_variant: Option<String>,
+    /// Obstacles per field (overrides the generator's count).
+    #[arg(long)]
+    pub obstacles: Option<u32>,
+    /// Output directory for candidates.csv, fields.json, best.toml, sweep.json.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Rows of the top table (and of sweep.json's `top`).
+    #[arg(long, default_value_t = 10)]
+    pub top: usize,
+    /// Continue the interrupted sweep in --out (same flags).
+    #[arg(long, requires = "out")]
+    pub resume: bool,
+    /// Overwrite a sweep already in --out.
+    #[arg(long, conflicts_with = "resume")]
+    pub force: bool,
+    /// Evaluate only the i-th of N contiguous slices of the candidates (1-based, e.g. 3/16);
+    /// combine the shard directories with `swarmfield merge`.
+    #[arg(long, value_name = "I/N", value_parser = parse_shard)]
+    pub shard: Option<Shard>,
+    /// Compute backend.
+    #[arg(long, value_enum, default_value_t = BackendKind::Cpu)]
+    pub backend: BackendKind,
+    /// CPU worker threads (default: all cores, or RAYON_NUM_THREADS).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Re-fly the K best candidates through the rapier co-simulation and report contacts.
+    #[arg(long, value_name = "K", default_value_t = 0)]
+    pub validate_top: usize,
+    /// No progress bar.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+impl SweepArgs {
+    /// Scenario, field generator and settings from the flags.
+    pub fn settings(&self) -> Result<(Scenario, SweepSettings)> {
+        self.reward.check()?;
+        let sc = match &self.scenario {
+            Some(p) => Scenario::load(p)?,
+            None => Scenario::default_paper(),
+        };
+        for w in &sc.warnings {
+            eprintln!("warning: {}: {w}", sc.source);
+        }
+        let mut spec = match &self.field_variant {
+            Some(v) => FieldSpec::variant(v)
+                .ok_or_else(|| Error::Usage(format!("--field-variant `{v}` is not known; allowed: default, dense")))?,
+            None => sc.random_field.clone().unwrap_or_else(FieldSpec::standard),
+        };
+        if let Some(n) = self.obstacles {
+            spec.count = n;
+        }
+        if !(self.wc.is_finite() && self.wc > 0.0) {
+            return Err(Error::Usage(format!("--wc {} is not allowed: wc must be a finite number > 0", self.wc)));
+        }
+        let include: Vec<Weights> =
+            self.include.iter().map(|s| parse_include(s, self.wc)).collect::<std::result::Result<_, _>>().map_err(Error::Usage)?;
+        let sampler = SamplerSpec {
+            kind: self.sampler,
+            wp: self.wp_range,
+            wv: self.wv_range,
+            wc: self.wc,
+            reject_r1: self.reject_r1.then(|| sc.graph.algebraic_connectivity()),
+            include,
+        };
+        let set = SweepSettings {
+            seed: self.seed,
+            candidates: self.candidates,
+            fields: self.fields,
+            field_spec: spec,
+            sampler,
+            c1: self.reward.c1,
+            c2: self.reward.c2,
+        };
+        Ok((sc, set))
+    }
+}
+
+/// Installs the Ctrl-C handler: the first press stops after the current chunk, the second exits.
+fn install_ctrlc(stop: Arc<AtomicBool>) {
+    let res = ctrlc::set_handler(move || {
+        if stop.swap(true, Ordering::SeqCst) {
+            eprintln!("\ninterrupted again: exiting now (finished rows are on disk)");
+            std::process::exit(130);
+        }
+        eprintln!("\nCtrl-C: stopping after the current chunk (press again to quit at once)");
+    });
+    if let Err(e) = res {
+        eprintln!("warning: cannot install the Ctrl-C handler ({e}); Ctrl-C will end the sweep at once (rows written so far are kept)");
+    }
+}
+
+pub fn run(a: SweepArgs) -> Result<()> {
+    let (sc, set) = a.settings()?;
+    let mut ev = make_evaluator(a.backend, BackendOptions { threads: a.threads })?;
+    let stop = Arc::new(AtomicBool::new(false));
+    install_ctrlc(stop.clone());
+    let opts = SweepOptions {
+        out: a.out.clone(),
+        resume: a.resume,
+        force: a.force,
+        shard: a.shard,
+        progress: !a.quiet,
+        stop: stop.clone(),
+        max_candidates: None,
+        chunk_candidates: None,
+    };
+    let slice = a.shard.map_or(0..set.candidates, |s| s.range(set.candidates));
+    println!(
+        "sweep of {} ({} UAVs): {} candidates{} x {} fields ({} obstacles, r = {} m), seed {}, sampler {}, wp in [{}, {}), wv in [{}, {}), wc = {}, c1 = {}, c2 = {}, backend {}",
+        sc.name,
+        sc.n(),
+        slice.end - slice.start,
+        a.shard.map(|s| format!(" (shard {s}: ids {}..{} of {})", slice.start, slice.end, set.candidates)).unwrap_or_default(),
+        set.fields,
+        set.field_spec.count,
+        set.field_spec.radius,
+        set.seed,
+        set.sampler.kind.name(),
+        set.sampler.wp[0],
+        set.sampler.wp[1],
+        set.sampler.wv[0],
+        set.sampler.wv[1],
+        set.sampler.wc,
+        set.c1,
+        set.c2,
+        ev.name()
+    );
+    let r = sweep(&sc, &set, &opts, ev.as_mut(), a.top)?;
+    if set.sampler.reject_r1.is_some() {
+        println!("R1 rule (wv^2 lambda_2 >= 2 wp wc, lambda_2 = {}): {} draws rejected", sc.graph.algebraic_connectivity(), r.rejected);
+    }
+    if !r.stats.is_empty() {
+        print!("{}", top_table(&r.stats, a.top));
+    }
+    println!(
+        "throughput: {} episodes, {} UAV-steps in {:.2} s: {:.3e} UAV-steps/s, {:.1} episodes/s, {:.2} candidate-evaluations/s ({})",
+        r.episodes_run,
+        r.uav_steps_run,
+        r.wall_s,
+        r.uav_steps_per_s(),
+        r.episodes_per_s(),
+        r.evaluations_per_s(),
+        r.backend
+    );
+    let faults = r.numeric_faults();
+    if faults > 0 {
+        eprintln!("warning: {faults} episodes ended in a numeric fault (non-finite control); they count as failures (column numeric_fault)");
+    }
+    if r.complete && a.validate_top > 0 {
+        let fields = sweep_fields(&sc, &set)?;
+        for line in validate_top(&sc, &r.stats, &fields, a.validate_top) {
+            println!("{line}");
+        }
+    }
+    if let Some(dir) = &a.out {
+        if r.complete {
+            println!("wrote {0}/candidates.csv, {0}/fields.json, {0}/best.toml, {0}/sweep.json", dir.display());
+        }
+    }
+    if !r.complete {
+        let done = r.stats.len();
+        let total = slice.end - slice.start;
+        let how = match &a.out {
+            Some(d) => format!("rerun with --resume --out {} to continue", d.display()),
+            None => "no --out was given, so nothing was saved".into(),
+        };
+        return Err(Error::Interrupted(format!("{done} of {total} candidates finished; {how}")));
+    }
+    Ok(())
+}

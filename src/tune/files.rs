@@ -1,0 +1,343 @@
+//! The files of a sweep directory:
+//! - `candidates.csv`: one row per finished candidate, in id order, appended as candidates finish.
+//!   Floats are written in Rust's shortest round-trip form, so a row read back (by `--resume` or
+//!   `merge`) gives the same numbers bit for bit; undefined means (no success) are empty cells,
+//!   the paper-strict Reward of a failing candidate is `-inf`.
+//! - `fields.json`: the generator settings, seed and every field's obstacles.
+//! - `sweep.json`: settings, backend, progress, wall time and throughput (stable keys `backend`,
+//!   `candidates`, `fields`, `episodes`, `wall_s`, `uav_steps_per_s`, `best`).
+//! - `best.toml`: the winner as a `[controller]` block (`run --weights`, `validate --weights`).
+
+use crate::error::{Error, Result};
+use crate::model::Weights;
+use crate::scenario::Scenario;
+use crate::tune::fields::{Field, FieldSpec};
+use crate::tune::sampler::SamplerSpec;
+use crate::tune::score::CandidateStats;
+use serde_json::{json, Value};
+use std::io::Write;
+use std::path::Path;
+
+pub const CANDIDATES_CSV: &str = "candidates.csv";
+pub const FIELDS_JSON: &str = "fields.json";
+pub const SWEEP_JSON: &str = "sweep.json";
+pub const BEST_TOML: &str = "best.toml";
+
+/// Header of `candidates.csv`.
+pub const CSV_HEADER: &str = "id,wp,wv,wc,episodes,arrived,collided,timeout,trapped,numeric_fault,success_rate,collision_rate,timeout_rate,mean_reward,mean_reward_success,mean_tf,worst_tf,mean_formation_error,mean_max_spacing_change,uav_steps";
+
+/// What makes two sweep runs the same sweep (checked by `--resume` and `merge`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepSettings {
+    pub seed: u64,
+    /// Candidates of the whole sweep (all shards).
+    pub candidates: u64,
+    pub fields: u64,
+    pub field_spec: FieldSpec,
+    pub sampler: SamplerSpec,
+    pub c1: f64,
+    pub c2: f64,
+}
+
+/// A 64-bit FNV-1a hash of everything in the scenario that changes an episode.
+pub fn scenario_hash(sc: &Scenario) -> String {
+    let text = format!("{:?}|{:?}|{:?}|{:?}|{:?}", sc.sim, sc.phys, sc.controller, sc.graph.rows(), sc.uavs);
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in text.bytes() {
+        h ^= b as u64;
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    format!("{h:016x}")
+}
+
+impl SweepSettings {
+    /// MODEL.md section 5 defaults: the standard field generator, uniform (wp, wv) in
+    /// [0.5, 5] x [0.5, 10] with wc = 0.5, c1 = 0.5, c2 = 0.1.
+    pub fn paper(seed: u64, candidates: u64, fields: u64) -> Self {
+        Self {
+            seed,
+            candidates,
+            fields,
+            field_spec: FieldSpec::standard(),
+            sampler: SamplerSpec::default(),
+            c1: 0.5,
+            c2: 0.1,
+        }
+    }
+
+    /// The settings as JSON, normalised through one print/parse so that a value read back from
+    /// a file compares equal to a freshly built one.
+    pub fn to_json(&self, sc: &Scenario) -> Value {
+        let include: Vec<Value> = self.sampler.include.iter().map(|w| json!([w.wp, w.wv, w.wc])).collect();
+        let v = json!({
+            "scenario": sc.name,
+            "scenario_hash": scenario_hash(sc),
+            "seed": self.seed,
+            "candidates": self.candidates,
+            "fields": self.fields,
+            "field_spec": self.field_spec,
+            "sampler": {
+                "kind": self.sampler.kind.name(),
+                "wp_range": self.sampler.wp,
+                "wv_range": self.sampler.wv,
+                "wc": self.sampler.wc,
+                "reject_r1_lambda2": self.sampler.reject_r1,
+                "include": include,
+            },
+            "c1": self.c1,
+            "c2": self.c2,
+        });
+        normalise(&v)
+    }
+}
+
+/// Print and parse once (see [`SweepSettings::to_json`]).
+pub fn normalise(v: &Value) -> Value {
+    serde_json::from_str(&v.to_string()).expect("json round trip")
+}
+
+fn fmt_f(x: f64) -> String {
+    if x.is_nan() {
+        String::new()
+    } else {
+        format!("{x}")
+    }
+}
+
+/// One `candidates.csv` row (no newline).
+pub fn csv_row(s: &CandidateStats) -> String {
+    let w = s.weights;
+    [
+        s.id.to_string(),
+        fmt_f(w.wp),
+        fmt_f(w.wv),
+        fmt_f(w.wc),
+        s.episodes.to_string(),
+        s.arrived.to_string(),
+        s.collided.to_string(),
+        s.timeout.to_string(),
+        s.trapped.to_string(),
+        s.numeric_fault.to_string(),
+        fmt_f(s.success_rate()),
+        fmt_f(s.collision_rate()),
+        fmt_f(s.timeout_rate()),
+        fmt_f(s.mean_reward),
+        fmt_f(s.mean_reward_success),
+        fmt_f(s.mean_tf),
+        fmt_f(s.worst_tf),
+        fmt_f(s.mean_formation_error),
+        fmt_f(s.mean_max_spacing_change),
+        s.uav_steps.to_string(),
+    ]
+    .join(",")
+}
+
+/// Parses a row written by [`csv_row`].
+pub fn parse_csv_row(line: &str) -> std::result::Result<CandidateStats, String> {
+    let c: Vec<&str> = line.split(',').collect();
+    if c.len() != CSV_HEADER.split(',').count() {
+        return Err(format!("expected {} columns, found {}", CSV_HEADER.split(',').count(), c.len()));
+    }
+    let f = |i: usize| -> std::result::Result<f64, String> {
+        if c[i].is_empty() {
+            Ok(f64::NAN)
+        } else {
+            c[i].parse::<f64>().map_err(|_| format!("column {} is not a number: `{}`", i + 1, c[i]))
+        }
+    };
+    let u = |i: usize| -> std::result::Result<u64, String> {
+        c[i].parse::<u64>().map_err(|_| format!("column {} is not a count: `{}`", i + 1, c[i]))
+    };
+    Ok(CandidateStats {
+        id: u(0)?,
+        weights: Weights { wp: f(1)?, wv: f(2)?, wc: f(3)? },
+        episodes: u(4)? as u32,
+        arrived: u(5)? as u32,
+        collided: u(6)? as u32,
+        timeout: u(7)? as u32,
+        trapped: u(8)? as u32,
+        numeric_fault: u(9)? as u32,
+        mean_reward: f(13)?,
+        mean_reward_success: f(14)?,
+        mean_tf: f(15)?,
+        worst_tf: f(16)?,
+        mean_formation_error: f(17)?,
+        mean_max_spacing_change: f(18)?,
+        uav_steps: u(19)?,
+    })
+}
+
+/// The complete rows of a `candidates.csv` and the byte length they occupy (a torn last line
+/// from a killed run is not counted, so the caller can truncate it away).
+pub struct CsvContents {
+    pub rows: Vec<CandidateStats>,
+    /// The raw text of each row, without newline.
+    pub lines: Vec<String>,
+    pub complete_len: u64,
+}
+
+pub fn read_csv(path: &Path) -> Result<CsvContents> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, format!("cannot read: {e}")))?;
+    let mut rows = Vec::new();
+    let mut lines = Vec::new();
+    let mut pos = 0usize;
+    let mut first = true;
+    for piece in text.split_inclusive('\n') {
+        if !piece.ends_with('\n') {
+            break; // torn line
+        }
+        let line = &piece[..piece.len() - 1];
+        if first {
+            if line != CSV_HEADER {
+                return Err(Error::io(path, "not a swarmfield candidates.csv (header differs)"));
+            }
+            first = false;
+        } else {
+            let row = parse_csv_row(line).map_err(|e| Error::io(path, format!("line {}: {e}", lines.len() + 2)))?;
+            rows.push(row);
+            lines.push(line.to_string());
+        }
+        pos += piece.len();
+    }
+    if first {
+        pos = 0;
+    }
+    Ok(CsvContents { rows, lines, complete_len: pos as u64 })
+}
+
+/// An append-only `candidates.csv` that is flushed after every chunk.
+pub struct CsvWriter {
+    file: std::io::BufWriter<std::fs::File>,
+    path: std::path::PathBuf,
+}
+
+impl CsvWriter {
+    /// A fresh file with the header.
+    pub fn create(path: &Path) -> Result<Self> {
+        let f = std::fs::File::create(path).map_err(|e| Error::io(path, format!("cannot create: {e}")))?;
+        let mut w = Self { file: std::io::BufWriter::new(f), path: path.to_path_buf() };
+        w.line(CSV_HEADER)?;
+        w.flush()?;
+        Ok(w)
+    }
+
+    /// Opens an existing file, cuts it to `len` bytes (dropping a torn line) and appends.
+    pub fn append(path: &Path, len: u64) -> Result<Self> {
+        let f = std::fs::OpenOptions::new().write(true).open(path).map_err(|e| Error::io(path, format!("cannot open: {e}")))?;
+        f.set_len(len).map_err(|e| Error::io(path, e))?;
+        let mut f = f;
+        std::io::Seek::seek(&mut f, std::io::SeekFrom::End(0)).map_err(|e| Error::io(path, e))?;
+        let mut w = Self { file: std::io::BufWriter::new(f), path: path.to_path_buf() };
+        if len == 0 {
+            w.line(CSV_HEADER)?;
+        }
+        Ok(w)
+    }
+
+    pub fn line(&mut self, s: &str) -> Result<()> {
+        writeln!(self.file, "{s}").map_err(|e| Error::io(&self.path, e))
+    }
+
+    pub fn flush(&mut self) -> Result<()> {
+        self.file.flush().map_err(|e| Error::io(&self.path, e))
+    }
+}
+
+/// The `fields.json` document.
+/// One field per line, so that thousands of fields stay readable.
+pub fn fields_json(spec: &FieldSpec, seed: u64, fields: &[Field]) -> String {
+    let mut o = format!("{{\n  \"seed\": {seed},\n  \"spec\": {},\n  \"fields\": [\n", serde_json::to_string(spec).expect("json"));
+    for (q, f) in fields.iter().enumerate() {
+        let sep = if q + 1 < fields.len() { "," } else { "" };
+        o += &format!("    {}{sep}\n", serde_json::to_string(f).expect("json"));
+    }
+    o + "  ]\n}\n"
+}
+
+fn num(x: f64) -> Value {
+    if x.is_finite() {
+        json!(x)
+    } else {
+        Value::Null
+    }
+}
+
+/// The `best` object of `sweep.json` (and one entry of `top`).
+pub fn stats_json(s: &CandidateStats) -> Value {
+    json!({
+        "id": s.id,
+        "wp": s.weights.wp,
+        "wv": s.weights.wv,
+        "wc": s.weights.wc,
+        "mean_reward": num(s.mean_reward),
+        "mean_reward_success": num(s.mean_reward_success),
+        "success_rate": s.success_rate(),
+        "collision_rate": s.collision_rate(),
+        "timeout_rate": s.timeout_rate(),
+        "mean_tf": num(s.mean_tf),
+        "worst_tf": num(s.worst_tf),
+    })
+}
+
+/// Writes `best.toml` for the winner `s`.
+pub fn write_best(dir: &Path, s: &CandidateStats, settings: &SweepSettings, scope: &str) -> Result<()> {
+    let score = |x: f64| if x.is_finite() { format!("{x:.4}") } else { "-inf".into() };
+    let note = format!(
+        "swarmfield sweep seed {} ({scope}): candidate {} of {}, success {}/{} fields, mean Reward {} over the successful episodes, paper-strict {} (c1 = {}, c2 = {})",
+        settings.seed,
+        s.id,
+        settings.candidates,
+        s.arrived,
+        s.episodes,
+        score(s.mean_reward_success),
+        score(s.mean_reward),
+        settings.c1,
+        settings.c2
+    );
+    crate::output::weights::save(&dir.join(BEST_TOML), &s.weights, Some(&note))
+}
+
+/// Writes a whole file, naming it in the error.
+pub fn write_file(path: &Path, text: &str) -> Result<()> {
+    std::fs::write(path, text).map_err(|e| Error::io(path, format!("cannot write: {e}")))
+}
+
+/// Reads and parses `sweep.json`.
+pub fn read_sweep_json(dir: &Path) -> Result<Value> {
+    let p = dir.join(SWEEP_JSON);
+    let text = std::fs::read_to_string(&p).map_err(|e| Error::io(&p, format!("cannot read: {e}")))?;
+    serde_json::from_str(&text).map_err(|e| Error::io(&p, format!("not a sweep.json: {e}")))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rows_round_trip_bit_for_bit() {
+        let s = CandidateStats {
+            id: 17,
+            weights: Weights { wp: 1.0 / 3.0, wv: 9.87654321, wc: 0.5 },
+            episodes: 8,
+            arrived: 7,
+            collided: 1,
+            timeout: 0,
+            trapped: 0,
+            numeric_fault: 0,
+            mean_reward: f64::NEG_INFINITY,
+            mean_reward_success: -2.123456789012345,
+            mean_tf: 21.7,
+            worst_tf: 25.0,
+            mean_formation_error: 0.1 + 0.2,
+            mean_max_spacing_change: f64::NAN,
+            uav_steps: 123456,
+        };
+        let line = csv_row(&s);
+        let back = parse_csv_row(&line).unwrap();
+        assert_eq!(csv_row(&back), line);
+        assert_eq!(back.weights.wp.to_bits(), s.weights.wp.to_bits());
+        assert_eq!(back.mean_reward, f64::NEG_INFINITY);
+        assert!(back.mean_max_spacing_change.is_nan());
+        assert_eq!(line.split(',').count(), CSV_HEADER.split(',').count());
+    }
+}

@@ -1,0 +1,151 @@
+//! `swarmfield merge`: shard directories of one sweep -> the output a single run would have
+//! written. `candidates.csv` rows are copied verbatim in id order, `fields.json` is checked to be
+//! identical in every shard and copied, `best.toml` comes from the ranking of all rows;
+//! `sweep.json` sums the shards' wall times and UAV-steps.
+
+use crate::error::{Error, Result};
+use crate::tune::files::{self, CsvWriter, SweepSettings, CANDIDATES_CSV, FIELDS_JSON, SWEEP_JSON};
+use crate::tune::score::{ranking, CandidateStats};
+use serde_json::{json, Value};
+use std::path::{Path, PathBuf};
+
+/// What a merge produced.
+#[derive(Debug, Clone)]
+pub struct MergeReport {
+    pub stats: Vec<CandidateStats>,
+    pub shards: usize,
+    pub seed: u64,
+    pub fields: u64,
+    pub backends: Vec<String>,
+    pub wall_s: f64,
+    pub uav_steps: u64,
+}
+
+/// The settings needed to rebuild `best.toml` from a `sweep.json` settings object.
+fn settings_from_json(v: &Value, path: &Path) -> Result<SweepSettings> {
+    let bad = |what: &str| Error::io(path, format!("settings.{what} missing or malformed"));
+    let f = |k: &str| v[k].as_f64().ok_or_else(|| bad(k));
+    let u = |k: &str| v[k].as_u64().ok_or_else(|| bad(k));
+    Ok(SweepSettings {
+        seed: u("seed")?,
+        candidates: u("candidates")?,
+        fields: u("fields")?,
+        field_spec: serde_json::from_value(v["field_spec"].clone()).map_err(|_| bad("field_spec"))?,
+        sampler: Default::default(),
+        c1: f("c1")?,
+        c2: f("c2")?,
+    })
+}
+
+/// Merges `dirs` into `out`. Every directory must be a complete run of the same sweep and
+/// together they must cover every candidate exactly once.
+pub fn merge(dirs: &[PathBuf], out: &Path, top: usize) -> Result<MergeReport> {
+    if dirs.is_empty() {
+        return Err(Error::Usage("merge: give at least one shard directory".into()));
+    }
+    let mut settings_json: Option<(Value, PathBuf)> = None;
+    let mut fields_text: Option<(String, PathBuf)> = None;
+    let mut rows: Vec<(CandidateStats, String)> = Vec::new();
+    let mut backends: Vec<String> = Vec::new();
+    let mut wall_s = 0.0;
+    let mut rejected = None;
+    for d in dirs {
+        let doc = files::read_sweep_json(d)?;
+        let sj = d.join(SWEEP_JSON);
+        if doc["complete"] != Value::Bool(true) {
+            return Err(Error::Usage(format!(
+                "merge: {} is not a finished sweep ({} has complete = false); finish it with `sweep ... --resume --out {}`",
+                d.display(),
+                sj.display(),
+                d.display()
+            )));
+        }
+        let s = files::normalise(&doc["settings"]);
+        match &settings_json {
+            None => settings_json = Some((s, d.clone())),
+            Some((first, p)) if *first != s => {
+                return Err(Error::Usage(format!(
+                    "merge: {} and {} are different sweeps (settings in sweep.json differ: seed, counts, ranges, scenario or c1/c2)",
+                    p.display(),
+                    d.display()
+                )))
+            }
+            _ => {}
+        }
+        let fp = d.join(FIELDS_JSON);
+        let ft = std::fs::read_to_string(&fp).map_err(|e| Error::io(&fp, format!("cannot read: {e}")))?;
+        match &fields_text {
+            None => fields_text = Some((ft, d.clone())),
+            Some((first, p)) if *first != ft => {
+                return Err(Error::Usage(format!("merge: fields.json of {} and {} differ", p.display(), d.display())))
+            }
+            _ => {}
+        }
+        let b = doc["backend"].as_str().unwrap_or("?").to_string();
+        if !backends.contains(&b) {
+            backends.push(b);
+        }
+        wall_s += doc["wall_s"].as_f64().unwrap_or(0.0);
+        rejected = rejected.or(doc["rejected"].as_u64());
+        let csv = files::read_csv(&d.join(CANDIDATES_CSV))?;
+        rows.extend(csv.rows.into_iter().zip(csv.lines));
+    }
+    let (settings_v, first_dir) = settings_json.expect("at least one dir");
+    let settings = settings_from_json(&settings_v, &first_dir.join(SWEEP_JSON))?;
+    rows.sort_by_key(|(s, _)| s.id);
+    for (q, w) in rows.windows(2).enumerate() {
+        if w[0].0.id == w[1].0.id {
+            return Err(Error::Usage(format!("merge: candidate {} appears twice (the same shard given twice?) [row {q}]", w[0].0.id)));
+        }
+    }
+    let have: Vec<u64> = rows.iter().map(|(s, _)| s.id).collect();
+    if have.len() as u64 != settings.candidates || have.iter().enumerate().any(|(i, &id)| id != i as u64) {
+        let missing = (0..settings.candidates).find(|id| have.binary_search(id).is_err());
+        return Err(Error::Usage(format!(
+            "merge: the directories hold {} of {} candidates{}; give every shard",
+            have.len(),
+            settings.candidates,
+            missing.map(|m| format!(" (candidate {m} is missing)")).unwrap_or_default()
+        )));
+    }
+
+    crate::output::ensure_dir(out)?;
+    let mut w = CsvWriter::create(&out.join(CANDIDATES_CSV))?;
+    for (_, line) in &rows {
+        w.line(line)?;
+    }
+    w.flush()?;
+    files::write_file(&out.join(FIELDS_JSON), &fields_text.expect("at least one dir").0)?;
+    let stats: Vec<CandidateStats> = rows.into_iter().map(|(s, _)| s).collect();
+    let order = ranking(&stats);
+    if let Some(&b) = order.first() {
+        files::write_best(out, &stats[b], &settings, "best of all candidates")?;
+    }
+    let episodes: u64 = stats.iter().map(|s| s.episodes as u64).sum();
+    let uav_steps: u64 = stats.iter().map(|s| s.uav_steps).sum();
+    let per = |x: f64| if wall_s > 0.0 { x / wall_s } else { 0.0 };
+    let doc = json!({
+        "version": env!("CARGO_PKG_VERSION"),
+        "backend": backends.join(" + "),
+        "candidates": stats.len(),
+        "fields": settings.fields,
+        "episodes": episodes,
+        "wall_s": wall_s,
+        "uav_steps": uav_steps,
+        "uav_steps_per_s": per(uav_steps as f64),
+        "episodes_per_s": per(episodes as f64),
+        "evaluations_per_s": per(stats.len() as f64),
+        "best": order.first().map(|&i| files::stats_json(&stats[i])),
+        "top": order.iter().take(top).map(|&i| files::stats_json(&stats[i])).collect::<Vec<_>>(),
+        "complete": true,
+        "seed": settings.seed,
+        "total_candidates": settings.candidates,
+        "rejected": rejected,
+        "numeric_faults": stats.iter().map(|s| s.numeric_fault as u64).sum::<u64>(),
+        "shard": Value::Null,
+        "merged_from": dirs.iter().map(|d| d.display().to_string()).collect::<Vec<_>>(),
+        "settings": settings_v,
+    });
+    files::write_file(&out.join(SWEEP_JSON), &(serde_json::to_string_pretty(&doc).expect("json") + "\n"))?;
+    Ok(MergeReport { stats, shards: dirs.len(), seed: settings.seed, fields: settings.fields, backends, wall_s, uav_steps })
+}

@@ -1,0 +1,412 @@
+//! Sweep orchestration (`swarmfield sweep`): candidates and fields from the seed, the slice of a
+//! shard, chunks of whole candidates through an [`Evaluator`], rows appended to `candidates.csv`
+//! as each chunk returns, a progress bar, clean stop on request (Ctrl-C) and `--resume`.
+//!
+//! Everything a row contains is a function of (settings, candidate id), so a resumed, sharded or
+//! re-threaded sweep writes the same bytes as a single uninterrupted one.
+
+use crate::error::{Error, Result};
+use crate::scenario::Scenario;
+use crate::tune::evaluate::{Evaluator, Job};
+use crate::tune::fields::{generate, Field};
+use crate::tune::files::{self, CANDIDATES_CSV, FIELDS_JSON, SWEEP_JSON};
+pub use crate::tune::files::SweepSettings;
+use crate::tune::score::{ranking, CandidateStats};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use serde_json::{json, Value};
+use std::io::IsTerminal;
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Instant;
+
+/// `--shard i/N`: the `i`-th (1-based) of `N` contiguous slices of the candidate ids.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shard {
+    pub index: u32,
+    pub count: u32,
+}
+
+impl Shard {
+    /// Parses `i/N` with `1 <= i <= N`.
+    pub fn parse(s: &str) -> std::result::Result<Shard, String> {
+        let bad = || format!("`{s}`: give i/N with 1 <= i <= N, e.g. 3/16 (shards are numbered from 1)");
+        let (a, b) = s.split_once('/').ok_or_else(bad)?;
+        let index: u32 = a.trim().parse().map_err(|_| bad())?;
+        let count: u32 = b.trim().parse().map_err(|_| bad())?;
+        if count == 0 || index == 0 || index > count {
+            return Err(bad());
+        }
+        Ok(Shard { index, count })
+    }
+
+    /// Candidate ids of this shard out of `total`.
+    pub fn range(&self, total: u64) -> Range<u64> {
+        let n = self.count as u64;
+        let i = self.index as u64 - 1;
+        (total * i / n)..(total * (i + 1) / n)
+    }
+
+    pub fn json(&self, total: u64) -> Value {
+        let r = self.range(total);
+        json!({"index": self.index, "count": self.count, "first": r.start, "end": r.end})
+    }
+}
+
+impl std::fmt::Display for Shard {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}/{}", self.index, self.count)
+    }
+}
+
+/// How to run a sweep (everything that does not change its results).
+#[derive(Debug, Clone, Default)]
+pub struct SweepOptions {
+    /// Output directory; `None` keeps results in memory only.
+    pub out: Option<PathBuf>,
+    /// Continue the sweep in `out` (same settings required).
+    pub resume: bool,
+    /// Overwrite an existing sweep in `out`.
+    pub force: bool,
+    pub shard: Option<Shard>,
+    /// Draw the progress bar (or, off a terminal, a line every 10 s).
+    pub progress: bool,
+    /// Set to stop after the current chunk (the CLI's Ctrl-C handler).
+    pub stop: Arc<AtomicBool>,
+    /// Stop after this many candidates were finished by this call (a library hook that
+    /// simulates an interruption).
+    pub max_candidates: Option<u64>,
+    /// Candidates per chunk (default: the backend's `chunk_episodes() / fields`).
+    pub chunk_candidates: Option<u64>,
+}
+
+/// What a sweep call produced.
+#[derive(Debug, Clone)]
+pub struct SweepReport {
+    pub backend: String,
+    pub settings: SweepSettings,
+    pub shard: Option<Shard>,
+    /// Candidate ids this run covers.
+    pub slice: Range<u64>,
+    /// Finished candidates of the slice (earlier runs included on resume), by id.
+    pub stats: Vec<CandidateStats>,
+    pub complete: bool,
+    /// Draws the R1 rule rejected while building the candidate list.
+    pub rejected: u64,
+    /// This call: wall time (s), episodes and UAV-steps flown.
+    pub wall_s: f64,
+    pub episodes_run: u64,
+    pub uav_steps_run: u64,
+    /// Wall time over all calls of this sweep directory (resume adds up).
+    pub total_wall_s: f64,
+}
+
+impl SweepReport {
+    pub fn uav_steps_per_s(&self) -> f64 {
+        rate(self.uav_steps_run as f64, self.wall_s)
+    }
+    pub fn episodes_per_s(&self) -> f64 {
+        rate(self.episodes_run as f64, self.wall_s)
+    }
+    /// Candidate evaluations (a candidate on all fields) per second.
+    pub fn evaluations_per_s(&self) -> f64 {
+        rate(self.episodes_run as f64 / self.settings.fields.max(1) as f64, self.wall_s)
+    }
+    pub fn numeric_faults(&self) -> u64 {
+        self.stats.iter().map(|s| s.numeric_fault as u64).sum()
+    }
+}
+
+fn rate(x: f64, t: f64) -> f64 {
+    if t > 0.0 {
+        x / t
+    } else {
+        0.0
+    }
+}
+
+/// Checks the settings that do not depend on the scenario.
+pub fn check_settings(s: &SweepSettings) -> Result<()> {
+    if s.candidates == 0 {
+        return Err(Error::Usage("--candidates must be at least 1".into()));
+    }
+    if s.fields == 0 {
+        return Err(Error::Usage("--fields must be at least 1".into()));
+    }
+    if s.fields > u32::MAX as u64 {
+        return Err(Error::Usage(format!("--fields {} is too large (at most {})", s.fields, u32::MAX)));
+    }
+    for (n, v) in [("--c1", s.c1), ("--c2", s.c2)] {
+        if !v.is_finite() || v < 0.0 {
+            return Err(Error::Usage(format!("{n} must be a finite number >= 0, got {v}")));
+        }
+    }
+    s.sampler.check().map_err(|e| Error::Usage(e.to_string()))
+}
+
+/// The fields of a sweep (field `k` from `(seed, k)` only).
+pub fn sweep_fields(sc: &Scenario, s: &SweepSettings) -> Result<Vec<Field>> {
+    let (starts, targets) = (sc.starts(), sc.targets());
+    (0..s.fields).map(|k| Ok(generate(&s.field_spec, s.seed, k, &starts, &targets)?)).collect()
+}
+
+/// The `sweep.json` document.
+pub fn sweep_json(sc: &Scenario, r: &SweepReport, top: usize) -> Value {
+    let order = ranking(&r.stats);
+    let episodes: u64 = r.stats.iter().map(|s| s.episodes as u64).sum();
+    let uav_steps: u64 = r.stats.iter().map(|s| s.uav_steps).sum();
+    json!({
+        "version": env!("CARGO_PKG_VERSION"),
+        "backend": r.backend,
+        "candidates": r.stats.len(),
+        "fields": r.settings.fields,
+        "episodes": episodes,
+        "wall_s": r.total_wall_s,
+        "uav_steps": uav_steps,
+        "uav_steps_per_s": rate(uav_steps as f64, r.total_wall_s),
+        "episodes_per_s": rate(episodes as f64, r.total_wall_s),
+        "evaluations_per_s": rate(r.stats.len() as f64, r.total_wall_s),
+        "best": order.first().map(|&i| files::stats_json(&r.stats[i])),
+        "top": order.iter().take(top).map(|&i| files::stats_json(&r.stats[i])).collect::<Vec<_>>(),
+        "complete": r.complete,
+        "seed": r.settings.seed,
+        "total_candidates": r.settings.candidates,
+        "rejected": r.rejected,
+        "numeric_faults": r.numeric_faults(),
+        "shard": r.shard.map(|s| s.json(r.settings.candidates)),
+        "settings": r.settings.to_json(sc),
+    })
+}
+
+/// State of an output directory at the start of a run.
+struct Resumed {
+    stats: Vec<CandidateStats>,
+    csv_len: u64,
+    wall_s: f64,
+}
+
+fn prepare_out(dir: &Path, sc: &Scenario, set: &SweepSettings, opts: &SweepOptions, fields_text: &str) -> Result<Option<Resumed>> {
+    crate::output::ensure_dir(dir)?;
+    let csv = dir.join(CANDIDATES_CSV);
+    if opts.resume {
+        let doc = files::read_sweep_json(dir).map_err(|e| match e {
+            Error::Io { path, msg } => Error::Io { path, msg: format!("{msg} (--resume needs the directory of an earlier sweep)") },
+            e => e,
+        })?;
+        let want = set.to_json(sc);
+        let have = files::normalise(&doc["settings"]);
+        if have != want {
+            let diff: Vec<String> = want
+                .as_object()
+                .into_iter()
+                .flatten()
+                .filter(|(k, v)| have.get(k.as_str()) != Some(v))
+                .map(|(k, v)| format!("{k} = {} there, {v} now", have.get(k.as_str()).cloned().unwrap_or(Value::Null)))
+                .collect();
+            return Err(Error::Usage(format!(
+                "--resume {}: the sweep there has other settings ({}); use the same flags or a new --out",
+                dir.display(),
+                diff.join("; ")
+            )));
+        }
+        let shard_now = opts.shard.map(|s| s.json(set.candidates)).unwrap_or(Value::Null);
+        if files::normalise(&doc["shard"]) != shard_now {
+            return Err(Error::Usage(format!("--resume {}: it was run with another --shard ({})", dir.display(), doc["shard"])));
+        }
+        let contents = files::read_csv(&csv)?;
+        let wall_s = doc["wall_s"].as_f64().unwrap_or(0.0);
+        return Ok(Some(Resumed { stats: contents.rows, csv_len: contents.complete_len, wall_s }));
+    }
+    if csv.exists() && !opts.force {
+        return Err(Error::Usage(format!(
+            "{} already holds a sweep; continue it with --resume, overwrite it with --force, or choose another --out",
+            dir.display()
+        )));
+    }
+    files::write_file(&dir.join(FIELDS_JSON), fields_text)?;
+    let _ = std::fs::remove_file(dir.join(files::BEST_TOML));
+    Ok(None)
+}
+
+/// Runs (or continues) a sweep of `sc` with `ev`.
+pub fn sweep(sc: &Scenario, set: &SweepSettings, opts: &SweepOptions, ev: &mut dyn Evaluator, top: usize) -> Result<SweepReport> {
+    check_settings(set)?;
+    let cand = set.sampler.candidates(set.seed, set.candidates).map_err(|e| Error::Usage(e.to_string()))?;
+    let fields = sweep_fields(sc, set)?;
+    let slice = opts.shard.map_or(0..set.candidates, |s| s.range(set.candidates));
+    let fields_text = files::fields_json(&set.field_spec, set.seed, &fields);
+
+    let mut report = SweepReport {
+        backend: ev.name(),
+        settings: set.clone(),
+        shard: opts.shard,
+        slice: slice.clone(),
+        stats: Vec::new(),
+        complete: false,
+        rejected: cand.rejected,
+        wall_s: 0.0,
+        episodes_run: 0,
+        uav_steps_run: 0,
+        total_wall_s: 0.0,
+    };
+
+    // Output directory: fresh or resumed.
+    let mut writer = None;
+    let mut next = slice.start;
+    if let Some(dir) = &opts.out {
+        match prepare_out(dir, sc, set, opts, &fields_text)? {
+            Some(r) => {
+                for (q, s) in r.stats.iter().enumerate() {
+                    if s.id != slice.start + q as u64 || s.episodes as u64 != set.fields {
+                        return Err(Error::io(
+                            dir.join(CANDIDATES_CSV),
+                            format!("row {} is candidate {} with {} episodes; expected candidate {} with {} (the file was edited?)", q + 1, s.id, s.episodes, slice.start + q as u64, set.fields),
+                        ));
+                    }
+                }
+                next = slice.start + r.stats.len() as u64;
+                if next > slice.end {
+                    return Err(Error::io(dir.join(CANDIDATES_CSV), "holds more rows than the sweep has candidates"));
+                }
+                report.stats = r.stats;
+                report.total_wall_s = r.wall_s;
+                writer = Some(files::CsvWriter::append(&dir.join(CANDIDATES_CSV), r.csv_len)?);
+            }
+            None => writer = Some(files::CsvWriter::create(&dir.join(CANDIDATES_CSV))?),
+        }
+        report.complete = next == slice.end;
+        files::write_file(&dir.join(SWEEP_JSON), &(serde_json::to_string_pretty(&sweep_json(sc, &report, top)).expect("json") + "\n"))?;
+    }
+
+    let k = set.fields;
+    let chunk = opts.chunk_candidates.unwrap_or_else(|| (ev.chunk_episodes() / k).max(1)).max(1);
+    let remaining = (slice.end - next) * k;
+    let bar = progress_bar(opts.progress, remaining);
+    let plain = opts.progress && !std::io::stderr().is_terminal();
+    let t0 = Instant::now();
+    let mut last_line = Instant::now();
+    let n_uavs = sc.n();
+    let mut finished_here = 0u64;
+    while next < slice.end {
+        if opts.stop.load(Ordering::SeqCst) || opts.max_candidates.is_some_and(|m| finished_here >= m) {
+            break;
+        }
+        let end = (next + chunk).min(slice.end);
+        let cands = &cand.candidates[next as usize..end as usize];
+        let job = Job { scenario: sc, candidates: cands, fields: &fields };
+        let inc = |n: u64| bar.inc(n);
+        let results = ev.evaluate(&job, &inc)?;
+        if results.len() as u64 != job.episodes() {
+            return Err(Error::Backend(format!("{} returned {} results for {} episodes", ev.name(), results.len(), job.episodes())));
+        }
+        for (c, cand) in cands.iter().enumerate() {
+            let s = CandidateStats::from_results(cand, &results[c * k as usize..(c + 1) * k as usize], n_uavs, set.c1, set.c2);
+            if let Some(w) = writer.as_mut() {
+                w.line(&files::csv_row(&s))?;
+            }
+            report.uav_steps_run += s.uav_steps;
+            report.stats.push(s);
+        }
+        if let Some(w) = writer.as_mut() {
+            w.flush()?;
+        }
+        report.episodes_run += job.episodes();
+        finished_here += cands.len() as u64;
+        next = end;
+        if plain && last_line.elapsed().as_secs_f64() >= 10.0 {
+            last_line = Instant::now();
+            let done = report.episodes_run;
+            let el = t0.elapsed().as_secs_f64();
+            let eta = if done > 0 { el / done as f64 * (remaining - done) as f64 } else { 0.0 };
+            eprintln!("progress: {done}/{remaining} episodes, {:.0} episodes/s, ETA {:.0} s", rate(done as f64, el), eta);
+        }
+    }
+    bar.finish_and_clear();
+    report.wall_s = t0.elapsed().as_secs_f64();
+    report.total_wall_s += report.wall_s;
+    report.complete = next == slice.end;
+
+    if let Some(dir) = &opts.out {
+        if report.complete {
+            if let Some(&b) = ranking(&report.stats).first() {
+                let scope = match opts.shard {
+                    Some(s) => format!("best of shard {s}"),
+                    None => "best of all candidates".into(),
+                };
+                files::write_best(dir, &report.stats[b], set, &scope)?;
+            }
+        }
+        files::write_file(&dir.join(SWEEP_JSON), &(serde_json::to_string_pretty(&sweep_json(sc, &report, top)).expect("json") + "\n"))?;
+    }
+    Ok(report)
+}
+
+fn progress_bar(show: bool, len: u64) -> ProgressBar {
+    if !show {
+        return ProgressBar::with_draw_target(Some(len), ProgressDrawTarget::hidden());
+    }
+    let bar = ProgressBar::new(len);
+    let style = ProgressStyle::with_template(
+        "{elapsed_precise} [{bar:32.cyan/blue}] {human_pos}/{human_len} episodes  {per_sec}  ETA {eta}",
+    )
+    .expect("template")
+    .progress_chars("=> ");
+    bar.set_style(style);
+    bar
+}
+
+/// The top-`k` table printed at the end of a sweep or merge.
+pub fn top_table(stats: &[CandidateStats], k: usize) -> String {
+    let order = ranking(stats);
+    let opt = |x: f64, w: usize, p: usize| {
+        if x.is_nan() {
+            format!("{:>w$}", "-")
+        } else if x == f64::NEG_INFINITY {
+            format!("{:>w$}", "-inf")
+        } else {
+            format!("{x:>w$.p$}")
+        }
+    };
+    let mut o = format!(
+        "{:>4} {:>8} {:>8} {:>8} {:>6} {:>8} {:>7} {:>7} {:>10} {:>10} {:>7} {:>7} {:>7} {:>7}\n",
+        "rank", "id", "wp", "wv", "wc", "success", "collide", "timeout", "reward", "strict", "t_f", "worst", "form e", "max chg"
+    );
+    for (r, &i) in order.iter().take(k).enumerate() {
+        let s = &stats[i];
+        o += &format!(
+            "{:>4} {:>8} {:>8.4} {:>8.4} {:>6.3} {:>7.1}% {:>6.1}% {:>6.1}% {} {} {} {} {} {}\n",
+            r + 1,
+            s.id,
+            s.weights.wp,
+            s.weights.wv,
+            s.weights.wc,
+            100.0 * s.success_rate(),
+            100.0 * s.collision_rate(),
+            100.0 * s.timeout_rate(),
+            opt(s.mean_reward_success, 10, 4),
+            opt(s.mean_reward, 10, 4),
+            opt(s.mean_tf, 7, 2),
+            opt(s.worst_tf, 7, 2),
+            opt(s.mean_formation_error, 7, 3),
+            opt(s.mean_max_spacing_change, 7, 3),
+        );
+    }
+    o += "(ranked by success rate, then mean Reward over the successful episodes (\"reward\"), then id; \"strict\" = mean Reward over all fields, -inf if any failed)\n";
+    o
+}
+
+/// `--validate-top K`: re-flies the `k` best candidates through the rapier co-simulation and
+/// reports contacts. Returns the lines to print.
+pub fn validate_top(_sc: &Scenario, _stats: &[CandidateStats], _fields: &[Field], k: usize) -> Vec<String> {
+    if k == 0 {
+        return Vec::new();
+    }
+    // TODO(physics): once `crate::physics::validate_episode` exists, for each of the `k` best
+    // (ranking order) and each field: build the scenario with the candidate's weights and the
+    // field's obstacles, call it, and report per candidate the contacts (UAV-obstacle and
+    // UAV-UAV) and whether its verdict agrees with the f32 sweep's outcome.
+    vec![format!(
+        "--validate-top {k}: the rapier co-simulation is not wired into sweep yet (no physics module in this build); fly the winner with `swarmfield run --weights DIR/best.toml`"
+    )]
+}
