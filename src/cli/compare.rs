@@ -60,14 +60,14 @@ pub fn run(a: CompareArgs) -> Result<()> {
         let r = s.reward(a.reward.c1, a.reward.c2);
         let esc = s.escape_uavs().iter().map(|i| (i + 1).to_string()).collect::<Vec<_>>().join(",");
         println!(
-            "{:<26} {:<28} {:>7} {:>7.2} {:>7.2} {:>7.2} {:>8.2} {:>9}  {}",
+            "{:<26} {:<28} {:>7} {:>7.2} {:>7.2} {:>7.2} {:>8} {:>9}  {}",
             p.name(),
             outcome_cell(s),
             fmt_t(Some(s.t_end)),
             s.max_spacing,
             s.min_spacing,
             s.max_spacing_change,
-            s.min_obstacle_distance,
+            if s.min_obstacle_distance.is_finite() { format!("{:.2}", s.min_obstacle_distance) } else { "-".into() },
             if r.is_finite() { format!("{r:.3}") } else { "-inf".into() },
             if esc.is_empty() { "-".into() } else { esc }
         );

@@ -32,6 +32,7 @@ pub enum Command {
 
 /// Parses the command line, dispatches, prints errors as one line.
 pub fn main() -> ExitCode {
+    reset_sigpipe();
     let cli = Cli::parse();
     let res = match cli.command {
         Command::Run(a) => run::run(a),
@@ -43,5 +44,14 @@ pub fn main() -> ExitCode {
             eprintln!("error: {e}");
             ExitCode::from(e.exit_code())
         }
+    }
+}
+
+/// `swarmfield run | head` must end quietly, not panic on a closed pipe.
+fn reset_sigpipe() {
+    #[cfg(unix)]
+    // SAFETY: restoring the default disposition of SIGPIPE before any thread is started.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
 }

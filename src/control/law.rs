@@ -129,6 +129,10 @@ pub fn control_law<T: Real>(
             }
         }
         let att = attraction(p, xi, target);
+        // Reference direction of the tie-break: away from the nearest obstacle, or against the
+        // net barrier gradient (treats a cluster of obstacles as one; identical for one).
+        let gn = grad.norm();
+        let away = if p.tie_break_gradient && gn > T::zero() { -(grad.scale(T::one() / gn)) } else { nearest_n };
 
         // Mode update.
         let m = &mut mem[i];
@@ -171,7 +175,7 @@ pub fn control_law<T: Real>(
                     m.cause = cause;
                     m.entry = xi;
                     let dg = to_goal.norm();
-                    let s = if dg > T::zero() { nearest_n.perp().dot(to_goal) / dg } else { T::zero() };
+                    let s = if dg > T::zero() { away.perp().dot(to_goal) / dg } else { T::zero() };
                     m.sigma = if s.abs() < T::of(1e-6) || s > T::zero() { T::one() } else { -T::one() };
                 }
             }
@@ -219,7 +223,7 @@ pub fn control_law<T: Real>(
                 let mut out = phi + esc;
                 if p.tie_break {
                     let mag = (p.kappa_t * grad.norm() * p.inv_2wc2).min(p.a_cap);
-                    out += nearest_n.perp().scale(mag * m.sigma);
+                    out += away.perp().scale(mag * m.sigma);
                 }
                 if p.fc_everywhere {
                     out += fc;

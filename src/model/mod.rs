@@ -7,5 +7,5 @@ pub mod params;
 pub use formation::{Formation, Obstacle};
 pub use graph::{Graph, GraphError};
 pub use params::{
-    ControllerConfig, EscapeGv, Params, PhysParams, Repulsion, SimSettings, VelocityClamp, Weights,
+    ControllerConfig, EscapeGv, Params, PhysParams, Repulsion, SimSettings, TieBreakRef, VelocityClamp, Weights,
 };

@@ -36,6 +36,17 @@ pub enum EscapeGv {
     Literal,
 }
 
+/// Reference of the tie-break tangent (MODEL.md 3.9).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TieBreakRef {
+    /// Tangent about the nearest obstacle (MODEL.md's literal rule).
+    Nearest,
+    /// Tangent to the net barrier gradient: the same as `nearest` when one obstacle is within
+    /// R, and it goes around a cluster instead of into the gap between two obstacles (default).
+    Gradient,
+}
+
 /// Simulation settings.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SimSettings {
@@ -152,6 +163,8 @@ pub struct ControllerConfig {
     pub escape_gv: EscapeGv,
     /// Tangential tie-break in ESCAPE (MODEL.md 3.9).
     pub tie_break: bool,
+    /// What the tie-break's tangent turns about.
+    pub tie_break_ref: TieBreakRef,
     /// Tie-break gain kappa_t (-).
     pub kappa_t: f64,
     /// S1 entry angle theta_in (deg).
@@ -179,6 +192,7 @@ impl Default for ControllerConfig {
             fc_smooth: false,
             escape_gv: EscapeGv::Gradient,
             tie_break: true,
+            tie_break_ref: TieBreakRef::Gradient,
             kappa_t: 1.0,
             theta_in_deg: 5.0,
             theta_out_deg: 10.0,
@@ -231,6 +245,7 @@ pub struct Params<T> {
     pub fc_smooth: bool,
     pub gv_literal: bool,
     pub tie_break: bool,
+    pub tie_break_gradient: bool,
     pub kappa_t: T,
     pub cos_in: T,
     pub cos_out: T,
@@ -278,6 +293,7 @@ impl<T: Real> Params<T> {
             fc_smooth: c.fc_smooth,
             gv_literal: c.escape_gv == EscapeGv::Literal,
             tie_break: c.tie_break,
+            tie_break_gradient: c.tie_break_ref == TieBreakRef::Gradient,
             kappa_t: T::of(c.kappa_t),
             cos_in: T::of(c.theta_in_deg.to_radians().cos()),
             cos_out: T::of(c.theta_out_deg.to_radians().cos()),

@@ -2,7 +2,7 @@
 //! MODEL.md section 4), unknown keys rejected. Documented field by field in
 //! `scenarios/README.md`.
 
-use crate::model::{EscapeGv, Repulsion, VelocityClamp};
+use crate::model::{EscapeGv, Repulsion, TieBreakRef, VelocityClamp};
 use crate::scenario::Preset;
 use serde::{Deserialize, Serialize};
 
@@ -66,6 +66,7 @@ pub struct ControllerFile {
     pub fc_smooth: Option<bool>,
     pub escape_gv: Option<EscapeGv>,
     pub tie_break: Option<bool>,
+    pub tie_break_ref: Option<TieBreakRef>,
     pub kappa_t: Option<f64>,
     pub theta_in_deg: Option<f64>,
     pub theta_out_deg: Option<f64>,

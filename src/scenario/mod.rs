@@ -221,6 +221,7 @@ impl Scenario {
         opt!(fc_smooth);
         opt!(escape_gv);
         opt!(tie_break);
+        opt!(tie_break_ref);
         opt!(stall_fallback);
         opt!(kappa_t, nonneg);
         opt!(theta_in_deg, positive);
