@@ -36,7 +36,8 @@ pub fn repulsion_improved<T: Real>(p: &Params<T>, d: T) -> T {
         return T::zero();
     }
     let ln_a = p.ln_m + gap.ln() + p.beta * (p.ln_d0 - d.ln()) - p.ln_mass;
-    ln_a.min(p.ln_a_cap).exp()
+    // exp(ln a_cap) rounds above a_cap in f32: clamp once more so the cap is exact.
+    ln_a.min(p.ln_a_cap).exp().min(p.a_cap)
 }
 
 /// Obstacle repulsion magnitude of the configured law (m/s^2).
@@ -75,9 +76,11 @@ mod tests {
 
     #[test]
     fn improved_repulsion_matches_model_magnitudes() {
-        // MODEL.md 3.3: d = 4.5 -> 7.3 N, 4.0 -> 174 N, 3.5 -> 4.3e3 N, 3.0 -> 1.5e5 N, 2.0 -> 1.1e9 N.
+        // MODEL.md 3.3: d = 4.5 -> 7.3 N, 4.0 -> 174 N, 3.5 -> 4.3e3 N, 3.0 -> 1.5e5 N; at
+        // d = 2.0 (1.1e9 N) the acceleration cap a_cap * M = 5e7 N applies.
         let p = params();
-        for (d, newtons) in [(4.5, 7.3), (4.0, 174.0), (3.5, 4.3e3), (3.0, 1.5e5), (2.0, 1.1e9)] {
+        assert!((repulsion_improved(&p, 2.0) - 1e6).abs() < 1e-3);
+        for (d, newtons) in [(4.5, 7.3), (4.0, 174.0), (3.5, 4.3e3), (3.0, 1.5e5)] {
             let f = repulsion_improved(&p, d) * 50.0;
             assert!((f / newtons - 1.0).abs() < 0.03, "d={d}: {f} N vs {newtons} N");
         }

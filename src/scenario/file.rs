@@ -6,6 +6,20 @@ use crate::model::{EscapeGv, Repulsion, TieBreakRef, VelocityClamp};
 use crate::scenario::Preset;
 use serde::{Deserialize, Serialize};
 
+/// A planar point `[x, y]` (m or m/s); rejects any other length.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Point(pub [f64; 2]);
+
+impl<'de> Deserialize<'de> for Point {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let v = Vec::<f64>::deserialize(d)?;
+        match v.as_slice() {
+            [x, y] => Ok(Point([*x, *y])),
+            _ => Err(serde::de::Error::custom(format!("expected a point [x, y] of 2 numbers, got {} numbers", v.len()))),
+        }
+    }
+}
+
 #[derive(Debug, Clone, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct ScenarioFile {
@@ -90,16 +104,16 @@ pub struct GraphFile {
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct UavFile {
-    pub start: [f64; 2],
-    pub target: [f64; 2],
-    pub velocity: Option<[f64; 2]>,
-    pub offset: Option<[f64; 2]>,
+    pub start: Point,
+    pub target: Point,
+    pub velocity: Option<Point>,
+    pub offset: Option<Point>,
 }
 
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct ObstacleFile {
-    pub center: [f64; 2],
+    pub center: Point,
     pub radius: Option<f64>,
 }
 
@@ -110,8 +124,8 @@ pub struct RandomFieldFile {
     pub variant: Option<String>,
     pub count: Option<u32>,
     pub radius: Option<f64>,
-    pub region_min: Option<[f64; 2]>,
-    pub region_max: Option<[f64; 2]>,
+    pub region_min: Option<Point>,
+    pub region_max: Option<Point>,
     pub min_clearance: Option<f64>,
     pub min_separation: Option<f64>,
     pub on_path_distance: Option<f64>,

@@ -69,6 +69,40 @@ fn line_col(text: &str, offset: usize) -> (usize, usize) {
     (line, col)
 }
 
+/// `uav[0].start` -> `uav[1].start`: messages number UAVs and obstacles from 1 like the paper.
+fn one_based(path: &str) -> String {
+    let mut out = String::with_capacity(path.len());
+    let mut rest = path;
+    while let Some(open) = rest.find('[') {
+        out.push_str(&rest[..=open]);
+        rest = &rest[open + 1..];
+        let close = rest.find(']').unwrap_or(rest.len());
+        match rest[..close].parse::<usize>() {
+            Ok(k) => out.push_str(&(k + 1).to_string()),
+            Err(_) => out.push_str(&rest[..close]),
+        }
+        rest = &rest[close..];
+    }
+    out.push_str(rest);
+    out
+}
+
+/// One line for a TOML or type error: the field path when known, else line and column.
+fn toml_error(text: &str, source: &str, path: Option<String>, e: &toml::de::Error) -> ScenarioError {
+    let at = e.span().map(|s| {
+        let (l, c) = line_col(text, s.start);
+        format!("line {l}, column {c}")
+    });
+    let field = match (path.filter(|p| !p.is_empty() && p != "."), at) {
+        (Some(p), Some(at)) => format!("{p} ({at})"),
+        (Some(p), None) => p,
+        (None, Some(at)) => at,
+        (None, None) => "(syntax)".to_string(),
+    };
+    let msg = e.message().replace('\n', " ").trim().to_string();
+    ScenarioError { file: source.to_string(), field, msg }
+}
+
 struct Checker<'a> {
     file: &'a str,
 }
@@ -125,16 +159,10 @@ impl Scenario {
 
     /// Parses and validates scenario text; `source` names it in messages.
     pub fn from_toml(text: &str, source: &str) -> Result<Self, ScenarioError> {
-        let raw: ScenarioFile = toml::from_str(text).map_err(|e| {
-            let field = match e.span() {
-                Some(s) => {
-                    let (l, c) = line_col(text, s.start);
-                    format!("line {l}, column {c}")
-                }
-                None => "(syntax)".to_string(),
-            };
-            let msg = e.message().replace('\n', " ").trim().to_string();
-            ScenarioError { file: source.to_string(), field, msg }
+        let de = toml::de::Deserializer::parse(text).map_err(|e| toml_error(text, source, None, &e))?;
+        let raw: ScenarioFile = serde_path_to_error::deserialize(de).map_err(|e| {
+            let path = one_based(&e.path().to_string());
+            toml_error(text, source, Some(path), e.inner())
         })?;
         Self::from_file(raw, source)
     }
@@ -263,15 +291,15 @@ impl Scenario {
         if given_offsets != 0 && given_offsets != raw.uav.len() {
             return Err(ck.err("uav.offset", "give an offset for every UAV or for none (then they are derived from the starts)"));
         }
-        let s0 = raw.uav[0].start;
+        let s0 = raw.uav[0].start.0;
         let mut uavs = Vec::with_capacity(raw.uav.len());
         for (i, u) in raw.uav.iter().enumerate() {
             let f = |name: &str| format!("uav[{}].{name}", i + 1);
-            let start = ck.point(&f("start"), u.start)?;
-            let target = ck.point(&f("target"), u.target)?;
-            let velocity = ck.point(&f("velocity"), u.velocity.unwrap_or([1.0, 1.0]))?;
+            let start = ck.point(&f("start"), u.start.0)?;
+            let target = ck.point(&f("target"), u.target.0)?;
+            let velocity = ck.point(&f("velocity"), u.velocity.map(|p| p.0).unwrap_or([1.0, 1.0]))?;
             let offset = match u.offset {
-                Some(o) => ck.point(&f("offset"), o)?,
+                Some(o) => ck.point(&f("offset"), o.0)?,
                 None => [start[0] - s0[0], start[1] - s0[1]],
             };
             uavs.push(Uav { start, velocity, target, offset });
@@ -301,7 +329,7 @@ impl Scenario {
         let mut obstacles: Vec<ObstacleSpec> = Vec::with_capacity(raw.obstacle.len());
         for (o, ob) in raw.obstacle.iter().enumerate() {
             let f = |name: &str| format!("obstacle[{}].{name}", o + 1);
-            let center = ck.point(&f("center"), ob.center)?;
+            let center = ck.point(&f("center"), ob.center.0)?;
             let radius = ck.positive(&f("radius"), ob.radius.unwrap_or(ph.obstacle_radius))?;
             let spec = ObstacleSpec { center, radius };
             if let Some(k) = obstacles.iter().position(|q| *q == spec) {
@@ -364,10 +392,10 @@ impl Scenario {
                     spec.radius = ck.positive("random_field.radius", v)?;
                 }
                 if let Some(v) = rf.region_min {
-                    spec.region_min = ck.point("random_field.region_min", v)?;
+                    spec.region_min = ck.point("random_field.region_min", v.0)?;
                 }
                 if let Some(v) = rf.region_max {
-                    spec.region_max = ck.point("random_field.region_max", v)?;
+                    spec.region_max = ck.point("random_field.region_max", v.0)?;
                 }
                 if let Some(v) = rf.min_clearance {
                     spec.min_clearance = ck.nonneg("random_field.min_clearance", v)?;
