@@ -41,7 +41,10 @@ impl Error {
     }
 
     pub fn io(path: impl AsRef<std::path::Path>, e: impl std::fmt::Display) -> Self {
-        Error::Io { path: path.as_ref().display().to_string(), msg: e.to_string() }
+        Error::Io {
+            path: path.as_ref().display().to_string(),
+            msg: e.to_string(),
+        }
     }
 }
 

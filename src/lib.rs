@@ -5,6 +5,9 @@
 //! avoidance barrier, hybrid law) -> [`sim`] (integrator, episode runner, metrics) ->
 //! [`scenario`] (files, presets) -> [`tune`] (random fields, RSHO) -> [`output`] (CSV/JSON).
 
+// Index loops are deliberate: they mirror the WGSL kernel line for line.
+#![allow(clippy::needless_range_loop)]
+
 pub mod cli;
 pub mod control;
 pub mod error;

@@ -15,7 +15,9 @@ fn corpus() -> Vec<(PathBuf, String)> {
         .map(|p| {
             let text = std::fs::read_to_string(&p).unwrap();
             let first = text.lines().next().unwrap_or_default();
-            let fragment = first.strip_prefix("# expect: ").unwrap_or_else(|| panic!("{}: no `# expect:` header", p.display()));
+            let fragment = first
+                .strip_prefix("# expect: ")
+                .unwrap_or_else(|| panic!("{}: no `# expect:` header", p.display()));
             (p.clone(), fragment.trim().to_string())
         })
         .collect();
@@ -25,16 +27,33 @@ fn corpus() -> Vec<(PathBuf, String)> {
 
 #[test]
 fn corpus_is_large_enough() {
-    assert!(corpus().len() >= 12, "the issue asks for at least 12 bad scenarios");
+    assert!(
+        corpus().len() >= 12,
+        "the issue asks for at least 12 bad scenarios"
+    );
 }
 
 #[test]
 fn library_rejects_each_with_the_expected_message() {
     for (path, fragment) in corpus() {
-        let err = Scenario::load(&path).expect_err(&format!("{} should be rejected", path.display())).to_string();
-        assert!(err.contains(&fragment), "{}: message `{err}` lacks `{fragment}`", path.display());
-        assert!(err.starts_with(&path.display().to_string()), "{}: message must name the file: `{err}`", path.display());
-        assert!(!err.contains('\n'), "{}: message must be one line: `{err}`", path.display());
+        let err = Scenario::load(&path)
+            .expect_err(&format!("{} should be rejected", path.display()))
+            .to_string();
+        assert!(
+            err.contains(&fragment),
+            "{}: message `{err}` lacks `{fragment}`",
+            path.display()
+        );
+        assert!(
+            err.starts_with(&path.display().to_string()),
+            "{}: message must name the file: `{err}`",
+            path.display()
+        );
+        assert!(
+            !err.contains('\n'),
+            "{}: message must be one line: `{err}`",
+            path.display()
+        );
     }
 }
 
@@ -44,9 +63,19 @@ fn binary_exits_2_with_one_line_and_no_panic() {
     for (path, fragment) in corpus() {
         let out = Command::new(bin).arg("run").arg(&path).output().unwrap();
         let stderr = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(2), "{}: stderr {stderr}", path.display());
+        assert_eq!(
+            out.status.code(),
+            Some(2),
+            "{}: stderr {stderr}",
+            path.display()
+        );
         assert!(!stderr.contains("panicked"), "{}: {stderr}", path.display());
-        assert_eq!(stderr.trim_end().lines().count(), 1, "{}: {stderr}", path.display());
+        assert_eq!(
+            stderr.trim_end().lines().count(),
+            1,
+            "{}: {stderr}",
+            path.display()
+        );
         assert!(stderr.contains(&fragment), "{}: {stderr}", path.display());
     }
 }
@@ -54,9 +83,15 @@ fn binary_exits_2_with_one_line_and_no_panic() {
 #[test]
 fn unknown_preset_flag_and_missing_file_exit_2() {
     let bin = env!("CARGO_BIN_EXE_swarmfield");
-    let out = Command::new(bin).args(["run", "--controller", "nope"]).output().unwrap();
+    let out = Command::new(bin)
+        .args(["run", "--controller", "nope"])
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2));
-    let out = Command::new(bin).args(["run", "/nonexistent/scenario.toml"]).output().unwrap();
+    let out = Command::new(bin)
+        .args(["run", "/nonexistent/scenario.toml"])
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("cannot read"));
 }

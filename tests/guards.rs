@@ -1,12 +1,17 @@
 //! Numeric guards (MODEL.md 3.10): whatever the geometry, no NaN reaches the state.
 
 use swarmfield::control::{control_law, Memory};
-use swarmfield::model::{ControllerConfig, EscapeGv, Formation, Graph, Obstacle, Params, PhysParams, SimSettings};
+use swarmfield::model::{
+    ControllerConfig, EscapeGv, Formation, Graph, Obstacle, Params, PhysParams, SimSettings,
+};
 use swarmfield::sim::{NoObserver, Outcome};
 use swarmfield::{Scenario, V2};
 
 fn law_is_finite<T: swarmfield::Real>(x: [[f64; 2]; 2], ob: [f64; 2], gv: EscapeGv) {
-    let ctl = ControllerConfig { escape_gv: gv, ..ControllerConfig::default() };
+    let ctl = ControllerConfig {
+        escape_gv: gv,
+        ..ControllerConfig::default()
+    };
     let p: Params<T> = Params::new(&SimSettings::default(), &PhysParams::default(), &ctl);
     let g = Graph::family("complete", 2).unwrap();
     let f = Formation::<T>::new(&g, &[[0.0, 0.0], [1.0, 0.0]], &[[10.0, 10.0], [11.0, 10.0]]);
@@ -66,9 +71,19 @@ fn extreme_scenario_stays_finite() {
     let sc = Scenario::from_toml(text, "extreme").unwrap();
     for p in swarmfield::Preset::ALL {
         let s = sc.clone().with_preset(p).fly::<f32, _>(&mut NoObserver);
-        assert_ne!(s.outcome, Outcome::NumericFault, "{p}: {:?}", s.numeric_fault);
+        assert_ne!(
+            s.outcome,
+            Outcome::NumericFault,
+            "{p}: {:?}",
+            s.numeric_fault
+        );
         assert!(s.formation_error_integral.is_finite());
         let s = sc.clone().with_preset(p).fly::<f64, _>(&mut NoObserver);
-        assert_ne!(s.outcome, Outcome::NumericFault, "{p}: {:?}", s.numeric_fault);
+        assert_ne!(
+            s.outcome,
+            Outcome::NumericFault,
+            "{p}: {:?}",
+            s.numeric_fault
+        );
     }
 }

@@ -10,7 +10,12 @@ use swarmfield::sim::{CollisionKind, EpisodeSummary, NoObserver, Outcome};
 use swarmfield::{Preset, Scenario};
 
 fn load(name: &str) -> Scenario {
-    Scenario::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios").join(name)).unwrap()
+    Scenario::load(
+        &Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("scenarios")
+            .join(name),
+    )
+    .unwrap()
 }
 
 fn fly(sc: &Scenario, p: Preset) -> EpisodeSummary {
@@ -26,7 +31,10 @@ fn paper_graph_and_offsets() {
     let sc = Scenario::default_paper();
     assert_eq!(sc.graph, Graph::paper());
     let offsets: Vec<[f64; 2]> = sc.uavs.iter().map(|u| u.offset).collect();
-    assert_eq!(offsets, vec![[0.0, 0.0], [-1.0, 0.0], [0.0, -1.0], [-1.0, -1.0]]);
+    assert_eq!(
+        offsets,
+        vec![[0.0, 0.0], [-1.0, 0.0], [0.0, -1.0], [-1.0, -1.0]]
+    );
     let f = sc.formation::<f64>();
     // Pairs in row order: 1-2, 1-3, 1-4, 2-3, 2-4, 3-4.
     let want = [1.0, 1.0, 2f64.sqrt(), 2f64.sqrt(), 1.0, 1.0];
@@ -51,12 +59,19 @@ fn paper_known_environment_claims() {
     assert!(opt.mission_time.unwrap() < non.mission_time.unwrap());
     for p in [Preset::Apf, Preset::ApfOptimal] {
         let s = fly(&sc, p);
-        assert_ne!(s.outcome, Outcome::Arrived, "{p} should fail on the paper scenario");
+        assert_ne!(
+            s.outcome,
+            Outcome::Arrived,
+            "{p} should fail on the paper scenario"
+        );
     }
     // Conventional APF without escape gets no help at obstacle 1.
     let apf = fly(&sc, Preset::Apf);
     assert!(apf.escape_uavs().is_empty());
-    assert!(apf.min_obstacle_distance < 1.0, "conventional APF lets UAVs reach obstacle 1");
+    assert!(
+        apf.min_obstacle_distance < 1.0,
+        "conventional APF lets UAVs reach obstacle 1"
+    );
 }
 
 #[test]
@@ -66,12 +81,17 @@ fn uav1_and_uav4_enter_escape_at_obstacle_1() {
     let s = sc.fly::<f64, _>(&mut trace);
     let ob1 = sc.obstacles[0].center;
     for uav in [0usize, 3] {
-        let t = s.escape_entry[uav].unwrap_or_else(|| panic!("UAV{} never entered ESCAPE", uav + 1));
+        let t =
+            s.escape_entry[uav].unwrap_or_else(|| panic!("UAV{} never entered ESCAPE", uav + 1));
         let k = (t / sc.sim.dt).round() as usize;
         let smp = trace.at(k, uav);
         assert_eq!(smp.mode, Mode::Escape);
         let d = ((smp.x[0] - ob1[0]).powi(2) + (smp.x[1] - ob1[1]).powi(2)).sqrt();
-        assert!(d < sc.phys.d0, "UAV{} entered ESCAPE {d} m from obstacle 1", uav + 1);
+        assert!(
+            d < sc.phys.d0,
+            "UAV{} entered ESCAPE {d} m from obstacle 1",
+            uav + 1
+        );
     }
 }
 
@@ -79,7 +99,11 @@ fn uav1_and_uav4_enter_escape_at_obstacle_1() {
 fn fig3_obstacle_ahead_traps_apf_but_not_iapf() {
     let sc = load("fig3_ahead.toml");
     let apf = fly(&sc, Preset::Apf);
-    assert!(matches!(apf.outcome, Outcome::Trapped | Outcome::Collided), "{:?}", apf.outcome);
+    assert!(
+        matches!(apf.outcome, Outcome::Trapped | Outcome::Collided),
+        "{:?}",
+        apf.outcome
+    );
     let iapf = fly(&sc, Preset::IapfOptimal);
     assert!(arrived_clean(&iapf), "{iapf:?}");
 }
@@ -91,7 +115,11 @@ fn fig3_obstacle_behind_is_not_a_trap() {
         let s = fly(&sc, p);
         assert!(arrived_clean(&s), "{p}: {s:?}");
         // Repulsion and attraction are parallel: the anti-parallel test must not fire.
-        assert!(s.escape_uavs().is_empty(), "{p}: escape fired for {:?}", s.escape_uavs());
+        assert!(
+            s.escape_uavs().is_empty(),
+            "{p}: escape fired for {:?}",
+            s.escape_uavs()
+        );
     }
 }
 
@@ -120,16 +148,30 @@ fn goal_near_obstacle_limits() {
     let shipped = load("goal_near_obstacle.toml");
     let c = shipped.obstacles[0].center;
     let d = ((20.0 - c[0]).powi(2) + (20.0 - c[1]).powi(2)).sqrt();
-    assert!((d - 5.4).abs() < 1e-3, "goal_near_obstacle.toml should place the obstacle 5.4 m from (20, 20), not {d}");
+    assert!(
+        (d - 5.4).abs() < 1e-3,
+        "goal_near_obstacle.toml should place the obstacle 5.4 m from (20, 20), not {d}"
+    );
     assert_ne!(fly(&shipped, Preset::Apf).outcome, Outcome::Arrived);
     assert!(arrived_clean(&fly(&shipped, Preset::IapfOptimal)));
     // Documented limit (README, scenario file): closer than the field radius it fails. If this
     // starts to pass, the controller improved: update the documented distance.
     let closer = goal_near(5.0, false);
-    assert_ne!(fly(&closer, Preset::IapfOptimal).outcome, Outcome::Arrived, "update the documented D_min");
+    assert_ne!(
+        fly(&closer, Preset::IapfOptimal).outcome,
+        Outcome::Arrived,
+        "update the documented D_min"
+    );
     // Obstacle beyond the target: IAPF needs 4.2 m.
-    assert!(arrived_clean(&fly(&goal_near(4.2, true), Preset::IapfOptimal)));
-    assert_ne!(fly(&goal_near(4.0, true), Preset::IapfOptimal).outcome, Outcome::Arrived, "update the documented D_min");
+    assert!(arrived_clean(&fly(
+        &goal_near(4.2, true),
+        Preset::IapfOptimal
+    )));
+    assert_ne!(
+        fly(&goal_near(4.0, true), Preset::IapfOptimal).outcome,
+        Outcome::Arrived,
+        "update the documented D_min"
+    );
 }
 
 #[test]
@@ -159,9 +201,11 @@ fn literal_table4_warns_or_keeps_duplicates() {
     assert_eq!(lit.obstacles.len(), 5);
     assert!(lit.warnings.iter().any(|w| w.contains("duplicates")));
     // Without allow_duplicates the loader drops the copies and gives the paper scenario.
-    let text = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper_known_literal.toml"))
-        .unwrap()
-        .replace("allow_duplicates = true", "");
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper_known_literal.toml"),
+    )
+    .unwrap()
+    .replace("allow_duplicates = true", "");
     let dedup = Scenario::from_toml(&text, "literal-dedup").unwrap();
     assert_eq!(dedup.obstacles.len(), 2);
     assert_eq!(dedup.warnings.len(), 3);

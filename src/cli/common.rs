@@ -65,7 +65,9 @@ impl RewardArgs {
     pub fn check(&self) -> Result<()> {
         for (n, v) in [("--c1", self.c1), ("--c2", self.c2)] {
             if !v.is_finite() || v < 0.0 {
-                return Err(Error::Usage(format!("{n} must be a finite number >= 0, got {v}")));
+                return Err(Error::Usage(format!(
+                    "{n} must be a finite number >= 0, got {v}"
+                )));
             }
         }
         Ok(())

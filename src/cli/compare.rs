@@ -20,15 +20,22 @@ pub struct CompareArgs {
 
 /// Flies every preset on `sc`.
 pub fn compare(sc: &Scenario) -> Result<Vec<(Preset, EpisodeSummary)>> {
-    Preset::ALL.iter().map(|&p| Ok((p, fly_traced(&sc.clone().with_preset(p))?.0))).collect()
+    Preset::ALL
+        .iter()
+        .map(|&p| Ok((p, fly_traced(&sc.clone().with_preset(p))?.0)))
+        .collect()
 }
 
 /// Short outcome cell, e.g. "collided (UAV1-obst 1)".
 pub fn outcome_cell(s: &EpisodeSummary) -> String {
     match (s.outcome, s.collision) {
         (Outcome::Collided, Some(c)) => match c.kind {
-            crate::sim::CollisionKind::UavObstacle => format!("collided UAV{}-obstacle {}", c.uav + 1, c.other + 1),
-            crate::sim::CollisionKind::UavUav => format!("collided UAV{}-UAV{}", c.uav + 1, c.other + 1),
+            crate::sim::CollisionKind::UavObstacle => {
+                format!("collided UAV{}-obstacle {}", c.uav + 1, c.other + 1)
+            }
+            crate::sim::CollisionKind::UavUav => {
+                format!("collided UAV{}-UAV{}", c.uav + 1, c.other + 1)
+            }
         },
         (o, _) => o.name().to_string(),
     }
@@ -36,7 +43,11 @@ pub fn outcome_cell(s: &EpisodeSummary) -> String {
 
 pub fn run(a: CompareArgs) -> Result<()> {
     a.reward.check()?;
-    let args = ScenarioArgs { scenario: a.scenario.clone(), controller: None, weights: None };
+    let args = ScenarioArgs {
+        scenario: a.scenario.clone(),
+        controller: None,
+        weights: None,
+    };
     let sc = args.load()?;
     let rows = compare(&sc)?;
     if a.format == Format::Json {
@@ -51,14 +62,26 @@ pub fn run(a: CompareArgs) -> Result<()> {
         println!("{}", serde_json::to_string_pretty(&docs).expect("json"));
         return Ok(());
     }
-    println!("scenario {} ({} UAVs, {} obstacles), c1 = {}, c2 = {}", sc.name, sc.n(), sc.obstacles.len(), a.reward.c1, a.reward.c2);
+    println!(
+        "scenario {} ({} UAVs, {} obstacles), c1 = {}, c2 = {}",
+        sc.name,
+        sc.n(),
+        sc.obstacles.len(),
+        a.reward.c1,
+        a.reward.c2
+    );
     println!(
         "{:<26} {:<28} {:>7} {:>7} {:>7} {:>7} {:>8} {:>9}  escape",
         "preset", "outcome", "t [s]", "max d", "min d", "max chg", "min clr", "Reward"
     );
     for (p, s) in &rows {
         let r = s.reward(a.reward.c1, a.reward.c2);
-        let esc = s.escape_uavs().iter().map(|i| (i + 1).to_string()).collect::<Vec<_>>().join(",");
+        let esc = s
+            .escape_uavs()
+            .iter()
+            .map(|i| (i + 1).to_string())
+            .collect::<Vec<_>>()
+            .join(",");
         println!(
             "{:<26} {:<28} {:>7} {:>7.2} {:>7.2} {:>7.2} {:>8} {:>9}  {}",
             p.name(),
@@ -67,8 +90,16 @@ pub fn run(a: CompareArgs) -> Result<()> {
             s.max_spacing,
             s.min_spacing,
             s.max_spacing_change,
-            if s.min_obstacle_distance.is_finite() { format!("{:.2}", s.min_obstacle_distance) } else { "-".into() },
-            if r.is_finite() { format!("{r:.3}") } else { "-inf".into() },
+            if s.min_obstacle_distance.is_finite() {
+                format!("{:.2}", s.min_obstacle_distance)
+            } else {
+                "-".into()
+            },
+            if r.is_finite() {
+                format!("{r:.3}")
+            } else {
+                "-inf".into()
+            },
             if esc.is_empty() { "-".into() } else { esc }
         );
     }

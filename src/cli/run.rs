@@ -41,16 +41,23 @@ pub fn run(a: RunArgs) -> Result<()> {
         ensure_dir(dir)?;
         let p = dir.join("trajectory.csv");
         let f = std::fs::File::create(&p).map_err(|e| Error::io(&p, e))?;
-        trace.write_csv(std::io::BufWriter::new(f)).map_err(|e| Error::io(&p, e))?;
+        trace
+            .write_csv(std::io::BufWriter::new(f))
+            .map_err(|e| Error::io(&p, e))?;
         let p = dir.join("metrics.json");
-        std::fs::write(&p, serde_json::to_string_pretty(&doc).expect("json")).map_err(|e| Error::io(&p, e))?;
+        std::fs::write(&p, serde_json::to_string_pretty(&doc).expect("json"))
+            .map_err(|e| Error::io(&p, e))?;
     }
     match a.format {
         Format::Json => println!("{}", serde_json::to_string_pretty(&doc).expect("json")),
         Format::Text => print!("{}", summary_text(&sc, &s, a.reward.c1, a.reward.c2)),
     }
     if let (Some(dir), Format::Text) = (&a.out, a.format) {
-        println!("wrote {}/trajectory.csv and {}/metrics.json", dir.display(), dir.display());
+        println!(
+            "wrote {}/trajectory.csv and {}/metrics.json",
+            dir.display(),
+            dir.display()
+        );
     }
     Ok(())
 }
@@ -58,15 +65,30 @@ pub fn run(a: RunArgs) -> Result<()> {
 /// One readable line per collision.
 pub fn collision_line(s: &EpisodeSummary) -> Option<String> {
     s.collision.map(|c| match c.kind {
-        CollisionKind::UavObstacle => format!("UAV{} hit obstacle {} at t = {:.2} s", c.uav + 1, c.other + 1, c.t),
-        CollisionKind::UavUav => format!("UAV{} and UAV{} touched at t = {:.2} s", c.uav + 1, c.other + 1, c.t),
+        CollisionKind::UavObstacle => format!(
+            "UAV{} hit obstacle {} at t = {:.2} s",
+            c.uav + 1,
+            c.other + 1,
+            c.t
+        ),
+        CollisionKind::UavUav => format!(
+            "UAV{} and UAV{} touched at t = {:.2} s",
+            c.uav + 1,
+            c.other + 1,
+            c.t
+        ),
     })
 }
 
 /// The readable summary of a run.
 pub fn summary_text(sc: &Scenario, s: &EpisodeSummary, c1: f64, c2: f64) -> String {
     let mut o = String::new();
-    let uavs = |v: &[usize]| v.iter().map(|i| format!("UAV{}", i + 1)).collect::<Vec<_>>().join(", ");
+    let uavs = |v: &[usize]| {
+        v.iter()
+            .map(|i| format!("UAV{}", i + 1))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
     o += &format!(
         "scenario    {} ({} UAVs, {} obstacles)\ncontroller  {}\n",
         sc.name,
@@ -77,9 +99,20 @@ pub fn summary_text(sc: &Scenario, s: &EpisodeSummary, c1: f64, c2: f64) -> Stri
     let outcome = match s.outcome {
         Outcome::Arrived => format!("arrived, mission time t_f = {:.2} s", s.t_end),
         Outcome::Collided => format!("collided: {}", collision_line(s).unwrap_or_default()),
-        Outcome::Trapped => format!("trapped at t = {:.2} s: {} stopped short of the target", s.t_end, uavs(&s.stuck)),
-        Outcome::Timeout => format!("timed out at {:.2} s: {} not within tolerance", s.t_end, uavs(&s.stuck)),
-        Outcome::NumericFault => format!("numeric fault: {}", s.numeric_fault.clone().unwrap_or_default()),
+        Outcome::Trapped => format!(
+            "trapped at t = {:.2} s: {} stopped short of the target",
+            s.t_end,
+            uavs(&s.stuck)
+        ),
+        Outcome::Timeout => format!(
+            "timed out at {:.2} s: {} not within tolerance",
+            s.t_end,
+            uavs(&s.stuck)
+        ),
+        Outcome::NumericFault => format!(
+            "numeric fault: {}",
+            s.numeric_fault.clone().unwrap_or_default()
+        ),
     };
     o += &format!("outcome     {outcome}\n");
     o += &format!(
@@ -102,8 +135,22 @@ pub fn summary_text(sc: &Scenario, s: &EpisodeSummary, c1: f64, c2: f64) -> Stri
         .enumerate()
         .filter_map(|(i, t)| t.map(|t| format!("UAV{} at {:.2} s", i + 1, t)))
         .collect();
-    o += &format!("escape      {}\n", if esc.is_empty() { "none".to_string() } else { esc.join(", ") });
+    o += &format!(
+        "escape      {}\n",
+        if esc.is_empty() {
+            "none".to_string()
+        } else {
+            esc.join(", ")
+        }
+    );
     let r = s.reward(c1, c2);
-    o += &format!("reward      {} (c1 = {c1}, c2 = {c2})\n", if r.is_finite() { format!("{r:.3}") } else { "-inf".into() });
+    o += &format!(
+        "reward      {} (c1 = {c1}, c2 = {c2})\n",
+        if r.is_finite() {
+            format!("{r:.3}")
+        } else {
+            "-inf".into()
+        }
+    );
     o
 }

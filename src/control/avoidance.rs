@@ -45,7 +45,11 @@ mod tests {
             let gx = (barrier(r, big_r, (rel + V2::new(h, 0.0)).norm2())
                 - barrier(r, big_r, (rel - V2::new(h, 0.0)).norm2()))
                 / (2.0 * h);
-            assert!((g.x - gx).abs() < 1e-4 * gx.abs().max(1.0), "d={d}: {} vs {gx}", g.x);
+            assert!(
+                (g.x - gx).abs() < 1e-4 * gx.abs().max(1.0),
+                "d={d}: {} vs {gx}",
+                g.x
+            );
             // Points toward the obstacle.
             assert!(g.dot(rel) < 0.0);
         }

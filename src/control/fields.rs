@@ -60,7 +60,7 @@ pub fn inter_uav<T: Real>(p: &Params<T>, r: T) -> T {
     let r = r.max(p.d_eps);
     let mut s = (p.p0 / r).powf(p.mu);
     if p.fc_smooth {
-        s = s - T::one();
+        s -= T::one();
     }
     (p.k_c * s * p.inv_mass).min(p.a_cap)
 }
@@ -71,7 +71,11 @@ mod tests {
     use crate::model::{ControllerConfig, PhysParams, SimSettings};
 
     fn params() -> Params<f64> {
-        Params::new(&SimSettings::default(), &PhysParams::default(), &ControllerConfig::default())
+        Params::new(
+            &SimSettings::default(),
+            &PhysParams::default(),
+            &ControllerConfig::default(),
+        )
     }
 
     #[test]
@@ -82,7 +86,10 @@ mod tests {
         assert!((repulsion_improved(&p, 2.0) - 1e6).abs() < 1e-3);
         for (d, newtons) in [(4.5, 7.3), (4.0, 174.0), (3.5, 4.3e3), (3.0, 1.5e5)] {
             let f = repulsion_improved(&p, d) * 50.0;
-            assert!((f / newtons - 1.0).abs() < 0.03, "d={d}: {f} N vs {newtons} N");
+            assert!(
+                (f / newtons - 1.0).abs() < 0.03,
+                "d={d}: {f} N vs {newtons} N"
+            );
         }
         // Hand value at d = 4: 40 * (1/4 - 1/5) * (5/4)^20 = 2 * 86.736...
         let exact = 40.0 * (0.25 - 0.2) * 1.25f64.powi(20);
@@ -94,7 +101,7 @@ mod tests {
         let p = params();
         assert_eq!(repulsion_improved(&p, 5.0), 0.0);
         let just_inside = repulsion_improved(&p, 5.0 - 1e-9);
-        assert!(just_inside >= 0.0 && just_inside < 1e-7, "{just_inside}");
+        assert!((0.0..1e-7).contains(&just_inside), "{just_inside}");
         // Monotone inside the field.
         let mut last = 0.0;
         for k in 1..400 {
@@ -118,8 +125,11 @@ mod tests {
 
     #[test]
     fn huge_fields_are_capped_not_infinite_in_f32() {
-        let p: Params<f32> =
-            Params::new(&SimSettings::default(), &PhysParams::default(), &ControllerConfig::default());
+        let p: Params<f32> = Params::new(
+            &SimSettings::default(),
+            &PhysParams::default(),
+            &ControllerConfig::default(),
+        );
         for d in [0.0f32, 1e-6, 0.01, 0.05, 0.5] {
             let a = repulsion_improved(&p, d);
             assert!(a.is_finite() && a <= 1e6, "d={d}: {a}");

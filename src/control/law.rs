@@ -3,8 +3,8 @@
 //!
 //! Keep in sync with `shaders/episode.wgsl` (`control_law`): same loops, same order.
 
-use crate::control::avoidance::barrier_gradient;
 use crate::control::avoidance::barrier;
+use crate::control::avoidance::barrier_gradient;
 use crate::control::consensus::{consensus, velocity_disagreement};
 use crate::control::fields::{attraction, inter_uav, repulsion};
 use crate::model::{Formation, Obstacle, Params};
@@ -60,7 +60,13 @@ pub struct Memory<T> {
 
 impl<T: Real> Memory<T> {
     pub fn new(x0: V2<T>) -> Self {
-        Self { mode: Mode::Free, cause: EscapeCause::None, sigma: T::one(), entry: x0, checkpoint: x0 }
+        Self {
+            mode: Mode::Free,
+            cause: EscapeCause::None,
+            sigma: T::one(),
+            entry: x0,
+            checkpoint: x0,
+        }
     }
 }
 
@@ -113,7 +119,11 @@ pub fn control_law<T: Real>(
         for ob in obstacles {
             let rel = xi - ob.center;
             let d_raw = rel.norm();
-            let n_io = if d_raw > T::zero() { rel.scale(T::one() / d_raw) } else { V2::new(T::one(), T::zero()) };
+            let n_io = if d_raw > T::zero() {
+                rel.scale(T::one() / d_raw)
+            } else {
+                V2::new(T::one(), T::zero())
+            };
             if d_raw < p.d0 {
                 in_field = true;
                 f_rep += n_io.scale(repulsion(p, d_raw));
@@ -132,7 +142,11 @@ pub fn control_law<T: Real>(
         // Reference direction of the tie-break: away from the nearest obstacle, or against the
         // net barrier gradient (treats a cluster of obstacles as one; identical for one).
         let gn = grad.norm();
-        let away = if p.tie_break_gradient && gn > T::zero() { -(grad.scale(T::one() / gn)) } else { nearest_n };
+        let away = if p.tie_break_gradient && gn > T::zero() {
+            -(grad.scale(T::one() / gn))
+        } else {
+            nearest_n
+        };
 
         // Mode update.
         let m = &mut mem[i];
@@ -145,7 +159,11 @@ pub fn control_law<T: Real>(
         } else {
             let na = att.norm();
             let nr = f_rep.norm();
-            let c = if na > T::zero() && nr > T::zero() { -(att.dot(f_rep)) / (na * nr) } else { T::zero() };
+            let c = if na > T::zero() && nr > T::zero() {
+                -(att.dot(f_rep)) / (na * nr)
+            } else {
+                T::zero()
+            };
             let stay = match (m.mode, m.cause) {
                 (Mode::Escape, EscapeCause::Angle) => c >= p.cos_out,
                 (Mode::Escape, EscapeCause::Stall) => (xi - m.entry).norm() < p.stall_exit_distance,
@@ -175,8 +193,16 @@ pub fn control_law<T: Real>(
                     m.cause = cause;
                     m.entry = xi;
                     let dg = to_goal.norm();
-                    let s = if dg > T::zero() { away.perp().dot(to_goal) / dg } else { T::zero() };
-                    m.sigma = if s.abs() < T::of(1e-6) || s > T::zero() { T::one() } else { -T::one() };
+                    let s = if dg > T::zero() {
+                        away.perp().dot(to_goal) / dg
+                    } else {
+                        T::zero()
+                    };
+                    m.sigma = if s.abs() < T::of(1e-6) || s > T::zero() {
+                        T::one()
+                    } else {
+                        -T::one()
+                    };
                 }
             }
         }
@@ -198,7 +224,11 @@ pub fn control_law<T: Real>(
                 let r = rel.norm();
                 let a = inter_uav(p, r);
                 if a > T::zero() {
-                    let e = if r > T::zero() { rel.scale(T::one() / r) } else { V2::new(T::one(), T::zero()) };
+                    let e = if r > T::zero() {
+                        rel.scale(T::one() / r)
+                    } else {
+                        V2::new(T::one(), T::zero())
+                    };
                     fc += e.scale(a);
                 }
             }
@@ -214,7 +244,11 @@ pub fn control_law<T: Real>(
             }
             Mode::Apf => phi + att + f_rep + fc,
             Mode::Escape => {
-                let gv = if p.gv_literal { velocity_disagreement(i, nbrs, v).scale(g_sum) } else { grad };
+                let gv = if p.gv_literal {
+                    velocity_disagreement(i, nbrs, v).scale(g_sum)
+                } else {
+                    grad
+                };
                 let mut esc = -(gv.scale(p.inv_2wc2));
                 let ne = esc.norm();
                 if ne > p.a_cap {

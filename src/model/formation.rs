@@ -13,7 +13,10 @@ pub struct Obstacle<T> {
 
 impl<T: Real> Obstacle<T> {
     pub fn of(center: [f64; 2], radius: f64) -> Self {
-        Self { center: V2::of(center), radius: T::of(radius) }
+        Self {
+            center: V2::of(center),
+            radius: T::of(radius),
+        }
     }
 }
 

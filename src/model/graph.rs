@@ -104,7 +104,11 @@ impl Graph {
         let mut adj = vec![0u8; n * n];
         for (i, row) in rows.iter().enumerate() {
             if row.len() != n {
-                return Err(GraphError::WrongRowLen { row: i, len: row.len(), n });
+                return Err(GraphError::WrongRowLen {
+                    row: i,
+                    len: row.len(),
+                    n,
+                });
             }
             for (j, &a) in row.iter().enumerate() {
                 if a != 0.0 && a != 1.0 {
@@ -168,7 +172,9 @@ impl Graph {
 
     /// Adjacency as rows of 0/1 (for output).
     pub fn rows(&self) -> Vec<Vec<u8>> {
-        (0..self.n).map(|i| (0..self.n).map(|j| self.a(i, j)).collect()).collect()
+        (0..self.n)
+            .map(|i| (0..self.n).map(|j| self.a(i, j)).collect())
+            .collect()
     }
 
     /// Graph Laplacian `L = D - A`.
@@ -184,7 +190,13 @@ impl Graph {
 
     /// Eigenvalues of `L`, ascending.
     pub fn laplacian_eigenvalues(&self) -> Vec<f64> {
-        let mut ev: Vec<f64> = self.laplacian().symmetric_eigen().eigenvalues.iter().copied().collect();
+        let mut ev: Vec<f64> = self
+            .laplacian()
+            .symmetric_eigen()
+            .eigenvalues
+            .iter()
+            .copied()
+            .collect();
         ev.sort_by(|a, b| a.total_cmp(b));
         ev
     }
@@ -244,9 +256,19 @@ mod tests {
     #[test]
     fn rejects_asymmetric_and_disconnected() {
         let asym = vec![vec![0.0, 1.0], vec![0.0, 0.0]];
-        assert!(matches!(Graph::from_rows(&asym), Err(GraphError::Asymmetric { .. })));
-        let disc = vec![vec![0.0, 1.0, 0.0], vec![1.0, 0.0, 0.0], vec![0.0, 0.0, 0.0]];
-        assert_eq!(Graph::from_rows(&disc), Err(GraphError::Disconnected { uav: 3 }));
+        assert!(matches!(
+            Graph::from_rows(&asym),
+            Err(GraphError::Asymmetric { .. })
+        ));
+        let disc = vec![
+            vec![0.0, 1.0, 0.0],
+            vec![1.0, 0.0, 0.0],
+            vec![0.0, 0.0, 0.0],
+        ];
+        assert_eq!(
+            Graph::from_rows(&disc),
+            Err(GraphError::Disconnected { uav: 3 })
+        );
     }
 
     #[test]

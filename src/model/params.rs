@@ -64,7 +64,13 @@ pub struct SimSettings {
 
 impl Default for SimSettings {
     fn default() -> Self {
-        Self { dt: 0.01, t_max: 60.0, arrival_tolerance: 0.5, velocity_clamp: VelocityClamp::Axis, trap_window: 5.0 }
+        Self {
+            dt: 0.01,
+            t_max: 60.0,
+            arrival_tolerance: 0.5,
+            velocity_clamp: VelocityClamp::Axis,
+            trap_window: 5.0,
+        }
     }
 }
 
@@ -138,9 +144,17 @@ pub struct Weights {
 
 impl Weights {
     /// HJB "optimal" weights of the paper (2, 4, 0.5).
-    pub const OPTIMAL: Weights = Weights { wp: 2.0, wv: 4.0, wc: 0.5 };
+    pub const OPTIMAL: Weights = Weights {
+        wp: 2.0,
+        wv: 4.0,
+        wc: 0.5,
+    };
     /// The paper's control group (1, 1, 1).
-    pub const NON_OPTIMAL: Weights = Weights { wp: 1.0, wv: 1.0, wc: 1.0 };
+    pub const NON_OPTIMAL: Weights = Weights {
+        wp: 1.0,
+        wv: 1.0,
+        wc: 1.0,
+    };
 
     /// `R1 >= 0` condition of MODEL.md 3.7: `wv^2 lambda_2 >= 2 wp wc`.
     pub fn r1_nonnegative(&self, lambda2: f64) -> bool {

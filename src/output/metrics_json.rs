@@ -34,8 +34,15 @@ pub fn metrics_json(sc: &Scenario, s: &EpisodeSummary, c1: f64, c2: f64) -> Valu
     let per_uav: Vec<Value> = (0..sc.n())
         .map(|i| {
             let outcome = match (&s.collision, s.outcome) {
-                (Some(c), _) if c.uav == i || (c.kind == CollisionKind::UavUav && c.other == i) => "collided",
-                _ if s.arrival_time[i].is_some() && !s.stuck.contains(&i) && s.outcome != Outcome::Collided => "arrived",
+                (Some(c), _) if c.uav == i || (c.kind == CollisionKind::UavUav && c.other == i) => {
+                    "collided"
+                }
+                _ if s.arrival_time[i].is_some()
+                    && !s.stuck.contains(&i)
+                    && s.outcome != Outcome::Collided =>
+                {
+                    "arrived"
+                }
                 (_, Outcome::Trapped) if s.stuck.contains(&i) => "trapped",
                 (_, Outcome::Timeout) if s.stuck.contains(&i) => "timeout",
                 (_, Outcome::Arrived) => "arrived",

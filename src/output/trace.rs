@@ -24,7 +24,10 @@ pub struct Trace {
 
 impl Trace {
     pub fn new(n: usize) -> Self {
-        Self { n, samples: Vec::new() }
+        Self {
+            n,
+            samples: Vec::new(),
+        }
     }
     pub fn steps(&self) -> usize {
         self.samples.len().checked_div(self.n).unwrap_or(0)
@@ -56,9 +59,23 @@ impl Trace {
 }
 
 impl<T: Real> Observer<T> for Trace {
-    fn state(&mut self, _step: u32, t: f64, x: &[V2<T>], v: &[V2<T>], u: &[V2<T>], mem: &[Memory<T>]) {
+    fn state(
+        &mut self,
+        _step: u32,
+        t: f64,
+        x: &[V2<T>],
+        v: &[V2<T>],
+        u: &[V2<T>],
+        mem: &[Memory<T>],
+    ) {
         for i in 0..x.len() {
-            self.samples.push(Sample { t, x: x[i].to_f64(), v: v[i].to_f64(), u: u[i].to_f64(), mode: mem[i].mode });
+            self.samples.push(Sample {
+                t,
+                x: x[i].to_f64(),
+                v: v[i].to_f64(),
+                u: u[i].to_f64(),
+                mode: mem[i].mode,
+            });
         }
     }
 }

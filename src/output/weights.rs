@@ -25,21 +25,47 @@ struct WeightsBlock {
 
 /// Reads a weights file; every weight must be finite, wp, wv >= 0 and wc > 0.
 pub fn load(path: &Path) -> Result<Weights> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, format!("cannot read weights file: {e}")))?;
-    let f: WeightsFile = toml::from_str(&text)
-        .map_err(|e| Error::io(path, format!("not a weights file ([controller] with wp, wv, wc): {}", e.message())))?;
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| Error::io(path, format!("cannot read weights file: {e}")))?;
+    let f: WeightsFile = toml::from_str(&text).map_err(|e| {
+        Error::io(
+            path,
+            format!(
+                "not a weights file ([controller] with wp, wv, wc): {}",
+                e.message()
+            ),
+        )
+    })?;
     let b = f.controller;
-    for (name, v, min_ok) in [("wp", b.wp, b.wp >= 0.0), ("wv", b.wv, b.wv >= 0.0), ("wc", b.wc, b.wc > 0.0)] {
+    for (name, v, min_ok) in [
+        ("wp", b.wp, b.wp >= 0.0),
+        ("wv", b.wv, b.wv >= 0.0),
+        ("wc", b.wc, b.wc > 0.0),
+    ] {
         if !v.is_finite() || !min_ok {
-            return Err(Error::io(path, format!("controller.{name} = {v} is not allowed (wp, wv >= 0, wc > 0, finite)")));
+            return Err(Error::io(
+                path,
+                format!("controller.{name} = {v} is not allowed (wp, wv >= 0, wc > 0, finite)"),
+            ));
         }
     }
-    Ok(Weights { wp: b.wp, wv: b.wv, wc: b.wc })
+    Ok(Weights {
+        wp: b.wp,
+        wv: b.wv,
+        wc: b.wc,
+    })
 }
 
 /// Renders a weights file with an optional provenance note.
 pub fn to_toml(w: &Weights, note: Option<&str>) -> String {
-    let f = WeightsFile { controller: WeightsBlock { wp: w.wp, wv: w.wv, wc: w.wc, note: note.map(str::to_string) } };
+    let f = WeightsFile {
+        controller: WeightsBlock {
+            wp: w.wp,
+            wv: w.wv,
+            wc: w.wc,
+            note: note.map(str::to_string),
+        },
+    };
     toml::to_string(&f).expect("weights serialise")
 }
 

@@ -15,7 +15,10 @@ impl<'de> Deserialize<'de> for Point {
         let v = Vec::<f64>::deserialize(d)?;
         match v.as_slice() {
             [x, y] => Ok(Point([*x, *y])),
-            _ => Err(serde::de::Error::custom(format!("expected a point [x, y] of 2 numbers, got {} numbers", v.len()))),
+            _ => Err(serde::de::Error::custom(format!(
+                "expected a point [x, y] of 2 numbers, got {} numbers",
+                v.len()
+            ))),
         }
     }
 }

@@ -6,7 +6,9 @@ pub mod preset;
 
 pub use preset::Preset;
 
-use crate::model::{ControllerConfig, Formation, Graph, Obstacle, Params, PhysParams, SimSettings, Weights};
+use crate::model::{
+    ControllerConfig, Formation, Graph, Obstacle, Params, PhysParams, SimSettings, Weights,
+};
 use crate::real::{Real, V2};
 use crate::sim::{run_episode, Episode, EpisodeSummary, Observer, Scratch};
 use crate::tune::fields::FieldSpec;
@@ -88,7 +90,12 @@ fn one_based(path: &str) -> String {
 }
 
 /// One line for a TOML or type error: the field path when known, else line and column.
-fn toml_error(text: &str, source: &str, path: Option<String>, e: &toml::de::Error) -> ScenarioError {
+fn toml_error(
+    text: &str,
+    source: &str,
+    path: Option<String>,
+    e: &toml::de::Error,
+) -> ScenarioError {
     let at = e.span().map(|s| {
         let (l, c) = line_col(text, s.start);
         format!("line {l}, column {c}")
@@ -100,7 +107,11 @@ fn toml_error(text: &str, source: &str, path: Option<String>, e: &toml::de::Erro
         (None, None) => "(syntax)".to_string(),
     };
     let msg = e.message().replace('\n', " ").trim().to_string();
-    ScenarioError { file: source.to_string(), field, msg }
+    ScenarioError {
+        file: source.to_string(),
+        field,
+        msg,
+    }
 }
 
 struct Checker<'a> {
@@ -109,7 +120,11 @@ struct Checker<'a> {
 
 impl Checker<'_> {
     fn err(&self, field: impl Into<String>, msg: impl Into<String>) -> ScenarioError {
-        ScenarioError { file: self.file.to_string(), field: field.into(), msg: msg.into() }
+        ScenarioError {
+            file: self.file.to_string(),
+            field: field.into(),
+            msg: msg.into(),
+        }
     }
     fn finite(&self, field: &str, x: f64) -> Result<f64, ScenarioError> {
         if x.is_finite() {
@@ -138,7 +153,13 @@ impl Checker<'_> {
         if p.iter().all(|v| v.is_finite()) {
             Ok(p)
         } else {
-            Err(self.err(field, format!("must be two finite numbers [x, y], got [{}, {}]", p[0], p[1])))
+            Err(self.err(
+                field,
+                format!(
+                    "must be two finite numbers [x, y], got [{}, {}]",
+                    p[0], p[1]
+                ),
+            ))
         }
     }
 }
@@ -152,14 +173,18 @@ impl Scenario {
     /// Loads and validates a scenario file.
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
         let name = path.display().to_string();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| ScenarioError { file: name.clone(), field: "(file)".into(), msg: format!("cannot read: {e}") })?;
+        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError {
+            file: name.clone(),
+            field: "(file)".into(),
+            msg: format!("cannot read: {e}"),
+        })?;
         Self::from_toml(&text, &name)
     }
 
     /// Parses and validates scenario text; `source` names it in messages.
     pub fn from_toml(text: &str, source: &str) -> Result<Self, ScenarioError> {
-        let de = toml::de::Deserializer::parse(text).map_err(|e| toml_error(text, source, None, &e))?;
+        let de =
+            toml::de::Deserializer::parse(text).map_err(|e| toml_error(text, source, None, &e))?;
         let raw: ScenarioFile = serde_path_to_error::deserialize(de).map_err(|e| {
             let path = one_based(&e.path().to_string());
             toml_error(text, source, Some(path), e.inner())
@@ -191,7 +216,10 @@ impl Scenario {
             }
         }
         if sim.dt >= sim.t_max {
-            return Err(ck.err("sim.dt", format!("must be smaller than sim.t_max ({})", sim.t_max)));
+            return Err(ck.err(
+                "sim.dt",
+                format!("must be smaller than sim.t_max ({})", sim.t_max),
+            ));
         }
         if sim.dt > 0.05 {
             return Err(ck.err("sim.dt", format!("{} s is too coarse: the closed loop needs dt < 0.06 s (MODEL.md 1); use <= 0.05", sim.dt)));
@@ -272,7 +300,10 @@ impl Scenario {
         if ctl.theta_out_deg < ctl.theta_in_deg || ctl.theta_out_deg >= 90.0 {
             return Err(ck.err(
                 "controller.theta_out_deg",
-                format!("must be >= theta_in_deg ({}) and below 90 degrees (hysteresis)", ctl.theta_in_deg),
+                format!(
+                    "must be >= theta_in_deg ({}) and below 90 degrees (hysteresis)",
+                    ctl.theta_in_deg
+                ),
             ));
         }
         let explicit = c.repulsion.is_some()
@@ -285,11 +316,17 @@ impl Scenario {
 
         // UAVs.
         if raw.uav.is_empty() {
-            return Err(ck.err("uav", "no UAVs: give at least one [[uav]] table with start and target"));
+            return Err(ck.err(
+                "uav",
+                "no UAVs: give at least one [[uav]] table with start and target",
+            ));
         }
         let given_offsets = raw.uav.iter().filter(|u| u.offset.is_some()).count();
         if given_offsets != 0 && given_offsets != raw.uav.len() {
-            return Err(ck.err("uav.offset", "give an offset for every UAV or for none (then they are derived from the starts)"));
+            return Err(ck.err(
+                "uav.offset",
+                "give an offset for every UAV or for none (then they are derived from the starts)",
+            ));
         }
         let s0 = raw.uav[0].start.0;
         let mut uavs = Vec::with_capacity(raw.uav.len());
@@ -297,12 +334,20 @@ impl Scenario {
             let f = |name: &str| format!("uav[{}].{name}", i + 1);
             let start = ck.point(&f("start"), u.start.0)?;
             let target = ck.point(&f("target"), u.target.0)?;
-            let velocity = ck.point(&f("velocity"), u.velocity.map(|p| p.0).unwrap_or([1.0, 1.0]))?;
+            let velocity = ck.point(
+                &f("velocity"),
+                u.velocity.map(|p| p.0).unwrap_or([1.0, 1.0]),
+            )?;
             let offset = match u.offset {
                 Some(o) => ck.point(&f("offset"), o.0)?,
                 None => [start[0] - s0[0], start[1] - s0[1]],
             };
-            uavs.push(Uav { start, velocity, target, offset });
+            uavs.push(Uav {
+                start,
+                velocity,
+                target,
+                offset,
+            });
         }
         let n = uavs.len();
         if n > 64 {
@@ -312,15 +357,26 @@ impl Scenario {
         // Graph.
         let g = raw.graph.clone().unwrap_or_default();
         let graph = match (&g.family, &g.adjacency) {
-            (Some(_), Some(_)) => return Err(ck.err("graph", "give either family or adjacency, not both")),
+            (Some(_), Some(_)) => {
+                return Err(ck.err("graph", "give either family or adjacency, not both"))
+            }
             (_, Some(rows)) => {
                 if rows.len() != n {
-                    return Err(ck.err("graph.adjacency", format!("has {} rows but the scenario has {n} UAVs", rows.len())));
+                    return Err(ck.err(
+                        "graph.adjacency",
+                        format!("has {} rows but the scenario has {n} UAVs", rows.len()),
+                    ));
                 }
                 Graph::from_rows(rows).map_err(|e| ck.err("graph.adjacency", e.to_string()))?
             }
             (fam, None) => {
-                let fam = fam.clone().unwrap_or_else(|| if n == 4 { "paper".into() } else { "complete".into() });
+                let fam = fam.clone().unwrap_or_else(|| {
+                    if n == 4 {
+                        "paper".into()
+                    } else {
+                        "complete".into()
+                    }
+                });
                 Graph::family(&fam, n).map_err(|e| ck.err("graph.family", e.to_string()))?
             }
         };
@@ -343,12 +399,19 @@ impl Scenario {
                     ));
                     continue;
                 }
-                warnings.push(format!("obstacle[{}] duplicates obstacle[{}]; kept (allow_duplicates = true)", o + 1, k + 1));
+                warnings.push(format!(
+                    "obstacle[{}] duplicates obstacle[{}]; kept (allow_duplicates = true)",
+                    o + 1,
+                    k + 1
+                ));
             }
             obstacles.push(spec);
         }
         if obstacles.len() > 64 {
-            return Err(ck.err("obstacle", format!("{} obstacles; at most 64 are supported", obstacles.len())));
+            return Err(ck.err(
+                "obstacle",
+                format!("{} obstacles; at most 64 are supported", obstacles.len()),
+            ));
         }
         for (i, u) in uavs.iter().enumerate() {
             for (o, ob) in obstacles.iter().enumerate() {
@@ -372,7 +435,10 @@ impl Scenario {
                 let a = uavs[i].start;
                 let b = uavs[j].start;
                 if ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt() <= 2.0 * ph.body_radius {
-                    return Err(ck.err(format!("uav[{}].start", j + 1), format!("overlaps uav[{}].start (bodies touch)", i + 1)));
+                    return Err(ck.err(
+                        format!("uav[{}].start", j + 1),
+                        format!("overlaps uav[{}].start (bodies touch)", i + 1),
+                    ));
                 }
             }
         }
@@ -383,7 +449,10 @@ impl Scenario {
             Some(rf) => {
                 let variant = rf.variant.clone().unwrap_or_else(|| "default".into());
                 let mut spec = FieldSpec::variant(&variant).ok_or_else(|| {
-                    ck.err("random_field.variant", format!("unknown variant `{variant}`; allowed: default, dense"))
+                    ck.err(
+                        "random_field.variant",
+                        format!("unknown variant `{variant}`; allowed: default, dense"),
+                    )
                 })?;
                 if let Some(v) = rf.count {
                     spec.count = v;
@@ -409,8 +478,13 @@ impl Scenario {
                 if let Some(v) = rf.max_tries {
                     spec.max_tries = v.max(1);
                 }
-                if !(spec.region_min[0] < spec.region_max[0] && spec.region_min[1] < spec.region_max[1]) {
-                    return Err(ck.err("random_field.region_max", "must be above region_min in both coordinates"));
+                if !(spec.region_min[0] < spec.region_max[0]
+                    && spec.region_min[1] < spec.region_max[1])
+                {
+                    return Err(ck.err(
+                        "random_field.region_max",
+                        "must be above region_min in both coordinates",
+                    ));
                 }
                 Some(spec)
             }
@@ -477,7 +551,10 @@ impl Scenario {
     }
 
     pub fn obstacles<T: Real>(&self) -> Vec<Obstacle<T>> {
-        self.obstacles.iter().map(|o| Obstacle::of(o.center, o.radius)).collect()
+        self.obstacles
+            .iter()
+            .map(|o| Obstacle::of(o.center, o.radius))
+            .collect()
     }
 
     pub fn x0<T: Real>(&self) -> Vec<V2<T>> {

@@ -20,8 +20,13 @@ pub enum Preset {
 }
 
 impl Preset {
-    pub const ALL: [Preset; 5] =
-        [Preset::Apf, Preset::ApfOptimal, Preset::IapfNonoptimal, Preset::IapfOptimal, Preset::IapfOptimalNoInteruav];
+    pub const ALL: [Preset; 5] = [
+        Preset::Apf,
+        Preset::ApfOptimal,
+        Preset::IapfNonoptimal,
+        Preset::IapfOptimal,
+        Preset::IapfOptimalNoInteruav,
+    ];
 
     pub fn name(self) -> &'static str {
         match self {

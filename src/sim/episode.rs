@@ -10,7 +10,15 @@ use crate::sim::metrics::{Collision, CollisionKind, EpisodeSummary, Outcome};
 /// Receives every simulated state (for traces). `u` is the control applied from that state
 /// (zero for the final state).
 pub trait Observer<T> {
-    fn state(&mut self, step: u32, t: f64, x: &[V2<T>], v: &[V2<T>], u: &[V2<T>], mem: &[Memory<T>]);
+    fn state(
+        &mut self,
+        step: u32,
+        t: f64,
+        x: &[V2<T>],
+        v: &[V2<T>],
+        u: &[V2<T>],
+        mem: &[Memory<T>],
+    );
 }
 
 /// Observer that records nothing (sweeps).
@@ -92,7 +100,11 @@ pub fn integrate<T: Real>(p: &Params<T>, x: &mut [V2<T>], v: &mut [V2<T>], u: &[
 }
 
 /// Flies one episode to arrival, collision, trap or timeout and returns its metrics.
-pub fn run_episode<T: Real, O: Observer<T>>(ep: &Episode<'_, T>, s: &mut Scratch<T>, obs: &mut O) -> EpisodeSummary {
+pub fn run_episode<T: Real, O: Observer<T>>(
+    ep: &Episode<'_, T>,
+    s: &mut Scratch<T>,
+    obs: &mut O,
+) -> EpisodeSummary {
     let p = ep.params;
     let f = ep.formation;
     let n = ep.x0.len();
@@ -123,7 +135,12 @@ pub fn run_episode<T: Real, O: Observer<T>>(ep: &Episode<'_, T>, s: &mut Scratch
                 s.pair_min[pi] = s.pair_min[pi].min(d);
                 s.pair_max[pi] = s.pair_max[pi].max(d);
                 if collision.is_none() && d <= two_rho {
-                    collision = Some(Collision { t: time(k), kind: CollisionKind::UavUav, uav: i, other: j });
+                    collision = Some(Collision {
+                        t: time(k),
+                        kind: CollisionKind::UavUav,
+                        uav: i,
+                        other: j,
+                    });
                 }
                 pi += 1;
             }
@@ -137,7 +154,12 @@ pub fn run_episode<T: Real, O: Observer<T>>(ep: &Episode<'_, T>, s: &mut Scratch
                 if gap <= T::zero() {
                     // Obstacle contacts take precedence over a UAV pair touching at the same step.
                     if collision.is_none_or(|c| c.kind == CollisionKind::UavUav && c.t == time(k)) {
-                        collision = Some(Collision { t: time(k), kind: CollisionKind::UavObstacle, uav: i, other: o });
+                        collision = Some(Collision {
+                            t: time(k),
+                            kind: CollisionKind::UavObstacle,
+                            uav: i,
+                            other: o,
+                        });
                     }
                 }
             }
@@ -226,7 +248,9 @@ pub fn run_episode<T: Real, O: Observer<T>>(ep: &Episode<'_, T>, s: &mut Scratch
     }
     let at = |k: u32| if k == NEVER { None } else { Some(time(k)) };
     let stuck = if matches!(outcome, Outcome::Trapped | Outcome::Timeout) {
-        (0..n).filter(|&i| (s.x[i] - f.targets[i]).norm() >= p.arrival_tolerance).collect()
+        (0..n)
+            .filter(|&i| (s.x[i] - f.targets[i]).norm() >= p.arrival_tolerance)
+            .collect()
     } else {
         Vec::new()
     };
@@ -258,4 +282,3 @@ pub fn run_episode<T: Real, O: Observer<T>>(ep: &Episode<'_, T>, s: &mut Scratch
         numeric_fault: fault.map(|f| f.to_string()),
     }
 }
-

@@ -114,10 +114,20 @@ impl EpisodeSummary {
     }
     /// UAVs that entered ESCAPE, 0-based.
     pub fn escape_uavs(&self) -> Vec<usize> {
-        self.escape_entry.iter().enumerate().filter_map(|(i, t)| t.map(|_| i)).collect()
+        self.escape_entry
+            .iter()
+            .enumerate()
+            .filter_map(|(i, t)| t.map(|_| i))
+            .collect()
     }
     pub fn reward(&self, c1: f64, c2: f64) -> f64 {
-        reward(self.outcome, self.t_end, self.formation_error_integral, c1, c2)
+        reward(
+            self.outcome,
+            self.t_end,
+            self.formation_error_integral,
+            c1,
+            c2,
+        )
     }
 }
 

@@ -51,7 +51,13 @@ impl EpisodeResult {
     /// Reward with the given coefficients (MODEL.md section 5), computed in f64 from the f32
     /// record so that both backends score identically given identical records.
     pub fn reward(&self, c1: f64, c2: f64) -> f64 {
-        crate::sim::reward(self.outcome(), self.t_end as f64, self.formation_error_integral as f64, c1, c2)
+        crate::sim::reward(
+            self.outcome(),
+            self.t_end as f64,
+            self.formation_error_integral as f64,
+            c1,
+            c2,
+        )
     }
 }
 
@@ -76,16 +82,29 @@ pub trait Evaluator {
     fn name(&self) -> String;
     /// Flies every episode of `job`; results are candidate-major: `out[c * fields + f]`.
     /// `progress` is called with the number of episodes finished since the last call.
-    fn evaluate(&mut self, job: &Job<'_>, progress: &(dyn Fn(u64) + Sync)) -> Result<Vec<EpisodeResult>>;
+    fn evaluate(
+        &mut self,
+        job: &Job<'_>,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<Vec<EpisodeResult>>;
 }
 
 /// The reference f32 episode: candidate weights on a field's obstacles, the scenario's
 /// formation. Both backends must agree with this.
-pub fn episode_f32(sc: &Scenario, c: &Candidate, field: &Field, scratch: &mut Scratch<f32>) -> EpisodeResult {
+pub fn episode_f32(
+    sc: &Scenario,
+    c: &Candidate,
+    field: &Field,
+    scratch: &mut Scratch<f32>,
+) -> EpisodeResult {
     let sc_w = sc.clone().with_weights(c.weights);
     let params = sc_w.params::<f32>();
     let formation = sc.formation::<f32>();
-    let obstacles: Vec<Obstacle<f32>> = field.centers.iter().map(|&p| Obstacle::of(p, field.radius)).collect();
+    let obstacles: Vec<Obstacle<f32>> = field
+        .centers
+        .iter()
+        .map(|&p| Obstacle::of(p, field.radius))
+        .collect();
     let x0: Vec<V2<f32>> = sc.x0();
     let v0: Vec<V2<f32>> = sc.v0();
     let ep = Episode {

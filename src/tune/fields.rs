@@ -44,7 +44,12 @@ impl FieldSpec {
 
     /// The dense stress variant: region [2, 18]^2, centres >= 3 m apart.
     pub fn dense() -> Self {
-        Self { region_min: [2.0, 2.0], region_max: [18.0, 18.0], min_separation: 3.0, ..Self::standard() }
+        Self {
+            region_min: [2.0, 2.0],
+            region_max: [18.0, 18.0],
+            min_separation: 3.0,
+            ..Self::standard()
+        }
     }
 
     pub fn variant(name: &str) -> Option<Self> {
@@ -60,7 +65,11 @@ impl FieldSpec {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum FieldError {
     #[error("random field {field}: could not place obstacle {obstacle} after {tries} tries (constraints too tight: region, min_clearance, min_separation or on_path_distance)")]
-    Infeasible { field: u64, obstacle: u32, tries: u32 },
+    Infeasible {
+        field: u64,
+        obstacle: u32,
+        tries: u32,
+    },
     #[error("random field: region_min must be below region_max in both coordinates")]
     EmptyRegion,
 }
@@ -77,7 +86,11 @@ fn dist_to_segment(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
     let ab = [b[0] - a[0], b[1] - a[1]];
     let ap = [p[0] - a[0], p[1] - a[1]];
     let l2 = ab[0] * ab[0] + ab[1] * ab[1];
-    let t = if l2 > 0.0 { ((ap[0] * ab[0] + ap[1] * ab[1]) / l2).clamp(0.0, 1.0) } else { 0.0 };
+    let t = if l2 > 0.0 {
+        ((ap[0] * ab[0] + ap[1] * ab[1]) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     let q = [a[0] + t * ab[0] - p[0], a[1] + t * ab[1] - p[1]];
     (q[0] * q[0] + q[1] * q[1]).sqrt()
 }
@@ -88,7 +101,10 @@ fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
 
 fn centroid(p: &[[f64; 2]]) -> [f64; 2] {
     let n = p.len().max(1) as f64;
-    [p.iter().map(|q| q[0]).sum::<f64>() / n, p.iter().map(|q| q[1]).sum::<f64>() / n]
+    [
+        p.iter().map(|q| q[0]).sum::<f64>() / n,
+        p.iter().map(|q| q[1]).sum::<f64>() / n,
+    ]
 }
 
 /// Draws field `index` of the sweep with master `seed`, for the given starts and targets.
@@ -115,7 +131,11 @@ pub fn generate(
                 rng.random_range(spec.region_min[0]..spec.region_max[0]),
                 rng.random_range(spec.region_min[1]..spec.region_max[1]),
             ];
-            if starts.iter().chain(targets).any(|&p| dist(p, c) < spec.min_clearance) {
+            if starts
+                .iter()
+                .chain(targets)
+                .any(|&p| dist(p, c) < spec.min_clearance)
+            {
                 continue;
             }
             if centers.iter().any(|&q| dist(q, c) < spec.min_separation) {
@@ -129,10 +149,18 @@ pub fn generate(
             break;
         }
         if !placed {
-            return Err(FieldError::Infeasible { field: index, obstacle: o, tries: spec.max_tries });
+            return Err(FieldError::Infeasible {
+                field: index,
+                obstacle: o,
+                tries: spec.max_tries,
+            });
         }
     }
-    Ok(Field { index, centers, radius: spec.radius })
+    Ok(Field {
+        index,
+        centers,
+        radius: spec.radius,
+    })
 }
 
 #[cfg(test)]
@@ -183,8 +211,15 @@ mod tests {
 
     #[test]
     fn impossible_constraints_give_typed_error() {
-        let spec = FieldSpec { min_separation: 100.0, max_tries: 200, ..FieldSpec::standard() };
+        let spec = FieldSpec {
+            min_separation: 100.0,
+            max_tries: 200,
+            ..FieldSpec::standard()
+        };
         let e = generate(&spec, 1, 0, &STARTS, &TARGETS).unwrap_err();
-        assert!(matches!(e, FieldError::Infeasible { obstacle: 1, .. }), "{e}");
+        assert!(
+            matches!(e, FieldError::Infeasible { obstacle: 1, .. }),
+            "{e}"
+        );
     }
 }
