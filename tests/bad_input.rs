@@ -95,3 +95,61 @@ fn unknown_preset_flag_and_missing_file_exit_2() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("cannot read"));
 }
+
+#[test]
+fn run_json_has_the_stable_keys() {
+    let bin = env!("CARGO_BIN_EXE_swarmfield");
+    let out = Command::new(bin)
+        .args(["run", "--controller", "apf", "--format", "json"])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for key in [
+        "outcome",
+        "mission_time_s",
+        "collisions",
+        "min_clearance_m",
+        "max_spacing_m",
+        "min_spacing_m",
+        "max_spacing_change_m",
+        "formation_error_integral",
+        "control_effort",
+        "peak_speed_mps",
+        "escape_uavs",
+        "reward",
+    ] {
+        assert!(v.get(key).is_some(), "missing key {key}");
+    }
+    assert_eq!(v["outcome"], "collided");
+    assert!(v["mission_time_s"].is_null());
+    let c = &v["collisions"][0];
+    assert_eq!(
+        (c["kind"].as_str(), c["uav"].as_u64(), c["other"].as_u64()),
+        (Some("uav-obstacle"), Some(1), Some(1))
+    );
+    assert!(v["reward"].is_null(), "a -inf Reward is written as null");
+}
+
+#[test]
+fn run_out_writes_trajectory_and_metrics() {
+    let dir = tempfile::tempdir().unwrap();
+    let bin = env!("CARGO_BIN_EXE_swarmfield");
+    let out = Command::new(bin)
+        .args(["run", "--out"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let csv = std::fs::read_to_string(dir.path().join("trajectory.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(lines.next(), Some("t,uav,x,y,vx,vy,ux,uy,mode"));
+    // 4 UAVs per state; the last state is the arrival.
+    assert_eq!((csv.lines().count() - 1) % 4, 0);
+    assert!(csv.contains(",escape"));
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("metrics.json")).unwrap())
+            .unwrap();
+    assert_eq!(m["outcome"], "arrived");
+    assert_eq!(m["escape_uavs"].as_array().unwrap().len(), 3);
+}

@@ -255,6 +255,9 @@ pub fn control_law<T: Real>(
                     esc = esc.scale(p.a_cap / ne);
                 }
                 let mut out = phi + esc;
+                if !p.escape_target_term {
+                    out += (xi - target).scale(p.alpha);
+                }
                 if p.tie_break {
                     let mag = (p.kappa_t * grad.norm() * p.inv_2wc2).min(p.a_cap);
                     out += away.perp().scale(mag * m.sigma);

@@ -181,6 +181,8 @@ pub struct ControllerConfig {
     pub tie_break_ref: TieBreakRef,
     /// Tie-break gain kappa_t (-).
     pub kappa_t: f64,
+    /// Keep the target term -alpha (x - x_g) of phi in ESCAPE (MODEL.md 8.11; the paper's law).
+    pub escape_target_term: bool,
     /// S1 entry angle theta_in (deg).
     pub theta_in_deg: f64,
     /// S1 exit angle theta_out (deg).
@@ -208,6 +210,7 @@ impl Default for ControllerConfig {
             tie_break: true,
             tie_break_ref: TieBreakRef::Gradient,
             kappa_t: 1.0,
+            escape_target_term: true,
             theta_in_deg: 5.0,
             theta_out_deg: 10.0,
             stall_fallback: true,
@@ -261,6 +264,7 @@ pub struct Params<T> {
     pub tie_break: bool,
     pub tie_break_gradient: bool,
     pub kappa_t: T,
+    pub escape_target_term: bool,
     pub cos_in: T,
     pub cos_out: T,
     pub stall_fallback: bool,
@@ -309,6 +313,7 @@ impl<T: Real> Params<T> {
             tie_break: c.tie_break,
             tie_break_gradient: c.tie_break_ref == TieBreakRef::Gradient,
             kappa_t: T::of(c.kappa_t),
+            escape_target_term: c.escape_target_term,
             cos_in: T::of(c.theta_in_deg.to_radians().cos()),
             cos_out: T::of(c.theta_out_deg.to_radians().cos()),
             stall_fallback: c.stall_fallback,

@@ -24,29 +24,39 @@ pub fn metrics_json(sc: &Scenario, s: &EpisodeSummary, c1: f64, c2: f64) -> Valu
         .collision
         .iter()
         .map(|c| {
-            let (kind, other) = match c.kind {
-                CollisionKind::UavObstacle => ("uav-obstacle", json!({"obstacle": c.other + 1})),
-                CollisionKind::UavUav => ("uav-uav", json!({"uav": c.other + 1})),
+            // `other` is the obstacle number for uav-obstacle, the UAV number for uav-uav (1-based).
+            let kind = match c.kind {
+                CollisionKind::UavObstacle => "uav-obstacle",
+                CollisionKind::UavUav => "uav-uav",
             };
-            json!({"t": c.t, "kind": kind, "uav": c.uav + 1, "other": other})
+            json!({"t": c.t, "kind": kind, "uav": c.uav + 1, "other": c.other + 1})
         })
         .collect();
     let per_uav: Vec<Value> = (0..sc.n())
         .map(|i| {
-            let outcome = match (&s.collision, s.outcome) {
-                (Some(c), _) if c.uav == i || (c.kind == CollisionKind::UavUav && c.other == i) => {
-                    "collided"
+            let hit = s
+                .collision
+                .filter(|c| c.uav == i || (c.kind == CollisionKind::UavUav && c.other == i));
+            let outcome = match (hit, s.outcome) {
+                (Some(c), _) if c.kind == CollisionKind::UavObstacle => {
+                    json!({"kind": "collided_obstacle", "t": c.t, "obstacle": c.other + 1})
                 }
-                _ if s.arrival_time[i].is_some()
-                    && !s.stuck.contains(&i)
-                    && s.outcome != Outcome::Collided =>
-                {
-                    "arrived"
+                (Some(c), _) => {
+                    let other = if c.uav == i { c.other } else { c.uav };
+                    json!({"kind": "collided_uav", "t": c.t, "uav": other + 1})
                 }
-                (_, Outcome::Trapped) if s.stuck.contains(&i) => "trapped",
-                (_, Outcome::Timeout) if s.stuck.contains(&i) => "timeout",
-                (_, Outcome::Arrived) => "arrived",
-                _ => "in_flight",
+                (None, Outcome::Arrived) => json!({"kind": "arrived", "t": s.arrival_time[i]}),
+                (None, Outcome::Trapped) if s.stuck.contains(&i) => {
+                    json!({"kind": "trapped", "t": s.t_end})
+                }
+                (None, Outcome::Timeout) if s.stuck.contains(&i) => {
+                    json!({"kind": "timeout", "t": s.t_end})
+                }
+                // The run ended for another UAV's reason; this one was at its target.
+                (None, Outcome::Trapped | Outcome::Timeout) => {
+                    json!({"kind": "arrived", "t": s.arrival_time[i]})
+                }
+                _ => json!({"kind": "in_flight", "t": s.t_end}),
             };
             json!({
                 "uav": i + 1,

@@ -85,6 +85,7 @@ pub struct ControllerFile {
     pub tie_break: Option<bool>,
     pub tie_break_ref: Option<TieBreakRef>,
     pub kappa_t: Option<f64>,
+    pub escape_target_term: Option<bool>,
     pub theta_in_deg: Option<f64>,
     pub theta_out_deg: Option<f64>,
     pub stall_fallback: Option<bool>,

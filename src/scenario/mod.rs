@@ -279,6 +279,7 @@ impl Scenario {
         opt!(tie_break);
         opt!(tie_break_ref);
         opt!(stall_fallback);
+        opt!(escape_target_term);
         opt!(kappa_t, nonneg);
         opt!(theta_in_deg, positive);
         opt!(theta_out_deg, positive);
