@@ -15,7 +15,11 @@ use swarmfield::tune::sweep::{sweep_fields, SweepSettings};
 
 fn uav_steps(sc: &Scenario, job: &Job<'_>) -> u64 {
     let mut ev = CpuEvaluator::new(Some(1)).unwrap();
-    ev.evaluate(job, &|_| {}).unwrap().iter().map(|r| r.steps as u64 * sc.n() as u64).sum()
+    ev.evaluate(job, &|_| {})
+        .unwrap()
+        .iter()
+        .map(|r| r.steps as u64 * sc.n() as u64)
+        .sum()
 }
 
 fn benches(c: &mut Criterion) {
@@ -23,8 +27,15 @@ fn benches(c: &mut Criterion) {
     let fields = sweep_fields(&sc, &SweepSettings::paper(7, 1, 16)).unwrap();
 
     // One candidate, the paper optimum, on 16 fields, one after the other on one core.
-    let opt = [Candidate { id: 0, weights: Weights::OPTIMAL }];
-    let job = Job { scenario: &sc, candidates: &opt, fields: &fields };
+    let opt = [Candidate {
+        id: 0,
+        weights: Weights::OPTIMAL,
+    }];
+    let job = Job {
+        scenario: &sc,
+        candidates: &opt,
+        fields: &fields,
+    };
     let prep = PreparedJob::new(&job);
     let mut g = c.benchmark_group("episode_kernel_f32");
     g.throughput(Throughput::Elements(uav_steps(&sc, &job)));
@@ -40,15 +51,20 @@ fn benches(c: &mut Criterion) {
 
     // The evaluator on a sweep-like job: 16 drawn candidates x 16 fields.
     let cands = SamplerSpec::default().candidates(7, 16).unwrap().candidates;
-    let job = Job { scenario: &sc, candidates: &cands, fields: &fields };
+    let job = Job {
+        scenario: &sc,
+        candidates: &cands,
+        fields: &fields,
+    };
     let mut g = c.benchmark_group("cpu_evaluator");
     g.throughput(Throughput::Elements(uav_steps(&sc, &job)));
     g.sample_size(10);
     for threads in [1, 2] {
         let mut ev = CpuEvaluator::new(Some(threads)).unwrap();
-        g.bench_function(format!("16 candidates x 16 fields, {threads} threads"), |b| {
-            b.iter(|| std::hint::black_box(ev.evaluate(&job, &|_| {}).unwrap()))
-        });
+        g.bench_function(
+            format!("16 candidates x 16 fields, {threads} threads"),
+            |b| b.iter(|| std::hint::black_box(ev.evaluate(&job, &|_| {}).unwrap())),
+        );
     }
     g.finish();
 }

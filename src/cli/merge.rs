@@ -34,8 +34,15 @@ pub fn run(a: MergeArgs) -> Result<()> {
         "shards together: {} UAV-steps in {:.2} s of sweep time ({:.3e} UAV-steps/s)",
         r.uav_steps,
         r.wall_s,
-        if r.wall_s > 0.0 { r.uav_steps as f64 / r.wall_s } else { 0.0 }
+        if r.wall_s > 0.0 {
+            r.uav_steps as f64 / r.wall_s
+        } else {
+            0.0
+        }
     );
-    println!("wrote {0}/candidates.csv, {0}/fields.json, {0}/best.toml, {0}/sweep.json", a.out.display());
+    println!(
+        "wrote {0}/candidates.csv, {0}/fields.json, {0}/best.toml, {0}/sweep.json",
+        a.out.display()
+    );
     Ok(())
 }

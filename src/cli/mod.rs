@@ -3,8 +3,8 @@
 
 pub mod common;
 pub mod compare;
-pub mod run;
 pub mod merge;
+pub mod run;
 pub mod sweep;
 
 use clap::{Parser, Subcommand};
@@ -38,6 +38,7 @@ pub enum Command {
 
 /// Parses the command line, dispatches, prints errors as one line.
 pub fn main() -> ExitCode {
+    reset_sigpipe();
     let cli = Cli::parse();
     let res = match cli.command {
         Command::Run(a) => run::run(a),
@@ -51,5 +52,14 @@ pub fn main() -> ExitCode {
             eprintln!("error: {e}");
             ExitCode::from(e.exit_code())
         }
+    }
+}
+
+/// `swarmfield run | head` must end quietly, not panic on a closed pipe.
+fn reset_sigpipe() {
+    #[cfg(unix)]
+    // SAFETY: restoring the default disposition of SIGPIPE before any thread is started.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
 }

@@ -15,7 +15,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
 fn parse_range(s: &str) -> std::result::Result<[f64; 2], String> {
-    let bad = || format!("`{s}`: give LOW,HIGH as two finite numbers with 0 <= LOW < HIGH, e.g. 0.5,5");
+    let bad =
+        || format!("`{s}`: give LOW,HIGH as two finite numbers with 0 <= LOW < HIGH, e.g. 0.5,5");
     let (a, b) = s.split_once(',').ok_or_else(bad)?;
     let lo: f64 = a.trim().parse().map_err(|_| bad())?;
     let hi: f64 = b.trim().parse().map_err(|_| bad())?;
@@ -120,18 +121,28 @@ impl SweepArgs {
             eprintln!("warning: {}: {w}", sc.source);
         }
         let mut spec = match &self.field_variant {
-            Some(v) => FieldSpec::variant(v)
-                .ok_or_else(|| Error::Usage(format!("--field-variant `{v}` is not known; allowed: default, dense")))?,
+            Some(v) => FieldSpec::variant(v).ok_or_else(|| {
+                Error::Usage(format!(
+                    "--field-variant `{v}` is not known; allowed: default, dense"
+                ))
+            })?,
             None => sc.random_field.clone().unwrap_or_else(FieldSpec::standard),
         };
         if let Some(n) = self.obstacles {
             spec.count = n;
         }
         if !(self.wc.is_finite() && self.wc > 0.0) {
-            return Err(Error::Usage(format!("--wc {} is not allowed: wc must be a finite number > 0", self.wc)));
+            return Err(Error::Usage(format!(
+                "--wc {} is not allowed: wc must be a finite number > 0",
+                self.wc
+            )));
         }
-        let include: Vec<Weights> =
-            self.include.iter().map(|s| parse_include(s, self.wc)).collect::<std::result::Result<_, _>>().map_err(Error::Usage)?;
+        let include: Vec<Weights> = self
+            .include
+            .iter()
+            .map(|s| parse_include(s, self.wc))
+            .collect::<std::result::Result<_, _>>()
+            .map_err(Error::Usage)?;
         let sampler = SamplerSpec {
             kind: self.sampler,
             wp: self.wp_range,
@@ -182,7 +193,9 @@ pub fn run(a: SweepArgs) -> Result<()> {
         max_candidates: None,
         chunk_candidates: None,
     };
-    let slice = a.shard.map_or(0..set.candidates, |s| s.range(set.candidates));
+    let slice = a
+        .shard
+        .map_or(0..set.candidates, |s| s.range(set.candidates));
     println!(
         "sweep of {} ({} UAVs): {} candidates{} x {} fields ({} obstacles, r = {} m), seed {}, sampler {}, wp in [{}, {}), wv in [{}, {}), wc = {}, c1 = {}, c2 = {}, backend {}",
         sc.name,
@@ -205,7 +218,11 @@ pub fn run(a: SweepArgs) -> Result<()> {
     );
     let r = sweep(&sc, &set, &opts, ev.as_mut(), a.top)?;
     if set.sampler.reject_r1.is_some() {
-        println!("R1 rule (wv^2 lambda_2 >= 2 wp wc, lambda_2 = {}): {} draws rejected", sc.graph.algebraic_connectivity(), r.rejected);
+        println!(
+            "R1 rule (wv^2 lambda_2 >= 2 wp wc, lambda_2 = {}): {} draws rejected",
+            sc.graph.algebraic_connectivity(),
+            r.rejected
+        );
     }
     if !r.stats.is_empty() {
         print!("{}", top_table(&r.stats, a.top));
@@ -232,7 +249,10 @@ pub fn run(a: SweepArgs) -> Result<()> {
     }
     if let Some(dir) = &a.out {
         if r.complete {
-            println!("wrote {0}/candidates.csv, {0}/fields.json, {0}/best.toml, {0}/sweep.json", dir.display());
+            println!(
+                "wrote {0}/candidates.csv, {0}/fields.json, {0}/best.toml, {0}/sweep.json",
+                dir.display()
+            );
         }
     }
     if !r.complete {
@@ -242,7 +262,9 @@ pub fn run(a: SweepArgs) -> Result<()> {
             Some(d) => format!("rerun with --resume --out {} to continue", d.display()),
             None => "no --out was given, so nothing was saved".into(),
         };
-        return Err(Error::Interrupted(format!("{done} of {total} candidates finished; {how}")));
+        return Err(Error::Interrupted(format!(
+            "{done} of {total} candidates finished; {how}"
+        )));
     }
     Ok(())
 }

@@ -3,8 +3,8 @@
 //!
 //! Keep in sync with `shaders/episode.wgsl` (`control_law`): same loops, same order.
 
-use crate::control::avoidance::barrier_gradient;
 use crate::control::avoidance::barrier;
+use crate::control::avoidance::barrier_gradient;
 use crate::control::consensus::{consensus, velocity_disagreement};
 use crate::control::fields::{attraction, inter_uav, repulsion};
 use crate::model::{Formation, Obstacle, Params};
@@ -60,7 +60,13 @@ pub struct Memory<T> {
 
 impl<T: Real> Memory<T> {
     pub fn new(x0: V2<T>) -> Self {
-        Self { mode: Mode::Free, cause: EscapeCause::None, sigma: T::one(), entry: x0, checkpoint: x0 }
+        Self {
+            mode: Mode::Free,
+            cause: EscapeCause::None,
+            sigma: T::one(),
+            entry: x0,
+            checkpoint: x0,
+        }
     }
 }
 
@@ -123,7 +129,17 @@ pub fn control_law<T: Real>(
     step: u32,
     u: &mut [V2<T>],
 ) -> Result<ModeUpdate, NumericFault> {
-    control_law_with(p, f, obstacles, x, v, mem, step, u, &Direct { x, obstacles })
+    control_law_with(
+        p,
+        f,
+        obstacles,
+        x,
+        v,
+        mem,
+        step,
+        u,
+        &Direct { x, obstacles },
+    )
 }
 
 /// [`control_law`] with the state's distances supplied by `dist` (bit-identical results).
@@ -180,13 +196,21 @@ pub fn control_law_with<T: Real, D: Distances<T>>(
                 g_sum += barrier(r_cs, p.detection_radius, rel.norm2());
             }
         }
-        // Unit vector away from the nearest obstacle ((1, 0) without obstacles); only ESCAPE
-        // reads it, so it is formed only there.
-        let nearest_n = || match obstacles.get(nearest) {
-            Some(ob) => unit(xi - ob.center, nearest_d),
-            None => V2::new(T::one(), T::zero()),
-        };
         let att = attraction(p, xi, target);
+        // Reference direction of the tie-break: away from the nearest obstacle ((1, 0) without
+        // obstacles), or against the net barrier gradient (treats a cluster of obstacles as one;
+        // identical for one). Only ESCAPE reads it, so it is formed only there.
+        let away = || {
+            let gn = grad.norm();
+            if p.tie_break_gradient && gn > T::zero() {
+                -(grad.scale(T::one() / gn))
+            } else {
+                match obstacles.get(nearest) {
+                    Some(ob) => unit(xi - ob.center, nearest_d),
+                    None => V2::new(T::one(), T::zero()),
+                }
+            }
+        };
 
         // Mode update.
         let m = &mut mem[i];
@@ -199,7 +223,11 @@ pub fn control_law_with<T: Real, D: Distances<T>>(
         } else {
             let na = att.norm();
             let nr = f_rep.norm();
-            let c = if na > T::zero() && nr > T::zero() { -(att.dot(f_rep)) / (na * nr) } else { T::zero() };
+            let c = if na > T::zero() && nr > T::zero() {
+                -(att.dot(f_rep)) / (na * nr)
+            } else {
+                T::zero()
+            };
             let stay = match (m.mode, m.cause) {
                 (Mode::Escape, EscapeCause::Angle) => c >= p.cos_out,
                 (Mode::Escape, EscapeCause::Stall) => (xi - m.entry).norm() < p.stall_exit_distance,
@@ -229,8 +257,16 @@ pub fn control_law_with<T: Real, D: Distances<T>>(
                     m.cause = cause;
                     m.entry = xi;
                     let dg = to_goal.norm();
-                    let s = if dg > T::zero() { nearest_n().perp().dot(to_goal) / dg } else { T::zero() };
-                    m.sigma = if s.abs() < T::of(1e-6) || s > T::zero() { T::one() } else { -T::one() };
+                    let s = if dg > T::zero() {
+                        away().perp().dot(to_goal) / dg
+                    } else {
+                        T::zero()
+                    };
+                    m.sigma = if s.abs() < T::of(1e-6) || s > T::zero() {
+                        T::one()
+                    } else {
+                        -T::one()
+                    };
                 }
             }
         }
@@ -265,16 +301,23 @@ pub fn control_law_with<T: Real, D: Distances<T>>(
             }
             Mode::Apf => phi + att + f_rep + fc,
             Mode::Escape => {
-                let gv = if p.gv_literal { velocity_disagreement(i, nbrs, v).scale(g_sum) } else { grad };
+                let gv = if p.gv_literal {
+                    velocity_disagreement(i, nbrs, v).scale(g_sum)
+                } else {
+                    grad
+                };
                 let mut esc = -(gv.scale(p.inv_2wc2));
                 let ne = esc.norm();
                 if ne > p.a_cap {
                     esc = esc.scale(p.a_cap / ne);
                 }
                 let mut out = phi + esc;
+                if !p.escape_target_term {
+                    out += (xi - target).scale(p.alpha);
+                }
                 if p.tie_break {
                     let mag = (p.kappa_t * grad.norm() * p.inv_2wc2).min(p.a_cap);
-                    out += nearest_n().perp().scale(mag * m.sigma);
+                    out += away().perp().scale(mag * m.sigma);
                 }
                 if p.fc_everywhere {
                     out += fc;

@@ -36,6 +36,17 @@ pub enum EscapeGv {
     Literal,
 }
 
+/// Reference of the tie-break tangent (MODEL.md 3.9).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TieBreakRef {
+    /// Tangent about the nearest obstacle (MODEL.md's literal rule).
+    Nearest,
+    /// Tangent to the net barrier gradient: the same as `nearest` when one obstacle is within
+    /// R, and it goes around a cluster instead of into the gap between two obstacles (default).
+    Gradient,
+}
+
 /// Simulation settings.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SimSettings {
@@ -53,7 +64,13 @@ pub struct SimSettings {
 
 impl Default for SimSettings {
     fn default() -> Self {
-        Self { dt: 0.01, t_max: 60.0, arrival_tolerance: 0.5, velocity_clamp: VelocityClamp::Axis, trap_window: 5.0 }
+        Self {
+            dt: 0.01,
+            t_max: 60.0,
+            arrival_tolerance: 0.5,
+            velocity_clamp: VelocityClamp::Axis,
+            trap_window: 5.0,
+        }
     }
 }
 
@@ -127,9 +144,17 @@ pub struct Weights {
 
 impl Weights {
     /// HJB "optimal" weights of the paper (2, 4, 0.5).
-    pub const OPTIMAL: Weights = Weights { wp: 2.0, wv: 4.0, wc: 0.5 };
+    pub const OPTIMAL: Weights = Weights {
+        wp: 2.0,
+        wv: 4.0,
+        wc: 0.5,
+    };
     /// The paper's control group (1, 1, 1).
-    pub const NON_OPTIMAL: Weights = Weights { wp: 1.0, wv: 1.0, wc: 1.0 };
+    pub const NON_OPTIMAL: Weights = Weights {
+        wp: 1.0,
+        wv: 1.0,
+        wc: 1.0,
+    };
 
     /// `R1 >= 0` condition of MODEL.md 3.7: `wv^2 lambda_2 >= 2 wp wc`.
     pub fn r1_nonnegative(&self, lambda2: f64) -> bool {
@@ -152,8 +177,12 @@ pub struct ControllerConfig {
     pub escape_gv: EscapeGv,
     /// Tangential tie-break in ESCAPE (MODEL.md 3.9).
     pub tie_break: bool,
+    /// What the tie-break's tangent turns about.
+    pub tie_break_ref: TieBreakRef,
     /// Tie-break gain kappa_t (-).
     pub kappa_t: f64,
+    /// Keep the target term -alpha (x - x_g) of phi in ESCAPE (MODEL.md 8.11; the paper's law).
+    pub escape_target_term: bool,
     /// S1 entry angle theta_in (deg).
     pub theta_in_deg: f64,
     /// S1 exit angle theta_out (deg).
@@ -179,7 +208,9 @@ impl Default for ControllerConfig {
             fc_smooth: false,
             escape_gv: EscapeGv::Gradient,
             tie_break: true,
+            tie_break_ref: TieBreakRef::Gradient,
             kappa_t: 1.0,
+            escape_target_term: true,
             theta_in_deg: 5.0,
             theta_out_deg: 10.0,
             stall_fallback: true,
@@ -231,7 +262,9 @@ pub struct Params<T> {
     pub fc_smooth: bool,
     pub gv_literal: bool,
     pub tie_break: bool,
+    pub tie_break_gradient: bool,
     pub kappa_t: T,
+    pub escape_target_term: bool,
     pub cos_in: T,
     pub cos_out: T,
     pub stall_fallback: bool,
@@ -278,7 +311,9 @@ impl<T: Real> Params<T> {
             fc_smooth: c.fc_smooth,
             gv_literal: c.escape_gv == EscapeGv::Literal,
             tie_break: c.tie_break,
+            tie_break_gradient: c.tie_break_ref == TieBreakRef::Gradient,
             kappa_t: T::of(c.kappa_t),
+            escape_target_term: c.escape_target_term,
             cos_in: T::of(c.theta_in_deg.to_radians().cos()),
             cos_out: T::of(c.theta_out_deg.to_radians().cos()),
             stall_fallback: c.stall_fallback,

@@ -2,9 +2,26 @@
 //! MODEL.md section 4), unknown keys rejected. Documented field by field in
 //! `scenarios/README.md`.
 
-use crate::model::{EscapeGv, Repulsion, VelocityClamp};
+use crate::model::{EscapeGv, Repulsion, TieBreakRef, VelocityClamp};
 use crate::scenario::Preset;
 use serde::{Deserialize, Serialize};
+
+/// A planar point `[x, y]` (m or m/s); rejects any other length.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Point(pub [f64; 2]);
+
+impl<'de> Deserialize<'de> for Point {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let v = Vec::<f64>::deserialize(d)?;
+        match v.as_slice() {
+            [x, y] => Ok(Point([*x, *y])),
+            _ => Err(serde::de::Error::custom(format!(
+                "expected a point [x, y] of 2 numbers, got {} numbers",
+                v.len()
+            ))),
+        }
+    }
+}
 
 #[derive(Debug, Clone, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
@@ -66,7 +83,9 @@ pub struct ControllerFile {
     pub fc_smooth: Option<bool>,
     pub escape_gv: Option<EscapeGv>,
     pub tie_break: Option<bool>,
+    pub tie_break_ref: Option<TieBreakRef>,
     pub kappa_t: Option<f64>,
+    pub escape_target_term: Option<bool>,
     pub theta_in_deg: Option<f64>,
     pub theta_out_deg: Option<f64>,
     pub stall_fallback: Option<bool>,
@@ -89,16 +108,16 @@ pub struct GraphFile {
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct UavFile {
-    pub start: [f64; 2],
-    pub target: [f64; 2],
-    pub velocity: Option<[f64; 2]>,
-    pub offset: Option<[f64; 2]>,
+    pub start: Point,
+    pub target: Point,
+    pub velocity: Option<Point>,
+    pub offset: Option<Point>,
 }
 
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct ObstacleFile {
-    pub center: [f64; 2],
+    pub center: Point,
     pub radius: Option<f64>,
 }
 
@@ -109,8 +128,8 @@ pub struct RandomFieldFile {
     pub variant: Option<String>,
     pub count: Option<u32>,
     pub radius: Option<f64>,
-    pub region_min: Option<[f64; 2]>,
-    pub region_max: Option<[f64; 2]>,
+    pub region_min: Option<Point>,
+    pub region_max: Option<Point>,
     pub min_clearance: Option<f64>,
     pub min_separation: Option<f64>,
     pub on_path_distance: Option<f64>,

@@ -15,7 +15,15 @@ pub trait Observer<T> {
     /// summary then keep their initial values (0, or +inf for the distance). Nothing else
     /// (trajectory, outcome, spacing, clearance, Reward) depends on it.
     const DIAGNOSTICS: bool = true;
-    fn state(&mut self, step: u32, t: f64, x: &[V2<T>], v: &[V2<T>], u: &[V2<T>], mem: &[Memory<T>]);
+    fn state(
+        &mut self,
+        step: u32,
+        t: f64,
+        x: &[V2<T>],
+        v: &[V2<T>],
+        u: &[V2<T>],
+        mem: &[Memory<T>],
+    );
 }
 
 /// Observer that records nothing; the summary is complete.
@@ -80,7 +88,9 @@ struct Table<'a, T> {
 impl<T: Real> Distances<T> for Table<'_, T> {
     #[inline(always)]
     fn obstacles(&self, i: usize) -> impl Iterator<Item = T> {
-        self.d_obs[i * self.n_obs..(i + 1) * self.n_obs].iter().copied()
+        self.d_obs[i * self.n_obs..(i + 1) * self.n_obs]
+            .iter()
+            .copied()
     }
     #[inline(always)]
     fn uavs(&self, i: usize) -> impl Iterator<Item = T> {
@@ -154,7 +164,11 @@ fn upper<T: Real>(a: T, b: T) -> T {
 }
 
 /// Flies one episode to arrival, collision, trap or timeout and returns its metrics.
-pub fn run_episode<T: Real, O: Observer<T>>(ep: &Episode<'_, T>, s: &mut Scratch<T>, obs: &mut O) -> EpisodeSummary {
+pub fn run_episode<T: Real, O: Observer<T>>(
+    ep: &Episode<'_, T>,
+    s: &mut Scratch<T>,
+    obs: &mut O,
+) -> EpisodeSummary {
     let p = ep.params;
     let f = ep.formation;
     let n = ep.x0.len();
@@ -162,7 +176,21 @@ pub fn run_episode<T: Real, O: Observer<T>>(ep: &Episode<'_, T>, s: &mut Scratch
     let n_obs = obstacles.len();
     s.reset(ep.x0, ep.v0, n_obs);
     // Local slices: the optimiser then knows the buffers do not alias each other.
-    let Scratch { x, v, u, mem, pair_min, pair_max, trap_ref, path, mode_steps, arrival, escape, d_obs, d_uav } = s;
+    let Scratch {
+        x,
+        v,
+        u,
+        mem,
+        pair_min,
+        pair_max,
+        trap_ref,
+        path,
+        mode_steps,
+        arrival,
+        escape,
+        d_obs,
+        d_uav,
+    } = s;
     let (x, v, u, mem) = (&mut x[..n], &mut v[..n], &mut u[..n], &mut mem[..n]);
     let (pair_min, pair_max) = (&mut pair_min[..], &mut pair_max[..]);
     let (trap_ref, path, mode_steps) = (&mut trap_ref[..n], &mut path[..n], &mut mode_steps[..n]);
@@ -230,15 +258,27 @@ pub fn run_episode<T: Real, O: Observer<T>>(ep: &Episode<'_, T>, s: &mut Scratch
             // The first contact in UAV-major, obstacle-list order.
             let (uav, other) = (0..n)
                 .flat_map(|i| (0..n_obs).map(move |o| (i, o)))
-                .find(|&(i, o)| d_obs[i * n_obs + o] - obstacles[o].radius - p.body_radius <= T::zero())
+                .find(|&(i, o)| {
+                    d_obs[i * n_obs + o] - obstacles[o].radius - p.body_radius <= T::zero()
+                })
                 .expect("a gap <= 0 exists");
-            collision = Some(Collision { t: time(k), kind: CollisionKind::UavObstacle, uav, other });
+            collision = Some(Collision {
+                t: time(k),
+                kind: CollisionKind::UavObstacle,
+                uav,
+                other,
+            });
         } else if step_pair <= two_rho {
             let (uav, other) = (0..n)
                 .flat_map(|i| ((i + 1)..n).map(move |j| (i, j)))
                 .find(|&(i, j)| d_uav[i * n + j] <= two_rho)
                 .expect("a pair <= 2 rho exists");
-            collision = Some(Collision { t: time(k), kind: CollisionKind::UavUav, uav, other });
+            collision = Some(Collision {
+                t: time(k),
+                kind: CollisionKind::UavUav,
+                uav,
+                other,
+            });
         }
         if collision.is_some() {
             outcome = Outcome::Collided;
@@ -277,7 +317,12 @@ pub fn run_episode<T: Real, O: Observer<T>>(ep: &Episode<'_, T>, s: &mut Scratch
             }
         }
 
-        let table = Table { d_obs, d_uav, n, n_obs };
+        let table = Table {
+            d_obs,
+            d_uav,
+            n,
+            n_obs,
+        };
         match control_law_with(p, f, obstacles, x, v, mem, k, u, &table) {
             Ok(upd) => {
                 if upd.escape_entered != 0 {
@@ -326,7 +371,9 @@ pub fn run_episode<T: Real, O: Observer<T>>(ep: &Episode<'_, T>, s: &mut Scratch
     }
     let at = |k: u32| if k == NEVER { None } else { Some(time(k)) };
     let stuck = if matches!(outcome, Outcome::Trapped | Outcome::Timeout) {
-        (0..n).filter(|&i| (x[i] - targets[i]).norm() >= p.arrival_tolerance).collect()
+        (0..n)
+            .filter(|&i| (x[i] - targets[i]).norm() >= p.arrival_tolerance)
+            .collect()
     } else {
         Vec::new()
     };
@@ -357,4 +404,3 @@ pub fn run_episode<T: Real, O: Observer<T>>(ep: &Episode<'_, T>, s: &mut Scratch
         numeric_fault: fault.map(|f| f.to_string()),
     }
 }
-

@@ -85,15 +85,23 @@ impl PreparedJob {
 
     /// Flies episodes `first..first + out.len()` (candidate-major) into `out` on the current
     /// rayon pool, calling `progress` every [`BLOCK`] episodes.
-    pub fn fly_into(&self, first: usize, out: &mut [EpisodeResult], progress: &(dyn Fn(u64) + Sync)) {
+    pub fn fly_into(
+        &self,
+        first: usize,
+        out: &mut [EpisodeResult],
+        progress: &(dyn Fn(u64) + Sync),
+    ) {
         let k = self.fields();
-        out.par_chunks_mut(BLOCK).enumerate().for_each_init(Scratch::default, |scratch, (b, slots)| {
-            for (q, slot) in slots.iter_mut().enumerate() {
-                let e = first + b * BLOCK + q;
-                *slot = self.episode(e / k, e % k, scratch);
-            }
-            progress(slots.len() as u64);
-        });
+        out.par_chunks_mut(BLOCK).enumerate().for_each_init(
+            Scratch::default,
+            |scratch, (b, slots)| {
+                for (q, slot) in slots.iter_mut().enumerate() {
+                    let e = first + b * BLOCK + q;
+                    *slot = self.episode(e / k, e % k, scratch);
+                }
+                progress(slots.len() as u64);
+            },
+        );
     }
 }
 
@@ -119,7 +127,9 @@ impl CpuEvaluator {
     }
 
     pub fn threads(&self) -> usize {
-        self.pool.as_ref().map_or_else(rayon::current_num_threads, |p| p.current_num_threads())
+        self.pool
+            .as_ref()
+            .map_or_else(rayon::current_num_threads, |p| p.current_num_threads())
     }
 }
 
@@ -129,7 +139,11 @@ impl Evaluator for CpuEvaluator {
         format!("cpu ({t} thread{})", if t == 1 { "" } else { "s" })
     }
 
-    fn evaluate(&mut self, job: &Job<'_>, progress: &(dyn Fn(u64) + Sync)) -> Result<Vec<EpisodeResult>> {
+    fn evaluate(
+        &mut self,
+        job: &Job<'_>,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<Vec<EpisodeResult>> {
         let prep = PreparedJob::new(job);
         let mut out = vec![EpisodeResult::default(); job.episodes() as usize];
         match &self.pool {
@@ -151,14 +165,32 @@ mod tests {
     #[test]
     fn cpu_evaluator_equals_the_reference_episode_in_slot_order() {
         let sc = Scenario::default_paper();
-        let fields: Vec<_> =
-            (0..3).map(|k| generate(&FieldSpec::standard(), 5, k, &sc.starts(), &sc.targets()).unwrap()).collect();
+        let fields: Vec<_> = (0..3)
+            .map(|k| generate(&FieldSpec::standard(), 5, k, &sc.starts(), &sc.targets()).unwrap())
+            .collect();
         let candidates = [
-            Candidate { id: 0, weights: Weights::OPTIMAL },
-            Candidate { id: 1, weights: Weights::NON_OPTIMAL },
-            Candidate { id: 2, weights: Weights { wp: 0.6, wv: 7.0, wc: 0.5 } },
+            Candidate {
+                id: 0,
+                weights: Weights::OPTIMAL,
+            },
+            Candidate {
+                id: 1,
+                weights: Weights::NON_OPTIMAL,
+            },
+            Candidate {
+                id: 2,
+                weights: Weights {
+                    wp: 0.6,
+                    wv: 7.0,
+                    wc: 0.5,
+                },
+            },
         ];
-        let job = Job { scenario: &sc, candidates: &candidates, fields: &fields };
+        let job = Job {
+            scenario: &sc,
+            candidates: &candidates,
+            fields: &fields,
+        };
         let done = std::sync::atomic::AtomicU64::new(0);
         let got = CpuEvaluator::new(Some(2))
             .unwrap()
@@ -170,7 +202,11 @@ mod tests {
         let mut s = Scratch::default();
         for (c, cand) in candidates.iter().enumerate() {
             for (f, field) in fields.iter().enumerate() {
-                assert_eq!(got[c * 3 + f], episode_f32(&sc, cand, field, &mut s), "candidate {c} field {f}");
+                assert_eq!(
+                    got[c * 3 + f],
+                    episode_f32(&sc, cand, field, &mut s),
+                    "candidate {c} field {f}"
+                );
             }
         }
     }

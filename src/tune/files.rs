@@ -41,7 +41,14 @@ pub struct SweepSettings {
 
 /// A 64-bit FNV-1a hash of everything in the scenario that changes an episode.
 pub fn scenario_hash(sc: &Scenario) -> String {
-    let text = format!("{:?}|{:?}|{:?}|{:?}|{:?}", sc.sim, sc.phys, sc.controller, sc.graph.rows(), sc.uavs);
+    let text = format!(
+        "{:?}|{:?}|{:?}|{:?}|{:?}",
+        sc.sim,
+        sc.phys,
+        sc.controller,
+        sc.graph.rows(),
+        sc.uavs
+    );
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
     for b in text.bytes() {
         h ^= b as u64;
@@ -68,7 +75,12 @@ impl SweepSettings {
     /// The settings as JSON, normalised through one print/parse so that a value read back from
     /// a file compares equal to a freshly built one.
     pub fn to_json(&self, sc: &Scenario) -> Value {
-        let include: Vec<Value> = self.sampler.include.iter().map(|w| json!([w.wp, w.wv, w.wc])).collect();
+        let include: Vec<Value> = self
+            .sampler
+            .include
+            .iter()
+            .map(|w| json!([w.wp, w.wv, w.wc]))
+            .collect();
         let v = json!({
             "scenario": sc.name,
             "scenario_hash": scenario_hash(sc),
@@ -136,21 +148,31 @@ pub fn csv_row(s: &CandidateStats) -> String {
 pub fn parse_csv_row(line: &str) -> std::result::Result<CandidateStats, String> {
     let c: Vec<&str> = line.split(',').collect();
     if c.len() != CSV_HEADER.split(',').count() {
-        return Err(format!("expected {} columns, found {}", CSV_HEADER.split(',').count(), c.len()));
+        return Err(format!(
+            "expected {} columns, found {}",
+            CSV_HEADER.split(',').count(),
+            c.len()
+        ));
     }
     let f = |i: usize| -> std::result::Result<f64, String> {
         if c[i].is_empty() {
             Ok(f64::NAN)
         } else {
-            c[i].parse::<f64>().map_err(|_| format!("column {} is not a number: `{}`", i + 1, c[i]))
+            c[i].parse::<f64>()
+                .map_err(|_| format!("column {} is not a number: `{}`", i + 1, c[i]))
         }
     };
     let u = |i: usize| -> std::result::Result<u64, String> {
-        c[i].parse::<u64>().map_err(|_| format!("column {} is not a count: `{}`", i + 1, c[i]))
+        c[i].parse::<u64>()
+            .map_err(|_| format!("column {} is not a count: `{}`", i + 1, c[i]))
     };
     Ok(CandidateStats {
         id: u(0)?,
-        weights: Weights { wp: f(1)?, wv: f(2)?, wc: f(3)? },
+        weights: Weights {
+            wp: f(1)?,
+            wv: f(2)?,
+            wc: f(3)?,
+        },
         episodes: u(4)? as u32,
         arrived: u(5)? as u32,
         collided: u(6)? as u32,
@@ -177,7 +199,8 @@ pub struct CsvContents {
 }
 
 pub fn read_csv(path: &Path) -> Result<CsvContents> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, format!("cannot read: {e}")))?;
+    let text =
+        std::fs::read_to_string(path).map_err(|e| Error::io(path, format!("cannot read: {e}")))?;
     let mut rows = Vec::new();
     let mut lines = Vec::new();
     let mut pos = 0usize;
@@ -189,11 +212,15 @@ pub fn read_csv(path: &Path) -> Result<CsvContents> {
         let line = &piece[..piece.len() - 1];
         if first {
             if line != CSV_HEADER {
-                return Err(Error::io(path, "not a swarmfield candidates.csv (header differs)"));
+                return Err(Error::io(
+                    path,
+                    "not a swarmfield candidates.csv (header differs)",
+                ));
             }
             first = false;
         } else {
-            let row = parse_csv_row(line).map_err(|e| Error::io(path, format!("line {}: {e}", lines.len() + 2)))?;
+            let row = parse_csv_row(line)
+                .map_err(|e| Error::io(path, format!("line {}: {e}", lines.len() + 2)))?;
             rows.push(row);
             lines.push(line.to_string());
         }
@@ -202,7 +229,11 @@ pub fn read_csv(path: &Path) -> Result<CsvContents> {
     if first {
         pos = 0;
     }
-    Ok(CsvContents { rows, lines, complete_len: pos as u64 })
+    Ok(CsvContents {
+        rows,
+        lines,
+        complete_len: pos as u64,
+    })
 }
 
 /// An append-only `candidates.csv` that is flushed after every chunk.
@@ -214,8 +245,12 @@ pub struct CsvWriter {
 impl CsvWriter {
     /// A fresh file with the header.
     pub fn create(path: &Path) -> Result<Self> {
-        let f = std::fs::File::create(path).map_err(|e| Error::io(path, format!("cannot create: {e}")))?;
-        let mut w = Self { file: std::io::BufWriter::new(f), path: path.to_path_buf() };
+        let f = std::fs::File::create(path)
+            .map_err(|e| Error::io(path, format!("cannot create: {e}")))?;
+        let mut w = Self {
+            file: std::io::BufWriter::new(f),
+            path: path.to_path_buf(),
+        };
         w.line(CSV_HEADER)?;
         w.flush()?;
         Ok(w)
@@ -223,11 +258,17 @@ impl CsvWriter {
 
     /// Opens an existing file, cuts it to `len` bytes (dropping a torn line) and appends.
     pub fn append(path: &Path, len: u64) -> Result<Self> {
-        let f = std::fs::OpenOptions::new().write(true).open(path).map_err(|e| Error::io(path, format!("cannot open: {e}")))?;
+        let f = std::fs::OpenOptions::new()
+            .write(true)
+            .open(path)
+            .map_err(|e| Error::io(path, format!("cannot open: {e}")))?;
         f.set_len(len).map_err(|e| Error::io(path, e))?;
         let mut f = f;
         std::io::Seek::seek(&mut f, std::io::SeekFrom::End(0)).map_err(|e| Error::io(path, e))?;
-        let mut w = Self { file: std::io::BufWriter::new(f), path: path.to_path_buf() };
+        let mut w = Self {
+            file: std::io::BufWriter::new(f),
+            path: path.to_path_buf(),
+        };
         if len == 0 {
             w.line(CSV_HEADER)?;
         }
@@ -246,7 +287,10 @@ impl CsvWriter {
 /// The `fields.json` document.
 /// One field per line, so that thousands of fields stay readable.
 pub fn fields_json(spec: &FieldSpec, seed: u64, fields: &[Field]) -> String {
-    let mut o = format!("{{\n  \"seed\": {seed},\n  \"spec\": {},\n  \"fields\": [\n", serde_json::to_string(spec).expect("json"));
+    let mut o = format!(
+        "{{\n  \"seed\": {seed},\n  \"spec\": {},\n  \"fields\": [\n",
+        serde_json::to_string(spec).expect("json")
+    );
     for (q, f) in fields.iter().enumerate() {
         let sep = if q + 1 < fields.len() { "," } else { "" };
         o += &format!("    {}{sep}\n", serde_json::to_string(f).expect("json"));
@@ -280,8 +324,19 @@ pub fn stats_json(s: &CandidateStats) -> Value {
 }
 
 /// Writes `best.toml` for the winner `s`.
-pub fn write_best(dir: &Path, s: &CandidateStats, settings: &SweepSettings, scope: &str) -> Result<()> {
-    let score = |x: f64| if x.is_finite() { format!("{x:.4}") } else { "-inf".into() };
+pub fn write_best(
+    dir: &Path,
+    s: &CandidateStats,
+    settings: &SweepSettings,
+    scope: &str,
+) -> Result<()> {
+    let score = |x: f64| {
+        if x.is_finite() {
+            format!("{x:.4}")
+        } else {
+            "-inf".into()
+        }
+    };
     let note = format!(
         "swarmfield sweep seed {} ({scope}): candidate {} of {}, success {}/{} fields, mean Reward {} over the successful episodes, paper-strict {} (c1 = {}, c2 = {})",
         settings.seed,
@@ -305,7 +360,8 @@ pub fn write_file(path: &Path, text: &str) -> Result<()> {
 /// Reads and parses `sweep.json`.
 pub fn read_sweep_json(dir: &Path) -> Result<Value> {
     let p = dir.join(SWEEP_JSON);
-    let text = std::fs::read_to_string(&p).map_err(|e| Error::io(&p, format!("cannot read: {e}")))?;
+    let text =
+        std::fs::read_to_string(&p).map_err(|e| Error::io(&p, format!("cannot read: {e}")))?;
     serde_json::from_str(&text).map_err(|e| Error::io(&p, format!("not a sweep.json: {e}")))
 }
 
@@ -317,7 +373,11 @@ mod tests {
     fn rows_round_trip_bit_for_bit() {
         let s = CandidateStats {
             id: 17,
-            weights: Weights { wp: 1.0 / 3.0, wv: 9.87654321, wc: 0.5 },
+            weights: Weights {
+                wp: 1.0 / 3.0,
+                wv: 9.87654321,
+                wc: 0.5,
+            },
             episodes: 8,
             arrived: 7,
             collided: 1,

@@ -30,7 +30,8 @@ fn settings_from_json(v: &Value, path: &Path) -> Result<SweepSettings> {
         seed: u("seed")?,
         candidates: u("candidates")?,
         fields: u("fields")?,
-        field_spec: serde_json::from_value(v["field_spec"].clone()).map_err(|_| bad("field_spec"))?,
+        field_spec: serde_json::from_value(v["field_spec"].clone())
+            .map_err(|_| bad("field_spec"))?,
         sampler: Default::default(),
         c1: f("c1")?,
         c2: f("c2")?,
@@ -41,7 +42,9 @@ fn settings_from_json(v: &Value, path: &Path) -> Result<SweepSettings> {
 /// together they must cover every candidate exactly once.
 pub fn merge(dirs: &[PathBuf], out: &Path, top: usize) -> Result<MergeReport> {
     if dirs.is_empty() {
-        return Err(Error::Usage("merge: give at least one shard directory".into()));
+        return Err(Error::Usage(
+            "merge: give at least one shard directory".into(),
+        ));
     }
     let mut settings_json: Option<(Value, PathBuf)> = None;
     let mut fields_text: Option<(String, PathBuf)> = None;
@@ -73,11 +76,16 @@ pub fn merge(dirs: &[PathBuf], out: &Path, top: usize) -> Result<MergeReport> {
             _ => {}
         }
         let fp = d.join(FIELDS_JSON);
-        let ft = std::fs::read_to_string(&fp).map_err(|e| Error::io(&fp, format!("cannot read: {e}")))?;
+        let ft = std::fs::read_to_string(&fp)
+            .map_err(|e| Error::io(&fp, format!("cannot read: {e}")))?;
         match &fields_text {
             None => fields_text = Some((ft, d.clone())),
             Some((first, p)) if *first != ft => {
-                return Err(Error::Usage(format!("merge: fields.json of {} and {} differ", p.display(), d.display())))
+                return Err(Error::Usage(format!(
+                    "merge: fields.json of {} and {} differ",
+                    p.display(),
+                    d.display()
+                )))
             }
             _ => {}
         }
@@ -95,17 +103,24 @@ pub fn merge(dirs: &[PathBuf], out: &Path, top: usize) -> Result<MergeReport> {
     rows.sort_by_key(|(s, _)| s.id);
     for (q, w) in rows.windows(2).enumerate() {
         if w[0].0.id == w[1].0.id {
-            return Err(Error::Usage(format!("merge: candidate {} appears twice (the same shard given twice?) [row {q}]", w[0].0.id)));
+            return Err(Error::Usage(format!(
+                "merge: candidate {} appears twice (the same shard given twice?) [row {q}]",
+                w[0].0.id
+            )));
         }
     }
     let have: Vec<u64> = rows.iter().map(|(s, _)| s.id).collect();
-    if have.len() as u64 != settings.candidates || have.iter().enumerate().any(|(i, &id)| id != i as u64) {
+    if have.len() as u64 != settings.candidates
+        || have.iter().enumerate().any(|(i, &id)| id != i as u64)
+    {
         let missing = (0..settings.candidates).find(|id| have.binary_search(id).is_err());
         return Err(Error::Usage(format!(
             "merge: the directories hold {} of {} candidates{}; give every shard",
             have.len(),
             settings.candidates,
-            missing.map(|m| format!(" (candidate {m} is missing)")).unwrap_or_default()
+            missing
+                .map(|m| format!(" (candidate {m} is missing)"))
+                .unwrap_or_default()
         )));
     }
 
@@ -115,7 +130,10 @@ pub fn merge(dirs: &[PathBuf], out: &Path, top: usize) -> Result<MergeReport> {
         w.line(line)?;
     }
     w.flush()?;
-    files::write_file(&out.join(FIELDS_JSON), &fields_text.expect("at least one dir").0)?;
+    files::write_file(
+        &out.join(FIELDS_JSON),
+        &fields_text.expect("at least one dir").0,
+    )?;
     let stats: Vec<CandidateStats> = rows.into_iter().map(|(s, _)| s).collect();
     let order = ranking(&stats);
     if let Some(&b) = order.first() {
@@ -146,6 +164,17 @@ pub fn merge(dirs: &[PathBuf], out: &Path, top: usize) -> Result<MergeReport> {
         "merged_from": dirs.iter().map(|d| d.display().to_string()).collect::<Vec<_>>(),
         "settings": settings_v,
     });
-    files::write_file(&out.join(SWEEP_JSON), &(serde_json::to_string_pretty(&doc).expect("json") + "\n"))?;
-    Ok(MergeReport { stats, shards: dirs.len(), seed: settings.seed, fields: settings.fields, backends, wall_s, uav_steps })
+    files::write_file(
+        &out.join(SWEEP_JSON),
+        &(serde_json::to_string_pretty(&doc).expect("json") + "\n"),
+    )?;
+    Ok(MergeReport {
+        stats,
+        shards: dirs.len(),
+        seed: settings.seed,
+        fields: settings.fields,
+        backends,
+        wall_s,
+        uav_steps,
+    })
 }

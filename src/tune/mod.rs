@@ -1,10 +1,10 @@
 //! The tuner (RSHO): random obstacle fields, candidate sampling, scoring and the evaluation
 //! backends.
 
-pub mod evaluate;
-pub mod fields;
 pub mod backend;
 pub mod cpu;
+pub mod evaluate;
+pub mod fields;
 pub mod files;
 pub mod merge;
 pub mod sampler;

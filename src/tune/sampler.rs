@@ -60,15 +60,28 @@ pub struct SamplerSpec {
 impl Default for SamplerSpec {
     /// MODEL.md section 5: wc = 0.5, wp in [0.5, 5], wv in [0.5, 10], uniform, no rejection.
     fn default() -> Self {
-        Self { kind: SamplerKind::Uniform, wp: [0.5, 5.0], wv: [0.5, 10.0], wc: 0.5, reject_r1: None, include: Vec::new() }
+        Self {
+            kind: SamplerKind::Uniform,
+            wp: [0.5, 5.0],
+            wv: [0.5, 10.0],
+            wc: 0.5,
+            reject_r1: None,
+            include: Vec::new(),
+        }
     }
 }
 
 /// Why a candidate set cannot be built.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SamplerError {
-    #[error("{name} = [{lo}, {hi}] is empty or invalid: give two finite numbers low < high, both >= 0")]
-    BadRange { name: &'static str, lo: f64, hi: f64 },
+    #[error(
+        "{name} = [{lo}, {hi}] is empty or invalid: give two finite numbers low < high, both >= 0"
+    )]
+    BadRange {
+        name: &'static str,
+        lo: f64,
+        hi: f64,
+    },
     #[error("--wc {0} is not allowed: wc must be a finite number > 0")]
     BadWc(f64),
     #[error("--candidates must be at least 1")]
@@ -78,7 +91,13 @@ pub enum SamplerError {
     #[error("--candidates {0} is too large (at most 4294967295)")]
     TooMany(u64),
     #[error("--reject-r1: no weights in wp {wp:?} x wv {wv:?} with wc = {wc} satisfy wv^2 lambda_2 >= 2 wp wc (lambda_2 = {lambda2}) after {tries} draws; widen the ranges or drop --reject-r1")]
-    Unsatisfiable { wp: [f64; 2], wv: [f64; 2], wc: f64, lambda2: f64, tries: u32 },
+    Unsatisfiable {
+        wp: [f64; 2],
+        wv: [f64; 2],
+        wc: f64,
+        lambda2: f64,
+        tries: u32,
+    },
 }
 
 /// The candidates, and how many draws the R1 rule rejected.
@@ -93,7 +112,11 @@ impl SamplerSpec {
     pub fn check(&self) -> Result<(), SamplerError> {
         for (name, r) in [("--wp-range", self.wp), ("--wv-range", self.wv)] {
             if !(r[0].is_finite() && r[1].is_finite() && r[0] >= 0.0 && r[0] < r[1]) {
-                return Err(SamplerError::BadRange { name, lo: r[0], hi: r[1] });
+                return Err(SamplerError::BadRange {
+                    name,
+                    lo: r[0],
+                    hi: r[1],
+                });
             }
         }
         if !(self.wc.is_finite() && self.wc > 0.0) {
@@ -125,11 +148,17 @@ impl SamplerSpec {
             return Err(SamplerError::TooMany(total));
         }
         if (total as usize) < self.include.len() {
-            return Err(SamplerError::TooFewForIncludes { total, include: self.include.len() });
+            return Err(SamplerError::TooFewForIncludes {
+                total,
+                include: self.include.len(),
+            });
         }
         let mut out = Vec::with_capacity(total as usize);
         for (c, w) in self.include.iter().enumerate() {
-            out.push(Candidate { id: c as u64, weights: *w });
+            out.push(Candidate {
+                id: c as u64,
+                weights: *w,
+            });
         }
         let drawn = total - self.include.len() as u64;
         let first = self.include.len() as u64;
@@ -158,7 +187,10 @@ impl SamplerSpec {
                             return Err(unsat());
                         }
                     };
-                    out.push(Candidate { id: first + j, weights: w });
+                    out.push(Candidate {
+                        id: first + j,
+                        weights: w,
+                    });
                 }
             }
             SamplerKind::Halton => {
@@ -173,7 +205,10 @@ impl SamplerSpec {
                     let v = (radical_inverse(q, 3) + shift[1]).fract();
                     let w = self.weights(u, v);
                     if self.accept(&w) {
-                        out.push(Candidate { id: out.len() as u64, weights: w });
+                        out.push(Candidate {
+                            id: out.len() as u64,
+                            weights: w,
+                        });
                         misses = 0;
                     } else {
                         rejected += 1;
@@ -185,7 +220,10 @@ impl SamplerSpec {
                 }
             }
         }
-        Ok(CandidateSet { candidates: out, rejected })
+        Ok(CandidateSet {
+            candidates: out,
+            rejected,
+        })
     }
 }
 
@@ -206,14 +244,30 @@ pub fn radical_inverse(mut i: u64, base: u64) -> f64 {
 pub fn parse_include(s: &str, wc: f64) -> Result<Weights, String> {
     let parts: Vec<&str> = s.split(',').map(str::trim).collect();
     let nums: Result<Vec<f64>, _> = parts.iter().map(|p| p.parse::<f64>()).collect();
-    let bad = || format!("--include `{s}`: give wp,wv or wp,wv,wc as finite numbers (wp, wv >= 0, wc > 0), e.g. --include 2,4");
+    let bad = || {
+        format!("--include `{s}`: give wp,wv or wp,wv,wc as finite numbers (wp, wv >= 0, wc > 0), e.g. --include 2,4")
+    };
     let nums = nums.map_err(|_| bad())?;
     let w = match nums.as_slice() {
-        [wp, wv] => Weights { wp: *wp, wv: *wv, wc },
-        [wp, wv, wc] => Weights { wp: *wp, wv: *wv, wc: *wc },
+        [wp, wv] => Weights {
+            wp: *wp,
+            wv: *wv,
+            wc,
+        },
+        [wp, wv, wc] => Weights {
+            wp: *wp,
+            wv: *wv,
+            wc: *wc,
+        },
         _ => return Err(bad()),
     };
-    if !(w.wp.is_finite() && w.wv.is_finite() && w.wc.is_finite() && w.wp >= 0.0 && w.wv >= 0.0 && w.wc > 0.0) {
+    if !(w.wp.is_finite()
+        && w.wv.is_finite()
+        && w.wc.is_finite()
+        && w.wp >= 0.0
+        && w.wv >= 0.0
+        && w.wc > 0.0)
+    {
         return Err(bad());
     }
     Ok(w)
@@ -236,7 +290,10 @@ mod tests {
         let b = s.candidates(7, 50).unwrap();
         assert_eq!(&a.candidates[..50], &b.candidates[..]);
         // Includes shift ids, not the drawn values of later draws' streams.
-        let with = SamplerSpec { include: vec![Weights::OPTIMAL], ..s.clone() };
+        let with = SamplerSpec {
+            include: vec![Weights::OPTIMAL],
+            ..s.clone()
+        };
         let c = with.candidates(7, 51).unwrap();
         assert_eq!(c.candidates[0].weights, Weights::OPTIMAL);
         assert_eq!(c.candidates[1].weights, a.candidates[0].weights);
@@ -247,22 +304,42 @@ mod tests {
     #[test]
     fn rejection_enforces_r1_and_counts() {
         // wp in [4, 5], wv in [0.5, 2.5], wc 0.5, lambda_2 = 2: wv^2 >= wp/2 needs wv >= ~1.41.
-        let s = SamplerSpec { wp: [4.0, 5.0], wv: [0.5, 2.5], reject_r1: Some(2.0), ..SamplerSpec::default() };
+        let s = SamplerSpec {
+            wp: [4.0, 5.0],
+            wv: [0.5, 2.5],
+            reject_r1: Some(2.0),
+            ..SamplerSpec::default()
+        };
         for kind in [SamplerKind::Uniform, SamplerKind::Halton] {
-            let set = SamplerSpec { kind, ..s.clone() }.candidates(3, 300).unwrap();
+            let set = SamplerSpec { kind, ..s.clone() }
+                .candidates(3, 300)
+                .unwrap();
             assert_eq!(set.candidates.len(), 300);
             assert!(set.rejected > 0, "{kind:?}");
             assert!(set.candidates.iter().all(|c| c.weights.r1_nonnegative(2.0)));
         }
-        let impossible = SamplerSpec { wp: [4.0, 5.0], wv: [0.1, 0.2], reject_r1: Some(2.0), ..SamplerSpec::default() };
-        assert!(matches!(impossible.candidates(1, 3), Err(SamplerError::Unsatisfiable { .. })));
+        let impossible = SamplerSpec {
+            wp: [4.0, 5.0],
+            wv: [0.1, 0.2],
+            reject_r1: Some(2.0),
+            ..SamplerSpec::default()
+        };
+        assert!(matches!(
+            impossible.candidates(1, 3),
+            Err(SamplerError::Unsatisfiable { .. })
+        ));
     }
 
     #[test]
     fn halton_covers_the_rectangle_evenly() {
         // Every cell of a 8 x 8 grid receives points from the first 256 Halton candidates, which
         // i.i.d. draws of the same size usually fail to do.
-        let s = SamplerSpec { kind: SamplerKind::Halton, wp: [0.0, 1.0], wv: [0.0, 1.0], ..SamplerSpec::default() };
+        let s = SamplerSpec {
+            kind: SamplerKind::Halton,
+            wp: [0.0, 1.0],
+            wv: [0.0, 1.0],
+            ..SamplerSpec::default()
+        };
         let set = s.candidates(11, 256).unwrap();
         let mut cells = [0u32; 64];
         for c in &set.candidates {
@@ -271,18 +348,40 @@ mod tests {
             cells[i.min(7) * 8 + j.min(7)] += 1;
         }
         assert!(cells.iter().all(|&n| n >= 2), "{cells:?}");
-        assert!((radical_inverse(1, 2) - 0.5).abs() < 1e-15 && (radical_inverse(5, 3) - 7.0 / 9.0).abs() < 1e-15);
+        assert!(
+            (radical_inverse(1, 2) - 0.5).abs() < 1e-15
+                && (radical_inverse(5, 3) - 7.0 / 9.0).abs() < 1e-15
+        );
     }
 
     #[test]
     fn bad_specs_are_typed_errors() {
-        let s = SamplerSpec { wp: [2.0, 2.0], ..SamplerSpec::default() };
-        assert!(matches!(s.candidates(0, 10), Err(SamplerError::BadRange { .. })));
-        assert_eq!(SamplerSpec::default().candidates(0, 0), Err(SamplerError::NoCandidates));
-        let inc = SamplerSpec { include: vec![Weights::OPTIMAL; 3], ..SamplerSpec::default() };
-        assert!(matches!(inc.candidates(0, 2), Err(SamplerError::TooFewForIncludes { .. })));
+        let s = SamplerSpec {
+            wp: [2.0, 2.0],
+            ..SamplerSpec::default()
+        };
+        assert!(matches!(
+            s.candidates(0, 10),
+            Err(SamplerError::BadRange { .. })
+        ));
+        assert_eq!(
+            SamplerSpec::default().candidates(0, 0),
+            Err(SamplerError::NoCandidates)
+        );
+        let inc = SamplerSpec {
+            include: vec![Weights::OPTIMAL; 3],
+            ..SamplerSpec::default()
+        };
+        assert!(matches!(
+            inc.candidates(0, 2),
+            Err(SamplerError::TooFewForIncludes { .. })
+        ));
         assert_eq!(parse_include("2,4", 0.5).unwrap(), Weights::OPTIMAL);
         assert_eq!(parse_include("1, 1, 1", 0.5).unwrap(), Weights::NON_OPTIMAL);
-        assert!(parse_include("1", 0.5).is_err() && parse_include("1,x", 0.5).is_err() && parse_include("1,1,0", 0.5).is_err());
+        assert!(
+            parse_include("1", 0.5).is_err()
+                && parse_include("1,x", 0.5).is_err()
+                && parse_include("1,1,0", 0.5).is_err()
+        );
     }
 }

@@ -43,7 +43,13 @@ pub struct CandidateStats {
 
 impl CandidateStats {
     /// Reduces one candidate's episodes (fields in order, so the sums are deterministic).
-    pub fn from_results(c: &Candidate, results: &[EpisodeResult], n_uavs: usize, c1: f64, c2: f64) -> Self {
+    pub fn from_results(
+        c: &Candidate,
+        results: &[EpisodeResult],
+        n_uavs: usize,
+        c1: f64,
+        c2: f64,
+    ) -> Self {
         let mut s = CandidateStats {
             id: c.id,
             weights: c.weights,
@@ -61,7 +67,8 @@ impl CandidateStats {
             mean_max_spacing_change: f64::NAN,
             uav_steps: 0,
         };
-        let (mut r_sum, mut tf_sum, mut tf_max, mut fe_sum, mut chg_sum) = (0.0, 0.0, f64::NEG_INFINITY, 0.0, 0.0);
+        let (mut r_sum, mut tf_sum, mut tf_max, mut fe_sum, mut chg_sum) =
+            (0.0, 0.0, f64::NEG_INFINITY, 0.0, 0.0);
         for r in results {
             s.uav_steps += r.steps as u64 * n_uavs as u64;
             match r.outcome() {
@@ -77,7 +84,11 @@ impl CandidateStats {
                 r_sum += r.reward(c1, c2);
                 tf_sum += tf;
                 tf_max = tf_max.max(tf);
-                fe_sum += if tf > 0.0 { r.formation_error_integral as f64 / tf } else { 0.0 };
+                fe_sum += if tf > 0.0 {
+                    r.formation_error_integral as f64 / tf
+                } else {
+                    0.0
+                };
                 chg_sum += r.max_spacing_change as f64;
             }
         }
@@ -89,7 +100,11 @@ impl CandidateStats {
             s.mean_formation_error = fe_sum / ok;
             s.mean_max_spacing_change = chg_sum / ok;
         }
-        s.mean_reward = if s.episodes > 0 && s.arrived == s.episodes { s.mean_reward_success } else { f64::NEG_INFINITY };
+        s.mean_reward = if s.episodes > 0 && s.arrived == s.episodes {
+            s.mean_reward_success
+        } else {
+            f64::NEG_INFINITY
+        };
         s
     }
 
@@ -142,16 +157,37 @@ mod tests {
     use super::*;
 
     fn ep(outcome: Outcome, t: f32, err: f32) -> EpisodeResult {
-        EpisodeResult { outcome: outcome.code(), steps: (t * 100.0) as u32, t_end: t, formation_error_integral: err, ..Default::default() }
+        EpisodeResult {
+            outcome: outcome.code(),
+            steps: (t * 100.0) as u32,
+            t_end: t,
+            formation_error_integral: err,
+            ..Default::default()
+        }
     }
 
     fn stats(id: u64, eps: &[EpisodeResult]) -> CandidateStats {
-        CandidateStats::from_results(&Candidate { id, weights: Weights::OPTIMAL }, eps, 4, 0.5, 0.1)
+        CandidateStats::from_results(
+            &Candidate {
+                id,
+                weights: Weights::OPTIMAL,
+            },
+            eps,
+            4,
+            0.5,
+            0.1,
+        )
     }
 
     #[test]
     fn statistics_by_hand() {
-        let s = stats(0, &[ep(Outcome::Arrived, 20.0, 10.0), ep(Outcome::Arrived, 25.0, 5.0)]);
+        let s = stats(
+            0,
+            &[
+                ep(Outcome::Arrived, 20.0, 10.0),
+                ep(Outcome::Arrived, 25.0, 5.0),
+            ],
+        );
         // Reward = -(c1/t) int - c2 t: -0.25 - 2 = -2.25 and -0.1 - 2.5 = -2.6.
         assert!((s.mean_reward_success - (-2.425)).abs() < 1e-12);
         assert_eq!(s.mean_reward, s.mean_reward_success);
@@ -163,7 +199,14 @@ mod tests {
 
     #[test]
     fn one_failure_makes_the_strict_mean_minus_infinity() {
-        let s = stats(0, &[ep(Outcome::Arrived, 20.0, 1.0), ep(Outcome::Collided, 3.0, 0.1), ep(Outcome::Arrived, 21.0, 1.0)]);
+        let s = stats(
+            0,
+            &[
+                ep(Outcome::Arrived, 20.0, 1.0),
+                ep(Outcome::Collided, 3.0, 0.1),
+                ep(Outcome::Arrived, 21.0, 1.0),
+            ],
+        );
         assert_eq!(s.mean_reward, f64::NEG_INFINITY);
         assert!(s.mean_reward_success.is_finite());
         assert_eq!((s.arrived, s.collided), (2, 1));
@@ -175,13 +218,28 @@ mod tests {
 
     #[test]
     fn ranking_is_success_then_reward_then_id() {
-        let good = [ep(Outcome::Arrived, 20.0, 1.0), ep(Outcome::Arrived, 20.0, 1.0)];
-        let fast = [ep(Outcome::Arrived, 10.0, 1.0), ep(Outcome::Arrived, 10.0, 1.0)];
+        let good = [
+            ep(Outcome::Arrived, 20.0, 1.0),
+            ep(Outcome::Arrived, 20.0, 1.0),
+        ];
+        let fast = [
+            ep(Outcome::Arrived, 10.0, 1.0),
+            ep(Outcome::Arrived, 10.0, 1.0),
+        ];
         // Higher success rate beats a better reward on fewer fields.
-        let half = [ep(Outcome::Arrived, 5.0, 0.0), ep(Outcome::Collided, 1.0, 0.0)];
+        let half = [
+            ep(Outcome::Arrived, 5.0, 0.0),
+            ep(Outcome::Collided, 1.0, 0.0),
+        ];
         // Early collisions on every field must not win a tie at zero success.
-        let crash = [ep(Outcome::Collided, 0.5, 0.0), ep(Outcome::Collided, 0.5, 0.0)];
-        let slow_fail = [ep(Outcome::Timeout, 60.0, 0.0), ep(Outcome::Timeout, 60.0, 0.0)];
+        let crash = [
+            ep(Outcome::Collided, 0.5, 0.0),
+            ep(Outcome::Collided, 0.5, 0.0),
+        ];
+        let slow_fail = [
+            ep(Outcome::Timeout, 60.0, 0.0),
+            ep(Outcome::Timeout, 60.0, 0.0),
+        ];
         let all = vec![
             stats(0, &half),
             stats(1, &good),

@@ -9,8 +9,8 @@ use crate::error::{Error, Result};
 use crate::scenario::Scenario;
 use crate::tune::evaluate::{Evaluator, Job};
 use crate::tune::fields::{generate, Field};
-use crate::tune::files::{self, CANDIDATES_CSV, FIELDS_JSON, SWEEP_JSON};
 pub use crate::tune::files::SweepSettings;
+use crate::tune::files::{self, CANDIDATES_CSV, FIELDS_JSON, SWEEP_JSON};
 use crate::tune::score::{ranking, CandidateStats};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde_json::{json, Value};
@@ -31,7 +31,8 @@ pub struct Shard {
 impl Shard {
     /// Parses `i/N` with `1 <= i <= N`.
     pub fn parse(s: &str) -> std::result::Result<Shard, String> {
-        let bad = || format!("`{s}`: give i/N with 1 <= i <= N, e.g. 3/16 (shards are numbered from 1)");
+        let bad =
+            || format!("`{s}`: give i/N with 1 <= i <= N, e.g. 3/16 (shards are numbered from 1)");
         let (a, b) = s.split_once('/').ok_or_else(bad)?;
         let index: u32 = a.trim().parse().map_err(|_| bad())?;
         let count: u32 = b.trim().parse().map_err(|_| bad())?;
@@ -111,7 +112,10 @@ impl SweepReport {
     }
     /// Candidate evaluations (a candidate on all fields) per second.
     pub fn evaluations_per_s(&self) -> f64 {
-        rate(self.episodes_run as f64 / self.settings.fields.max(1) as f64, self.wall_s)
+        rate(
+            self.episodes_run as f64 / self.settings.fields.max(1) as f64,
+            self.wall_s,
+        )
     }
     pub fn numeric_faults(&self) -> u64 {
         self.stats.iter().map(|s| s.numeric_fault as u64).sum()
@@ -135,11 +139,17 @@ pub fn check_settings(s: &SweepSettings) -> Result<()> {
         return Err(Error::Usage("--fields must be at least 1".into()));
     }
     if s.fields > u32::MAX as u64 {
-        return Err(Error::Usage(format!("--fields {} is too large (at most {})", s.fields, u32::MAX)));
+        return Err(Error::Usage(format!(
+            "--fields {} is too large (at most {})",
+            s.fields,
+            u32::MAX
+        )));
     }
     for (n, v) in [("--c1", s.c1), ("--c2", s.c2)] {
         if !v.is_finite() || v < 0.0 {
-            return Err(Error::Usage(format!("{n} must be a finite number >= 0, got {v}")));
+            return Err(Error::Usage(format!(
+                "{n} must be a finite number >= 0, got {v}"
+            )));
         }
     }
     s.sampler.check().map_err(|e| Error::Usage(e.to_string()))
@@ -148,7 +158,9 @@ pub fn check_settings(s: &SweepSettings) -> Result<()> {
 /// The fields of a sweep (field `k` from `(seed, k)` only).
 pub fn sweep_fields(sc: &Scenario, s: &SweepSettings) -> Result<Vec<Field>> {
     let (starts, targets) = (sc.starts(), sc.targets());
-    (0..s.fields).map(|k| Ok(generate(&s.field_spec, s.seed, k, &starts, &targets)?)).collect()
+    (0..s.fields)
+        .map(|k| Ok(generate(&s.field_spec, s.seed, k, &starts, &targets)?))
+        .collect()
 }
 
 /// The `sweep.json` document.
@@ -186,12 +198,21 @@ struct Resumed {
     wall_s: f64,
 }
 
-fn prepare_out(dir: &Path, sc: &Scenario, set: &SweepSettings, opts: &SweepOptions, fields_text: &str) -> Result<Option<Resumed>> {
+fn prepare_out(
+    dir: &Path,
+    sc: &Scenario,
+    set: &SweepSettings,
+    opts: &SweepOptions,
+    fields_text: &str,
+) -> Result<Option<Resumed>> {
     crate::output::ensure_dir(dir)?;
     let csv = dir.join(CANDIDATES_CSV);
     if opts.resume {
         let doc = files::read_sweep_json(dir).map_err(|e| match e {
-            Error::Io { path, msg } => Error::Io { path, msg: format!("{msg} (--resume needs the directory of an earlier sweep)") },
+            Error::Io { path, msg } => Error::Io {
+                path,
+                msg: format!("{msg} (--resume needs the directory of an earlier sweep)"),
+            },
             e => e,
         })?;
         let want = set.to_json(sc);
@@ -202,7 +223,12 @@ fn prepare_out(dir: &Path, sc: &Scenario, set: &SweepSettings, opts: &SweepOptio
                 .into_iter()
                 .flatten()
                 .filter(|(k, v)| have.get(k.as_str()) != Some(v))
-                .map(|(k, v)| format!("{k} = {} there, {v} now", have.get(k.as_str()).cloned().unwrap_or(Value::Null)))
+                .map(|(k, v)| {
+                    format!(
+                        "{k} = {} there, {v} now",
+                        have.get(k.as_str()).cloned().unwrap_or(Value::Null)
+                    )
+                })
                 .collect();
             return Err(Error::Usage(format!(
                 "--resume {}: the sweep there has other settings ({}); use the same flags or a new --out",
@@ -210,13 +236,24 @@ fn prepare_out(dir: &Path, sc: &Scenario, set: &SweepSettings, opts: &SweepOptio
                 diff.join("; ")
             )));
         }
-        let shard_now = opts.shard.map(|s| s.json(set.candidates)).unwrap_or(Value::Null);
+        let shard_now = opts
+            .shard
+            .map(|s| s.json(set.candidates))
+            .unwrap_or(Value::Null);
         if files::normalise(&doc["shard"]) != shard_now {
-            return Err(Error::Usage(format!("--resume {}: it was run with another --shard ({})", dir.display(), doc["shard"])));
+            return Err(Error::Usage(format!(
+                "--resume {}: it was run with another --shard ({})",
+                dir.display(),
+                doc["shard"]
+            )));
         }
         let contents = files::read_csv(&csv)?;
         let wall_s = doc["wall_s"].as_f64().unwrap_or(0.0);
-        return Ok(Some(Resumed { stats: contents.rows, csv_len: contents.complete_len, wall_s }));
+        return Ok(Some(Resumed {
+            stats: contents.rows,
+            csv_len: contents.complete_len,
+            wall_s,
+        }));
     }
     if csv.exists() && !opts.force {
         return Err(Error::Usage(format!(
@@ -230,11 +267,22 @@ fn prepare_out(dir: &Path, sc: &Scenario, set: &SweepSettings, opts: &SweepOptio
 }
 
 /// Runs (or continues) a sweep of `sc` with `ev`.
-pub fn sweep(sc: &Scenario, set: &SweepSettings, opts: &SweepOptions, ev: &mut dyn Evaluator, top: usize) -> Result<SweepReport> {
+pub fn sweep(
+    sc: &Scenario,
+    set: &SweepSettings,
+    opts: &SweepOptions,
+    ev: &mut dyn Evaluator,
+    top: usize,
+) -> Result<SweepReport> {
     check_settings(set)?;
-    let cand = set.sampler.candidates(set.seed, set.candidates).map_err(|e| Error::Usage(e.to_string()))?;
+    let cand = set
+        .sampler
+        .candidates(set.seed, set.candidates)
+        .map_err(|e| Error::Usage(e.to_string()))?;
     let fields = sweep_fields(sc, set)?;
-    let slice = opts.shard.map_or(0..set.candidates, |s| s.range(set.candidates));
+    let slice = opts
+        .shard
+        .map_or(0..set.candidates, |s| s.range(set.candidates));
     let fields_text = files::fields_json(&set.field_spec, set.seed, &fields);
 
     let mut report = SweepReport {
@@ -267,20 +315,32 @@ pub fn sweep(sc: &Scenario, set: &SweepSettings, opts: &SweepOptions, ev: &mut d
                 }
                 next = slice.start + r.stats.len() as u64;
                 if next > slice.end {
-                    return Err(Error::io(dir.join(CANDIDATES_CSV), "holds more rows than the sweep has candidates"));
+                    return Err(Error::io(
+                        dir.join(CANDIDATES_CSV),
+                        "holds more rows than the sweep has candidates",
+                    ));
                 }
                 report.stats = r.stats;
                 report.total_wall_s = r.wall_s;
-                writer = Some(files::CsvWriter::append(&dir.join(CANDIDATES_CSV), r.csv_len)?);
+                writer = Some(files::CsvWriter::append(
+                    &dir.join(CANDIDATES_CSV),
+                    r.csv_len,
+                )?);
             }
             None => writer = Some(files::CsvWriter::create(&dir.join(CANDIDATES_CSV))?),
         }
         report.complete = next == slice.end;
-        files::write_file(&dir.join(SWEEP_JSON), &(serde_json::to_string_pretty(&sweep_json(sc, &report, top)).expect("json") + "\n"))?;
+        files::write_file(
+            &dir.join(SWEEP_JSON),
+            &(serde_json::to_string_pretty(&sweep_json(sc, &report, top)).expect("json") + "\n"),
+        )?;
     }
 
     let k = set.fields;
-    let chunk = opts.chunk_candidates.unwrap_or_else(|| (ev.chunk_episodes() / k).max(1)).max(1);
+    let chunk = opts
+        .chunk_candidates
+        .unwrap_or_else(|| (ev.chunk_episodes() / k).max(1))
+        .max(1);
     let remaining = (slice.end - next) * k;
     let bar = progress_bar(opts.progress, remaining);
     let plain = opts.progress && !std::io::stderr().is_terminal();
@@ -289,19 +349,36 @@ pub fn sweep(sc: &Scenario, set: &SweepSettings, opts: &SweepOptions, ev: &mut d
     let n_uavs = sc.n();
     let mut finished_here = 0u64;
     while next < slice.end {
-        if opts.stop.load(Ordering::SeqCst) || opts.max_candidates.is_some_and(|m| finished_here >= m) {
+        if opts.stop.load(Ordering::SeqCst)
+            || opts.max_candidates.is_some_and(|m| finished_here >= m)
+        {
             break;
         }
         let end = (next + chunk).min(slice.end);
         let cands = &cand.candidates[next as usize..end as usize];
-        let job = Job { scenario: sc, candidates: cands, fields: &fields };
+        let job = Job {
+            scenario: sc,
+            candidates: cands,
+            fields: &fields,
+        };
         let inc = |n: u64| bar.inc(n);
         let results = ev.evaluate(&job, &inc)?;
         if results.len() as u64 != job.episodes() {
-            return Err(Error::Backend(format!("{} returned {} results for {} episodes", ev.name(), results.len(), job.episodes())));
+            return Err(Error::Backend(format!(
+                "{} returned {} results for {} episodes",
+                ev.name(),
+                results.len(),
+                job.episodes()
+            )));
         }
         for (c, cand) in cands.iter().enumerate() {
-            let s = CandidateStats::from_results(cand, &results[c * k as usize..(c + 1) * k as usize], n_uavs, set.c1, set.c2);
+            let s = CandidateStats::from_results(
+                cand,
+                &results[c * k as usize..(c + 1) * k as usize],
+                n_uavs,
+                set.c1,
+                set.c2,
+            );
             if let Some(w) = writer.as_mut() {
                 w.line(&files::csv_row(&s))?;
             }
@@ -318,8 +395,16 @@ pub fn sweep(sc: &Scenario, set: &SweepSettings, opts: &SweepOptions, ev: &mut d
             last_line = Instant::now();
             let done = report.episodes_run;
             let el = t0.elapsed().as_secs_f64();
-            let eta = if done > 0 { el / done as f64 * (remaining - done) as f64 } else { 0.0 };
-            eprintln!("progress: {done}/{remaining} episodes, {:.0} episodes/s, ETA {:.0} s", rate(done as f64, el), eta);
+            let eta = if done > 0 {
+                el / done as f64 * (remaining - done) as f64
+            } else {
+                0.0
+            };
+            eprintln!(
+                "progress: {done}/{remaining} episodes, {:.0} episodes/s, ETA {:.0} s",
+                rate(done as f64, el),
+                eta
+            );
         }
     }
     bar.finish_and_clear();
@@ -337,7 +422,10 @@ pub fn sweep(sc: &Scenario, set: &SweepSettings, opts: &SweepOptions, ev: &mut d
                 files::write_best(dir, &report.stats[b], set, &scope)?;
             }
         }
-        files::write_file(&dir.join(SWEEP_JSON), &(serde_json::to_string_pretty(&sweep_json(sc, &report, top)).expect("json") + "\n"))?;
+        files::write_file(
+            &dir.join(SWEEP_JSON),
+            &(serde_json::to_string_pretty(&sweep_json(sc, &report, top)).expect("json") + "\n"),
+        )?;
     }
     Ok(report)
 }
@@ -370,7 +458,20 @@ pub fn top_table(stats: &[CandidateStats], k: usize) -> String {
     };
     let mut o = format!(
         "{:>4} {:>8} {:>8} {:>8} {:>6} {:>8} {:>7} {:>7} {:>10} {:>10} {:>7} {:>7} {:>7} {:>7}\n",
-        "rank", "id", "wp", "wv", "wc", "success", "collide", "timeout", "reward", "strict", "t_f", "worst", "form e", "max chg"
+        "rank",
+        "id",
+        "wp",
+        "wv",
+        "wc",
+        "success",
+        "collide",
+        "timeout",
+        "reward",
+        "strict",
+        "t_f",
+        "worst",
+        "form e",
+        "max chg"
     );
     for (r, &i) in order.iter().take(k).enumerate() {
         let s = &stats[i];
@@ -398,7 +499,12 @@ pub fn top_table(stats: &[CandidateStats], k: usize) -> String {
 
 /// `--validate-top K`: re-flies the `k` best candidates through the rapier co-simulation and
 /// reports contacts. Returns the lines to print.
-pub fn validate_top(_sc: &Scenario, _stats: &[CandidateStats], _fields: &[Field], k: usize) -> Vec<String> {
+pub fn validate_top(
+    _sc: &Scenario,
+    _stats: &[CandidateStats],
+    _fields: &[Field],
+    k: usize,
+) -> Vec<String> {
     if k == 0 {
         return Vec::new();
     }
