@@ -14,6 +14,7 @@ pub mod error;
 pub mod model;
 pub mod output;
 pub mod real;
+pub mod report;
 pub mod scenario;
 pub mod sim;
 pub mod tune;

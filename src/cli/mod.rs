@@ -3,6 +3,7 @@
 
 pub mod common;
 pub mod compare;
+pub mod reproduce;
 pub mod run;
 
 use clap::{Parser, Subcommand};
@@ -28,6 +29,8 @@ pub enum Command {
     Run(run::RunArgs),
     /// Fly the paper's five controller variants on one scenario, side by side.
     Compare(compare::CompareArgs),
+    /// Run the paper's experiments and write report.md with the figures inline.
+    Reproduce(reproduce::ReproduceArgs),
 }
 
 /// Parses the command line, dispatches, prints errors as one line.
@@ -37,6 +40,7 @@ pub fn main() -> ExitCode {
     let res = match cli.command {
         Command::Run(a) => run::run(a),
         Command::Compare(a) => compare::run(a),
+        Command::Reproduce(a) => reproduce::run(a),
     };
     match res {
         Ok(()) => ExitCode::SUCCESS,

@@ -20,6 +20,10 @@ pub struct RunArgs {
     pub format: Format,
     #[command(flatten)]
     pub reward: RewardArgs,
+    /// Also draw the figures into --out: path_map, velocity, spacing (SVG and PNG) and
+    /// formation.gif (see docs/figures.md).
+    #[arg(long, requires = "out")]
+    pub plot: bool,
 }
 
 /// Flies `sc` at f64 with a full trace; a numeric fault is an error, never a silent NaN.
@@ -34,6 +38,9 @@ pub fn fly_traced(sc: &Scenario) -> Result<(EpisodeSummary, Trace)> {
 
 pub fn run(a: RunArgs) -> Result<()> {
     a.reward.check()?;
+    if a.plot && a.out.is_none() {
+        return Err(Error::Usage("--plot needs --out DIR (the directory the figures are written to)".into()));
+    }
     let sc = a.scenario.load()?;
     let (s, trace) = fly_traced(&sc)?;
     let doc = metrics_json(&sc, &s, a.reward.c1, a.reward.c2);
@@ -47,6 +54,10 @@ pub fn run(a: RunArgs) -> Result<()> {
         let p = dir.join("metrics.json");
         std::fs::write(&p, serde_json::to_string_pretty(&doc).expect("json"))
             .map_err(|e| Error::io(&p, e))?;
+        if a.plot {
+            let flight = crate::report::figures::Flight::new(&sc, &trace, &s);
+            crate::report::figures::flight_figures(dir, &flight, true)?;
+        }
     }
     match a.format {
         Format::Json => println!("{}", serde_json::to_string_pretty(&doc).expect("json")),
@@ -58,6 +69,9 @@ pub fn run(a: RunArgs) -> Result<()> {
             dir.display(),
             dir.display()
         );
+        if a.plot {
+            println!("wrote {}/{{path_map,velocity,spacing}}.{{svg,png}} and {}/formation.gif", dir.display(), dir.display());
+        }
     }
     Ok(())
 }

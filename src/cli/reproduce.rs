@@ -1,0 +1,36 @@
+//! `swarmfield reproduce`: the paper's experiments end to end, written as `report.md`.
+
+use super::common::RewardArgs;
+use crate::error::Result;
+use crate::report::reproduce::{reproduce, Options};
+use clap::Args;
+use std::path::PathBuf;
+
+#[derive(Args, Debug)]
+pub struct ReproduceArgs {
+    /// Directory for report.md and its figures (created if missing).
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Small RSHO sweep (under a minute) instead of the full-size one.
+    #[arg(long)]
+    pub quick: bool,
+    /// Seed of every random draw (random fields, RSHO candidates).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    #[command(flatten)]
+    pub reward: RewardArgs,
+}
+
+pub fn run(a: ReproduceArgs) -> Result<()> {
+    a.reward.check()?;
+    let opts = Options {
+        out: a.out,
+        quick: a.quick,
+        seed: a.seed,
+        c1: a.reward.c1,
+        c2: a.reward.c2,
+    };
+    let report = reproduce(&opts)?;
+    println!("wrote {}", report.display());
+    Ok(())
+}

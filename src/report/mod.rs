@@ -1,0 +1,6 @@
+//! Reports: the plotters figures ([`figures`]), their shared look ([`style`]) and the paper
+//! reproduction report ([`reproduce`]). Reads results of the other modules, changes none.
+
+pub mod figures;
+pub mod reproduce;
+pub mod style;

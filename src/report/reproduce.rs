@@ -1,0 +1,676 @@
+//! `swarmfield reproduce`: runs the paper's experiments and writes `report.md` with the figures
+//! inline.
+//!
+//! Done here: the known environment (paper Tables 2-4, Figs. 7-9): the five controller presets on
+//! the paper scenario (via [`crate::cli::compare::compare`]), a table beside the paper's reported
+//! values (MODEL.md section 6) with one sentence per row saying whether the qualitative claim
+//! holds, and each flight's figures.
+//!
+//! Hooks still to fill (each marked `HOOK(...)` below): [`rapier_contacts`] (the rapier
+//! co-simulation's contact record for every flight), [`fig9a_section`] (uses it for the Fig. 9a
+//! run), [`unknown_environment_section`] (the RSHO sweep and the two unknown-environment
+//! experiments). Until they are filled the report says plainly what is pending.
+//!
+//! The report is rewritten after every finished section (atomically), so an interrupted run keeps
+//! what it finished. It contains no timestamps or absolute paths: the same options give the same
+//! bytes.
+
+use super::figures::{self, ContactMark, Flight};
+use crate::cli::compare::{compare, outcome_cell};
+use crate::cli::run::fly_traced;
+use crate::error::{Error, Result};
+use crate::scenario::{Preset, Scenario};
+use crate::sim::{CollisionKind, EpisodeSummary, Outcome};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::path::{Path, PathBuf};
+
+/// What `reproduce` was asked to do.
+#[derive(Debug, Clone)]
+pub struct Options {
+    /// Output directory (report.md and the figure folders).
+    pub out: PathBuf,
+    /// Small sweep (under a minute) instead of the full-size one.
+    pub quick: bool,
+    /// Seed of every random draw (random fields, RSHO candidates).
+    pub seed: u64,
+    /// Reward coefficients (MODEL.md section 5).
+    pub c1: f64,
+    pub c2: f64,
+}
+
+impl Options {
+    pub fn new(out: impl Into<PathBuf>) -> Self {
+        Self {
+            out: out.into(),
+            quick: false,
+            seed: 1,
+            c1: 0.5,
+            c2: 0.1,
+        }
+    }
+}
+
+/// One finished section of the report.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Section {
+    pub title: String,
+    /// Markdown body; figure links are relative to `report.md`.
+    pub body: String,
+}
+
+/// How a qualitative claim of the paper fares in this run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Verdict {
+    Holds,
+    Partly,
+    DoesNotHold,
+}
+
+impl Verdict {
+    pub fn word(self) -> &'static str {
+        match self {
+            Verdict::Holds => "holds",
+            Verdict::Partly => "partly holds",
+            Verdict::DoesNotHold => "does not hold",
+        }
+    }
+}
+
+/// What the paper reports for one preset (MODEL.md section 6); `None` where it gives no number.
+#[derive(Debug, Clone, Copy)]
+pub struct PaperRow {
+    pub figures: &'static str,
+    pub outcome: &'static str,
+    pub t_f: Option<f64>,
+    pub max_spacing: Option<f64>,
+    pub max_change: Option<f64>,
+    /// The qualitative claim, as one short phrase.
+    pub claim: &'static str,
+}
+
+/// The paper's known-environment results per preset.
+pub fn paper_row(p: Preset) -> PaperRow {
+    match p {
+        Preset::Apf => PaperRow {
+            figures: "7a, 8a",
+            outcome: "fails: UAV1, UAV4 trapped at obstacle 1",
+            t_f: None,
+            max_spacing: None,
+            max_change: None,
+            claim: "conventional APF fails at obstacle 1",
+        },
+        Preset::ApfOptimal => PaperRow {
+            figures: "7b",
+            outcome: "fails: UAV3 hits obstacle 2",
+            t_f: None,
+            max_spacing: None,
+            max_change: None,
+            claim: "escape clears obstacle 1, then the slow conventional repulsion lets UAV3 hit obstacle 2",
+        },
+        Preset::IapfNonoptimal => PaperRow {
+            figures: "7c, 8c, 9b",
+            outcome: "arrives",
+            t_f: Some(25.7),
+            max_spacing: Some(12.0),
+            max_change: Some(10.6),
+            claim: "arrives, later than the optimal weights and with a badly deformed formation",
+        },
+        Preset::IapfOptimal => PaperRow {
+            figures: "7d, 8d, 9c",
+            outcome: "arrives",
+            t_f: Some(17.48),
+            max_spacing: Some(1.6),
+            max_change: Some(1.18),
+            claim: "arrives without collision, each velocity axis within vmax, faster (paper: 32 %) and tighter than non-optimal",
+        },
+        Preset::IapfOptimalNoInteruav => PaperRow {
+            figures: "9a",
+            outcome: "UAV2-UAV4 spacings reach zero (collisions)",
+            t_f: None,
+            max_spacing: None,
+            max_change: None,
+            claim: "without the inter-UAV field the UAVs collide",
+        },
+    }
+}
+
+/// Judges the paper's claim for preset `p` from this run's results `rows` (all five presets);
+/// returns the verdict and one sentence saying why.
+pub fn judge(p: Preset, rows: &[(Preset, EpisodeSummary)], vmax: f64) -> (Verdict, String) {
+    let get = |q: Preset| rows.iter().find(|(r, _)| *r == q).map(|(_, s)| s);
+    let Some(s) = get(p) else {
+        return (Verdict::DoesNotHold, "not run".into());
+    };
+    let opt = get(Preset::IapfOptimal);
+    let non = get(Preset::IapfNonoptimal);
+    let hit_obstacle = |s: &EpisodeSummary| match s.collision {
+        Some(c) if c.kind == CollisionKind::UavObstacle => Some((c.uav, c.other, c.t)),
+        _ => None,
+    };
+    match p {
+        Preset::Apf => match (s.outcome, hit_obstacle(s)) {
+            (Outcome::Arrived, _) => (Verdict::DoesNotHold, format!("does not hold: the formation arrives at {:.2} s", s.t_end)),
+            (Outcome::Collided, Some((u, 0, t))) => (
+                Verdict::Holds,
+                format!(
+                    "holds: the mission fails at obstacle 1; where the paper's UAV1 and UAV4 stop in front of it, here UAV{} reaches the disc at {t:.2} s (with r = 0.5 m the conventional trap lies inside the disc, MODEL.md 8.8)",
+                    u + 1
+                ),
+            ),
+            (Outcome::Trapped | Outcome::Timeout, _) if s.stuck.iter().any(|&i| i == 0 || i == 3) => {
+                (Verdict::Holds, format!("holds: {} stay short of the target ({})", uav_list(&s.stuck), s.outcome.name()))
+            }
+            _ => (Verdict::Partly, format!("partly holds: the mission fails, but not at obstacle 1 ({})", outcome_cell(s))),
+        },
+        Preset::ApfOptimal => match (s.outcome, hit_obstacle(s)) {
+            (Outcome::Arrived, _) => (Verdict::DoesNotHold, format!("does not hold: the formation arrives at {:.2} s", s.t_end)),
+            (Outcome::Collided, Some((2, 1, t))) => (Verdict::Holds, format!("holds: UAV3 hits obstacle 2 at {t:.2} s")),
+            (Outcome::Collided, Some((u, 1, t))) => {
+                (Verdict::Holds, format!("holds: the run ends at obstacle 2 (UAV{} at {t:.2} s; the paper names UAV3)", u + 1))
+            }
+            (Outcome::Collided, Some((u, o, t))) => (
+                Verdict::Partly,
+                format!(
+                    "partly holds: conventional repulsion with escape still ends in a collision, but already at obstacle {} (UAV{} at {t:.2} s), before obstacle 2",
+                    o + 1,
+                    u + 1
+                ),
+            ),
+            _ => (Verdict::Partly, format!("partly holds: the mission fails ({}), but not by hitting obstacle 2", outcome_cell(s))),
+        },
+        Preset::IapfNonoptimal => {
+            let (Some(o), true) = (opt, s.success()) else {
+                return (Verdict::DoesNotHold, format!("does not hold: {}", outcome_cell(s)));
+            };
+            let later = o.success() && s.t_end > o.t_end;
+            let looser = s.max_spacing_change > o.max_spacing_change;
+            let v = if later && looser { Verdict::Holds } else { Verdict::Partly };
+            (
+                v,
+                format!(
+                    "{}: arrives at {:.2} s (paper 25.7 s){}; max change {:.2} m vs {:.2} m with the optimal weights (paper 10.6 m vs 1.18 m)",
+                    v.word(),
+                    s.t_end,
+                    if later { format!(", later than the optimal weights ({:.2} s)", o.t_end) } else { ", not later than the optimal weights".into() },
+                    s.max_spacing_change,
+                    o.max_spacing_change
+                ),
+            )
+        }
+        Preset::IapfOptimal => {
+            if !s.success() {
+                return (Verdict::DoesNotHold, format!("does not hold: {}", outcome_cell(s)));
+            }
+            let in_limit = s.peak_axis_speed <= vmax + 1e-9;
+            let Some(n) = non.filter(|n| n.success()) else {
+                return (Verdict::Partly, "partly holds: arrives, but the non-optimal run did not, so there is no time comparison".into());
+            };
+            let gain = 100.0 * (n.t_end - s.t_end) / n.t_end;
+            let better = gain > 0.0 && s.max_spacing_change < n.max_spacing_change;
+            let v = if in_limit && better { Verdict::Holds } else { Verdict::Partly };
+            (
+                v,
+                format!(
+                    "{}: arrives without collision at {:.2} s with peak |v| per axis {:.2} m/s, {:.1} % faster than non-optimal (paper 32 %) and with the smaller max change ({:.2} m vs {:.2} m)",
+                    v.word(),
+                    s.t_end,
+                    s.peak_axis_speed,
+                    gain,
+                    s.max_spacing_change,
+                    n.max_spacing_change
+                ),
+            )
+        }
+        Preset::IapfOptimalNoInteruav => match s.collision {
+            Some(c) if c.kind == CollisionKind::UavUav => {
+                (Verdict::Holds, format!("holds: UAV{} and UAV{} touch at {:.2} s", c.uav + 1, c.other + 1, c.t))
+            }
+            _ if s.success() => (
+                Verdict::DoesNotHold,
+                format!(
+                    "does not hold: the formation arrives at {:.2} s and the closest pair stays {:.2} m apart (collision at 2ρ), so the consensus term alone keeps the UAVs apart here",
+                    s.t_end, s.min_spacing
+                ),
+            ),
+            _ => (Verdict::Partly, format!("partly holds: the run fails ({}), but not by UAVs touching", outcome_cell(s))),
+        },
+    }
+}
+
+fn uav_list(v: &[usize]) -> String {
+    v.iter()
+        .map(|i| format!("UAV{}", i + 1))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// Two decimals, "-inf" for minus infinity, and no "-0.00".
+fn num(x: f64) -> String {
+    if x.is_finite() {
+        let s = format!("{x:.2}");
+        if s == "-0.00" {
+            "0.00".into()
+        } else {
+            s
+        }
+    } else if x > 0.0 {
+        "inf".into()
+    } else {
+        "-inf".into()
+    }
+}
+
+/// A markdown table cell: pipes escaped so they cannot split the row.
+fn cell(s: &str) -> String {
+    s.replace('|', "\\|")
+}
+
+fn opt_num(x: Option<f64>) -> String {
+    x.map(|v| format!("{v}")).unwrap_or_else(|| "-".into())
+}
+
+/// HOOK(rapier): the rapier2d co-simulation of `sc` (same controller, rigid bodies), returning
+/// every contact it recorded (empty = "0 contacts"), or `None` while the co-simulation is not part
+/// of this build. Every flight of the report passes through here; its contacts are listed in the
+/// report and drawn on the flight's path map.
+pub fn rapier_contacts(_sc: &Scenario) -> Result<Option<Vec<ContactMark>>> {
+    Ok(None)
+}
+
+/// One line on a flight's rapier record.
+fn contact_text(c: &Option<Vec<ContactMark>>) -> String {
+    match c {
+        None => "rapier validation: pending (the co-simulation is not in this build yet)".into(),
+        Some(v) if v.is_empty() => "rapier validation: 0 contacts".into(),
+        Some(v) => format!(
+            "rapier validation: {} contact(s): {}",
+            v.len(),
+            v.iter()
+                .map(|c| format!("{} at {:.2} s", c.what, c.t))
+                .collect::<Vec<_>>()
+                .join("; ")
+        ),
+    }
+}
+
+/// A flown, validated and drawn flight.
+struct Flown {
+    summary: EpisodeSummary,
+    contacts: Option<Vec<ContactMark>>,
+}
+
+/// Flies `sc`, validates it ([`rapier_contacts`]) and writes its figures into `out/rel`.
+fn fly_and_draw(out: &Path, rel: &str, sc: &Scenario, animate: bool) -> Result<Flown> {
+    let (summary, trace) = fly_traced(sc)?;
+    let contacts = rapier_contacts(sc)?;
+    let marks = contacts.clone().unwrap_or_default();
+    let flight = Flight::new(sc, &trace, &summary).with_contacts(&marks);
+    figures::flight_figures(&out.join(rel), &flight, animate)?;
+    Ok(Flown { summary, contacts })
+}
+
+/// Markdown for a flight's figures in `rel` (PNG inline, SVG linked).
+fn figure_block(rel: &str, label: &str, gif: bool) -> String {
+    let mut s = String::new();
+    for (stem, what) in [
+        (figures::PATH_MAP, "Path map"),
+        (figures::VELOCITY, "Velocity"),
+        (figures::SPACING, "Pair spacing"),
+    ] {
+        s += &format!("![{what}, {label}]({rel}/{stem}.png)\n[SVG]({rel}/{stem}.svg)\n\n");
+    }
+    if gif {
+        s += &format!(
+            "![Formation flight, {label}]({rel}/{})\n\n",
+            figures::ANIMATION
+        );
+    }
+    s
+}
+
+/// Section 1: the known environment, five presets.
+/// Returns the section and each preset's verdict.
+pub fn known_environment_section(
+    opts: &Options,
+    pb: &ProgressBar,
+) -> Result<(Section, Vec<(Preset, Verdict)>)> {
+    let sc = Scenario::default_paper();
+    pb.set_message("known environment: flying the five presets");
+    let rows = compare(&sc)?;
+    let vmax = sc.phys.vmax;
+    let mut flown = Vec::new();
+    for (p, s) in &rows {
+        pb.set_message(format!("known environment: figures of {}", p.name()));
+        let f = fly_and_draw(
+            &opts.out,
+            &format!("known/{}", p.name()),
+            &sc.clone().with_preset(*p),
+            *p == Preset::IapfOptimal,
+        )?;
+        // The figures and the table come from the same deterministic flight.
+        if f.summary != *s {
+            return Err(Error::Numeric(format!(
+                "{}: two flights of the same preset differ",
+                p.name()
+            )));
+        }
+        flown.push(f);
+        pb.inc(1);
+    }
+    let mut b = String::new();
+    b += &format!(
+        "Scenario `{}` ({}): {} UAVs, obstacles {}. Every preset flies with the MODEL.md defaults \
+         (alpha_v = {:.3} s^-1, k_c = {} N, tie-break on, r + rho = {} m). Paper values from MODEL.md \
+         section 6 are in parentheses; `-` where the paper gives no number.\n\n",
+        sc.name,
+        sc.description,
+        sc.n(),
+        sc.obstacles.iter().map(|o| format!("({}, {})", o.center[0], o.center[1])).collect::<Vec<_>>().join(", "),
+        sc.phys.alpha_v,
+        sc.phys.k_c,
+        sc.phys.obstacle_radius + sc.phys.body_radius,
+    );
+    b += "| preset | paper fig. | outcome (paper) | t [s] (paper) | max spacing [m] (paper) | max change [m] (paper) | min clearance [m] | Reward | claim | verdict |\n";
+    b += "|---|---|---|---|---|---|---|---|---|---|\n";
+    let mut sentences = Vec::new();
+    for ((p, s), _) in rows.iter().zip(&flown) {
+        let pr = paper_row(*p);
+        let (v, sentence) = judge(*p, &rows, vmax);
+        b += &format!(
+            "| {} | {} | {} ({}) | {} ({}) | {} ({}) | {} ({}) | {} | {} | {} | {} |\n",
+            p.name(),
+            pr.figures,
+            cell(&outcome_cell(s)),
+            cell(pr.outcome),
+            num(s.t_end),
+            opt_num(pr.t_f),
+            num(s.max_spacing),
+            opt_num(pr.max_spacing),
+            num(s.max_spacing_change),
+            opt_num(pr.max_change),
+            num(s.min_clearance),
+            num(s.reward(opts.c1, opts.c2)),
+            cell(pr.claim),
+            v.word()
+        );
+        sentences.push((*p, v, sentence));
+    }
+    b += "\n(t = mission time when arrived, else the time the run ended; min clearance = closest gap between a UAV body and an obstacle surface, 0 or less at a contact.)\n\n";
+    for ((p, _, sentence), f) in sentences.iter().zip(&flown) {
+        let pr = paper_row(*p);
+        b += &format!("### {} (paper Fig. {})\n\n", p.name(), pr.figures);
+        b += &format!("Paper: {}. Here: {}.\n\n", pr.claim, sentence);
+        b += &format!("{}.\n\n", contact_text(&f.contacts));
+        b += &figure_block(
+            &format!("known/{}", p.name()),
+            p.name(),
+            *p == Preset::IapfOptimal,
+        );
+    }
+    let verdicts = sentences.iter().map(|(p, v, _)| (*p, *v)).collect();
+    Ok((
+        Section {
+            title: "Known environment (paper Tables 2-4, Figs. 7-9)".into(),
+            body: b,
+        },
+        verdicts,
+    ))
+}
+
+/// HOOK(rapier): Fig. 9a equivalent, optimal IAPF without the inter-UAV field, with the rapier
+/// contact record. Today it shows the fast simulator's flight and says the record is pending;
+/// once [`rapier_contacts`] returns `Some`, the record is listed and drawn without further change.
+pub fn fig9a_section(opts: &Options, pb: &ProgressBar) -> Result<Section> {
+    pb.set_message("Fig. 9a: no inter-UAV field");
+    let sc = Scenario::default_paper().with_preset(Preset::IapfOptimalNoInteruav);
+    let rel = "fig9a";
+    let f = fly_and_draw(&opts.out, rel, &sc, false)?;
+    pb.inc(1);
+    let s = &f.summary;
+    let mut b = String::new();
+    b += &format!(
+        "Optimal IAPF with the inter-UAV field switched off. The paper reports the spacings of UAV2, UAV3 and UAV4 \
+         reaching zero. Fast simulator: {}, closest pair {:.2} m (collision at 2ρ = {:.2} m).\n\n",
+        outcome_cell(s),
+        s.min_spacing,
+        2.0 * sc.phys.body_radius
+    );
+    b += &format!("{}.\n\n", contact_text(&f.contacts));
+    b += &format!(
+        "![Pair spacing, no inter-UAV field]({rel}/{}.png)\n[SVG]({rel}/{}.svg)\n\n",
+        figures::SPACING,
+        figures::SPACING
+    );
+    b += &format!(
+        "![Path map, no inter-UAV field]({rel}/{}.png)\n[SVG]({rel}/{}.svg)\n\n",
+        figures::PATH_MAP,
+        figures::PATH_MAP
+    );
+    Ok(Section {
+        title: "Figure 9a: no inter-UAV field, contact record".into(),
+        body: b,
+    })
+}
+
+/// HOOK(tuner): the unknown environment: an RSHO sweep (full size, or small with `opts.quick`)
+/// seeded by `opts.seed`, its chosen weights and the sweep scatter
+/// ([`figures::sweep_scatter`] into `opts.out/unknown`), then the flight of those weights on a
+/// random field (Experiment 1) and on the Table 4 field (Experiment 2) compared with the HJB
+/// weights (2, 4, 0.5), each flight through `fly_and_draw` (so it is validated and drawn).
+pub fn unknown_environment_section(opts: &Options, pb: &ProgressBar) -> Result<Section> {
+    let _ = (opts, pb);
+    Ok(Section {
+        title: "Unknown environment (paper Sec. 4.2, Figs. 11-15)".into(),
+        body: "Pending: the RSHO sweep needs the CPU tuner, which is not in this build yet. This section will hold \
+               the sweep scatter of (wp, wv) coloured by mean Reward, the chosen weights, and the flights of \
+               Experiment 1 (random field) and Experiment 2 (Table 4 field) beside the HJB weights (2, 4, 0.5).\n"
+            .into(),
+    })
+}
+
+/// The closing section: what reproduces, what does not, and why.
+fn closing_section(known: &[(Preset, Verdict)]) -> Section {
+    let mut b = String::new();
+    let list = |v: Verdict| {
+        known
+            .iter()
+            .filter(|(_, w)| *w == v)
+            .map(|(p, _)| format!("`{}`", p.name()))
+            .collect::<Vec<_>>()
+    };
+    for (v, head) in [
+        (Verdict::Holds, "Claims that hold"),
+        (Verdict::Partly, "Claims that partly hold"),
+        (Verdict::DoesNotHold, "Claims that do not hold"),
+    ] {
+        let l = list(v);
+        b += &format!(
+            "- {head}: {}.\n",
+            if l.is_empty() {
+                "none".into()
+            } else {
+                l.join(", ")
+            }
+        );
+    }
+    b += "\nWhy results differ from the paper (choices of MODEL.md section 8): Table 4 is de-duplicated to two \
+          obstacles (8.9); a deterministic tie-break breaks the mirror-symmetric deadlock of the paper's own start \
+          (8.2); the common mode is damped with alpha_v = 0.663 s^-1 so the formation stops at the goal (8.3); the \
+          inter-UAV field acts as an acceleration with k_c = 50 (8.6); obstacles have radius r = 0.5 m, which the \
+          paper does not report (8.8). Arrival means every UAV within 0.5 m of its target, so mission times are not \
+          comparable to the digit.\n";
+    b += "\nPending in this build: the rapier contact record of every flight and the unknown-environment \
+          experiments (sections above say so where they apply).\n";
+    Section {
+        title: "What reproduces and what does not".into(),
+        body: b,
+    }
+}
+
+/// Assembles the report text from finished sections; `pending` names those not yet run.
+fn render(opts: &Options, sections: &[Section], pending: &[&str]) -> String {
+    let mut s = String::new();
+    s += "# swarmfield reproduction report\n\n";
+    s += "Li et al., \"Multi-UAV Obstacle Avoidance and Formation Control in Unknown Environments\", Drones 2024, 8, 714, \
+          reproduced with the specification in MODEL.md.\n\n";
+    s += &format!(
+        "swarmfield {}; command `swarmfield reproduce --out <DIR> --seed {}{}`; Reward coefficients c1 = {}, c2 = {}.\n\n",
+        env!("CARGO_PKG_VERSION"),
+        opts.seed,
+        if opts.quick { " --quick" } else { "" },
+        opts.c1,
+        opts.c2
+    );
+    for (k, sec) in sections.iter().enumerate() {
+        s += &format!("## {}. {}\n\n{}\n", k + 1, sec.title, sec.body);
+    }
+    if !pending.is_empty() {
+        s += &format!(
+            "## Not finished\n\nThis run stopped before: {}.\n",
+            pending.join(", ")
+        );
+    }
+    s
+}
+
+/// Writes `text` to `path` through a temporary file, so a reader never sees half a report.
+fn write_atomic(path: &Path, text: &str) -> Result<()> {
+    let tmp = path.with_extension("md.tmp");
+    std::fs::write(&tmp, text).map_err(|e| Error::io(&tmp, e))?;
+    std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
+}
+
+/// Runs every section and writes `opts.out/report.md`; returns its path.
+pub fn reproduce(opts: &Options) -> Result<PathBuf> {
+    crate::output::ensure_dir(&opts.out)?;
+    let report = opts.out.join("report.md");
+    let pb = ProgressBar::new(7);
+    if let Ok(st) = ProgressStyle::with_template("{spinner} [{bar:30}] {pos}/{len} {msg}") {
+        pb.set_style(st.progress_chars("=> "));
+    }
+    let mut sections = Vec::new();
+    let save = |sections: &[Section], pending: &[&str]| {
+        write_atomic(&report, &render(opts, sections, pending))
+    };
+
+    let (known, verdicts) = known_environment_section(opts, &pb)?;
+    sections.push(known);
+    save(
+        &sections,
+        &["Figure 9a", "unknown environment", "closing section"],
+    )?;
+    sections.push(fig9a_section(opts, &pb)?);
+    save(&sections, &["unknown environment", "closing section"])?;
+    sections.push(unknown_environment_section(opts, &pb)?);
+    save(&sections, &["closing section"])?;
+    sections.push(closing_section(&verdicts));
+    save(&sections, &[])?;
+    pb.finish_and_clear();
+    Ok(report)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::Collision;
+
+    fn summary(outcome: Outcome, t: f64, change: f64) -> EpisodeSummary {
+        EpisodeSummary {
+            outcome,
+            steps: (t / 0.01) as u32,
+            t_end: t,
+            mission_time: (outcome == Outcome::Arrived).then_some(t),
+            collision: None,
+            formation_error_integral: 1.0,
+            min_clearance: 2.0,
+            min_obstacle_distance: 2.5,
+            min_spacing: 0.5,
+            max_spacing: 1.5,
+            max_spacing_change: change,
+            control_effort: 1.0,
+            path_length: vec![28.0; 4],
+            peak_speed: 3.0,
+            peak_axis_speed: 3.0,
+            mode_time: vec![[0.0; 3]; 4],
+            arrival_time: vec![None; 4],
+            escape_entry: vec![None; 4],
+            stuck: vec![],
+            numeric_fault: None,
+        }
+    }
+
+    fn collided(t: f64, kind: CollisionKind, uav: usize, other: usize) -> EpisodeSummary {
+        let mut s = summary(Outcome::Collided, t, 0.1);
+        s.collision = Some(Collision {
+            t,
+            kind,
+            uav,
+            other,
+        });
+        s
+    }
+
+    #[test]
+    fn verdicts_follow_the_results_not_the_preset() {
+        let good = vec![
+            (Preset::Apf, collided(2.0, CollisionKind::UavObstacle, 0, 0)),
+            (
+                Preset::ApfOptimal,
+                collided(9.0, CollisionKind::UavObstacle, 2, 1),
+            ),
+            (Preset::IapfNonoptimal, summary(Outcome::Arrived, 25.0, 3.0)),
+            (Preset::IapfOptimal, summary(Outcome::Arrived, 20.0, 0.5)),
+            (
+                Preset::IapfOptimalNoInteruav,
+                collided(5.0, CollisionKind::UavUav, 1, 2),
+            ),
+        ];
+        for p in Preset::ALL {
+            assert_eq!(
+                judge(p, &good, 3.0).0,
+                Verdict::Holds,
+                "{p}: {}",
+                judge(p, &good, 3.0).1
+            );
+        }
+        // Swap the roles: optimal slower and looser than non-optimal, conventional APF arrives,
+        // no-inter-UAV run arrives.
+        let bad = vec![
+            (Preset::Apf, summary(Outcome::Arrived, 22.0, 0.2)),
+            (
+                Preset::ApfOptimal,
+                collided(2.6, CollisionKind::UavObstacle, 0, 0),
+            ),
+            (Preset::IapfNonoptimal, summary(Outcome::Arrived, 20.0, 0.5)),
+            (Preset::IapfOptimal, summary(Outcome::Arrived, 25.0, 3.0)),
+            (
+                Preset::IapfOptimalNoInteruav,
+                summary(Outcome::Arrived, 23.0, 0.6),
+            ),
+        ];
+        assert_eq!(judge(Preset::Apf, &bad, 3.0).0, Verdict::DoesNotHold);
+        assert_eq!(judge(Preset::ApfOptimal, &bad, 3.0).0, Verdict::Partly);
+        assert_eq!(judge(Preset::IapfNonoptimal, &bad, 3.0).0, Verdict::Partly);
+        assert_eq!(judge(Preset::IapfOptimal, &bad, 3.0).0, Verdict::Partly);
+        assert_eq!(
+            judge(Preset::IapfOptimalNoInteruav, &bad, 3.0).0,
+            Verdict::DoesNotHold
+        );
+        // A speed above vmax breaks the optimal claim.
+        let mut fast = good.clone();
+        fast[3].1.peak_axis_speed = 3.5;
+        assert_eq!(judge(Preset::IapfOptimal, &fast, 3.0).0, Verdict::Partly);
+    }
+
+    #[test]
+    fn contact_text_says_zero_or_lists() {
+        assert!(contact_text(&None).contains("pending"));
+        assert!(contact_text(&Some(vec![])).contains("0 contacts"));
+        let c = vec![ContactMark {
+            t: 1.5,
+            pos: [1.0, 2.0],
+            what: "UAV2 - UAV3".into(),
+        }];
+        assert!(contact_text(&Some(c)).contains("UAV2 - UAV3 at 1.50 s"));
+    }
+}
