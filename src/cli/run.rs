@@ -39,7 +39,9 @@ pub fn fly_traced(sc: &Scenario) -> Result<(EpisodeSummary, Trace)> {
 pub fn run(a: RunArgs) -> Result<()> {
     a.reward.check()?;
     if a.plot && a.out.is_none() {
-        return Err(Error::Usage("--plot needs --out DIR (the directory the figures are written to)".into()));
+        return Err(Error::Usage(
+            "--plot needs --out DIR (the directory the figures are written to)".into(),
+        ));
     }
     let sc = a.scenario.load()?;
     let (s, trace) = fly_traced(&sc)?;
@@ -70,7 +72,11 @@ pub fn run(a: RunArgs) -> Result<()> {
             dir.display()
         );
         if a.plot {
-            println!("wrote {}/{{path_map,velocity,spacing}}.{{svg,png}} and {}/formation.gif", dir.display(), dir.display());
+            println!(
+                "wrote {}/{{path_map,velocity,spacing}}.{{svg,png}} and {}/formation.gif",
+                dir.display(),
+                dir.display()
+            );
         }
     }
     Ok(())

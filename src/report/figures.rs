@@ -17,7 +17,10 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::path::{Path, PathBuf};
 
 /// Result of drawing onto a plotters backend (any backend error, boxed).
-type DrawResult = std::result::Result<(), Box<dyn std::error::Error>>;
+type DrawResult<T = ()> = std::result::Result<T, Box<dyn std::error::Error>>;
+
+/// A plot area and its legend column.
+type Split<DB> = (DrawingArea<DB, Shift>, DrawingArea<DB, Shift>);
 
 /// File stems of a flight's figures inside the output directory.
 pub const PATH_MAP: &str = "path_map";
@@ -238,7 +241,7 @@ fn frame<DB: DrawingBackend>(
     title: &str,
     subtitle: &str,
     legend_w: u32,
-) -> std::result::Result<(DrawingArea<DB, Shift>, DrawingArea<DB, Shift>), Box<dyn std::error::Error>>
+) -> DrawResult<Split<DB>>
 where
     DB::ErrorType: 'static,
 {
@@ -398,7 +401,7 @@ fn map_chart<'a, DB: DrawingBackend>(
     f: &Flight,
     tick_px: f64,
     axis_px: f64,
-) -> std::result::Result<(MapChart<'a, DB>, f64), Box<dyn std::error::Error>>
+) -> DrawResult<(MapChart<'a, DB>, f64)>
 where
     DB::ErrorType: 'static,
 {
