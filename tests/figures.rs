@@ -291,7 +291,8 @@ fn spacing_has_every_pair_and_the_reference_levels() {
     for label in [
         "UAV1-UAV2",
         "UAV3-UAV4",
-        "desired 1, 1.414 m",
+        "desired spacing",
+        "1, 1.414 m",
         "collision 0.1 m",
         "time t [s]",
     ] {
@@ -443,8 +444,8 @@ fn sweep_scatter_marks_winner_collisions_and_failures() {
     };
     assert!(filled(&best) >= 1 && filled(&worst) >= 1);
     assert!(
-        svg.contains("winner (0.8, "),
-        "winner annotation for candidate 2"
+        svg.contains("wp = 0.8, wv = 4.7"),
+        "the legend names the winner (candidate 2)"
     );
     assert!(
         svg.contains("HJB (2, 4)")

@@ -263,6 +263,8 @@ enum Glyph {
     Line(RGBColor),
     Dashed(RGBColor),
     Square(RGBColor),
+    /// Black square outline (a reference point).
+    SquareOutline,
     Ring(RGBColor),
     Disc(RGBColor),
     Triangle(RGBColor),
@@ -273,12 +275,12 @@ enum Glyph {
     Note,
 }
 
-/// Draws legend rows into the right-hand column, top-aligned.
+/// Draws legend rows into the right-hand column, top-aligned; returns the y below the last row.
 fn legend<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     heading: &str,
     rows: &[(Glyph, String)],
-) -> DrawResult
+) -> DrawResult<i32>
 where
     DB::ErrorType: 'static,
 {
@@ -311,6 +313,10 @@ where
                 [(gx - 7, gy - 7), (gx + 7, gy + 7)],
                 c.filled(),
             ))?,
+            Glyph::SquareOutline => area.draw(&Rectangle::new(
+                [(gx - 9, gy - 9), (gx + 9, gy + 9)],
+                BLACK.stroke_width(3),
+            ))?,
             Glyph::Ring(c) => area.draw(&Circle::new((gx, gy), 9, c.stroke_width(3)))?,
             Glyph::Disc(c) => area.draw(&Circle::new((gx, gy), 9, c.filled()))?,
             Glyph::Triangle(c) => {
@@ -340,7 +346,7 @@ where
         ))?;
         y += row_h;
     }
-    Ok(())
+    Ok(y)
 }
 
 /// Bounds of a path-map-like figure: every position, start, target and obstacle field ring.
@@ -807,12 +813,26 @@ where
             format!("all {} pairs", pairs.len()),
         )]
     };
-    let lv = levels
-        .iter()
-        .map(|d| fmt_num(*d))
-        .collect::<Vec<_>>()
-        .join(", ");
-    rows.push((Glyph::Dashed(style::REFERENCE), format!("desired {lv} m")));
+    // The desired distances, three per line so long lists stay inside the legend column.
+    rows.push((Glyph::Dashed(style::REFERENCE), "desired spacing".into()));
+    const PER_LINE: usize = 3;
+    const MAX_LINES: usize = 3;
+    let chunks: Vec<String> = levels
+        .chunks(PER_LINE)
+        .map(|c| c.iter().map(|d| fmt_num(*d)).collect::<Vec<_>>().join(", "))
+        .collect();
+    for (k, c) in chunks.iter().take(MAX_LINES).enumerate() {
+        let last = k + 1 == chunks.len().min(MAX_LINES);
+        let more = if last && chunks.len() > MAX_LINES {
+            ", ..."
+        } else {
+            ""
+        };
+        rows.push((
+            Glyph::Note,
+            format!("{c}{}{more}", if last { " m" } else { "," }),
+        ));
+    }
     rows.push((
         Glyph::Line(style::LIMIT),
         format!("collision {} m", fmt_num(coll)),
@@ -928,7 +948,7 @@ const HOLD_FRAMES: usize = 8;
 /// every UAV that is in ESCAPE.
 pub fn animation(path: &Path, f: &Flight) -> Result<()> {
     style::ensure_fonts();
-    let dims = (680, 560);
+    let dims = (720, 660);
     let steps = f.trace.steps();
     if steps == 0 {
         return Err(Error::Usage("cannot animate an empty trace".into()));
@@ -956,7 +976,7 @@ where
 {
     let n = f.scenario.n();
     let t = f.trace.at(k, 0).t;
-    let (plot, leg) = frame(root, &f.title(), &format!("t = {t:5.2} s"), 170)?;
+    let (plot, leg) = frame(root, &f.title(), &format!("t = {t:.2} s"), 150)?;
     let (mut chart, ppm) = map_chart(&plot, f, 16.0, 18.0)?;
     draw_obstacles(&mut chart, f, ppm, false)?;
     let tol_px = ((f.scenario.sim.arrival_tolerance * ppm).round() as i32).max(4);
@@ -1122,17 +1142,10 @@ where
             .filter(|p| p.2.is_finite())
             .map(|p| Circle::new((p.0, p.1), 7, style::sequential(frac(p.2)).filled())),
     )?;
-    if let Some((x, y, label)) = s.reference {
+    // Names go to the legend: in-plot labels of nearby points would overlap.
+    if let Some((x, y, _)) = s.reference {
         chart.draw_series(std::iter::once(
             EmptyElement::at((x, y)) + Rectangle::new([(-9, -9), (9, 9)], BLACK.stroke_width(3)),
-        ))?;
-        chart.draw_series(std::iter::once(
-            EmptyElement::at((x, y))
-                + Text::new(
-                    label.to_string(),
-                    (14, 4),
-                    text_style(size::NOTE).pos(Pos::new(HPos::Left, VPos::Top)),
-                ),
         ))?;
     }
     let win = s.winner_index();
@@ -1143,14 +1156,6 @@ where
             15,
             BLACK.stroke_width(3),
         )))?;
-        chart.draw_series(std::iter::once(
-            EmptyElement::at((p.0, p.1))
-                + Text::new(
-                    format!("winner ({}, {})", fmt_num(p.0), fmt_num(p.1)),
-                    (18, -18),
-                    text_style(size::NOTE).pos(Pos::new(HPos::Left, VPos::Bottom)),
-                ),
-        ))?;
     }
     let mut rows = vec![
         (
@@ -1163,13 +1168,28 @@ where
             "failed, no collision".to_string(),
         ),
     ];
-    if win.is_some() {
+    if let Some(w) = win {
+        let p = s.points[w];
         rows.push((Glyph::Ring(BLACK), "winner".into()));
+        rows.push((
+            Glyph::Note,
+            format!("wp = {}, wv = {}", fmt_num(p.0), fmt_num(p.1)),
+        ));
+        if p.2.is_finite() {
+            rows.push((Glyph::Note, format!("mean Reward {:.3}", p.2)));
+        }
     }
-    legend(&leg, "Legend", &rows)?;
+    if let Some((x, y, label)) = s.reference {
+        rows.push((Glyph::SquareOutline, label.to_string()));
+        rows.push((
+            Glyph::Note,
+            format!("wp = {}, wv = {}", fmt_num(x), fmt_num(y)),
+        ));
+    }
+    let below = legend(&leg, "Legend", &rows)?;
     // Colour bar below the legend rows.
     if ok > 0 {
-        let top = MARGIN as i32 + 14 + 32 * (rows.len() as i32 + 1) + 30;
+        let top = below + 34;
         let (bh, bx) = (260, 24);
         for q in 0..bh {
             let c = style::sequential(1.0 - q as f64 / (bh - 1) as f64);
