@@ -456,7 +456,8 @@ pub fn fig9a_section(opts: &Options, pb: &ProgressBar) -> Result<Section> {
 /// seeded by `opts.seed`, its chosen weights and the sweep scatter
 /// ([`figures::sweep_scatter`] into `opts.out/unknown`), then the flight of those weights on a
 /// random field (Experiment 1) and on the Table 4 field (Experiment 2) compared with the HJB
-/// weights (2, 4, 0.5), each flight through `fly_and_draw` (so it is validated and drawn).
+/// weights (2, 4, 0.5), each flight through `fly_and_draw` (so it is validated and drawn). It
+/// should announce its work with `pb.inc_length(n)` and tick with `pb.inc(1)`.
 pub fn unknown_environment_section(opts: &Options, pb: &ProgressBar) -> Result<Section> {
     let _ = (opts, pb);
     Ok(Section {
@@ -544,7 +545,8 @@ fn write_atomic(path: &Path, text: &str) -> Result<()> {
 pub fn reproduce(opts: &Options) -> Result<PathBuf> {
     crate::output::ensure_dir(&opts.out)?;
     let report = opts.out.join("report.md");
-    let pb = ProgressBar::new(7);
+    // Five presets and the Fig. 9a flight; later sections add their own work with `inc_length`.
+    let pb = ProgressBar::new(6);
     if let Ok(st) = ProgressStyle::with_template("{spinner} [{bar:30}] {pos}/{len} {msg}") {
         pb.set_style(st.progress_chars("=> "));
     }
