@@ -33,7 +33,7 @@ pub mod size {
     pub const TITLE: f64 = 28.0;
     /// Second title line (outcome, controller).
     pub const SUBTITLE: f64 = 21.0;
-    /// Axis descriptions ("x [m]").
+    /// Axis descriptions (`x [m]`).
     pub const AXIS: f64 = 22.0;
     /// Tick labels.
     pub const TICK: f64 = 18.0;
