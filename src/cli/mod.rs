@@ -3,6 +3,7 @@
 
 pub mod common;
 pub mod compare;
+pub mod reproduce;
 pub mod merge;
 pub mod run;
 pub mod sweep;
@@ -30,6 +31,8 @@ pub enum Command {
     Run(run::RunArgs),
     /// Fly the paper's five controller variants on one scenario, side by side.
     Compare(compare::CompareArgs),
+    /// Run the paper's experiments and write report.md with the figures inline.
+    Reproduce(reproduce::ReproduceArgs),
     /// RSHO: random search of the consensus weights over random obstacle fields.
     Sweep(sweep::SweepArgs),
     /// Combine the shard directories of one sweep into the output of a single run.
@@ -43,6 +46,7 @@ pub fn main() -> ExitCode {
     let res = match cli.command {
         Command::Run(a) => run::run(a),
         Command::Compare(a) => compare::run(a),
+        Command::Reproduce(a) => reproduce::run(a),
         Command::Sweep(a) => sweep::run(a),
         Command::Merge(a) => merge::run(a),
     };
