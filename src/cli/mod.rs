@@ -3,8 +3,8 @@
 
 pub mod common;
 pub mod compare;
-pub mod reproduce;
 pub mod merge;
+pub mod reproduce;
 pub mod run;
 pub mod sweep;
 
