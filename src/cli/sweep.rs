@@ -148,7 +148,10 @@ impl SweepArgs {
             wp: self.wp_range,
             wv: self.wv_range,
             wc: self.wc,
-            reject_r1: self.reject_r1.then(|| sc.graph.algebraic_connectivity()),
+            // Rounded to 1e-9 so that eigen-solver noise (2 - 1e-15) does not flip boundary cases.
+            reject_r1: self
+                .reject_r1
+                .then(|| (sc.graph.algebraic_connectivity() * 1e9).round() / 1e9),
             include,
         };
         let set = SweepSettings {
@@ -220,7 +223,7 @@ pub fn run(a: SweepArgs) -> Result<()> {
     if set.sampler.reject_r1.is_some() {
         println!(
             "R1 rule (wv^2 lambda_2 >= 2 wp wc, lambda_2 = {}): {} draws rejected",
-            sc.graph.algebraic_connectivity(),
+            set.sampler.reject_r1.unwrap_or(0.0),
             r.rejected
         );
     }
