@@ -10,6 +10,7 @@ pub mod control;
 pub mod error;
 pub mod model;
 pub mod output;
+pub mod physics;
 pub mod real;
 pub mod scenario;
 pub mod sim;

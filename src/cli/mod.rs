@@ -4,6 +4,7 @@
 pub mod common;
 pub mod compare;
 pub mod run;
+pub mod validate;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -28,6 +29,9 @@ pub enum Command {
     Run(run::RunArgs),
     /// Fly the paper's five controller variants on one scenario, side by side.
     Compare(compare::CompareArgs),
+    /// Co-simulate a scenario in rapier2d (rigid bodies, real contacts) and cross-check the
+    /// fast simulator's collision verdict, on its obstacles or on many random fields.
+    Validate(validate::ValidateArgs),
 }
 
 /// Parses the command line, dispatches, prints errors as one line.
@@ -36,6 +40,7 @@ pub fn main() -> ExitCode {
     let res = match cli.command {
         Command::Run(a) => run::run(a),
         Command::Compare(a) => compare::run(a),
+        Command::Validate(a) => validate::run(a),
     };
     match res {
         Ok(()) => ExitCode::SUCCESS,

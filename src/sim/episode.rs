@@ -91,8 +91,44 @@ pub fn integrate<T: Real>(p: &Params<T>, x: &mut [V2<T>], v: &mut [V2<T>], u: &[
     }
 }
 
+/// Advances the state by one step from the control computed at that state: the fast
+/// simulator's semi-implicit Euler ([`EulerStepper`]) or an external engine (the rapier
+/// co-simulation in `physics::cosim`). A hook so that arrival, trap, timeout and every metric
+/// stay one piece of code whichever integrator moves the UAVs.
+pub trait Stepper<T> {
+    /// Moves `x` (m) and `v` (m/s) from step `k` to step `k + 1` under the control `u` (m/s^2).
+    /// An `Err` ends the run as [`Outcome::NumericFault`] with that message.
+    fn advance(&mut self, p: &Params<T>, k: u32, x: &mut [V2<T>], v: &mut [V2<T>], u: &[V2<T>]) -> Result<(), String>;
+    /// Whether the distance-based collision judge ends the run (the fast simulator: yes). When
+    /// it does not, the summary's `collision` holds the first contact the judge saw and
+    /// `outcome` says how the run ended (arrived, trapped, timeout).
+    fn stops_on_collision(&self) -> bool {
+        true
+    }
+}
+
+/// The fast simulator's integrator: [`integrate`].
+pub struct EulerStepper;
+impl<T: Real> Stepper<T> for EulerStepper {
+    #[inline(always)]
+    fn advance(&mut self, p: &Params<T>, _k: u32, x: &mut [V2<T>], v: &mut [V2<T>], u: &[V2<T>]) -> Result<(), String> {
+        integrate(p, x, v, u);
+        Ok(())
+    }
+}
+
 /// Flies one episode to arrival, collision, trap or timeout and returns its metrics.
 pub fn run_episode<T: Real, O: Observer<T>>(ep: &Episode<'_, T>, s: &mut Scratch<T>, obs: &mut O) -> EpisodeSummary {
+    run_episode_with(ep, s, obs, &mut EulerStepper)
+}
+
+/// [`run_episode`] with another integrator (see [`Stepper`]).
+pub fn run_episode_with<T: Real, O: Observer<T>, S: Stepper<T>>(
+    ep: &Episode<'_, T>,
+    s: &mut Scratch<T>,
+    obs: &mut O,
+    stepper: &mut S,
+) -> EpisodeSummary {
     let p = ep.params;
     let f = ep.formation;
     let n = ep.x0.len();
@@ -109,6 +145,7 @@ pub fn run_episode<T: Real, O: Observer<T>>(ep: &Episode<'_, T>, s: &mut Scratch
     let mut collision: Option<Collision> = None;
     let outcome;
     let mut fault = None;
+    let mut stepper_fault: Option<String> = None;
     let mut k: u32 = 0;
     let time = |k: u32| k as f64 * p.dt.f64();
 
@@ -145,7 +182,7 @@ pub fn run_episode<T: Real, O: Observer<T>>(ep: &Episode<'_, T>, s: &mut Scratch
             peak = peak.max(vi.norm());
             peak_axis = peak_axis.max(vi.x.abs().max(vi.y.abs()));
         }
-        if collision.is_some() {
+        if collision.is_some() && stepper.stops_on_collision() {
             outcome = Outcome::Collided;
             break;
         }
@@ -204,7 +241,11 @@ pub fn run_episode<T: Real, O: Observer<T>>(ep: &Episode<'_, T>, s: &mut Scratch
             effort += s.u[i].norm2() * dt;
             s.mode_steps[i][s.mem[i].mode as usize] += 1;
         }
-        integrate(p, &mut s.x, &mut s.v, &s.u);
+        if let Err(msg) = stepper.advance(p, k, &mut s.x, &mut s.v, &s.u) {
+            stepper_fault = Some(msg);
+            outcome = Outcome::NumericFault;
+            break;
+        }
         for i in 0..n {
             s.path[i] += s.v[i].norm() * dt;
         }
@@ -255,7 +296,7 @@ pub fn run_episode<T: Real, O: Observer<T>>(ep: &Episode<'_, T>, s: &mut Scratch
         arrival_time: s.arrival.iter().map(|&k| at(k)).collect(),
         escape_entry: s.escape.iter().map(|&k| at(k)).collect(),
         stuck,
-        numeric_fault: fault.map(|f| f.to_string()),
+        numeric_fault: fault.map(|f| f.to_string()).or(stepper_fault),
     }
 }
 

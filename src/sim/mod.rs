@@ -4,5 +4,7 @@
 pub mod episode;
 pub mod metrics;
 
-pub use episode::{integrate, run_episode, Episode, NoObserver, Observer, Scratch};
+pub use episode::{
+    integrate, run_episode, run_episode_with, Episode, EulerStepper, NoObserver, Observer, Scratch, Stepper,
+};
 pub use metrics::{reward, Collision, CollisionKind, EpisodeSummary, Outcome};

@@ -1,0 +1,194 @@
+//! `swarmfield validate`: fly a scenario in the fast simulator and in the rapier2d co-simulation
+//! and compare them, on the scenario's obstacles or on many random fields.
+
+use super::common::{Format, ScenarioArgs};
+use crate::error::{Error, Result};
+use crate::output::ensure_dir;
+use crate::physics::report::{
+    fields_json, fields_text, summary_text, validation_json, write_contacts_csv, write_fields_csv,
+    FieldsRun,
+};
+use crate::physics::{validate_episode, validate_fields, PhysicsSettings, ValidateOptions};
+use crate::tune::fields::FieldSpec;
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
+#[derive(Args, Debug)]
+pub struct ValidateArgs {
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+    /// Validate on N random obstacle fields (the scenario's [random_field] generator, else the
+    /// default one of MODEL.md section 5) instead of the scenario's own obstacles.
+    #[arg(long, value_name = "N")]
+    pub random_fields: Option<u64>,
+    /// Master seed of the random fields; field k depends only on (seed, k).
+    #[arg(long, requires = "random_fields", value_name = "S")]
+    pub seed: Option<u64>,
+    /// Directory for the results: contacts.csv, trajectory.csv (the co-simulation) and
+    /// validation.json; with --random-fields: fields.csv and validation.json.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Output format on stdout.
+    #[arg(long, value_enum, default_value_t = Format::Text)]
+    pub format: Format,
+    /// Coefficient of restitution of the bodies, in [0, 1].
+    #[arg(long, default_value_t = 0.5)]
+    pub restitution: f64,
+    /// Coulomb friction coefficient of the bodies (>= 0).
+    #[arg(long, default_value_t = 0.3)]
+    pub friction: f64,
+    /// rapier solver substeps per step (1..=64).
+    #[arg(long, default_value_t = 1)]
+    pub solver_iterations: usize,
+    /// Turn rapier's continuous collision detection off.
+    #[arg(long)]
+    pub no_ccd: bool,
+    /// Worker threads for --random-fields (default: one per core). Results do not depend on it.
+    #[arg(long, value_name = "T")]
+    pub threads: Option<usize>,
+}
+
+fn write_file(
+    dir: &Path,
+    name: &str,
+    f: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
+) -> Result<()> {
+    let p = dir.join(name);
+    let file = std::fs::File::create(&p).map_err(|e| Error::io(&p, e))?;
+    let mut w = std::io::BufWriter::new(file);
+    f(&mut w)
+        .and_then(|_| std::io::Write::flush(&mut w))
+        .map_err(|e| Error::io(&p, e))
+}
+
+fn json_text(v: &serde_json::Value) -> String {
+    serde_json::to_string_pretty(v).expect("json")
+}
+
+pub fn run(a: ValidateArgs) -> Result<()> {
+    let physics = PhysicsSettings {
+        restitution: a.restitution,
+        friction: a.friction,
+        solver_iterations: a.solver_iterations,
+        ccd: !a.no_ccd,
+    };
+    physics.check()?;
+    if a.threads == Some(0) {
+        return Err(Error::Usage("--threads must be at least 1".into()));
+    }
+    let sc = a.scenario.load()?;
+    match a.random_fields {
+        None => single(&a, &sc, physics),
+        Some(0) => Err(Error::Usage("--random-fields must be at least 1".into())),
+        Some(n) => many(&a, &sc, physics, n),
+    }
+}
+
+fn single(
+    a: &ValidateArgs,
+    sc: &crate::scenario::Scenario,
+    physics: PhysicsSettings,
+) -> Result<()> {
+    let opts = ValidateOptions {
+        physics,
+        keep_traces: a.out.is_some(),
+    };
+    let v = validate_episode(sc, &sc.obstacles, &opts)?;
+    let doc = validation_json(sc, &v, &physics);
+    if let Some(dir) = &a.out {
+        ensure_dir(dir)?;
+        write_file(dir, "contacts.csv", |w| write_contacts_csv(&v.contacts, w))?;
+        let trace = v.cosim_trace.as_ref().expect("traces kept for --out");
+        write_file(dir, "trajectory.csv", |w| trace.write_csv(w))?;
+        write_file(dir, "validation.json", |w| {
+            std::io::Write::write_all(w, json_text(&doc).as_bytes())
+        })?;
+    }
+    match a.format {
+        Format::Json => println!("{}", json_text(&doc)),
+        Format::Text => {
+            print!("{}", summary_text(sc, &v));
+            if let Some(dir) = &a.out {
+                let d = dir.display();
+                println!("wrote {d}/contacts.csv, {d}/trajectory.csv and {d}/validation.json");
+            }
+        }
+    }
+    Ok(())
+}
+
+fn many(
+    a: &ValidateArgs,
+    sc: &crate::scenario::Scenario,
+    physics: PhysicsSettings,
+    n: u64,
+) -> Result<()> {
+    let spec = sc.random_field.clone().unwrap_or_else(FieldSpec::standard);
+    let seed = a.seed.unwrap_or(0);
+    let opts = ValidateOptions {
+        physics,
+        keep_traces: false,
+    };
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        // A second handler cannot be installed in one process; then Ctrl-C just ends the run.
+        let _ = ctrlc::set_handler(move || stop.store(true, Ordering::Relaxed));
+    }
+    let pb = ProgressBar::new(n);
+    pb.set_style(
+        ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:40}] {pos}/{len} fields ({per_sec}, eta {eta})",
+        )
+        .expect("progress template")
+        .progress_chars("=> "),
+    );
+    let pool = {
+        let mut b = rayon::ThreadPoolBuilder::new();
+        if let Some(t) = a.threads {
+            b = b.num_threads(t);
+        }
+        b.build()
+            .map_err(|e| Error::Backend(format!("thread pool: {e}")))?
+    };
+    let t0 = std::time::Instant::now();
+    let rows = pool.install(|| validate_fields(sc, &spec, seed, n, &opts, &|| pb.inc(1), &stop));
+    pb.finish_and_clear();
+    let rows = rows?;
+    let run = FieldsRun {
+        sc,
+        seed,
+        requested: n,
+        physics: &physics,
+        seconds: t0.elapsed().as_secs_f64(),
+        threads: pool.current_num_threads(),
+    };
+    let doc = fields_json(&run, &rows);
+    if let Some(dir) = &a.out {
+        ensure_dir(dir)?;
+        write_file(dir, "fields.csv", |w| write_fields_csv(&rows, w))?;
+        write_file(dir, "validation.json", |w| {
+            std::io::Write::write_all(w, json_text(&doc).as_bytes())
+        })?;
+    }
+    match a.format {
+        Format::Json => println!("{}", json_text(&doc)),
+        Format::Text => {
+            print!("{}", fields_text(&run, &rows));
+            if let Some(dir) = &a.out {
+                let d = dir.display();
+                println!("wrote {d}/fields.csv and {d}/validation.json");
+            }
+        }
+    }
+    if (rows.len() as u64) < n {
+        return Err(Error::Interrupted(format!(
+            "{} of {n} fields validated; the table covers those",
+            rows.len()
+        )));
+    }
+    Ok(())
+}

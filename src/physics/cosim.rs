@@ -1,0 +1,233 @@
+//! The co-simulation loop: the fast simulator's episode runner (`sim::run_episode_with`: same
+//! controller, same Memory / mode logic, same arrival, trap and timeout rules, same metrics) with
+//! rapier2d moving the bodies instead of the Euler step.
+//!
+//! Each step the controller reads the positions and velocities rapier left in the bodies and
+//! computes `u` with `control::control_law`. The thrust `M u` acts over the step; the speed limit
+//! applies to the velocity it produces. We hand it to rapier as the body's new velocity
+//! `sat(v + dt u)` (equivalently the impulse `M (sat(v + dt u) - v)`) rather than as a force,
+//! because rapier integrates a force inside each solver substep (`v += dt/n F/M`, then
+//! `x += dt/n v`), which puts part of `dt^2 u` into the position and clamps only after the
+//! position has moved. Setting the velocity first is the fast simulator's order exactly
+//! (`v <- sat(v + dt u)`, then `x <- x + dt v`), and rapier's contact solver still acts on that
+//! velocity before positions are advanced, so bodies really collide, bounce and slide.
+
+use crate::control::law::saturate;
+use crate::error::{Error, Result};
+use crate::model::{Formation, Obstacle, Params};
+use crate::physics::contacts::{Body, Contact, ContactTracker, EventCollector, NearMiss};
+use crate::physics::world::{
+    from_rapier, origin, rounded, to_rapier, to_world, PhysicsSettings, UavWorld,
+};
+use crate::real::V2;
+use crate::scenario::{ObstacleSpec, Scenario};
+use crate::sim::{
+    run_episode, run_episode_with, Episode, EpisodeSummary, Observer, Scratch, Stepper,
+};
+
+/// A failure of the physics engine (never continued silently).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PhysicsFault {
+    #[error("UAV{uav} has a non-finite position or velocity after step {step}")]
+    NonFinite { uav: usize, step: u32 },
+    #[error("rapier quarantined {bodies} (non-finite state) at step {step}")]
+    Quarantined { bodies: String, step: u32 },
+}
+
+/// The rapier integrator plugged into the episode runner.
+pub struct RapierStepper {
+    pub world: UavWorld,
+    events: EventCollector,
+    pub tracker: ContactTracker,
+    dt: f64,
+    pub fault: Option<PhysicsFault>,
+}
+
+impl RapierStepper {
+    pub fn new(world: UavWorld, dt: f64) -> Self {
+        let tracker = ContactTracker::new(world.colliders.clone());
+        Self {
+            world,
+            events: EventCollector::default(),
+            tracker,
+            dt,
+            fault: None,
+        }
+    }
+
+    fn fail(&mut self, f: PhysicsFault) -> Result<(), String> {
+        let msg = f.to_string();
+        self.fault = Some(f);
+        Err(msg)
+    }
+}
+
+impl Stepper<f64> for RapierStepper {
+    fn advance(
+        &mut self,
+        p: &Params<f64>,
+        k: u32,
+        x: &mut [V2<f64>],
+        v: &mut [V2<f64>],
+        u: &[V2<f64>],
+    ) -> Result<(), String> {
+        let w = &mut self.world;
+        for (i, &h) in w.uavs.iter().enumerate() {
+            let next = saturate(p, v[i] + u[i].scale(p.dt));
+            w.world.bodies[h].set_linvel(to_rapier(next.to_f64()), true);
+        }
+        w.world.step_with_events(&(), &self.events);
+        let q = w.world.quarantine();
+        if !q.bodies().is_empty() {
+            let names: Vec<String> = q
+                .bodies()
+                .iter()
+                .map(|h| match w.uavs.iter().position(|u| u == h) {
+                    Some(i) => Body::Uav(i).label(),
+                    None => format!("{h:?}"),
+                })
+                .collect();
+            return self.fail(PhysicsFault::Quarantined {
+                bodies: names.join(", "),
+                step: k,
+            });
+        }
+        for (i, &h) in w.uavs.iter().enumerate() {
+            let b = &w.world.bodies[h];
+            let (xi, vi) = (
+                V2::of(to_world(w.origin, b.translation())),
+                V2::of(from_rapier(b.linvel())),
+            );
+            if !(xi.is_finite() && vi.is_finite()) {
+                return self.fail(PhysicsFault::NonFinite {
+                    uav: i + 1,
+                    step: k,
+                });
+            }
+            x[i] = xi;
+            v[i] = vi;
+        }
+        self.tracker.after_step(
+            &self.events,
+            &w.world.narrow_phase,
+            k as f64 * self.dt,
+            self.dt,
+        );
+        Ok(())
+    }
+
+    fn stops_on_collision(&self) -> bool {
+        false
+    }
+}
+
+/// What one co-simulated episode produced.
+#[derive(Debug, Clone)]
+pub struct CoSim {
+    /// The runner's metrics on the rapier trajectory. Its `collision` is the distance judge
+    /// applied to rapier's positions; `outcome` is how the run ended (it does not stop at a
+    /// contact).
+    pub summary: EpisodeSummary,
+    pub contacts: Vec<Contact>,
+    pub near_misses: Vec<NearMiss>,
+}
+
+/// The f64 inputs of an episode of `sc` among `obstacles`.
+pub struct Parts {
+    pub params: Params<f64>,
+    pub formation: Formation<f64>,
+    pub obstacles: Vec<Obstacle<f64>>,
+    pub x0: Vec<V2<f64>>,
+    pub v0: Vec<V2<f64>>,
+}
+
+impl Parts {
+    /// Starts and initial velocities are rounded to `f32` (rapier's precision) so that both
+    /// simulators leave from exactly the same state.
+    pub fn new(sc: &Scenario, obstacles: &[ObstacleSpec]) -> Self {
+        let o = origin(sc, obstacles);
+        Self {
+            params: sc.params::<f64>(),
+            formation: sc.formation::<f64>(),
+            obstacles: obstacles
+                .iter()
+                .map(|o| Obstacle::of(o.center, o.radius))
+                .collect(),
+            x0: sc
+                .uavs
+                .iter()
+                .map(|u| V2::of(rounded(o, u.start)))
+                .collect(),
+            v0: sc
+                .uavs
+                .iter()
+                .map(|u| V2::of(from_rapier(to_rapier(u.velocity))))
+                .collect(),
+        }
+    }
+
+    pub fn episode<'a>(&'a self, sc: &Scenario) -> Episode<'a, f64> {
+        Episode {
+            params: &self.params,
+            formation: &self.formation,
+            obstacles: &self.obstacles,
+            x0: &self.x0,
+            v0: &self.v0,
+            max_steps: sc.max_steps(),
+            trap_steps: sc.trap_steps(),
+        }
+    }
+}
+
+/// Flies `sc` among `obstacles` with the fast simulator (f64), same starting state as
+/// [`cosimulate`].
+pub fn fly_fast<O: Observer<f64>>(
+    sc: &Scenario,
+    obstacles: &[ObstacleSpec],
+    obs: &mut O,
+) -> Result<EpisodeSummary> {
+    let parts = Parts::new(sc, obstacles);
+    let s = run_episode(&parts.episode(sc), &mut Scratch::default(), obs);
+    if let Some(f) = &s.numeric_fault {
+        return Err(Error::Numeric(format!(
+            "{}: fast simulator: {f}",
+            sc.source
+        )));
+    }
+    Ok(s)
+}
+
+/// Co-simulates `sc` among `obstacles` in rapier until arrival, trap or timeout.
+pub fn cosimulate<O: Observer<f64>>(
+    sc: &Scenario,
+    obstacles: &[ObstacleSpec],
+    set: &PhysicsSettings,
+    obs: &mut O,
+) -> Result<CoSim> {
+    let parts = Parts::new(sc, obstacles);
+    let world = UavWorld::build(sc, obstacles, set)?;
+    let mut stepper = RapierStepper::new(world, sc.sim.dt);
+    let summary = run_episode_with(
+        &parts.episode(sc),
+        &mut Scratch::default(),
+        obs,
+        &mut stepper,
+    );
+    if let Some(f) = stepper.fault.take() {
+        return Err(Error::Physics(format!("{}: {f}", sc.source)));
+    }
+    if let Some(f) = &summary.numeric_fault {
+        return Err(Error::Numeric(format!("{}: co-simulation: {f}", sc.source)));
+    }
+    stepper.tracker.finish(summary.t_end, sc.sim.dt);
+    let ContactTracker {
+        contacts,
+        near_misses,
+        ..
+    } = std::mem::take(&mut stepper.tracker);
+    Ok(CoSim {
+        summary,
+        contacts,
+        near_misses,
+    })
+}

@@ -1,0 +1,356 @@
+//! Cross-check of the rapier co-simulation against the fast simulator: the largest position
+//! difference before the first contact, the two collision verdicts, and an explanation when they
+//! differ. [`validate_episode`] is the library entry point (also for the tuner's candidates);
+//! [`validate_fields`] runs it over random obstacle fields in parallel.
+
+use crate::error::{Error, Result};
+use crate::output::trace::Trace;
+use crate::physics::contacts::{Body, Contact, ContactKind, NearMiss};
+use crate::physics::cosim::{cosimulate, fly_fast};
+use crate::physics::world::PhysicsSettings;
+use crate::scenario::{ObstacleSpec, Scenario};
+use crate::sim::{CollisionKind, EpisodeSummary, Outcome};
+use crate::tune::fields::{generate, FieldSpec};
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Contact-free trajectories further apart than this (m) are reported as diverged: the verdicts
+/// then concern two different flights.
+pub const DIVERGED_M: f64 = 1e-3;
+
+/// Options of a validation run.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct ValidateOptions {
+    pub physics: PhysicsSettings,
+    /// Keep both trajectories in the result (for `--out`).
+    pub keep_traces: bool,
+}
+
+/// Why the two verdicts differ.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Disagreement {
+    /// rapier's bodies touched where the fast simulator's closest sampled approach stayed outside
+    /// contact by less than [`grazing_bound`]: the touch fell between two samples of the distance
+    /// judge, or rapier's solver, which predicts the contact along the normal at the start of the
+    /// step, stopped a pair whose curved relative path would just have missed.
+    Grazing {
+        a: Body,
+        b: Body,
+        gap_m: f64,
+        bound_m: f64,
+    },
+    /// The fast simulator's crossing was shallower than the two integrators' measured difference:
+    /// within rounding of rapier's f32 state, the bodies did not quite touch there.
+    Marginal { depth_m: f64, diff_m: f64 },
+    /// The trajectories had parted by more than [`DIVERGED_M`] before any contact (a mode switch
+    /// decided differently by rounding), so the verdicts are about two different flights.
+    Diverged { diff_m: f64 },
+    /// None of the above (a bug until understood).
+    Unexplained,
+}
+
+impl Disagreement {
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Disagreement::Grazing { .. } => "grazing",
+            Disagreement::Marginal { .. } => "marginal",
+            Disagreement::Diverged { .. } => "diverged",
+            Disagreement::Unexplained => "unexplained",
+        }
+    }
+
+    pub fn explain(&self) -> String {
+        match self {
+            Disagreement::Grazing { a, b, gap_m, bound_m } => format!(
+                "grazing contact: {} touched {} in rapier while the fast simulator's closest sampled approach stayed {:.2e} m outside contact, within the {:.2e} m a one-step pass can hide (the touch fell between two samples, or rapier's solver, predicting along the normal at the start of the step, stopped a pass that would just have missed)",
+                a.label(),
+                b.label(),
+                gap_m,
+                bound_m
+            ),
+            Disagreement::Marginal { depth_m, diff_m } => format!(
+                "marginal crossing: the fast simulator's collision went only {depth_m:.2e} m deep, within the integrators' difference of {diff_m:.2e} m (rapier state is f32)"
+            ),
+            Disagreement::Diverged { diff_m } => format!(
+                "diverged: the trajectories were already {diff_m:.2e} m apart before any contact (a mode switch decided differently by rounding), so the two verdicts concern different flights"
+            ),
+            Disagreement::Unexplained => "unexplained disagreement".to_string(),
+        }
+    }
+}
+
+/// The result of validating one episode.
+#[derive(Debug, Clone)]
+pub struct Validation {
+    /// The fast simulator (f64, stops at the first distance-judged collision).
+    pub fast: EpisodeSummary,
+    /// The co-simulation's metrics (runs through contacts to arrival, trap or timeout).
+    pub cosim: EpisodeSummary,
+    /// rapier contacts (touching intervals), by time.
+    pub contacts: Vec<Contact>,
+    /// Speculative-only pairings that never touched.
+    pub near_misses: Vec<NearMiss>,
+    /// Largest position difference (m) over every UAV and every state before the first contact
+    /// of either simulator.
+    pub max_position_diff_before_contact: f64,
+    /// States compared (0 .. compared_steps).
+    pub compared_steps: usize,
+    pub fast_collided: bool,
+    pub rapier_collided: bool,
+    pub disagreement: Option<Disagreement>,
+    /// Trajectories (when [`ValidateOptions::keep_traces`]).
+    pub fast_trace: Option<Trace>,
+    pub cosim_trace: Option<Trace>,
+}
+
+impl Validation {
+    pub fn verdicts_agree(&self) -> bool {
+        self.fast_collided == self.rapier_collided
+    }
+}
+
+/// Runs the fast simulator and the rapier co-simulation on `sc` among `obstacles` and compares
+/// them.
+pub fn validate_episode(
+    sc: &Scenario,
+    obstacles: &[ObstacleSpec],
+    opts: &ValidateOptions,
+) -> Result<Validation> {
+    let n = sc.n();
+    let mut ft = Trace::new(n);
+    let fast = fly_fast(sc, obstacles, &mut ft)?;
+    let mut ct = Trace::new(n);
+    let co = cosimulate(sc, obstacles, &opts.physics, &mut ct)?;
+    let dt = sc.sim.dt;
+
+    // States before the first contact of either side.
+    let mut limit = ft.steps().min(ct.steps());
+    if let Some(c) = co.contacts.first() {
+        limit = limit.min((c.t / dt).round() as usize);
+    }
+    if let Some(c) = &fast.collision {
+        limit = limit.min((c.t / dt).round() as usize);
+    }
+    let mut diff: f64 = 0.0;
+    for k in 0..limit {
+        for i in 0..n {
+            let (a, b) = (ft.at(k, i).x, ct.at(k, i).x);
+            diff = diff.max(((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt());
+        }
+    }
+
+    let fast_collided = fast.outcome == Outcome::Collided;
+    let rapier_collided = !co.contacts.is_empty();
+    let disagreement = if fast_collided == rapier_collided {
+        None
+    } else {
+        Some(explain(sc, obstacles, &fast, &ft, &co.contacts, diff))
+    };
+    Ok(Validation {
+        fast,
+        cosim: co.summary,
+        contacts: co.contacts,
+        near_misses: co.near_misses,
+        max_position_diff_before_contact: diff,
+        compared_steps: limit,
+        fast_collided,
+        rapier_collided,
+        disagreement,
+        fast_trace: opts.keep_traces.then_some(ft),
+        cosim_trace: opts.keep_traces.then_some(ct),
+    })
+}
+
+/// Centre distance minus the touching distance of two bodies at trace state `k` (m).
+fn gap(sc: &Scenario, obstacles: &[ObstacleSpec], tr: &Trace, k: usize, a: Body, b: Body) -> f64 {
+    let rho = sc.phys.body_radius;
+    let pos = |body: Body| match body {
+        Body::Uav(i) => (tr.at(k, i).x, rho),
+        Body::Obstacle(o) => (obstacles[o].center, obstacles[o].radius),
+    };
+    let ((pa, ra), (pb, rb)) = (pos(a), pos(b));
+    ((pa[0] - pb[0]).powi(2) + (pa[1] - pb[1]).powi(2)).sqrt() - ra - rb
+}
+
+fn explain(
+    sc: &Scenario,
+    obstacles: &[ObstacleSpec],
+    fast: &EpisodeSummary,
+    ft: &Trace,
+    contacts: &[Contact],
+    diff: f64,
+) -> Disagreement {
+    if diff > DIVERGED_M {
+        return Disagreement::Diverged { diff_m: diff };
+    }
+    let vmax = sc.phys.vmax
+        * if sc.sim.velocity_clamp == crate::model::VelocityClamp::Axis {
+            2f64.sqrt()
+        } else {
+            1.0
+        };
+    if let Some(c) = contacts.first() {
+        // rapier touched, the fast simulator did not: how close did its samples come?
+        let g = (0..ft.steps())
+            .map(|k| gap(sc, obstacles, ft, k, c.a, c.b))
+            .fold(f64::INFINITY, f64::min);
+        let travel = vmax
+            * sc.sim.dt
+            * if c.kind == ContactKind::UavUav {
+                2.0
+            } else {
+                1.0
+            };
+        let reach = match c.b {
+            Body::Uav(_) => 2.0 * sc.phys.body_radius,
+            Body::Obstacle(o) => obstacles[o].radius + sc.phys.body_radius,
+        };
+        let bound = grazing_bound(travel, reach);
+        if (0.0..=bound).contains(&g) {
+            return Disagreement::Grazing {
+                a: c.a,
+                b: c.b,
+                gap_m: g,
+                bound_m: bound,
+            };
+        }
+    } else if let Some(c) = &fast.collision {
+        let (a, b) = match c.kind {
+            CollisionKind::UavObstacle => (Body::Uav(c.uav), Body::Obstacle(c.other)),
+            CollisionKind::UavUav => (Body::Uav(c.uav), Body::Uav(c.other)),
+        };
+        let k = (c.t / sc.sim.dt).round() as usize;
+        if k < ft.steps() {
+            let depth = -gap(sc, obstacles, ft, k, a, b);
+            if depth <= 2.0 * diff + 1e-5 {
+                return Disagreement::Marginal {
+                    depth_m: depth,
+                    diff_m: diff,
+                };
+            }
+        }
+    }
+    Disagreement::Unexplained
+}
+
+/// The largest gap (m) a one-step pass can leave between two samples while still touching in
+/// between, or while rapier's normal-linearised contact prediction says it touches: for a step
+/// of relative travel `travel` past bodies whose centres touch at distance `reach`, the sagitta
+/// `travel^2 / (2 reach)`, never more than the travel itself.
+pub fn grazing_bound(travel: f64, reach: f64) -> f64 {
+    (travel * travel / (2.0 * reach)).min(travel)
+}
+
+/// One random field's validation, condensed.
+#[derive(Debug, Clone)]
+pub struct FieldValidation {
+    pub index: u64,
+    pub obstacles: Vec<ObstacleSpec>,
+    pub fast_outcome: Outcome,
+    pub fast_collided: bool,
+    pub rapier_collided: bool,
+    pub first_contact: Option<Contact>,
+    pub contacts: usize,
+    pub max_position_diff_before_contact: f64,
+    pub disagreement: Option<Disagreement>,
+}
+
+/// Fast verdict x rapier verdict counts and the disagreements by kind.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Agreement {
+    /// `[fast collided][rapier collided]`, index 1 = collided.
+    pub table: [[u64; 2]; 2],
+    pub grazing: u64,
+    pub marginal: u64,
+    pub diverged: u64,
+    pub unexplained: u64,
+    /// Largest pre-contact position difference over all episodes (m).
+    pub max_diff: f64,
+    /// Episodes whose verdicts agree although their pre-contact trajectories parted by more than
+    /// [`DIVERGED_M`] (a mode switch decided differently by rounding).
+    pub diverged_agreeing: u64,
+}
+
+impl Agreement {
+    pub fn of(rows: &[FieldValidation]) -> Self {
+        let mut a = Agreement::default();
+        for r in rows {
+            a.table[r.fast_collided as usize][r.rapier_collided as usize] += 1;
+            a.max_diff = a.max_diff.max(r.max_position_diff_before_contact);
+            if r.disagreement.is_none() && r.max_position_diff_before_contact > DIVERGED_M {
+                a.diverged_agreeing += 1;
+            }
+            match &r.disagreement {
+                Some(Disagreement::Grazing { .. }) => a.grazing += 1,
+                Some(Disagreement::Marginal { .. }) => a.marginal += 1,
+                Some(Disagreement::Diverged { .. }) => a.diverged += 1,
+                Some(Disagreement::Unexplained) => a.unexplained += 1,
+                None => {}
+            }
+        }
+        a
+    }
+    pub fn episodes(&self) -> u64 {
+        self.table.iter().flatten().sum()
+    }
+    pub fn agreeing(&self) -> u64 {
+        self.table[0][0] + self.table[1][1]
+    }
+}
+
+/// Validates `sc`'s controller on fields `0..count` of the generator `spec` with master `seed`
+/// (field k depends only on (seed, k)), in parallel. `progress` is called once per finished
+/// episode; when `stop` is raised, unstarted fields are skipped and the finished ones returned
+/// (in field order).
+pub fn validate_fields(
+    sc: &Scenario,
+    spec: &FieldSpec,
+    seed: u64,
+    count: u64,
+    opts: &ValidateOptions,
+    progress: &(dyn Fn() + Sync),
+    stop: &AtomicBool,
+) -> Result<Vec<FieldValidation>> {
+    let (starts, targets) = (sc.starts(), sc.targets());
+    let rows: Vec<Option<Result<FieldValidation>>> = (0..count)
+        .into_par_iter()
+        .map(|k| {
+            if stop.load(Ordering::Relaxed) {
+                return None;
+            }
+            let r = (|| {
+                let f = generate(spec, seed, k, &starts, &targets).map_err(Error::Field)?;
+                let obstacles: Vec<ObstacleSpec> = f
+                    .centers
+                    .iter()
+                    .map(|&c| ObstacleSpec {
+                        center: c,
+                        radius: f.radius,
+                    })
+                    .collect();
+                let v = validate_episode(
+                    sc,
+                    &obstacles,
+                    &ValidateOptions {
+                        keep_traces: false,
+                        ..*opts
+                    },
+                )?;
+                Ok(FieldValidation {
+                    index: k,
+                    obstacles,
+                    fast_outcome: v.fast.outcome,
+                    fast_collided: v.fast_collided,
+                    rapier_collided: v.rapier_collided,
+                    first_contact: v.contacts.first().cloned(),
+                    contacts: v.contacts.len(),
+                    max_position_diff_before_contact: v.max_position_diff_before_contact,
+                    disagreement: v.disagreement,
+                })
+            })();
+            progress();
+            Some(r)
+        })
+        .collect();
+    rows.into_iter().flatten().collect()
+}

@@ -1,0 +1,21 @@
+//! Physics-backed validation: the rapier2d co-simulation of a scenario (same controller as the
+//! fast simulator, rigid bodies that really collide), its contact record, and the cross-check
+//! against the fast simulator's distance judge.
+//!
+//! [`validate_episode`] is the entry point: fast simulator and co-simulation on one obstacle
+//! list, the largest position difference before the first contact, both verdicts and an
+//! explanation when they differ. [`validate_fields`] does it over random fields in parallel.
+
+pub mod contacts;
+pub mod cosim;
+pub mod crosscheck;
+pub mod report;
+pub mod world;
+
+pub use contacts::{Body, Contact, ContactKind, NearMiss};
+pub use cosim::{cosimulate, fly_fast, CoSim, PhysicsFault};
+pub use crosscheck::{
+    validate_episode, validate_fields, Agreement, Disagreement, FieldValidation, ValidateOptions,
+    Validation,
+};
+pub use world::{PhysicsSettings, UavWorld};
