@@ -28,7 +28,7 @@ use crate::sim::{
 /// A failure of the physics engine (never continued silently).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PhysicsFault {
-    #[error("UAV{uav} has a non-finite position or velocity after step {step}")]
+    #[error("UAV{uav} has a non-finite position or velocity at step {step}")]
     NonFinite { uav: usize, step: u32 },
     #[error("rapier quarantined {bodies} (non-finite state) at step {step}")]
     Quarantined { bodies: String, step: u32 },
@@ -73,7 +73,15 @@ impl Stepper<f64> for RapierStepper {
     ) -> Result<(), String> {
         let w = &mut self.world;
         for (i, &h) in w.uavs.iter().enumerate() {
-            let next = saturate(p, v[i] + u[i].scale(p.dt));
+            let raw = v[i] + u[i].scale(p.dt);
+            // Checked before the clamp: `max`/`min` would turn a NaN into a finite bound.
+            if !raw.is_finite() {
+                return self.fail(PhysicsFault::NonFinite {
+                    uav: i + 1,
+                    step: k,
+                });
+            }
+            let next = saturate(p, raw);
             w.world.bodies[h].set_linvel(to_rapier(next.to_f64()), true);
         }
         w.world.step_with_events(&(), &self.events);
@@ -230,4 +238,67 @@ pub fn cosimulate<O: Observer<f64>>(
         contacts,
         near_misses,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::Preset;
+
+    fn stepper() -> (Scenario, RapierStepper, Vec<V2<f64>>, Vec<V2<f64>>) {
+        let sc = Scenario::default_paper().with_preset(Preset::IapfOptimal);
+        let world = UavWorld::build(&sc, &sc.obstacles, &PhysicsSettings::default()).unwrap();
+        let parts = Parts::new(&sc, &sc.obstacles);
+        (sc, RapierStepper::new(world, 0.01), parts.x0, parts.v0)
+    }
+
+    #[test]
+    fn contact_free_step_is_the_fast_simulators_euler_step() {
+        let (sc, mut st, mut x, mut v) = stepper();
+        let p = sc.params::<f64>();
+        let u = vec![V2::new(50.0, -20.0); x.len()];
+        let (mut xe, mut ve) = (x.clone(), v.clone());
+        crate::sim::integrate(&p, &mut xe, &mut ve, &u);
+        st.advance(&p, 0, &mut x, &mut v, &u).unwrap();
+        for i in 0..x.len() {
+            // v = sat((1, 1) + 0.01 (50, -20)) = (1.5, 0.8), clamped before x moves.
+            assert!((v[i] - ve[i]).norm() < 1e-6, "{:?} vs {:?}", v[i], ve[i]);
+            assert!((x[i] - xe[i]).norm() < 1e-6, "{:?} vs {:?}", x[i], xe[i]);
+        }
+        assert!(st.tracker.contacts.is_empty());
+    }
+
+    #[test]
+    fn non_finite_velocity_is_a_typed_fault() {
+        let (sc, mut st, mut x, mut v) = stepper();
+        let p = sc.params::<f64>();
+        v[2] = V2::new(f64::NAN, 0.0);
+        let u = vec![V2::zero(); x.len()];
+        assert!(st.advance(&p, 7, &mut x, &mut v, &u).is_err());
+        assert_eq!(st.fault, Some(PhysicsFault::NonFinite { uav: 3, step: 7 }));
+    }
+
+    #[test]
+    fn quarantined_body_is_a_typed_fault() {
+        let (sc, mut st, mut x, mut v) = stepper();
+        let p = sc.params::<f64>();
+        let h = st.world.uavs[1];
+        st.world.world.bodies[h]
+            .set_translation(rapier2d::prelude::Vector::new(f32::NAN, 0.0), true);
+        let u = vec![V2::zero(); x.len()];
+        assert!(st.advance(&p, 3, &mut x, &mut v, &u).is_err());
+        match &st.fault {
+            Some(PhysicsFault::Quarantined { bodies, step: 3 }) => {
+                assert!(bodies.contains("UAV2"), "{bodies}")
+            }
+            f => panic!("expected a quarantine fault, got {f:?}"),
+        }
+        let e = Error::Physics(st.fault.unwrap().to_string());
+        assert_eq!(e.exit_code(), 1);
+        assert!(
+            e.to_string()
+                .starts_with("physics: rapier quarantined UAV2"),
+            "{e}"
+        );
+    }
 }

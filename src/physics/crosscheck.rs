@@ -354,3 +354,61 @@ pub fn validate_fields(
         .collect();
     rows.into_iter().flatten().collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn grazing_bound_is_the_sagitta_of_one_step_capped_by_the_step() {
+        // UAV at 3 m/s per axis (4.24 m/s) past an obstacle touching at 0.55 m: 1.6 mm.
+        let travel = 3.0 * 2f64.sqrt() * 0.01;
+        let b = grazing_bound(travel, 0.55);
+        assert!(
+            (b - travel * travel / 1.1).abs() < 1e-15 && b > 1.6e-3 && b < 1.7e-3,
+            "{b}"
+        );
+        // Two small bodies: the sagitta exceeds the step, which caps it.
+        assert_eq!(grazing_bound(0.5, 0.1), 0.5);
+    }
+
+    #[test]
+    fn agreement_counts_the_table_and_the_kinds() {
+        let row = |fast: bool, rapier: bool, d: Option<Disagreement>, diff: f64| FieldValidation {
+            index: 0,
+            obstacles: vec![],
+            fast_outcome: if fast {
+                Outcome::Collided
+            } else {
+                Outcome::Arrived
+            },
+            fast_collided: fast,
+            rapier_collided: rapier,
+            first_contact: None,
+            contacts: rapier as usize,
+            max_position_diff_before_contact: diff,
+            disagreement: d,
+        };
+        let g = Disagreement::Grazing {
+            a: Body::Uav(0),
+            b: Body::Obstacle(0),
+            gap_m: 1e-4,
+            bound_m: 1e-3,
+        };
+        let rows = [
+            row(true, true, None, 1e-5),
+            row(false, false, None, 2e-3),
+            row(false, true, Some(g), 1e-5),
+            row(true, false, Some(Disagreement::Unexplained), 3e-5),
+        ];
+        let a = Agreement::of(&rows);
+        assert_eq!(a.table, [[1, 1], [1, 1]]);
+        assert_eq!((a.episodes(), a.agreeing()), (4, 2));
+        assert_eq!(
+            (a.grazing, a.marginal, a.diverged, a.unexplained),
+            (1, 0, 0, 1)
+        );
+        assert_eq!(a.diverged_agreeing, 1);
+        assert_eq!(a.max_diff, 2e-3);
+    }
+}

@@ -221,3 +221,81 @@ impl UavWorld {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn settings_out_of_range_name_the_flag() {
+        let ok = PhysicsSettings::default();
+        assert!(ok.check().is_ok());
+        for (bad, flag) in [
+            (
+                PhysicsSettings {
+                    restitution: 1.5,
+                    ..ok
+                },
+                "--restitution",
+            ),
+            (
+                PhysicsSettings {
+                    restitution: f64::NAN,
+                    ..ok
+                },
+                "--restitution",
+            ),
+            (
+                PhysicsSettings {
+                    friction: -0.1,
+                    ..ok
+                },
+                "--friction",
+            ),
+            (
+                PhysicsSettings {
+                    solver_iterations: 0,
+                    ..ok
+                },
+                "--solver-iterations",
+            ),
+        ] {
+            let e = bad.check().unwrap_err();
+            assert!(e.to_string().contains(flag), "{e}");
+            assert_eq!(e.exit_code(), 2);
+        }
+    }
+
+    #[test]
+    fn world_has_one_dynamic_ball_per_uav_and_a_fixed_ball_per_obstacle() {
+        let sc = Scenario::default_paper();
+        let w = UavWorld::build(&sc, &sc.obstacles, &PhysicsSettings::default()).unwrap();
+        assert_eq!(w.origin, [10.0, 10.0]);
+        assert_eq!(
+            (w.uavs.len(), w.obstacles.len(), w.colliders.len()),
+            (4, 2, 6)
+        );
+        let b = &w.world.bodies[w.uavs[3]];
+        assert!(b.is_dynamic() && b.is_ccd_enabled());
+        assert!((b.mass() - 50.0).abs() < 1e-3, "mass {}", b.mass());
+        assert_eq!(to_world(w.origin, b.translation()), [-1.0, -1.0]);
+        assert_eq!(from_rapier(b.linvel()), [1.0, 1.0]);
+        let o = &w.world.bodies[w.obstacles[1]];
+        assert!(o.is_fixed());
+        assert_eq!(to_world(w.origin, o.translation()), [15.0, 12.0]);
+        assert_eq!(w.world.gravity, Vector::ZERO);
+    }
+
+    #[test]
+    fn bad_obstacle_is_rejected() {
+        let sc = Scenario::default_paper();
+        let obs = [ObstacleSpec {
+            center: [1.0, f64::INFINITY],
+            radius: 0.5,
+        }];
+        let e = UavWorld::build(&sc, &obs, &PhysicsSettings::default())
+            .err()
+            .unwrap();
+        assert!(e.to_string().contains("obstacle 1"), "{e}");
+    }
+}

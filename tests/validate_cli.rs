@@ -1,0 +1,130 @@
+//! `swarmfield validate` from the outside: files and stable JSON keys, and bad input as one line
+//! with exit code 2.
+
+use std::path::Path;
+use std::process::Command;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_swarmfield"))
+}
+
+fn scenario(name: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios")
+        .join(name)
+        .display()
+        .to_string()
+}
+
+#[test]
+fn out_dir_gets_contacts_trajectory_and_validation_json() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = bin()
+        .args(["validate", &scenario("collide_obstacle.toml"), "--out"])
+        .arg(dir.path())
+        .args(["--format", "json"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let doc: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let file: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("validation.json")).unwrap())
+            .unwrap();
+    assert_eq!(doc, file);
+    let c = &doc["contacts"][0];
+    for key in ["t", "kind", "a", "b", "max_force", "max_penetration_m"] {
+        assert!(!c[key].is_null(), "contact key {key} missing: {c}");
+    }
+    assert_eq!(c["kind"], "uav-obstacle");
+    assert_eq!(
+        (c["a"].as_str(), c["b"].as_str()),
+        (Some("UAV2"), Some("obstacle 2"))
+    );
+    assert!(doc["max_position_diff_before_contact_m"].as_f64().unwrap() < 1e-4);
+    assert_eq!(doc["verdicts_agree"], true);
+
+    let contacts = std::fs::read_to_string(dir.path().join("contacts.csv")).unwrap();
+    assert!(
+        contacts.starts_with("t,t_end,duration_s,kind,a,b,"),
+        "{contacts}"
+    );
+    assert_eq!(
+        contacts.lines().count(),
+        1 + doc["contacts"].as_array().unwrap().len()
+    );
+    let traj = std::fs::read_to_string(dir.path().join("trajectory.csv")).unwrap();
+    assert!(traj.starts_with("t,uav,x,y,vx,vy,ux,uy,mode"));
+}
+
+#[test]
+fn text_summary_says_no_contact_for_the_paper_flight() {
+    let out = bin().args(["validate"]).output().unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("no contact"), "{text}");
+    assert!(text.contains("verdicts    agree"), "{text}");
+}
+
+#[test]
+fn random_fields_print_the_agreement_table_as_json() {
+    let out = bin()
+        .args([
+            "validate",
+            "--random-fields",
+            "4",
+            "--seed",
+            "3",
+            "--controller",
+            "apf-optimal",
+            "--format",
+            "json",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let doc: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let t = &doc["table"];
+    let sum: u64 = [
+        "fast_collided_rapier_contact",
+        "fast_collided_rapier_none",
+        "fast_clear_rapier_contact",
+        "fast_clear_rapier_none",
+    ]
+    .iter()
+    .map(|k| t[*k].as_u64().unwrap())
+    .sum();
+    assert_eq!(sum, 4);
+    assert_eq!(doc["fields"].as_array().unwrap().len(), 4);
+    assert_eq!(doc["seed"], 3);
+}
+
+#[test]
+fn bad_input_is_one_line_and_exit_code_2() {
+    for args in [
+        vec!["validate", "--random-fields", "0"],
+        vec!["validate", "--restitution", "1.5"],
+        vec!["validate", "--friction", "-1"],
+        vec!["validate", "--solver-iterations", "0"],
+        vec!["validate", "no/such/file.toml"],
+        vec!["validate", "--seed", "3"],
+    ] {
+        let out = bin().args(&args).output().unwrap();
+        assert_eq!(
+            out.status.code(),
+            Some(2),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+        assert!(out.stdout.is_empty(), "{args:?}");
+    }
+}
