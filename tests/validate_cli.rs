@@ -128,3 +128,29 @@ fn bad_input_is_one_line_and_exit_code_2() {
         assert!(out.stdout.is_empty(), "{args:?}");
     }
 }
+
+#[test]
+fn random_field_results_do_not_depend_on_the_thread_count() {
+    let run = |threads: &str| {
+        let out = bin()
+            .args([
+                "validate",
+                "--random-fields",
+                "6",
+                "--seed",
+                "11",
+                "--controller",
+                "apf-optimal",
+            ])
+            .args(["--format", "json", "--threads", threads])
+            .output()
+            .unwrap();
+        assert!(out.status.success());
+        let mut doc: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let o = doc.as_object_mut().unwrap();
+        o.remove("seconds");
+        o.remove("threads");
+        doc
+    };
+    assert_eq!(run("1"), run("2"));
+}

@@ -96,7 +96,7 @@ impl Contact {
             ContactKind::UavUav => format!("{} and {} touched", self.a.label(), self.b.label()),
         };
         format!(
-            "{what} at t = {:.2} s for {:.2} s: max force {:.1} N (impulse {:.2} N s), deepest penetration {:.2} mm",
+            "{what} at t = {:.2} s for {:.2} s: max force {:.1} N (impulse {:.2} N s), deepest penetration {:.3} mm",
             self.t,
             self.duration(),
             self.max_force,

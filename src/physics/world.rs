@@ -22,9 +22,9 @@ pub struct PhysicsSettings {
     pub friction: f64,
     /// rapier solver substeps per step (`num_solver_iterations`, >= 1; default 1). Positions then
     /// advance in that many sub-intervals of `dt / n` with the same velocity: the contact-free
-    /// motion is `x + dt v` either way, but each substep adds one `f32` rounding (4 substeps
-    /// triple the difference to the fast simulator on the paper flight) while the contacts of
-    /// these scenes come out the same.
+    /// motion is `x + dt v` either way, but each substep adds `f32` roundings (4 substeps:
+    /// 5.5e-4 m instead of 3.6e-5 m difference to the fast simulator over the paper flight)
+    /// while a ball meeting a ball needs no substeps.
     pub solver_iterations: usize,
     /// Continuous collision detection on the UAV bodies.
     pub ccd: bool,
