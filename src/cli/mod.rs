@@ -5,6 +5,7 @@ pub mod common;
 pub mod compare;
 pub mod reproduce;
 pub mod run;
+pub mod validate;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -31,6 +32,9 @@ pub enum Command {
     Compare(compare::CompareArgs),
     /// Run the paper's experiments and write report.md with the figures inline.
     Reproduce(reproduce::ReproduceArgs),
+    /// Co-simulate a scenario in rapier2d (rigid bodies, real contacts) and cross-check the
+    /// fast simulator's collision verdict, on its obstacles or on many random fields.
+    Validate(validate::ValidateArgs),
 }
 
 /// Parses the command line, dispatches, prints errors as one line.
@@ -41,6 +45,7 @@ pub fn main() -> ExitCode {
         Command::Run(a) => run::run(a),
         Command::Compare(a) => compare::run(a),
         Command::Reproduce(a) => reproduce::run(a),
+        Command::Validate(a) => validate::run(a),
     };
     match res {
         Ok(()) => ExitCode::SUCCESS,
