@@ -7,6 +7,7 @@ pub mod merge;
 pub mod reproduce;
 pub mod run;
 pub mod sweep;
+pub mod validate;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -33,6 +34,9 @@ pub enum Command {
     Compare(compare::CompareArgs),
     /// Run the paper's experiments and write report.md with the figures inline.
     Reproduce(reproduce::ReproduceArgs),
+    /// Co-simulate a scenario in rapier2d (rigid bodies, real contacts) and cross-check the
+    /// fast simulator's collision verdict, on its obstacles or on many random fields.
+    Validate(validate::ValidateArgs),
     /// RSHO: random search of the consensus weights over random obstacle fields.
     Sweep(sweep::SweepArgs),
     /// Combine the shard directories of one sweep into the output of a single run.
@@ -47,6 +51,7 @@ pub fn main() -> ExitCode {
         Command::Run(a) => run::run(a),
         Command::Compare(a) => compare::run(a),
         Command::Reproduce(a) => reproduce::run(a),
+        Command::Validate(a) => validate::run(a),
         Command::Sweep(a) => sweep::run(a),
         Command::Merge(a) => merge::run(a),
     };

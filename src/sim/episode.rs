@@ -11,9 +11,10 @@ use crate::sim::metrics::{Collision, CollisionKind, EpisodeSummary, Outcome};
 /// (zero for the final state).
 pub trait Observer<T> {
     /// Whether the runner accumulates the diagnostics that only reports read: control effort,
-    /// path length, peak speeds, time per mode and the closest obstacle-centre distance. Sweeps set it to `false`; those fields of the
-    /// summary then keep their initial values (0, or +inf for the distance). Nothing else
-    /// (trajectory, outcome, spacing, clearance, Reward) depends on it.
+    /// path length, peak speeds, time per mode and the closest obstacle-centre distance.
+    /// Sweeps set it to `false`; those fields of the summary then keep their initial values (0,
+    /// or +inf for the distance). Nothing else (trajectory, outcome, spacing, clearance, Reward)
+    /// depends on it.
     const DIAGNOSTICS: bool = true;
     fn state(
         &mut self,
@@ -163,11 +164,61 @@ fn upper<T: Real>(a: T, b: T) -> T {
     }
 }
 
+/// Advances the state by one step from the control computed at that state: the fast
+/// simulator's semi-implicit Euler ([`EulerStepper`]) or an external engine (the rapier
+/// co-simulation in `physics::cosim`). A hook so that arrival, trap, timeout and every metric
+/// stay one piece of code whichever integrator moves the UAVs.
+pub trait Stepper<T> {
+    /// Moves `x` (m) and `v` (m/s) from step `k` to step `k + 1` under the control `u` (m/s^2).
+    /// An `Err` ends the run as [`Outcome::NumericFault`] with that message.
+    fn advance(
+        &mut self,
+        p: &Params<T>,
+        k: u32,
+        x: &mut [V2<T>],
+        v: &mut [V2<T>],
+        u: &[V2<T>],
+    ) -> Result<(), String>;
+    /// Whether the distance-based collision judge ends the run (the fast simulator: yes). When
+    /// it does not, the summary's `collision` holds the first contact the judge saw and
+    /// `outcome` says how the run ended (arrived, trapped, timeout).
+    fn stops_on_collision(&self) -> bool {
+        true
+    }
+}
+
+/// The fast simulator's integrator: [`integrate`].
+pub struct EulerStepper;
+impl<T: Real> Stepper<T> for EulerStepper {
+    #[inline(always)]
+    fn advance(
+        &mut self,
+        p: &Params<T>,
+        _k: u32,
+        x: &mut [V2<T>],
+        v: &mut [V2<T>],
+        u: &[V2<T>],
+    ) -> Result<(), String> {
+        integrate(p, x, v, u);
+        Ok(())
+    }
+}
+
 /// Flies one episode to arrival, collision, trap or timeout and returns its metrics.
 pub fn run_episode<T: Real, O: Observer<T>>(
     ep: &Episode<'_, T>,
     s: &mut Scratch<T>,
     obs: &mut O,
+) -> EpisodeSummary {
+    run_episode_with(ep, s, obs, &mut EulerStepper)
+}
+
+/// [`run_episode`] with another integrator (see [`Stepper`]).
+pub fn run_episode_with<T: Real, O: Observer<T>, S: Stepper<T>>(
+    ep: &Episode<'_, T>,
+    s: &mut Scratch<T>,
+    obs: &mut O,
+    stepper: &mut S,
 ) -> EpisodeSummary {
     let p = ep.params;
     let f = ep.formation;
@@ -210,6 +261,7 @@ pub fn run_episode<T: Real, O: Observer<T>>(
     let mut collision: Option<Collision> = None;
     let outcome;
     let mut fault = None;
+    let mut stepper_fault: Option<String> = None;
     let mut k: u32 = 0;
     let time = |k: u32| k as f64 * p.dt.f64();
 
@@ -254,33 +306,41 @@ pub fn run_episode<T: Real, O: Observer<T>>(
             }
         }
         min_clear = lower(min_clear, step_gap);
-        if step_gap <= T::zero() {
-            // The first contact in UAV-major, obstacle-list order.
-            let (uav, other) = (0..n)
-                .flat_map(|i| (0..n_obs).map(move |o| (i, o)))
-                .find(|&(i, o)| {
-                    d_obs[i * n_obs + o] - obstacles[o].radius - p.body_radius <= T::zero()
+        // Only the first contact of a run is recorded (a stepper may fly on through contacts).
+        if collision.is_none() {
+            let first_obs = (step_gap <= T::zero())
+                .then(|| {
+                    (0..n)
+                        .flat_map(|i| (0..n_obs).map(move |o| (i, o)))
+                        .find(|&(i, o)| {
+                            d_obs[i * n_obs + o] - obstacles[o].radius - p.body_radius <= T::zero()
+                        })
                 })
-                .expect("a gap <= 0 exists");
-            collision = Some(Collision {
-                t: time(k),
-                kind: CollisionKind::UavObstacle,
-                uav,
-                other,
-            });
-        } else if step_pair <= two_rho {
-            let (uav, other) = (0..n)
-                .flat_map(|i| ((i + 1)..n).map(move |j| (i, j)))
-                .find(|&(i, j)| d_uav[i * n + j] <= two_rho)
-                .expect("a pair <= 2 rho exists");
-            collision = Some(Collision {
-                t: time(k),
-                kind: CollisionKind::UavUav,
-                uav,
-                other,
-            });
+                .flatten();
+            let first_pair = (step_pair <= two_rho)
+                .then(|| {
+                    (0..n)
+                        .flat_map(|i| ((i + 1)..n).map(move |j| (i, j)))
+                        .find(|&(i, j)| d_uav[i * n + j] <= two_rho)
+                })
+                .flatten();
+            if let Some((uav, other)) = first_obs {
+                collision = Some(Collision {
+                    t: time(k),
+                    kind: CollisionKind::UavObstacle,
+                    uav,
+                    other,
+                });
+            } else if let Some((uav, other)) = first_pair {
+                collision = Some(Collision {
+                    t: time(k),
+                    kind: CollisionKind::UavUav,
+                    uav,
+                    other,
+                });
+            }
         }
-        if collision.is_some() {
+        if collision.is_some() && stepper.stops_on_collision() {
             outcome = Outcome::Collided;
             break;
         }
@@ -347,7 +407,11 @@ pub fn run_episode<T: Real, O: Observer<T>>(
                 mode_steps[i][mem[i].mode as usize] += 1;
             }
         }
-        integrate(p, x, v, u);
+        if let Err(msg) = stepper.advance(p, k, x, v, u) {
+            stepper_fault = Some(msg);
+            outcome = Outcome::NumericFault;
+            break;
+        }
         if O::DIAGNOSTICS {
             for i in 0..n {
                 path[i] += v[i].norm() * dt;
@@ -401,6 +465,6 @@ pub fn run_episode<T: Real, O: Observer<T>>(
         arrival_time: arrival.iter().map(|&k| at(k)).collect(),
         escape_entry: escape.iter().map(|&k| at(k)).collect(),
         stuck,
-        numeric_fault: fault.map(|f| f.to_string()),
+        numeric_fault: fault.map(|f| f.to_string()).or(stepper_fault),
     }
 }
