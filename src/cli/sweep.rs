@@ -8,7 +8,7 @@ use crate::tune::backend::{make_evaluator, BackendKind, BackendOptions};
 use crate::tune::fields::FieldSpec;
 use crate::tune::files::SweepSettings;
 use crate::tune::sampler::{parse_include, SamplerKind, SamplerSpec};
-use crate::tune::sweep::{sweep, sweep_fields, top_table, validate_top, Shard, SweepOptions};
+use crate::tune::sweep::{sweep, top_table, validate_top, Shard, SweepOptions};
 use clap::Args;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -101,7 +101,8 @@ pub struct SweepArgs {
     /// CPU worker threads (default: all cores, or RAYON_NUM_THREADS).
     #[arg(long)]
     pub threads: Option<usize>,
-    /// Re-fly the K best candidates through the rapier co-simulation and report contacts.
+    /// Re-fly the K best candidates on every field through the rapier2d co-simulation and report
+    /// contacts and verdict agreement.
     #[arg(long, value_name = "K", default_value_t = 0)]
     pub validate_top: usize,
     /// No progress bar.
@@ -245,9 +246,9 @@ pub fn run(a: SweepArgs) -> Result<()> {
         eprintln!("warning: {faults} episodes ended in a numeric fault (non-finite control); they count as failures (column numeric_fault)");
     }
     if r.complete && a.validate_top > 0 {
-        let fields = sweep_fields(&sc, &set)?;
-        for line in validate_top(&sc, &r.stats, &fields, a.validate_top) {
-            println!("{line}");
+        println!("validate-top {}: the best candidates in the rapier2d co-simulation on the sweep's fields", a.validate_top);
+        for v in validate_top(&sc, &set, &r.stats, a.validate_top, !a.quiet, &stop)? {
+            println!("  {}", v.line());
         }
     }
     if let Some(dir) = &a.out {

@@ -497,22 +497,82 @@ pub fn top_table(stats: &[CandidateStats], k: usize) -> String {
     o
 }
 
-/// `--validate-top K`: re-flies the `k` best candidates through the rapier co-simulation and
-/// reports contacts. Returns the lines to print.
-pub fn validate_top(
-    _sc: &Scenario,
-    _stats: &[CandidateStats],
-    _fields: &[Field],
-    k: usize,
-) -> Vec<String> {
-    if k == 0 {
-        return Vec::new();
+/// What `--validate-top` found for one candidate.
+#[derive(Debug, Clone)]
+pub struct TopValidation {
+    pub stats: CandidateStats,
+    /// Fields validated (all of the sweep's, fewer when stopped).
+    pub fields: u64,
+    /// Fields on which rapier's bodies touched something, and the contacts over all fields.
+    pub fields_with_contact: u64,
+    pub contacts: u64,
+    /// Fast simulator (f64) and rapier verdicts: `[fast collided][rapier collided]`.
+    pub agreement: crate::physics::Agreement,
+}
+
+impl TopValidation {
+    /// One line for the report.
+    pub fn line(&self) -> String {
+        let a = &self.agreement;
+        let w = self.stats.weights;
+        format!(
+            "candidate {} (wp {:.4}, wv {:.4}, wc {}): rapier contacts on {}/{} fields ({} contacts); f64 fast simulator and rapier agree on {}/{} verdicts ({} grazing, {} marginal, {} diverged, {} unexplained); the f32 sweep counted {} collisions",
+            self.stats.id,
+            w.wp,
+            w.wv,
+            w.wc,
+            self.fields_with_contact,
+            self.fields,
+            self.contacts,
+            a.agreeing(),
+            a.episodes(),
+            a.grazing,
+            a.marginal,
+            a.diverged,
+            a.unexplained,
+            self.stats.collided
+        )
     }
-    // TODO(physics): once `crate::physics::validate_episode` exists, for each of the `k` best
-    // (ranking order) and each field: build the scenario with the candidate's weights and the
-    // field's obstacles, call it, and report per candidate the contacts (UAV-obstacle and
-    // UAV-UAV) and whether its verdict agrees with the f32 sweep's outcome.
-    vec![format!(
-        "--validate-top {k}: the rapier co-simulation is not wired into sweep yet (no physics module in this build); fly the winner with `swarmfield run --weights DIR/best.toml`"
-    )]
+}
+
+/// `--validate-top K`: re-flies the `k` best candidates (ranking order) on every field of the
+/// sweep through the rapier2d co-simulation ([`crate::physics::validate_fields`], same generator,
+/// seed and field indices) and reports contacts and verdict agreement. The fast simulator of that
+/// cross-check runs at f64, so a rare verdict may differ from the f32 sweep's (MODEL.md 7).
+pub fn validate_top(
+    sc: &Scenario,
+    set: &SweepSettings,
+    stats: &[CandidateStats],
+    k: usize,
+    progress: bool,
+    stop: &AtomicBool,
+) -> Result<Vec<TopValidation>> {
+    let order = ranking(stats);
+    let picked: Vec<&CandidateStats> = order.iter().take(k).map(|&i| &stats[i]).collect();
+    let bar = progress_bar(progress, picked.len() as u64 * set.fields);
+    let mut out = Vec::new();
+    for s in picked {
+        if stop.load(Ordering::SeqCst) {
+            break;
+        }
+        let sc_w = sc.clone().with_weights(s.weights);
+        let rows = crate::physics::validate_fields(
+            &sc_w,
+            &set.field_spec,
+            set.seed,
+            set.fields,
+            &crate::physics::ValidateOptions::default(),
+            &|| bar.inc(1),
+            stop,
+        )?;
+        out.push(TopValidation {
+            stats: s.clone(),
+            fields: rows.len() as u64,
+            fields_with_contact: rows.iter().filter(|r| r.rapier_collided).count() as u64,
+            contacts: rows.iter().map(|r| r.contacts as u64).sum(),
+            agreement: crate::physics::Agreement::of(&rows),
+        });
+    }
+    bar.finish_and_clear();
+    Ok(out)
 }
