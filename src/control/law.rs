@@ -175,13 +175,7 @@ pub fn control_law_with<T: Real, D: Distances<T>>(
         let mut grad = V2::zero();
         let mut g_sum = T::zero();
         let mut in_field = false;
-        let mut nearest_d = T::infinity();
-        let mut nearest = usize::MAX;
-        for (o, (ob, d_raw)) in obstacles.iter().zip(dist.obstacles(i)).enumerate() {
-            if d_raw < nearest_d {
-                nearest_d = d_raw;
-                nearest = o;
-            }
+        for (ob, d_raw) in obstacles.iter().zip(dist.obstacles(i)) {
             if d_raw > far {
                 continue;
             }
@@ -205,8 +199,17 @@ pub fn control_law_with<T: Real, D: Distances<T>>(
             if p.tie_break_gradient && gn > T::zero() {
                 -(grad.scale(T::one() / gn))
             } else {
-                match obstacles.get(nearest) {
-                    Some(ob) => unit(xi - ob.center, nearest_d),
+                // The nearest obstacle (the first one at the smallest distance).
+                let mut nearest_d = T::infinity();
+                let mut nearest = None;
+                for (o, d) in dist.obstacles(i).enumerate() {
+                    if d < nearest_d {
+                        nearest_d = d;
+                        nearest = Some(o);
+                    }
+                }
+                match nearest {
+                    Some(o) => unit(xi - obstacles[o].center, nearest_d),
                     None => V2::new(T::one(), T::zero()),
                 }
             }
