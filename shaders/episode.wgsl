@@ -1,0 +1,688 @@
+// swarmfield sweep kernel: one invocation flies one episode (candidate, field) for up to
+// `dispatch.chunk_steps` steps, keeping its state in storage buffers between dispatches.
+//
+// This is the WGSL twin of the f32 instantiation of
+//   src/control/fields.rs, consensus.rs, avoidance.rs, law.rs (control_law, saturate),
+//   src/sim/episode.rs (integrate, run_episode and its metrics)
+// written in the same order of operations (same loops, same association of every sum and
+// product). Change one, change the other. Buffer structs: keep in sync with
+// src/tune/gpu/layout.rs (tests/gpu_shader.rs compares sizes and offsets).
+//
+// Not bit-identical to Rust: WGSL's sqrt, log, exp, division and pow are not required to be
+// correctly rounded, and drivers may contract a*b+c into an FMA. The consistency test
+// measures the effect.
+
+const MAX_UAVS: u32 = 32u;
+const MAX_OBSTACLES: u32 = 32u;
+const MAX_PAIRS: u32 = 496u;
+const MAX_NBR_IDX: u32 = 992u;
+const NBR_START_LEN: u32 = 36u;
+// Stands in for +inf as the start of running minima (f32::MAX; the CPU record clamps +inf to it).
+const F32_MAX: f32 = 3.40282347e38;
+
+const FLAG_CLAMP_NORM: u32 = 1u;
+const FLAG_IMPROVED: u32 = 2u;
+const FLAG_ESCAPE: u32 = 4u;
+const FLAG_INTER_UAV: u32 = 8u;
+const FLAG_FC_EVERYWHERE: u32 = 16u;
+const FLAG_FC_SMOOTH: u32 = 32u;
+const FLAG_GV_LITERAL: u32 = 64u;
+const FLAG_TIE_BREAK: u32 = 128u;
+const FLAG_STALL_FALLBACK: u32 = 256u;
+
+// Outcome::code
+const OUT_ARRIVED: u32 = 0u;
+const OUT_TRAPPED: u32 = 1u;
+const OUT_COLLIDED: u32 = 2u;
+const OUT_TIMEOUT: u32 = 3u;
+const OUT_NUMERIC_FAULT: u32 = 4u;
+
+// Mode / EscapeCause as u8 in law.rs
+const MODE_FREE: u32 = 0u;
+const MODE_APF: u32 = 1u;
+const MODE_ESCAPE: u32 = 2u;
+const CAUSE_NONE: u32 = 0u;
+const CAUSE_ANGLE: u32 = 1u;
+const CAUSE_STALL: u32 = 2u;
+
+const STATUS_FRESH: u32 = 0u;
+const STATUS_RUNNING: u32 = 1u;
+const STATUS_DONE: u32 = 2u;
+
+struct Params {
+    dt: f32,
+    vmax: f32,
+    k: f32,
+    m: f32,
+    ln_m: f32,
+    d0: f32,
+    inv_d0: f32,
+    ln_d0: f32,
+    beta: f32,
+    p0: f32,
+    mu: f32,
+    k_c: f32,
+    alpha: f32,
+    alpha_v: f32,
+    inv_mass: f32,
+    ln_mass: f32,
+    body_radius: f32,
+    detection_radius: f32,
+    d_eps: f32,
+    a_cap: f32,
+    ln_a_cap: f32,
+    kappa_t: f32,
+    cos_in: f32,
+    cos_out: f32,
+    stall_distance: f32,
+    stall_exit_distance: f32,
+    arrival_tolerance: f32,
+    flags: u32,
+    stall_steps: u32,
+    n: u32,
+    n_pairs: u32,
+    max_steps: u32,
+    trap_steps: u32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
+}
+
+struct Dispatch {
+    episode_base: u32,
+    batch_len: u32,
+    n_fields: u32,
+    cand_base: u32,
+    chunk_steps: u32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
+}
+
+struct Scene {
+    nbr_start: array<u32, NBR_START_LEN>,
+    nbr_idx: array<u32, MAX_NBR_IDX>,
+    offsets: array<vec2<f32>, MAX_UAVS>,
+    targets: array<vec2<f32>, MAX_UAVS>,
+    x0: array<vec2<f32>, MAX_UAVS>,
+    v0: array<vec2<f32>, MAX_UAVS>,
+    desired: array<f32, MAX_PAIRS>,
+}
+
+struct Candidate {
+    kp: f32,
+    kv: f32,
+    inv_2wc2: f32,
+    _pad: f32,
+}
+
+struct Obstacle {
+    center: vec2<f32>,
+    radius: f32,
+    _pad: f32,
+}
+
+struct Field {
+    count: u32,
+    _pad: array<u32, 3>,
+    obstacles: array<Obstacle, MAX_OBSTACLES>,
+}
+
+struct EpisodeState {
+    k: u32,
+    status: u32,
+    outcome: u32,
+    collision: u32,
+    has_collision: u32,
+    escape_mask: u32,
+    err_int: f32,
+    min_clear: f32,
+}
+
+struct States {
+    done_count: atomic<u32>,
+    _pad: array<u32, 3>,
+    items: array<EpisodeState>,
+}
+
+struct UavState {
+    x: vec2<f32>,
+    v: vec2<f32>,
+    entry: vec2<f32>,
+    checkpoint: vec2<f32>,
+    trap_ref: vec2<f32>,
+    sigma: f32,
+    mode: u32,
+    cause: u32,
+    _pad: u32,
+}
+
+struct PairState {
+    min: f32,
+    max: f32,
+}
+
+struct EpisodeResult {
+    outcome: u32,
+    steps: u32,
+    escape_mask: u32,
+    collision: u32,
+    t_end: f32,
+    formation_error_integral: f32,
+    min_spacing: f32,
+    max_spacing: f32,
+    max_spacing_change: f32,
+    min_clearance: f32,
+    _pad: array<u32, 2>,
+}
+
+@group(0) @binding(0) var<uniform> params: Params;
+@group(0) @binding(1) var<uniform> dispatch: Dispatch;
+@group(0) @binding(2) var<storage, read> scene: Scene;
+@group(0) @binding(3) var<storage, read> candidates: array<Candidate>;
+@group(0) @binding(4) var<storage, read> fields: array<Field>;
+@group(0) @binding(5) var<storage, read_write> states: States;
+@group(0) @binding(6) var<storage, read_write> uavs: array<UavState>;
+@group(0) @binding(7) var<storage, read_write> pairs: array<PairState>;
+@group(0) @binding(8) var<storage, read_write> results: array<EpisodeResult>;
+
+// Per-invocation copies of the hot state (Scratch::x, v, u and the modes of Memory).
+var<private> xs: array<vec2<f32>, MAX_UAVS>;
+var<private> vs: array<vec2<f32>, MAX_UAVS>;
+var<private> us: array<vec2<f32>, MAX_UAVS>;
+var<private> modes: array<u32, MAX_UAVS>;
+var<private> causes: array<u32, MAX_UAVS>;
+var<private> sigmas: array<f32, MAX_UAVS>;
+// Per-candidate law coefficients and the episode's field / UAV-buffer base.
+var<private> cand: Candidate;
+var<private> field_idx: u32;
+var<private> ubase: u32;
+var<private> escape_entered: u32;
+
+fn has(flag: u32) -> bool {
+    return (params.flags & flag) != 0u;
+}
+
+// V2::norm2 / norm / dot / perp, spelled out so no builtin reassociates them.
+fn norm2(a: vec2<f32>) -> f32 {
+    return a.x * a.x + a.y * a.y;
+}
+
+fn norm(a: vec2<f32>) -> f32 {
+    return sqrt(a.x * a.x + a.y * a.y);
+}
+
+fn dot2(a: vec2<f32>, b: vec2<f32>) -> f32 {
+    return a.x * b.x + a.y * b.y;
+}
+
+fn perp(a: vec2<f32>) -> vec2<f32> {
+    return vec2<f32>(-a.y, a.x);
+}
+
+// Bit test, immune to fast-math assumptions about NaN and inf.
+fn finite(x: f32) -> bool {
+    return (bitcast<u32>(x) & 0x7f800000u) != 0x7f800000u;
+}
+
+// ---- fields.rs -------------------------------------------------------------------------
+
+fn attraction(x: vec2<f32>, goal: vec2<f32>) -> vec2<f32> {
+    return (x - goal) * (-(params.k * params.inv_mass));
+}
+
+fn repulsion_conventional(d_in: f32) -> f32 {
+    if d_in >= params.d0 {
+        return 0.0;
+    }
+    let d = max(d_in, params.d_eps);
+    let a = params.m * (1.0 / d - params.inv_d0) / (d * d) * params.inv_mass;
+    return min(a, params.a_cap);
+}
+
+// Log space so that (d0/d)^beta cannot overflow; capped at a_cap (MODEL.md 3.10).
+fn repulsion_improved(d_in: f32) -> f32 {
+    if d_in >= params.d0 {
+        return 0.0;
+    }
+    let d = max(d_in, params.d_eps);
+    let gap = 1.0 / d - params.inv_d0;
+    if gap <= 0.0 {
+        return 0.0;
+    }
+    let ln_a = params.ln_m + log(gap) + params.beta * (params.ln_d0 - log(d)) - params.ln_mass;
+    return exp(min(ln_a, params.ln_a_cap));
+}
+
+fn repulsion(d: f32) -> f32 {
+    if has(FLAG_IMPROVED) {
+        return repulsion_improved(d);
+    }
+    return repulsion_conventional(d);
+}
+
+fn inter_uav(r_in: f32) -> f32 {
+    if r_in >= params.p0 {
+        return 0.0;
+    }
+    let r = max(r_in, params.d_eps);
+    let q = params.p0 / r;
+    var s: f32;
+    // powf(q, 2) rounds q^2 once, like q * q; WGSL pow is exp2(y log2 x) and is not.
+    if params.mu == 2.0 {
+        s = q * q;
+    } else {
+        s = pow(q, params.mu);
+    }
+    if has(FLAG_FC_SMOOTH) {
+        s = s - 1.0;
+    }
+    return min(params.k_c * s * params.inv_mass, params.a_cap);
+}
+
+// ---- avoidance.rs ----------------------------------------------------------------------
+
+fn barrier(r: f32, big_r: f32, s: f32) -> f32 {
+    let r2 = r * r;
+    let big_r2 = big_r * big_r;
+    if s <= r2 || s >= big_r2 {
+        return 0.0;
+    }
+    let q = (big_r2 - s) / (s - r2);
+    return q * q;
+}
+
+fn barrier_gradient(r: f32, big_r: f32, rel: vec2<f32>) -> vec2<f32> {
+    let s = norm2(rel);
+    let r2 = r * r;
+    let big_r2 = big_r * big_r;
+    if s <= r2 || s >= big_r2 {
+        return vec2<f32>(0.0, 0.0);
+    }
+    let den = s - r2;
+    let coef = -4.0 * (big_r2 - r2) * (big_r2 - s) / (den * den * den);
+    return rel * coef;
+}
+
+// ---- consensus.rs ----------------------------------------------------------------------
+
+fn consensus(i: u32, goal: vec2<f32>) -> vec2<f32> {
+    let ei = xs[i] - scene.offsets[i];
+    var dp = vec2<f32>(0.0, 0.0);
+    var dv = vec2<f32>(0.0, 0.0);
+    for (var q = scene.nbr_start[i]; q < scene.nbr_start[i + 1u]; q++) {
+        let j = scene.nbr_idx[q];
+        dp += ei - (xs[j] - scene.offsets[j]);
+        dv += vs[i] - vs[j];
+    }
+    return -(dp * cand.kp) - dv * cand.kv - (xs[i] - goal) * params.alpha - vs[i] * params.alpha_v;
+}
+
+fn velocity_disagreement(i: u32) -> vec2<f32> {
+    var dv = vec2<f32>(0.0, 0.0);
+    for (var q = scene.nbr_start[i]; q < scene.nbr_start[i + 1u]; q++) {
+        dv += vs[i] - vs[scene.nbr_idx[q]];
+    }
+    return dv;
+}
+
+// ---- law.rs: control_law ---------------------------------------------------------------
+// Fills us[] from the state at `step` (Jacobi) and advances the modes; sets escape_entered.
+// Returns false on a non-finite control (Outcome::NumericFault).
+fn control_law(step: u32) -> bool {
+    let n = params.n;
+    escape_entered = 0u;
+    let tick = has(FLAG_STALL_FALLBACK) && step > 0u && step % params.stall_steps == 0u;
+    let n_obs = fields[field_idx].count;
+    for (var i = 0u; i < n; i++) {
+        let xi = xs[i];
+        let goal = scene.targets[i];
+        let phi = consensus(i, goal);
+
+        var f_rep = vec2<f32>(0.0, 0.0);
+        var grad = vec2<f32>(0.0, 0.0);
+        var g_sum = 0.0;
+        var in_field = false;
+        var nearest_d = F32_MAX;
+        var nearest_set = false;
+        var nearest_n = vec2<f32>(1.0, 0.0);
+        for (var o = 0u; o < n_obs; o++) {
+            let ob = fields[field_idx].obstacles[o];
+            let rel = xi - ob.center;
+            let d_raw = norm(rel);
+            var n_io = vec2<f32>(1.0, 0.0);
+            if d_raw > 0.0 {
+                n_io = rel * (1.0 / d_raw);
+            }
+            if d_raw < params.d0 {
+                in_field = true;
+                f_rep += n_io * repulsion(d_raw);
+            }
+            // CPU starts from +inf, so the first obstacle always becomes the nearest.
+            if !nearest_set || d_raw < nearest_d {
+                nearest_set = true;
+                nearest_d = d_raw;
+                nearest_n = n_io;
+            }
+            let r_cs = ob.radius + params.body_radius;
+            grad += barrier_gradient(r_cs, params.detection_radius, rel);
+            if has(FLAG_GV_LITERAL) {
+                g_sum += barrier(r_cs, params.detection_radius, norm2(rel));
+            }
+        }
+        let att = attraction(xi, goal);
+
+        // Mode update.
+        let prev = modes[i];
+        if !in_field {
+            modes[i] = MODE_FREE;
+            causes[i] = CAUSE_NONE;
+        } else if !has(FLAG_ESCAPE) {
+            modes[i] = MODE_APF;
+        } else {
+            let na = norm(att);
+            let nr = norm(f_rep);
+            var c = 0.0;
+            if na > 0.0 && nr > 0.0 {
+                c = -(dot2(att, f_rep)) / (na * nr);
+            }
+            var stay = false;
+            if modes[i] == MODE_ESCAPE && causes[i] == CAUSE_ANGLE {
+                stay = c >= params.cos_out;
+            } else if modes[i] == MODE_ESCAPE && causes[i] == CAUSE_STALL {
+                stay = norm(xi - uavs[ubase + i].entry) < params.stall_exit_distance;
+            }
+            if stay {
+                // Still confined.
+            } else if modes[i] == MODE_ESCAPE {
+                modes[i] = MODE_APF;
+                causes[i] = CAUSE_NONE;
+            } else {
+                let to_goal = goal - xi;
+                let stalled = tick
+                    && norm(xi - uavs[ubase + i].checkpoint) < params.stall_distance
+                    && norm(to_goal) > params.arrival_tolerance;
+                var cause = CAUSE_NONE;
+                if c >= params.cos_in {
+                    cause = CAUSE_ANGLE;
+                } else if stalled {
+                    cause = CAUSE_STALL;
+                }
+                if cause == CAUSE_NONE {
+                    modes[i] = MODE_APF;
+                } else {
+                    modes[i] = MODE_ESCAPE;
+                    causes[i] = cause;
+                    uavs[ubase + i].entry = xi;
+                    let dg = norm(to_goal);
+                    var s = 0.0;
+                    if dg > 0.0 {
+                        s = dot2(perp(nearest_n), to_goal) / dg;
+                    }
+                    if abs(s) < 1e-6 || s > 0.0 {
+                        sigmas[i] = 1.0;
+                    } else {
+                        sigmas[i] = -1.0;
+                    }
+                }
+            }
+        }
+        if tick {
+            uavs[ubase + i].checkpoint = xi;
+        }
+        if modes[i] == MODE_ESCAPE && prev != MODE_ESCAPE {
+            escape_entered |= 1u << (i & 31u);
+        }
+
+        // Inter-UAV repulsion, j ascending.
+        var fc = vec2<f32>(0.0, 0.0);
+        if has(FLAG_INTER_UAV) {
+            for (var j = 0u; j < n; j++) {
+                if j == i {
+                    continue;
+                }
+                let rel = xi - xs[j];
+                let r = norm(rel);
+                let a = inter_uav(r);
+                if a > 0.0 {
+                    var e = vec2<f32>(1.0, 0.0);
+                    if r > 0.0 {
+                        e = rel * (1.0 / r);
+                    }
+                    fc += e * a;
+                }
+            }
+        }
+
+        var ui: vec2<f32>;
+        if modes[i] == MODE_FREE {
+            if has(FLAG_FC_EVERYWHERE) {
+                ui = phi + fc;
+            } else {
+                ui = phi;
+            }
+        } else if modes[i] == MODE_APF {
+            ui = phi + att + f_rep + fc;
+        } else {
+            var gv = grad;
+            if has(FLAG_GV_LITERAL) {
+                gv = velocity_disagreement(i) * g_sum;
+            }
+            var esc = -(gv * cand.inv_2wc2);
+            let ne = norm(esc);
+            if ne > params.a_cap {
+                esc = esc * (params.a_cap / ne);
+            }
+            var out = phi + esc;
+            if has(FLAG_TIE_BREAK) {
+                let mag = min(params.kappa_t * norm(grad) * cand.inv_2wc2, params.a_cap);
+                out += perp(nearest_n) * (mag * sigmas[i]);
+            }
+            if has(FLAG_FC_EVERYWHERE) {
+                out += fc;
+            }
+            ui = out;
+        }
+        if !(finite(ui.x) && finite(ui.y)) {
+            return false;
+        }
+        us[i] = ui;
+    }
+    return true;
+}
+
+// law.rs: saturate
+fn saturate(v: vec2<f32>) -> vec2<f32> {
+    if has(FLAG_CLAMP_NORM) {
+        let s = norm(v);
+        if s > params.vmax {
+            return v * (params.vmax / s);
+        }
+        return v;
+    }
+    return vec2<f32>(min(max(v.x, -params.vmax), params.vmax), min(max(v.y, -params.vmax), params.vmax));
+}
+
+// episode.rs: integrate (semi-implicit Euler, Jacobi).
+fn integrate() {
+    for (var i = 0u; i < params.n; i++) {
+        vs[i] = saturate(vs[i] + us[i] * params.dt);
+        xs[i] += vs[i] * params.dt;
+    }
+}
+
+// The tail of run_episode: spacing extremes and the shared result record. t_end is rewritten
+// on the host from `steps` exactly as the CPU computes it (k as f64 * dt).
+fn finish(local: u32, pbase: u32, st: ptr<function, EpisodeState>, outcome: u32) {
+    (*st).outcome = outcome;
+    (*st).status = STATUS_DONE;
+    var min_sp = F32_MAX;
+    var max_sp = 0.0;
+    var max_change = 0.0;
+    for (var q = 0u; q < params.n_pairs; q++) {
+        let pr = pairs[pbase + q];
+        min_sp = min(min_sp, pr.min);
+        max_sp = max(max_sp, pr.max);
+        max_change = max(max_change, pr.max - pr.min);
+    }
+    if params.n <= 1u {
+        min_sp = 0.0;
+    }
+    var r: EpisodeResult;
+    r.outcome = outcome;
+    r.steps = (*st).k;
+    r.escape_mask = (*st).escape_mask;
+    r.collision = select(0u, (*st).collision, (*st).has_collision != 0u);
+    r.t_end = f32((*st).k) * params.dt;
+    r.formation_error_integral = (*st).err_int;
+    r.min_spacing = min_sp;
+    r.max_spacing = max_sp;
+    r.max_spacing_change = max_change;
+    r.min_clearance = (*st).min_clear;
+    r._pad = array<u32, 2>(0u, 0u);
+    results[local] = r;
+    atomicAdd(&states.done_count, 1u);
+}
+
+@compute @workgroup_size(64)
+fn step_chunk(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let local = gid.x;
+    if local >= dispatch.batch_len {
+        return;
+    }
+    var st = states.items[local];
+    if st.status == STATUS_DONE {
+        return;
+    }
+    let episode = dispatch.episode_base + local;
+    cand = candidates[episode / dispatch.n_fields - dispatch.cand_base];
+    field_idx = episode % dispatch.n_fields;
+    let n = params.n;
+    ubase = local * n;
+    let pbase = local * params.n_pairs;
+
+    if st.status == STATUS_FRESH {
+        // Scratch::reset + Memory::new(x0).
+        for (var i = 0u; i < n; i++) {
+            var u: UavState;
+            u.x = scene.x0[i];
+            u.v = scene.v0[i];
+            u.entry = scene.x0[i];
+            u.checkpoint = scene.x0[i];
+            u.trap_ref = scene.x0[i];
+            u.sigma = 1.0;
+            u.mode = MODE_FREE;
+            u.cause = CAUSE_NONE;
+            u._pad = 0u;
+            uavs[ubase + i] = u;
+        }
+        for (var q = 0u; q < params.n_pairs; q++) {
+            pairs[pbase + q] = PairState(F32_MAX, 0.0);
+        }
+        st.k = 0u;
+        st.status = STATUS_RUNNING;
+        st.outcome = 0u;
+        st.collision = 0u;
+        st.has_collision = 0u;
+        st.escape_mask = 0u;
+        st.err_int = 0.0;
+        st.min_clear = F32_MAX;
+    }
+
+    for (var i = 0u; i < n; i++) {
+        let u = uavs[ubase + i];
+        xs[i] = u.x;
+        vs[i] = u.v;
+        modes[i] = u.mode;
+        causes[i] = u.cause;
+        sigmas[i] = u.sigma;
+        us[i] = vec2<f32>(0.0, 0.0);
+    }
+
+    let dt = params.dt;
+    let two_rho = params.body_radius + params.body_radius;
+    let n_obs = fields[field_idx].count;
+    for (var step = 0u; step < dispatch.chunk_steps; step++) {
+        // Measure state k.
+        var e = 0.0;
+        var pi = 0u;
+        for (var i = 0u; i < n; i++) {
+            for (var j = i + 1u; j < n; j++) {
+                let d = norm(xs[i] - xs[j]);
+                e += abs(d - scene.desired[pi]);
+                let pr = pairs[pbase + pi];
+                pairs[pbase + pi] = PairState(min(pr.min, d), max(pr.max, d));
+                if st.has_collision == 0u && d <= two_rho {
+                    st.has_collision = 1u;
+                    st.collision = (i & 0xffu) | ((j & 0xffu) << 8u) | (1u << 16u);
+                }
+                pi++;
+            }
+        }
+        for (var i = 0u; i < n; i++) {
+            for (var o = 0u; o < n_obs; o++) {
+                let ob = fields[field_idx].obstacles[o];
+                let d = norm(xs[i] - ob.center);
+                let gap = d - ob.radius - params.body_radius;
+                st.min_clear = min(st.min_clear, gap);
+                if gap <= 0.0 {
+                    // Obstacle contacts take precedence over a UAV pair touching at the same step.
+                    if st.has_collision == 0u || (st.collision >> 16u) == 1u {
+                        st.has_collision = 1u;
+                        st.collision = (i & 0xffu) | ((o & 0xffu) << 8u);
+                    }
+                }
+            }
+        }
+        if st.has_collision != 0u {
+            finish(local, pbase, &st, OUT_COLLIDED);
+            break;
+        }
+        var all_arrived = true;
+        for (var i = 0u; i < n; i++) {
+            if !(norm(xs[i] - scene.targets[i]) < params.arrival_tolerance) {
+                all_arrived = false;
+            }
+        }
+        if all_arrived {
+            finish(local, pbase, &st, OUT_ARRIVED);
+            break;
+        }
+        if st.k >= params.max_steps {
+            finish(local, pbase, &st, OUT_TIMEOUT);
+            break;
+        }
+        if st.k > 0u && params.trap_steps > 0u && st.k % params.trap_steps == 0u {
+            var stuck = true;
+            for (var i = 0u; i < n; i++) {
+                let away = norm(xs[i] - scene.targets[i]) >= params.arrival_tolerance;
+                if away && norm(xs[i] - uavs[ubase + i].trap_ref) >= params.stall_distance {
+                    stuck = false;
+                }
+                uavs[ubase + i].trap_ref = xs[i];
+            }
+            if stuck {
+                finish(local, pbase, &st, OUT_TRAPPED);
+                break;
+            }
+        }
+
+        if !control_law(st.k) {
+            finish(local, pbase, &st, OUT_NUMERIC_FAULT);
+            break;
+        }
+        st.escape_mask |= escape_entered;
+        st.err_int += e * dt;
+        integrate();
+        st.k += 1u;
+    }
+
+    for (var i = 0u; i < n; i++) {
+        uavs[ubase + i].x = xs[i];
+        uavs[ubase + i].v = vs[i];
+        uavs[ubase + i].mode = modes[i];
+        uavs[ubase + i].cause = causes[i];
+        uavs[ubase + i].sigma = sigmas[i];
+    }
+    states.items[local] = st;
+}

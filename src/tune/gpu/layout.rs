@@ -1,0 +1,407 @@
+//! Buffer layouts shared with the kernel. Keep in sync with `shaders/episode.wgsl`: every
+//! struct here has a WGSL twin with the same members in the same order, and
+//! `tests/gpu_shader.rs` checks sizes and member offsets against naga's layout of the shader.
+//! No `vec3` anywhere (its 16-byte alignment differs between Rust and WGSL); planar vectors are
+//! `[f32; 2]` = `vec2<f32>`, both 8 bytes.
+
+use crate::error::{Error, Result};
+use crate::model::{Formation, Params};
+use crate::real::V2;
+use crate::tune::evaluate::Candidate;
+use crate::tune::fields::Field;
+use bytemuck::{Pod, Zeroable};
+use std::mem::{offset_of, size_of};
+
+/// Most UAVs one episode may have on the GPU (fixed array sizes in the kernel).
+pub const MAX_UAVS: usize = 32;
+/// Most obstacles one field may have on the GPU.
+pub const MAX_OBSTACLES: usize = 32;
+/// Unordered UAV pairs at `MAX_UAVS`.
+pub const MAX_PAIRS: usize = MAX_UAVS * (MAX_UAVS - 1) / 2;
+/// Neighbour-list entries at `MAX_UAVS` (complete graph).
+pub const MAX_NBR_IDX: usize = MAX_UAVS * (MAX_UAVS - 1);
+/// `nbr_start` has `n + 1` entries; padded to a multiple of 4.
+pub const NBR_START_LEN: usize = 36;
+/// `@workgroup_size` of the kernel.
+pub const WORKGROUP_SIZE: u32 = 64;
+
+/// Flag bits of [`GpuParams::flags`].
+pub mod flags {
+    pub const CLAMP_NORM: u32 = 1;
+    pub const IMPROVED: u32 = 2;
+    pub const ESCAPE: u32 = 4;
+    pub const INTER_UAV: u32 = 8;
+    pub const FC_EVERYWHERE: u32 = 16;
+    pub const FC_SMOOTH: u32 = 32;
+    pub const GV_LITERAL: u32 = 64;
+    pub const TIE_BREAK: u32 = 128;
+    pub const STALL_FALLBACK: u32 = 256;
+}
+
+/// The scenario's scalar parameters (`Params<f32>` minus the per-candidate weights), uniform
+/// binding 0. Values are copied from [`Params<f32>`], so the f32 rounding is the CPU path's.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq)]
+pub struct GpuParams {
+    pub dt: f32,
+    pub vmax: f32,
+    pub k: f32,
+    pub m: f32,
+    pub ln_m: f32,
+    pub d0: f32,
+    pub inv_d0: f32,
+    pub ln_d0: f32,
+    pub beta: f32,
+    pub p0: f32,
+    pub mu: f32,
+    pub k_c: f32,
+    pub alpha: f32,
+    pub alpha_v: f32,
+    pub inv_mass: f32,
+    pub ln_mass: f32,
+    pub body_radius: f32,
+    pub detection_radius: f32,
+    pub d_eps: f32,
+    pub a_cap: f32,
+    pub ln_a_cap: f32,
+    pub kappa_t: f32,
+    pub cos_in: f32,
+    pub cos_out: f32,
+    pub stall_distance: f32,
+    pub stall_exit_distance: f32,
+    pub arrival_tolerance: f32,
+    /// [`flags`] bits.
+    pub flags: u32,
+    pub stall_steps: u32,
+    /// UAVs per episode.
+    pub n: u32,
+    /// `n (n - 1) / 2`.
+    pub n_pairs: u32,
+    /// Timeout in steps.
+    pub max_steps: u32,
+    /// Trap window in steps (0 = off).
+    pub trap_steps: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+    pub _pad2: u32,
+}
+const _: () = assert!(size_of::<GpuParams>() == 144);
+
+impl GpuParams {
+    pub fn new(p: &Params<f32>, n: usize, max_steps: u32, trap_steps: u32) -> Self {
+        let mut fl = 0;
+        for (on, bit) in [
+            (p.clamp_norm, flags::CLAMP_NORM),
+            (p.improved, flags::IMPROVED),
+            (p.escape, flags::ESCAPE),
+            (p.inter_uav, flags::INTER_UAV),
+            (p.fc_everywhere, flags::FC_EVERYWHERE),
+            (p.fc_smooth, flags::FC_SMOOTH),
+            (p.gv_literal, flags::GV_LITERAL),
+            (p.tie_break, flags::TIE_BREAK),
+            (p.stall_fallback, flags::STALL_FALLBACK),
+        ] {
+            if on {
+                fl |= bit;
+            }
+        }
+        Self {
+            dt: p.dt,
+            vmax: p.vmax,
+            k: p.k,
+            m: p.m,
+            ln_m: p.ln_m,
+            d0: p.d0,
+            inv_d0: p.inv_d0,
+            ln_d0: p.ln_d0,
+            beta: p.beta,
+            p0: p.p0,
+            mu: p.mu,
+            k_c: p.k_c,
+            alpha: p.alpha,
+            alpha_v: p.alpha_v,
+            inv_mass: p.inv_mass,
+            ln_mass: p.ln_mass,
+            body_radius: p.body_radius,
+            detection_radius: p.detection_radius,
+            d_eps: p.d_eps,
+            a_cap: p.a_cap,
+            ln_a_cap: p.ln_a_cap,
+            kappa_t: p.kappa_t,
+            cos_in: p.cos_in,
+            cos_out: p.cos_out,
+            stall_distance: p.stall_distance,
+            stall_exit_distance: p.stall_exit_distance,
+            arrival_tolerance: p.arrival_tolerance,
+            flags: fl,
+            stall_steps: p.stall_steps,
+            n: n as u32,
+            n_pairs: (n * n.saturating_sub(1) / 2) as u32,
+            max_steps,
+            trap_steps,
+            _pad0: 0,
+            _pad1: 0,
+            _pad2: 0,
+        }
+    }
+}
+
+/// Where the current dispatch sits in the job, uniform binding 1 (rewritten per batch).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq, Default)]
+pub struct GpuDispatch {
+    /// Global index of the batch's first episode (`candidate * fields + field`).
+    pub episode_base: u32,
+    /// Episodes in this batch (= invocations that do work).
+    pub batch_len: u32,
+    pub n_fields: u32,
+    /// Candidate index of element 0 of the candidates buffer.
+    pub cand_base: u32,
+    /// Steps each episode advances per dispatch.
+    pub chunk_steps: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+    pub _pad2: u32,
+}
+const _: () = assert!(size_of::<GpuDispatch>() == 32);
+
+/// The formation (graph, offsets, targets, initial state, desired spacings), storage
+/// binding 2. Fixed-size arrays for up to [`MAX_UAVS`] UAVs.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct GpuScene {
+    /// CSR row starts into `nbr_idx` (n + 1 used).
+    pub nbr_start: [u32; NBR_START_LEN],
+    pub nbr_idx: [u32; MAX_NBR_IDX],
+    /// Formation offsets delta_i (m).
+    pub offsets: [[f32; 2]; MAX_UAVS],
+    /// Targets x_g,i (m).
+    pub targets: [[f32; 2]; MAX_UAVS],
+    /// Initial positions (m).
+    pub x0: [[f32; 2]; MAX_UAVS],
+    /// Initial velocities (m/s).
+    pub v0: [[f32; 2]; MAX_UAVS],
+    /// `||delta_i - delta_j||` for i < j in row order (m).
+    pub desired: [f32; MAX_PAIRS],
+}
+const _: () = assert!(size_of::<GpuScene>() == 7120);
+
+impl GpuScene {
+    /// Packs a formation; `Error::Usage` beyond [`MAX_UAVS`].
+    pub fn new(f: &Formation<f32>, x0: &[V2<f32>], v0: &[V2<f32>]) -> Result<Box<Self>> {
+        let n = f.n();
+        check_uavs(n)?;
+        let mut s = Box::new(Self::zeroed());
+        s.nbr_start[..n + 1].copy_from_slice(&f.nbr_start[..n + 1]);
+        s.nbr_idx[..f.nbr_idx.len()].copy_from_slice(&f.nbr_idx);
+        for i in 0..n {
+            s.offsets[i] = [f.offsets[i].x, f.offsets[i].y];
+            s.targets[i] = [f.targets[i].x, f.targets[i].y];
+            s.x0[i] = [x0[i].x, x0[i].y];
+            s.v0[i] = [v0[i].x, v0[i].y];
+        }
+        s.desired[..f.desired.len()].copy_from_slice(&f.desired);
+        Ok(s)
+    }
+}
+
+/// The GPU backend's UAV bound as a user-facing error.
+pub fn check_uavs(n: usize) -> Result<()> {
+    if n == 0 || n > MAX_UAVS {
+        return Err(Error::Usage(format!(
+            "the scenario has {n} UAVs; the GPU backend supports 1 to {MAX_UAVS} (use --backend cpu for more)"
+        )));
+    }
+    Ok(())
+}
+
+/// Per-candidate part of the law: the weight ratios exactly as `Params::<f32>::new` rounds
+/// them. Storage binding 3.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq, Default)]
+pub struct GpuCandidate {
+    /// wp / wc (s^-2).
+    pub kp: f32,
+    /// wv / wc (s^-1).
+    pub kv: f32,
+    /// 1 / (2 wc^2).
+    pub inv_2wc2: f32,
+    pub _pad: f32,
+}
+const _: () = assert!(size_of::<GpuCandidate>() == 16);
+
+impl GpuCandidate {
+    /// `base` is the scenario's `Params<f32>` builder input; only the weights change.
+    pub fn new(sc: &crate::scenario::Scenario, c: &Candidate) -> Self {
+        let mut ctl = sc.controller;
+        ctl.weights = c.weights;
+        let p = Params::<f32>::new(&sc.sim, &sc.phys, &ctl);
+        Self { kp: p.kp, kv: p.kv, inv_2wc2: p.inv_2wc2, _pad: 0.0 }
+    }
+}
+
+/// One obstacle: centre (m) and physical radius (m).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq, Default)]
+pub struct GpuObstacle {
+    pub center: [f32; 2],
+    pub radius: f32,
+    pub _pad: f32,
+}
+const _: () = assert!(size_of::<GpuObstacle>() == 16);
+
+/// One random field, storage binding 4.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct GpuField {
+    pub count: u32,
+    pub _pad: [u32; 3],
+    pub obstacles: [GpuObstacle; MAX_OBSTACLES],
+}
+const _: () = assert!(size_of::<GpuField>() == 528);
+
+impl GpuField {
+    /// Packs a field (obstacle values rounded to f32 exactly as `Obstacle::<f32>::of`);
+    /// `Error::Usage` beyond [`MAX_OBSTACLES`].
+    pub fn new(f: &Field) -> Result<Self> {
+        if f.centers.len() > MAX_OBSTACLES {
+            return Err(Error::Usage(format!(
+                "random field {} has {} obstacles; the GPU backend supports at most {MAX_OBSTACLES} per field (use --backend cpu)",
+                f.index,
+                f.centers.len()
+            )));
+        }
+        let mut g = GpuField::zeroed();
+        g.count = f.centers.len() as u32;
+        for (o, &c) in f.centers.iter().enumerate() {
+            let ob = crate::model::Obstacle::<f32>::of(c, f.radius);
+            g.obstacles[o] = GpuObstacle { center: [ob.center.x, ob.center.y], radius: ob.radius, _pad: 0.0 };
+        }
+        Ok(g)
+    }
+}
+
+/// Episode life cycle in [`GpuEpisodeState::status`].
+pub mod status {
+    /// Buffer was cleared: the kernel initialises the episode from the scene.
+    pub const FRESH: u32 = 0;
+    pub const RUNNING: u32 = 1;
+    /// Result written.
+    pub const DONE: u32 = 2;
+}
+
+/// Scalar running state of one episode (the locals of `run_episode`), storage binding 5
+/// after a [`GpuStatesHeader`].
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq, Default)]
+pub struct GpuEpisodeState {
+    /// Step index k of the state held in the UAV buffer.
+    pub k: u32,
+    /// [`status`].
+    pub status: u32,
+    /// Outcome code once done.
+    pub outcome: u32,
+    /// Packed collision as in `EpisodeResult::collision`.
+    pub collision: u32,
+    pub has_collision: u32,
+    /// Bit i: UAV i entered ESCAPE.
+    pub escape_mask: u32,
+    /// Formation-error integral so far (m s).
+    pub err_int: f32,
+    /// Smallest UAV-obstacle gap so far (m).
+    pub min_clear: f32,
+}
+const _: () = assert!(size_of::<GpuEpisodeState>() == 32);
+
+/// Head of the episode-state buffer: a counter of finished episodes the kernel bumps
+/// atomically, read back after each chunk for progress and early exit.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq, Default)]
+pub struct GpuStatesHeader {
+    pub done_count: u32,
+    pub _pad: [u32; 3],
+}
+const _: () = assert!(size_of::<GpuStatesHeader>() == 16);
+
+/// Per-UAV running state (position, velocity, the hybrid law's `Memory`, the trap
+/// reference), storage binding 6, `n` entries per episode.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq, Default)]
+pub struct GpuUavState {
+    /// Position (m).
+    pub x: [f32; 2],
+    /// Velocity (m/s).
+    pub v: [f32; 2],
+    /// Position at ESCAPE entry (m).
+    pub entry: [f32; 2],
+    /// Position at the last stall checkpoint (m).
+    pub checkpoint: [f32; 2],
+    /// Position at the last trap check (m).
+    pub trap_ref: [f32; 2],
+    /// Tie-break sign.
+    pub sigma: f32,
+    /// `Mode as u32`.
+    pub mode: u32,
+    /// `EscapeCause as u32`.
+    pub cause: u32,
+    pub _pad: u32,
+}
+const _: () = assert!(size_of::<GpuUavState>() == 56);
+
+/// Running extremes of one UAV pair's distance (m), storage binding 7, `n_pairs` per episode.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq, Default)]
+pub struct GpuPairState {
+    pub min: f32,
+    pub max: f32,
+}
+const _: () = assert!(size_of::<GpuPairState>() == 8);
+
+/// `(struct, member, offset)` of every member, for the naga layout test.
+pub fn member_offsets() -> Vec<(&'static str, &'static str, usize)> {
+    macro_rules! offs {
+        ($t:ty, $name:literal: $($m:ident),*) => {
+            vec![$(($name, stringify!($m), offset_of!($t, $m))),*]
+        };
+    }
+    let mut v = Vec::new();
+    v.extend(offs!(GpuParams, "Params": dt, vmax, k, m, ln_m, d0, inv_d0, ln_d0, beta, p0, mu, k_c, alpha, alpha_v, inv_mass, ln_mass, body_radius, detection_radius, d_eps, a_cap, ln_a_cap, kappa_t, cos_in, cos_out, stall_distance, stall_exit_distance, arrival_tolerance, flags, stall_steps, n, n_pairs, max_steps, trap_steps, _pad0, _pad1, _pad2));
+    v.extend(offs!(GpuDispatch, "Dispatch": episode_base, batch_len, n_fields, cand_base, chunk_steps, _pad0, _pad1, _pad2));
+    v.extend(offs!(GpuScene, "Scene": nbr_start, nbr_idx, offsets, targets, x0, v0, desired));
+    v.extend(offs!(GpuCandidate, "Candidate": kp, kv, inv_2wc2, _pad));
+    v.extend(offs!(GpuObstacle, "Obstacle": center, radius, _pad));
+    v.extend(offs!(GpuField, "Field": count, _pad, obstacles));
+    v.extend(offs!(GpuEpisodeState, "EpisodeState": k, status, outcome, collision, has_collision, escape_mask, err_int, min_clear));
+    v.extend(offs!(GpuUavState, "UavState": x, v, entry, checkpoint, trap_ref, sigma, mode, cause, _pad));
+    v.extend(offs!(GpuPairState, "PairState": min, max));
+    v.extend(offs!(GpuStatesHeader, "States": done_count, _pad));
+    v.push(("States", "items", size_of::<GpuStatesHeader>()));
+    use crate::tune::evaluate::EpisodeResult;
+    v.extend(offs!(EpisodeResult, "EpisodeResult": outcome, steps, escape_mask, collision, t_end, formation_error_integral, min_spacing, max_spacing, max_spacing_change, min_clearance, _pad));
+    v
+}
+
+/// `(struct, size)` of every shared struct, for the naga layout test.
+pub fn struct_sizes() -> Vec<(&'static str, usize)> {
+    vec![
+        ("Params", size_of::<GpuParams>()),
+        ("Dispatch", size_of::<GpuDispatch>()),
+        ("Scene", size_of::<GpuScene>()),
+        ("Candidate", size_of::<GpuCandidate>()),
+        ("Obstacle", size_of::<GpuObstacle>()),
+        ("Field", size_of::<GpuField>()),
+        ("EpisodeState", size_of::<GpuEpisodeState>()),
+        ("UavState", size_of::<GpuUavState>()),
+        ("PairState", size_of::<GpuPairState>()),
+        ("EpisodeResult", size_of::<crate::tune::evaluate::EpisodeResult>()),
+    ]
+}
+
+/// Bytes of per-episode GPU state (episode record, UAV records, pair records, result).
+pub fn bytes_per_episode(n: usize) -> u64 {
+    let pairs = n * n.saturating_sub(1) / 2;
+    (size_of::<GpuEpisodeState>()
+        + n * size_of::<GpuUavState>()
+        + pairs.max(1) * size_of::<GpuPairState>()
+        + size_of::<crate::tune::evaluate::EpisodeResult>()) as u64
+}
