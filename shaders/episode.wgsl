@@ -141,7 +141,9 @@ struct EpisodeState {
 
 struct States {
     done_count: atomic<u32>,
-    _pad: array<u32, 3>,
+    // Episodes whose chunk ended early without finishing: the driver cut the loops short.
+    cut_count: atomic<u32>,
+    _pad: array<u32, 2>,
     items: array<EpisodeState>,
 }
 
@@ -554,8 +556,9 @@ fn step_chunk(@builtin(global_invocation_id) gid: vec3<u32>) {
     if st.status == STATUS_DONE {
         return;
     }
+    // Counted from the first episode of candidates[0] (global candidate dispatch.cand_base).
     let episode = dispatch.episode_base + local;
-    cand = candidates[episode / dispatch.n_fields - dispatch.cand_base];
+    cand = candidates[episode / dispatch.n_fields];
     field_idx = episode % dispatch.n_fields;
     let n = params.n;
     ubase = local * n;
@@ -602,7 +605,11 @@ fn step_chunk(@builtin(global_invocation_id) gid: vec3<u32>) {
     let dt = params.dt;
     let two_rho = params.body_radius + params.body_radius;
     let n_obs = fields[field_idx].count;
-    for (var step = 0u; step < dispatch.chunk_steps; step++) {
+    var step = 0u;
+    loop {
+        if step >= dispatch.chunk_steps {
+            break;
+        }
         // Measure state k.
         var e = 0.0;
         var pi = 0u;
@@ -675,6 +682,14 @@ fn step_chunk(@builtin(global_invocation_id) gid: vec3<u32>) {
         st.err_int += e * dt;
         integrate();
         st.k += 1u;
+        step++;
+    }
+
+    // Straight-line check (no loop, so it runs even if the driver's loop limiter fired):
+    // llvmpipe ends every loop of an invocation group after 65535 iterations in total, which
+    // would silently truncate the chunk and leave a half-updated state.
+    if st.status != STATUS_DONE && step < dispatch.chunk_steps {
+        atomicAdd(&states.cut_count, 1u);
     }
 
     for (var i = 0u; i < n; i++) {

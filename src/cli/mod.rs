@@ -3,6 +3,8 @@
 
 pub mod common;
 pub mod compare;
+pub mod consistency;
+pub mod devices;
 pub mod run;
 
 use clap::{Parser, Subcommand};
@@ -28,6 +30,10 @@ pub enum Command {
     Run(run::RunArgs),
     /// Fly the paper's five controller variants on one scenario, side by side.
     Compare(compare::CompareArgs),
+    /// List the GPU adapters wgpu can see and what `--backend` resolves to.
+    Devices(devices::DevicesArgs),
+    /// Fly the same random sweep on the CPU (f32) and the GPU and report their agreement.
+    Consistency(consistency::ConsistencyArgs),
 }
 
 /// Parses the command line, dispatches, prints errors as one line.
@@ -36,6 +42,8 @@ pub fn main() -> ExitCode {
     let res = match cli.command {
         Command::Run(a) => run::run(a),
         Command::Compare(a) => compare::run(a),
+        Command::Devices(a) => devices::run(a),
+        Command::Consistency(a) => consistency::run(a),
     };
     match res {
         Ok(()) => ExitCode::SUCCESS,

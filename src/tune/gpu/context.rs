@@ -5,7 +5,7 @@ use std::fmt;
 use std::sync::{Arc, Mutex};
 
 /// What `devices` prints about one adapter, and what error messages list.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
 pub struct AdapterSummary {
     /// Position in wgpu's enumeration order.
     pub index: usize,
@@ -110,9 +110,15 @@ impl fmt::Display for AdapterError {
 }
 
 /// The instance every part of the backend uses: no display handle; `WGPU_BACKEND`,
-/// `WGPU_DEBUG`, ... from the environment as wgpu defines them.
+/// `WGPU_DEBUG`, ... from the environment as wgpu defines them. Without `WGPU_BACKEND` only
+/// the native compute APIs (Vulkan, Metal, DX12) are probed: probing GL opens EGL/X11/Wayland
+/// connections and prints driver noise on headless machines; `WGPU_BACKEND=gl` opts in.
 pub fn instance() -> wgpu::Instance {
-    wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env())
+    let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
+    if wgpu::Backends::from_env().is_none() {
+        desc.backends = wgpu::Backends::PRIMARY;
+    }
+    wgpu::Instance::new(desc)
 }
 
 /// Every adapter wgpu can see, with or without compute support, in enumeration order.

@@ -150,12 +150,13 @@ impl GpuParams {
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq, Default)]
 pub struct GpuDispatch {
-    /// Global index of the batch's first episode (`candidate * fields + field`).
+    /// The batch's first episode, counted from the first episode of `cand_base` (the candidate
+    /// in slot 0 of the candidates buffer): `(candidate - cand_base) * n_fields + field`.
     pub episode_base: u32,
     /// Episodes in this batch (= invocations that do work).
     pub batch_len: u32,
     pub n_fields: u32,
-    /// Candidate index of element 0 of the candidates buffer.
+    /// Global index of the candidate in slot 0 of the candidates buffer (informational).
     pub cand_base: u32,
     /// Steps each episode advances per dispatch.
     pub chunk_steps: u32,
@@ -319,7 +320,10 @@ const _: () = assert!(size_of::<GpuEpisodeState>() == 32);
 #[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq, Default)]
 pub struct GpuStatesHeader {
     pub done_count: u32,
-    pub _pad: [u32; 3],
+    /// Episodes whose dispatch ended before `chunk_steps` without finishing (the driver cut
+    /// the loops short; see `loop_iterations_per_step`).
+    pub cut_count: u32,
+    pub _pad: [u32; 2],
 }
 const _: () = assert!(size_of::<GpuStatesHeader>() == 16);
 
@@ -374,7 +378,7 @@ pub fn member_offsets() -> Vec<(&'static str, &'static str, usize)> {
     v.extend(offs!(GpuEpisodeState, "EpisodeState": k, status, outcome, collision, has_collision, escape_mask, err_int, min_clear));
     v.extend(offs!(GpuUavState, "UavState": x, v, entry, checkpoint, trap_ref, sigma, mode, cause, _pad));
     v.extend(offs!(GpuPairState, "PairState": min, max));
-    v.extend(offs!(GpuStatesHeader, "States": done_count, _pad));
+    v.extend(offs!(GpuStatesHeader, "States": done_count, cut_count, _pad));
     v.push(("States", "items", size_of::<GpuStatesHeader>()));
     use crate::tune::evaluate::EpisodeResult;
     v.extend(offs!(EpisodeResult, "EpisodeResult": outcome, steps, escape_mask, collision, t_end, formation_error_integral, min_spacing, max_spacing, max_spacing_change, min_clearance, _pad));
@@ -404,4 +408,17 @@ pub fn bytes_per_episode(n: usize) -> u64 {
         + n * size_of::<GpuUavState>()
         + pairs.max(1) * size_of::<GpuPairState>()
         + size_of::<crate::tune::evaluate::EpisodeResult>()) as u64
+}
+
+/// Upper estimate of the loop iterations (back-edges, counting the exiting pass of each loop)
+/// one step of the kernel executes, for `n` UAVs, at most `m` obstacles per field and
+/// `sum_deg` neighbour-list entries; times 2 for margin (the measured cost on llvmpipe is
+/// about 1.15 times the count). Used to keep a dispatch under llvmpipe's limit of 65535 loop
+/// iterations per invocation group, shared by every loop of the shader.
+pub fn loop_iterations_per_step(n: usize, m: usize, sum_deg: usize) -> u64 {
+    let (n, m, s) = (n as u64, m as u64, sum_deg as u64);
+    let measure = (n + 1) + (n * (n - 1) / 2 + n) + (n + 1) + n * (m + 1) + (n + 1) + (n + 1);
+    let law = (n + 1) + (s + n) * 2 + n * (m + 1) + n * (n + 1);
+    let integrate = n + 1;
+    2 * (1 + measure + law + integrate)
 }

@@ -1,0 +1,102 @@
+//! Backend choice for sweeps: `--backend auto|gpu|cpu`, default from `SWARMFIELD_BACKEND`,
+//! else `auto`. `auto` without a usable adapter falls back to the CPU and says so in one line;
+//! `gpu` without one is a usage error (exit 2) that lists what wgpu found.
+
+use super::context::AdapterError;
+use super::{GpuEvaluator, GpuOptions};
+use crate::error::{Error, Result};
+use crate::tune::evaluate::Evaluator;
+
+/// Environment variable giving the default backend.
+pub const BACKEND_ENV: &str = "SWARMFIELD_BACKEND";
+
+/// Which compute backend a sweep runs on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum BackendChoice {
+    /// The GPU if wgpu finds a usable adapter, else the CPU (with a one-line notice).
+    Auto,
+    /// The GPU; no adapter is an error.
+    Gpu,
+    /// The CPU.
+    Cpu,
+}
+
+impl BackendChoice {
+    pub fn name(self) -> &'static str {
+        match self {
+            BackendChoice::Auto => "auto",
+            BackendChoice::Gpu => "gpu",
+            BackendChoice::Cpu => "cpu",
+        }
+    }
+
+    /// The flag if given, else `SWARMFIELD_BACKEND`, else `auto`.
+    pub fn resolve(flag: Option<BackendChoice>) -> Result<BackendChoice> {
+        if let Some(b) = flag {
+            return Ok(b);
+        }
+        match std::env::var(BACKEND_ENV) {
+            Ok(v) if !v.trim().is_empty() => Self::parse(&v).ok_or_else(|| {
+                Error::Usage(format!("{BACKEND_ENV}={v:?}: allowed values are auto, gpu, cpu"))
+            }),
+            _ => Ok(BackendChoice::Auto),
+        }
+    }
+
+    pub fn parse(s: &str) -> Option<BackendChoice> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "auto" => Some(BackendChoice::Auto),
+            "gpu" => Some(BackendChoice::Gpu),
+            "cpu" => Some(BackendChoice::Cpu),
+            _ => None,
+        }
+    }
+}
+
+/// The one line `auto` prints (stderr) when it falls back.
+pub fn fallback_line(why: &AdapterError) -> String {
+    format!("note: --backend auto: {why}; falling back to the CPU backend")
+}
+
+/// What a backend choice resolved to.
+pub enum Selected {
+    Gpu(Box<GpuEvaluator>),
+    /// CPU; `fallback` holds the notice when `auto` found no adapter.
+    Cpu { fallback: Option<String> },
+}
+
+/// Resolves a choice to a GPU evaluator or "use the CPU". No printing.
+pub fn select(choice: BackendChoice, opts: &GpuOptions) -> Result<Selected> {
+    if choice == BackendChoice::Cpu {
+        if let Some(a) = &opts.adapter {
+            return Err(Error::Usage(format!("--adapter {a:?} needs --backend gpu or auto, not cpu")));
+        }
+        return Ok(Selected::Cpu { fallback: None });
+    }
+    match GpuEvaluator::new(opts.clone()) {
+        Ok(g) => Ok(Selected::Gpu(Box::new(g))),
+        // A named adapter that does not exist is a typo, whatever the mode.
+        Err(e @ AdapterError::NoMatch { .. }) => Err(Error::Usage(e.to_string())),
+        Err(e) if choice == BackendChoice::Auto => Ok(Selected::Cpu { fallback: Some(fallback_line(&e)) }),
+        Err(e @ AdapterError::NoAdapter { .. }) => Err(Error::Usage(format!("--backend gpu: {e}"))),
+        Err(e) => Err(Error::Backend(e.to_string())),
+    }
+}
+
+/// The evaluator a sweep should use: the GPU one, or `cpu()`; prints the fallback line to
+/// stderr when `auto` falls back.
+pub fn select_evaluator(
+    choice: BackendChoice,
+    opts: &GpuOptions,
+    cpu: impl FnOnce() -> Box<dyn Evaluator>,
+) -> Result<Box<dyn Evaluator>> {
+    match select(choice, opts)? {
+        Selected::Gpu(g) => Ok(g),
+        Selected::Cpu { fallback } => {
+            if let Some(line) = fallback {
+                eprintln!("{line}");
+            }
+            Ok(cpu())
+        }
+    }
+}
