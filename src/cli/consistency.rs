@@ -101,11 +101,15 @@ fn text(a: &ConsistencyArgs, scenario: &str, r: &Report, cpu: (f64, u64), gpu: (
         o += &format!("  {name}: {t:.2} s, {s} UAV-steps, {:.3e} UAV-steps/s\n", s as f64 / t.max(1e-9));
     }
     o += &format!(
-        "verdicts   {} of {} agree ({:.2} %), {} flipped; {} records bit-identical\n",
+        "verdicts   {} of {} agree ({:.2} %; success / collision / timeout), {} flipped\n",
         r.episodes - r.verdict_flips,
         r.episodes,
         100.0 * r.verdict_agreement,
         r.verdict_flips,
+    );
+    o += &format!(
+        "outcomes   {:.2} % identical (trapped and timeout told apart); {} records bit-identical\n",
+        100.0 * r.outcome_agreement,
         r.identical_records
     );
     o += &format!(

@@ -52,6 +52,18 @@ pub fn rank(results: &[EpisodeResult], n_fields: usize, c1: f64, c2: f64) -> Vec
     order
 }
 
+/// The verdict classes of the consistency report: success, collision, timeout (a trap is a
+/// timeout detected early: the formation stopped short of the goal). A numeric fault is its
+/// own class (it is a bug wherever it happens).
+pub fn verdict(o: Outcome) -> &'static str {
+    match o {
+        Outcome::Arrived => "success",
+        Outcome::Collided => "collision",
+        Outcome::Timeout | Outcome::Trapped => "timeout",
+        Outcome::NumericFault => "numeric_fault",
+    }
+}
+
 /// One episode whose verdict differs between the backends.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Flip {
@@ -72,10 +84,12 @@ pub struct Report {
     pub episodes: u64,
     pub candidates: u64,
     pub fields: u64,
-    /// Fraction of episodes with the same outcome (arrived / trapped / collided / timeout /
-    /// numeric fault), 0..1.
+    /// Fraction of episodes with the same verdict ([`verdict`]: success / collision /
+    /// timeout), 0..1.
     pub verdict_agreement: f64,
     pub verdict_flips: u64,
+    /// Fraction with the same exact outcome (also separating trapped from timeout), 0..1.
+    pub outcome_agreement: f64,
     /// Episodes arrived on both backends (where Reward and t_f are compared).
     pub arrived_both: u64,
     pub reward_rel_diff_max: f64,
@@ -129,12 +143,16 @@ pub fn compare(
     let mut flipped = Vec::new();
     let (mut dr, mut dt) = (Vec::new(), Vec::new());
     let mut identical = 0u64;
+    let mut same_outcome = 0u64;
     for (e, (a, b)) in cpu.iter().zip(gpu).enumerate() {
         if a == b {
             identical += 1;
         }
+        if a.outcome == b.outcome {
+            same_outcome += 1;
+        }
         let c = &candidates[e / nf];
-        if a.outcome != b.outcome {
+        if verdict(a.outcome()) != verdict(b.outcome()) {
             flipped.push(Flip {
                 candidate: c.id,
                 field: fields[e % nf].index,
@@ -164,6 +182,7 @@ pub fn compare(
         fields: nf as u64,
         verdict_agreement: if episodes == 0 { 1.0 } else { (episodes - flipped.len() as u64) as f64 / episodes as f64 },
         verdict_flips: flipped.len() as u64,
+        outcome_agreement: if episodes == 0 { 1.0 } else { same_outcome as f64 / episodes as f64 },
         arrived_both,
         reward_rel_diff_max: rmax,
         reward_rel_diff_median: rmed,
@@ -211,6 +230,10 @@ mod tests {
         let cpu = vec![rec(Arrived, 20.0, 1.0), rec(Arrived, 21.0, 1.0), rec(Arrived, 22.0, 1.0), rec(Collided, 2.0, 0.0)];
         let mut gpu = cpu.clone();
         gpu[1] = rec(Collided, 5.0, 0.0);
+        // Trapped and timeout are the same verdict, a different outcome.
+        let mut cpu = cpu;
+        cpu[3] = rec(Trapped, 5.0, 0.0);
+        gpu[3] = rec(Timeout, 60.0, 0.0);
         gpu[2].formation_error_integral = 1.0 + 1e-3;
         let rep = compare(&cands, &fields, &cpu, &gpu, 0.5, 0.1, "test", "cpu");
         assert_eq!(rep.verdict_flips, 1);
@@ -219,7 +242,8 @@ mod tests {
         assert_eq!(rep.flipped[0].candidate, 0);
         assert_eq!(rep.flipped[0].field, 1);
         assert!(rep.reward_rel_diff_max > 0.0 && rep.reward_rel_diff_max < 1e-4);
-        assert_eq!(rep.identical_records, 2);
+        assert_eq!(rep.identical_records, 1);
+        assert_eq!(rep.outcome_agreement, 0.5);
     }
 
     #[test]

@@ -50,11 +50,14 @@ pub struct GpuOptions {
     pub steps_per_chunk: u32,
     /// Upper bound on episodes per batch (`None`: as many as the limits and the budget allow).
     pub max_batch_episodes: Option<u64>,
+    /// Lower the steps per dispatch on llvmpipe to stay inside its loop limit (default true;
+    /// false only to test that a truncated dispatch is detected).
+    pub driver_loop_cap: bool,
 }
 
 impl Default for GpuOptions {
     fn default() -> Self {
-        Self { adapter: None, steps_per_chunk: DEFAULT_STEPS_PER_CHUNK, max_batch_episodes: None }
+        Self { adapter: None, steps_per_chunk: DEFAULT_STEPS_PER_CHUNK, max_batch_episodes: None, driver_loop_cap: true }
     }
 }
 
@@ -165,6 +168,11 @@ impl GpuEvaluator {
         &self.ctx.limits
     }
 
+    /// The device (e.g. to watch or destroy it from a test).
+    pub fn device(&self) -> &wgpu::Device {
+        &self.ctx.device
+    }
+
     pub fn options(&self) -> &GpuOptions {
         &self.opts
     }
@@ -248,7 +256,7 @@ impl GpuEvaluator {
             let s = s.to_lowercase();
             s.contains("llvmpipe") || s.contains("lavapipe")
         });
-        if !llvmpipe {
+        if !llvmpipe || !self.opts.driver_loop_cap {
             return want;
         }
         // Initialisation and load/store loops run once per dispatch.
