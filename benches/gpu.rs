@@ -14,18 +14,29 @@ fn sweep(c: &mut Criterion) {
     let (nc, nf) = (64, 8);
     let cands = random_candidates(1, nc);
     let fields = random_fields(&sc, 1, nf).expect("fields");
-    let job = Job { scenario: &sc, candidates: &cands, fields: &fields };
+    let job = Job {
+        scenario: &sc,
+        candidates: &cands,
+        fields: &fields,
+    };
     let mut cpu = ReferenceCpuEvaluator;
     let steps = uav_steps(&cpu.evaluate(&job, &|_| {}).expect("cpu"), sc.n());
     let mut g = c.benchmark_group(format!("sweep_{nc}x{nf}"));
     g.throughput(Throughput::Elements(steps));
     g.sample_size(10);
-    eprintln!("sweep {nc} x {nf}: {steps} UAV-steps per run; cpu = {}", cpu.name());
-    g.bench_function("cpu", |b| b.iter(|| cpu.evaluate(&job, &|_| {}).expect("cpu")));
+    eprintln!(
+        "sweep {nc} x {nf}: {steps} UAV-steps per run; cpu = {}",
+        cpu.name()
+    );
+    g.bench_function("cpu", |b| {
+        b.iter(|| cpu.evaluate(&job, &|_| {}).expect("cpu"))
+    });
     match GpuEvaluator::new(GpuOptions::default()) {
         Ok(mut gpu) => {
             eprintln!("gpu = {}", gpu.name());
-            g.bench_function("gpu", |b| b.iter(|| gpu.evaluate(&job, &|_| {}).expect("gpu")));
+            g.bench_function("gpu", |b| {
+                b.iter(|| gpu.evaluate(&job, &|_| {}).expect("gpu"))
+            });
         }
         Err(e) => eprintln!("skipping the GPU benchmark: {e}"),
     }

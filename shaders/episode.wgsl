@@ -230,9 +230,10 @@ fn finite(x: f32) -> bool {
 
 // ---- exp and ln ----------------------------------------------------------------------
 // WGSL's exp is exp2(x * log2 e) (up to 17 ULP from Rust's f32::exp on llvmpipe) and its log
-// is log2(x) * ln 2 (up to 2 ULP). These versions are accurate to about 0.05 ULP before the
-// final rounding, so they round like Rust's (nearly correctly rounded) f32::exp / f32::ln in
-// the vast majority of cases. Domain: exp on [-87.3, 88.7], ln on positive normal numbers.
+// is log2(x) * ln 2 (up to 2 ULP). These table-driven versions carry about 0.01 ULP of error
+// into the final rounding, so they round like Rust's (nearly correctly rounded) f32::exp and
+// f32::ln in over 99 % of cases (tests/gpu_consistency.rs measures it on the adapter).
+// Domain: exp on [-87.3, 88.7], ln on positive normal numbers.
 
 // 2^(j/32) split into an f32 head and tail.
 var<private> EXP2_HI: array<f32, 32> = array<f32, 32>(0x1.0p+0f, 0x1.059b0ep+0f, 0x1.0b5586p+0f, 0x1.11301ep+0f, 0x1.172b84p+0f, 0x1.1d4874p+0f, 0x1.2387a6p+0f, 0x1.29e9ep+0f, 0x1.306fep+0f, 0x1.371a74p+0f, 0x1.3dea64p+0f, 0x1.44e086p+0f, 0x1.4bfdaep+0f, 0x1.5342b6p+0f, 0x1.5ab07ep+0f, 0x1.6247ecp+0f, 0x1.6a09e6p+0f, 0x1.71f75ep+0f, 0x1.7a1148p+0f, 0x1.82589ap+0f, 0x1.8ace54p+0f, 0x1.93737cp+0f, 0x1.9c4918p+0f, 0x1.a5503cp+0f, 0x1.ae89fap+0f, 0x1.b7f77p+0f, 0x1.c199bep+0f, 0x1.cb720ep+0f, 0x1.d5818ep+0f, 0x1.dfc974p+0f, 0x1.ea4afap+0f, 0x1.f50766p+0f);
@@ -241,10 +242,12 @@ var<private> EXP2_LO: array<f32, 32> = array<f32, 32>(0.0, -0x1.9d4f52p-25f, 0x1
 const LN2_32_HI: f32 = 0x1.62ep-6f;
 const LN2_32_LO: f32 = 0x1.0bfbe8p-20f;
 const INV_LN2_32: f32 = 0x1.715476p+5f;
-// ln 2 as head (16 significant bits, so e * head is exact) and tail.
+// ln(1 + j/32) as head (a multiple of 2^-17) and tail.
+var<private> LNC_HI: array<f32, 32> = array<f32, 32>(0.0, 0x1.f82p-6f, 0x1.f0ap-5f, 0x1.6f1p-4f, 0x1.e27p-4f, 0x1.2954p-3f, 0x1.5ff4p-3f, 0x1.9524p-3f, 0x1.c9p-3f, 0x1.fb9p-3f, 0x1.1676p-2f, 0x1.2e8ep-2f, 0x1.4618p-2f, 0x1.5d1cp-2f, 0x1.739ep-2f, 0x1.89a4p-2f, 0x1.9f32p-2f, 0x1.b45p-2f, 0x1.c9p-2f, 0x1.dd46p-2f, 0x1.f128p-2f, 0x1.0255p-1f, 0x1.0be7p-1f, 0x1.154cp-1f, 0x1.1e86p-1f, 0x1.2796p-1f, 0x1.307dp-1f, 0x1.393ep-1f, 0x1.41d9p-1f, 0x1.4a5p-1f, 0x1.52a3p-1f, 0x1.5ad4p-1f);
+var<private> LNC_LO: array<f32, 32> = array<f32, 32>(0.0, 0x1.361cfp-19f, 0x1.86008cp-20f, -0x1.6ba8d4p-19f, 0x1.db8abcp-22f, 0x1.2f82p-19f, -0x1.f1eb0ep-20f, 0x1.a9cf46p-19f, -0x1.070cacp-20f, 0x1.86d5e4p-19f, -0x1.aa2a2cp-21f, 0x1.5d708ep-21f, 0x1.78438cp-19f, -0x1.2053fcp-21f, -0x1.012886p-19f, -0x1.8f27d8p-19f, 0x1.f65fccp-21f, -0x1.10866ep-19f, -0x1.070cacp-19f, 0x1.409838p-19f, 0x1.ebf5ep-19f, 0x1.52d2e8p-20f, 0x1.721296p-20f, 0x1.e97a6ap-20f, -0x1.431f7ep-22f, -0x1.ed764ep-21f, 0x1.ccd3c4p-19f, 0x1.a6ac54p-22f, -0x1.7b98d6p-25f, -0x1.e893fp-19f, -0x1.6cd21ep-20f, 0x1.30d67cp-23f);
+// ln 2 as head (16 significant bits, a multiple of 2^-17, so e * head is exact) and tail.
 const LN2_HI: f32 = 0x1.62e4p-1f;
 const LN2_LO: f32 = 0x1.7f7d1cp-20f;
-const SQRT2: f32 = 0x1.6a09e6p+0f;
 
 fn exp_f32(x: f32) -> f32 {
     if x > 88.72 {
@@ -269,30 +272,29 @@ fn ln_f32(x: f32) -> f32 {
     if !(x > 0.0) {
         return bitcast<f32>(0xff800000u);
     }
-    // x = 2^e m with m in [sqrt(1/2), sqrt(2)).
+    // x = 2^e m, m in [1, 2); m = c (1 + r) with c = 1 + j/32 from the top five mantissa bits,
+    // so m - c is exact and |r| < 1/32; ln x = e ln2 + ln c + ln(1 + r).
     let b = bitcast<u32>(x);
     var e = i32(b >> 23u) - 127;
     var m = bitcast<f32>((b & 0x007fffffu) | 0x3f800000u);
-    if m > SQRT2 {
-        m = m * 0.5;
-        e = e + 1;
+    var j = (b >> 18u) & 31u;
+    if e == -1 && j == 31u {
+        // x in [31/32, 1): take c = 1 (r = x - 1 exactly) instead of -ln2 + ln(63/32), whose
+        // cancellation would cost the small result its relative accuracy.
+        e = 0;
+        j = 0u;
+        m = x;
     }
-    // ln m = 2 atanh(s), s = f / (2 + f), f = m - 1; 2s = f - s f, so
-    // ln m = f - s (f - R) with R = 2s^2/3 + 2s^4/5 + ... (|s| <= 0.172, 5 terms: 1e-10).
-    let f = m - 1.0;
-    let s = f / (2.0 + f);
-    let z = s * s;
-    let big_r = z * (0x1.555556p-1f + z * (0x1.99999ap-2f + z * (0x1.24924ap-2f + z * (0x1.c71c72p-3f + z * 0x1.745d18p-3f))));
+    let c = 1.0 + f32(j) * 0.03125;
+    let r = (m - c) / c;
+    // ln(1 + r) to 1e-10 relative on |r| < 1/32.
+    let p = r - r * r * (0.5 - r * (0x1.555556p-2f - r * (0.25 - r * 0x1.99999ap-3f)));
+    // Both heads are multiples of 2^-17 below 2^7, so h is exact (no error term needed; a
+    // TwoSum would not survive the driver's float reassociation anyway).
     let ef = f32(e);
-    let lo = ef * LN2_LO - s * (f - big_r);
-    if e == 0 {
-        return f + lo;
-    }
-    // e ln2_hi + f with its rounding error carried (Fast2Sum: |e ln2_hi| > |f|).
-    let a = ef * LN2_HI;
-    let hi = a + f;
-    let err = (a - hi) + f;
-    return hi + (err + lo);
+    let h = ef * LN2_HI + LNC_HI[j];
+    let lo = (ef * LN2_LO + LNC_LO[j]) + p;
+    return h + lo;
 }
 
 // ---- fields.rs -------------------------------------------------------------------------

@@ -6,7 +6,9 @@ use crate::error::{Error, Result};
 use crate::tune::evaluate::{EpisodeResult, Evaluator, Job};
 use crate::tune::gpu::consistency::{compare, random_candidates, random_fields, Report};
 use crate::tune::gpu::context::AdapterError;
-use crate::tune::gpu::{uav_steps, GpuEvaluator, GpuOptions, ReferenceCpuEvaluator, DEFAULT_STEPS_PER_CHUNK};
+use crate::tune::gpu::{
+    uav_steps, GpuEvaluator, GpuOptions, ReferenceCpuEvaluator, DEFAULT_STEPS_PER_CHUNK,
+};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -40,13 +42,23 @@ pub struct ConsistencyArgs {
 
 /// Flies `job` on `e` with a progress bar; returns results, seconds.
 fn timed(e: &mut dyn Evaluator, job: &Job<'_>, show: bool) -> Result<(Vec<EpisodeResult>, f64)> {
-    let pb = if show { ProgressBar::new(job.episodes()) } else { ProgressBar::hidden() };
+    let pb = if show {
+        ProgressBar::new(job.episodes())
+    } else {
+        ProgressBar::hidden()
+    };
     pb.set_style(
-        ProgressStyle::with_template("{prefix:>4} [{bar:30}] {pos}/{len} episodes {elapsed} (eta {eta})")
-            .expect("template")
-            .progress_chars("=> "),
+        ProgressStyle::with_template(
+            "{prefix:>4} [{bar:30}] {pos}/{len} episodes {elapsed} (eta {eta})",
+        )
+        .expect("template")
+        .progress_chars("=> "),
     );
-    pb.set_prefix(if e.name().starts_with("gpu") { "gpu" } else { "cpu" });
+    pb.set_prefix(if e.name().starts_with("gpu") {
+        "gpu"
+    } else {
+        "cpu"
+    });
     let t0 = std::time::Instant::now();
     let r = e.evaluate(job, &|d| pb.inc(d));
     pb.finish_and_clear();
@@ -56,25 +68,44 @@ fn timed(e: &mut dyn Evaluator, job: &Job<'_>, show: bool) -> Result<(Vec<Episod
 pub fn run(a: ConsistencyArgs) -> Result<()> {
     a.reward.check()?;
     if a.candidates == 0 || a.fields == 0 {
-        return Err(Error::Usage("--candidates and --fields must be at least 1".into()));
+        return Err(Error::Usage(
+            "--candidates and --fields must be at least 1".into(),
+        ));
     }
     if a.steps_per_chunk == 0 {
         return Err(Error::Usage("--steps-per-chunk must be at least 1".into()));
     }
     let sc = a.scenario.load()?;
-    let opts = GpuOptions { adapter: a.adapter.clone(), steps_per_chunk: a.steps_per_chunk, ..Default::default() };
+    let opts = GpuOptions {
+        adapter: a.adapter.clone(),
+        steps_per_chunk: a.steps_per_chunk,
+        ..Default::default()
+    };
     let mut gpu = GpuEvaluator::new(opts).map_err(|e| match e {
         AdapterError::Device { .. } => Error::Backend(e.to_string()),
         _ => Error::Usage(format!("consistency needs a GPU adapter: {e}")),
     })?;
     let cands = random_candidates(a.seed, a.candidates);
     let fields = random_fields(&sc, a.seed, a.fields)?;
-    let job = Job { scenario: &sc, candidates: &cands, fields: &fields };
+    let job = Job {
+        scenario: &sc,
+        candidates: &cands,
+        fields: &fields,
+    };
     let mut cpu = ReferenceCpuEvaluator;
     let show = a.format == Format::Text;
     let (rc, tc) = timed(&mut cpu, &job, show)?;
     let (rg, tg) = timed(&mut gpu, &job, show)?;
-    let rep = compare(&cands, &fields, &rc, &rg, a.reward.c1, a.reward.c2, &gpu.name(), &cpu.name());
+    let rep = compare(
+        &cands,
+        &fields,
+        &rc,
+        &rg,
+        a.reward.c1,
+        a.reward.c2,
+        &gpu.name(),
+        &cpu.name(),
+    );
     let n = sc.n();
     let (sc_steps, sg_steps) = (uav_steps(&rc, n), uav_steps(&rg, n));
     match a.format {
@@ -87,18 +118,30 @@ pub fn run(a: ConsistencyArgs) -> Result<()> {
             doc["gpu_uav_steps_per_s"] = serde_json::json!(sg_steps as f64 / tg.max(1e-9));
             println!("{}", serde_json::to_string_pretty(&doc).expect("json"));
         }
-        Format::Text => print!("{}", text(&a, &sc.name, &rep, (tc, sc_steps), (tg, sg_steps))),
+        Format::Text => print!(
+            "{}",
+            text(&a, &sc.name, &rep, (tc, sc_steps), (tg, sg_steps))
+        ),
     }
     Ok(())
 }
 
-fn text(a: &ConsistencyArgs, scenario: &str, r: &Report, cpu: (f64, u64), gpu: (f64, u64)) -> String {
+fn text(
+    a: &ConsistencyArgs,
+    scenario: &str,
+    r: &Report,
+    cpu: (f64, u64),
+    gpu: (f64, u64),
+) -> String {
     let mut o = format!(
         "consistency: {} candidates x {} fields = {} episodes, seed {}, scenario {scenario}\n",
         r.candidates, r.fields, r.episodes, a.seed
     );
     for (name, (t, s)) in [(&r.cpu_backend, cpu), (&r.adapter, gpu)] {
-        o += &format!("  {name}: {t:.2} s, {s} UAV-steps, {:.3e} UAV-steps/s\n", s as f64 / t.max(1e-9));
+        o += &format!(
+            "  {name}: {t:.2} s, {s} UAV-steps, {:.3e} UAV-steps/s\n",
+            s as f64 / t.max(1e-9)
+        );
     }
     o += &format!(
         "verdicts   {} of {} agree ({:.2} %; success / collision / timeout), {} flipped\n",
@@ -116,7 +159,10 @@ fn text(a: &ConsistencyArgs, scenario: &str, r: &Report, cpu: (f64, u64), gpu: (
         "reward     rel. diff max {:.3e}, median {:.3e} (over {} episodes arrived on both)\n",
         r.reward_rel_diff_max, r.reward_rel_diff_median, r.arrived_both
     );
-    o += &format!("t_f        rel. diff max {:.3e}, median {:.3e}\n", r.t_f_rel_diff_max, r.t_f_rel_diff_median);
+    o += &format!(
+        "t_f        rel. diff max {:.3e}, median {:.3e}\n",
+        r.t_f_rel_diff_max, r.t_f_rel_diff_median
+    );
     o += &format!(
         "ranking    top-1 cpu #{}, gpu #{} ({}), top-10 overlap {}/{}\n",
         r.top1_cpu,
@@ -134,7 +180,10 @@ fn text(a: &ConsistencyArgs, scenario: &str, r: &Report, cpu: (f64, u64), gpu: (
             );
         }
         if r.flipped.len() > a.show {
-            o += &format!("  ... {} more (--show N, or --format json)\n", r.flipped.len() - a.show);
+            o += &format!(
+                "  ... {} more (--show N, or --format json)\n",
+                r.flipped.len() - a.show
+            );
         }
     }
     o

@@ -55,11 +55,17 @@ fn adapter_text(a: &AdapterSummary) -> String {
 pub fn run(a: DevicesArgs) -> Result<()> {
     let found = list_adapters();
     let choice = BackendChoice::resolve(a.backend)?;
-    let opts = GpuOptions { adapter: a.adapter.clone(), ..Default::default() };
+    let opts = GpuOptions {
+        adapter: a.adapter.clone(),
+        ..Default::default()
+    };
     // Listing first, so that a failing `--backend gpu` still shows what was found.
     if a.format == Format::Text {
         if found.is_empty() {
-            println!("no adapters found (wgpu backends: WGPU_BACKEND={})", std::env::var("WGPU_BACKEND").unwrap_or_else(|_| "<all>".into()));
+            println!(
+                "no adapters found (wgpu backends: WGPU_BACKEND={})",
+                std::env::var("WGPU_BACKEND").unwrap_or_else(|_| "<all>".into())
+            );
         }
         for ad in &found {
             print!("{}", adapter_text(ad));
@@ -80,7 +86,11 @@ pub fn run(a: DevicesArgs) -> Result<()> {
             (Box::new(e), name, fallback)
         }
     };
-    let probe = if a.probe { Some(probe(eval.as_mut())?) } else { None };
+    let probe = if a.probe {
+        Some(probe(eval.as_mut())?)
+    } else {
+        None
+    };
     match a.format {
         Format::Json => {
             let doc = json!({
@@ -97,7 +107,15 @@ pub fn run(a: DevicesArgs) -> Result<()> {
             if let Some(p) = probe {
                 println!(
                     "probe: {} episodes, outcomes {}, {:.3e} UAV-steps/s",
-                    p["episodes"], p["outcomes"].as_array().map(|v| v.iter().map(|s| s.as_str().unwrap_or("?")).collect::<Vec<_>>().join(" ")).unwrap_or_default(),
+                    p["episodes"],
+                    p["outcomes"]
+                        .as_array()
+                        .map(|v| v
+                            .iter()
+                            .map(|s| s.as_str().unwrap_or("?"))
+                            .collect::<Vec<_>>()
+                            .join(" "))
+                        .unwrap_or_default(),
                     p["uav_steps_per_s"].as_f64().unwrap_or(0.0)
                 );
             }
@@ -111,16 +129,29 @@ pub fn run(a: DevicesArgs) -> Result<()> {
 fn probe(eval: &mut dyn Evaluator) -> Result<serde_json::Value> {
     let sc = Scenario::default_paper();
     let cands = [
-        Candidate { id: 0, weights: crate::model::Weights::OPTIMAL },
-        Candidate { id: 1, weights: crate::model::Weights::NON_OPTIMAL },
+        Candidate {
+            id: 0,
+            weights: crate::model::Weights::OPTIMAL,
+        },
+        Candidate {
+            id: 1,
+            weights: crate::model::Weights::NON_OPTIMAL,
+        },
     ];
     let fields = random_fields(&sc, 1, 2)?;
-    let job = Job { scenario: &sc, candidates: &cands, fields: &fields };
+    let job = Job {
+        scenario: &sc,
+        candidates: &cands,
+        fields: &fields,
+    };
     let t0 = std::time::Instant::now();
     let res = eval.evaluate(&job, &|_| {})?;
     let secs = t0.elapsed().as_secs_f64();
     if res.len() != 4 {
-        return Err(Error::Backend(format!("probe returned {} results for 4 episodes", res.len())));
+        return Err(Error::Backend(format!(
+            "probe returned {} results for 4 episodes",
+            res.len()
+        )));
     }
     let steps = uav_steps(&res, sc.n());
     Ok(json!({

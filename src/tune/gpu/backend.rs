@@ -37,7 +37,9 @@ impl BackendChoice {
         }
         match std::env::var(BACKEND_ENV) {
             Ok(v) if !v.trim().is_empty() => Self::parse(&v).ok_or_else(|| {
-                Error::Usage(format!("{BACKEND_ENV}={v:?}: allowed values are auto, gpu, cpu"))
+                Error::Usage(format!(
+                    "{BACKEND_ENV}={v:?}: allowed values are auto, gpu, cpu"
+                ))
             }),
             _ => Ok(BackendChoice::Auto),
         }
@@ -62,14 +64,18 @@ pub fn fallback_line(why: &AdapterError) -> String {
 pub enum Selected {
     Gpu(Box<GpuEvaluator>),
     /// CPU; `fallback` holds the notice when `auto` found no adapter.
-    Cpu { fallback: Option<String> },
+    Cpu {
+        fallback: Option<String>,
+    },
 }
 
 /// Resolves a choice to a GPU evaluator or "use the CPU". No printing.
 pub fn select(choice: BackendChoice, opts: &GpuOptions) -> Result<Selected> {
     if choice == BackendChoice::Cpu {
         if let Some(a) = &opts.adapter {
-            return Err(Error::Usage(format!("--adapter {a:?} needs --backend gpu or auto, not cpu")));
+            return Err(Error::Usage(format!(
+                "--adapter {a:?} needs --backend gpu or auto, not cpu"
+            )));
         }
         return Ok(Selected::Cpu { fallback: None });
     }
@@ -77,7 +83,9 @@ pub fn select(choice: BackendChoice, opts: &GpuOptions) -> Result<Selected> {
         Ok(g) => Ok(Selected::Gpu(Box::new(g))),
         // A named adapter that does not exist is a typo, whatever the mode.
         Err(e @ AdapterError::NoMatch { .. }) => Err(Error::Usage(e.to_string())),
-        Err(e) if choice == BackendChoice::Auto => Ok(Selected::Cpu { fallback: Some(fallback_line(&e)) }),
+        Err(e) if choice == BackendChoice::Auto => Ok(Selected::Cpu {
+            fallback: Some(fallback_line(&e)),
+        }),
         Err(e @ AdapterError::NoAdapter { .. }) => Err(Error::Usage(format!("--backend gpu: {e}"))),
         Err(e) => Err(Error::Backend(e.to_string())),
     }

@@ -19,7 +19,10 @@ pub fn random_candidates(seed: u64, count: usize) -> Vec<Candidate> {
         .map(|i| {
             let wp = rng.random_range(0.5..5.0);
             let wv = rng.random_range(0.5..10.0);
-            Candidate { id: i as u64, weights: Weights { wp, wv, wc: 0.5 } }
+            Candidate {
+                id: i as u64,
+                weights: Weights { wp, wv, wc: 0.5 },
+            }
         })
         .collect()
 }
@@ -28,7 +31,9 @@ pub fn random_candidates(seed: u64, count: usize) -> Vec<Candidate> {
 pub fn random_fields(sc: &Scenario, seed: u64, count: usize) -> crate::Result<Vec<Field>> {
     let spec = sc.random_field.clone().unwrap_or_else(FieldSpec::standard);
     let (s, t) = (sc.starts(), sc.targets());
-    (0..count as u64).map(|k| generate(&spec, seed, k, &s, &t).map_err(Into::into)).collect()
+    (0..count as u64)
+        .map(|k| generate(&spec, seed, k, &s, &t).map_err(Into::into))
+        .collect()
 }
 
 /// Candidate order by MODEL.md 5's lexicographic rule: success rate descending, then mean
@@ -40,14 +45,31 @@ pub fn rank(results: &[EpisodeResult], n_fields: usize, c1: f64, c2: f64) -> Vec
     let keys: Vec<(usize, f64)> = (0..n_c)
         .map(|c| {
             let rs = &results[c * n_fields..(c + 1) * n_fields];
-            let ok: Vec<f64> = rs.iter().filter(|r| r.outcome() == Outcome::Arrived).map(|r| r.reward(c1, c2)).collect();
-            let mean = if ok.is_empty() { f64::NEG_INFINITY } else { ok.iter().sum::<f64>() / ok.len() as f64 };
+            let ok: Vec<f64> = rs
+                .iter()
+                .filter(|r| r.outcome() == Outcome::Arrived)
+                .map(|r| r.reward(c1, c2))
+                .collect();
+            let mean = if ok.is_empty() {
+                f64::NEG_INFINITY
+            } else {
+                ok.iter().sum::<f64>() / ok.len() as f64
+            };
             (ok.len(), mean)
         })
         .collect();
     let mut order: Vec<usize> = (0..n_c).collect();
     order.sort_by(|&a, &b| {
-        keys[b].0.cmp(&keys[a].0).then(keys[b].1.partial_cmp(&keys[a].1).unwrap_or(std::cmp::Ordering::Equal)).then(a.cmp(&b))
+        keys[b]
+            .0
+            .cmp(&keys[a].0)
+            .then(
+                keys[b]
+                    .1
+                    .partial_cmp(&keys[a].1)
+                    .unwrap_or(std::cmp::Ordering::Equal),
+            )
+            .then(a.cmp(&b))
     });
     order
 }
@@ -122,7 +144,11 @@ fn max_median(mut v: Vec<f64>) -> (f64, f64) {
         return (0.0, 0.0);
     }
     v.sort_by(|a, b| a.total_cmp(b));
-    let med = if v.len() % 2 == 1 { v[v.len() / 2] } else { 0.5 * (v[v.len() / 2 - 1] + v[v.len() / 2]) };
+    let med = if v.len() % 2 == 1 {
+        v[v.len() / 2]
+    } else {
+        0.5 * (v[v.len() / 2 - 1] + v[v.len() / 2])
+    };
     (v[v.len() - 1], med)
 }
 
@@ -139,7 +165,11 @@ pub fn compare(
     cpu_backend: &str,
 ) -> Report {
     let nf = fields.len();
-    assert_eq!(cpu.len(), gpu.len(), "both backends evaluate the same episodes");
+    assert_eq!(
+        cpu.len(),
+        gpu.len(),
+        "both backends evaluate the same episodes"
+    );
     let mut flipped = Vec::new();
     let (mut dr, mut dt) = (Vec::new(), Vec::new());
     let mut identical = 0u64;
@@ -180,9 +210,17 @@ pub fn compare(
         episodes,
         candidates: candidates.len() as u64,
         fields: nf as u64,
-        verdict_agreement: if episodes == 0 { 1.0 } else { (episodes - flipped.len() as u64) as f64 / episodes as f64 },
+        verdict_agreement: if episodes == 0 {
+            1.0
+        } else {
+            (episodes - flipped.len() as u64) as f64 / episodes as f64
+        },
         verdict_flips: flipped.len() as u64,
-        outcome_agreement: if episodes == 0 { 1.0 } else { same_outcome as f64 / episodes as f64 },
+        outcome_agreement: if episodes == 0 {
+            1.0
+        } else {
+            same_outcome as f64 / episodes as f64
+        },
         arrived_both,
         reward_rel_diff_max: rmax,
         reward_rel_diff_median: rmed,
@@ -204,7 +242,13 @@ mod tests {
     use super::*;
 
     fn rec(outcome: Outcome, t: f32, err: f32) -> EpisodeResult {
-        EpisodeResult { outcome: outcome.code(), steps: (t * 100.0) as u32, t_end: t, formation_error_integral: err, ..Default::default() }
+        EpisodeResult {
+            outcome: outcome.code(),
+            steps: (t * 100.0) as u32,
+            t_end: t,
+            formation_error_integral: err,
+            ..Default::default()
+        }
     }
 
     #[test]
@@ -212,9 +256,12 @@ mod tests {
         use Outcome::*;
         // 3 candidates x 2 fields.
         let r = vec![
-            rec(Arrived, 20.0, 1.0), rec(Collided, 3.0, 0.1), // c0: 1/2
-            rec(Arrived, 25.0, 1.0), rec(Arrived, 25.0, 1.0), // c1: 2/2, slower
-            rec(Arrived, 20.0, 1.0), rec(Arrived, 20.0, 1.0), // c2: 2/2, faster
+            rec(Arrived, 20.0, 1.0),
+            rec(Collided, 3.0, 0.1), // c0: 1/2
+            rec(Arrived, 25.0, 1.0),
+            rec(Arrived, 25.0, 1.0), // c1: 2/2, slower
+            rec(Arrived, 20.0, 1.0),
+            rec(Arrived, 20.0, 1.0), // c2: 2/2, faster
         ];
         assert_eq!(rank(&r, 2, 0.5, 0.1), vec![2, 1, 0]);
         // Ties go to the lower index.
@@ -226,8 +273,24 @@ mod tests {
     fn compare_counts_flips_and_ignores_them_in_diffs() {
         use Outcome::*;
         let cands = random_candidates(3, 2);
-        let fields = vec![Field { index: 0, centers: vec![], radius: 0.5 }, Field { index: 1, centers: vec![], radius: 0.5 }];
-        let cpu = vec![rec(Arrived, 20.0, 1.0), rec(Arrived, 21.0, 1.0), rec(Arrived, 22.0, 1.0), rec(Collided, 2.0, 0.0)];
+        let fields = vec![
+            Field {
+                index: 0,
+                centers: vec![],
+                radius: 0.5,
+            },
+            Field {
+                index: 1,
+                centers: vec![],
+                radius: 0.5,
+            },
+        ];
+        let cpu = vec![
+            rec(Arrived, 20.0, 1.0),
+            rec(Arrived, 21.0, 1.0),
+            rec(Arrived, 22.0, 1.0),
+            rec(Collided, 2.0, 0.0),
+        ];
         let mut gpu = cpu.clone();
         gpu[1] = rec(Collided, 5.0, 0.0);
         // Trapped and timeout are the same verdict, a different outcome.
@@ -252,7 +315,11 @@ mod tests {
         assert_eq!(a, random_candidates(7, 100));
         assert_ne!(a, random_candidates(8, 100));
         for c in &a {
-            assert!((0.5..5.0).contains(&c.weights.wp) && (0.5..10.0).contains(&c.weights.wv) && c.weights.wc == 0.5);
+            assert!(
+                (0.5..5.0).contains(&c.weights.wp)
+                    && (0.5..10.0).contains(&c.weights.wv)
+                    && c.weights.wc == 0.5
+            );
         }
     }
 }

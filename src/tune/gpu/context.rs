@@ -33,7 +33,10 @@ impl AdapterSummary {
     fn of(index: usize, a: &wgpu::Adapter) -> Self {
         let info = a.get_info();
         let l = a.limits();
-        let compute = a.get_downlevel_capabilities().flags.contains(wgpu::DownlevelFlags::COMPUTE_SHADERS);
+        let compute = a
+            .get_downlevel_capabilities()
+            .flags
+            .contains(wgpu::DownlevelFlags::COMPUTE_SHADERS);
         Self {
             index,
             name: info.name,
@@ -77,7 +80,11 @@ pub fn list_labels(found: &[AdapterSummary]) -> String {
     if found.is_empty() {
         return "none".into();
     }
-    found.iter().map(|a| a.label()).collect::<Vec<_>>().join("; ")
+    found
+        .iter()
+        .map(|a| a.label())
+        .collect::<Vec<_>>()
+        .join("; ")
 }
 
 /// Why no device could be opened.
@@ -86,7 +93,10 @@ pub enum AdapterError {
     /// wgpu found no adapter that can run compute shaders.
     NoAdapter { found: Vec<AdapterSummary> },
     /// `--adapter SUBSTRING` matched none of them.
-    NoMatch { filter: String, found: Vec<AdapterSummary> },
+    NoMatch {
+        filter: String,
+        found: Vec<AdapterSummary>,
+    },
     /// The adapter refused to open a device.
     Device { adapter: String, msg: String },
 }
@@ -125,7 +135,11 @@ pub fn instance() -> wgpu::Instance {
 pub fn list_adapters() -> Vec<AdapterSummary> {
     let inst = instance();
     let adapters = pollster::block_on(inst.enumerate_adapters(wgpu::Backends::all()));
-    adapters.iter().enumerate().map(|(i, a)| AdapterSummary::of(i, a)).collect()
+    adapters
+        .iter()
+        .enumerate()
+        .map(|(i, a)| AdapterSummary::of(i, a))
+        .collect()
 }
 
 /// An open device on the chosen adapter.
@@ -148,23 +162,34 @@ impl GpuContext {
     pub fn open(filter: Option<&str>) -> Result<Self, AdapterError> {
         let instance = instance();
         let adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()));
-        let found: Vec<AdapterSummary> = adapters.iter().enumerate().map(|(i, a)| AdapterSummary::of(i, a)).collect();
+        let found: Vec<AdapterSummary> = adapters
+            .iter()
+            .enumerate()
+            .map(|(i, a)| AdapterSummary::of(i, a))
+            .collect();
         let mut usable: Vec<usize> = (0..adapters.len()).filter(|&i| found[i].compute).collect();
         if let Some(flt) = filter {
             let needle = flt.to_lowercase();
             usable.retain(|&i| {
                 let s = &found[i];
-                s.name.to_lowercase().contains(&needle) || s.backend.to_lowercase().contains(&needle)
+                s.name.to_lowercase().contains(&needle)
+                    || s.backend.to_lowercase().contains(&needle)
             });
             if usable.is_empty() {
-                return Err(AdapterError::NoMatch { filter: flt.to_string(), found });
+                return Err(AdapterError::NoMatch {
+                    filter: flt.to_string(),
+                    found,
+                });
             }
         }
         let Some(&pick) = usable.iter().min_by_key(|&&i| (found[i].rank(), i)) else {
             return Err(AdapterError::NoAdapter { found });
         };
         let summary = found[pick].clone();
-        let adapter = adapters.into_iter().nth(pick).expect("index from enumeration");
+        let adapter = adapters
+            .into_iter()
+            .nth(pick)
+            .expect("index from enumeration");
         let limits = wgpu::Limits::default().or_worse_values_from(&adapter.limits());
         let desc = wgpu::DeviceDescriptor {
             label: Some("swarmfield sweep"),
@@ -172,8 +197,12 @@ impl GpuContext {
             required_limits: limits.clone(),
             ..Default::default()
         };
-        let (device, queue) = pollster::block_on(adapter.request_device(&desc))
-            .map_err(|e| AdapterError::Device { adapter: summary.label(), msg: e.to_string() })?;
+        let (device, queue) = pollster::block_on(adapter.request_device(&desc)).map_err(|e| {
+            AdapterError::Device {
+                adapter: summary.label(),
+                msg: e.to_string(),
+            }
+        })?;
         let fault = Arc::new(Mutex::new(None::<String>));
         let f1 = fault.clone();
         device.set_device_lost_callback(move |reason, msg| {
@@ -185,7 +214,15 @@ impl GpuContext {
             let mut g = f2.lock().unwrap_or_else(|e| e.into_inner());
             g.get_or_insert_with(|| format!("wgpu error: {}", e.to_string().replace('\n', " ")));
         }));
-        Ok(Self { instance, adapter, device, queue, summary, limits, fault })
+        Ok(Self {
+            instance,
+            adapter,
+            device,
+            queue,
+            summary,
+            limits,
+            fault,
+        })
     }
 
     /// The first fault wgpu reported, if any.

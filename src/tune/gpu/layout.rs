@@ -237,7 +237,12 @@ impl GpuCandidate {
         let mut ctl = sc.controller;
         ctl.weights = c.weights;
         let p = Params::<f32>::new(&sc.sim, &sc.phys, &ctl);
-        Self { kp: p.kp, kv: p.kv, inv_2wc2: p.inv_2wc2, _pad: 0.0 }
+        Self {
+            kp: p.kp,
+            kv: p.kv,
+            inv_2wc2: p.inv_2wc2,
+            _pad: 0.0,
+        }
     }
 }
 
@@ -276,7 +281,11 @@ impl GpuField {
         g.count = f.centers.len() as u32;
         for (o, &c) in f.centers.iter().enumerate() {
             let ob = crate::model::Obstacle::<f32>::of(c, f.radius);
-            g.obstacles[o] = GpuObstacle { center: [ob.center.x, ob.center.y], radius: ob.radius, _pad: 0.0 };
+            g.obstacles[o] = GpuObstacle {
+                center: [ob.center.x, ob.center.y],
+                radius: ob.radius,
+                _pad: 0.0,
+            };
         }
         Ok(g)
     }
@@ -376,7 +385,9 @@ pub fn member_offsets() -> Vec<(&'static str, &'static str, usize)> {
     v.extend(offs!(GpuObstacle, "Obstacle": center, radius, _pad));
     v.extend(offs!(GpuField, "Field": count, _pad, obstacles));
     v.extend(offs!(GpuEpisodeState, "EpisodeState": k, status, outcome, collision, has_collision, escape_mask, err_int, min_clear));
-    v.extend(offs!(GpuUavState, "UavState": x, v, entry, checkpoint, trap_ref, sigma, mode, cause, _pad));
+    v.extend(
+        offs!(GpuUavState, "UavState": x, v, entry, checkpoint, trap_ref, sigma, mode, cause, _pad),
+    );
     v.extend(offs!(GpuPairState, "PairState": min, max));
     v.extend(offs!(GpuStatesHeader, "States": done_count, cut_count, _pad));
     v.push(("States", "items", size_of::<GpuStatesHeader>()));
@@ -397,7 +408,10 @@ pub fn struct_sizes() -> Vec<(&'static str, usize)> {
         ("EpisodeState", size_of::<GpuEpisodeState>()),
         ("UavState", size_of::<GpuUavState>()),
         ("PairState", size_of::<GpuPairState>()),
-        ("EpisodeResult", size_of::<crate::tune::evaluate::EpisodeResult>()),
+        (
+            "EpisodeResult",
+            size_of::<crate::tune::evaluate::EpisodeResult>(),
+        ),
     ]
 }
 

@@ -57,7 +57,12 @@ pub struct GpuOptions {
 
 impl Default for GpuOptions {
     fn default() -> Self {
-        Self { adapter: None, steps_per_chunk: DEFAULT_STEPS_PER_CHUNK, max_batch_episodes: None, driver_loop_cap: true }
+        Self {
+            adapter: None,
+            steps_per_chunk: DEFAULT_STEPS_PER_CHUNK,
+            max_batch_episodes: None,
+            driver_loop_cap: true,
+        }
     }
 }
 
@@ -128,28 +133,45 @@ impl GpuEvaluator {
     /// Opens the adapter chosen by `opts.adapter` (best-ranked if `None`) and compiles the kernel.
     pub fn new(opts: GpuOptions) -> std::result::Result<Self, AdapterError> {
         let ctx = GpuContext::open(opts.adapter.as_deref())?;
-        Self::with_context(ctx, opts).map_err(|e| AdapterError::Device { adapter: "kernel".into(), msg: e.to_string() })
+        Self::with_context(ctx, opts).map_err(|e| AdapterError::Device {
+            adapter: "kernel".into(),
+            msg: e.to_string(),
+        })
     }
 
     /// Compiles the kernel on an open device.
     pub fn with_context(ctx: GpuContext, opts: GpuOptions) -> Result<Self> {
         let scope = ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let module = ctx.device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("episode.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(SHADER_SOURCE.into()),
-        });
-        let pipeline = ctx.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some("step_chunk"),
-            layout: None,
-            module: &module,
-            entry_point: Some("step_chunk"),
-            compilation_options: Default::default(),
-            cache: None,
-        });
+        let module = ctx
+            .device
+            .create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some("episode.wgsl"),
+                source: wgpu::ShaderSource::Wgsl(SHADER_SOURCE.into()),
+            });
+        let pipeline = ctx
+            .device
+            .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some("step_chunk"),
+                layout: None,
+                module: &module,
+                entry_point: Some("step_chunk"),
+                compilation_options: Default::default(),
+                cache: None,
+            });
         if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(Error::Backend(format!("{}: kernel rejected: {}", ctx.summary.label(), one_line(&e.to_string()))));
+            return Err(Error::Backend(format!(
+                "{}: kernel rejected: {}",
+                ctx.summary.label(),
+                one_line(&e.to_string())
+            )));
         }
-        Ok(Self { ctx, pipeline, opts, finished: Vec::new(), cancel: None })
+        Ok(Self {
+            ctx,
+            pipeline,
+            opts,
+            finished: Vec::new(),
+            cancel: None,
+        })
     }
 
     /// Stops between chunks when `flag` becomes true ([`Error::Interrupted`], finished batches kept).
@@ -205,7 +227,9 @@ impl GpuEvaluator {
         let n = sc.n();
         check_uavs(n)?;
         if job.fields.is_empty() || job.candidates.is_empty() {
-            return Err(Error::Usage("a sweep needs at least one candidate and one field".into()));
+            return Err(Error::Usage(
+                "a sweep needs at least one candidate and one field".into(),
+            ));
         }
         let n_pairs = n * (n - 1) / 2;
         let n_fields = job.fields.len() as u64;
@@ -239,11 +263,24 @@ impl GpuEvaluator {
         }
         let episodes = job.episodes();
         batch = batch.min(episodes).max(1);
-        let max_obs = job.fields.iter().map(|f| f.centers.len()).max().unwrap_or(0);
+        let max_obs = job
+            .fields
+            .iter()
+            .map(|f| f.centers.len())
+            .max()
+            .unwrap_or(0);
         let chunk_steps = self.chunk_steps(n, max_obs, sc.graph.csr().1.len());
         // The loop runs max_steps + 1 times: k = max_steps is measured, then times out.
         let chunks = ((sc.max_steps() as u64 + 1).div_ceil(chunk_steps as u64)).max(1) as u32;
-        Ok(Plan { n, n_pairs, n_fields, episodes, batch, chunk_steps, chunks })
+        Ok(Plan {
+            n,
+            n_pairs,
+            n_fields,
+            episodes,
+            batch,
+            chunk_steps,
+            chunks,
+        })
     }
 
     /// Steps per dispatch: `steps_per_chunk`, lowered on llvmpipe so that one dispatch stays
@@ -274,53 +311,113 @@ impl GpuEvaluator {
         let params = sc.params::<f32>();
         let gp = GpuParams::new(&params, plan.n, sc.max_steps(), sc.trap_steps());
         let scene = GpuScene::new(&sc.formation::<f32>(), &sc.x0::<f32>(), &sc.v0::<f32>())?;
-        let fields: Vec<GpuField> = job.fields.iter().map(GpuField::new).collect::<Result<_>>()?;
+        let fields: Vec<GpuField> = job
+            .fields
+            .iter()
+            .map(GpuField::new)
+            .collect::<Result<_>>()?;
         let b = plan.batch;
         let cand_slots = (b / plan.n_fields + 2).min(job.candidates.len() as u64);
         let mk = |label: &str, size: u64, usage: U| {
-            d.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size: size.max(16), usage, mapped_at_creation: false })
+            d.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: size.max(16),
+                usage,
+                mapped_at_creation: false,
+            })
         };
         let params_buf = d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("params"),
             contents: bytemuck::bytes_of(&gp),
             usage: U::UNIFORM,
         });
-        let dispatch = mk("dispatch", size_of::<GpuDispatch>() as u64, U::UNIFORM | U::COPY_DST);
+        let dispatch = mk(
+            "dispatch",
+            size_of::<GpuDispatch>() as u64,
+            U::UNIFORM | U::COPY_DST,
+        );
         let scene_buf = d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("scene"),
             contents: bytemuck::bytes_of(&*scene),
             usage: U::STORAGE,
         });
-        let candidates = mk("candidates", cand_slots * size_of::<GpuCandidate>() as u64, U::STORAGE | U::COPY_DST);
+        let candidates = mk(
+            "candidates",
+            cand_slots * size_of::<GpuCandidate>() as u64,
+            U::STORAGE | U::COPY_DST,
+        );
         let fields_buf = d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("fields"),
             contents: bytemuck::cast_slice(&fields),
             usage: U::STORAGE,
         });
-        let states_size = size_of::<GpuStatesHeader>() as u64 + b * size_of::<GpuEpisodeState>() as u64;
+        let states_size =
+            size_of::<GpuStatesHeader>() as u64 + b * size_of::<GpuEpisodeState>() as u64;
         let uavs_size = b * (plan.n * size_of::<GpuUavState>()) as u64;
-        let states = mk("states", states_size, U::STORAGE | U::COPY_DST | U::COPY_SRC);
+        let states = mk(
+            "states",
+            states_size,
+            U::STORAGE | U::COPY_DST | U::COPY_SRC,
+        );
         let uavs = mk("uavs", uavs_size, U::STORAGE | U::COPY_SRC);
-        let pairs = mk("pairs", b * (plan.n_pairs.max(1) * size_of::<GpuPairState>()) as u64, U::STORAGE);
+        let pairs = mk(
+            "pairs",
+            b * (plan.n_pairs.max(1) * size_of::<GpuPairState>()) as u64,
+            U::STORAGE,
+        );
         let res_size = b * size_of::<EpisodeResult>() as u64;
         let results = mk("results", res_size, U::STORAGE | U::COPY_SRC);
         let results_read = mk("results readback", res_size, U::MAP_READ | U::COPY_DST);
-        let counters = [mk("counter 0", 16, U::MAP_READ | U::COPY_DST), mk("counter 1", 16, U::MAP_READ | U::COPY_DST)];
+        let counters = [
+            mk("counter 0", 16, U::MAP_READ | U::COPY_DST),
+            mk("counter 1", 16, U::MAP_READ | U::COPY_DST),
+        ];
         let trace_read = trace.then(|| {
-            (mk("states readback", states_size, U::MAP_READ | U::COPY_DST), mk("uavs readback", uavs_size, U::MAP_READ | U::COPY_DST))
+            (
+                mk("states readback", states_size, U::MAP_READ | U::COPY_DST),
+                mk("uavs readback", uavs_size, U::MAP_READ | U::COPY_DST),
+            )
         });
         let layout = self.pipeline.get_bind_group_layout(0);
-        let entries: Vec<wgpu::BindGroupEntry> = [&params_buf, &dispatch, &scene_buf, &candidates, &fields_buf, &states, &uavs, &pairs, &results]
-            .iter()
-            .enumerate()
-            .map(|(i, buf)| wgpu::BindGroupEntry { binding: i as u32, resource: buf.as_entire_binding() })
-            .collect();
-        let bind_group = d.create_bind_group(&wgpu::BindGroupDescriptor { label: Some("episode"), layout: &layout, entries: &entries });
-        Ok(Buffers { params: params_buf, dispatch, candidates, states, uavs, results, results_read, counters, trace_read, bind_group })
+        let entries: Vec<wgpu::BindGroupEntry> = [
+            &params_buf,
+            &dispatch,
+            &scene_buf,
+            &candidates,
+            &fields_buf,
+            &states,
+            &uavs,
+            &pairs,
+            &results,
+        ]
+        .iter()
+        .enumerate()
+        .map(|(i, buf)| wgpu::BindGroupEntry {
+            binding: i as u32,
+            resource: buf.as_entire_binding(),
+        })
+        .collect();
+        let bind_group = d.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("episode"),
+            layout: &layout,
+            entries: &entries,
+        });
+        Ok(Buffers {
+            params: params_buf,
+            dispatch,
+            candidates,
+            states,
+            uavs,
+            results,
+            results_read,
+            counters,
+            trace_read,
+            bind_group,
+        })
     }
 
-    fn backend_err(&self, what: &str, done: u64, total: u64) -> Error {
-        let fault = self.ctx.fault().unwrap_or_else(|| "no further detail from wgpu".into());
+    fn backend_err(&self, what: &str, detail: &str, done: u64, total: u64) -> Error {
+        let fault = self.ctx.fault().unwrap_or_else(|| detail.to_string());
         let kept = self.finished.len() as u64;
         Error::Backend(format!(
             "{}: {what} after {done} of {total} episodes; kept the {kept} results of finished batches: {}",
@@ -330,20 +427,31 @@ impl GpuEvaluator {
     }
 
     /// Maps `buf` (already copied to by submission `idx`) and waits for it.
-    fn wait_map(&self, buf: &wgpu::Buffer, idx: wgpu::SubmissionIndex) -> std::result::Result<(), String> {
+    fn wait_map(
+        &self,
+        buf: &wgpu::Buffer,
+        idx: wgpu::SubmissionIndex,
+    ) -> std::result::Result<(), String> {
         let (tx, rx) = mpsc::channel();
         buf.slice(..).map_async(wgpu::MapMode::Read, move |r| {
             let _ = tx.send(r);
         });
-        let wait = wgpu::PollType::Wait { submission_index: Some(idx), timeout: None };
+        let wait = wgpu::PollType::Wait {
+            submission_index: Some(idx),
+            timeout: None,
+        };
         if let Err(e) = self.ctx.device.poll(wait) {
             return Err(e.to_string());
         }
         let got = match rx.try_recv() {
             Ok(r) => r,
             Err(_) => {
-                self.ctx.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| e.to_string())?;
-                rx.try_recv().map_err(|_| "map callback never ran".to_string())?
+                self.ctx
+                    .device
+                    .poll(wgpu::PollType::wait_indefinitely())
+                    .map_err(|e| e.to_string())?;
+                rx.try_recv()
+                    .map_err(|_| "map callback never ran".to_string())?
             }
         };
         got.map_err(|e| e.to_string())?;
@@ -354,7 +462,10 @@ impl GpuEvaluator {
         Ok(())
     }
 
-    fn read<T: bytemuck::Pod>(buf: &wgpu::Buffer, count: usize) -> std::result::Result<Vec<T>, String> {
+    fn read<T: bytemuck::Pod>(
+        buf: &wgpu::Buffer,
+        count: usize,
+    ) -> std::result::Result<Vec<T>, String> {
         let view = buf.get_mapped_range(..).map_err(|e| e.to_string())?;
         let bytes = &view[..count * size_of::<T>()];
         let v = bytemuck::pod_collect_to_vec(bytes);
@@ -372,11 +483,19 @@ impl GpuEvaluator {
     ) -> Result<Vec<EpisodeResult>> {
         self.finished.clear();
         if let Some(f) = self.ctx.fault() {
-            return Err(Error::Backend(format!("{}: device unusable: {}", self.ctx.summary.label(), one_line(&f))));
+            return Err(Error::Backend(format!(
+                "{}: device unusable: {}",
+                self.ctx.summary.label(),
+                one_line(&f)
+            )));
         }
         let bufs = self.buffers(job, plan, frames.is_some())?;
         let sc = job.scenario;
-        let cand_all: Vec<GpuCandidate> = job.candidates.iter().map(|c| GpuCandidate::new(sc, c)).collect();
+        let cand_all: Vec<GpuCandidate> = job
+            .candidates
+            .iter()
+            .map(|c| GpuCandidate::new(sc, c))
+            .collect();
         let dt = sc.params::<f32>().dt as f64;
         let q = &self.ctx.queue;
         let d = &self.ctx.device;
@@ -387,7 +506,11 @@ impl GpuEvaluator {
             let len = e1 - e0;
             let c0 = e0 / plan.n_fields;
             let c1 = (e1 - 1) / plan.n_fields + 1;
-            q.write_buffer(&bufs.candidates, 0, bytemuck::cast_slice(&cand_all[c0 as usize..c1 as usize]));
+            q.write_buffer(
+                &bufs.candidates,
+                0,
+                bytemuck::cast_slice(&cand_all[c0 as usize..c1 as usize]),
+            );
             let disp = GpuDispatch {
                 episode_base: (e0 - c0 * plan.n_fields) as u32,
                 batch_len: len as u32,
@@ -440,11 +563,17 @@ impl GpuEvaluator {
                         continue;
                     }
                 }
-                let Some((slot, idx)) = in_flight.pop_front() else { break };
+                let Some((slot, idx)) = in_flight.pop_front() else {
+                    break;
+                };
                 self.wait_map(&bufs.counters[slot], idx.clone())
-                    .map_err(|_| self.backend_err("device failure", e0 + reported, plan.episodes))?;
-                let head: Vec<GpuStatesHeader> = Self::read(&bufs.counters[slot], 1)
-                    .map_err(|_| self.backend_err("readback failure", e0 + reported, plan.episodes))?;
+                    .map_err(|m| {
+                        self.backend_err("device failure", &m, e0 + reported, plan.episodes)
+                    })?;
+                let head: Vec<GpuStatesHeader> =
+                    Self::read(&bufs.counters[slot], 1).map_err(|m| {
+                        self.backend_err("readback failure", &m, e0 + reported, plan.episodes)
+                    })?;
                 if head[0].cut_count > 0 {
                     return Err(Error::Backend(format!(
                         "{}: the driver ended {} episodes' dispatch early ({} steps per dispatch); its loop-iteration limit is lower than expected: use a smaller --steps-per-chunk",
@@ -460,13 +589,18 @@ impl GpuEvaluator {
                 }
                 all_done |= done == len;
                 if let (Some(fr), Some((s, u))) = (frames.as_deref_mut(), &bufs.trace_read) {
-                    self.wait_map(s, idx.clone()).map_err(|_| self.backend_err("trace readback", e0, plan.episodes))?;
-                    self.wait_map(u, idx).map_err(|_| self.backend_err("trace readback", e0, plan.episodes))?;
-                    let st: Vec<GpuEpisodeState> = Self::read::<u8>(s, size_of::<GpuStatesHeader>() + len as usize * size_of::<GpuEpisodeState>())
-                        .map(|b| bytemuck::pod_collect_to_vec(&b[size_of::<GpuStatesHeader>()..]))
-                        .map_err(|_| self.backend_err("trace readback", e0, plan.episodes))?;
-                    let us: Vec<GpuUavState> =
-                        Self::read(u, len as usize * plan.n).map_err(|_| self.backend_err("trace readback", e0, plan.episodes))?;
+                    self.wait_map(s, idx.clone())
+                        .map_err(|m| self.backend_err("trace readback", &m, e0, plan.episodes))?;
+                    self.wait_map(u, idx)
+                        .map_err(|m| self.backend_err("trace readback", &m, e0, plan.episodes))?;
+                    let st: Vec<GpuEpisodeState> = Self::read::<u8>(
+                        s,
+                        size_of::<GpuStatesHeader>() + len as usize * size_of::<GpuEpisodeState>(),
+                    )
+                    .map(|b| bytemuck::pod_collect_to_vec(&b[size_of::<GpuStatesHeader>()..]))
+                    .map_err(|m| self.backend_err("trace readback", &m, e0, plan.episodes))?;
+                    let us: Vec<GpuUavState> = Self::read(u, len as usize * plan.n)
+                        .map_err(|m| self.backend_err("trace readback", &m, e0, plan.episodes))?;
                     fr.push(TraceFrame {
                         k: st.iter().map(|s| s.k).collect(),
                         x: us.iter().map(|u| u.x).collect(),
@@ -487,9 +621,13 @@ impl GpuEvaluator {
             let bytes = len * size_of::<EpisodeResult>() as u64;
             enc.copy_buffer_to_buffer(&bufs.results, 0, &bufs.results_read, 0, bytes);
             let idx = q.submit([enc.finish()]);
-            self.wait_map(&bufs.results_read, idx).map_err(|_| self.backend_err("device failure", e0 + reported, plan.episodes))?;
+            self.wait_map(&bufs.results_read, idx).map_err(|m| {
+                self.backend_err("device failure", &m, e0 + reported, plan.episodes)
+            })?;
             let mut res: Vec<EpisodeResult> = Self::read(&bufs.results_read, len as usize)
-                .map_err(|_| self.backend_err("readback failure", e0 + reported, plan.episodes))?;
+                .map_err(|m| {
+                    self.backend_err("readback failure", &m, e0 + reported, plan.episodes)
+                })?;
             for r in &mut res {
                 // The CPU record's time: (k as f64 * dt) rounded once to f32.
                 r.t_end = (r.steps as f64 * dt) as f32;
@@ -507,7 +645,11 @@ impl Evaluator for GpuEvaluator {
         format!("gpu: {}", self.ctx.summary.label())
     }
 
-    fn evaluate(&mut self, job: &Job<'_>, progress: &(dyn Fn(u64) + Sync)) -> Result<Vec<EpisodeResult>> {
+    fn evaluate(
+        &mut self,
+        job: &Job<'_>,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<Vec<EpisodeResult>> {
         let plan = self.plan(job)?;
         self.run(job, plan, progress, None)
     }

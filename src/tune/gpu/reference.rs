@@ -14,16 +14,28 @@ pub struct ReferenceCpuEvaluator;
 
 impl Evaluator for ReferenceCpuEvaluator {
     fn name(&self) -> String {
-        format!("cpu: reference f32 ({} threads)", rayon::current_num_threads())
+        format!(
+            "cpu: reference f32 ({} threads)",
+            rayon::current_num_threads()
+        )
     }
 
-    fn evaluate(&mut self, job: &Job<'_>, progress: &(dyn Fn(u64) + Sync)) -> Result<Vec<EpisodeResult>> {
+    fn evaluate(
+        &mut self,
+        job: &Job<'_>,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<Vec<EpisodeResult>> {
         let nf = job.fields.len();
         let total = job.episodes() as usize;
         let out = (0..total)
             .into_par_iter()
             .map_init(Scratch::<f32>::default, |s, e| {
-                let r = episode_f32(job.scenario, &job.candidates[e / nf], &job.fields[e % nf], s);
+                let r = episode_f32(
+                    job.scenario,
+                    &job.candidates[e / nf],
+                    &job.fields[e % nf],
+                    s,
+                );
                 progress(1);
                 r
             })
