@@ -20,7 +20,10 @@ fn gpu(opts: GpuOptions) -> Option<GpuEvaluator> {
             if std::env::var("SWARMFIELD_REQUIRE_GPU").as_deref() == Ok("1") {
                 panic!("SWARMFIELD_REQUIRE_GPU=1 but no GPU adapter: {e}");
             }
-            eprintln!("skipping GPU test: {e}");
+            // Written to the stderr handle, not with eprintln!, so that libtest's output capture
+            // does not hide why the test passed without doing anything.
+            use std::io::Write;
+            let _ = writeln!(std::io::stderr(), "skipping GPU test: {e}");
             None
         }
     }
@@ -547,5 +550,114 @@ fn kernel_exp_and_ln_round_like_rust() {
         );
         assert!(worst <= 1, "{name}: {worst} ulp");
         assert!(same >= want, "{name}: only {same} equal");
+    }
+}
+
+/// Runs `sc` on both backends over `nc` x `nf` random fields.
+fn both(
+    g: &mut GpuEvaluator,
+    sc: &Scenario,
+    nc: usize,
+    nf: usize,
+    seed: u64,
+) -> swarmfield::tune::gpu::consistency::Report {
+    let cands = random_candidates(seed, nc);
+    let fields = random_fields(sc, seed, nf).unwrap();
+    let job = Job {
+        scenario: sc,
+        candidates: &cands,
+        fields: &fields,
+    };
+    let rg = g.evaluate(&job, &|_| {}).expect("gpu");
+    let rc = ReferenceCpuEvaluator.evaluate(&job, &|_| {}).unwrap();
+    compare(&cands, &fields, &rc, &rg, 0.5, 0.1, &g.name(), "cpu")
+}
+
+#[test]
+fn other_law_variants_agree_and_conventional_apf_is_bit_identical_on_llvmpipe() {
+    let Some(mut g) = gpu(GpuOptions::default()) else {
+        return;
+    };
+    let llvmpipe = g.adapter().name.contains("llvmpipe");
+    // Conventional repulsion uses only +, -, *, / and sqrt, which llvmpipe rounds exactly like
+    // Rust: any change to the order of operations on either side shows up as a differing record.
+    let apf = Scenario::default_paper().with_preset(swarmfield::Preset::ApfOptimal);
+    let rep = both(&mut g, &apf, 16, 4, 11);
+    eprintln!(
+        "apf-optimal: {} of {} records identical",
+        rep.identical_records, rep.episodes
+    );
+    assert_eq!(rep.verdict_flips, 0);
+    if llvmpipe {
+        assert_eq!(
+            rep.identical_records, rep.episodes,
+            "bit-identical on llvmpipe"
+        );
+    }
+    // The other switches: literal g_v, norm clamp, smooth F_c only in APF mode, mu != 2 (pow).
+    let text = swarmfield::scenario::DEFAULT_SCENARIO.replace(
+        "[controller]\npreset = \"iapf-optimal\"\n",
+        "[controller]\npreset = \"iapf-optimal\"\nescape_gv = \"literal\"\nfc_smooth = true\nfc_everywhere = false\n\n[sim]\nvelocity_clamp = \"norm\"\n\n[params]\nmu = 3.0\n",
+    );
+    let variant = Scenario::from_toml(&text, "variant.toml").unwrap();
+    assert!(
+        variant.controller.fc_smooth && variant.phys.mu == 3.0,
+        "variant applied"
+    );
+    let rep = both(&mut g, &variant, 16, 4, 12);
+    eprintln!(
+        "variant: {} flips, reward rel diff max {:e}",
+        rep.verdict_flips, rep.reward_rel_diff_max
+    );
+    assert!(
+        rep.verdict_agreement >= 0.99 && rep.reward_rel_diff_max <= 1e-3,
+        "{rep:?}"
+    );
+}
+
+#[test]
+fn thirty_two_uavs_and_thirty_two_obstacles_match_cpu() {
+    let Some(mut g) = gpu(GpuOptions::default()) else {
+        return;
+    };
+    // 8 x 4 grid of UAVs (complete graph), flying 20 m up through a row of 32 obstacles.
+    let mut text = String::from("name = \"max\"\n[sim]\nt_max = 4.0\n");
+    for i in 0..32 {
+        let (x, y) = ((i % 8) as f64 * 1.5, (i / 8) as f64 * 1.5);
+        text += &format!(
+            "[[uav]]\nstart = [{x}, {y}]\ntarget = [{x}, {}]\n",
+            y + 20.0
+        );
+    }
+    let sc = Scenario::from_toml(&text, "max.toml").unwrap();
+    let field = Field {
+        index: 0,
+        centers: (0..32).map(|k| [-20.0 + 1.7 * k as f64, 14.0]).collect(),
+        radius: 0.5,
+    };
+    let cands = [
+        Candidate {
+            id: 0,
+            weights: Weights::OPTIMAL,
+        },
+        Candidate {
+            id: 1,
+            weights: Weights::NON_OPTIMAL,
+        },
+    ];
+    let job = Job {
+        scenario: &sc,
+        candidates: &cands,
+        fields: std::slice::from_ref(&field),
+    };
+    let rg = g.evaluate(&job, &|_| {}).expect("gpu");
+    let rc = ReferenceCpuEvaluator.evaluate(&job, &|_| {}).unwrap();
+    for (a, b) in rc.iter().zip(&rg) {
+        eprintln!("cpu {a:?}\ngpu {b:?}");
+        assert_eq!(a.outcome, b.outcome);
+        assert!(a.steps > 100, "the episode flies into the obstacle row");
+        let rel = (a.formation_error_integral - b.formation_error_integral).abs()
+            / a.formation_error_integral.abs().max(1e-6);
+        assert!(rel < 1e-3, "formation error integral {rel}");
     }
 }

@@ -133,8 +133,9 @@ impl GpuEvaluator {
     /// Opens the adapter chosen by `opts.adapter` (best-ranked if `None`) and compiles the kernel.
     pub fn new(opts: GpuOptions) -> std::result::Result<Self, AdapterError> {
         let ctx = GpuContext::open(opts.adapter.as_deref())?;
+        let adapter = ctx.summary.label();
         Self::with_context(ctx, opts).map_err(|e| AdapterError::Device {
-            adapter: "kernel".into(),
+            adapter,
             msg: e.to_string(),
         })
     }
