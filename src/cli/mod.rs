@@ -3,6 +3,8 @@
 
 pub mod common;
 pub mod compare;
+pub mod consistency;
+pub mod devices;
 pub mod reproduce;
 pub mod run;
 pub mod validate;
@@ -35,6 +37,10 @@ pub enum Command {
     /// Co-simulate a scenario in rapier2d (rigid bodies, real contacts) and cross-check the
     /// fast simulator's collision verdict, on its obstacles or on many random fields.
     Validate(validate::ValidateArgs),
+    /// List the GPU adapters wgpu can see and what `--backend` resolves to.
+    Devices(devices::DevicesArgs),
+    /// Fly the same random sweep on the CPU (f32) and the GPU and report their agreement.
+    Consistency(consistency::ConsistencyArgs),
 }
 
 /// Parses the command line, dispatches, prints errors as one line.
@@ -46,6 +52,8 @@ pub fn main() -> ExitCode {
         Command::Compare(a) => compare::run(a),
         Command::Reproduce(a) => reproduce::run(a),
         Command::Validate(a) => validate::run(a),
+        Command::Devices(a) => devices::run(a),
+        Command::Consistency(a) => consistency::run(a),
     };
     match res {
         Ok(()) => ExitCode::SUCCESS,
