@@ -30,6 +30,8 @@ const FLAG_FC_SMOOTH: u32 = 32u;
 const FLAG_GV_LITERAL: u32 = 64u;
 const FLAG_TIE_BREAK: u32 = 128u;
 const FLAG_STALL_FALLBACK: u32 = 256u;
+const FLAG_TIE_BREAK_GRADIENT: u32 = 512u;
+const FLAG_ESCAPE_TARGET_TERM: u32 = 1024u;
 
 // Outcome::code
 const OUT_ARRIVED: u32 = 0u;
@@ -323,7 +325,8 @@ fn repulsion_improved(d_in: f32) -> f32 {
         return 0.0;
     }
     let ln_a = params.ln_m + ln_f32(gap) + params.beta * (params.ln_d0 - ln_f32(d)) - params.ln_mass;
-    return exp_f32(min(ln_a, params.ln_a_cap));
+    // exp(ln a_cap) rounds above a_cap in f32: clamp once more so the cap is exact.
+    return min(exp_f32(min(ln_a, params.ln_a_cap)), params.a_cap);
 }
 
 fn repulsion(d: f32) -> f32 {
@@ -443,6 +446,12 @@ fn control_law(step: u32) -> bool {
             }
         }
         let att = attraction(xi, goal);
+        // Tie-break reference: against the net barrier gradient, or away from the nearest obstacle.
+        let gn = norm(grad);
+        var away = nearest_n;
+        if has(FLAG_TIE_BREAK_GRADIENT) && gn > 0.0 {
+            away = -(grad * (1.0 / gn));
+        }
 
         // Mode update.
         let prev = modes[i];
@@ -489,7 +498,7 @@ fn control_law(step: u32) -> bool {
                     let dg = norm(to_goal);
                     var s = 0.0;
                     if dg > 0.0 {
-                        s = dot2(perp(nearest_n), to_goal) / dg;
+                        s = dot2(perp(away), to_goal) / dg;
                     }
                     if abs(s) < 1e-6 || s > 0.0 {
                         sigmas[i] = 1.0;
@@ -546,9 +555,12 @@ fn control_law(step: u32) -> bool {
                 esc = esc * (params.a_cap / ne);
             }
             var out = phi + esc;
+            if !has(FLAG_ESCAPE_TARGET_TERM) {
+                out += (xi - goal) * params.alpha;
+            }
             if has(FLAG_TIE_BREAK) {
                 let mag = min(params.kappa_t * norm(grad) * cand.inv_2wc2, params.a_cap);
-                out += perp(nearest_n) * (mag * sigmas[i]);
+                out += perp(away) * (mag * sigmas[i]);
             }
             if has(FLAG_FC_EVERYWHERE) {
                 out += fc;

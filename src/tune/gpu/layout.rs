@@ -36,6 +36,8 @@ pub mod flags {
     pub const GV_LITERAL: u32 = 64;
     pub const TIE_BREAK: u32 = 128;
     pub const STALL_FALLBACK: u32 = 256;
+    pub const TIE_BREAK_GRADIENT: u32 = 512;
+    pub const ESCAPE_TARGET_TERM: u32 = 1024;
 }
 
 /// The scenario's scalar parameters (`Params<f32>` minus the per-candidate weights), uniform
@@ -100,6 +102,8 @@ impl GpuParams {
             (p.gv_literal, flags::GV_LITERAL),
             (p.tie_break, flags::TIE_BREAK),
             (p.stall_fallback, flags::STALL_FALLBACK),
+            (p.tie_break_gradient, flags::TIE_BREAK_GRADIENT),
+            (p.escape_target_term, flags::ESCAPE_TARGET_TERM),
         ] {
             if on {
                 fl |= bit;
