@@ -1,22 +1,42 @@
-//! Bad sweep/merge flags give one clear line on stderr and exit code 2 (through the binary).
+//! Bad sweep/merge flags give one clear line on stderr and exit code 2 (through the binary);
+//! backend selection for `sweep` with wgpu's adapters hidden, so these run on every machine.
 
 use std::process::Command;
 
-fn swarmfield(args: &[&str]) -> (i32, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_swarmfield"))
-        .args(args)
-        .output()
-        .expect("run swarmfield");
+/// A WGPU_BACKEND value naming a backend that has no adapters on this platform.
+const NO_ADAPTERS: &str = if cfg!(target_os = "macos") {
+    "dx12"
+} else {
+    "metal"
+};
+
+fn run_env(args: &[&str], env: &[(&str, &str)]) -> (i32, String, String) {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_swarmfield"));
+    c.args(args)
+        .env_remove("SWARMFIELD_BACKEND")
+        .env("WGPU_BACKEND", NO_ADAPTERS);
+    for (k, v) in env {
+        c.env(k, v);
+    }
+    let out = c.output().expect("run swarmfield");
+    let text = |b: &[u8]| String::from_utf8_lossy(b).into_owned();
     (
         out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
+        text(&out.stdout),
+        text(&out.stderr),
     )
+}
+
+fn swarmfield(args: &[&str]) -> (i32, String) {
+    let (code, _, err) = run_env(args, &[]);
+    (code, err)
 }
 
 fn assert_usage(args: &[&str], mentions: &str) {
     let (code, err) = swarmfield(args);
     assert_eq!(code, 2, "{args:?}: exit {code}, stderr:\n{err}");
-    let first = err.lines().next().unwrap_or("");
+    // A `note:` line (e.g. the auto backend's CPU fallback) may precede the error.
+    let first = err.lines().find(|l| !l.starts_with("note:")).unwrap_or("");
     assert!(
         first.starts_with("error:"),
         "{args:?}: first line is not an error line: {err}"
@@ -97,5 +117,53 @@ fn unusable_output_directories_exit_2() {
             t.path().join("m").to_str().unwrap(),
         ],
         "sweep.json",
+    );
+}
+
+#[test]
+fn sweep_backend_gpu_without_adapter_exits_2_and_auto_falls_back_to_the_cpu() {
+    assert_usage(
+        &[
+            "sweep",
+            "--candidates",
+            "1",
+            "--fields",
+            "1",
+            "--backend",
+            "gpu",
+        ],
+        "--backend gpu",
+    );
+    let (code, _, err) = run_env(
+        &["sweep", "--candidates", "1", "--fields", "1"],
+        &[("SWARMFIELD_BACKEND", "gpu")],
+    );
+    assert_eq!(code, 2, "{err}");
+
+    let (code, out, err) = run_env(
+        &[
+            "sweep",
+            "--candidates",
+            "2",
+            "--fields",
+            "1",
+            "-q",
+            "--backend",
+            "auto",
+        ],
+        &[],
+    );
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(
+        err.lines()
+            .filter(|l| l.contains("falling back to the CPU"))
+            .count(),
+        1,
+        "{err}"
+    );
+    assert!(out.contains("backend cpu ("), "{out}");
+    assert!(
+        out.lines().any(|l| l.starts_with("throughput: 2 episodes")),
+        "{out}"
     );
 }

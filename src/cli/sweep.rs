@@ -4,11 +4,14 @@ use super::common::RewardArgs;
 use crate::error::{Error, Result};
 use crate::model::Weights;
 use crate::scenario::Scenario;
-use crate::tune::backend::{make_evaluator, BackendKind, BackendOptions};
+use crate::tune::cpu::CpuEvaluator;
+use crate::tune::evaluate::Evaluator;
 use crate::tune::fields::FieldSpec;
 use crate::tune::files::SweepSettings;
+use crate::tune::gpu::backend::{select, BackendChoice, Selected};
+use crate::tune::gpu::{GpuOptions, DEFAULT_STEPS_PER_CHUNK};
 use crate::tune::sampler::{parse_include, SamplerKind, SamplerSpec};
-use crate::tune::sweep::{sweep, top_table, validate_top, Shard, SweepOptions};
+use crate::tune::sweep::{check_settings, sweep, top_table, validate_top, Shard, SweepOptions};
 use clap::Args;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -95,9 +98,17 @@ pub struct SweepArgs {
     /// combine the shard directories with `swarmfield merge`.
     #[arg(long, value_name = "I/N", value_parser = parse_shard)]
     pub shard: Option<Shard>,
-    /// Compute backend.
-    #[arg(long, value_enum, default_value_t = BackendKind::Cpu)]
-    pub backend: BackendKind,
+    /// Compute backend (default: SWARMFIELD_BACKEND, else auto). `auto` takes a real GPU when
+    /// wgpu finds one and the CPU otherwise (a CPU-emulated adapter such as llvmpipe only with
+    /// `--backend gpu`).
+    #[arg(long, value_enum)]
+    pub backend: Option<BackendChoice>,
+    /// GPU adapter: case-insensitive substring of its name or backend.
+    #[arg(long, value_name = "SUBSTRING")]
+    pub adapter: Option<String>,
+    /// GPU: steps every episode advances per dispatch.
+    #[arg(long, default_value_t = DEFAULT_STEPS_PER_CHUNK)]
+    pub steps_per_chunk: u32,
     /// CPU worker threads (default: all cores, or RAYON_NUM_THREADS).
     #[arg(long)]
     pub threads: Option<usize>,
@@ -182,10 +193,53 @@ fn install_ctrlc(stop: Arc<AtomicBool>) {
     }
 }
 
+/// The evaluator for `--backend`: a GPU when one is chosen and usable, else the CPU; one note
+/// line on stderr when `auto` falls back.
+fn evaluator(a: &SweepArgs, stop: &Arc<AtomicBool>) -> Result<Box<dyn Evaluator>> {
+    let choice = BackendChoice::resolve(a.backend)?;
+    let cpu = || -> Result<Box<dyn Evaluator>> { Ok(Box::new(CpuEvaluator::new(a.threads)?)) };
+    let opts = GpuOptions {
+        adapter: a.adapter.clone(),
+        steps_per_chunk: a.steps_per_chunk,
+        ..Default::default()
+    };
+    if a.steps_per_chunk == 0 {
+        return Err(Error::Usage("--steps-per-chunk must be at least 1".into()));
+    }
+    match select(choice, &opts)? {
+        Selected::Gpu(g)
+            if choice == BackendChoice::Auto
+                && g.adapter().device_type == "Cpu"
+                && a.adapter.is_none() =>
+        {
+            eprintln!(
+                "note: --backend auto: the only adapter, {}, emulates a GPU on the CPU; using the CPU backend (--backend gpu forces it)",
+                g.adapter().name
+            );
+            cpu()
+        }
+        Selected::Gpu(g) => Ok(Box::new(g.with_cancel(stop.clone()))),
+        Selected::Cpu { fallback } => {
+            if let Some(line) = fallback {
+                eprintln!("{line}");
+            }
+            cpu()
+        }
+    }
+}
+
 pub fn run(a: SweepArgs) -> Result<()> {
     let (sc, set) = a.settings()?;
-    let mut ev = make_evaluator(a.backend, BackendOptions { threads: a.threads })?;
+    // Input errors first, before a GPU is probed.
+    check_settings(&set)?;
+    set.sampler
+        .candidates(set.seed, set.candidates)
+        .map_err(|e| Error::Usage(e.to_string()))?;
+    if let Some(dir) = &a.out {
+        crate::output::ensure_dir(dir)?;
+    }
     let stop = Arc::new(AtomicBool::new(false));
+    let mut ev = evaluator(&a, &stop)?;
     install_ctrlc(stop.clone());
     let opts = SweepOptions {
         out: a.out.clone(),

@@ -1,11 +1,11 @@
 //! The tuner (RSHO): random obstacle fields, candidate sampling, scoring and the evaluation
 //! backends.
 
-pub mod backend;
 pub mod cpu;
 pub mod evaluate;
 pub mod fields;
 pub mod files;
+pub mod gpu;
 pub mod merge;
 pub mod sampler;
 pub mod score;

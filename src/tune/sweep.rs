@@ -362,7 +362,13 @@ pub fn sweep(
             fields: &fields,
         };
         let inc = |n: u64| bar.inc(n);
-        let results = ev.evaluate(&job, &inc)?;
+        let results = match ev.evaluate(&job, &inc) {
+            Ok(r) => r,
+            // A backend that honours the stop flag itself (the GPU) ends the chunk early: the
+            // chunk's candidates stay unfinished, as if stopped before it.
+            Err(Error::Interrupted(_)) if opts.stop.load(Ordering::SeqCst) => break,
+            Err(e) => return Err(e),
+        };
         if results.len() as u64 != job.episodes() {
             return Err(Error::Backend(format!(
                 "{} returned {} results for {} episodes",
