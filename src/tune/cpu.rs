@@ -16,9 +16,6 @@ use crate::sim::{run_episode, Episode, Lean, Scratch};
 use crate::tune::evaluate::{summary_to_result, EpisodeResult, Evaluator, Job};
 use rayon::prelude::*;
 
-/// Episodes one rayon task flies before reporting progress.
-const BLOCK: usize = 8;
-
 /// A job converted to f32 once: what every episode reads.
 pub struct PreparedJob {
     /// Per candidate, in job order.
@@ -84,7 +81,9 @@ impl PreparedJob {
     }
 
     /// Flies episodes `first..first + out.len()` (candidate-major) into `out` on the current
-    /// rayon pool, calling `progress` every [`BLOCK`] episodes.
+    /// rayon pool, calling `progress(1)` per episode. Episodes are scheduled one by one (their
+    /// lengths differ by 30x, so coarser blocks leave a core idle at the end of a job); each
+    /// rayon task keeps one [`Scratch`].
     pub fn fly_into(
         &self,
         first: usize,
@@ -92,16 +91,13 @@ impl PreparedJob {
         progress: &(dyn Fn(u64) + Sync),
     ) {
         let k = self.fields();
-        out.par_chunks_mut(BLOCK).enumerate().for_each_init(
-            Scratch::default,
-            |scratch, (b, slots)| {
-                for (q, slot) in slots.iter_mut().enumerate() {
-                    let e = first + b * BLOCK + q;
-                    *slot = self.episode(e / k, e % k, scratch);
-                }
-                progress(slots.len() as u64);
-            },
-        );
+        out.par_iter_mut()
+            .enumerate()
+            .for_each_init(Scratch::default, |scratch, (q, slot)| {
+                let e = first + q;
+                *slot = self.episode(e / k, e % k, scratch);
+                progress(1);
+            });
     }
 }
 
