@@ -2,7 +2,7 @@
 
 use crate::error::Result;
 use crate::tune::merge::merge;
-use crate::tune::sweep::top_table;
+use crate::tune::sweep::{plot_scatter, top_table};
 use clap::Args;
 use std::path::PathBuf;
 
@@ -17,6 +17,9 @@ pub struct MergeArgs {
     /// Rows of the top table.
     #[arg(long, default_value_t = 10)]
     pub top: usize,
+    /// Also draw sweep_scatter.svg/.png into --out.
+    #[arg(long)]
+    pub plot: bool,
 }
 
 pub fn run(a: MergeArgs) -> Result<()> {
@@ -44,5 +47,14 @@ pub fn run(a: MergeArgs) -> Result<()> {
         "wrote {0}/candidates.csv, {0}/fields.json, {0}/best.toml, {0}/sweep.json",
         a.out.display()
     );
+    if a.plot {
+        let title = format!(
+            "RSHO sweep (seed {}, {} fields, {} shards)",
+            r.seed, r.fields, r.shards
+        );
+        for f in plot_scatter(&a.out, &r.stats, &title)? {
+            println!("wrote {}", f.display());
+        }
+    }
     Ok(())
 }

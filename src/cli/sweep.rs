@@ -11,7 +11,9 @@ use crate::tune::files::SweepSettings;
 use crate::tune::gpu::backend::{select, BackendChoice, Selected};
 use crate::tune::gpu::{GpuOptions, DEFAULT_STEPS_PER_CHUNK};
 use crate::tune::sampler::{parse_include, SamplerKind, SamplerSpec};
-use crate::tune::sweep::{check_settings, sweep, top_table, validate_top, Shard, SweepOptions};
+use crate::tune::sweep::{
+    check_settings, plot_scatter, sweep, top_table, validate_top, Shard, SweepOptions,
+};
 use clap::Args;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -116,6 +118,10 @@ pub struct SweepArgs {
     /// contacts and verdict agreement.
     #[arg(long, value_name = "K", default_value_t = 0)]
     pub validate_top: usize,
+    /// Also draw sweep_scatter.svg/.png (candidates in the (wp, wv) plane by mean Reward) into
+    /// --out.
+    #[arg(long, requires = "out")]
+    pub plot: bool,
     /// No progress bar.
     #[arg(long, short)]
     pub quiet: bool,
@@ -311,6 +317,15 @@ pub fn run(a: SweepArgs) -> Result<()> {
                 "wrote {0}/candidates.csv, {0}/fields.json, {0}/best.toml, {0}/sweep.json",
                 dir.display()
             );
+            if a.plot {
+                let title = format!(
+                    "RSHO sweep of {} (seed {}, {} fields)",
+                    sc.name, set.seed, set.fields
+                );
+                for f in plot_scatter(dir, &r.stats, &title)? {
+                    println!("wrote {}", f.display());
+                }
+            }
         }
     }
     if !r.complete {

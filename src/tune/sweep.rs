@@ -582,3 +582,30 @@ pub fn validate_top(
     bar.finish_and_clear();
     Ok(out)
 }
+
+/// Draws `sweep_scatter.{svg,png}` into `dir`: every candidate in the (wp, wv) plane, coloured by
+/// its paper-strict mean Reward when it succeeded on every field, a red cross when it collided
+/// anywhere, a grey ring for other failures; the winner (ranking order) ringed and the HJB
+/// weights (2, 4) marked when the sweep's wc is theirs (0.5). Returns the files written.
+pub fn plot_scatter(dir: &Path, stats: &[CandidateStats], title: &str) -> Result<Vec<PathBuf>> {
+    let points: Vec<(f64, f64, f64, bool)> = stats
+        .iter()
+        .map(|s| (s.weights.wp, s.weights.wv, s.mean_reward, s.collided > 0))
+        .collect();
+    let winner = ranking(stats).first().copied();
+    let hjb = crate::model::Weights::OPTIMAL;
+    let reference =
+        stats
+            .iter()
+            .any(|s| s.weights.wc == hjb.wc)
+            .then_some((hjb.wp, hjb.wv, "HJB (2, 4, 0.5)"));
+    crate::report::figures::sweep_scatter(
+        dir,
+        &crate::report::figures::Sweep {
+            points: &points,
+            winner,
+            reference,
+            title,
+        },
+    )
+}
