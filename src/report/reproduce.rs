@@ -6,10 +6,8 @@
 //! values (MODEL.md section 6) with one sentence per row saying whether the qualitative claim
 //! holds, and each flight's figures.
 //!
-//! Hooks still to fill (each marked `HOOK(...)` below): [`rapier_contacts`] (the rapier
-//! co-simulation's contact record for every flight), [`fig9a_section`] (uses it for the Fig. 9a
-//! run), [`unknown_environment_section`] (the RSHO sweep and the two unknown-environment
-//! experiments). Until they are filled the report says plainly what is pending.
+//! Every flight is validated by the rapier co-simulation ([`rapier_contacts`]); the unknown
+//! environment section runs an RSHO sweep ([`unknown_environment_section`]).
 //!
 //! The report is rewritten after every finished section (atomically), so an interrupted run keeps
 //! what it finished. It contains no timestamps or absolute paths: the same options give the same
@@ -269,12 +267,41 @@ fn opt_num(x: Option<f64>) -> String {
     x.map(|v| format!("{v}")).unwrap_or_else(|| "-".into())
 }
 
-/// HOOK(rapier): the rapier2d co-simulation of `sc` (same controller, rigid bodies), returning
-/// every contact it recorded (empty = "0 contacts"), or `None` while the co-simulation is not part
-/// of this build. Every flight of the report passes through here; its contacts are listed in the
-/// report and drawn on the flight's path map.
-pub fn rapier_contacts(_sc: &Scenario) -> Result<Option<Vec<ContactMark>>> {
-    Ok(None)
+/// The rapier2d co-simulation of `sc` (same controller, rigid bodies, default material),
+/// returning every contact it recorded (empty = "0 contacts"). Every flight of the report
+/// passes through here; its contacts are listed in the report and drawn on the flight's path map
+/// at the touching UAV's position.
+pub fn rapier_contacts(sc: &Scenario) -> Result<Option<Vec<ContactMark>>> {
+    use crate::physics::{validate_episode, ValidateOptions};
+    let opts = ValidateOptions {
+        keep_traces: true,
+        ..ValidateOptions::default()
+    };
+    let v = validate_episode(sc, &sc.obstacles, &opts)?;
+    let trace = v.cosim_trace.as_ref();
+    let marks = v
+        .contacts
+        .iter()
+        .map(|c| {
+            let uav = match c.a {
+                crate::physics::Body::Uav(i) => i,
+                crate::physics::Body::Obstacle(_) => 0,
+            };
+            let pos = trace
+                .filter(|t| t.steps() > 0)
+                .map(|t| {
+                    t.at(((c.t / sc.sim.dt).round() as usize).min(t.steps() - 1), uav)
+                        .x
+                })
+                .unwrap_or([f64::NAN, f64::NAN]);
+            ContactMark {
+                t: c.t,
+                pos,
+                what: c.line(),
+            }
+        })
+        .collect();
+    Ok(Some(marks))
 }
 
 /// One line on a flight's rapier record.
