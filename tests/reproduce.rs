@@ -1,6 +1,7 @@
 //! `reproduce --quick` writes report.md, every figure it links exists and is a valid file of its
-//! type, the known-environment table has a row and a verdict per preset, and the report is
-//! byte-identical for the same options.
+//! type, the known-environment table has a row and a verdict per preset, the unknown-environment
+//! section has the sweep scatter, the chosen weights and both experiments beside the HJB weights,
+//! and the report is byte-identical for the same options.
 
 use std::path::Path;
 use swarmfield::report::reproduce::{reproduce, Options};
@@ -22,7 +23,7 @@ fn check_file(dir: &Path, rel: &str) {
     let p = dir.join(rel);
     let bytes = std::fs::read(&p)
         .unwrap_or_else(|e| panic!("report links {rel}, which cannot be read: {e}"));
-    assert!(bytes.len() > 1000, "{rel} is only {} bytes", bytes.len());
+    assert!(bytes.len() > 200, "{rel} is only {} bytes", bytes.len());
     match p.extension().and_then(|e| e.to_str()) {
         Some("png") => assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "{rel} is not a PNG"),
         Some("gif") => assert_eq!(&bytes[..6], b"GIF89a", "{rel} is not a GIF"),
@@ -32,6 +33,11 @@ fn check_file(dir: &Path, rel: &str) {
                 s.contains("<svg") && s.trim_end().ends_with("</svg>"),
                 "{rel} is not a complete SVG"
             );
+        }
+        // The sweep's records beside the scatter.
+        Some("csv" | "json" | "toml") => {
+            let s = String::from_utf8(bytes).expect("text");
+            assert!(s.ends_with('\n'), "{rel} is not a finished text file");
         }
         other => panic!("unexpected figure type {other:?} for {rel}"),
     }
@@ -90,12 +96,84 @@ fn quick_report_links_only_existing_valid_figures_and_is_deterministic() {
         opt.contains("| arrived (arrives) |") && opt.ends_with("| holds |"),
         "{opt}"
     );
-    // Sections still waiting for other components say so instead of inventing results.
+    // Every flight has its rapier record, none is pending any more.
     assert!(
-        md.contains("rapier validation: pending")
-            || md.contains("rapier validation: 0 contacts")
-            || md.contains("contact(s)")
+        !md.contains("pending"),
+        "nothing is pending in a complete run"
     );
+    assert!(
+        !md.contains("Pending"),
+        "nothing is pending in a complete run"
+    );
+    let records = md.matches("rapier validation: ").count();
+    assert!(
+        records >= 5 + 1 + 4,
+        "one rapier record per flight (5 presets, Fig. 9a, 4 unknown-environment flights), found {records}"
+    );
+
+    // The unknown environment: the sweep scatter, the chosen weights, both experiments beside
+    // the HJB weights, each flight's figures.
+    let unknown = &md[md
+        .find("Unknown environment")
+        .expect("unknown-environment section")..];
+    for fig in [
+        "unknown/sweep_scatter.png",
+        "unknown/sweep_scatter.svg",
+        "unknown/exp1-rsho/path_map.png",
+        "unknown/exp1-hjb/path_map.png",
+        "unknown/exp2-rsho/path_map.png",
+        "unknown/exp2-hjb/spacing.png",
+    ] {
+        assert!(targets.iter().any(|t| t == fig), "the report links {fig}");
+    }
+    let chosen = unknown
+        .lines()
+        .find(|l| l.starts_with("**Chosen weights: (wp, wv, wc) = ("))
+        .expect("chosen weights line");
+    let weights = chosen
+        .split_once("= (")
+        .and_then(|(_, r)| r.split_once(')'))
+        .map(|(w, _)| w.to_string())
+        .unwrap();
+    let parsed: Vec<f64> = weights.split(", ").map(|x| x.parse().unwrap()).collect();
+    assert_eq!(parsed.len(), 3, "{chosen}");
+    assert!(
+        (0.5..5.0).contains(&parsed[0]) && (0.5..10.0).contains(&parsed[1]) && parsed[2] == 0.5,
+        "chosen weights inside the sampled box: {chosen}"
+    );
+    assert!(
+        unknown.contains("The HJB weights (2, 4, 0.5) rank "),
+        "HJB rank reported"
+    );
+    for (exp, who, w) in [
+        ("1 (random field)", "RSHO", weights.as_str()),
+        ("1 (random field)", "HJB", "2, 4, 0.5"),
+        ("2 (Table 4 field)", "RSHO", weights.as_str()),
+        ("2 (Table 4 field)", "HJB", "2, 4, 0.5"),
+    ] {
+        let head = format!("| {exp} | {who} ({w}) |");
+        let row = unknown
+            .lines()
+            .find(|l| l.starts_with(&head))
+            .unwrap_or_else(|| panic!("no row {head}"));
+        assert_eq!(row.matches(" | ").count() + 1, 10, "{row}");
+    }
+    // Paper values beside ours.
+    assert!(unknown.contains("(1.46)") && unknown.contains("(0.76)") && unknown.contains("(0.24)"));
+    assert!(unknown.contains("(17.32)") && unknown.contains("(17.48)"));
+    for h in ["### Experiment 1", "### Experiment 2"] {
+        let part = &unknown[unknown.find(h).unwrap_or_else(|| panic!("no {h}"))..];
+        let here = part.lines().find(|l| l.starts_with("Paper: ")).unwrap();
+        assert!(
+            ["Here: holds", "Here: partly holds", "Here: does not hold"]
+                .iter()
+                .any(|v| here.contains(v)),
+            "{h}: no verdict in {here}"
+        );
+    }
+    // The closing section names both experiments.
+    let closing = &md[md.find("What reproduces and what does not").unwrap()..];
+    assert!(closing.contains("Experiment 1") && closing.contains("Experiment 2"));
     assert!(
         !md.contains("## Not finished"),
         "a complete run has no unfinished marker"

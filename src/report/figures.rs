@@ -64,13 +64,27 @@ impl<'a> Flight<'a> {
         self
     }
 
-    /// "paper_known, iapf-optimal".
+    /// "paper_known, iapf-optimal"; weights that differ from the preset's are shown with at most
+    /// four decimals, so a tuned candidate's title fits the figure.
     fn title(&self) -> String {
-        format!(
-            "{}, {}",
-            self.scenario.name,
-            self.scenario.controller_label()
-        )
+        let sc = self.scenario;
+        let w = sc.controller.weights;
+        let short = |x: f64| {
+            let s = format!("{x:.4}");
+            let s = s.trim_end_matches('0').trim_end_matches('.');
+            s.to_string()
+        };
+        let label = match sc.preset {
+            Some(p) if w == p.config().weights => p.name().to_string(),
+            p => format!(
+                "{} (wp = {}, wv = {}, wc = {})",
+                p.map_or("custom", |p| p.name()),
+                short(w.wp),
+                short(w.wv),
+                short(w.wc)
+            ),
+        };
+        format!("{}, {label}", sc.name)
     }
 
     /// One line on how the run ended.

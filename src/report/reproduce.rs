@@ -7,7 +7,8 @@
 //! holds, and each flight's figures.
 //!
 //! Every flight is validated by the rapier co-simulation ([`rapier_contacts`]); the unknown
-//! environment section runs an RSHO sweep ([`unknown_environment_section`]).
+//! environment section runs an RSHO sweep with the CPU tuner and flies its winner beside the HJB
+//! weights ([`unknown_environment_section`]).
 //!
 //! The report is rewritten after every finished section (atomically), so an interrupted run keeps
 //! what it finished. It contains no timestamps or absolute paths: the same options give the same
@@ -17,8 +18,14 @@ use super::figures::{self, ContactMark, Flight};
 use crate::cli::compare::{compare, outcome_cell};
 use crate::cli::run::fly_traced;
 use crate::error::{Error, Result};
+use crate::model::Weights;
+use crate::scenario::ObstacleSpec;
 use crate::scenario::{Preset, Scenario};
 use crate::sim::{CollisionKind, EpisodeSummary, Outcome};
+use crate::tune::cpu::CpuEvaluator;
+use crate::tune::files;
+use crate::tune::score::ranking;
+use crate::tune::sweep::{plot_scatter, sweep, sweep_fields, SweepOptions, SweepSettings};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 
@@ -444,9 +451,8 @@ pub fn known_environment_section(
     ))
 }
 
-/// HOOK(rapier): Fig. 9a equivalent, optimal IAPF without the inter-UAV field, with the rapier
-/// contact record. Today it shows the fast simulator's flight and says the record is pending;
-/// once [`rapier_contacts`] returns `Some`, the record is listed and drawn without further change.
+/// Fig. 9a equivalent: optimal IAPF without the inter-UAV field, with the rapier contact record
+/// (listed and drawn on the path map).
 pub fn fig9a_section(opts: &Options, pb: &ProgressBar) -> Result<Section> {
     pb.set_message("Fig. 9a: no inter-UAV field");
     let sc = Scenario::default_paper().with_preset(Preset::IapfOptimalNoInteruav);
@@ -479,31 +485,433 @@ pub fn fig9a_section(opts: &Options, pb: &ProgressBar) -> Result<Section> {
     })
 }
 
-/// HOOK(tuner): the unknown environment: an RSHO sweep (full size, or small with `opts.quick`)
-/// seeded by `opts.seed`, its chosen weights and the sweep scatter
-/// ([`figures::sweep_scatter`] into `opts.out/unknown`), then the flight of those weights on a
-/// random field (Experiment 1) and on the Table 4 field (Experiment 2) compared with the HJB
-/// weights (2, 4, 0.5), each flight through `fly_and_draw` (so it is validated and drawn). It
-/// should announce its work with `pb.inc_length(n)` and tick with `pb.inc(1)`.
-pub fn unknown_environment_section(opts: &Options, pb: &ProgressBar) -> Result<Section> {
-    let _ = (opts, pb);
-    Ok(Section {
-        title: "Unknown environment (paper Sec. 4.2, Figs. 11-15)".into(),
-        body: "Pending: the RSHO sweep needs the CPU tuner, which is not in this build yet. This section will hold \
-               the sweep scatter of (wp, wv) coloured by mean Reward, the chosen weights, and the flights of \
-               Experiment 1 (random field) and Experiment 2 (Table 4 field) beside the HJB weights (2, 4, 0.5).\n"
-            .into(),
-    })
+/// Sweep size of the unknown-environment section: `(candidates, fields)`, full or `--quick`.
+pub fn sweep_size(quick: bool) -> (u64, u64) {
+    if quick {
+        (48, 6)
+    } else {
+        (1024, 64)
+    }
+}
+
+/// The random field of Experiment 1 (index into the sweep's fields).
+pub const EXP1_FIELD: u64 = 0;
+
+/// The paper's unknown-environment numbers (MODEL.md section 6); `None` where it gives none.
+struct PaperExp {
+    t_f: Option<f64>,
+    max_spacing: Option<f64>,
+    min_spacing: Option<f64>,
+    max_change: Option<f64>,
+}
+
+const NO_PAPER: PaperExp = PaperExp {
+    t_f: None,
+    max_spacing: None,
+    min_spacing: None,
+    max_change: None,
+};
+
+/// `(wp, wv, wc)` with at most four decimals: "(4.4447, 2.6185, 0.5)", "(2, 4, 0.5)".
+fn weights_text(w: Weights) -> String {
+    let short = |x: f64| {
+        let s = format!("{x:.4}");
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    };
+    format!("({}, {}, {})", short(w.wp), short(w.wv), short(w.wc))
+}
+
+/// A score: four decimals, `-inf` for a failure, `-` for none.
+fn score_text(x: f64) -> String {
+    if x.is_nan() {
+        "-".into()
+    } else if x.is_finite() {
+        format!("{x:.4}")
+    } else {
+        "-inf".into()
+    }
+}
+
+/// Judges Experiment 1 (the chosen weights on a random field): success, no collision (fast
+/// simulator and rapier), each velocity axis within vmax.
+fn judge_exp1(f: &Flown, vmax: f64) -> (Verdict, String) {
+    let s = &f.summary;
+    if !s.success() {
+        return (
+            Verdict::DoesNotHold,
+            format!(
+                "does not hold: the chosen weights do not arrive on this field ({})",
+                outcome_cell(s)
+            ),
+        );
+    }
+    let contacts = f.contacts.as_ref().map_or(0, |c| c.len());
+    let in_limit = s.peak_axis_speed <= vmax + 1e-9;
+    let v = if contacts == 0 && in_limit {
+        Verdict::Holds
+    } else {
+        Verdict::Partly
+    };
+    (
+        v,
+        format!(
+            "{}: the chosen weights arrive at {:.2} s with {} rapier contact(s) and peak |v| per axis {:.2} m/s (limit {vmax}); spacing stays within [{:.2}, {:.2}] m, max change {:.2} m (paper [0.76, 1.46] m, 0.24 m)",
+            v.word(),
+            s.t_end,
+            contacts,
+            s.peak_axis_speed,
+            s.min_spacing,
+            s.max_spacing,
+            s.max_spacing_change
+        ),
+    )
+}
+
+/// Judges Experiment 2 (Table 4 field): the chosen weights arrive and are faster than HJB.
+fn judge_exp2(rsho: &EpisodeSummary, hjb: &EpisodeSummary) -> (Verdict, String) {
+    if !rsho.success() {
+        return (
+            Verdict::DoesNotHold,
+            format!(
+                "does not hold: the chosen weights do not arrive ({})",
+                outcome_cell(rsho)
+            ),
+        );
+    }
+    if !hjb.success() {
+        return (
+            Verdict::Partly,
+            format!("partly holds: the chosen weights arrive at {:.2} s, but the HJB weights do not ({}), so there is no time comparison", rsho.t_end, outcome_cell(hjb)),
+        );
+    }
+    let gain = hjb.t_end - rsho.t_end;
+    if gain > 0.0 {
+        (
+            Verdict::Holds,
+            format!(
+                "holds: the chosen weights arrive at {:.2} s, {:.2} s before the HJB weights ({:.2} s; paper 17.32 s vs 17.48 s, 0.16 s); max spacing change {:.2} m vs {:.2} m with HJB ({})",
+                rsho.t_end,
+                gain,
+                hjb.t_end,
+                rsho.max_spacing_change,
+                hjb.max_spacing_change,
+                if rsho.max_spacing_change > hjb.max_spacing_change {
+                    "larger, as the paper reports"
+                } else {
+                    "not larger, unlike the paper"
+                }
+            ),
+        )
+    } else {
+        (
+            Verdict::DoesNotHold,
+            format!(
+                "does not hold: the chosen weights arrive at {:.2} s, not before the HJB weights ({:.2} s; paper 17.32 s vs 17.48 s)",
+                rsho.t_end, hjb.t_end
+            ),
+        )
+    }
+}
+
+/// One row of the experiments table.
+fn exp_row(
+    exp: &str,
+    who: &str,
+    w: Weights,
+    f: &Flown,
+    paper: &PaperExp,
+    c1: f64,
+    c2: f64,
+) -> String {
+    let s = &f.summary;
+    let p = |x: Option<f64>| x.map(|v| format!(" ({v})")).unwrap_or_default();
+    let contacts = f.contacts.as_ref().map_or(0, |c| c.len());
+    format!(
+        "| {exp} | {who} {} | {} | {}{} | {}{} | {}{} | {}{} | {} | {} | {} |\n",
+        weights_text(w),
+        cell(&outcome_cell(s)),
+        num(s.t_end),
+        p(paper.t_f),
+        num(s.max_spacing),
+        p(paper.max_spacing),
+        num(s.min_spacing),
+        p(paper.min_spacing),
+        num(s.max_spacing_change),
+        p(paper.max_change),
+        num(s.min_clearance),
+        num(s.reward(c1, c2)),
+        contacts
+    )
+}
+
+/// The unknown environment (paper Sec. 4.2): an RSHO sweep (full size, or small with
+/// `opts.quick`) seeded by `opts.seed` with the CPU tuner, its chosen weights and the sweep
+/// scatter (into `opts.out/unknown`), then the flight of those weights on a random field of the
+/// sweep (Experiment 1) and on the Table 4 field (Experiment 2), each beside the HJB weights
+/// (2, 4, 0.5) and each through `fly_and_draw` (validated by rapier and drawn). Returns the
+/// section and the two experiments' verdicts.
+pub fn unknown_environment_section(
+    opts: &Options,
+    pb: &ProgressBar,
+) -> Result<(Section, Vec<(&'static str, Verdict)>)> {
+    let sc = Scenario::default_paper();
+    let vmax = sc.phys.vmax;
+    let (n_cand, n_fields) = sweep_size(opts.quick);
+    let hjb = Weights::OPTIMAL;
+    let mut set = SweepSettings::paper(opts.seed, n_cand, n_fields);
+    set.c1 = opts.c1;
+    set.c2 = opts.c2;
+    set.sampler.include = vec![hjb];
+    // The sweep and the four flights.
+    pb.inc_length(5);
+    pb.set_message(format!(
+        "unknown environment: RSHO sweep, {n_cand} candidates x {n_fields} fields"
+    ));
+    let mut ev = CpuEvaluator::new(None)?;
+    let r = sweep(&sc, &set, &SweepOptions::default(), &mut ev, 0)?;
+    if !r.complete {
+        return Err(Error::Interrupted("the RSHO sweep stopped early".into()));
+    }
+    // Throughput is machine-dependent, so it goes to stderr, never into the report.
+    eprintln!(
+        "reproduce: RSHO sweep {} episodes, {} UAV-steps in {:.2} s: {:.3e} UAV-steps/s ({})",
+        r.episodes_run,
+        r.uav_steps_run,
+        r.wall_s,
+        r.uav_steps_per_s(),
+        r.backend
+    );
+    pb.inc(1);
+
+    let dir = opts.out.join("unknown");
+    crate::output::ensure_dir(&dir)?;
+    let fields = sweep_fields(&sc, &set)?;
+    // The sweep's own records, so the ranking can be checked without rerunning it.
+    let mut csv = String::from(files::CSV_HEADER);
+    csv.push('\n');
+    for s in &r.stats {
+        csv += &files::csv_row(s);
+        csv.push('\n');
+    }
+    files::write_file(&dir.join(files::CANDIDATES_CSV), &csv)?;
+    files::write_file(
+        &dir.join(files::FIELDS_JSON),
+        &files::fields_json(&set.field_spec, set.seed, &fields),
+    )?;
+    let order = ranking(&r.stats);
+    let best = r.stats[order[0]].clone();
+    files::write_best(&dir, &best, &set, "reproduce: best of all candidates")?;
+    let hjb_rank = order
+        .iter()
+        .position(|&i| r.stats[i].id == 0)
+        .map(|k| k + 1)
+        .unwrap_or(0);
+    let hjb_stats = r.stats.iter().find(|s| s.id == 0).cloned();
+    let title = format!(
+        "RSHO sweep: {n_cand} candidates x {n_fields} random fields, seed {}",
+        opts.seed
+    );
+    plot_scatter(&dir, &r.stats, &title)?;
+
+    // Experiment 1: field EXP1_FIELD of the sweep.
+    let field = &fields[EXP1_FIELD as usize];
+    let mut sc1 = sc.clone();
+    sc1.name = format!("random field {EXP1_FIELD}");
+    sc1.description = format!(
+        "field {EXP1_FIELD} of the sweep (seed {}): {} obstacles, r = {} m",
+        opts.seed,
+        field.centers.len(),
+        field.radius
+    );
+    sc1.obstacles = field
+        .centers
+        .iter()
+        .map(|&c| ObstacleSpec {
+            center: c,
+            radius: field.radius,
+        })
+        .collect();
+    sc1.random_field = None;
+    let sc2 = Scenario::default_paper();
+    let mut flights = Vec::new();
+    for (rel, base, w, what) in [
+        ("unknown/exp1-rsho", &sc1, best.weights, "Experiment 1"),
+        ("unknown/exp1-hjb", &sc1, hjb, "Experiment 1"),
+        ("unknown/exp2-rsho", &sc2, best.weights, "Experiment 2"),
+        ("unknown/exp2-hjb", &sc2, hjb, "Experiment 2"),
+    ] {
+        pb.set_message(format!("unknown environment: {what}, {rel}"));
+        flights.push(fly_and_draw(
+            &opts.out,
+            rel,
+            &base.clone().with_weights(w),
+            false,
+        )?);
+        pb.inc(1);
+    }
+    let (v1, s1) = judge_exp1(&flights[0], vmax);
+    let (v2, s2) = judge_exp2(&flights[2].summary, &flights[3].summary);
+
+    let mut b = String::new();
+    b += &format!(
+        "RSHO random search (MODEL.md section 5) with the CPU tuner: {} sweep, {n_cand} candidates (wp uniform in [{}, {}), \
+         wv in [{}, {}), wc = {}, draws violating R1 redrawn; candidate 0 is the HJB weights (2, 4, 0.5), included as a fixed \
+         candidate) x {n_fields} random fields (standard generator: {} obstacles of r = {} m each), seed {}, c1 = {}, \
+         c2 = {}; {} episodes in f32. Ranking: success rate, then mean Reward over the successful episodes, then id. \
+         The sweep's rows are in [unknown/candidates.csv](unknown/candidates.csv), its fields in \
+         [unknown/fields.json](unknown/fields.json), the winner in [unknown/best.toml](unknown/best.toml).\n\n",
+        if opts.quick { "a small (`--quick`)" } else { "a full-size" },
+        set.sampler.wp[0],
+        set.sampler.wp[1],
+        set.sampler.wv[0],
+        set.sampler.wv[1],
+        set.sampler.wc,
+        set.field_spec.count,
+        set.field_spec.radius,
+        opts.seed,
+        opts.c1,
+        opts.c2,
+        r.episodes_run,
+    );
+    b += &format!(
+        "**Chosen weights: (wp, wv, wc) = {}** (candidate {}), success {}/{} fields ({:.1} %), mean Reward over the \
+         successful episodes {}, paper-strict mean Reward {}, mean t_f {} s over the successful episodes.\n\n",
+        weights_text(best.weights),
+        best.id,
+        best.arrived,
+        best.episodes,
+        100.0 * best.success_rate(),
+        score_text(best.mean_reward_success),
+        score_text(best.mean_reward),
+        num(best.mean_tf),
+    );
+    if let Some(h) = &hjb_stats {
+        b += &format!(
+            "The HJB weights (2, 4, 0.5) rank {hjb_rank} of {n_cand}: success {}/{} fields, mean Reward over the successful \
+             episodes {}, paper-strict {}.\n\n",
+            h.arrived,
+            h.episodes,
+            score_text(h.mean_reward_success),
+            score_text(h.mean_reward),
+        );
+    }
+    b += &format!(
+        "![RSHO sweep scatter](unknown/{0}.png)\n[SVG](unknown/{0}.svg)\n\n",
+        figures::SWEEP
+    );
+    b += &format!(
+        "Both weight sets then fly in f64 (the fast simulator of the known-environment section), each validated with rapier: \
+         Experiment 1 on field {EXP1_FIELD} of the sweep (obstacles {}), Experiment 2 on the Table 4 field (its HJB flight is the `iapf-optimal` \
+         flight of section 1). Paper values (MODEL.md section 6) in parentheses.\n\n",
+        sc1.obstacles
+            .iter()
+            .map(|o| format!("({:.2}, {:.2})", o.center[0], o.center[1]))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    b += "| experiment | weights (wp, wv, wc) | outcome | t_f [s] | max spacing [m] | min spacing [m] | max change [m] | min clearance [m] | Reward | rapier contacts |\n";
+    b += "|---|---|---|---|---|---|---|---|---|---|\n";
+    let exp1_paper = PaperExp {
+        t_f: None,
+        max_spacing: Some(1.46),
+        min_spacing: Some(0.76),
+        max_change: Some(0.24),
+    };
+    let exp2_rsho = PaperExp {
+        t_f: Some(17.32),
+        ..NO_PAPER
+    };
+    let exp2_hjb = PaperExp {
+        t_f: Some(17.48),
+        ..NO_PAPER
+    };
+    let (c1, c2) = (opts.c1, opts.c2);
+    b += &exp_row(
+        "1 (random field)",
+        "RSHO",
+        best.weights,
+        &flights[0],
+        &exp1_paper,
+        c1,
+        c2,
+    );
+    b += &exp_row(
+        "1 (random field)",
+        "HJB",
+        hjb,
+        &flights[1],
+        &NO_PAPER,
+        c1,
+        c2,
+    );
+    b += &exp_row(
+        "2 (Table 4 field)",
+        "RSHO",
+        best.weights,
+        &flights[2],
+        &exp2_rsho,
+        c1,
+        c2,
+    );
+    b += &exp_row(
+        "2 (Table 4 field)",
+        "HJB",
+        hjb,
+        &flights[3],
+        &exp2_hjb,
+        c1,
+        c2,
+    );
+    b += "\n(The paper's field of Experiment 1 is its own random draw, so its spacing numbers are a reference for the size, not the digit.)\n\n";
+    for (label, head, paper, sentence, idx) in [
+        (
+            "Experiment 1",
+            "Experiment 1: random field (paper Figs. 11-13)",
+            "success without collision, speeds within 3 m/s, spacing between 0.76 m and 1.46 m, max change 0.24 m",
+            &s1,
+            [0usize, 1],
+        ),
+        (
+            "Experiment 2",
+            "Experiment 2: Table 4 field (paper Figs. 14-15)",
+            "the RSHO weights arrive in 17.32 s, 0.16 s before the HJB weights (17.48 s), with larger spacing variation",
+            &s2,
+            [2, 3],
+        ),
+    ] {
+        b += &format!("### {head}\n\nPaper: {paper}. Here: {sentence}.\n\n");
+        for (k, who) in idx.iter().zip(["chosen weights", "HJB weights"]) {
+            let rel = ["unknown/exp1-rsho", "unknown/exp1-hjb", "unknown/exp2-rsho", "unknown/exp2-hjb"][*k];
+            b += &format!("{who}: {}.\n\n", contact_text(&flights[*k].contacts));
+            b += &figure_block(rel, &format!("{label}, {who}"), false);
+        }
+    }
+    Ok((
+        Section {
+            title: "Unknown environment (paper Sec. 4.2, Figs. 11-15)".into(),
+            body: b,
+        },
+        vec![
+            ("Experiment 1 (random field)", v1),
+            ("Experiment 2 (Table 4 field)", v2),
+        ],
+    ))
 }
 
 /// The closing section: what reproduces, what does not, and why.
-fn closing_section(known: &[(Preset, Verdict)]) -> Section {
+fn closing_section(known: &[(Preset, Verdict)], unknown: &[(&'static str, Verdict)]) -> Section {
     let mut b = String::new();
     let list = |v: Verdict| {
         known
             .iter()
             .filter(|(_, w)| *w == v)
             .map(|(p, _)| format!("`{}`", p.name()))
+            .chain(
+                unknown
+                    .iter()
+                    .filter(|(_, w)| *w == v)
+                    .map(|(e, _)| e.to_string()),
+            )
             .collect::<Vec<_>>()
     };
     for (v, head) in [
@@ -521,14 +929,21 @@ fn closing_section(known: &[(Preset, Verdict)]) -> Section {
             }
         );
     }
+    b += "\nEvery flight above was also flown in the rapier2d co-simulation; its contact record is given beside each \
+          flight (\"0 contacts\" or the list).\n";
     b += "\nWhy results differ from the paper (choices of MODEL.md section 8): Table 4 is de-duplicated to two \
           obstacles (8.9); a deterministic tie-break breaks the mirror-symmetric deadlock of the paper's own start \
           (8.2); the common mode is damped with alpha_v = 0.663 s^-1 so the formation stops at the goal (8.3); the \
           inter-UAV field acts as an acceleration with k_c = 50 (8.6); obstacles have radius r = 0.5 m, which the \
           paper does not report (8.8). Arrival means every UAV within 0.5 m of its target, so mission times are not \
           comparable to the digit.\n";
-    b += "\nPending in this build: the rapier contact record of every flight and the unknown-environment \
-          experiments (sections above say so where they apply).\n";
+    b += "\nUnknown environment: the paper does not publish its random fields, its sweep size or its chosen \
+          weights, so Experiment 1 flies a field of this run's own generator (MODEL.md section 5) and the chosen \
+          weights are this sweep's winner; what can be compared is the kind of result (success without collision, \
+          spacing of the order of a metre, a small time gain over HJB on the Table 4 field), not the numbers. The \
+          sweep ranks by success rate before Reward (MODEL.md section 5) and scores in f32, while the flights \
+          above run in f64, so a rare verdict of the sweep can differ from its flight (MODEL.md section 7). The \
+          README's \"Departures\" section lists every departure of this implementation from the paper.\n";
     Section {
         title: "What reproduces and what does not".into(),
         body: b,
@@ -572,7 +987,7 @@ fn write_atomic(path: &Path, text: &str) -> Result<()> {
 pub fn reproduce(opts: &Options) -> Result<PathBuf> {
     crate::output::ensure_dir(&opts.out)?;
     let report = opts.out.join("report.md");
-    // Five presets and the Fig. 9a flight; later sections add their own work with `inc_length`.
+    // Five presets and the Fig. 9a flight; the unknown environment adds its work with `inc_length`.
     let pb = ProgressBar::new(6);
     if let Ok(st) = ProgressStyle::with_template("{spinner} [{bar:30}] {pos}/{len} {msg}") {
         pb.set_style(st.progress_chars("=> "));
@@ -590,9 +1005,10 @@ pub fn reproduce(opts: &Options) -> Result<PathBuf> {
     )?;
     sections.push(fig9a_section(opts, &pb)?);
     save(&sections, &["unknown environment", "closing section"])?;
-    sections.push(unknown_environment_section(opts, &pb)?);
+    let (unknown, unknown_verdicts) = unknown_environment_section(opts, &pb)?;
+    sections.push(unknown);
     save(&sections, &["closing section"])?;
-    sections.push(closing_section(&verdicts));
+    sections.push(closing_section(&verdicts, &unknown_verdicts));
     save(&sections, &[])?;
     pb.finish_and_clear();
     Ok(report)
