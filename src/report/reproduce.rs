@@ -555,7 +555,7 @@ fn judge_exp1(f: &Flown, vmax: f64) -> (Verdict, String) {
     (
         v,
         format!(
-            "{}: the chosen weights arrive at {:.2} s with {} rapier contact(s) and peak |v| per axis {:.2} m/s (limit {vmax}); spacing stays within [{:.2}, {:.2}] m, max change {:.2} m (paper [0.76, 1.46] m, 0.24 m)",
+            "{}: the chosen weights arrive at {:.2} s with {} rapier contact(s) and peak |v| per axis {:.2} m/s (limit {vmax}); the spacing numbers belong to another field (the paper's is not published): within [{:.2}, {:.2}] m, max change {:.2} m here (paper [0.76, 1.46] m, 0.24 m)",
             v.word(),
             s.t_end,
             contacts,
@@ -785,6 +785,35 @@ pub fn unknown_environment_section(
         score_text(best.mean_reward),
         num(best.mean_tf),
     );
+    // A winner at the edge of the sampled box says the box, not the search, limited it.
+    let edge = |name: &str, x: f64, r: [f64; 2]| {
+        let m = 0.02 * (r[1] - r[0]);
+        let end = if x < r[0] + m {
+            "lower"
+        } else if x > r[1] - m {
+            "upper"
+        } else {
+            return None;
+        };
+        Some(format!(
+            "{name} = {x:.4} at the {end} end of [{}, {})",
+            r[0], r[1]
+        ))
+    };
+    let edges: Vec<String> = [
+        edge("wp", best.weights.wp, set.sampler.wp),
+        edge("wv", best.weights.wv, set.sampler.wv),
+    ]
+    .into_iter()
+    .flatten()
+    .collect();
+    if !edges.is_empty() {
+        b += &format!(
+            "The winner lies at the edge of the sampled box ({}): a wider range might score higher; the box is \
+             MODEL.md section 5's.\n\n",
+            edges.join(", ")
+        );
+    }
     if let Some(h) = &hjb_stats {
         b += &format!(
             "The HJB weights (2, 4, 0.5) rank {hjb_rank} of {n_cand}: success {}/{} fields, mean Reward over the successful \
