@@ -1137,6 +1137,51 @@ mod tests {
     }
 
     #[test]
+    fn experiment_verdicts_follow_the_results() {
+        let fast = summary(Outcome::Arrived, 17.3, 0.6);
+        let slow = summary(Outcome::Arrived, 17.5, 0.5);
+        assert_eq!(judge_exp2(&fast, &slow).0, Verdict::Holds);
+        assert!(judge_exp2(&fast, &slow)
+            .1
+            .contains("larger, as the paper reports"));
+        assert_eq!(judge_exp2(&slow, &fast).0, Verdict::DoesNotHold);
+        let failed = collided(3.0, CollisionKind::UavObstacle, 1, 0);
+        assert_eq!(judge_exp2(&failed, &slow).0, Verdict::DoesNotHold);
+        assert_eq!(judge_exp2(&fast, &failed).0, Verdict::Partly);
+
+        let flown = |s: EpisodeSummary, contacts: usize| Flown {
+            summary: s,
+            contacts: Some(
+                (0..contacts)
+                    .map(|_| ContactMark {
+                        t: 1.0,
+                        pos: [0.0, 0.0],
+                        what: "UAV1 - obstacle 1".into(),
+                    })
+                    .collect(),
+            ),
+        };
+        assert_eq!(judge_exp1(&flown(fast.clone(), 0), 3.0).0, Verdict::Holds);
+        // A rapier contact or a speed above vmax breaks the claim.
+        assert_eq!(judge_exp1(&flown(fast.clone(), 1), 3.0).0, Verdict::Partly);
+        let mut too_fast = fast.clone();
+        too_fast.peak_axis_speed = 3.2;
+        assert_eq!(judge_exp1(&flown(too_fast, 0), 3.0).0, Verdict::Partly);
+        assert_eq!(judge_exp1(&flown(failed, 0), 3.0).0, Verdict::DoesNotHold);
+    }
+
+    #[test]
+    fn weights_are_printed_short() {
+        assert_eq!(weights_text(Weights::OPTIMAL), "(2, 4, 0.5)");
+        let w = Weights {
+            wp: 4.994_512_3,
+            wv: 2.338_7,
+            wc: 0.5,
+        };
+        assert_eq!(weights_text(w), "(4.9945, 2.3387, 0.5)");
+    }
+
+    #[test]
     fn contact_text_says_zero_or_lists() {
         assert!(contact_text(&None).contains("pending"));
         assert!(contact_text(&Some(vec![])).contains("0 contacts"));
