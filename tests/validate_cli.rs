@@ -154,3 +154,57 @@ fn random_field_results_do_not_depend_on_the_thread_count() {
     };
     assert_eq!(run("1"), run("2"));
 }
+
+#[test]
+fn plot_draws_the_cosimulated_flight_with_rapier_contacts() {
+    // apf-optimal on the paper scenario: rapier records two UAV-obstacle contacts.
+    let dir = tempfile::tempdir().unwrap();
+    let out = bin()
+        .args(["validate", "--controller", "apf-optimal", "--plot", "--out"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for f in [
+        "path_map.svg",
+        "path_map.png",
+        "velocity.svg",
+        "spacing.png",
+        "formation.gif",
+    ] {
+        let len = std::fs::metadata(dir.path().join(f))
+            .map(|m| m.len())
+            .unwrap_or(0);
+        assert!(len > 1000, "{f} missing or empty");
+    }
+    let doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("validation.json")).unwrap())
+            .unwrap();
+    let contacts = doc["contacts"].as_array().unwrap().len();
+    assert!(contacts >= 1);
+    // Every rapier contact is listed in the path map's legend.
+    let svg = std::fs::read_to_string(dir.path().join("path_map.svg")).unwrap();
+    let marked: usize = svg
+        .split("contact (")
+        .nth(1)
+        .and_then(|r| r.split(')').next())
+        .and_then(|n| n.parse().ok())
+        .expect("the path map's legend counts the contacts");
+    assert!(
+        marked >= contacts,
+        "{marked} marks for {contacts} rapier contacts"
+    );
+    // --plot needs --out and a single scenario.
+    let out = bin().args(["validate", "--plot"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let out = bin()
+        .args(["validate", "--plot", "--random-fields", "3", "--out"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+}

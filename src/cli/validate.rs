@@ -46,6 +46,10 @@ pub struct ValidateArgs {
     /// Turn rapier's continuous collision detection off.
     #[arg(long)]
     pub no_ccd: bool,
+    /// Also draw the co-simulated flight into --out: path_map (with rapier's contacts marked),
+    /// velocity, spacing (SVG and PNG) and formation.gif. Single scenario only.
+    #[arg(long, requires = "out", conflicts_with = "random_fields")]
+    pub plot: bool,
     /// Worker threads for --random-fields (default: one per core). Results do not depend on it.
     #[arg(long, value_name = "T")]
     pub threads: Option<usize>,
@@ -106,6 +110,12 @@ fn single(
         write_file(dir, "validation.json", |w| {
             std::io::Write::write_all(w, json_text(&doc).as_bytes())
         })?;
+        if a.plot {
+            let marks = crate::report::reproduce::contact_marks(sc, &v);
+            let mut flight = crate::report::figures::Flight::new(sc, trace, &v.cosim);
+            flight.contacts = &marks;
+            crate::report::figures::flight_figures(dir, &flight, true)?;
+        }
     }
     match a.format {
         Format::Json => println!("{}", json_text(&doc)),
@@ -114,6 +124,11 @@ fn single(
             if let Some(dir) = &a.out {
                 let d = dir.display();
                 println!("wrote {d}/contacts.csv, {d}/trajectory.csv and {d}/validation.json");
+                if a.plot {
+                    println!(
+                        "wrote {d}/{{path_map,velocity,spacing}}.{{svg,png}} and {d}/formation.gif"
+                    );
+                }
             }
         }
     }

@@ -605,7 +605,9 @@ where
     ));
     const MAX_CONTACT_ROWS: usize = 4;
     for c in contacts.iter().take(MAX_CONTACT_ROWS) {
-        rows.push((Glyph::Note, format!("{:.2} s: {}", c.t, c.what)));
+        // The legend has room for who touched what; details stay in the text record.
+        let who = c.what.split(" at t =").next().unwrap_or(&c.what);
+        rows.push((Glyph::Note, format!("{:.2} s: {who}", c.t)));
     }
     if contacts.len() > MAX_CONTACT_ROWS {
         rows.push((

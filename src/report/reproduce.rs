@@ -285,9 +285,13 @@ pub fn rapier_contacts(sc: &Scenario) -> Result<Option<Vec<ContactMark>>> {
         ..ValidateOptions::default()
     };
     let v = validate_episode(sc, &sc.obstacles, &opts)?;
+    Ok(Some(contact_marks(sc, &v)))
+}
+
+/// rapier's contacts as figure marks, placed at the touching UAV's co-simulated position.
+pub fn contact_marks(sc: &Scenario, v: &crate::physics::Validation) -> Vec<ContactMark> {
     let trace = v.cosim_trace.as_ref();
-    let marks = v
-        .contacts
+    v.contacts
         .iter()
         .map(|c| {
             let uav = match c.a {
@@ -307,8 +311,7 @@ pub fn rapier_contacts(sc: &Scenario) -> Result<Option<Vec<ContactMark>>> {
                 what: c.line(),
             }
         })
-        .collect();
-    Ok(Some(marks))
+        .collect()
 }
 
 /// One line on a flight's rapier record.
