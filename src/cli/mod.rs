@@ -52,6 +52,7 @@ pub enum Command {
 /// Parses the command line, dispatches, prints errors as one line.
 pub fn main() -> ExitCode {
     reset_sigpipe();
+    quiet_mesa();
     let cli = Cli::parse();
     let res = match cli.command {
         Command::Run(a) => run::run(a),
@@ -78,5 +79,14 @@ fn reset_sigpipe() {
     // SAFETY: restoring the default disposition of SIGPIPE before any thread is started.
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+}
+
+/// Mesa's Vulkan drivers print "XDG_RUNTIME_DIR is invalid" on every adapter probe of a headless
+/// machine; point it at the temp dir for this process only, before any thread starts.
+fn quiet_mesa() {
+    #[cfg(unix)]
+    if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
+        std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir());
     }
 }

@@ -213,17 +213,6 @@ fn evaluator(a: &SweepArgs, stop: &Arc<AtomicBool>) -> Result<Box<dyn Evaluator>
         return Err(Error::Usage("--steps-per-chunk must be at least 1".into()));
     }
     match select(choice, &opts)? {
-        Selected::Gpu(g)
-            if choice == BackendChoice::Auto
-                && g.adapter().device_type == "Cpu"
-                && a.adapter.is_none() =>
-        {
-            eprintln!(
-                "note: --backend auto: the only adapter, {}, emulates a GPU on the CPU; using the CPU backend (--backend gpu forces it)",
-                g.adapter().name
-            );
-            cpu()
-        }
         Selected::Gpu(g) => Ok(Box::new(g.with_cancel(stop.clone()))),
         Selected::Cpu { fallback } => {
             if let Some(line) = fallback {

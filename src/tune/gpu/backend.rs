@@ -80,6 +80,16 @@ pub fn select(choice: BackendChoice, opts: &GpuOptions) -> Result<Selected> {
         return Ok(Selected::Cpu { fallback: None });
     }
     match GpuEvaluator::new(opts.clone()) {
+        // `auto` wants speed: an adapter that emulates a GPU on the CPU (llvmpipe/lavapipe) is
+        // slower than the CPU backend, so it is used only when asked for by name or by `gpu`.
+        Ok(g) if choice == BackendChoice::Auto && opts.adapter.is_none() && g.adapter().device_type == "Cpu" => {
+            Ok(Selected::Cpu {
+                fallback: Some(format!(
+                    "note: --backend auto: the best adapter, {}, emulates a GPU on the CPU; using the CPU backend (--backend gpu forces it)",
+                    g.adapter().name
+                )),
+            })
+        }
         Ok(g) => Ok(Selected::Gpu(Box::new(g))),
         // A named adapter that does not exist is a typo, whatever the mode.
         Err(e @ AdapterError::NoMatch { .. }) => Err(Error::Usage(e.to_string())),
