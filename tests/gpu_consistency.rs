@@ -4,12 +4,12 @@
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 use swarmfield::control::Memory;
-use swarmfield::model::{Obstacle, Weights};
+use swarmfield::model::Weights;
 use swarmfield::real::V2;
 use swarmfield::scenario::Scenario;
-use swarmfield::sim::{run_episode, Episode, Observer, Scratch};
+use swarmfield::sim::{Observer, Scratch};
 use swarmfield::tune::cpu::CpuEvaluator;
-use swarmfield::tune::evaluate::{Candidate, Evaluator, Job};
+use swarmfield::tune::evaluate::{episode_f32_observed, Candidate, Evaluator, Job};
 use swarmfield::tune::fields::{generate, Field, FieldSpec};
 use swarmfield::tune::gpu::consistency::{compare, random_candidates, random_fields};
 use swarmfield::tune::gpu::{GpuEvaluator, GpuOptions};
@@ -60,29 +60,11 @@ fn paper_field(sc: &Scenario) -> Field {
 
 /// The CPU f32 trajectory exactly as `episode_f32` flies it.
 fn cpu_trace(sc: &Scenario, c: &Candidate, field: &Field) -> Rec {
-    let sw = sc.clone().with_weights(c.weights);
-    let params = sw.params::<f32>();
-    let formation = sc.formation::<f32>();
-    let obstacles: Vec<Obstacle<f32>> = field
-        .centers
-        .iter()
-        .map(|&p| Obstacle::of(p, field.radius))
-        .collect();
-    let (x0, v0) = (sc.x0::<f32>(), sc.v0::<f32>());
-    let ep = Episode {
-        params: &params,
-        formation: &formation,
-        obstacles: &obstacles,
-        x0: &x0,
-        v0: &v0,
-        max_steps: sc.max_steps(),
-        trap_steps: sc.trap_steps(),
-    };
     let mut rec = Rec {
         x: Vec::new(),
         modes: Vec::new(),
     };
-    run_episode(&ep, &mut Scratch::default(), &mut rec);
+    episode_f32_observed(sc, c, field, &mut Scratch::default(), &mut rec);
     rec
 }
 

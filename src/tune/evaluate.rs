@@ -7,7 +7,7 @@ use crate::error::Result;
 use crate::model::{Obstacle, Weights};
 use crate::real::V2;
 use crate::scenario::Scenario;
-use crate::sim::{run_episode, Episode, Lean, Outcome, Scratch};
+use crate::sim::{run_episode, Episode, EpisodeSummary, Lean, Observer, Outcome, Scratch};
 use crate::tune::fields::Field;
 
 /// One candidate of a sweep.
@@ -103,6 +103,18 @@ pub fn episode_f32(
     field: &Field,
     scratch: &mut Scratch<f32>,
 ) -> EpisodeResult {
+    summary_to_result(&episode_f32_observed(sc, c, field, scratch, &mut Lean))
+}
+
+/// [`episode_f32`] reporting every state to `obs` (e.g. a trajectory recorder in the
+/// CPU-vs-GPU tests), returning the full summary.
+pub fn episode_f32_observed<O: Observer<f32>>(
+    sc: &Scenario,
+    c: &Candidate,
+    field: &Field,
+    scratch: &mut Scratch<f32>,
+    obs: &mut O,
+) -> EpisodeSummary {
     let sc_w = sc.clone().with_weights(c.weights);
     let params = sc_w.params::<f32>();
     let formation = sc.formation::<f32>();
@@ -122,8 +134,7 @@ pub fn episode_f32(
         max_steps: sc.max_steps(),
         trap_steps: sc.trap_steps(),
     };
-    let s = run_episode(&ep, scratch, &mut Lean);
-    summary_to_result(&s)
+    run_episode(&ep, scratch, obs)
 }
 
 /// Packs an episode summary into the shared record.
