@@ -8,6 +8,7 @@
 use swarmfield::model::Weights;
 use swarmfield::scenario::{ObstacleSpec, Scenario};
 use swarmfield::sim::{NoObserver, Scratch};
+use swarmfield::study::fly;
 use swarmfield::tune::evaluate::{episode_f32, Candidate};
 use swarmfield::tune::fields::{generate, FieldSpec};
 use swarmfield::Preset;
@@ -50,13 +51,13 @@ fn main() {
                     radius: f.radius,
                 })
                 .collect();
-            println!("{:?}", s2.fly::<f64, _>(&mut NoObserver));
+            println!("{:?}", fly::<f64, _>(&s2, &mut NoObserver));
         }
     }
     for p in Preset::ALL {
         println!(
             "{:?}",
-            sc.clone().with_preset(p).fly::<f64, _>(&mut NoObserver)
+            fly::<f64, _>(&sc.clone().with_preset(p), &mut NoObserver)
         );
     }
 }

@@ -1,3 +1,7 @@
+//! The `swarmfield` command line: a thin front end over the library.
+
+mod cli;
+
 fn main() -> std::process::ExitCode {
-    swarmfield::cli::main()
+    cli::main()
 }

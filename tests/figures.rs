@@ -1,10 +1,10 @@
 //! The figures show what they claim: read back the SVG elements, decode the PNG and GIF, and
 //! compare two runs byte for byte.
 
-use swarmfield::cli::run::fly_traced;
 use swarmfield::control::Mode;
 use swarmfield::report::figures::{self, ContactMark, Flight, Sweep};
 use swarmfield::report::style;
+use swarmfield::study::fly_traced;
 use swarmfield::{Preset, Scenario};
 
 /// One SVG element: its tag and attributes.

@@ -5,6 +5,7 @@ use swarmfield::model::{
     ControllerConfig, EscapeGv, Formation, Graph, Obstacle, Params, PhysParams, SimSettings,
 };
 use swarmfield::sim::{NoObserver, Outcome};
+use swarmfield::study::fly;
 use swarmfield::{Scenario, V2};
 
 fn law_is_finite<T: swarmfield::Real>(x: [[f64; 2]; 2], ob: [f64; 2], gv: EscapeGv) {
@@ -70,7 +71,7 @@ fn extreme_scenario_stays_finite() {
     "#;
     let sc = Scenario::from_toml(text, "extreme").unwrap();
     for p in swarmfield::Preset::ALL {
-        let s = sc.clone().with_preset(p).fly::<f32, _>(&mut NoObserver);
+        let s = fly::<f32, _>(&sc.clone().with_preset(p), &mut NoObserver);
         assert_ne!(
             s.outcome,
             Outcome::NumericFault,
@@ -78,7 +79,7 @@ fn extreme_scenario_stays_finite() {
             s.numeric_fault
         );
         assert!(s.formation_error_integral.is_finite());
-        let s = sc.clone().with_preset(p).fly::<f64, _>(&mut NoObserver);
+        let s = fly::<f64, _>(&sc.clone().with_preset(p), &mut NoObserver);
         assert_ne!(
             s.outcome,
             Outcome::NumericFault,

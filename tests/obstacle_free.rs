@@ -4,6 +4,7 @@
 use proptest::prelude::*;
 use swarmfield::output::trace::Trace;
 use swarmfield::sim::Outcome;
+use swarmfield::study::fly;
 use swarmfield::Scenario;
 
 fn scenario(jitter: &[(f64, f64)], v0: &[(f64, f64)]) -> Scenario {
@@ -34,7 +35,7 @@ proptest! {
     ) {
         let sc = scenario(&jitter, &v0);
         let mut trace = Trace::new(4);
-        let s = sc.fly::<f64, _>(&mut trace);
+        let s = fly::<f64, _>(&sc, &mut trace);
         prop_assert_eq!(s.outcome, Outcome::Arrived);
         let vmax = sc.phys.vmax;
         for smp in &trace.samples {
@@ -61,7 +62,7 @@ fn norm_clamp_bounds_the_speed() {
     let mut sc = scenario(&[(0.0, 0.0); 4], &[(3.0, 3.0); 4]);
     sc.sim.velocity_clamp = swarmfield::model::VelocityClamp::Norm;
     let mut trace = Trace::new(4);
-    let s = sc.fly::<f64, _>(&mut trace);
+    let s = fly::<f64, _>(&sc, &mut trace);
     assert_eq!(s.outcome, Outcome::Arrived);
     // The initial state is given; every integrated state obeys ||v|| <= vmax.
     for smp in &trace.samples[4..] {

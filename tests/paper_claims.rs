@@ -7,6 +7,7 @@ use swarmfield::control::Mode;
 use swarmfield::model::Graph;
 use swarmfield::output::trace::Trace;
 use swarmfield::sim::{CollisionKind, EpisodeSummary, NoObserver, Outcome};
+use swarmfield::study;
 use swarmfield::{Preset, Scenario};
 
 fn load(name: &str) -> Scenario {
@@ -19,7 +20,7 @@ fn load(name: &str) -> Scenario {
 }
 
 fn fly(sc: &Scenario, p: Preset) -> EpisodeSummary {
-    sc.clone().with_preset(p).fly::<f64, _>(&mut NoObserver)
+    study::fly::<f64, _>(&sc.clone().with_preset(p), &mut NoObserver)
 }
 
 fn arrived_clean(s: &EpisodeSummary) -> bool {
@@ -78,7 +79,7 @@ fn paper_known_environment_claims() {
 fn uav1_and_uav4_enter_escape_at_obstacle_1() {
     let sc = Scenario::default_paper();
     let mut trace = Trace::new(4);
-    let s = sc.fly::<f64, _>(&mut trace);
+    let s = study::fly::<f64, _>(&sc, &mut trace);
     let ob1 = sc.obstacles[0].center;
     for uav in [0usize, 3] {
         let t =
@@ -219,8 +220,8 @@ fn runs_are_bit_identical() {
     let sc = Scenario::default_paper();
     let mut t1 = Trace::new(4);
     let mut t2 = Trace::new(4);
-    let s1 = sc.fly::<f64, _>(&mut t1);
-    let s2 = sc.fly::<f64, _>(&mut t2);
+    let s1 = study::fly::<f64, _>(&sc, &mut t1);
+    let s2 = study::fly::<f64, _>(&sc, &mut t2);
     assert_eq!(s1, s2);
     assert_eq!(t1.samples.len(), t2.samples.len());
     for (a, b) in t1.samples.iter().zip(&t2.samples) {

@@ -4,6 +4,7 @@
 //! and the report is byte-identical for the same options.
 
 use std::path::Path;
+use swarmfield::progress::Silent;
 use swarmfield::report::reproduce::{reproduce, Options};
 use swarmfield::Preset;
 
@@ -50,7 +51,7 @@ fn quick_report_links_only_existing_valid_figures_and_is_deterministic() {
         quick: true,
         ..Options::new(a.path())
     };
-    let report = reproduce(&opts).expect("reproduce --quick");
+    let report = reproduce(&opts, &Silent).expect("reproduce --quick");
     assert_eq!(report, a.path().join("report.md"));
     let md = std::fs::read_to_string(&report).unwrap();
 
@@ -184,10 +185,13 @@ fn quick_report_links_only_existing_valid_figures_and_is_deterministic() {
     );
 
     let b = tempfile::tempdir().unwrap();
-    reproduce(&Options {
-        quick: true,
-        ..Options::new(b.path())
-    })
+    reproduce(
+        &Options {
+            quick: true,
+            ..Options::new(b.path())
+        },
+        &Silent,
+    )
     .unwrap();
     assert_eq!(
         md,

@@ -1,10 +1,10 @@
 //! Options shared by several subcommands.
 
-use crate::error::{Error, Result};
-use crate::output::weights;
-use crate::scenario::{Preset, Scenario};
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
+use swarmfield::error::{Error, Result};
+use swarmfield::output::weights;
+use swarmfield::scenario::{Preset, Scenario};
 
 /// Which scenario and controller to fly.
 #[derive(Args, Debug, Clone)]
@@ -72,9 +72,4 @@ impl RewardArgs {
         }
         Ok(())
     }
-}
-
-/// Formats an optional time.
-pub fn fmt_t(t: Option<f64>) -> String {
-    t.map(|t| format!("{t:.2}")).unwrap_or_else(|| "-".into())
 }

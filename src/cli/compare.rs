@@ -1,12 +1,11 @@
 //! `swarmfield compare`: the paper's controller variants on one scenario.
 
-use super::common::{fmt_t, Format, RewardArgs, ScenarioArgs};
-use super::run::fly_traced;
-use crate::error::Result;
-use crate::output::metrics_json::metrics_json;
-use crate::scenario::{Preset, Scenario};
-use crate::sim::{EpisodeSummary, Outcome};
+use super::common::{Format, RewardArgs, ScenarioArgs};
 use clap::Args;
+use swarmfield::error::Result;
+use swarmfield::output::metrics_json::metrics_json;
+use swarmfield::report::text::{fmt_t, outcome_cell};
+use swarmfield::study::compare;
 
 #[derive(Args, Debug)]
 pub struct CompareArgs {
@@ -16,29 +15,6 @@ pub struct CompareArgs {
     pub format: Format,
     #[command(flatten)]
     pub reward: RewardArgs,
-}
-
-/// Flies every preset on `sc`.
-pub fn compare(sc: &Scenario) -> Result<Vec<(Preset, EpisodeSummary)>> {
-    Preset::ALL
-        .iter()
-        .map(|&p| Ok((p, fly_traced(&sc.clone().with_preset(p))?.0)))
-        .collect()
-}
-
-/// Short outcome cell, e.g. "collided (UAV1-obst 1)".
-pub fn outcome_cell(s: &EpisodeSummary) -> String {
-    match (s.outcome, s.collision) {
-        (Outcome::Collided, Some(c)) => match c.kind {
-            crate::sim::CollisionKind::UavObstacle => {
-                format!("collided UAV{}-obstacle {}", c.uav + 1, c.other + 1)
-            }
-            crate::sim::CollisionKind::UavUav => {
-                format!("collided UAV{}-UAV{}", c.uav + 1, c.other + 1)
-            }
-        },
-        (o, _) => o.name().to_string(),
-    }
 }
 
 pub fn run(a: CompareArgs) -> Result<()> {

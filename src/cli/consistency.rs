@@ -2,14 +2,14 @@
 //! far they agree. Needs an adapter.
 
 use super::common::{Format, RewardArgs, ScenarioArgs};
-use crate::error::{Error, Result};
-use crate::tune::cpu::CpuEvaluator;
-use crate::tune::evaluate::{EpisodeResult, Evaluator, Job};
-use crate::tune::gpu::consistency::{compare, random_candidates, random_fields, Report};
-use crate::tune::gpu::context::AdapterError;
-use crate::tune::gpu::{uav_steps, GpuEvaluator, GpuOptions, DEFAULT_STEPS_PER_CHUNK};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
+use swarmfield::error::{Error, Result};
+use swarmfield::tune::cpu::CpuEvaluator;
+use swarmfield::tune::evaluate::{EpisodeResult, Evaluator, Job};
+use swarmfield::tune::gpu::consistency::{compare, random_candidates, random_fields, Report};
+use swarmfield::tune::gpu::context::AdapterError;
+use swarmfield::tune::gpu::{uav_steps, GpuEvaluator, GpuOptions, DEFAULT_STEPS_PER_CHUNK};
 
 #[derive(Args, Debug)]
 pub struct ConsistencyArgs {

@@ -2,16 +2,16 @@
 //! and what a sweep's `--backend` choice resolves to; `--probe` flies a tiny sweep on it.
 
 use super::common::Format;
-use crate::error::{Error, Result};
-use crate::scenario::Scenario;
-use crate::tune::cpu::CpuEvaluator;
-use crate::tune::evaluate::{Candidate, Evaluator, Job};
-use crate::tune::gpu::backend::{select, BackendChoice, Selected};
-use crate::tune::gpu::consistency::random_fields;
-use crate::tune::gpu::context::{list_adapters, AdapterSummary};
-use crate::tune::gpu::{uav_steps, GpuOptions};
 use clap::Args;
 use serde_json::json;
+use swarmfield::error::{Error, Result};
+use swarmfield::scenario::Scenario;
+use swarmfield::tune::cpu::CpuEvaluator;
+use swarmfield::tune::evaluate::{Candidate, Evaluator, Job};
+use swarmfield::tune::gpu::backend::{select, BackendChoice, Selected};
+use swarmfield::tune::gpu::consistency::random_fields;
+use swarmfield::tune::gpu::context::{list_adapters, AdapterSummary};
+use swarmfield::tune::gpu::{uav_steps, GpuOptions};
 
 #[derive(Args, Debug)]
 pub struct DevicesArgs {
@@ -132,11 +132,11 @@ fn probe(eval: &mut dyn Evaluator) -> Result<serde_json::Value> {
     let cands = [
         Candidate {
             id: 0,
-            weights: crate::model::Weights::OPTIMAL,
+            weights: swarmfield::model::Weights::OPTIMAL,
         },
         Candidate {
             id: 1,
-            weights: crate::model::Weights::NON_OPTIMAL,
+            weights: swarmfield::model::Weights::NON_OPTIMAL,
         },
     ];
     let fields = random_fields(&sc, 1, 2)?;

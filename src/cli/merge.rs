@@ -1,10 +1,11 @@
 //! `swarmfield merge`: combine the shard directories of one sweep.
 
-use crate::error::Result;
-use crate::tune::merge::merge;
-use crate::tune::sweep::{plot_scatter, top_table};
 use clap::Args;
 use std::path::PathBuf;
+use swarmfield::error::Result;
+use swarmfield::report::figures::sweep_scatter_of;
+use swarmfield::report::text::top_table;
+use swarmfield::tune::merge::merge;
 
 #[derive(Args, Debug)]
 pub struct MergeArgs {
@@ -52,7 +53,7 @@ pub fn run(a: MergeArgs) -> Result<()> {
             "RSHO sweep (seed {}, {} fields, {} shards)",
             r.seed, r.fields, r.shards
         );
-        for f in plot_scatter(&a.out, &r.stats, &title)? {
+        for f in sweep_scatter_of(&a.out, &r.stats, &title)? {
             println!("wrote {}", f.display());
         }
     }

@@ -6,6 +6,7 @@ pub mod compare;
 pub mod consistency;
 pub mod devices;
 pub mod merge;
+pub mod progress;
 pub mod reproduce;
 pub mod run;
 pub mod sweep;

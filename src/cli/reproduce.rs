@@ -1,10 +1,11 @@
 //! `swarmfield reproduce`: the paper's experiments end to end, written as `report.md`.
 
 use super::common::RewardArgs;
-use crate::error::Result;
-use crate::report::reproduce::{reproduce, Options};
+use super::progress::Bar;
 use clap::Args;
 use std::path::PathBuf;
+use swarmfield::error::Result;
+use swarmfield::report::reproduce::{reproduce, Options};
 
 #[derive(Args, Debug)]
 pub struct ReproduceArgs {
@@ -30,7 +31,13 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
         c1: a.reward.c1,
         c2: a.reward.c2,
     };
-    let report = reproduce(&opts)?;
+    let bar = Bar::new(
+        true,
+        "{spinner} [{bar:30}] {pos}/{len} {msg}",
+        "flights",
+        false,
+    );
+    let report = reproduce(&opts, &bar)?;
     println!("wrote {}", report.display());
     Ok(())
 }

@@ -1,23 +1,26 @@
 //! `swarmfield sweep`: RSHO random search of the consensus weights over random obstacle fields.
 
 use super::common::RewardArgs;
-use crate::error::{Error, Result};
-use crate::model::Weights;
-use crate::scenario::Scenario;
-use crate::tune::cpu::CpuEvaluator;
-use crate::tune::evaluate::Evaluator;
-use crate::tune::fields::FieldSpec;
-use crate::tune::files::SweepSettings;
-use crate::tune::gpu::backend::{select, BackendChoice, Selected};
-use crate::tune::gpu::{GpuOptions, DEFAULT_STEPS_PER_CHUNK};
-use crate::tune::sampler::{parse_include, SamplerKind, SamplerSpec};
-use crate::tune::sweep::{
-    check_settings, plot_scatter, sweep, top_table, validate_top, Shard, SweepOptions,
-};
+use super::progress::{install_ctrlc, Bar};
 use clap::Args;
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
+use swarmfield::error::{Error, Result};
+use swarmfield::model::Weights;
+use swarmfield::progress::{Progress, ProgressSink};
+use swarmfield::report::figures::sweep_scatter_of;
+use swarmfield::report::text::{top_table, top_validation_line};
+use swarmfield::scenario::Scenario;
+use swarmfield::study::validate_top;
+use swarmfield::tune::cpu::CpuEvaluator;
+use swarmfield::tune::evaluate::Evaluator;
+use swarmfield::tune::fields::FieldSpec;
+use swarmfield::tune::files::SweepSettings;
+use swarmfield::tune::gpu::backend::{select, BackendChoice, Selected};
+use swarmfield::tune::gpu::{GpuOptions, DEFAULT_STEPS_PER_CHUNK};
+use swarmfield::tune::sampler::{parse_include, SamplerKind, SamplerSpec};
+use swarmfield::tune::sweep::{check_settings, sweep, Shard, SweepOptions};
 
 fn parse_range(s: &str) -> std::result::Result<[f64; 2], String> {
     let bad =
@@ -185,20 +188,6 @@ impl SweepArgs {
     }
 }
 
-/// Installs the Ctrl-C handler: the first press stops after the current chunk, the second exits.
-fn install_ctrlc(stop: Arc<AtomicBool>) {
-    let res = ctrlc::set_handler(move || {
-        if stop.swap(true, Ordering::SeqCst) {
-            eprintln!("\ninterrupted again: exiting now (finished rows are on disk)");
-            std::process::exit(130);
-        }
-        eprintln!("\nCtrl-C: stopping after the current chunk (press again to quit at once)");
-    });
-    if let Err(e) = res {
-        eprintln!("warning: cannot install the Ctrl-C handler ({e}); Ctrl-C will end the sweep at once (rows written so far are kept)");
-    }
-}
-
 /// The evaluator for `--backend`: a GPU when one is chosen and usable, else the CPU; one note
 /// line on stderr when `auto` falls back.
 fn evaluator(a: &SweepArgs, stop: &Arc<AtomicBool>) -> Result<Box<dyn Evaluator>> {
@@ -231,17 +220,17 @@ pub fn run(a: SweepArgs) -> Result<()> {
         .candidates(set.seed, set.candidates)
         .map_err(|e| Error::Usage(e.to_string()))?;
     if let Some(dir) = &a.out {
-        crate::output::ensure_dir(dir)?;
+        swarmfield::output::ensure_dir(dir)?;
     }
     let stop = Arc::new(AtomicBool::new(false));
     let mut ev = evaluator(&a, &stop)?;
-    install_ctrlc(stop.clone());
+    install_ctrlc(&stop, "chunk", "finished rows are on disk");
     let opts = SweepOptions {
         out: a.out.clone(),
         resume: a.resume,
         force: a.force,
         shard: a.shard,
-        progress: !a.quiet,
+        progress: ProgressSink::new(Bar::episodes(!a.quiet)),
         stop: stop.clone(),
         max_candidates: None,
         chunk_candidates: None,
@@ -296,8 +285,12 @@ pub fn run(a: SweepArgs) -> Result<()> {
     }
     if r.complete && a.validate_top > 0 {
         println!("validate-top {}: the best candidates in the rapier2d co-simulation on the sweep's fields", a.validate_top);
-        for v in validate_top(&sc, &set, &r.stats, a.validate_top, !a.quiet, &stop)? {
-            println!("  {}", v.line());
+        let bar = Bar::episodes(!a.quiet);
+        bar.add_length(a.validate_top.min(r.stats.len()) as u64 * set.fields);
+        let top = validate_top(&sc, &set, &r.stats, a.validate_top, &|| bar.inc(1), &stop);
+        bar.finish();
+        for v in top? {
+            println!("  {}", top_validation_line(&v));
         }
     }
     if let Some(dir) = &a.out {
@@ -311,7 +304,7 @@ pub fn run(a: SweepArgs) -> Result<()> {
                     "RSHO sweep of {} (seed {}, {} fields)",
                     sc.name, set.seed, set.fields
                 );
-                for f in plot_scatter(dir, &r.stats, &title)? {
+                for f in sweep_scatter_of(dir, &r.stats, &title)? {
                     println!("wrote {}", f.display());
                 }
             }

@@ -2,19 +2,20 @@
 //! and compare them, on the scenario's obstacles or on many random fields.
 
 use super::common::{Format, ScenarioArgs};
-use crate::error::{Error, Result};
-use crate::output::ensure_dir;
-use crate::physics::report::{
+use super::progress::{install_ctrlc, Bar};
+use clap::Args;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+use swarmfield::error::{Error, Result};
+use swarmfield::output::ensure_dir;
+use swarmfield::physics::report::{
     fields_json, fields_text, summary_text, validation_json, write_contacts_csv, write_fields_csv,
     FieldsRun,
 };
-use crate::physics::{validate_episode, validate_fields, PhysicsSettings, ValidateOptions};
-use crate::tune::fields::FieldSpec;
-use clap::Args;
-use indicatif::{ProgressBar, ProgressStyle};
-use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
+use swarmfield::physics::{validate_episode, validate_fields, PhysicsSettings, ValidateOptions};
+use swarmfield::progress::Progress;
+use swarmfield::tune::fields::FieldSpec;
 
 #[derive(Args, Debug)]
 pub struct ValidateArgs {
@@ -93,7 +94,7 @@ pub fn run(a: ValidateArgs) -> Result<()> {
 
 fn single(
     a: &ValidateArgs,
-    sc: &crate::scenario::Scenario,
+    sc: &swarmfield::scenario::Scenario,
     physics: PhysicsSettings,
 ) -> Result<()> {
     let opts = ValidateOptions {
@@ -111,10 +112,10 @@ fn single(
             std::io::Write::write_all(w, json_text(&doc).as_bytes())
         })?;
         if a.plot {
-            let marks = crate::report::reproduce::contact_marks(sc, &v);
-            let mut flight = crate::report::figures::Flight::new(sc, trace, &v.cosim);
+            let marks = swarmfield::report::figures::contact_marks(sc, &v);
+            let mut flight = swarmfield::report::figures::Flight::new(sc, trace, &v.cosim);
             flight.contacts = &marks;
-            crate::report::figures::flight_figures(dir, &flight, true)?;
+            swarmfield::report::figures::flight_figures(dir, &flight, true)?;
         }
     }
     match a.format {
@@ -137,7 +138,7 @@ fn single(
 
 fn many(
     a: &ValidateArgs,
-    sc: &crate::scenario::Scenario,
+    sc: &swarmfield::scenario::Scenario,
     physics: PhysicsSettings,
     n: u64,
 ) -> Result<()> {
@@ -148,19 +149,14 @@ fn many(
         keep_traces: false,
     };
     let stop = Arc::new(AtomicBool::new(false));
-    {
-        let stop = stop.clone();
-        // A second handler cannot be installed in one process; then Ctrl-C just ends the run.
-        let _ = ctrlc::set_handler(move || stop.store(true, Ordering::Relaxed));
-    }
-    let pb = ProgressBar::new(n);
-    pb.set_style(
-        ProgressStyle::with_template(
-            "{elapsed_precise} [{bar:40}] {pos}/{len} fields ({per_sec}, eta {eta})",
-        )
-        .expect("progress template")
-        .progress_chars("=> "),
+    install_ctrlc(&stop, "field", "the fields validated so far are reported");
+    let pb = Bar::new(
+        true,
+        "{elapsed_precise} [{bar:40}] {pos}/{len} fields ({per_sec}, eta {eta})",
+        "fields",
+        false,
     );
+    pb.add_length(n);
     let pool = {
         let mut b = rayon::ThreadPoolBuilder::new();
         if let Some(t) = a.threads {
@@ -171,7 +167,7 @@ fn many(
     };
     let t0 = std::time::Instant::now();
     let rows = pool.install(|| validate_fields(sc, &spec, seed, n, &opts, &|| pb.inc(1), &stop));
-    pb.finish_and_clear();
+    pb.finish();
     let rows = rows?;
     let run = FieldsRun {
         sc,

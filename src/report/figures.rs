@@ -8,9 +8,11 @@
 
 use super::style::{self, size, FONT};
 use crate::error::{Error, Result};
+use crate::model::Weights;
 use crate::output::trace::Trace;
 use crate::scenario::Scenario;
 use crate::sim::{CollisionKind, EpisodeSummary, Outcome};
+use crate::tune::score::{ranking, CandidateStats};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -37,6 +39,32 @@ pub struct ContactMark {
     pub t: f64,
     pub pos: [f64; 2],
     pub what: String,
+}
+
+/// rapier's contacts as figure marks, placed at the touching UAV's co-simulated position.
+pub fn contact_marks(sc: &Scenario, v: &crate::physics::Validation) -> Vec<ContactMark> {
+    let trace = v.cosim_trace.as_ref();
+    v.contacts
+        .iter()
+        .map(|c| {
+            let uav = match c.a {
+                crate::physics::Body::Uav(i) => i,
+                crate::physics::Body::Obstacle(_) => 0,
+            };
+            let pos = trace
+                .filter(|t| t.steps() > 0)
+                .map(|t| {
+                    t.at(((c.t / sc.sim.dt).round() as usize).min(t.steps() - 1), uav)
+                        .x
+                })
+                .unwrap_or([f64::NAN, f64::NAN]);
+            ContactMark {
+                t: c.t,
+                pos,
+                what: c.line(),
+            }
+        })
+        .collect()
 }
 
 /// One flight, everything its figures show.
@@ -92,7 +120,7 @@ impl<'a> Flight<'a> {
         let s = self.summary;
         match s.outcome {
             Outcome::Arrived => format!("arrived, mission time t_f = {:.2} s", s.t_end),
-            Outcome::Collided => crate::cli::run::collision_line(s)
+            Outcome::Collided => super::text::collision_line(s)
                 .map(|l| format!("collided: {l}"))
                 .unwrap_or_else(|| "collided".into()),
             Outcome::Trapped => format!("trapped at t = {:.2} s", s.t_end),
@@ -1233,6 +1261,33 @@ where
         ))?;
     }
     Ok(())
+}
+
+/// Draws `sweep_scatter.{svg,png}` into `dir`: every candidate in the (wp, wv) plane, coloured by
+/// its paper-strict mean Reward when it succeeded on every field, a red cross when it collided
+/// anywhere, a grey ring for other failures; the winner (ranking order) ringed and the HJB
+/// weights (2, 4) marked when the sweep's wc is theirs (0.5). Returns the files written.
+pub fn sweep_scatter_of(dir: &Path, stats: &[CandidateStats], title: &str) -> Result<Vec<PathBuf>> {
+    let points: Vec<(f64, f64, f64, bool)> = stats
+        .iter()
+        .map(|s| (s.weights.wp, s.weights.wv, s.mean_reward, s.collided > 0))
+        .collect();
+    let winner = ranking(stats).first().copied();
+    let hjb = Weights::OPTIMAL;
+    let reference =
+        stats
+            .iter()
+            .any(|s| s.weights.wc == hjb.wc)
+            .then_some((hjb.wp, hjb.wv, "HJB (2, 4, 0.5)"));
+    sweep_scatter(
+        dir,
+        &Sweep {
+            points: &points,
+            winner,
+            reference,
+            title,
+        },
+    )
 }
 
 #[cfg(test)]

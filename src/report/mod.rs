@@ -4,3 +4,4 @@
 pub mod figures;
 pub mod reproduce;
 pub mod style;
+pub mod text;

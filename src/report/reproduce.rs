@@ -2,7 +2,7 @@
 //! inline.
 //!
 //! Done here: the known environment (paper Tables 2-4, Figs. 7-9): the five controller presets on
-//! the paper scenario (via [`crate::cli::compare::compare`]), a table beside the paper's reported
+//! the paper scenario (via [`crate::study::compare`]), a table beside the paper's reported
 //! values (MODEL.md section 6) with one sentence per row saying whether the qualitative claim
 //! holds, and each flight's figures.
 //!
@@ -15,18 +15,18 @@
 //! bytes.
 
 use super::figures::{self, ContactMark, Flight};
-use crate::cli::compare::{compare, outcome_cell};
-use crate::cli::run::fly_traced;
+use super::text::outcome_cell;
 use crate::error::{Error, Result};
 use crate::model::Weights;
+use crate::progress::Progress;
 use crate::scenario::ObstacleSpec;
 use crate::scenario::{Preset, Scenario};
 use crate::sim::{CollisionKind, EpisodeSummary, Outcome};
+use crate::study::{compare, fly_traced};
 use crate::tune::cpu::CpuEvaluator;
 use crate::tune::files;
 use crate::tune::score::ranking;
-use crate::tune::sweep::{plot_scatter, sweep, sweep_fields, SweepOptions, SweepSettings};
-use indicatif::{ProgressBar, ProgressStyle};
+use crate::tune::sweep::{sweep, sweep_fields, SweepOptions, SweepSettings};
 use std::path::{Path, PathBuf};
 
 /// What `reproduce` was asked to do.
@@ -285,33 +285,7 @@ pub fn rapier_contacts(sc: &Scenario) -> Result<Option<Vec<ContactMark>>> {
         ..ValidateOptions::default()
     };
     let v = validate_episode(sc, &sc.obstacles, &opts)?;
-    Ok(Some(contact_marks(sc, &v)))
-}
-
-/// rapier's contacts as figure marks, placed at the touching UAV's co-simulated position.
-pub fn contact_marks(sc: &Scenario, v: &crate::physics::Validation) -> Vec<ContactMark> {
-    let trace = v.cosim_trace.as_ref();
-    v.contacts
-        .iter()
-        .map(|c| {
-            let uav = match c.a {
-                crate::physics::Body::Uav(i) => i,
-                crate::physics::Body::Obstacle(_) => 0,
-            };
-            let pos = trace
-                .filter(|t| t.steps() > 0)
-                .map(|t| {
-                    t.at(((c.t / sc.sim.dt).round() as usize).min(t.steps() - 1), uav)
-                        .x
-                })
-                .unwrap_or([f64::NAN, f64::NAN]);
-            ContactMark {
-                t: c.t,
-                pos,
-                what: c.line(),
-            }
-        })
-        .collect()
+    Ok(Some(figures::contact_marks(sc, &v)))
 }
 
 /// One line on a flight's rapier record.
@@ -369,15 +343,15 @@ fn figure_block(rel: &str, label: &str, gif: bool) -> String {
 /// Returns the section and each preset's verdict.
 pub fn known_environment_section(
     opts: &Options,
-    pb: &ProgressBar,
+    pb: &dyn Progress,
 ) -> Result<(Section, Vec<(Preset, Verdict)>)> {
     let sc = Scenario::default_paper();
-    pb.set_message("known environment: flying the five presets");
+    pb.message("known environment: flying the five presets");
     let rows = compare(&sc)?;
     let vmax = sc.phys.vmax;
     let mut flown = Vec::new();
     for (p, s) in &rows {
-        pb.set_message(format!("known environment: figures of {}", p.name()));
+        pb.message(&format!("known environment: figures of {}", p.name()));
         let f = fly_and_draw(
             &opts.out,
             &format!("known/{}", p.name()),
@@ -456,8 +430,8 @@ pub fn known_environment_section(
 
 /// Fig. 9a equivalent: optimal IAPF without the inter-UAV field, with the rapier contact record
 /// (listed and drawn on the path map).
-pub fn fig9a_section(opts: &Options, pb: &ProgressBar) -> Result<Section> {
-    pb.set_message("Fig. 9a: no inter-UAV field");
+pub fn fig9a_section(opts: &Options, pb: &dyn Progress) -> Result<Section> {
+    pb.message("Fig. 9a: no inter-UAV field");
     let sc = Scenario::default_paper().with_preset(Preset::IapfOptimalNoInteruav);
     let rel = "fig9a";
     let f = fly_and_draw(&opts.out, rel, &sc, false)?;
@@ -655,7 +629,7 @@ fn exp_row(
 /// section and the two experiments' verdicts.
 pub fn unknown_environment_section(
     opts: &Options,
-    pb: &ProgressBar,
+    pb: &dyn Progress,
 ) -> Result<(Section, Vec<(&'static str, Verdict)>)> {
     let sc = Scenario::default_paper();
     let vmax = sc.phys.vmax;
@@ -666,8 +640,8 @@ pub fn unknown_environment_section(
     set.c2 = opts.c2;
     set.sampler.include = vec![hjb];
     // The sweep and the four flights.
-    pb.inc_length(5);
-    pb.set_message(format!(
+    pb.add_length(5);
+    pb.message(&format!(
         "unknown environment: RSHO sweep, {n_cand} candidates x {n_fields} fields"
     ));
     let mut ev = CpuEvaluator::new(None)?;
@@ -676,14 +650,14 @@ pub fn unknown_environment_section(
         return Err(Error::Interrupted("the RSHO sweep stopped early".into()));
     }
     // Throughput is machine-dependent, so it goes to stderr, never into the report.
-    eprintln!(
+    pb.note(&format!(
         "reproduce: RSHO sweep {} episodes, {} UAV-steps in {:.2} s: {:.3e} UAV-steps/s ({})",
         r.episodes_run,
         r.uav_steps_run,
         r.wall_s,
         r.uav_steps_per_s(),
         r.backend
-    );
+    ));
     pb.inc(1);
 
     let dir = opts.out.join("unknown");
@@ -714,7 +688,7 @@ pub fn unknown_environment_section(
         "RSHO sweep: {n_cand} candidates x {n_fields} random fields, seed {}",
         opts.seed
     );
-    plot_scatter(&dir, &r.stats, &title)?;
+    figures::sweep_scatter_of(&dir, &r.stats, &title)?;
 
     // Experiment 1: field EXP1_FIELD of the sweep.
     let field = &fields[EXP1_FIELD as usize];
@@ -743,7 +717,7 @@ pub fn unknown_environment_section(
         ("unknown/exp2-rsho", &sc2, best.weights, "Experiment 2"),
         ("unknown/exp2-hjb", &sc2, hjb, "Experiment 2"),
     ] {
-        pb.set_message(format!("unknown environment: {what}, {rel}"));
+        pb.message(&format!("unknown environment: {what}, {rel}"));
         flights.push(fly_and_draw(
             &opts.out,
             rel,
@@ -1016,33 +990,30 @@ fn write_atomic(path: &Path, text: &str) -> Result<()> {
 }
 
 /// Runs every section and writes `opts.out/report.md`; returns its path.
-pub fn reproduce(opts: &Options) -> Result<PathBuf> {
+pub fn reproduce(opts: &Options, pb: &dyn Progress) -> Result<PathBuf> {
     crate::output::ensure_dir(&opts.out)?;
     let report = opts.out.join("report.md");
     // Five presets and the Fig. 9a flight; the unknown environment adds its work with `inc_length`.
-    let pb = ProgressBar::new(6);
-    if let Ok(st) = ProgressStyle::with_template("{spinner} [{bar:30}] {pos}/{len} {msg}") {
-        pb.set_style(st.progress_chars("=> "));
-    }
+    pb.add_length(6);
     let mut sections = Vec::new();
     let save = |sections: &[Section], pending: &[&str]| {
         write_atomic(&report, &render(opts, sections, pending))
     };
 
-    let (known, verdicts) = known_environment_section(opts, &pb)?;
+    let (known, verdicts) = known_environment_section(opts, pb)?;
     sections.push(known);
     save(
         &sections,
         &["Figure 9a", "unknown environment", "closing section"],
     )?;
-    sections.push(fig9a_section(opts, &pb)?);
+    sections.push(fig9a_section(opts, pb)?);
     save(&sections, &["unknown environment", "closing section"])?;
-    let (unknown, unknown_verdicts) = unknown_environment_section(opts, &pb)?;
+    let (unknown, unknown_verdicts) = unknown_environment_section(opts, pb)?;
     sections.push(unknown);
     save(&sections, &["closing section"])?;
     sections.push(closing_section(&verdicts, &unknown_verdicts));
     save(&sections, &[])?;
-    pb.finish_and_clear();
+    pb.finish();
     Ok(report)
 }
 

@@ -10,7 +10,6 @@ use crate::model::{
     ControllerConfig, Formation, Graph, Obstacle, Params, PhysParams, SimSettings, Weights,
 };
 use crate::real::{Real, V2};
-use crate::sim::{run_episode, Episode, EpisodeSummary, Observer, Scratch};
 use crate::tune::fields::FieldSpec;
 use file::ScenarioFile;
 use std::path::Path;
@@ -574,23 +573,5 @@ impl Scenario {
     /// Trap window in steps (0 disables the trap test).
     pub fn trap_steps(&self) -> u32 {
         (self.sim.trap_window / self.sim.dt).round() as u32
-    }
-
-    /// Flies this scenario at precision `T`, reporting every state to `obs`.
-    pub fn fly<T: Real, O: Observer<T>>(&self, obs: &mut O) -> EpisodeSummary {
-        let params = self.params::<T>();
-        let formation = self.formation::<T>();
-        let obstacles = self.obstacles::<T>();
-        let (x0, v0) = (self.x0::<T>(), self.v0::<T>());
-        let ep = Episode {
-            params: &params,
-            formation: &formation,
-            obstacles: &obstacles,
-            x0: &x0,
-            v0: &v0,
-            max_steps: self.max_steps(),
-            trap_steps: self.trap_steps(),
-        };
-        run_episode(&ep, &mut Scratch::default(), obs)
     }
 }

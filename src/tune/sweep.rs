@@ -6,15 +6,14 @@
 //! re-threaded sweep writes the same bytes as a single uninterrupted one.
 
 use crate::error::{Error, Result};
+use crate::progress::ProgressSink;
 use crate::scenario::Scenario;
 use crate::tune::evaluate::{Evaluator, Job};
 use crate::tune::fields::{generate, Field};
 pub use crate::tune::files::SweepSettings;
 use crate::tune::files::{self, CANDIDATES_CSV, FIELDS_JSON, SWEEP_JSON};
 use crate::tune::score::{ranking, CandidateStats};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde_json::{json, Value};
-use std::io::IsTerminal;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -71,8 +70,8 @@ pub struct SweepOptions {
     /// Overwrite an existing sweep in `out`.
     pub force: bool,
     pub shard: Option<Shard>,
-    /// Draw the progress bar (or, off a terminal, a line every 10 s).
-    pub progress: bool,
+    /// Receives the episodes as they finish.
+    pub progress: ProgressSink,
     /// Set to stop after the current chunk (the CLI's Ctrl-C handler).
     pub stop: Arc<AtomicBool>,
     /// Stop after this many candidates were finished by this call (a library hook that
@@ -342,10 +341,9 @@ pub fn sweep(
         .unwrap_or_else(|| (ev.chunk_episodes() / k).max(1))
         .max(1);
     let remaining = (slice.end - next) * k;
-    let bar = progress_bar(opts.progress, remaining);
-    let plain = opts.progress && !std::io::stderr().is_terminal();
+    let bar = &opts.progress;
+    bar.add_length(remaining);
     let t0 = Instant::now();
-    let mut last_line = Instant::now();
     let n_uavs = sc.n();
     let mut finished_here = 0u64;
     while next < slice.end {
@@ -397,23 +395,8 @@ pub fn sweep(
         report.episodes_run += job.episodes();
         finished_here += cands.len() as u64;
         next = end;
-        if plain && last_line.elapsed().as_secs_f64() >= 10.0 {
-            last_line = Instant::now();
-            let done = report.episodes_run;
-            let el = t0.elapsed().as_secs_f64();
-            let eta = if done > 0 {
-                el / done as f64 * (remaining - done) as f64
-            } else {
-                0.0
-            };
-            eprintln!(
-                "progress: {done}/{remaining} episodes, {:.0} episodes/s, ETA {:.0} s",
-                rate(done as f64, el),
-                eta
-            );
-        }
     }
-    bar.finish_and_clear();
+    bar.finish();
     report.wall_s = t0.elapsed().as_secs_f64();
     report.total_wall_s += report.wall_s;
     report.complete = next == slice.end;
@@ -434,178 +417,4 @@ pub fn sweep(
         )?;
     }
     Ok(report)
-}
-
-fn progress_bar(show: bool, len: u64) -> ProgressBar {
-    if !show {
-        return ProgressBar::with_draw_target(Some(len), ProgressDrawTarget::hidden());
-    }
-    let bar = ProgressBar::new(len);
-    let style = ProgressStyle::with_template(
-        "{elapsed_precise} [{bar:32.cyan/blue}] {human_pos}/{human_len} episodes  {per_sec}  ETA {eta}",
-    )
-    .expect("template")
-    .progress_chars("=> ");
-    bar.set_style(style);
-    bar
-}
-
-/// The top-`k` table printed at the end of a sweep or merge.
-pub fn top_table(stats: &[CandidateStats], k: usize) -> String {
-    let order = ranking(stats);
-    let opt = |x: f64, w: usize, p: usize| {
-        if x.is_nan() {
-            format!("{:>w$}", "-")
-        } else if x == f64::NEG_INFINITY {
-            format!("{:>w$}", "-inf")
-        } else {
-            format!("{x:>w$.p$}")
-        }
-    };
-    let mut o = format!(
-        "{:>4} {:>8} {:>8} {:>8} {:>6} {:>8} {:>7} {:>7} {:>10} {:>10} {:>7} {:>7} {:>7} {:>7}\n",
-        "rank",
-        "id",
-        "wp",
-        "wv",
-        "wc",
-        "success",
-        "collide",
-        "timeout",
-        "reward",
-        "strict",
-        "t_f",
-        "worst",
-        "form e",
-        "max chg"
-    );
-    for (r, &i) in order.iter().take(k).enumerate() {
-        let s = &stats[i];
-        o += &format!(
-            "{:>4} {:>8} {:>8.4} {:>8.4} {:>6.3} {:>7.1}% {:>6.1}% {:>6.1}% {} {} {} {} {} {}\n",
-            r + 1,
-            s.id,
-            s.weights.wp,
-            s.weights.wv,
-            s.weights.wc,
-            100.0 * s.success_rate(),
-            100.0 * s.collision_rate(),
-            100.0 * s.timeout_rate(),
-            opt(s.mean_reward_success, 10, 4),
-            opt(s.mean_reward, 10, 4),
-            opt(s.mean_tf, 7, 2),
-            opt(s.worst_tf, 7, 2),
-            opt(s.mean_formation_error, 7, 3),
-            opt(s.mean_max_spacing_change, 7, 3),
-        );
-    }
-    o += "(ranked by success rate, then mean Reward over the successful episodes (\"reward\"), then id; \"strict\" = mean Reward over all fields, -inf if any failed)\n";
-    o
-}
-
-/// What `--validate-top` found for one candidate.
-#[derive(Debug, Clone)]
-pub struct TopValidation {
-    pub stats: CandidateStats,
-    /// Fields validated (all of the sweep's, fewer when stopped).
-    pub fields: u64,
-    /// Fields on which rapier's bodies touched something, and the contacts over all fields.
-    pub fields_with_contact: u64,
-    pub contacts: u64,
-    /// Fast simulator (f64) and rapier verdicts: `[fast collided][rapier collided]`.
-    pub agreement: crate::physics::Agreement,
-}
-
-impl TopValidation {
-    /// One line for the report.
-    pub fn line(&self) -> String {
-        let a = &self.agreement;
-        let w = self.stats.weights;
-        format!(
-            "candidate {} (wp {:.4}, wv {:.4}, wc {}): rapier contacts on {}/{} fields ({} contacts); f64 fast simulator and rapier agree on {}/{} verdicts ({} grazing, {} marginal, {} diverged, {} unexplained); the f32 sweep counted {} collisions",
-            self.stats.id,
-            w.wp,
-            w.wv,
-            w.wc,
-            self.fields_with_contact,
-            self.fields,
-            self.contacts,
-            a.agreeing(),
-            a.episodes(),
-            a.grazing,
-            a.marginal,
-            a.diverged,
-            a.unexplained,
-            self.stats.collided
-        )
-    }
-}
-
-/// `--validate-top K`: re-flies the `k` best candidates (ranking order) on every field of the
-/// sweep through the rapier2d co-simulation ([`crate::physics::validate_fields`], same generator,
-/// seed and field indices) and reports contacts and verdict agreement. The fast simulator of that
-/// cross-check runs at f64, so a rare verdict may differ from the f32 sweep's (MODEL.md 7).
-pub fn validate_top(
-    sc: &Scenario,
-    set: &SweepSettings,
-    stats: &[CandidateStats],
-    k: usize,
-    progress: bool,
-    stop: &AtomicBool,
-) -> Result<Vec<TopValidation>> {
-    let order = ranking(stats);
-    let picked: Vec<&CandidateStats> = order.iter().take(k).map(|&i| &stats[i]).collect();
-    let bar = progress_bar(progress, picked.len() as u64 * set.fields);
-    let mut out = Vec::new();
-    for s in picked {
-        if stop.load(Ordering::SeqCst) {
-            break;
-        }
-        let sc_w = sc.clone().with_weights(s.weights);
-        let rows = crate::physics::validate_fields(
-            &sc_w,
-            &set.field_spec,
-            set.seed,
-            set.fields,
-            &crate::physics::ValidateOptions::default(),
-            &|| bar.inc(1),
-            stop,
-        )?;
-        out.push(TopValidation {
-            stats: s.clone(),
-            fields: rows.len() as u64,
-            fields_with_contact: rows.iter().filter(|r| r.rapier_collided).count() as u64,
-            contacts: rows.iter().map(|r| r.contacts as u64).sum(),
-            agreement: crate::physics::Agreement::of(&rows),
-        });
-    }
-    bar.finish_and_clear();
-    Ok(out)
-}
-
-/// Draws `sweep_scatter.{svg,png}` into `dir`: every candidate in the (wp, wv) plane, coloured by
-/// its paper-strict mean Reward when it succeeded on every field, a red cross when it collided
-/// anywhere, a grey ring for other failures; the winner (ranking order) ringed and the HJB
-/// weights (2, 4) marked when the sweep's wc is theirs (0.5). Returns the files written.
-pub fn plot_scatter(dir: &Path, stats: &[CandidateStats], title: &str) -> Result<Vec<PathBuf>> {
-    let points: Vec<(f64, f64, f64, bool)> = stats
-        .iter()
-        .map(|s| (s.weights.wp, s.weights.wv, s.mean_reward, s.collided > 0))
-        .collect();
-    let winner = ranking(stats).first().copied();
-    let hjb = crate::model::Weights::OPTIMAL;
-    let reference =
-        stats
-            .iter()
-            .any(|s| s.weights.wc == hjb.wc)
-            .then_some((hjb.wp, hjb.wv, "HJB (2, 4, 0.5)"));
-    crate::report::figures::sweep_scatter(
-        dir,
-        &crate::report::figures::Sweep {
-            points: &points,
-            winner,
-            reference,
-            title,
-        },
-    )
 }

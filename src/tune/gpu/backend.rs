@@ -5,7 +5,6 @@
 use super::context::AdapterError;
 use super::{GpuEvaluator, GpuOptions};
 use crate::error::{Error, Result};
-use crate::tune::evaluate::Evaluator;
 
 /// Environment variable giving the default backend.
 pub const BACKEND_ENV: &str = "SWARMFIELD_BACKEND";
@@ -98,23 +97,5 @@ pub fn select(choice: BackendChoice, opts: &GpuOptions) -> Result<Selected> {
         }),
         Err(e @ AdapterError::NoAdapter { .. }) => Err(Error::Usage(format!("--backend gpu: {e}"))),
         Err(e) => Err(Error::Backend(e.to_string())),
-    }
-}
-
-/// The evaluator a sweep should use: the GPU one, or `cpu()`; prints the fallback line to
-/// stderr when `auto` falls back.
-pub fn select_evaluator(
-    choice: BackendChoice,
-    opts: &GpuOptions,
-    cpu: impl FnOnce() -> Box<dyn Evaluator>,
-) -> Result<Box<dyn Evaluator>> {
-    match select(choice, opts)? {
-        Selected::Gpu(g) => Ok(g),
-        Selected::Cpu { fallback } => {
-            if let Some(line) = fallback {
-                eprintln!("{line}");
-            }
-            Ok(cpu())
-        }
     }
 }

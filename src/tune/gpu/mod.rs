@@ -27,7 +27,7 @@ use std::mem::size_of;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{mpsc, Arc};
 
-pub use backend::{select_evaluator, BackendChoice};
+pub use backend::BackendChoice;
 
 /// The kernel source (embedded so the binary needs no files at run time).
 pub const SHADER_SOURCE: &str = include_str!("../../../shaders/episode.wgsl");

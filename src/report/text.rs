@@ -1,0 +1,196 @@
+//! Text renderings shared by the front ends and the reports: the run summary, outcome and
+//! collision lines, table cells and the sweep's top table. Pure functions of results.
+
+use crate::scenario::Scenario;
+use crate::sim::{CollisionKind, EpisodeSummary, Outcome};
+use crate::study::TopValidation;
+use crate::tune::score::{ranking, CandidateStats};
+
+/// Formats an optional time.
+pub fn fmt_t(t: Option<f64>) -> String {
+    t.map(|t| format!("{t:.2}")).unwrap_or_else(|| "-".into())
+}
+
+/// One readable line per collision.
+pub fn collision_line(s: &EpisodeSummary) -> Option<String> {
+    s.collision.map(|c| match c.kind {
+        CollisionKind::UavObstacle => format!(
+            "UAV{} hit obstacle {} at t = {:.2} s",
+            c.uav + 1,
+            c.other + 1,
+            c.t
+        ),
+        CollisionKind::UavUav => format!(
+            "UAV{} and UAV{} touched at t = {:.2} s",
+            c.uav + 1,
+            c.other + 1,
+            c.t
+        ),
+    })
+}
+
+/// Short outcome cell, e.g. "collided (UAV1-obst 1)".
+pub fn outcome_cell(s: &EpisodeSummary) -> String {
+    match (s.outcome, s.collision) {
+        (Outcome::Collided, Some(c)) => match c.kind {
+            CollisionKind::UavObstacle => {
+                format!("collided UAV{}-obstacle {}", c.uav + 1, c.other + 1)
+            }
+            CollisionKind::UavUav => {
+                format!("collided UAV{}-UAV{}", c.uav + 1, c.other + 1)
+            }
+        },
+        (o, _) => o.name().to_string(),
+    }
+}
+
+/// The readable summary of a run.
+pub fn summary_text(sc: &Scenario, s: &EpisodeSummary, c1: f64, c2: f64) -> String {
+    let mut o = String::new();
+    let uavs = |v: &[usize]| {
+        v.iter()
+            .map(|i| format!("UAV{}", i + 1))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    o += &format!(
+        "scenario    {} ({} UAVs, {} obstacles)\ncontroller  {}\n",
+        sc.name,
+        sc.n(),
+        sc.obstacles.len(),
+        sc.controller_label()
+    );
+    let outcome = match s.outcome {
+        Outcome::Arrived => format!("arrived, mission time t_f = {:.2} s", s.t_end),
+        Outcome::Collided => format!("collided: {}", collision_line(s).unwrap_or_default()),
+        Outcome::Trapped => format!(
+            "trapped at t = {:.2} s: {} stopped short of the target",
+            s.t_end,
+            uavs(&s.stuck)
+        ),
+        Outcome::Timeout => format!(
+            "timed out at {:.2} s: {} not within tolerance",
+            s.t_end,
+            uavs(&s.stuck)
+        ),
+        Outcome::NumericFault => format!(
+            "numeric fault: {}",
+            s.numeric_fault.clone().unwrap_or_default()
+        ),
+    };
+    o += &format!("outcome     {outcome}\n");
+    o += &format!(
+        "spacing     min {:.2} m, max {:.2} m, max change {:.2} m\n",
+        s.min_spacing, s.max_spacing, s.max_spacing_change
+    );
+    if !sc.obstacles.is_empty() {
+        o += &format!(
+            "clearance   {:.2} m to an obstacle surface ({:.2} m to a centre)\n",
+            s.min_clearance, s.min_obstacle_distance
+        );
+    }
+    o += &format!(
+        "formation   error integral {:.3} m s, control effort {:.1} m^2/s^3, peak speed {:.2} m/s (axis {:.2})\n",
+        s.formation_error_integral, s.control_effort, s.peak_speed, s.peak_axis_speed
+    );
+    let esc: Vec<String> = s
+        .escape_entry
+        .iter()
+        .enumerate()
+        .filter_map(|(i, t)| t.map(|t| format!("UAV{} at {:.2} s", i + 1, t)))
+        .collect();
+    o += &format!(
+        "escape      {}\n",
+        if esc.is_empty() {
+            "none".to_string()
+        } else {
+            esc.join(", ")
+        }
+    );
+    let r = s.reward(c1, c2);
+    o += &format!(
+        "reward      {} (c1 = {c1}, c2 = {c2})\n",
+        if r.is_finite() {
+            format!("{r:.3}")
+        } else {
+            "-inf".into()
+        }
+    );
+    o
+}
+
+/// The top-`k` table printed at the end of a sweep or merge.
+pub fn top_table(stats: &[CandidateStats], k: usize) -> String {
+    let order = ranking(stats);
+    let opt = |x: f64, w: usize, p: usize| {
+        if x.is_nan() {
+            format!("{:>w$}", "-")
+        } else if x == f64::NEG_INFINITY {
+            format!("{:>w$}", "-inf")
+        } else {
+            format!("{x:>w$.p$}")
+        }
+    };
+    let mut o = format!(
+        "{:>4} {:>8} {:>8} {:>8} {:>6} {:>8} {:>7} {:>7} {:>10} {:>10} {:>7} {:>7} {:>7} {:>7}\n",
+        "rank",
+        "id",
+        "wp",
+        "wv",
+        "wc",
+        "success",
+        "collide",
+        "timeout",
+        "reward",
+        "strict",
+        "t_f",
+        "worst",
+        "form e",
+        "max chg"
+    );
+    for (r, &i) in order.iter().take(k).enumerate() {
+        let s = &stats[i];
+        o += &format!(
+            "{:>4} {:>8} {:>8.4} {:>8.4} {:>6.3} {:>7.1}% {:>6.1}% {:>6.1}% {} {} {} {} {} {}\n",
+            r + 1,
+            s.id,
+            s.weights.wp,
+            s.weights.wv,
+            s.weights.wc,
+            100.0 * s.success_rate(),
+            100.0 * s.collision_rate(),
+            100.0 * s.timeout_rate(),
+            opt(s.mean_reward_success, 10, 4),
+            opt(s.mean_reward, 10, 4),
+            opt(s.mean_tf, 7, 2),
+            opt(s.worst_tf, 7, 2),
+            opt(s.mean_formation_error, 7, 3),
+            opt(s.mean_max_spacing_change, 7, 3),
+        );
+    }
+    o += "(ranked by success rate, then mean Reward over the successful episodes (\"reward\"), then id; \"strict\" = mean Reward over all fields, -inf if any failed)\n";
+    o
+}
+
+/// One line on a candidate re-flown in rapier (`sweep --validate-top`).
+pub fn top_validation_line(v: &TopValidation) -> String {
+    let a = &v.agreement;
+    let w = v.stats.weights;
+    format!(
+            "candidate {} (wp {:.4}, wv {:.4}, wc {}): rapier contacts on {}/{} fields ({} contacts); f64 fast simulator and rapier agree on {}/{} verdicts ({} grazing, {} marginal, {} diverged, {} unexplained); the f32 sweep counted {} collisions",
+            v.stats.id,
+            w.wp,
+            w.wv,
+            w.wc,
+            v.fields_with_contact,
+            v.fields,
+            v.contacts,
+            a.agreeing(),
+            a.episodes(),
+            a.grazing,
+            a.marginal,
+            a.diverged,
+            a.unexplained,
+            v.stats.collided
+        )
+}

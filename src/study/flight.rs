@@ -1,0 +1,44 @@
+//! One scenario flown by the fast simulator, and the paper's presets side by side.
+
+use crate::error::{Error, Result};
+use crate::output::trace::Trace;
+use crate::real::Real;
+use crate::scenario::{Preset, Scenario};
+use crate::sim::{run_episode, Episode, EpisodeSummary, Observer, Scratch};
+
+/// Flies `sc` at precision `T` (f64 for scenario runs, f32 as the sweeps do), reporting every
+/// state to `obs`.
+pub fn fly<T: Real, O: Observer<T>>(sc: &Scenario, obs: &mut O) -> EpisodeSummary {
+    let params = sc.params::<T>();
+    let formation = sc.formation::<T>();
+    let obstacles = sc.obstacles::<T>();
+    let (x0, v0) = (sc.x0::<T>(), sc.v0::<T>());
+    let ep = Episode {
+        params: &params,
+        formation: &formation,
+        obstacles: &obstacles,
+        x0: &x0,
+        v0: &v0,
+        max_steps: sc.max_steps(),
+        trap_steps: sc.trap_steps(),
+    };
+    run_episode(&ep, &mut Scratch::default(), obs)
+}
+
+/// Flies `sc` at f64 with a full trace; a numeric fault is an error, never a silent NaN.
+pub fn fly_traced(sc: &Scenario) -> Result<(EpisodeSummary, Trace)> {
+    let mut trace = Trace::new(sc.n());
+    let s = fly::<f64, _>(sc, &mut trace);
+    if let Some(f) = &s.numeric_fault {
+        return Err(Error::Numeric(format!("{}: {f}", sc.source)));
+    }
+    Ok((s, trace))
+}
+
+/// Flies every preset ([`Preset::ALL`], the paper's five variants) on `sc`.
+pub fn compare(sc: &Scenario) -> Result<Vec<(Preset, EpisodeSummary)>> {
+    Preset::ALL
+        .iter()
+        .map(|&p| Ok((p, fly_traced(&sc.clone().with_preset(p))?.0)))
+        .collect()
+}

@@ -1,0 +1,9 @@
+//! Studies that several front ends share (the CLI, `reproduce`, the figures, library users):
+//! flying a scenario, comparing the controller presets, re-flying a sweep's best candidates in
+//! the rapier co-simulation. Everything here returns data; rendering is [`crate::report`]'s.
+
+pub mod flight;
+pub mod top;
+
+pub use flight::{compare, fly, fly_traced};
+pub use top::{validate_top, TopValidation};
