@@ -7,6 +7,6 @@ pub mod params;
 pub use formation::{Formation, Obstacle};
 pub use graph::{Graph, GraphError};
 pub use params::{
-    ControllerConfig, EscapeGv, Params, PhysParams, Repulsion, SimSettings, TieBreakRef,
-    VelocityClamp, Weights,
+    ControllerConfig, EscapeGv, ParamError, Params, PhysParams, Repulsion, SimSettings,
+    TieBreakRef, VelocityClamp, Weights,
 };

@@ -1,9 +1,75 @@
-//! Numeric parameters (MODEL.md section 4). The `f64` structs are what a scenario holds; the
-//! generic [`Params`] is the flattened, precomputed form the per-step law reads, instantiated at
-//! `f64` for scenario runs and `f32` for sweeps.
+//! Numeric parameters (MODEL.md section 4). The `f64` structs are what a scenario holds, each
+//! one block of the scenario file (`[sim]`, `[params]`, `[controller]`) deserialized directly,
+//! missing keys taking the documented default; the generic [`Params`] is the flattened,
+//! precomputed form the per-step law reads, instantiated at `f64` for scenario runs and `f32`
+//! for sweeps.
 
 use crate::real::Real;
 use serde::{Deserialize, Serialize};
+
+/// A parameter outside its allowed range: the key as a scenario writes it and what is allowed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{field}: {msg}")]
+pub struct ParamError {
+    pub field: String,
+    pub msg: String,
+}
+
+impl ParamError {
+    pub fn new(field: &str, msg: impl Into<String>) -> Self {
+        Self {
+            field: field.to_string(),
+            msg: msg.into(),
+        }
+    }
+}
+
+/// `x` when it is a finite number.
+pub fn require_finite(field: &str, x: f64) -> Result<f64, ParamError> {
+    if x.is_finite() {
+        Ok(x)
+    } else {
+        Err(ParamError::new(
+            field,
+            format!("must be a finite number, got {x}"),
+        ))
+    }
+}
+
+/// `x` when it is finite and > 0.
+pub fn require_positive(field: &str, x: f64) -> Result<f64, ParamError> {
+    require_finite(field, x)?;
+    if x > 0.0 {
+        Ok(x)
+    } else {
+        Err(ParamError::new(field, format!("must be > 0, got {x}")))
+    }
+}
+
+/// `x` when it is finite and >= 0.
+pub fn require_nonneg(field: &str, x: f64) -> Result<f64, ParamError> {
+    require_finite(field, x)?;
+    if x >= 0.0 {
+        Ok(x)
+    } else {
+        Err(ParamError::new(field, format!("must be >= 0, got {x}")))
+    }
+}
+
+/// `p` when both coordinates are finite.
+pub fn require_point(field: &str, p: [f64; 2]) -> Result<[f64; 2], ParamError> {
+    if p.iter().all(|v| v.is_finite()) {
+        Ok(p)
+    } else {
+        Err(ParamError::new(
+            field,
+            format!(
+                "must be two finite numbers [x, y], got [{}, {}]",
+                p[0], p[1]
+            ),
+        ))
+    }
+}
 
 /// Velocity saturation (MODEL.md 1, 8.4).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -47,18 +113,21 @@ pub enum TieBreakRef {
     Gradient,
 }
 
-/// Simulation settings.
+/// Simulation settings: the `[sim]` block of a scenario.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct SimSettings {
-    /// Integration step (s).
+    /// Integration step dt (s), semi-implicit Euler; > 0 and <= 0.05, below t_max. Default 0.01.
     pub dt: f64,
-    /// Mission timeout T_max (s).
+    /// Mission timeout T_max (s), > 0. Default 60.
     pub t_max: f64,
-    /// Arrival tolerance eps_arr (m): all UAVs within it of their targets ends the mission.
+    /// Arrival tolerance eps_arr (m), > 0: all UAVs within it of their targets ends the
+    /// mission. Default 0.5.
     pub arrival_tolerance: f64,
+    /// Velocity saturation, per component or on the speed. Default `axis`.
     pub velocity_clamp: VelocityClamp,
     /// A run is declared trapped (and stopped) when no UAV that has not arrived moved more than
-    /// `stall_distance` over this many seconds (s).
+    /// `stall_distance` over this many seconds (s), >= 0; 0 disables the test. Default 5.
     pub trap_window: f64,
 }
 
@@ -74,40 +143,62 @@ impl Default for SimSettings {
     }
 }
 
-/// Physical and field parameters (MODEL.md table 4).
+impl SimSettings {
+    /// Checks every range; the error names the first key out of range.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        require_positive("dt", self.dt)?;
+        require_positive("t_max", self.t_max)?;
+        require_positive("arrival_tolerance", self.arrival_tolerance)?;
+        require_nonneg("trap_window", self.trap_window)?;
+        if self.dt >= self.t_max {
+            return Err(ParamError::new(
+                "dt",
+                format!("must be smaller than sim.t_max ({})", self.t_max),
+            ));
+        }
+        if self.dt > 0.05 {
+            return Err(ParamError::new("dt", format!("{} s is too coarse: the closed loop needs dt < 0.06 s (MODEL.md 1); use <= 0.05", self.dt)));
+        }
+        Ok(())
+    }
+}
+
+/// Physical and field parameters (MODEL.md table 4): the `[params]` block of a scenario.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct PhysParams {
-    /// Attraction gain k (N/m).
+    /// Attraction gain k (N/m), >= 0. Default 10.
     pub k: f64,
-    /// Repulsion gain m (N m).
+    /// Repulsion gain m (N m), >= 0. Default 40.
     pub m: f64,
-    /// Repulsive field radius d0 (m).
+    /// Repulsive field radius d0 (m), > 0. Default 5.
     pub d0: f64,
-    /// Power of the improved repulsion beta (-).
+    /// Power of the improved repulsion beta (-), >= 0. Default 20.
     pub beta: f64,
-    /// Inter-UAV field radius p0 (m).
+    /// Inter-UAV field radius p0 (m), > 0. Default 0.8.
     pub p0: f64,
-    /// Inter-UAV field exponent mu (-).
+    /// Inter-UAV field exponent mu (-), >= 0. Default 2.
     pub mu: f64,
-    /// Inter-UAV field gain k_c (N); 50 = M (default), 1 = literal paper.
+    /// Inter-UAV field gain k_c (N), >= 0; 50 = M (default), 1 = literal paper.
     pub k_c: f64,
-    /// Speed limit vmax (m/s).
+    /// Speed limit vmax (m/s), > 0. Default 3.
     pub vmax: f64,
-    /// Target term gain alpha (s^-2).
+    /// Target term gain alpha (s^-2), >= 0. Default 0.11.
     pub alpha: f64,
-    /// Absolute velocity damping alpha_v (s^-1); 0 = literal paper.
+    /// Absolute velocity damping alpha_v (s^-1), >= 0; 0 = literal paper. Default
+    /// 2 sqrt(0.11) = 0.663 (critical damping of the target term).
     pub alpha_v: f64,
-    /// UAV mass M (kg).
+    /// UAV mass M (kg), > 0. Default 50.
     pub mass: f64,
-    /// Default obstacle radius r (m), used when an obstacle gives none.
+    /// Radius r of obstacles that give none (m), > 0. Default 0.5.
     pub obstacle_radius: f64,
-    /// Detection radius R of the avoidance barrier g (m).
+    /// Detection radius R of the avoidance barrier g (m), > 0. Default 5.
     pub detection_radius: f64,
-    /// UAV body radius rho (m).
+    /// UAV body radius rho (m), > 0: a collision is d <= r + rho or r_ij <= 2 rho. Default 0.05.
     pub body_radius: f64,
-    /// Distance clamp before division d_eps (m).
+    /// Distance clamp before division d_eps (m), > 0. Default 1e-3.
     pub d_eps: f64,
-    /// Cap on any field acceleration a_cap (m/s^2).
+    /// Cap on every field acceleration a_cap (m/s^2), > 0. Default 1e6.
     pub a_cap: f64,
 }
 
@@ -134,11 +225,37 @@ impl Default for PhysParams {
     }
 }
 
-/// Consensus weights wp, wv, wc (MODEL.md 3.6).
+impl PhysParams {
+    /// Checks every range; the error names the first key out of range.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        require_nonneg("k", self.k)?;
+        require_nonneg("m", self.m)?;
+        require_positive("d0", self.d0)?;
+        require_nonneg("beta", self.beta)?;
+        require_positive("p0", self.p0)?;
+        require_nonneg("mu", self.mu)?;
+        require_nonneg("k_c", self.k_c)?;
+        require_positive("vmax", self.vmax)?;
+        require_nonneg("alpha", self.alpha)?;
+        require_nonneg("alpha_v", self.alpha_v)?;
+        require_positive("mass", self.mass)?;
+        require_positive("obstacle_radius", self.obstacle_radius)?;
+        require_positive("detection_radius", self.detection_radius)?;
+        require_positive("body_radius", self.body_radius)?;
+        require_positive("d_eps", self.d_eps)?;
+        require_positive("a_cap", self.a_cap)?;
+        Ok(())
+    }
+}
+
+/// Consensus weights wp, wv, wc (MODEL.md 3.6); only their ratios to wc enter the law.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Weights {
+    /// Position weight wp (-), >= 0.
     pub wp: f64,
+    /// Velocity weight wv (-), >= 0.
     pub wv: f64,
+    /// Control weight wc (-), > 0.
     pub wc: f64,
 }
 
@@ -160,41 +277,60 @@ impl Weights {
     pub fn r1_nonnegative(&self, lambda2: f64) -> bool {
         self.wv * self.wv * lambda2 >= 2.0 * self.wp * self.wc
     }
+
+    /// Checks every range; the error names the first weight out of range.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        require_nonneg("wp", self.wp)?;
+        require_nonneg("wv", self.wv)?;
+        require_positive("wc", self.wc)?;
+        Ok(())
+    }
 }
 
-/// The hybrid law's switches (MODEL.md 3.9, 8).
+/// The hybrid law's switches (MODEL.md 3.9, 8): the `[controller]` block of a scenario, whose
+/// preset sets `repulsion`, `escape`, `inter_uav` and the weights. The defaults are those of
+/// the `iapf-optimal` preset.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct ControllerConfig {
+    /// Obstacle repulsion law. Default `improved`.
     pub repulsion: Repulsion,
-    /// ESCAPE mode enabled.
+    /// ESCAPE mode enabled. Default true.
     pub escape: bool,
-    /// Inter-UAV repulsion enabled.
+    /// Inter-UAV repulsion enabled. Default true.
     pub inter_uav: bool,
-    /// Apply F_c in every mode (true, MODEL.md 8.5) or only in APF mode (paper).
+    /// Apply F_c in every mode (true, MODEL.md 8.5) or only in APF mode (paper). Default true.
     pub fc_everywhere: bool,
     /// Smooth inter-UAV field `k_c ((p0/r)^mu - 1)` instead of the literal jump at p0.
+    /// Default false.
     pub fc_smooth: bool,
+    /// The g_v of the escape term. Default `gradient`.
     pub escape_gv: EscapeGv,
-    /// Tangential tie-break in ESCAPE (MODEL.md 3.9).
+    /// Tangential tie-break in ESCAPE (MODEL.md 3.9). Default true.
     pub tie_break: bool,
-    /// What the tie-break's tangent turns about.
+    /// What the tie-break's tangent turns about. Default `gradient`.
     pub tie_break_ref: TieBreakRef,
-    /// Tie-break gain kappa_t (-).
+    /// Tie-break gain kappa_t (-), >= 0. Default 1.
     pub kappa_t: f64,
     /// Keep the target term -alpha (x - x_g) of phi in ESCAPE (MODEL.md 8.11; the paper's law).
+    /// Default true.
     pub escape_target_term: bool,
-    /// S1 entry angle theta_in (deg).
+    /// S1 entry angle theta_in (deg), in (0, 90). Default 5.
     pub theta_in_deg: f64,
-    /// S1 exit angle theta_out (deg).
+    /// S1 exit angle theta_out (deg), in [theta_in, 90) (hysteresis). Default 10.
     pub theta_out_deg: f64,
-    /// Stall fallback of the S1 detector.
+    /// Stall fallback of the S1 detector. Default true.
     pub stall_fallback: bool,
-    /// Stall test window (s); positions are compared at this period.
+    /// Stall test window (s), > 0; positions are compared at this period. Default 1.
     pub stall_window: f64,
-    /// A UAV that moved less than this over one window is stalled (m).
+    /// A UAV that moved less than this over one window is stalled (m), > 0. Default 0.1.
     pub stall_distance: f64,
-    /// A stall-triggered ESCAPE ends after moving this far from its entry point (m).
+    /// A stall-triggered ESCAPE ends after moving this far from its entry point (m), > 0.
+    /// Default 1.
     pub stall_exit_distance: f64,
+    /// Consensus weights. Default [`Weights::OPTIMAL`]. A scenario gives them as the keys
+    /// `wp`, `wv`, `wc` of the block, not as a table.
+    #[serde(skip_deserializing)]
     pub weights: Weights,
 }
 
@@ -219,6 +355,32 @@ impl Default for ControllerConfig {
             stall_exit_distance: 1.0,
             weights: Weights::OPTIMAL,
         }
+    }
+}
+
+impl ControllerConfig {
+    /// Checks every range; the error names the first key out of range.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        require_nonneg("kappa_t", self.kappa_t)?;
+        require_positive("theta_in_deg", self.theta_in_deg)?;
+        require_positive("theta_out_deg", self.theta_out_deg)?;
+        require_positive("stall_window", self.stall_window)?;
+        require_positive("stall_distance", self.stall_distance)?;
+        require_positive("stall_exit_distance", self.stall_exit_distance)?;
+        self.weights.validate()?;
+        if self.theta_in_deg >= 90.0 {
+            return Err(ParamError::new("theta_in_deg", "must be below 90 degrees"));
+        }
+        if self.theta_out_deg < self.theta_in_deg || self.theta_out_deg >= 90.0 {
+            return Err(ParamError::new(
+                "theta_out_deg",
+                format!(
+                    "must be >= theta_in_deg ({}) and below 90 degrees (hysteresis)",
+                    self.theta_in_deg
+                ),
+            ));
+        }
+        Ok(())
     }
 }
 
