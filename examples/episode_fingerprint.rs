@@ -6,10 +6,10 @@
 //! cargo run --release --example episode_fingerprint > after.txt
 
 use swarmfield::model::Weights;
-use swarmfield::scenario::{ObstacleSpec, Scenario};
+use swarmfield::scenario::{FieldSpec, ObstacleSpec, Scenario};
 use swarmfield::sim::{NoObserver, Scratch};
 use swarmfield::tune::evaluate::{episode_f32, Candidate};
-use swarmfield::tune::fields::{generate, FieldSpec};
+use swarmfield::tune::fields::generate;
 use swarmfield::Preset;
 
 fn main() {

@@ -7,9 +7,8 @@ use std::sync::atomic::AtomicBool;
 use swarmfield::physics::{
     validate_episode, validate_fields, Agreement, Body, ContactKind, Disagreement, ValidateOptions,
 };
-use swarmfield::scenario::{Preset, Scenario};
+use swarmfield::scenario::{FieldSpec, Preset, Scenario};
 use swarmfield::sim::{CollisionKind, Outcome};
-use swarmfield::tune::fields::FieldSpec;
 
 /// The stated bound on the contact-free position difference between the co-simulation (rapier,
 /// f32 state) and the fast simulator (f64) over the paper flight (m). Measured: 3.6e-5 m.

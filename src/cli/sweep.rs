@@ -3,10 +3,9 @@
 use super::common::RewardArgs;
 use crate::error::{Error, Result};
 use crate::model::Weights;
-use crate::scenario::Scenario;
+use crate::scenario::{FieldSpec, Scenario};
 use crate::tune::cpu::CpuEvaluator;
 use crate::tune::evaluate::Evaluator;
-use crate::tune::fields::FieldSpec;
 use crate::tune::files::SweepSettings;
 use crate::tune::gpu::backend::{select, BackendChoice, Selected};
 use crate::tune::gpu::{GpuOptions, DEFAULT_STEPS_PER_CHUNK};

@@ -9,7 +9,7 @@ use crate::physics::report::{
     FieldsRun,
 };
 use crate::physics::{validate_episode, validate_fields, PhysicsSettings, ValidateOptions};
-use crate::tune::fields::FieldSpec;
+use crate::scenario::FieldSpec;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};

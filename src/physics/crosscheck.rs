@@ -8,9 +8,9 @@ use crate::output::trace::Trace;
 use crate::physics::contacts::{Body, Contact, ContactKind, NearMiss};
 use crate::physics::cosim::{cosimulate, fly_fast};
 use crate::physics::world::PhysicsSettings;
-use crate::scenario::{ObstacleSpec, Scenario};
+use crate::scenario::{FieldSpec, ObstacleSpec, Scenario};
 use crate::sim::{CollisionKind, EpisodeSummary, Outcome};
-use crate::tune::fields::{generate, FieldSpec};
+use crate::tune::fields::generate;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, Ordering};
 

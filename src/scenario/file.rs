@@ -1,9 +1,11 @@
-//! The TOML file format, exactly as written by users: every field optional (defaults are
-//! MODEL.md section 4), unknown keys rejected. Documented field by field in
-//! `scenarios/README.md`.
+//! The TOML file format as written by users: every key optional except the UAVs' start and
+//! target, unknown keys rejected. The settings blocks deserialize straight into the model's
+//! structs, whose doc comments give each key's unit, range and default; documented key by key
+//! in `scenarios/README.md`.
 
-use crate::model::{EscapeGv, Repulsion, TieBreakRef, VelocityClamp};
-use crate::scenario::Preset;
+use crate::model::{PhysParams, SimSettings};
+use crate::scenario::controller::ControllerBlock;
+use crate::scenario::random_field::RandomFieldBlock;
 use serde::{Deserialize, Serialize};
 
 /// A planar point `[x, y]` (m or m/s); rejects any other length.
@@ -23,115 +25,64 @@ impl<'de> Deserialize<'de> for Point {
     }
 }
 
-#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+/// A whole scenario file; the loader checks it into a [`crate::scenario::Scenario`].
+#[derive(Debug, Clone, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ScenarioFile {
+    /// Label in reports; default the file path.
     pub name: Option<String>,
+    /// Free text; default empty.
     pub description: Option<String>,
-    /// Keep exact duplicate obstacles (default: warn and drop them).
-    pub allow_duplicates: Option<bool>,
-    pub sim: Option<SimFile>,
-    pub params: Option<ParamsFile>,
-    pub controller: Option<ControllerFile>,
-    pub graph: Option<GraphFile>,
+    /// Keep exact duplicate obstacles; default false: warn and drop them.
+    #[serde(default)]
+    pub allow_duplicates: bool,
+    #[serde(default)]
+    pub sim: SimSettings,
+    #[serde(default)]
+    pub params: PhysParams,
+    #[serde(default)]
+    pub controller: ControllerBlock,
+    #[serde(default)]
+    pub graph: GraphFile,
     #[serde(default)]
     pub uav: Vec<UavFile>,
     #[serde(default)]
     pub obstacle: Vec<ObstacleFile>,
-    pub random_field: Option<RandomFieldFile>,
+    pub random_field: Option<RandomFieldBlock>,
 }
 
-#[derive(Debug, Clone, Default, Deserialize, Serialize)]
-#[serde(deny_unknown_fields)]
-pub struct SimFile {
-    pub dt: Option<f64>,
-    pub t_max: Option<f64>,
-    pub arrival_tolerance: Option<f64>,
-    pub velocity_clamp: Option<VelocityClamp>,
-    pub trap_window: Option<f64>,
-}
-
-#[derive(Debug, Clone, Default, Deserialize, Serialize)]
-#[serde(deny_unknown_fields)]
-pub struct ParamsFile {
-    pub k: Option<f64>,
-    pub m: Option<f64>,
-    pub d0: Option<f64>,
-    pub beta: Option<f64>,
-    pub p0: Option<f64>,
-    pub mu: Option<f64>,
-    pub k_c: Option<f64>,
-    pub vmax: Option<f64>,
-    pub alpha: Option<f64>,
-    pub alpha_v: Option<f64>,
-    pub mass: Option<f64>,
-    pub obstacle_radius: Option<f64>,
-    pub detection_radius: Option<f64>,
-    pub body_radius: Option<f64>,
-    pub d_eps: Option<f64>,
-    pub a_cap: Option<f64>,
-}
-
-#[derive(Debug, Clone, Default, Deserialize, Serialize)]
-#[serde(deny_unknown_fields)]
-pub struct ControllerFile {
-    pub preset: Option<Preset>,
-    pub repulsion: Option<Repulsion>,
-    pub escape: Option<bool>,
-    pub inter_uav: Option<bool>,
-    pub fc_everywhere: Option<bool>,
-    pub fc_smooth: Option<bool>,
-    pub escape_gv: Option<EscapeGv>,
-    pub tie_break: Option<bool>,
-    pub tie_break_ref: Option<TieBreakRef>,
-    pub kappa_t: Option<f64>,
-    pub escape_target_term: Option<bool>,
-    pub theta_in_deg: Option<f64>,
-    pub theta_out_deg: Option<f64>,
-    pub stall_fallback: Option<bool>,
-    pub stall_window: Option<f64>,
-    pub stall_distance: Option<f64>,
-    pub stall_exit_distance: Option<f64>,
-    pub wp: Option<f64>,
-    pub wv: Option<f64>,
-    pub wc: Option<f64>,
-}
-
-#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+/// The `[graph]` block: a named family or an explicit adjacency matrix, not both.
+#[derive(Debug, Clone, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct GraphFile {
-    /// paper | complete | ring | path | star
+    /// `paper`, `complete`, `ring`, `path` or `star`; default `paper` for 4 UAVs, else
+    /// `complete`.
     pub family: Option<String>,
+    /// n x n, 0/1, symmetric, zero diagonal, connected.
     pub adjacency: Option<Vec<Vec<f64>>>,
 }
 
-#[derive(Debug, Clone, Deserialize, Serialize)]
+/// One `[[uav]]` table.
+#[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct UavFile {
+    /// Initial position (m).
     pub start: Point,
+    /// Target x_g,i (m).
     pub target: Point,
+    /// Initial velocity (m/s); default [1, 1].
     pub velocity: Option<Point>,
+    /// Formation offset delta_i (m), given for every UAV or for none; default the start minus
+    /// the start of UAV 1.
     pub offset: Option<Point>,
 }
 
-#[derive(Debug, Clone, Deserialize, Serialize)]
+/// One `[[obstacle]]` table.
+#[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ObstacleFile {
+    /// Centre (m).
     pub center: Point,
+    /// Radius (m), > 0; default `params.obstacle_radius`.
     pub radius: Option<f64>,
-}
-
-#[derive(Debug, Clone, Default, Deserialize, Serialize)]
-#[serde(deny_unknown_fields)]
-pub struct RandomFieldFile {
-    /// default | dense
-    pub variant: Option<String>,
-    pub count: Option<u32>,
-    pub radius: Option<f64>,
-    pub region_min: Option<Point>,
-    pub region_max: Option<Point>,
-    pub min_clearance: Option<f64>,
-    pub min_separation: Option<f64>,
-    pub on_path_distance: Option<f64>,
-    pub max_tries: Option<u32>,
 }

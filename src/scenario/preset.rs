@@ -1,10 +1,10 @@
-//! The paper's controller variants as named presets (issue: core, scope 3).
+//! The paper's controller variants as named presets.
 
 use crate::model::{ControllerConfig, Repulsion, Weights};
 use serde::{Deserialize, Serialize};
 
 /// A named controller variant.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum Preset {
     /// Conventional repulsion, no escape, optimal weights (paper Fig. 7a).
@@ -14,6 +14,7 @@ pub enum Preset {
     /// Improved repulsion + escape, weights 1/1/1 (Fig. 7c).
     IapfNonoptimal,
     /// Improved repulsion + escape, weights 2/4/0.5 (Fig. 7d; the default).
+    #[default]
     IapfOptimal,
     /// As `iapf-optimal` without the inter-UAV field (Fig. 9a).
     IapfOptimalNoInteruav,

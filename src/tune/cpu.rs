@@ -154,9 +154,9 @@ impl Evaluator for CpuEvaluator {
 mod tests {
     use super::*;
     use crate::model::Weights;
-    use crate::scenario::Scenario;
+    use crate::scenario::{FieldSpec, Scenario};
     use crate::tune::evaluate::{episode_f32, Candidate};
-    use crate::tune::fields::{generate, FieldSpec};
+    use crate::tune::fields::generate;
 
     #[test]
     fn cpu_evaluator_equals_the_reference_episode_in_slot_order() {

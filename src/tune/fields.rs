@@ -1,65 +1,11 @@
-//! Random obstacle fields (MODEL.md section 5). Field `k` of a sweep depends only on
-//! `(seed, k)`: the generator is a ChaCha stream selected by `k`, so results never depend on
-//! thread count, shard split or evaluation order.
+//! Random obstacle fields (MODEL.md section 5), drawn to a scenario's [`FieldSpec`]. Field `k`
+//! of a sweep depends only on `(seed, k)`: the generator is a ChaCha stream selected by `k`, so
+//! results never depend on thread count, shard split or evaluation order.
 
+use crate::scenario::FieldSpec;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
-
-/// Constraints of the random-field generator.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct FieldSpec {
-    /// Number of obstacles.
-    pub count: u32,
-    /// Obstacle radius (m).
-    pub radius: f64,
-    /// Centres are uniform in `[region_min, region_max]` (m).
-    pub region_min: [f64; 2],
-    pub region_max: [f64; 2],
-    /// Minimum centre distance to every start and every target (m).
-    pub min_clearance: f64,
-    /// Minimum distance between two centres (m).
-    pub min_separation: f64,
-    /// Obstacle 0 lies within this distance of the start-centroid to target-centroid segment (m).
-    pub on_path_distance: f64,
-    /// Rejection-sampling budget per obstacle.
-    pub max_tries: u32,
-}
-
-impl FieldSpec {
-    /// The default generator: 5 obstacles of 0.5 m in [-4, 24]^2, >= 5.5 m from starts and
-    /// targets, >= 8 m apart, obstacle 0 within 2 m of the path.
-    pub fn standard() -> Self {
-        Self {
-            count: 5,
-            radius: 0.5,
-            region_min: [-4.0, -4.0],
-            region_max: [24.0, 24.0],
-            min_clearance: 5.5,
-            min_separation: 8.0,
-            on_path_distance: 2.0,
-            max_tries: 5000,
-        }
-    }
-
-    /// The dense stress variant: region [2, 18]^2, centres >= 3 m apart.
-    pub fn dense() -> Self {
-        Self {
-            region_min: [2.0, 2.0],
-            region_max: [18.0, 18.0],
-            min_separation: 3.0,
-            ..Self::standard()
-        }
-    }
-
-    pub fn variant(name: &str) -> Option<Self> {
-        match name {
-            "default" | "standard" => Some(Self::standard()),
-            "dense" => Some(Self::dense()),
-            _ => None,
-        }
-    }
-}
 
 /// Why a field could not be drawn.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

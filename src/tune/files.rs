@@ -10,8 +10,8 @@
 
 use crate::error::{Error, Result};
 use crate::model::Weights;
-use crate::scenario::Scenario;
-use crate::tune::fields::{Field, FieldSpec};
+use crate::scenario::{FieldSpec, Scenario};
+use crate::tune::fields::Field;
 use crate::tune::sampler::SamplerSpec;
 use crate::tune::score::CandidateStats;
 use serde_json::{json, Value};

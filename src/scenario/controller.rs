@@ -1,0 +1,54 @@
+//! The `[controller]` block: a preset is applied first and every key given in the file
+//! overrides it; giving any key that the preset sets makes the controller custom.
+
+use super::overlay::{overlay, Overlaid};
+use super::Preset;
+use crate::model::{ControllerConfig, ParamError, Repulsion};
+
+overlay! {
+    /// The `[controller]` keys that a preset sets, as given in the file.
+    pub struct PresetKeys {
+        /// The preset; default [`Preset::default`].
+        preset: Preset,
+        repulsion: Repulsion,
+        escape: bool,
+        inter_uav: bool,
+        wp: f64,
+        wv: f64,
+        wc: f64,
+    }
+}
+
+/// The `[controller]` block as read: the preset's keys plus every other switch.
+pub type ControllerBlock = Overlaid<PresetKeys, ControllerConfig>;
+
+/// The checked controller and the preset it is, `None` when the file overrides a key the preset
+/// sets (then reports label it custom).
+pub fn controller(
+    block: &ControllerBlock,
+) -> Result<(ControllerConfig, Option<Preset>), ParamError> {
+    let o = &block.overlay;
+    let preset = o.preset.unwrap_or_default();
+    let mut c = block.settings;
+    preset.apply(&mut c);
+    if let Some(v) = o.repulsion {
+        c.repulsion = v;
+    }
+    if let Some(v) = o.escape {
+        c.escape = v;
+    }
+    if let Some(v) = o.inter_uav {
+        c.inter_uav = v;
+    }
+    let w = &mut c.weights;
+    w.wp = o.wp.unwrap_or(w.wp);
+    w.wv = o.wv.unwrap_or(w.wv);
+    w.wc = o.wc.unwrap_or(w.wc);
+    c.validate()?;
+    let only_preset = *o
+        == PresetKeys {
+            preset: o.preset,
+            ..PresetKeys::default()
+        };
+    Ok((c, only_preset.then_some(preset)))
+}

@@ -1,0 +1,172 @@
+//! The `[[uav]]`, `[graph]` and `[[obstacle]]` blocks, and where UAVs may be placed among the
+//! obstacles.
+
+use super::error::Checker;
+use super::file::{GraphFile, ObstacleFile, UavFile};
+use super::{ObstacleSpec, ScenarioError, Uav};
+use crate::model::params::{require_point, require_positive};
+use crate::model::{Graph, PhysParams};
+
+/// The most UAVs, and the most obstacles, a scenario may have.
+const MAX_BODIES: usize = 64;
+
+/// The UAVs, numbered from 1 in messages; offsets are given for all or derived from the starts.
+pub(super) fn uavs(raw: &[UavFile], ck: &Checker) -> Result<Vec<Uav>, ScenarioError> {
+    if raw.is_empty() {
+        return Err(ck.err(
+            "uav",
+            "no UAVs: give at least one [[uav]] table with start and target",
+        ));
+    }
+    let given_offsets = raw.iter().filter(|u| u.offset.is_some()).count();
+    if given_offsets != 0 && given_offsets != raw.len() {
+        return Err(ck.err(
+            "uav.offset",
+            "give an offset for every UAV or for none (then they are derived from the starts)",
+        ));
+    }
+    let s0 = raw[0].start.0;
+    let mut uavs = Vec::with_capacity(raw.len());
+    for (i, u) in raw.iter().enumerate() {
+        let f = |name: &str| format!("uav[{}].{name}", i + 1);
+        let start = ck.check(require_point(&f("start"), u.start.0))?;
+        let target = ck.check(require_point(&f("target"), u.target.0))?;
+        let velocity = ck.check(require_point(
+            &f("velocity"),
+            u.velocity.map(|p| p.0).unwrap_or([1.0, 1.0]),
+        ))?;
+        let offset = match u.offset {
+            Some(o) => ck.check(require_point(&f("offset"), o.0))?,
+            None => [start[0] - s0[0], start[1] - s0[1]],
+        };
+        uavs.push(Uav {
+            start,
+            velocity,
+            target,
+            offset,
+        });
+    }
+    let n = uavs.len();
+    if n > MAX_BODIES {
+        return Err(ck.err(
+            "uav",
+            format!("{n} UAVs; at most {MAX_BODIES} are supported"),
+        ));
+    }
+    Ok(uavs)
+}
+
+/// The communication graph of `n` UAVs.
+pub(super) fn graph(g: &GraphFile, n: usize, ck: &Checker) -> Result<Graph, ScenarioError> {
+    match (&g.family, &g.adjacency) {
+        (Some(_), Some(_)) => Err(ck.err("graph", "give either family or adjacency, not both")),
+        (_, Some(rows)) => {
+            if rows.len() != n {
+                return Err(ck.err(
+                    "graph.adjacency",
+                    format!("has {} rows but the scenario has {n} UAVs", rows.len()),
+                ));
+            }
+            Graph::from_rows(rows).map_err(|e| ck.err("graph.adjacency", e.to_string()))
+        }
+        (fam, None) => {
+            let fam = fam.clone().unwrap_or_else(|| {
+                if n == 4 {
+                    "paper".into()
+                } else {
+                    "complete".into()
+                }
+            });
+            Graph::family(&fam, n).map_err(|e| ck.err("graph.family", e.to_string()))
+        }
+    }
+}
+
+/// The obstacles, without exact duplicates unless `allow_duplicates`; each dropped or kept
+/// duplicate is a warning.
+pub(super) fn obstacles(
+    raw: &[ObstacleFile],
+    allow_duplicates: bool,
+    phys: &PhysParams,
+    ck: &Checker,
+    warnings: &mut Vec<String>,
+) -> Result<Vec<ObstacleSpec>, ScenarioError> {
+    let mut obstacles: Vec<ObstacleSpec> = Vec::with_capacity(raw.len());
+    for (o, ob) in raw.iter().enumerate() {
+        let f = |name: &str| format!("obstacle[{}].{name}", o + 1);
+        let center = ck.check(require_point(&f("center"), ob.center.0))?;
+        let radius = ck.check(require_positive(
+            &f("radius"),
+            ob.radius.unwrap_or(phys.obstacle_radius),
+        ))?;
+        let spec = ObstacleSpec { center, radius };
+        if let Some(k) = obstacles.iter().position(|q| *q == spec) {
+            if !allow_duplicates {
+                warnings.push(format!(
+                    "obstacle[{}] duplicates obstacle[{}] at ({}, {}); dropped (set allow_duplicates = true to keep it)",
+                    o + 1,
+                    k + 1,
+                    center[0],
+                    center[1]
+                ));
+                continue;
+            }
+            warnings.push(format!(
+                "obstacle[{}] duplicates obstacle[{}]; kept (allow_duplicates = true)",
+                o + 1,
+                k + 1
+            ));
+        }
+        obstacles.push(spec);
+    }
+    if obstacles.len() > MAX_BODIES {
+        return Err(ck.err(
+            "obstacle",
+            format!(
+                "{} obstacles; at most {MAX_BODIES} are supported",
+                obstacles.len()
+            ),
+        ));
+    }
+    Ok(obstacles)
+}
+
+/// Starts and targets lie outside every obstacle (body included) and no two bodies touch at
+/// the start.
+pub(super) fn placement(
+    uavs: &[Uav],
+    obstacles: &[ObstacleSpec],
+    phys: &PhysParams,
+    ck: &Checker,
+) -> Result<(), ScenarioError> {
+    for (i, u) in uavs.iter().enumerate() {
+        for (o, ob) in obstacles.iter().enumerate() {
+            let touch = ob.radius + phys.body_radius;
+            for (what, p) in [("start", u.start), ("target", u.target)] {
+                let d = ((p[0] - ob.center[0]).powi(2) + (p[1] - ob.center[1]).powi(2)).sqrt();
+                if d <= touch {
+                    return Err(ck.err(
+                        format!("uav[{}].{what}", i + 1),
+                        format!(
+                            "({}, {}) is inside obstacle {} (centre ({}, {}), radius {} + body radius {}); it must be more than {touch} m from the centre",
+                            p[0], p[1], o + 1, ob.center[0], ob.center[1], ob.radius, phys.body_radius
+                        ),
+                    ));
+                }
+            }
+        }
+    }
+    for i in 0..uavs.len() {
+        for j in (i + 1)..uavs.len() {
+            let a = uavs[i].start;
+            let b = uavs[j].start;
+            if ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt() <= 2.0 * phys.body_radius {
+                return Err(ck.err(
+                    format!("uav[{}].start", j + 1),
+                    format!("overlaps uav[{}].start (bodies touch)", i + 1),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
