@@ -1,7 +1,7 @@
 //! The TOML file format as written by users: every key optional except the UAVs' start and
-//! target, unknown keys rejected. The settings blocks deserialize straight into the model's
-//! structs, whose doc comments give each key's unit, range and default; documented key by key
-//! in `scenarios/README.md`.
+//! target, unknown keys rejected. The settings blocks deserialize straight into their structs
+//! (`SimSettings`, `PhysParams`, `ControllerConfig`, `FieldSpec`), whose doc comments give each
+//! key's unit, range and default; documented key by key in `scenarios/README.md`.
 
 use crate::model::{PhysParams, SimSettings};
 use crate::scenario::controller::ControllerBlock;

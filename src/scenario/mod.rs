@@ -11,6 +11,8 @@ mod layout;
 pub mod overlay;
 pub mod preset;
 pub mod random_field;
+#[cfg(test)]
+mod tests;
 
 pub use error::ScenarioError;
 pub use preset::Preset;
