@@ -248,7 +248,7 @@ impl PhysParams {
     }
 }
 
-/// Consensus weights wp, wv, wc (MODEL.md 3.6); only their ratios to wc enter the law.
+/// Consensus weights wp, wv, wc (MODEL.md 3.6).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Weights {
     /// Position weight wp (-), >= 0.

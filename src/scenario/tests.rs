@@ -36,6 +36,14 @@ fn table<T: serde::Serialize>(v: &T) -> Table {
     Table::try_from(v).expect("settings serialise to a table")
 }
 
+/// A controller as its `[controller]` keys: the weights at the top level.
+fn controller_table(c: &ControllerConfig) -> Table {
+    let mut t = table(c);
+    let w = t.remove("weights").expect("weights serialised");
+    t.extend(w.as_table().expect("weights are a table").clone());
+    t
+}
+
 /// The defaults of a settings block as TOML values, keyed as the file writes them; `None` for
 /// the blocks without a `Default` (UAVs, obstacles, graph, top level).
 fn block_defaults(block: &str) -> Option<Table> {
@@ -43,9 +51,7 @@ fn block_defaults(block: &str) -> Option<Table> {
         "sim" => Some(table(&SimSettings::default())),
         "params" => Some(table(&PhysParams::default())),
         "controller" => {
-            let mut t = table(&ControllerConfig::default());
-            let w = t.remove("weights").expect("weights serialised");
-            t.extend(w.as_table().expect("weights are a table").clone());
+            let mut t = controller_table(&ControllerConfig::default());
             t.insert(
                 "preset".into(),
                 Value::try_from(Preset::default()).expect("preset"),
@@ -244,6 +250,19 @@ fn the_default_controller_is_the_default_preset() {
     assert_eq!(ControllerConfig::default(), Preset::default().config());
     let sc = load(ONE_UAV).unwrap();
     assert_eq!(sc.preset, Some(Preset::default()));
+}
+
+#[test]
+fn a_preset_sets_only_its_keys() {
+    let default = controller_table(&ControllerConfig::default());
+    for p in Preset::ALL {
+        for (k, x) in &controller_table(&p.config()) {
+            assert!(
+                default[k] == *x || PresetKeys::KEYS.contains(&k.as_str()),
+                "preset {p} sets `{k}`, which PresetKeys does not override"
+            );
+        }
+    }
 }
 
 #[test]
