@@ -15,7 +15,7 @@ use swarmfield::physics::report::{
 };
 use swarmfield::physics::{validate_episode, validate_fields, PhysicsSettings, ValidateOptions};
 use swarmfield::progress::Progress;
-use swarmfield::tune::fields::FieldSpec;
+use swarmfield::scenario::FieldSpec;
 
 #[derive(Args, Debug)]
 pub struct ValidateArgs {
