@@ -1,0 +1,3 @@
+//! The integration tests that need a GPU adapter.
+
+mod gpu_consistency;

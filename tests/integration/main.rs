@@ -1,0 +1,16 @@
+//! Every integration test that needs no GPU adapter, in one binary so that the suite links
+//! swarmfield with wgpu, rapier and plotters once. The tests that need an adapter are in
+//! tests/gpu/.
+
+mod bad_input;
+mod figures;
+mod gpu_backend_cli;
+mod gpu_shader;
+mod guards;
+mod obstacle_free;
+mod paper_claims;
+mod rapier_validation;
+mod reproduce;
+mod sweep_cli;
+mod sweep_library;
+mod validate_cli;
