@@ -1,6 +1,7 @@
 //! The figures show what they claim: read back the SVG elements, decode the PNG and GIF, and
 //! compare two runs byte for byte.
 
+use crate::support::read_text as read;
 use swarmfield::control::Mode;
 use swarmfield::report::figures::{self, ContactMark, Flight, Sweep};
 use swarmfield::report::style;
@@ -64,10 +65,6 @@ fn elements(svg: &str) -> Vec<El> {
         out.push(El { tag, attrs });
     }
     out
-}
-
-fn read(p: &std::path::Path) -> String {
-    std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
 
 fn fly(

@@ -5,35 +5,13 @@
 //! exercised through `devices --backend` (and `--probe`, which flies episodes on the chosen
 //! backend) and `consistency`. At merge, add the same assertions for `sweep`.
 
-use std::process::{Command, Output};
-
-/// A WGPU_BACKEND value naming a backend that has no adapters on this platform.
-fn absent_backend() -> &'static str {
-    if cfg!(target_os = "macos") {
-        "dx12"
-    } else {
-        "metal"
-    }
-}
-
-fn swarmfield(args: &[&str], env: &[(&str, &str)]) -> Output {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_swarmfield"));
-    c.args(args).env_remove("SWARMFIELD_BACKEND");
-    for (k, v) in env {
-        c.env(k, v);
-    }
-    c.output().expect("run swarmfield")
-}
-
-fn text(b: &[u8]) -> String {
-    String::from_utf8_lossy(b).into_owned()
-}
+use crate::support::{swarmfield, text, NO_ADAPTERS};
 
 #[test]
 fn backend_gpu_without_adapter_exits_2_listing_what_was_found() {
     let o = swarmfield(
         &["devices", "--backend", "gpu"],
-        &[("WGPU_BACKEND", absent_backend())],
+        &[("WGPU_BACKEND", NO_ADAPTERS)],
     );
     let err = text(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "stderr: {err}");
@@ -49,10 +27,7 @@ fn backend_gpu_without_adapter_exits_2_listing_what_was_found() {
     // The environment default behaves like the flag.
     let o = swarmfield(
         &["devices"],
-        &[
-            ("WGPU_BACKEND", absent_backend()),
-            ("SWARMFIELD_BACKEND", "gpu"),
-        ],
+        &[("WGPU_BACKEND", NO_ADAPTERS), ("SWARMFIELD_BACKEND", "gpu")],
     );
     assert_eq!(o.status.code(), Some(2));
 }
@@ -61,7 +36,7 @@ fn backend_gpu_without_adapter_exits_2_listing_what_was_found() {
 fn backend_auto_without_adapter_falls_back_to_cpu_with_one_line() {
     let o = swarmfield(
         &["devices", "--backend", "auto", "--probe"],
-        &[("WGPU_BACKEND", absent_backend())],
+        &[("WGPU_BACKEND", NO_ADAPTERS)],
     );
     let (out, err) = (text(&o.stdout), text(&o.stderr));
     assert_eq!(o.status.code(), Some(0), "stderr: {err}");
@@ -83,7 +58,7 @@ fn backend_auto_without_adapter_falls_back_to_cpu_with_one_line() {
     // JSON says the same.
     let o = swarmfield(
         &["devices", "--probe", "--format", "json"],
-        &[("WGPU_BACKEND", absent_backend())],
+        &[("WGPU_BACKEND", NO_ADAPTERS)],
     );
     let doc: serde_json::Value = serde_json::from_slice(&o.stdout).expect("json");
     assert!(doc["selected"].as_str().unwrap().starts_with("cpu"));
@@ -95,7 +70,7 @@ fn backend_auto_without_adapter_falls_back_to_cpu_with_one_line() {
 fn backend_cpu_is_used_without_probing_adapters() {
     let o = swarmfield(
         &["devices", "--backend", "cpu"],
-        &[("WGPU_BACKEND", absent_backend())],
+        &[("WGPU_BACKEND", NO_ADAPTERS)],
     );
     assert_eq!(o.status.code(), Some(0));
     assert!(text(&o.stdout).contains("--backend cpu: cpu"));
@@ -117,7 +92,7 @@ fn bad_backend_env_value_is_a_usage_error() {
 fn consistency_without_adapter_exits_2() {
     let o = swarmfield(
         &["consistency", "--candidates", "2", "--fields", "1"],
-        &[("WGPU_BACKEND", absent_backend())],
+        &[("WGPU_BACKEND", NO_ADAPTERS)],
     );
     assert_eq!(o.status.code(), Some(2));
     assert!(text(&o.stderr).contains("consistency needs a GPU adapter"));

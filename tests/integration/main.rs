@@ -2,6 +2,8 @@
 //! swarmfield with wgpu, rapier and plotters once. The tests that need an adapter are in
 //! tests/gpu/.
 
+mod support;
+
 mod bad_input;
 mod figures;
 mod gpu_backend_cli;

@@ -2,22 +2,13 @@
 //! shipped scenarios. These assert what a control engineer would check, not numbers copied from
 //! a run.
 
-use std::path::Path;
+use crate::support::{load_scenario, read_text, scenario_path};
 use swarmfield::control::Mode;
 use swarmfield::model::Graph;
 use swarmfield::output::trace::Trace;
 use swarmfield::sim::{CollisionKind, EpisodeSummary, NoObserver, Outcome};
 use swarmfield::study;
 use swarmfield::{Preset, Scenario};
-
-fn load(name: &str) -> Scenario {
-    Scenario::load(
-        &Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("scenarios")
-            .join(name),
-    )
-    .unwrap()
-}
 
 fn fly(sc: &Scenario, p: Preset) -> EpisodeSummary {
     study::fly::<f64, _>(&sc.clone().with_preset(p), &mut NoObserver)
@@ -98,7 +89,7 @@ fn uav1_and_uav4_enter_escape_at_obstacle_1() {
 
 #[test]
 fn fig3_obstacle_ahead_traps_apf_but_not_iapf() {
-    let sc = load("fig3_ahead.toml");
+    let sc = load_scenario("fig3_ahead.toml");
     let apf = fly(&sc, Preset::Apf);
     assert!(
         matches!(apf.outcome, Outcome::Trapped | Outcome::Collided),
@@ -111,7 +102,7 @@ fn fig3_obstacle_ahead_traps_apf_but_not_iapf() {
 
 #[test]
 fn fig3_obstacle_behind_is_not_a_trap() {
-    let sc = load("fig3_behind.toml");
+    let sc = load_scenario("fig3_behind.toml");
     for p in Preset::ALL {
         let s = fly(&sc, p);
         assert!(arrived_clean(&s), "{p}: {s:?}");
@@ -126,7 +117,7 @@ fn fig3_obstacle_behind_is_not_a_trap() {
 
 #[test]
 fn fig3_cancelling_pair_is_escaped_by_iapf() {
-    let sc = load("fig3_pair.toml");
+    let sc = load_scenario("fig3_pair.toml");
     let s = fly(&sc, Preset::IapfOptimal);
     assert!(arrived_clean(&s), "{s:?}");
     // The net repulsion of two obstacles triggers the detector for the UAVs on the diagonal.
@@ -135,7 +126,7 @@ fn fig3_cancelling_pair_is_escaped_by_iapf() {
 }
 
 fn goal_near(d: f64, beyond: bool) -> Scenario {
-    let sc = load("goal_near_obstacle.toml");
+    let sc = load_scenario("goal_near_obstacle.toml");
     let mut sc = sc;
     let s = if beyond { 1.0 } else { -1.0 };
     let c = 20.0 + s * d / 2f64.sqrt();
@@ -146,7 +137,7 @@ fn goal_near(d: f64, beyond: bool) -> Scenario {
 #[test]
 fn goal_near_obstacle_limits() {
     // The shipped file is the documented limit D = 5.4 m.
-    let shipped = load("goal_near_obstacle.toml");
+    let shipped = load_scenario("goal_near_obstacle.toml");
     let c = shipped.obstacles[0].center;
     let d = ((20.0 - c[0]).powi(2) + (20.0 - c[1]).powi(2)).sqrt();
     assert!(
@@ -177,7 +168,7 @@ fn goal_near_obstacle_limits() {
 
 #[test]
 fn eight_uav_ring_arrives() {
-    let sc = load("octet_ring.toml");
+    let sc = load_scenario("octet_ring.toml");
     assert_eq!(sc.n(), 8);
     let s = fly(&sc, Preset::IapfOptimal);
     assert!(arrived_clean(&s), "{s:?}");
@@ -198,15 +189,12 @@ fn no_interuav_field_lets_uavs_closer() {
 
 #[test]
 fn literal_table4_warns_or_keeps_duplicates() {
-    let lit = load("paper_known_literal.toml");
+    let lit = load_scenario("paper_known_literal.toml");
     assert_eq!(lit.obstacles.len(), 5);
     assert!(lit.warnings.iter().any(|w| w.contains("duplicates")));
     // Without allow_duplicates the loader drops the copies and gives the paper scenario.
-    let text = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper_known_literal.toml"),
-    )
-    .unwrap()
-    .replace("allow_duplicates = true", "");
+    let text = read_text(&scenario_path("paper_known_literal.toml"))
+        .replace("allow_duplicates = true", "");
     let dedup = Scenario::from_toml(&text, "literal-dedup").unwrap();
     assert_eq!(dedup.obstacles.len(), 2);
     assert_eq!(dedup.warnings.len(), 3);

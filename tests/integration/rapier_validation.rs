@@ -2,7 +2,7 @@
 //! judge says collision, none where it does not, close contact-free agreement, and agreement over
 //! random fields.
 
-use std::path::Path;
+use crate::support::load_scenario;
 use std::sync::atomic::AtomicBool;
 use swarmfield::physics::{
     validate_episode, validate_fields, Agreement, Body, ContactKind, Disagreement, ValidateOptions,
@@ -15,18 +15,9 @@ use swarmfield::tune::fields::FieldSpec;
 /// f32 state) and the fast simulator (f64) over the paper flight (m). Measured: 3.6e-5 m.
 const PAPER_BOUND_M: f64 = 1e-4;
 
-fn load(name: &str) -> Scenario {
-    Scenario::load(
-        &Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("scenarios")
-            .join(name),
-    )
-    .unwrap()
-}
-
 #[test]
 fn collide_scenario_reports_the_right_uav_obstacle_contact_when_the_distance_judge_crosses() {
-    let sc = load("collide_obstacle.toml");
+    let sc = load_scenario("collide_obstacle.toml");
     let v = validate_episode(&sc, &sc.obstacles, &ValidateOptions::default()).unwrap();
     let fc = v
         .fast
@@ -71,7 +62,7 @@ fn collide_scenario_reports_the_right_uav_obstacle_contact_when_the_distance_jud
 
 #[test]
 fn head_on_pair_touches_without_the_inter_uav_field_and_not_with_it() {
-    let mut sc = load("head_on_pair.toml");
+    let mut sc = load_scenario("head_on_pair.toml");
     assert!(sc.controller.inter_uav);
     let with = validate_episode(&sc, &sc.obstacles, &ValidateOptions::default()).unwrap();
     assert!(

@@ -1,25 +1,15 @@
 //! Bad sweep/merge flags give one clear line on stderr and exit code 2 (through the binary);
 //! backend selection for `sweep` with wgpu's adapters hidden, so these run on every machine.
 
-use std::process::Command;
-
-/// A WGPU_BACKEND value naming a backend that has no adapters on this platform.
-const NO_ADAPTERS: &str = if cfg!(target_os = "macos") {
-    "dx12"
-} else {
-    "metal"
-};
+use crate::support::{bin, text, NO_ADAPTERS};
 
 fn run_env(args: &[&str], env: &[(&str, &str)]) -> (i32, String, String) {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_swarmfield"));
-    c.args(args)
-        .env_remove("SWARMFIELD_BACKEND")
-        .env("WGPU_BACKEND", NO_ADAPTERS);
+    let mut c = bin();
+    c.args(args).env("WGPU_BACKEND", NO_ADAPTERS);
     for (k, v) in env {
         c.env(k, v);
     }
     let out = c.output().expect("run swarmfield");
-    let text = |b: &[u8]| String::from_utf8_lossy(b).into_owned();
     (
         out.status.code().unwrap_or(-1),
         text(&out.stdout),

@@ -1,26 +1,15 @@
 //! `swarmfield validate` from the outside: files and stable JSON keys, and bad input as one line
 //! with exit code 2.
 
-use std::path::Path;
-use std::process::Command;
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_swarmfield"))
-}
-
-fn scenario(name: &str) -> String {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("scenarios")
-        .join(name)
-        .display()
-        .to_string()
-}
+use crate::support::{bin, scenario_path};
 
 #[test]
 fn out_dir_gets_contacts_trajectory_and_validation_json() {
     let dir = tempfile::tempdir().unwrap();
     let out = bin()
-        .args(["validate", &scenario("collide_obstacle.toml"), "--out"])
+        .arg("validate")
+        .arg(scenario_path("collide_obstacle.toml"))
+        .arg("--out")
         .arg(dir.path())
         .args(["--format", "json"])
         .output()
