@@ -1,5 +1,5 @@
-//! GPU vs CPU on a real adapter (lavapipe in CI). Without an adapter every test prints why it
-//! skips and passes, unless SWARMFIELD_REQUIRE_GPU=1 (CI), which makes that a failure.
+//! GPU vs CPU on a real adapter (lavapipe in CI). The runner (main.rs) runs these only where an
+//! adapter exists, so an evaluator that does not open fails the test.
 
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
@@ -14,20 +14,9 @@ use swarmfield::tune::fields::{generate, Field, FieldSpec};
 use swarmfield::tune::gpu::consistency::{compare, random_candidates, random_fields};
 use swarmfield::tune::gpu::{GpuEvaluator, GpuOptions};
 
+/// An evaluator on the adapter the runner found; never `None`.
 fn gpu(opts: GpuOptions) -> Option<GpuEvaluator> {
-    match GpuEvaluator::new(opts) {
-        Ok(g) => Some(g),
-        Err(e) => {
-            if std::env::var("SWARMFIELD_REQUIRE_GPU").as_deref() == Ok("1") {
-                panic!("SWARMFIELD_REQUIRE_GPU=1 but no GPU adapter: {e}");
-            }
-            // Written to the stderr handle, not with eprintln!, so that libtest's output capture
-            // does not hide why the test passed without doing anything.
-            use std::io::Write;
-            let _ = writeln!(std::io::stderr(), "skipping GPU test: {e}");
-            None
-        }
-    }
+    Some(GpuEvaluator::new(opts).unwrap_or_else(|e| panic!("GPU evaluator: {e}")))
 }
 
 /// Every CPU state of one f32 episode (positions and modes per step).
@@ -72,8 +61,7 @@ fn cpu_trace(sc: &Scenario, c: &Candidate, field: &Field) -> Rec {
 /// / and sqrt, so on lavapipe they agree bit for bit; other drivers may round sqrt differently.
 const TRAJECTORY_TOL: f32 = 1e-4;
 
-#[test]
-fn paper_trajectory_matches_cpu_before_first_mode_switch() {
+pub fn paper_trajectory_matches_cpu_before_first_mode_switch() {
     let Some(mut g) = gpu(GpuOptions {
         steps_per_chunk: 1,
         ..Default::default()
@@ -136,8 +124,7 @@ fn paper_trajectory_matches_cpu_before_first_mode_switch() {
     assert_eq!(res[0].outcome(), swarmfield::sim::Outcome::Arrived);
 }
 
-#[test]
-fn sweep_256x16_agrees_with_cpu() {
+pub fn sweep_256x16_agrees_with_cpu() {
     let Some(mut g) = gpu(GpuOptions::default()) else {
         return;
     };
@@ -222,8 +209,7 @@ fn small_job_parts(sc: &Scenario) -> (Vec<Candidate>, Vec<Field>) {
     (cands, fields)
 }
 
-#[test]
-fn chunked_dispatch_equals_one_chunk_and_batching_is_invisible() {
+pub fn chunked_dispatch_equals_one_chunk_and_batching_is_invisible() {
     let sc = Scenario::default_paper();
     let (cands, fields) = small_job_parts(&sc);
     let job = Job {
@@ -260,8 +246,7 @@ fn chunked_dispatch_equals_one_chunk_and_batching_is_invisible() {
     }
 }
 
-#[test]
-fn truncated_dispatch_is_an_error_not_a_wrong_result() {
+pub fn truncated_dispatch_is_an_error_not_a_wrong_result() {
     // Without the llvmpipe cap a 6000-step dispatch exceeds llvmpipe's loop limit; the kernel
     // must notice. Drivers without such a limit simply produce the right results.
     let sc = Scenario::default_paper();
@@ -292,8 +277,7 @@ fn truncated_dispatch_is_an_error_not_a_wrong_result() {
     }
 }
 
-#[test]
-fn device_loss_is_reported_and_finished_batches_are_kept() {
+pub fn device_loss_is_reported_and_finished_batches_are_kept() {
     let sc = Scenario::default_paper();
     let (cands, fields) = small_job_parts(&sc);
     let job = Job {
@@ -336,8 +320,7 @@ fn device_loss_is_reported_and_finished_batches_are_kept() {
     );
 }
 
-#[test]
-fn cancel_flag_interrupts_between_chunks() {
+pub fn cancel_flag_interrupts_between_chunks() {
     let sc = Scenario::default_paper();
     let (cands, fields) = small_job_parts(&sc);
     let job = Job {
@@ -358,8 +341,7 @@ fn cancel_flag_interrupts_between_chunks() {
     assert_eq!(e.exit_code(), 130);
 }
 
-#[test]
-fn too_many_uavs_or_obstacles_is_a_clear_usage_error() {
+pub fn too_many_uavs_or_obstacles_is_a_clear_usage_error() {
     let Some(mut g) = gpu(GpuOptions::default()) else {
         return;
     };
@@ -493,8 +475,7 @@ fn run_wgsl_fn(expr: &str, xs: &[f32]) -> Option<Vec<f32>> {
     Some(v)
 }
 
-#[test]
-fn kernel_exp_and_ln_round_like_rust() {
+pub fn kernel_exp_and_ln_round_like_rust() {
     let mut s = 0x9e3779b97f4a7c15u64;
     let mut uni = move || {
         s ^= s << 13;
@@ -562,8 +543,7 @@ fn both(
     compare(&cands, &fields, &rc, &rg, 0.5, 0.1, &g.name(), "cpu")
 }
 
-#[test]
-fn other_law_variants_agree_and_conventional_apf_is_bit_identical_on_llvmpipe() {
+pub fn other_law_variants_agree_and_conventional_apf_is_bit_identical_on_llvmpipe() {
     let Some(mut g) = gpu(GpuOptions::default()) else {
         return;
     };
@@ -604,8 +584,7 @@ fn other_law_variants_agree_and_conventional_apf_is_bit_identical_on_llvmpipe() 
     );
 }
 
-#[test]
-fn thirty_two_uavs_and_thirty_two_obstacles_match_cpu() {
+pub fn thirty_two_uavs_and_thirty_two_obstacles_match_cpu() {
     let Some(mut g) = gpu(GpuOptions::default()) else {
         return;
     };
