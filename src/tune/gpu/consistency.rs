@@ -12,7 +12,9 @@ use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
 /// `count` candidates with wp ~ U[0.5, 5], wv ~ U[0.5, 10], wc = 0.5 (MODEL.md 5 step 1), from
-/// ChaCha8 seeded with `seed` on stream 0 (the fields use streams 2^32 + k).
+/// ChaCha8 seeded with `seed` on stream 0 (the fields use streams 2^32 + k). One stream for all
+/// candidates, unlike [`crate::tune::sampler`]'s stream per candidate: this is the sequence the
+/// consistency figures in docs/gpu.md were measured on.
 pub fn random_candidates(seed: u64, count: usize) -> Vec<Candidate> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     rng.set_stream(0);
@@ -35,30 +37,6 @@ pub fn random_fields(sc: &Scenario, seed: u64, count: usize) -> crate::Result<Ve
     (0..count as u64)
         .map(|k| generate(&spec, seed, k, &s, &t).map_err(Into::into))
         .collect()
-}
-
-/// Candidate order by MODEL.md 5's lexicographic rule ([`crate::tune::score::ranking`]: success
-/// rate descending, then mean Reward over the successful episodes descending, then lower
-/// index). Results candidate-major; returns candidate indices.
-pub fn rank(results: &[EpisodeResult], n_fields: usize, c1: f64, c2: f64) -> Vec<usize> {
-    let n_c = results.len() / n_fields.max(1);
-    let stats: Vec<CandidateStats> = (0..n_c)
-        .map(|c| {
-            // Only the outcomes and rewards rank; id = index, weights unused.
-            let cand = Candidate {
-                id: c as u64,
-                weights: Weights::OPTIMAL,
-            };
-            CandidateStats::from_results(
-                &cand,
-                &results[c * n_fields..(c + 1) * n_fields],
-                0,
-                c1,
-                c2,
-            )
-        })
-        .collect();
-    ranking(&stats)
 }
 
 /// The verdict classes of the consistency report: success, collision, timeout (a trap is a
@@ -139,7 +117,8 @@ fn max_median(mut v: Vec<f64>) -> (f64, f64) {
     (v[v.len() - 1], med)
 }
 
-/// Compares candidate-major results of the same job from two backends.
+/// Compares candidate-major results of the same job from two backends; each side is ranked as a
+/// sweep ranks ([`crate::tune::score::ranking`]).
 #[allow(clippy::too_many_arguments)]
 pub fn compare(
     candidates: &[Candidate],
@@ -188,8 +167,18 @@ pub fn compare(
     let arrived_both = dr.len() as u64;
     let (rmax, rmed) = max_median(dr);
     let (tmax, tmed) = max_median(dt);
-    let rc = rank(cpu, nf, c1, c2);
-    let rg = rank(gpu, nf, c1, c2);
+    // MODEL.md 5's ranking of each backend's results (candidate-major, ids in order).
+    let rank = |results: &[EpisodeResult]| {
+        let stats: Vec<CandidateStats> = candidates
+            .iter()
+            .enumerate()
+            .map(|(c, cand)| {
+                CandidateStats::from_results(cand, &results[c * nf..(c + 1) * nf], 0, c1, c2)
+            })
+            .collect();
+        ranking(&stats)
+    };
+    let (rc, rg) = (rank(cpu), rank(gpu));
     let k = rc.len().min(10);
     let overlap = rc[..k].iter().filter(|c| rg[..k].contains(c)).count() as u64;
     let episodes = cpu.len() as u64;
@@ -239,21 +228,31 @@ mod tests {
     }
 
     #[test]
-    fn ranking_is_success_rate_then_mean_reward_then_index() {
+    fn top1_follows_the_sweep_ranking_on_each_backend() {
         use Outcome::*;
-        // 3 candidates x 2 fields.
-        let r = vec![
+        let cands = random_candidates(3, 3);
+        let fields: Vec<Field> = (0..2)
+            .map(|index| Field {
+                index,
+                centers: vec![],
+                radius: 0.5,
+            })
+            .collect();
+        // CPU: c2 arrives faster than c1 on both fields, c0 once; the GPU loses c2's second
+        // arrival, so its best is c1.
+        let cpu = vec![
             rec(Arrived, 20.0, 1.0),
-            rec(Collided, 3.0, 0.1), // c0: 1/2
+            rec(Collided, 3.0, 0.1),
             rec(Arrived, 25.0, 1.0),
-            rec(Arrived, 25.0, 1.0), // c1: 2/2, slower
+            rec(Arrived, 25.0, 1.0),
             rec(Arrived, 20.0, 1.0),
-            rec(Arrived, 20.0, 1.0), // c2: 2/2, faster
+            rec(Arrived, 20.0, 1.0),
         ];
-        assert_eq!(rank(&r, 2, 0.5, 0.1), vec![2, 1, 0]);
-        // Ties go to the lower index.
-        let t = vec![rec(Timeout, 60.0, 0.0), rec(Timeout, 60.0, 0.0)];
-        assert_eq!(rank(&t, 1, 0.5, 0.1), vec![0, 1]);
+        let mut gpu = cpu.clone();
+        gpu[5] = rec(Timeout, 60.0, 0.0);
+        let rep = compare(&cands, &fields, &cpu, &gpu, 0.5, 0.1, "test", "cpu");
+        assert_eq!((rep.top1_cpu, rep.top1_gpu, rep.top1_agree), (2, 1, false));
+        assert_eq!(rep.top10_overlap, 3);
     }
 
     #[test]
