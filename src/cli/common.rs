@@ -1,7 +1,7 @@
 //! Options shared by several subcommands.
 
 use clap::{Args, ValueEnum};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use swarmfield::error::{Error, Result};
 use swarmfield::output::weights;
 use swarmfield::scenario::{Preset, Scenario};
@@ -21,16 +21,22 @@ pub struct ScenarioArgs {
     pub weights: Option<PathBuf>,
 }
 
+/// Loads a scenario file, or the built-in paper scenario without one; prints loader warnings.
+pub fn load_scenario(path: Option<&Path>) -> Result<Scenario> {
+    let sc = match path {
+        Some(p) => Scenario::load(p)?,
+        None => Scenario::default_paper(),
+    };
+    for w in &sc.warnings {
+        eprintln!("warning: {}: {w}", sc.source);
+    }
+    Ok(sc)
+}
+
 impl ScenarioArgs {
     /// Loads the scenario and applies --controller and --weights; prints loader warnings.
     pub fn load(&self) -> Result<Scenario> {
-        let mut sc = match &self.scenario {
-            Some(p) => Scenario::load(p)?,
-            None => Scenario::default_paper(),
-        };
-        for w in &sc.warnings {
-            eprintln!("warning: {}: {w}", sc.source);
-        }
+        let mut sc = load_scenario(self.scenario.as_deref())?;
         if let Some(p) = self.controller {
             sc = sc.with_preset(p);
         }

@@ -1,6 +1,6 @@
 //! `swarmfield sweep`: RSHO random search of the consensus weights over random obstacle fields.
 
-use super::common::RewardArgs;
+use super::common::{load_scenario, RewardArgs};
 use super::progress::{install_ctrlc, Bar};
 use clap::Args;
 use std::path::PathBuf;
@@ -134,13 +134,7 @@ impl SweepArgs {
     /// Scenario, field generator and settings from the flags.
     pub fn settings(&self) -> Result<(Scenario, SweepSettings)> {
         self.reward.check()?;
-        let sc = match &self.scenario {
-            Some(p) => Scenario::load(p)?,
-            None => Scenario::default_paper(),
-        };
-        for w in &sc.warnings {
-            eprintln!("warning: {}: {w}", sc.source);
-        }
+        let sc = load_scenario(self.scenario.as_deref())?;
         let mut spec = match &self.field_variant {
             Some(v) => FieldSpec::variant(v).ok_or_else(|| {
                 Error::Usage(format!(
