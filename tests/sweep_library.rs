@@ -3,6 +3,7 @@
 
 use std::path::Path;
 use swarmfield::model::Weights;
+use swarmfield::output::sweep::SWEEP_VERSION;
 use swarmfield::scenario::Scenario;
 use swarmfield::tune::cpu::CpuEvaluator;
 use swarmfield::tune::merge::merge;
@@ -82,6 +83,32 @@ fn shards_merged_equal_a_single_run_byte_for_byte() {
             "{f} differs"
         );
     }
+    // sweep.json: the merged document is the single run's, apart from timing, the shard and
+    // the list of merged directories.
+    let json =
+        |d: &Path| -> serde_json::Value { serde_json::from_slice(&read(d, "sweep.json")).unwrap() };
+    let (single, merged) = (json(&t.path().join("single")), json(&out));
+    for k in [
+        "version",
+        "backend",
+        "best",
+        "top",
+        "settings",
+        "candidates",
+        "episodes",
+        "uav_steps",
+        "complete",
+        "seed",
+        "total_candidates",
+        "rejected",
+        "numeric_faults",
+    ] {
+        assert_eq!(single[k], merged[k], "sweep.json key {k}");
+    }
+    assert_eq!(merged["version"], SWEEP_VERSION);
+    assert!(single["shard"].is_null() && merged["shard"].is_null());
+    assert_eq!(merged["merged_from"].as_array().unwrap().len(), 3);
+    assert!(single.get("merged_from").is_none());
     // A missing shard is refused.
     assert!(merge(&dirs[..2], &t.path().join("partial"), 5).is_err());
 }

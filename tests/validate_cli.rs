@@ -3,6 +3,7 @@
 
 use std::path::Path;
 use std::process::Command;
+use swarmfield::output::validation::VALIDATION_VERSION;
 
 fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_swarmfield"))
@@ -35,6 +36,7 @@ fn out_dir_gets_contacts_trajectory_and_validation_json() {
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("validation.json")).unwrap())
             .unwrap();
     assert_eq!(doc, file);
+    assert_eq!(doc["version"], VALIDATION_VERSION);
     let c = &doc["contacts"][0];
     for key in ["t", "kind", "a", "b", "max_force", "max_penetration_m"] {
         assert!(!c[key].is_null(), "contact key {key} missing: {c}");
@@ -104,6 +106,7 @@ fn random_fields_print_the_agreement_table_as_json() {
     assert_eq!(sum, 4);
     assert_eq!(doc["fields"].as_array().unwrap().len(), 4);
     assert_eq!(doc["seed"], 3);
+    assert_eq!(doc["version"], VALIDATION_VERSION);
 }
 
 #[test]

@@ -1,9 +1,9 @@
 //! `swarmfield compare`: the paper's controller variants on one scenario.
 
-use super::common::{Format, RewardArgs, ScenarioArgs};
+use super::common::{load_scenario, Format, RewardArgs};
 use clap::Args;
 use swarmfield::error::Result;
-use swarmfield::output::metrics_json::metrics_json;
+use swarmfield::output::metrics::MetricsDoc;
 use swarmfield::report::text::{fmt_t, outcome_cell};
 use swarmfield::study::compare;
 
@@ -19,20 +19,14 @@ pub struct CompareArgs {
 
 pub fn run(a: CompareArgs) -> Result<()> {
     a.reward.check()?;
-    let args = ScenarioArgs {
-        scenario: a.scenario.clone(),
-        controller: None,
-        weights: None,
-    };
-    let sc = args.load()?;
+    let sc = load_scenario(a.scenario.as_deref())?;
     let rows = compare(&sc)?;
     if a.format == Format::Json {
         let docs: Vec<_> = rows
             .iter()
-            .map(|(p, s)| {
-                let mut d = metrics_json(&sc.clone().with_preset(*p), s, a.reward.c1, a.reward.c2);
-                d["preset"] = serde_json::json!(p.name());
-                d
+            .map(|(p, s)| MetricsDoc {
+                preset: Some(p.name()),
+                ..MetricsDoc::new(&sc.clone().with_preset(*p), s, a.reward.c1, a.reward.c2)
             })
             .collect();
         println!("{}", serde_json::to_string_pretty(&docs).expect("json"));

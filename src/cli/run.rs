@@ -4,7 +4,7 @@ use super::common::{Format, RewardArgs, ScenarioArgs};
 use clap::Args;
 use std::path::PathBuf;
 use swarmfield::error::{Error, Result};
-use swarmfield::output::{ensure_dir, metrics_json::metrics_json};
+use swarmfield::output::{ensure_dir, metrics::MetricsDoc};
 use swarmfield::report::text::summary_text;
 use swarmfield::study::fly_traced;
 
@@ -35,7 +35,7 @@ pub fn run(a: RunArgs) -> Result<()> {
     }
     let sc = a.scenario.load()?;
     let (s, trace) = fly_traced(&sc)?;
-    let doc = metrics_json(&sc, &s, a.reward.c1, a.reward.c2);
+    let doc = MetricsDoc::new(&sc, &s, a.reward.c1, a.reward.c2);
     if let Some(dir) = &a.out {
         ensure_dir(dir)?;
         let p = dir.join("trajectory.csv");

@@ -9,12 +9,12 @@ use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 use swarmfield::error::{Error, Result};
 use swarmfield::output::ensure_dir;
-use swarmfield::physics::report::{
-    fields_json, fields_text, summary_text, validation_json, write_contacts_csv, write_fields_csv,
-    FieldsRun,
+use swarmfield::output::validation::{
+    write_contacts_csv, write_fields_csv, FieldsRun, FieldsValidationDoc, ValidationDoc,
 };
 use swarmfield::physics::{validate_episode, validate_fields, PhysicsSettings, ValidateOptions};
 use swarmfield::progress::Progress;
+use swarmfield::report::validation::{fields_text, summary_text};
 use swarmfield::scenario::FieldSpec;
 
 #[derive(Args, Debug)]
@@ -69,7 +69,7 @@ fn write_file(
         .map_err(|e| Error::io(&p, e))
 }
 
-fn json_text(v: &serde_json::Value) -> String {
+fn json_text(v: &impl serde::Serialize) -> String {
     serde_json::to_string_pretty(v).expect("json")
 }
 
@@ -102,7 +102,7 @@ fn single(
         keep_traces: a.out.is_some(),
     };
     let v = validate_episode(sc, &sc.obstacles, &opts)?;
-    let doc = validation_json(sc, &v, &physics);
+    let doc = ValidationDoc::new(sc, &v, &physics);
     if let Some(dir) = &a.out {
         ensure_dir(dir)?;
         write_file(dir, "contacts.csv", |w| write_contacts_csv(&v.contacts, w))?;
@@ -177,7 +177,7 @@ fn many(
         seconds: t0.elapsed().as_secs_f64(),
         threads: pool.current_num_threads(),
     };
-    let doc = fields_json(&run, &rows);
+    let doc = FieldsValidationDoc::new(&run, &rows);
     if let Some(dir) = &a.out {
         ensure_dir(dir)?;
         write_file(dir, "fields.csv", |w| write_fields_csv(&rows, w))?;

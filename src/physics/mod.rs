@@ -9,7 +9,6 @@
 pub mod contacts;
 pub mod cosim;
 pub mod crosscheck;
-pub mod report;
 pub mod world;
 
 pub use contacts::{Body, Contact, ContactKind, NearMiss};

@@ -5,3 +5,4 @@ pub mod figures;
 pub mod reproduce;
 pub mod style;
 pub mod text;
+pub mod validation;

@@ -4,8 +4,9 @@
 //!   `merge`) gives the same numbers bit for bit; undefined means (no success) are empty cells,
 //!   the paper-strict Reward of a failing candidate is `-inf`.
 //! - `fields.json`: the generator settings, seed and every field's obstacles.
-//! - `sweep.json`: settings, backend, progress, wall time and throughput (stable keys `backend`,
-//!   `candidates`, `fields`, `episodes`, `wall_s`, `uav_steps_per_s`, `best`).
+//! - `sweep.json` ([`crate::output::sweep::SweepDoc`]): settings, backend, progress, wall time
+//!   and throughput (stable keys `backend`, `candidates`, `fields`, `episodes`, `wall_s`,
+//!   `uav_steps_per_s`, `best`).
 //! - `best.toml`: the winner as a `[controller]` block (`run --weights`, `validate --weights`).
 
 use crate::error::{Error, Result};
@@ -14,7 +15,7 @@ use crate::scenario::{FieldSpec, Scenario};
 use crate::tune::fields::Field;
 use crate::tune::sampler::SamplerSpec;
 use crate::tune::score::CandidateStats;
-use serde_json::{json, Value};
+use serde_json::Value;
 use std::io::Write;
 use std::path::Path;
 
@@ -72,34 +73,11 @@ impl SweepSettings {
         }
     }
 
-    /// The settings as JSON, normalised through one print/parse so that a value read back from
-    /// a file compares equal to a freshly built one.
+    /// The settings as JSON ([`crate::output::sweep::SettingsDoc`]), normalised through one
+    /// print/parse so that a value read back from a file compares equal to a freshly built one.
     pub fn to_json(&self, sc: &Scenario) -> Value {
-        let include: Vec<Value> = self
-            .sampler
-            .include
-            .iter()
-            .map(|w| json!([w.wp, w.wv, w.wc]))
-            .collect();
-        let v = json!({
-            "scenario": sc.name,
-            "scenario_hash": scenario_hash(sc),
-            "seed": self.seed,
-            "candidates": self.candidates,
-            "fields": self.fields,
-            "field_spec": self.field_spec,
-            "sampler": {
-                "kind": self.sampler.kind.name(),
-                "wp_range": self.sampler.wp,
-                "wv_range": self.sampler.wv,
-                "wc": self.sampler.wc,
-                "reject_r1_lambda2": self.sampler.reject_r1,
-                "include": include,
-            },
-            "c1": self.c1,
-            "c2": self.c2,
-        });
-        normalise(&v)
+        let doc = crate::output::sweep::SettingsDoc::new(self, sc);
+        normalise(&serde_json::to_value(doc).expect("json"))
     }
 }
 
@@ -296,31 +274,6 @@ pub fn fields_json(spec: &FieldSpec, seed: u64, fields: &[Field]) -> String {
         o += &format!("    {}{sep}\n", serde_json::to_string(f).expect("json"));
     }
     o + "  ]\n}\n"
-}
-
-fn num(x: f64) -> Value {
-    if x.is_finite() {
-        json!(x)
-    } else {
-        Value::Null
-    }
-}
-
-/// The `best` object of `sweep.json` (and one entry of `top`).
-pub fn stats_json(s: &CandidateStats) -> Value {
-    json!({
-        "id": s.id,
-        "wp": s.weights.wp,
-        "wv": s.weights.wv,
-        "wc": s.weights.wc,
-        "mean_reward": num(s.mean_reward),
-        "mean_reward_success": num(s.mean_reward_success),
-        "success_rate": s.success_rate(),
-        "collision_rate": s.collision_rate(),
-        "timeout_rate": s.timeout_rate(),
-        "mean_tf": num(s.mean_tf),
-        "worst_tf": num(s.worst_tf),
-    })
 }
 
 /// Writes `best.toml` for the winner `s`.

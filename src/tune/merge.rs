@@ -4,9 +4,10 @@
 //! `sweep.json` sums the shards' wall times and UAV-steps.
 
 use crate::error::{Error, Result};
-use crate::tune::files::{self, CsvWriter, SweepSettings, CANDIDATES_CSV, FIELDS_JSON, SWEEP_JSON};
+use crate::output::sweep::{SettingsDoc, SweepDoc};
+use crate::tune::files::{self, CsvWriter, CANDIDATES_CSV, FIELDS_JSON, SWEEP_JSON};
 use crate::tune::score::{ranking, CandidateStats};
-use serde_json::{json, Value};
+use serde_json::Value;
 use std::path::{Path, PathBuf};
 
 /// What a merge produced.
@@ -19,23 +20,6 @@ pub struct MergeReport {
     pub backends: Vec<String>,
     pub wall_s: f64,
     pub uav_steps: u64,
-}
-
-/// The settings needed to rebuild `best.toml` from a `sweep.json` settings object.
-fn settings_from_json(v: &Value, path: &Path) -> Result<SweepSettings> {
-    let bad = |what: &str| Error::io(path, format!("settings.{what} missing or malformed"));
-    let f = |k: &str| v[k].as_f64().ok_or_else(|| bad(k));
-    let u = |k: &str| v[k].as_u64().ok_or_else(|| bad(k));
-    Ok(SweepSettings {
-        seed: u("seed")?,
-        candidates: u("candidates")?,
-        fields: u("fields")?,
-        field_spec: serde_json::from_value(v["field_spec"].clone())
-            .map_err(|_| bad("field_spec"))?,
-        sampler: Default::default(),
-        c1: f("c1")?,
-        c2: f("c2")?,
-    })
 }
 
 /// Merges `dirs` into `out`. Every directory must be a complete run of the same sweep and
@@ -99,7 +83,13 @@ pub fn merge(dirs: &[PathBuf], out: &Path, top: usize) -> Result<MergeReport> {
         rows.extend(csv.rows.into_iter().zip(csv.lines));
     }
     let (settings_v, first_dir) = settings_json.expect("at least one dir");
-    let settings = settings_from_json(&settings_v, &first_dir.join(SWEEP_JSON))?;
+    let settings_doc: SettingsDoc = serde_json::from_value(settings_v).map_err(|e| {
+        Error::io(
+            first_dir.join(SWEEP_JSON),
+            format!("settings missing or malformed: {e}"),
+        )
+    })?;
+    let settings = settings_doc.sweep_settings();
     rows.sort_by_key(|(s, _)| s.id);
     for (q, w) in rows.windows(2).enumerate() {
         if w[0].0.id == w[1].0.id {
@@ -139,36 +129,8 @@ pub fn merge(dirs: &[PathBuf], out: &Path, top: usize) -> Result<MergeReport> {
     if let Some(&b) = order.first() {
         files::write_best(out, &stats[b], &settings, "best of all candidates")?;
     }
-    let episodes: u64 = stats.iter().map(|s| s.episodes as u64).sum();
     let uav_steps: u64 = stats.iter().map(|s| s.uav_steps).sum();
-    let per = |x: f64| if wall_s > 0.0 { x / wall_s } else { 0.0 };
-    let doc = json!({
-        "version": env!("CARGO_PKG_VERSION"),
-        "backend": backends.join(" + "),
-        "candidates": stats.len(),
-        "fields": settings.fields,
-        "episodes": episodes,
-        "wall_s": wall_s,
-        "uav_steps": uav_steps,
-        "uav_steps_per_s": per(uav_steps as f64),
-        "episodes_per_s": per(episodes as f64),
-        "evaluations_per_s": per(stats.len() as f64),
-        "best": order.first().map(|&i| files::stats_json(&stats[i])),
-        "top": order.iter().take(top).map(|&i| files::stats_json(&stats[i])).collect::<Vec<_>>(),
-        "complete": true,
-        "seed": settings.seed,
-        "total_candidates": settings.candidates,
-        "rejected": rejected,
-        "numeric_faults": stats.iter().map(|s| s.numeric_fault as u64).sum::<u64>(),
-        "shard": Value::Null,
-        "merged_from": dirs.iter().map(|d| d.display().to_string()).collect::<Vec<_>>(),
-        "settings": settings_v,
-    });
-    files::write_file(
-        &out.join(SWEEP_JSON),
-        &(serde_json::to_string_pretty(&doc).expect("json") + "\n"),
-    )?;
-    Ok(MergeReport {
+    let report = MergeReport {
         stats,
         shards: dirs.len(),
         seed: settings.seed,
@@ -176,5 +138,11 @@ pub fn merge(dirs: &[PathBuf], out: &Path, top: usize) -> Result<MergeReport> {
         backends,
         wall_s,
         uav_steps,
-    })
+    };
+    let doc = SweepDoc::of_merge(&report, settings_doc, rejected, dirs, top);
+    files::write_file(
+        &out.join(SWEEP_JSON),
+        &(serde_json::to_string_pretty(&doc).expect("json") + "\n"),
+    )?;
+    Ok(report)
 }

@@ -6,6 +6,7 @@
 //! re-threaded sweep writes the same bytes as a single uninterrupted one.
 
 use crate::error::{Error, Result};
+use crate::output::sweep::{ShardDoc, SweepDoc};
 use crate::progress::ProgressSink;
 use crate::scenario::Scenario;
 use crate::tune::evaluate::{Evaluator, Job};
@@ -13,7 +14,7 @@ use crate::tune::fields::{generate, Field};
 pub use crate::tune::files::SweepSettings;
 use crate::tune::files::{self, CANDIDATES_CSV, FIELDS_JSON, SWEEP_JSON};
 use crate::tune::score::{ranking, CandidateStats};
-use serde_json::{json, Value};
+use serde_json::Value;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -48,9 +49,9 @@ impl Shard {
         (total * i / n)..(total * (i + 1) / n)
     }
 
+    /// The `shard` object of `sweep.json`.
     pub fn json(&self, total: u64) -> Value {
-        let r = self.range(total);
-        json!({"index": self.index, "count": self.count, "first": r.start, "end": r.end})
+        serde_json::to_value(ShardDoc::new(self, total)).expect("json")
     }
 }
 
@@ -121,7 +122,8 @@ impl SweepReport {
     }
 }
 
-fn rate(x: f64, t: f64) -> f64 {
+/// `x / t`, 0 for no time (a rate per second of `t` s).
+pub(crate) fn rate(x: f64, t: f64) -> f64 {
     if t > 0.0 {
         x / t
     } else {
@@ -163,31 +165,8 @@ pub fn sweep_fields(sc: &Scenario, s: &SweepSettings) -> Result<Vec<Field>> {
 }
 
 /// The `sweep.json` document.
-pub fn sweep_json(sc: &Scenario, r: &SweepReport, top: usize) -> Value {
-    let order = ranking(&r.stats);
-    let episodes: u64 = r.stats.iter().map(|s| s.episodes as u64).sum();
-    let uav_steps: u64 = r.stats.iter().map(|s| s.uav_steps).sum();
-    json!({
-        "version": env!("CARGO_PKG_VERSION"),
-        "backend": r.backend,
-        "candidates": r.stats.len(),
-        "fields": r.settings.fields,
-        "episodes": episodes,
-        "wall_s": r.total_wall_s,
-        "uav_steps": uav_steps,
-        "uav_steps_per_s": rate(uav_steps as f64, r.total_wall_s),
-        "episodes_per_s": rate(episodes as f64, r.total_wall_s),
-        "evaluations_per_s": rate(r.stats.len() as f64, r.total_wall_s),
-        "best": order.first().map(|&i| files::stats_json(&r.stats[i])),
-        "top": order.iter().take(top).map(|&i| files::stats_json(&r.stats[i])).collect::<Vec<_>>(),
-        "complete": r.complete,
-        "seed": r.settings.seed,
-        "total_candidates": r.settings.candidates,
-        "rejected": r.rejected,
-        "numeric_faults": r.numeric_faults(),
-        "shard": r.shard.map(|s| s.json(r.settings.candidates)),
-        "settings": r.settings.to_json(sc),
-    })
+pub fn sweep_json(sc: &Scenario, r: &SweepReport, top: usize) -> SweepDoc {
+    SweepDoc::of_sweep(sc, r, top)
 }
 
 /// State of an output directory at the start of a run.
