@@ -2,6 +2,7 @@
 //! with exit code 2.
 
 use crate::support::{bin, scenario_path};
+use swarmfield::output::validation::VALIDATION_VERSION;
 
 #[test]
 fn out_dir_gets_contacts_trajectory_and_validation_json() {
@@ -24,6 +25,7 @@ fn out_dir_gets_contacts_trajectory_and_validation_json() {
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("validation.json")).unwrap())
             .unwrap();
     assert_eq!(doc, file);
+    assert_eq!(doc["version"], VALIDATION_VERSION);
     let c = &doc["contacts"][0];
     for key in ["t", "kind", "a", "b", "max_force", "max_penetration_m"] {
         assert!(!c[key].is_null(), "contact key {key} missing: {c}");
@@ -93,6 +95,7 @@ fn random_fields_print_the_agreement_table_as_json() {
     assert_eq!(sum, 4);
     assert_eq!(doc["fields"].as_array().unwrap().len(), 4);
     assert_eq!(doc["seed"], 3);
+    assert_eq!(doc["version"], VALIDATION_VERSION);
 }
 
 #[test]
