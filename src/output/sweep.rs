@@ -40,6 +40,8 @@ pub struct SweepDoc {
     pub seed: u64,
     pub settings: SettingsDoc,
     pub shard: Option<ShardDoc>,
+    /// The swarmfield release that wrote the file (provenance; the format is `version`).
+    pub swarmfield_version: String,
     /// The best candidates in rank order (`--top`).
     pub top: Vec<CandidateDoc>,
     /// Candidates of the whole sweep (all shards).
@@ -239,6 +241,7 @@ impl SweepDoc {
             seed: r.settings.seed,
             settings: SettingsDoc::new(&r.settings, sc),
             shard: r.shard.map(|s| ShardDoc::new(&s, r.settings.candidates)),
+            swarmfield_version: env!("CARGO_PKG_VERSION").to_string(),
             top: k.top,
             total_candidates: r.settings.candidates,
             uav_steps: k.uav_steps,
@@ -272,6 +275,7 @@ impl SweepDoc {
             rejected,
             seed: settings.seed,
             shard: None,
+            swarmfield_version: env!("CARGO_PKG_VERSION").to_string(),
             top: k.top,
             total_candidates: settings.candidates,
             uav_steps: k.uav_steps,
