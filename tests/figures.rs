@@ -2,8 +2,8 @@
 //! compare two runs byte for byte.
 
 use swarmfield::control::Mode;
+use swarmfield::report::figures::style;
 use swarmfield::report::figures::{self, ContactMark, Flight, Sweep};
-use swarmfield::report::style;
 use swarmfield::study::fly_traced;
 use swarmfield::{Preset, Scenario};
 

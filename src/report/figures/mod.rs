@@ -1,0 +1,48 @@
+//! The figures (plotters): path map, velocity, spacing, the animated formation flight and the
+//! sweep scatter, one per module. Each static figure is written as SVG and PNG with the same
+//! layout ([`frame`]): a title, a subtitle (controller and outcome), the plot, and a legend column
+//! on the right that never covers data. Axes are in metres and seconds; colours come from
+//! [`style`] so UAV k has the same colour in every figure.
+//!
+//! Output is deterministic: the same inputs give the same bytes (no timestamps, no hash order).
+
+mod animation;
+mod frame;
+mod inputs;
+mod map;
+mod path_map;
+mod spacing;
+pub mod style;
+mod sweep_scatter;
+mod velocity;
+
+pub use animation::animation;
+pub use inputs::{contact_marks, ContactMark, Flight, Sweep};
+pub use path_map::path_map;
+pub use spacing::spacing;
+pub use sweep_scatter::{sweep_scatter, sweep_scatter_of};
+pub use velocity::velocity;
+
+use crate::error::Result;
+use std::path::{Path, PathBuf};
+
+/// File stems of a flight's figures inside the output directory.
+pub const PATH_MAP: &str = "path_map";
+pub const VELOCITY: &str = "velocity";
+pub const SPACING: &str = "spacing";
+pub const ANIMATION: &str = "formation.gif";
+pub const SWEEP: &str = "sweep_scatter";
+
+/// Writes the three static figures and, with `animate`, `formation.gif`; returns every file.
+pub fn flight_figures(dir: &Path, f: &Flight, animate: bool) -> Result<Vec<PathBuf>> {
+    crate::output::ensure_dir(dir)?;
+    let mut out = path_map(dir, f)?;
+    out.extend(velocity(dir, f)?);
+    out.extend(spacing(dir, f)?);
+    if animate {
+        let p = dir.join(ANIMATION);
+        animation(&p, f)?;
+        out.push(p);
+    }
+    Ok(out)
+}
