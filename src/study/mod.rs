@@ -3,6 +3,7 @@
 //! the rapier co-simulation. Everything here returns data; rendering is [`crate::report`]'s.
 
 pub mod flight;
+pub mod reproduce;
 pub mod top;
 
 pub use flight::{compare, fly, fly_traced};

@@ -1,8 +1,8 @@
 //! The figures (plotters): path map, velocity, spacing, the animated formation flight and the
 //! sweep scatter, one per module. Each static figure is written as SVG and PNG with the same
-//! layout ([`frame`]): a title, a subtitle (controller and outcome), the plot, and a legend column
-//! on the right that never covers data. Axes are in metres and seconds; colours come from
-//! [`style`] so UAV k has the same colour in every figure.
+//! layout (the shared `frame` module): a title, a subtitle (controller and outcome), the plot,
+//! and a legend column on the right that never covers data. Axes are in metres and seconds;
+//! colours come from [`style`] so UAV k has the same colour in every figure.
 //!
 //! Output is deterministic: the same inputs give the same bytes (no timestamps, no hash order).
 

@@ -1,0 +1,62 @@
+//! Section 4: what reproduces, what does not, and why.
+
+use super::Section;
+use crate::study::reproduce::{KnownEnvironment, UnknownEnvironment, Verdict};
+
+/// The claims by verdict (the presets of `known`, then the experiments of `unknown`), then why
+/// results differ from the paper.
+pub(super) fn closing_section(known: &KnownEnvironment, unknown: &UnknownEnvironment) -> Section {
+    let mut b = String::new();
+    let experiments = [
+        ("Experiment 1 (random field)", unknown.exp1.verdict),
+        ("Experiment 2 (Table 4 field)", unknown.exp2.verdict),
+    ];
+    let list = |v: Verdict| {
+        known
+            .presets
+            .iter()
+            .filter(|r| r.verdict == v)
+            .map(|r| format!("`{}`", r.preset.name()))
+            .chain(
+                experiments
+                    .iter()
+                    .filter(|(_, w)| *w == v)
+                    .map(|(e, _)| e.to_string()),
+            )
+            .collect::<Vec<_>>()
+    };
+    for (v, head) in [
+        (Verdict::Holds, "Claims that hold"),
+        (Verdict::Partly, "Claims that partly hold"),
+        (Verdict::DoesNotHold, "Claims that do not hold"),
+    ] {
+        let l = list(v);
+        b += &format!(
+            "- {head}: {}.\n",
+            if l.is_empty() {
+                "none".into()
+            } else {
+                l.join(", ")
+            }
+        );
+    }
+    b += "\nEvery flight above was also flown in the rapier2d co-simulation; its contact record is given beside each \
+          flight (\"0 contacts\" or the list).\n";
+    b += "\nWhy results differ from the paper (choices of MODEL.md section 8): Table 4 is de-duplicated to two \
+          obstacles (8.9); a deterministic tie-break breaks the mirror-symmetric deadlock of the paper's own start \
+          (8.2); the common mode is damped with alpha_v = 0.663 s^-1 so the formation stops at the goal (8.3); the \
+          inter-UAV field acts as an acceleration with k_c = 50 (8.6); obstacles have radius r = 0.5 m, which the \
+          paper does not report (8.8). Arrival means every UAV within 0.5 m of its target, so mission times are not \
+          comparable to the digit.\n";
+    b += "\nUnknown environment: the paper does not publish its random fields, its sweep size or its chosen \
+          weights, so Experiment 1 flies a field of this run's own generator (MODEL.md section 5) and the chosen \
+          weights are this sweep's winner; what can be compared is the kind of result (success without collision, \
+          spacing of the order of a metre, a small time gain over HJB on the Table 4 field), not the numbers. The \
+          sweep ranks by success rate before Reward (MODEL.md section 5) and scores in f32, while the flights \
+          above run in f64, so a rare verdict of the sweep can differ from its flight (MODEL.md section 7). The \
+          README's \"Departures\" section lists every departure of this implementation from the paper.\n";
+    Section {
+        title: "What reproduces and what does not".into(),
+        body: b,
+    }
+}
