@@ -3,8 +3,8 @@
 
 use crate::support::read_text as read;
 use swarmfield::control::Mode;
+use swarmfield::report::figures::style;
 use swarmfield::report::figures::{self, ContactMark, Flight, Sweep};
-use swarmfield::report::style;
 use swarmfield::study::fly_traced;
 use swarmfield::{Preset, Scenario};
 
