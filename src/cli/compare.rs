@@ -4,7 +4,7 @@ use super::common::{load_scenario, Format, RewardArgs};
 use clap::Args;
 use swarmfield::error::Result;
 use swarmfield::output::metrics::MetricsDoc;
-use swarmfield::report::text::{fmt_t, outcome_cell};
+use swarmfield::report::text::fmt_t;
 use swarmfield::study::compare;
 
 #[derive(Args, Debug)]
@@ -55,7 +55,7 @@ pub fn run(a: CompareArgs) -> Result<()> {
         println!(
             "{:<26} {:<28} {:>7} {:>7.2} {:>7.2} {:>7.2} {:>8} {:>9}  {}",
             p.name(),
-            outcome_cell(s),
+            s.outcome_label(),
             fmt_t(Some(s.t_end)),
             s.max_spacing,
             s.min_spacing,

@@ -29,21 +29,6 @@ pub fn collision_line(s: &EpisodeSummary) -> Option<String> {
     })
 }
 
-/// Short outcome cell, e.g. "collided (UAV1-obst 1)".
-pub fn outcome_cell(s: &EpisodeSummary) -> String {
-    match (s.outcome, s.collision) {
-        (Outcome::Collided, Some(c)) => match c.kind {
-            CollisionKind::UavObstacle => {
-                format!("collided UAV{}-obstacle {}", c.uav + 1, c.other + 1)
-            }
-            CollisionKind::UavUav => {
-                format!("collided UAV{}-UAV{}", c.uav + 1, c.other + 1)
-            }
-        },
-        (o, _) => o.name().to_string(),
-    }
-}
-
 /// The readable summary of a run.
 pub fn summary_text(sc: &Scenario, s: &EpisodeSummary, c1: f64, c2: f64) -> String {
     let mut o = String::new();

@@ -112,6 +112,19 @@ impl EpisodeSummary {
     pub fn success(&self) -> bool {
         self.outcome == Outcome::Arrived
     }
+    /// How the run ended in a few words, naming the bodies of a collision (1-based), e.g.
+    /// "collided UAV1-obstacle 1"; the outcome's name otherwise.
+    pub fn outcome_label(&self) -> String {
+        match (self.outcome, self.collision) {
+            (Outcome::Collided, Some(c)) => match c.kind {
+                CollisionKind::UavObstacle => {
+                    format!("collided UAV{}-obstacle {}", c.uav + 1, c.other + 1)
+                }
+                CollisionKind::UavUav => format!("collided UAV{}-UAV{}", c.uav + 1, c.other + 1),
+            },
+            (o, _) => o.name().to_string(),
+        }
+    }
     /// UAVs that entered ESCAPE, 0-based.
     pub fn escape_uavs(&self) -> Vec<usize> {
         self.escape_entry

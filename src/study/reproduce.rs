@@ -14,7 +14,6 @@ use crate::model::Weights;
 use crate::output::trace::Trace;
 use crate::physics::{validate_episode, ValidateOptions, Validation};
 use crate::progress::Progress;
-use crate::report::text::outcome_cell;
 use crate::scenario::{ObstacleSpec, Preset, Scenario};
 use crate::sim::{CollisionKind, EpisodeSummary, Outcome};
 use crate::study::fly_traced;
@@ -160,7 +159,7 @@ pub fn judge(p: Preset, rows: &[(Preset, EpisodeSummary)], vmax: f64) -> (Verdic
             (Outcome::Trapped | Outcome::Timeout, _) if s.stuck.iter().any(|&i| i == 0 || i == 3) => {
                 (Verdict::Holds, format!("holds: {} stay short of the target ({})", uav_list(&s.stuck), s.outcome.name()))
             }
-            _ => (Verdict::Partly, format!("partly holds: the mission fails, but not at obstacle 1 ({})", outcome_cell(s))),
+            _ => (Verdict::Partly, format!("partly holds: the mission fails, but not at obstacle 1 ({})", s.outcome_label())),
         },
         Preset::ApfOptimal => match (s.outcome, hit_obstacle(s)) {
             (Outcome::Arrived, _) => (Verdict::DoesNotHold, format!("does not hold: the formation arrives at {:.2} s", s.t_end)),
@@ -176,11 +175,11 @@ pub fn judge(p: Preset, rows: &[(Preset, EpisodeSummary)], vmax: f64) -> (Verdic
                     u + 1
                 ),
             ),
-            _ => (Verdict::Partly, format!("partly holds: the mission fails ({}), but not by hitting obstacle 2", outcome_cell(s))),
+            _ => (Verdict::Partly, format!("partly holds: the mission fails ({}), but not by hitting obstacle 2", s.outcome_label())),
         },
         Preset::IapfNonoptimal => {
             let (Some(o), true) = (opt, s.success()) else {
-                return (Verdict::DoesNotHold, format!("does not hold: {}", outcome_cell(s)));
+                return (Verdict::DoesNotHold, format!("does not hold: {}", s.outcome_label()));
             };
             let later = o.success() && s.t_end > o.t_end;
             let looser = s.max_spacing_change > o.max_spacing_change;
@@ -199,7 +198,7 @@ pub fn judge(p: Preset, rows: &[(Preset, EpisodeSummary)], vmax: f64) -> (Verdic
         }
         Preset::IapfOptimal => {
             if !s.success() {
-                return (Verdict::DoesNotHold, format!("does not hold: {}", outcome_cell(s)));
+                return (Verdict::DoesNotHold, format!("does not hold: {}", s.outcome_label()));
             }
             let in_limit = s.peak_axis_speed <= vmax + 1e-9;
             let Some(n) = non.filter(|n| n.success()) else {
@@ -232,7 +231,7 @@ pub fn judge(p: Preset, rows: &[(Preset, EpisodeSummary)], vmax: f64) -> (Verdic
                     s.t_end, s.min_spacing
                 ),
             ),
-            _ => (Verdict::Partly, format!("partly holds: the run fails ({}), but not by UAVs touching", outcome_cell(s))),
+            _ => (Verdict::Partly, format!("partly holds: the run fails ({}), but not by UAVs touching", s.outcome_label())),
         },
     }
 }
@@ -563,7 +562,7 @@ pub fn judge_exp1(s: &EpisodeSummary, contacts: usize, vmax: f64) -> (Verdict, S
             Verdict::DoesNotHold,
             format!(
                 "does not hold: the chosen weights do not arrive on this field ({})",
-                outcome_cell(s)
+                s.outcome_label()
             ),
         );
     }
@@ -595,14 +594,14 @@ pub fn judge_exp2(rsho: &EpisodeSummary, hjb: &EpisodeSummary) -> (Verdict, Stri
             Verdict::DoesNotHold,
             format!(
                 "does not hold: the chosen weights do not arrive ({})",
-                outcome_cell(rsho)
+                rsho.outcome_label()
             ),
         );
     }
     if !hjb.success() {
         return (
             Verdict::Partly,
-            format!("partly holds: the chosen weights arrive at {:.2} s, but the HJB weights do not ({}), so there is no time comparison", rsho.t_end, outcome_cell(hjb)),
+            format!("partly holds: the chosen weights arrive at {:.2} s, but the HJB weights do not ({}), so there is no time comparison", rsho.t_end, hjb.outcome_label()),
         );
     }
     let gain = hjb.t_end - rsho.t_end;

@@ -6,7 +6,6 @@ use super::{draw_flight, Options, Section};
 use crate::error::Result;
 use crate::progress::Progress;
 use crate::report::figures;
-use crate::report::text::outcome_cell;
 use crate::scenario::Preset;
 use crate::study::reproduce::{paper_row, Flown, KnownEnvironment};
 
@@ -60,7 +59,7 @@ pub(super) fn known_section(
             "| {} | {} | {} ({}) | {} ({}) | {} ({}) | {} ({}) | {} | {} | {} | {} |\n",
             p.name(),
             pr.figures,
-            cell(&outcome_cell(s)),
+            cell(&s.outcome_label()),
             cell(pr.outcome),
             num(s.t_end),
             opt_num(pr.t_f),
@@ -98,7 +97,7 @@ pub(super) fn fig9a_section(opts: &Options, f: &Flown) -> Result<Section> {
     b += &format!(
         "Optimal IAPF with the inter-UAV field switched off. The paper reports the spacings of UAV2, UAV3 and UAV4 \
          reaching zero. Fast simulator: {}, closest pair {:.2} m (collision at 2ρ = {:.2} m).\n\n",
-        outcome_cell(s),
+        s.outcome_label(),
         s.min_spacing,
         2.0 * f.scenario.phys.body_radius
     );

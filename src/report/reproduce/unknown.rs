@@ -9,7 +9,6 @@ use crate::error::Result;
 use crate::model::Weights;
 use crate::progress::Progress;
 use crate::report::figures::{self, ContactMark};
-use crate::report::text::outcome_cell;
 use crate::study::reproduce::{Flown, PaperExp, RshoSweep, UnknownEnvironment, EXP1_FIELD};
 use crate::tune::files;
 use std::path::Path;
@@ -216,7 +215,7 @@ fn exp_row(
     format!(
         "| {exp} | {who} {} | {} | {}{} | {}{} | {}{} | {}{} | {} | {} | {} |\n",
         weights_text(w),
-        cell(&outcome_cell(s)),
+        cell(&s.outcome_label()),
         num(s.t_end),
         p(paper.t_f),
         num(s.max_spacing),
