@@ -143,6 +143,11 @@ pub fn control_law<T: Real>(
 }
 
 /// [`control_law`] with the state's distances supplied by `dist` (bit-identical results).
+///
+/// Per UAV, in this order: the consensus term, the obstacle terms ([`field_forces`]), the
+/// attraction, the mode update ([`update_mode`]), the inter-UAV repulsion
+/// ([`inter_uav_repulsion`]), then the control of the mode ([`free_control`],
+/// [`apf_control`] or [`escape_control`]).
 #[allow(clippy::too_many_arguments)]
 #[inline]
 pub fn control_law_with<T: Real, D: Distances<T>>(
@@ -158,175 +163,30 @@ pub fn control_law_with<T: Real, D: Distances<T>>(
 ) -> Result<ModeUpdate, NumericFault> {
     let n = x.len();
     let mut upd = ModeUpdate::default();
-    let tick = p.stall_fallback && step > 0 && step % p.stall_steps == 0;
-    // Obstacles farther than this are outside the repulsive field (d0) and the barrier's range
-    // (R) with a margin that covers rounding (d > 1.0001 R implies s = ||x - Ob||^2 >= R^2 in
-    // either precision), so they contribute exactly nothing and are skipped.
-    let far = p.d0.max(p.detection_radius) * T::of(1.0001);
+    let tick = stall_checkpoint(p, step);
+    let far = far_field(p);
     for i in 0..n {
         let xi = x[i];
         let target = f.targets[i];
         let nbrs = f.neighbours(i);
         let phi = consensus(p, i, nbrs, x, v, &f.offsets, target);
-
-        // One pass over the obstacles: net repulsion (always computed, it drives the S1
-        // detector even in ESCAPE), barrier gradient, nearest obstacle.
-        let mut f_rep = V2::zero();
-        let mut grad = V2::zero();
-        let mut g_sum = T::zero();
-        let mut in_field = false;
-        for (ob, d_raw) in obstacles.iter().zip(dist.obstacles(i)) {
-            if d_raw > far {
-                continue;
-            }
-            let rel = xi - ob.center;
-            if d_raw < p.d0 {
-                in_field = true;
-                f_rep += unit(rel, d_raw).scale(repulsion(p, d_raw));
-            }
-            let r_cs = ob.radius + p.body_radius;
-            grad += barrier_gradient(r_cs, p.detection_radius, rel);
-            if p.gv_literal {
-                g_sum += barrier(r_cs, p.detection_radius, rel.norm2());
-            }
-        }
+        let ff = field_forces(p, far, xi, obstacles, dist.obstacles(i));
         let att = attraction(p, xi, target);
-        // Reference direction of the tie-break: away from the nearest obstacle ((1, 0) without
-        // obstacles), or against the net barrier gradient (treats a cluster of obstacles as one;
-        // identical for one). Only ESCAPE reads it, so it is formed only there.
-        let away = || {
-            let gn = grad.norm();
-            if p.tie_break_gradient && gn > T::zero() {
-                -(grad.scale(T::one() / gn))
-            } else {
-                // The nearest obstacle (the first one at the smallest distance).
-                let mut nearest_d = T::infinity();
-                let mut nearest = None;
-                for (o, d) in dist.obstacles(i).enumerate() {
-                    if d < nearest_d {
-                        nearest_d = d;
-                        nearest = Some(o);
-                    }
-                }
-                match nearest {
-                    Some(o) => unit(xi - obstacles[o].center, nearest_d),
-                    None => V2::new(T::one(), T::zero()),
-                }
-            }
-        };
+        // Formed only where ESCAPE reads it (entry and the tie-break).
+        let away = || tie_break_reference(p, xi, ff.grad, obstacles, dist.obstacles(i));
 
-        // Mode update.
         let m = &mut mem[i];
         let prev = m.mode;
-        if !in_field {
-            m.mode = Mode::Free;
-            m.cause = EscapeCause::None;
-        } else if !p.escape {
-            m.mode = Mode::Apf;
-        } else {
-            let na = att.norm();
-            let nr = f_rep.norm();
-            let c = if na > T::zero() && nr > T::zero() {
-                -(att.dot(f_rep)) / (na * nr)
-            } else {
-                T::zero()
-            };
-            let stay = match (m.mode, m.cause) {
-                (Mode::Escape, EscapeCause::Angle) => c >= p.cos_out,
-                (Mode::Escape, EscapeCause::Stall) => (xi - m.entry).norm() < p.stall_exit_distance,
-                _ => false,
-            };
-            if stay {
-                // Still confined.
-            } else if m.mode == Mode::Escape {
-                m.mode = Mode::Apf;
-                m.cause = EscapeCause::None;
-            } else {
-                let to_goal = target - xi;
-                let stalled = tick
-                    && (xi - m.checkpoint).norm() < p.stall_distance
-                    && to_goal.norm() > p.arrival_tolerance;
-                let cause = if c >= p.cos_in {
-                    EscapeCause::Angle
-                } else if stalled {
-                    EscapeCause::Stall
-                } else {
-                    EscapeCause::None
-                };
-                if cause == EscapeCause::None {
-                    m.mode = Mode::Apf;
-                } else {
-                    m.mode = Mode::Escape;
-                    m.cause = cause;
-                    m.entry = xi;
-                    let dg = to_goal.norm();
-                    let s = if dg > T::zero() {
-                        away().perp().dot(to_goal) / dg
-                    } else {
-                        T::zero()
-                    };
-                    m.sigma = if s.abs() < T::of(1e-6) || s > T::zero() {
-                        T::one()
-                    } else {
-                        -T::one()
-                    };
-                }
-            }
-        }
-        if tick {
-            m.checkpoint = xi;
-        }
+        update_mode(p, m, xi, target, att, &ff, tick, away);
         if m.mode == Mode::Escape && prev != Mode::Escape {
             upd.escape_entered |= 1u64 << (i as u32 & 63);
         }
 
-        // Inter-UAV repulsion, j ascending.
-        let mut fc = V2::zero();
-        if p.inter_uav {
-            for (j, (r, &xj)) in dist.uavs(i).zip(x).enumerate() {
-                if j == i {
-                    continue;
-                }
-                let a = inter_uav(p, r);
-                if a > T::zero() {
-                    fc += unit(xi - xj, r).scale(a);
-                }
-            }
-        }
-
+        let fc = inter_uav_repulsion(p, i, x, dist.uavs(i));
         let ui = match m.mode {
-            Mode::Free => {
-                if p.fc_everywhere {
-                    phi + fc
-                } else {
-                    phi
-                }
-            }
-            Mode::Apf => phi + att + f_rep + fc,
-            Mode::Escape => {
-                let gv = if p.gv_literal {
-                    velocity_disagreement(i, nbrs, v).scale(g_sum)
-                } else {
-                    grad
-                };
-                let mut esc = -(gv.scale(p.inv_2wc2));
-                let ne = esc.norm();
-                if ne > p.a_cap {
-                    esc = esc.scale(p.a_cap / ne);
-                }
-                let mut out = phi + esc;
-                if !p.escape_target_term {
-                    out += (xi - target).scale(p.alpha);
-                }
-                if p.tie_break {
-                    let mag = (p.kappa_t * grad.norm() * p.inv_2wc2).min(p.a_cap);
-                    out += away().perp().scale(mag * m.sigma);
-                }
-                if p.fc_everywhere {
-                    out += fc;
-                }
-                out
-            }
+            Mode::Free => free_control(p, phi, fc),
+            Mode::Apf => apf_control(phi, att, ff.f_rep, fc),
+            Mode::Escape => escape_control(p, i, nbrs, v, xi, target, phi, &ff, fc, m.sigma, away),
         };
         if !ui.is_finite() {
             return Err(NumericFault { uav: i + 1, step });
@@ -334,6 +194,325 @@ pub fn control_law_with<T: Real, D: Distances<T>>(
         u[i] = ui;
     }
     Ok(upd)
+}
+
+/// Whether step `step` is a stall checkpoint: every `stall_steps` steps (one stall window)
+/// after the start, when the stall fallback is on.
+#[inline(always)]
+fn stall_checkpoint<T: Real>(p: &Params<T>, step: u32) -> bool {
+    p.stall_fallback && step > 0 && step % p.stall_steps == 0
+}
+
+/// Centre distance (m) beyond which an obstacle is outside both the repulsive field (d0) and
+/// the barrier's range (R), with a margin that covers rounding (d > 1.0001 R implies
+/// s = ||x - Ob||^2 >= R^2 in either precision): such an obstacle contributes exactly nothing.
+#[inline(always)]
+fn far_field<T: Real>(p: &Params<T>) -> T {
+    p.d0.max(p.detection_radius) * T::of(1.0001)
+}
+
+/// The obstacle terms of one UAV's law, from one pass over the obstacles.
+#[derive(Debug, Clone, Copy)]
+struct FieldForces<T> {
+    /// Net obstacle repulsion `sum_o F_rep,o / M` (m/s^2).
+    f_rep: V2<T>,
+    /// Net barrier gradient `sum_o grad g_o` (1/m); points toward the obstacles.
+    grad: V2<T>,
+    /// `sum_o g_o` (-), summed only for the literal `g_v`.
+    g_sum: T,
+    /// Inside at least one repulsive field (`d < d0`).
+    in_field: bool,
+}
+
+/// [`FieldForces`] of a UAV at `xi` (m); `d` yields `||xi - Ob_o||` (m) in list order.
+/// Obstacles beyond `far` (m, [`far_field`]) are skipped. The net repulsion is formed in every
+/// mode: it drives the S1 detector even in ESCAPE.
+#[inline(always)]
+fn field_forces<T: Real>(
+    p: &Params<T>,
+    far: T,
+    xi: V2<T>,
+    obstacles: &[Obstacle<T>],
+    d: impl Iterator<Item = T>,
+) -> FieldForces<T> {
+    let mut ff = FieldForces {
+        f_rep: V2::zero(),
+        grad: V2::zero(),
+        g_sum: T::zero(),
+        in_field: false,
+    };
+    for (ob, d_raw) in obstacles.iter().zip(d) {
+        if d_raw > far {
+            continue;
+        }
+        let rel = xi - ob.center;
+        if d_raw < p.d0 {
+            ff.in_field = true;
+            ff.f_rep += unit(rel, d_raw).scale(repulsion(p, d_raw));
+        }
+        let r_cs = ob.radius + p.body_radius;
+        ff.grad += barrier_gradient(r_cs, p.detection_radius, rel);
+        if p.gv_literal {
+            ff.g_sum += barrier(r_cs, p.detection_radius, rel.norm2());
+        }
+    }
+    ff
+}
+
+/// Unit reference direction the tie-break's tangent turns about: against the net barrier
+/// gradient `grad` (1/m) with `tie_break_gradient` (treats a cluster of obstacles as one;
+/// identical for one), else, or where the gradient vanishes, away from the nearest obstacle
+/// (the first at the smallest of the distances `d`, m), and `(1, 0)` without obstacles.
+#[inline(always)]
+fn tie_break_reference<T: Real>(
+    p: &Params<T>,
+    xi: V2<T>,
+    grad: V2<T>,
+    obstacles: &[Obstacle<T>],
+    d: impl Iterator<Item = T>,
+) -> V2<T> {
+    let gn = grad.norm();
+    if p.tie_break_gradient && gn > T::zero() {
+        return -(grad.scale(T::one() / gn));
+    }
+    let mut nearest_d = T::infinity();
+    let mut nearest = None;
+    for (o, d) in d.enumerate() {
+        if d < nearest_d {
+            nearest_d = d;
+            nearest = Some(o);
+        }
+    }
+    match nearest {
+        Some(o) => unit(xi - obstacles[o].center, nearest_d),
+        None => V2::new(T::one(), T::zero()),
+    }
+}
+
+/// The S1 detector and the mode switch of one UAV (MODEL.md 3.9), then the stall checkpoint.
+///
+/// Outside every field the UAV is FREE; inside, APF unless it is confined: attraction and net
+/// repulsion anti-parallel within theta_in ([`anti_parallel_cosine`] >= cos theta_in), or,
+/// with the stall fallback, [`stalled`] at a checkpoint. A confined UAV enters ESCAPE with the
+/// tie-break sign latched ([`enter_escape`]) and stays until [`stays_in_escape`] fails.
+/// `tick` marks a stall checkpoint ([`stall_checkpoint`]); `away` gives the tie-break
+/// reference ([`tie_break_reference`]), formed only at ESCAPE entry.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn update_mode<T: Real>(
+    p: &Params<T>,
+    m: &mut Memory<T>,
+    xi: V2<T>,
+    target: V2<T>,
+    att: V2<T>,
+    ff: &FieldForces<T>,
+    tick: bool,
+    away: impl FnOnce() -> V2<T>,
+) {
+    if !ff.in_field {
+        m.mode = Mode::Free;
+        m.cause = EscapeCause::None;
+    } else if !p.escape {
+        m.mode = Mode::Apf;
+    } else {
+        let c = anti_parallel_cosine(att, ff.f_rep);
+        if stays_in_escape(p, m, xi, c) {
+            // Still confined.
+        } else if m.mode == Mode::Escape {
+            m.mode = Mode::Apf;
+            m.cause = EscapeCause::None;
+        } else {
+            let to_goal = target - xi;
+            let cause = escape_cause(p, c, stalled(p, tick, xi, m.checkpoint, to_goal));
+            if cause == EscapeCause::None {
+                m.mode = Mode::Apf;
+            } else {
+                enter_escape(m, cause, xi, tie_break_sign(to_goal, away));
+            }
+        }
+    }
+    if tick {
+        m.checkpoint = xi;
+    }
+}
+
+/// `cos` of the angle between the attraction `att` and the reversed net repulsion `-f_rep`
+/// (both m/s^2): 1 when they are exactly anti-parallel, 0 when either vanishes.
+#[inline(always)]
+fn anti_parallel_cosine<T: Real>(att: V2<T>, f_rep: V2<T>) -> T {
+    let na = att.norm();
+    let nr = f_rep.norm();
+    if na > T::zero() && nr > T::zero() {
+        -(att.dot(f_rep)) / (na * nr)
+    } else {
+        T::zero()
+    }
+}
+
+/// Exit rule of ESCAPE (hysteresis): an angle-triggered ESCAPE holds while the cosine `c` of
+/// [`anti_parallel_cosine`] is at least cos theta_out (theta_out > theta_in); a stall-triggered
+/// one until the UAV at `xi` (m) is `stall_exit_distance` (m) from its entry point. False
+/// outside ESCAPE.
+#[inline(always)]
+fn stays_in_escape<T: Real>(p: &Params<T>, m: &Memory<T>, xi: V2<T>, c: T) -> bool {
+    match (m.mode, m.cause) {
+        (Mode::Escape, EscapeCause::Angle) => c >= p.cos_out,
+        (Mode::Escape, EscapeCause::Stall) => (xi - m.entry).norm() < p.stall_exit_distance,
+        _ => false,
+    }
+}
+
+/// The stall fallback's test at a checkpoint (`tick`): the UAV at `xi` (m) moved less than
+/// `stall_distance` (m) since the last checkpoint `checkpoint` while still farther than the
+/// arrival tolerance from its target (`to_goal = target - xi`, m).
+#[inline(always)]
+fn stalled<T: Real>(
+    p: &Params<T>,
+    tick: bool,
+    xi: V2<T>,
+    checkpoint: V2<T>,
+    to_goal: V2<T>,
+) -> bool {
+    tick && (xi - checkpoint).norm() < p.stall_distance && to_goal.norm() > p.arrival_tolerance
+}
+
+/// Entry rule of ESCAPE: the angle test (`c >= cos theta_in`) first, then the stall test.
+#[inline(always)]
+fn escape_cause<T: Real>(p: &Params<T>, c: T, stalled: bool) -> EscapeCause {
+    if c >= p.cos_in {
+        EscapeCause::Angle
+    } else if stalled {
+        EscapeCause::Stall
+    } else {
+        EscapeCause::None
+    }
+}
+
+/// Tie-break sign sigma (+1 / -1) latched at ESCAPE entry: the side of the reference
+/// direction `away()` ([`tie_break_reference`]) on which the goal lies (`to_goal`, m); +1 when
+/// the goal is (nearly) straight along it or the UAV is on the goal.
+#[inline(always)]
+fn tie_break_sign<T: Real>(to_goal: V2<T>, away: impl FnOnce() -> V2<T>) -> T {
+    let dg = to_goal.norm();
+    let s = if dg > T::zero() {
+        away().perp().dot(to_goal) / dg
+    } else {
+        T::zero()
+    };
+    if s.abs() < T::of(1e-6) || s > T::zero() {
+        T::one()
+    } else {
+        -T::one()
+    }
+}
+
+/// Switches one UAV to ESCAPE for `cause`, latching the entry point `xi` (m) and the
+/// tie-break sign `sigma`.
+#[inline(always)]
+fn enter_escape<T: Real>(m: &mut Memory<T>, cause: EscapeCause, xi: V2<T>, sigma: T) {
+    m.mode = Mode::Escape;
+    m.cause = cause;
+    m.entry = xi;
+    m.sigma = sigma;
+}
+
+/// Net inter-UAV repulsion `sum_j F_c,ij / M` (m/s^2) on UAV `i`, j ascending; `r` yields
+/// `||x_i - x_j||` (m) in index order. Zero with `inter_uav` off.
+#[inline(always)]
+fn inter_uav_repulsion<T: Real>(
+    p: &Params<T>,
+    i: usize,
+    x: &[V2<T>],
+    r: impl Iterator<Item = T>,
+) -> V2<T> {
+    let mut fc = V2::zero();
+    if p.inter_uav {
+        let xi = x[i];
+        for (j, (r, &xj)) in r.zip(x).enumerate() {
+            if j == i {
+                continue;
+            }
+            let a = inter_uav(p, r);
+            if a > T::zero() {
+                fc += unit(xi - xj, r).scale(a);
+            }
+        }
+    }
+    fc
+}
+
+/// FREE: consensus `phi` only, plus the inter-UAV repulsion `fc` with `fc_everywhere`
+/// (m/s^2).
+#[inline(always)]
+fn free_control<T: Real>(p: &Params<T>, phi: V2<T>, fc: V2<T>) -> V2<T> {
+    if p.fc_everywhere {
+        phi + fc
+    } else {
+        phi
+    }
+}
+
+/// APF: consensus + attraction + net obstacle repulsion + inter-UAV repulsion (m/s^2).
+#[inline(always)]
+fn apf_control<T: Real>(phi: V2<T>, att: V2<T>, f_rep: V2<T>, fc: V2<T>) -> V2<T> {
+    phi + att + f_rep + fc
+}
+
+/// ESCAPE: the APF fields are off; consensus plus the avoidance term
+/// ([`avoidance_acceleration`]), without phi's target term unless `escape_target_term`, plus
+/// the tie-break ([`tie_break`]) and, with `fc_everywhere`, the inter-UAV repulsion (m/s^2).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn escape_control<T: Real>(
+    p: &Params<T>,
+    i: usize,
+    nbrs: &[u32],
+    v: &[V2<T>],
+    xi: V2<T>,
+    target: V2<T>,
+    phi: V2<T>,
+    ff: &FieldForces<T>,
+    fc: V2<T>,
+    sigma: T,
+    away: impl FnOnce() -> V2<T>,
+) -> V2<T> {
+    let gv = if p.gv_literal {
+        velocity_disagreement(i, nbrs, v).scale(ff.g_sum)
+    } else {
+        ff.grad
+    };
+    let mut out = phi + avoidance_acceleration(p, gv);
+    if !p.escape_target_term {
+        out += (xi - target).scale(p.alpha);
+    }
+    if p.tie_break {
+        out += tie_break(p, ff.grad, away(), sigma);
+    }
+    if p.fc_everywhere {
+        out += fc;
+    }
+    out
+}
+
+/// Avoidance term of the optimal-consensus law, `-g_v / (2 wc^2)` (m/s^2), with its norm
+/// capped at `a_cap`.
+#[inline(always)]
+fn avoidance_acceleration<T: Real>(p: &Params<T>, gv: V2<T>) -> V2<T> {
+    let esc = -(gv.scale(p.inv_2wc2));
+    let ne = esc.norm();
+    if ne > p.a_cap {
+        esc.scale(p.a_cap / ne)
+    } else {
+        esc
+    }
+}
+
+/// Tangential tie-break `sigma kappa_t |grad| / (2 wc^2) perp(away)` (m/s^2), its magnitude
+/// capped at `a_cap`: turns the UAV round the obstacle on the latched side `sigma`.
+#[inline(always)]
+fn tie_break<T: Real>(p: &Params<T>, grad: V2<T>, away: V2<T>, sigma: T) -> V2<T> {
+    let mag = (p.kappa_t * grad.norm() * p.inv_2wc2).min(p.a_cap);
+    away.perp().scale(mag * sigma)
 }
 
 /// `rel / d` with `d = ||rel||`, and `(1, 0)` when `d == 0` (MODEL.md 3.10).
