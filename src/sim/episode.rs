@@ -214,6 +214,11 @@ pub fn run_episode<T: Real, O: Observer<T>>(
 }
 
 /// [`run_episode`] with another integrator (see [`Stepper`]).
+///
+/// Each step k: [`measure`] the state (and [`measure_diagnostics`]), the collision judge
+/// ([`first_contact`]), [`check_arrival`], the timeout, [`trap_check`], the control law and
+/// [`record_escape_entries`], [`accumulate_metrics`], the integrator, [`accumulate_path`];
+/// at the end [`summarise`].
 pub fn run_episode_with<T: Real, O: Observer<T>, S: Stepper<T>>(
     ep: &Episode<'_, T>,
     s: &mut Scratch<T>,
@@ -249,112 +254,35 @@ pub fn run_episode_with<T: Real, O: Observer<T>, S: Stepper<T>>(
     let (d_obs, d_uav) = (&mut d_obs[..n * n_obs], &mut d_uav[..n * n]);
     let desired = &f.desired[..pair_min.len()];
     let targets = &f.targets[..n];
-    let dt = p.dt;
-    let two_rho = p.body_radius + p.body_radius;
 
-    let mut err_int = T::zero();
-    let mut effort = T::zero();
-    let mut min_clear = T::infinity();
-    let mut min_dist = T::infinity();
-    let mut peak = T::zero();
-    let mut peak_axis = T::zero();
-    let mut collision: Option<Collision> = None;
+    let mut run = Running::new();
     let outcome;
     let mut fault = None;
-    let mut stepper_fault: Option<String> = None;
     let mut k: u32 = 0;
-    let time = |k: u32| k as f64 * p.dt.f64();
 
     loop {
-        // Measure state k. The first touching pair (row order) and the first obstacle contact
-        // (UAV-major, obstacles in list order) are kept; an obstacle contact takes precedence
-        // over a UAV pair touching at the same step.
-        // The closest pair and the smallest gap of this step decide whether anything touched;
-        // only then is the first contact looked up (min is exact, so the order does not matter).
-        let mut e = T::zero();
-        let mut pi = 0;
-        let mut step_pair = T::infinity();
-        for i in 0..n {
-            let xi = x[i];
-            for j in (i + 1)..n {
-                let d = (xi - x[j]).norm();
-                d_uav[i * n + j] = d;
-                d_uav[j * n + i] = d;
-                e += (d - desired[pi]).abs();
-                pair_min[pi] = lower(pair_min[pi], d);
-                pair_max[pi] = upper(pair_max[pi], d);
-                step_pair = lower(step_pair, d);
-                pi += 1;
-            }
+        let meas = measure(p, x, obstacles, desired, pair_min, pair_max, d_uav, d_obs);
+        run.min_clear = lower(run.min_clear, meas.smallest_gap);
+        if O::DIAGNOSTICS {
+            measure_diagnostics(d_obs, v, &mut run);
         }
-        let mut step_gap = T::infinity();
-        for i in 0..n {
-            let xi = x[i];
-            let row = &mut d_obs[i * n_obs..(i + 1) * n_obs];
-            for (ob, slot) in obstacles.iter().zip(row.iter_mut()) {
-                let d = (xi - ob.center).norm();
-                *slot = d;
-                if O::DIAGNOSTICS {
-                    min_dist = lower(min_dist, d);
-                }
-                step_gap = lower(step_gap, d - ob.radius - p.body_radius);
-            }
-            if O::DIAGNOSTICS {
-                let vi = v[i];
-                peak = peak.max(vi.norm());
-                peak_axis = peak_axis.max(vi.x.abs().max(vi.y.abs()));
-            }
-        }
-        min_clear = lower(min_clear, step_gap);
         // Only the first contact of a run is recorded (a stepper may fly on through contacts).
-        if collision.is_none() {
-            let first_obs = (step_gap <= T::zero())
-                .then(|| {
-                    (0..n)
-                        .flat_map(|i| (0..n_obs).map(move |o| (i, o)))
-                        .find(|&(i, o)| {
-                            d_obs[i * n_obs + o] - obstacles[o].radius - p.body_radius <= T::zero()
-                        })
-                })
-                .flatten();
-            let first_pair = (step_pair <= two_rho)
-                .then(|| {
-                    (0..n)
-                        .flat_map(|i| ((i + 1)..n).map(move |j| (i, j)))
-                        .find(|&(i, j)| d_uav[i * n + j] <= two_rho)
-                })
-                .flatten();
-            if let Some((uav, other)) = first_obs {
-                collision = Some(Collision {
-                    t: time(k),
-                    kind: CollisionKind::UavObstacle,
-                    uav,
-                    other,
+        if run.collision.is_none() {
+            run.collision =
+                first_contact(p, n, obstacles, d_obs, d_uav, &meas).map(|(kind, uav, other)| {
+                    Collision {
+                        t: time(p, k),
+                        kind,
+                        uav,
+                        other,
+                    }
                 });
-            } else if let Some((uav, other)) = first_pair {
-                collision = Some(Collision {
-                    t: time(k),
-                    kind: CollisionKind::UavUav,
-                    uav,
-                    other,
-                });
-            }
         }
-        if collision.is_some() && stepper.stops_on_collision() {
+        if run.collision.is_some() && stepper.stops_on_collision() {
             outcome = Outcome::Collided;
             break;
         }
-        let mut all_arrived = true;
-        for i in 0..n {
-            if (x[i] - targets[i]).norm() < p.arrival_tolerance {
-                if arrival[i] == NEVER {
-                    arrival[i] = k;
-                }
-            } else {
-                all_arrived = false;
-            }
-        }
-        if all_arrived {
+        if check_arrival(p, k, x, targets, arrival) {
             outcome = Outcome::Arrived;
             break;
         }
@@ -362,19 +290,9 @@ pub fn run_episode_with<T: Real, O: Observer<T>, S: Stepper<T>>(
             outcome = Outcome::Timeout;
             break;
         }
-        if k > 0 && ep.trap_steps > 0 && k % ep.trap_steps == 0 {
-            let mut stuck = true;
-            for i in 0..n {
-                let away = (x[i] - targets[i]).norm() >= p.arrival_tolerance;
-                if away && (x[i] - trap_ref[i]).norm() >= p.stall_distance {
-                    stuck = false;
-                }
-                trap_ref[i] = x[i];
-            }
-            if stuck {
-                outcome = Outcome::Trapped;
-                break;
-            }
+        if trap_check(p, k, ep.trap_steps, x, targets, trap_ref) {
+            outcome = Outcome::Trapped;
+            break;
         }
 
         let table = Table {
@@ -384,59 +302,298 @@ pub fn run_episode_with<T: Real, O: Observer<T>, S: Stepper<T>>(
             n_obs,
         };
         match control_law_with(p, f, obstacles, x, v, mem, k, u, &table) {
-            Ok(upd) => {
-                if upd.escape_entered != 0 {
-                    for (i, first) in escape.iter_mut().enumerate().take(64) {
-                        if upd.escape_entered & (1u64 << i) != 0 && *first == NEVER {
-                            *first = k;
-                        }
-                    }
-                }
-            }
+            Ok(upd) => record_escape_entries(k, upd.escape_entered, escape),
             Err(nf) => {
-                fault = Some(nf);
+                fault = Some(nf.to_string());
                 outcome = Outcome::NumericFault;
                 break;
             }
         }
-        obs.state(k, time(k), x, v, u, mem);
-        err_int += e * dt;
-        if O::DIAGNOSTICS {
-            for i in 0..n {
-                effort += u[i].norm2() * dt;
-                mode_steps[i][mem[i].mode as usize] += 1;
-            }
-        }
+        obs.state(k, time(p, k), x, v, u, mem);
+        accumulate_metrics(p, &meas, u, mem, &mut run, mode_steps, O::DIAGNOSTICS);
         if let Err(msg) = stepper.advance(p, k, x, v, u) {
-            stepper_fault = Some(msg);
+            fault = Some(msg);
             outcome = Outcome::NumericFault;
             break;
         }
         if O::DIAGNOSTICS {
-            for i in 0..n {
-                path[i] += v[i].norm() * dt;
-            }
+            accumulate_path(p, v, path);
         }
         k += 1;
     }
     for ui in u.iter_mut() {
         *ui = V2::zero();
     }
-    obs.state(k, time(k), x, v, u, mem);
+    obs.state(k, time(p, k), x, v, u, mem);
+    summarise(ep, s, k, outcome, run, fault)
+}
 
-    let t_end = time(k);
+/// Time of step `k` (s), `k dt` in f64.
+#[inline(always)]
+fn time<T: Real>(p: &Params<T>, k: u32) -> f64 {
+    k as f64 * p.dt.f64()
+}
+
+/// The running metrics of one episode.
+struct Running<T> {
+    /// The first contact the collision judge saw.
+    collision: Option<Collision>,
+    /// Integral of the formation error `sum_{i<j} |d_ij - delta_ij|` over time (m s).
+    err_int: T,
+    /// Smallest UAV-body-to-obstacle-surface gap so far (m); +inf without obstacles.
+    min_clear: T,
+    /// Diagnostics ([`Observer::DIAGNOSTICS`]): control effort `sum_i |u_i|^2 dt` (m^2/s^3),
+    /// closest obstacle-centre distance (m), peak speed and peak per-axis speed (m/s).
+    effort: T,
+    min_dist: T,
+    peak: T,
+    peak_axis: T,
+}
+
+impl<T: Real> Running<T> {
+    fn new() -> Self {
+        Self {
+            collision: None,
+            err_int: T::zero(),
+            min_clear: T::infinity(),
+            effort: T::zero(),
+            min_dist: T::infinity(),
+            peak: T::zero(),
+            peak_axis: T::zero(),
+        }
+    }
+}
+
+/// What [`measure`] found in one state (besides the distance tables it fills).
+struct Measurement<T> {
+    /// Formation error `sum_{i<j} |d_ij - delta_ij|` (m).
+    formation_error: T,
+    /// Smallest UAV-UAV centre distance (m); +inf with one UAV.
+    closest_pair: T,
+    /// Smallest UAV-body-to-obstacle-surface gap `d - r - rho` (m); +inf without obstacles.
+    smallest_gap: T,
+}
+
+/// Measures state `x` (m): fills the distance tables `d_uav[i n + j] = ||x_i - x_j||` and
+/// `d_obs[i n_obs + o] = ||x_i - Ob_o||` (m), widens each pair's running extremes
+/// `pair_min` / `pair_max` (m, pairs in row order), and returns the formation error against
+/// `desired` (m), the closest pair and the smallest obstacle gap. Minima are exact, so whether
+/// anything touched is decided here and [`first_contact`] only runs on contact.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn measure<T: Real>(
+    p: &Params<T>,
+    x: &[V2<T>],
+    obstacles: &[Obstacle<T>],
+    desired: &[T],
+    pair_min: &mut [T],
+    pair_max: &mut [T],
+    d_uav: &mut [T],
+    d_obs: &mut [T],
+) -> Measurement<T> {
+    let n = x.len();
+    let n_obs = obstacles.len();
+    let mut e = T::zero();
+    let mut pi = 0;
+    let mut closest_pair = T::infinity();
+    for i in 0..n {
+        let xi = x[i];
+        for j in (i + 1)..n {
+            let d = (xi - x[j]).norm();
+            d_uav[i * n + j] = d;
+            d_uav[j * n + i] = d;
+            e += (d - desired[pi]).abs();
+            pair_min[pi] = lower(pair_min[pi], d);
+            pair_max[pi] = upper(pair_max[pi], d);
+            closest_pair = lower(closest_pair, d);
+            pi += 1;
+        }
+    }
+    let mut smallest_gap = T::infinity();
+    for i in 0..n {
+        let xi = x[i];
+        let row = &mut d_obs[i * n_obs..(i + 1) * n_obs];
+        for (ob, slot) in obstacles.iter().zip(row.iter_mut()) {
+            let d = (xi - ob.center).norm();
+            *slot = d;
+            smallest_gap = lower(smallest_gap, d - ob.radius - p.body_radius);
+        }
+    }
+    Measurement {
+        formation_error: e,
+        closest_pair,
+        smallest_gap,
+    }
+}
+
+/// The report-only part of measuring a state: the closest obstacle-centre distance (m, from
+/// the table `d_obs` of [`measure`]) and the peak speeds of `v` (m/s).
+#[inline(always)]
+fn measure_diagnostics<T: Real>(d_obs: &[T], v: &[V2<T>], run: &mut Running<T>) {
+    for &d in d_obs {
+        run.min_dist = lower(run.min_dist, d);
+    }
+    for vi in v {
+        run.peak = run.peak.max(vi.norm());
+        run.peak_axis = run.peak_axis.max(vi.x.abs().max(vi.y.abs()));
+    }
+}
+
+/// The distance-based collision judge: the first UAV-obstacle contact (`d - r - rho <= 0`,
+/// UAV-major, obstacles in list order), else the first touching UAV pair (`d_ij <= 2 rho`, row
+/// order), as `(kind, uav, obstacle or other UAV)`; an obstacle contact takes precedence over
+/// a pair touching at the same step. Reads the tables of [`measure`] for `n` UAVs.
+#[inline(always)]
+fn first_contact<T: Real>(
+    p: &Params<T>,
+    n: usize,
+    obstacles: &[Obstacle<T>],
+    d_obs: &[T],
+    d_uav: &[T],
+    meas: &Measurement<T>,
+) -> Option<(CollisionKind, usize, usize)> {
+    let n_obs = obstacles.len();
+    if meas.smallest_gap <= T::zero() {
+        for i in 0..n {
+            for (o, ob) in obstacles.iter().enumerate() {
+                if d_obs[i * n_obs + o] - ob.radius - p.body_radius <= T::zero() {
+                    return Some((CollisionKind::UavObstacle, i, o));
+                }
+            }
+        }
+    }
+    let two_rho = p.body_radius + p.body_radius;
+    if meas.closest_pair <= two_rho {
+        for i in 0..n {
+            for j in (i + 1)..n {
+                if d_uav[i * n + j] <= two_rho {
+                    return Some((CollisionKind::UavUav, i, j));
+                }
+            }
+        }
+    }
+    None
+}
+
+/// Records the first step at which each UAV is within the arrival tolerance of its target
+/// (`arrival`, [`NEVER`] until then) and says whether all are at step `k`.
+#[inline(always)]
+fn check_arrival<T: Real>(
+    p: &Params<T>,
+    k: u32,
+    x: &[V2<T>],
+    targets: &[V2<T>],
+    arrival: &mut [u32],
+) -> bool {
+    let mut all_arrived = true;
+    for i in 0..x.len() {
+        if (x[i] - targets[i]).norm() < p.arrival_tolerance {
+            if arrival[i] == NEVER {
+                arrival[i] = k;
+            }
+        } else {
+            all_arrived = false;
+        }
+    }
+    all_arrived
+}
+
+/// The trap test, every `trap_steps` steps (0: never): trapped when no UAV away from its
+/// target moved `stall_distance` (m) or more since the last test; `trap_ref` (m) then holds
+/// this state for the next one.
+#[inline(always)]
+fn trap_check<T: Real>(
+    p: &Params<T>,
+    k: u32,
+    trap_steps: u32,
+    x: &[V2<T>],
+    targets: &[V2<T>],
+    trap_ref: &mut [V2<T>],
+) -> bool {
+    if k == 0 || trap_steps == 0 || k % trap_steps != 0 {
+        return false;
+    }
+    let mut stuck = true;
+    for i in 0..x.len() {
+        let away = (x[i] - targets[i]).norm() >= p.arrival_tolerance;
+        if away && (x[i] - trap_ref[i]).norm() >= p.stall_distance {
+            stuck = false;
+        }
+        trap_ref[i] = x[i];
+    }
+    stuck
+}
+
+/// Records step `k` as the first ESCAPE entry of every UAV whose bit is set in `entered`
+/// (UAVs 0..63).
+#[inline(always)]
+fn record_escape_entries(k: u32, entered: u64, escape: &mut [u32]) {
+    if entered != 0 {
+        for (i, first) in escape.iter_mut().enumerate().take(64) {
+            if entered & (1u64 << i) != 0 && *first == NEVER {
+                *first = k;
+            }
+        }
+    }
+}
+
+/// Adds step k's share to the integrals: the formation error times dt (m s) and, with
+/// `diagnostics`, the control effort `|u_i|^2 dt` and one step of time in each UAV's mode.
+#[inline(always)]
+fn accumulate_metrics<T: Real>(
+    p: &Params<T>,
+    meas: &Measurement<T>,
+    u: &[V2<T>],
+    mem: &[Memory<T>],
+    run: &mut Running<T>,
+    mode_steps: &mut [[u32; 3]],
+    diagnostics: bool,
+) {
+    let dt = p.dt;
+    run.err_int += meas.formation_error * dt;
+    if diagnostics {
+        for i in 0..u.len() {
+            run.effort += u[i].norm2() * dt;
+            mode_steps[i][mem[i].mode as usize] += 1;
+        }
+    }
+}
+
+/// Adds the distance flown over one step, `|v_i| dt` (m), to each UAV's path length.
+#[inline(always)]
+fn accumulate_path<T: Real>(p: &Params<T>, v: &[V2<T>], path: &mut [T]) {
+    for i in 0..v.len() {
+        path[i] += v[i].norm() * p.dt;
+    }
+}
+
+/// The episode's summary after its last step `k`: spacing extremes over every pair, the
+/// UAVs left away from their targets (trapped or timed out), times of arrival and ESCAPE
+/// entry, and the diagnostics.
+fn summarise<T: Real>(
+    ep: &Episode<'_, T>,
+    s: &Scratch<T>,
+    k: u32,
+    outcome: Outcome,
+    run: Running<T>,
+    fault: Option<String>,
+) -> EpisodeSummary {
+    let p = ep.params;
+    let n = ep.x0.len();
+    let targets = &ep.formation.targets[..n];
+    let t_end = time(p, k);
     let mut min_sp = T::infinity();
     let mut max_sp = T::zero();
     let mut max_change = T::zero();
-    for q in 0..pair_min.len() {
-        min_sp = min_sp.min(pair_min[q]);
-        max_sp = max_sp.max(pair_max[q]);
-        max_change = max_change.max(pair_max[q] - pair_min[q]);
+    for q in 0..s.pair_min.len() {
+        min_sp = min_sp.min(s.pair_min[q]);
+        max_sp = max_sp.max(s.pair_max[q]);
+        max_change = max_change.max(s.pair_max[q] - s.pair_min[q]);
     }
-    let at = |k: u32| if k == NEVER { None } else { Some(time(k)) };
+    let at = |k: u32| if k == NEVER { None } else { Some(time(p, k)) };
     let stuck = if matches!(outcome, Outcome::Trapped | Outcome::Timeout) {
         (0..n)
-            .filter(|&i| (x[i] - targets[i]).norm() >= p.arrival_tolerance)
+            .filter(|&i| (s.x[i] - targets[i]).norm() >= p.arrival_tolerance)
             .collect()
     } else {
         Vec::new()
@@ -447,24 +604,24 @@ pub fn run_episode_with<T: Real, O: Observer<T>, S: Stepper<T>>(
         steps: k,
         t_end,
         mission_time: (outcome == Outcome::Arrived).then_some(t_end),
-        collision,
-        formation_error_integral: err_int.f64(),
-        min_clearance: min_clear.f64(),
-        min_obstacle_distance: min_dist.f64(),
+        collision: run.collision,
+        formation_error_integral: run.err_int.f64(),
+        min_clearance: run.min_clear.f64(),
+        min_obstacle_distance: run.min_dist.f64(),
         min_spacing: if n > 1 { min_sp.f64() } else { 0.0 },
         max_spacing: max_sp.f64(),
         max_spacing_change: max_change.f64(),
-        control_effort: effort.f64(),
-        path_length: path.iter().map(|l| l.f64()).collect(),
-        peak_speed: peak.f64(),
-        peak_axis_speed: peak_axis.f64(),
-        mode_time: mode_steps
+        control_effort: run.effort.f64(),
+        path_length: s.path[..n].iter().map(|l| l.f64()).collect(),
+        peak_speed: run.peak.f64(),
+        peak_axis_speed: run.peak_axis.f64(),
+        mode_time: s.mode_steps[..n]
             .iter()
             .map(|m| [m[0] as f64 * dt64, m[1] as f64 * dt64, m[2] as f64 * dt64])
             .collect(),
-        arrival_time: arrival.iter().map(|&k| at(k)).collect(),
-        escape_entry: escape.iter().map(|&k| at(k)).collect(),
+        arrival_time: s.arrival[..n].iter().map(|&k| at(k)).collect(),
+        escape_entry: s.escape[..n].iter().map(|&k| at(k)).collect(),
         stuck,
-        numeric_fault: fault.map(|f| f.to_string()).or(stepper_fault),
+        numeric_fault: fault,
     }
 }
