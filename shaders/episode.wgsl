@@ -2,11 +2,12 @@
 // `dispatch.chunk_steps` steps, keeping its state in storage buffers between dispatches.
 //
 // This is the WGSL twin of the f32 instantiation of
-//   src/control/fields.rs, consensus.rs, avoidance.rs, law.rs (control_law, saturate),
-//   src/sim/episode.rs (integrate, run_episode and its metrics)
-// written in the same order of operations (same loops, same association of every sum and
-// product). Change one, change the other. Buffer structs: keep in sync with
-// src/tune/gpu/layout.rs (tests/gpu_shader.rs compares sizes and offsets).
+//   src/control/fields.rs, consensus.rs, avoidance.rs, law.rs (control_law and its steps),
+//   src/sim/episode.rs (run_episode_with's step loop and its steps)
+// with the same function names, written in the same order of operations (same loops, same
+// association of every sum and product). Change one, change the other. Buffer structs and
+// shared constants: keep in sync with src/tune/gpu/layout.rs (tests/gpu_shader.rs compares
+// sizes, offsets and constant values).
 //
 // Not bit-identical to Rust: WGSL's sqrt, division and pow are not required to be correctly
 // rounded, and drivers may contract a*b+c into an FMA. exp and ln are computed by exp_f32 and
@@ -18,6 +19,7 @@ const MAX_OBSTACLES: u32 = 32u;
 const MAX_PAIRS: u32 = 496u;
 const MAX_NBR_IDX: u32 = 992u;
 const NBR_START_LEN: u32 = 36u;
+const WORKGROUP_SIZE: u32 = 64u;
 // Stands in for +inf as the start of running minima (f32::MAX; the CPU record clamps +inf to it).
 const F32_MAX: f32 = 3.40282347e38;
 
@@ -198,10 +200,11 @@ var<private> us: array<vec2<f32>, MAX_UAVS>;
 var<private> modes: array<u32, MAX_UAVS>;
 var<private> causes: array<u32, MAX_UAVS>;
 var<private> sigmas: array<f32, MAX_UAVS>;
-// Per-candidate law coefficients and the episode's field / UAV-buffer base.
+// Per-candidate law coefficients and the episode's field / UAV-buffer / pair-buffer base.
 var<private> cand: Candidate;
 var<private> field_idx: u32;
 var<private> ubase: u32;
+var<private> pbase: u32;
 var<private> escape_entered: u32;
 
 fn has(flag: u32) -> bool {
@@ -403,169 +406,34 @@ fn velocity_disagreement(i: u32) -> vec2<f32> {
 
 // ---- law.rs: control_law ---------------------------------------------------------------
 // Fills us[] from the state at `step` (Jacobi) and advances the modes; sets escape_entered.
-// Returns false on a non-finite control (Outcome::NumericFault).
+// Returns false on a non-finite control (Outcome::NumericFault). Distances are computed where
+// they are used, as by the Rust `Direct` source (equal to the episode's tables).
 fn control_law(step: u32) -> bool {
     let n = params.n;
     escape_entered = 0u;
-    let tick = has(FLAG_STALL_FALLBACK) && step > 0u && step % params.stall_steps == 0u;
-    let n_obs = fields[field_idx].count;
+    let tick = stall_checkpoint(step);
+    let far = far_field();
     for (var i = 0u; i < n; i++) {
         let xi = xs[i];
         let goal = scene.targets[i];
         let phi = consensus(i, goal);
-
-        var f_rep = vec2<f32>(0.0, 0.0);
-        var grad = vec2<f32>(0.0, 0.0);
-        var g_sum = 0.0;
-        var in_field = false;
-        var nearest_d = F32_MAX;
-        var nearest_set = false;
-        var nearest_n = vec2<f32>(1.0, 0.0);
-        for (var o = 0u; o < n_obs; o++) {
-            let ob = fields[field_idx].obstacles[o];
-            let rel = xi - ob.center;
-            let d_raw = norm(rel);
-            var n_io = vec2<f32>(1.0, 0.0);
-            if d_raw > 0.0 {
-                n_io = rel * (1.0 / d_raw);
-            }
-            if d_raw < params.d0 {
-                in_field = true;
-                f_rep += n_io * repulsion(d_raw);
-            }
-            // CPU starts from +inf, so the first obstacle always becomes the nearest.
-            if !nearest_set || d_raw < nearest_d {
-                nearest_set = true;
-                nearest_d = d_raw;
-                nearest_n = n_io;
-            }
-            let r_cs = ob.radius + params.body_radius;
-            grad += barrier_gradient(r_cs, params.detection_radius, rel);
-            if has(FLAG_GV_LITERAL) {
-                g_sum += barrier(r_cs, params.detection_radius, norm2(rel));
-            }
-        }
+        let ff = field_forces(far, xi);
         let att = attraction(xi, goal);
-        // Tie-break reference: against the net barrier gradient, or away from the nearest obstacle.
-        let gn = norm(grad);
-        var away = nearest_n;
-        if has(FLAG_TIE_BREAK_GRADIENT) && gn > 0.0 {
-            away = -(grad * (1.0 / gn));
-        }
 
-        // Mode update.
         let prev = modes[i];
-        if !in_field {
-            modes[i] = MODE_FREE;
-            causes[i] = CAUSE_NONE;
-        } else if !has(FLAG_ESCAPE) {
-            modes[i] = MODE_APF;
-        } else {
-            let na = norm(att);
-            let nr = norm(f_rep);
-            var c = 0.0;
-            if na > 0.0 && nr > 0.0 {
-                c = -(dot2(att, f_rep)) / (na * nr);
-            }
-            var stay = false;
-            if modes[i] == MODE_ESCAPE && causes[i] == CAUSE_ANGLE {
-                stay = c >= params.cos_out;
-            } else if modes[i] == MODE_ESCAPE && causes[i] == CAUSE_STALL {
-                stay = norm(xi - uavs[ubase + i].entry) < params.stall_exit_distance;
-            }
-            if stay {
-                // Still confined.
-            } else if modes[i] == MODE_ESCAPE {
-                modes[i] = MODE_APF;
-                causes[i] = CAUSE_NONE;
-            } else {
-                let to_goal = goal - xi;
-                let stalled = tick
-                    && norm(xi - uavs[ubase + i].checkpoint) < params.stall_distance
-                    && norm(to_goal) > params.arrival_tolerance;
-                var cause = CAUSE_NONE;
-                if c >= params.cos_in {
-                    cause = CAUSE_ANGLE;
-                } else if stalled {
-                    cause = CAUSE_STALL;
-                }
-                if cause == CAUSE_NONE {
-                    modes[i] = MODE_APF;
-                } else {
-                    modes[i] = MODE_ESCAPE;
-                    causes[i] = cause;
-                    uavs[ubase + i].entry = xi;
-                    let dg = norm(to_goal);
-                    var s = 0.0;
-                    if dg > 0.0 {
-                        s = dot2(perp(away), to_goal) / dg;
-                    }
-                    if abs(s) < 1e-6 || s > 0.0 {
-                        sigmas[i] = 1.0;
-                    } else {
-                        sigmas[i] = -1.0;
-                    }
-                }
-            }
-        }
-        if tick {
-            uavs[ubase + i].checkpoint = xi;
-        }
+        update_mode(i, xi, goal, att, ff, tick);
         if modes[i] == MODE_ESCAPE && prev != MODE_ESCAPE {
             escape_entered |= 1u << (i & 31u);
         }
 
-        // Inter-UAV repulsion, j ascending.
-        var fc = vec2<f32>(0.0, 0.0);
-        if has(FLAG_INTER_UAV) {
-            for (var j = 0u; j < n; j++) {
-                if j == i {
-                    continue;
-                }
-                let rel = xi - xs[j];
-                let r = norm(rel);
-                let a = inter_uav(r);
-                if a > 0.0 {
-                    var e = vec2<f32>(1.0, 0.0);
-                    if r > 0.0 {
-                        e = rel * (1.0 / r);
-                    }
-                    fc += e * a;
-                }
-            }
-        }
-
+        let fc = inter_uav_repulsion(i);
         var ui: vec2<f32>;
         if modes[i] == MODE_FREE {
-            if has(FLAG_FC_EVERYWHERE) {
-                ui = phi + fc;
-            } else {
-                ui = phi;
-            }
+            ui = free_control(phi, fc);
         } else if modes[i] == MODE_APF {
-            ui = phi + att + f_rep + fc;
+            ui = apf_control(phi, att, ff.f_rep, fc);
         } else {
-            var gv = grad;
-            if has(FLAG_GV_LITERAL) {
-                gv = velocity_disagreement(i) * g_sum;
-            }
-            var esc = -(gv * cand.inv_2wc2);
-            let ne = norm(esc);
-            if ne > params.a_cap {
-                esc = esc * (params.a_cap / ne);
-            }
-            var out = phi + esc;
-            if !has(FLAG_ESCAPE_TARGET_TERM) {
-                out += (xi - goal) * params.alpha;
-            }
-            if has(FLAG_TIE_BREAK) {
-                let mag = min(params.kappa_t * norm(grad) * cand.inv_2wc2, params.a_cap);
-                out += perp(away) * (mag * sigmas[i]);
-            }
-            if has(FLAG_FC_EVERYWHERE) {
-                out += fc;
-            }
-            ui = out;
+            ui = escape_control(i, xi, goal, phi, ff, fc);
         }
         if !(finite(ui.x) && finite(ui.y)) {
             return false;
@@ -573,6 +441,234 @@ fn control_law(step: u32) -> bool {
         us[i] = ui;
     }
     return true;
+}
+
+// Every stall_steps steps after the start, with the stall fallback on.
+fn stall_checkpoint(step: u32) -> bool {
+    return has(FLAG_STALL_FALLBACK) && step > 0u && step % params.stall_steps == 0u;
+}
+
+// Centre distance (m) beyond which an obstacle contributes exactly nothing.
+fn far_field() -> f32 {
+    return max(params.d0, params.detection_radius) * 1.0001;
+}
+
+// `rel / d` with d = |rel|, and (1, 0) when d == 0 (law.rs: unit).
+fn unit(rel: vec2<f32>, d: f32) -> vec2<f32> {
+    if d > 0.0 {
+        return rel * (1.0 / d);
+    }
+    return vec2<f32>(1.0, 0.0);
+}
+
+// The obstacle terms of one UAV's law (m/s^2, 1/m, -), from one pass over the obstacles.
+struct FieldForces {
+    f_rep: vec2<f32>,
+    grad: vec2<f32>,
+    g_sum: f32,
+    in_field: bool,
+}
+
+fn field_forces(far: f32, xi: vec2<f32>) -> FieldForces {
+    var ff = FieldForces(vec2<f32>(0.0, 0.0), vec2<f32>(0.0, 0.0), 0.0, false);
+    let n_obs = fields[field_idx].count;
+    for (var o = 0u; o < n_obs; o++) {
+        let ob = fields[field_idx].obstacles[o];
+        let d_raw = norm(xi - ob.center);
+        if d_raw > far {
+            continue;
+        }
+        let rel = xi - ob.center;
+        if d_raw < params.d0 {
+            ff.in_field = true;
+            ff.f_rep += unit(rel, d_raw) * repulsion(d_raw);
+        }
+        let r_cs = ob.radius + params.body_radius;
+        ff.grad += barrier_gradient(r_cs, params.detection_radius, rel);
+        if has(FLAG_GV_LITERAL) {
+            ff.g_sum += barrier(r_cs, params.detection_radius, norm2(rel));
+        }
+    }
+    return ff;
+}
+
+// Unit direction the tie-break's tangent turns about: against the net barrier gradient, or
+// away from the nearest obstacle (the first at the smallest distance), (1, 0) without any.
+fn tie_break_reference(xi: vec2<f32>, grad: vec2<f32>) -> vec2<f32> {
+    let gn = norm(grad);
+    if has(FLAG_TIE_BREAK_GRADIENT) && gn > 0.0 {
+        return -(grad * (1.0 / gn));
+    }
+    let n_obs = fields[field_idx].count;
+    var nearest_d = F32_MAX;
+    var nearest_set = false;
+    var nearest = 0u;
+    for (var o = 0u; o < n_obs; o++) {
+        let d = norm(xi - fields[field_idx].obstacles[o].center);
+        // Rust starts from +inf, so the first obstacle always becomes the nearest.
+        if !nearest_set || d < nearest_d {
+            nearest_set = true;
+            nearest_d = d;
+            nearest = o;
+        }
+    }
+    if !nearest_set {
+        return vec2<f32>(1.0, 0.0);
+    }
+    return unit(xi - fields[field_idx].obstacles[nearest].center, nearest_d);
+}
+
+// The S1 detector and the mode switch of UAV i, then the stall checkpoint.
+fn update_mode(i: u32, xi: vec2<f32>, goal: vec2<f32>, att: vec2<f32>, ff: FieldForces, tick: bool) {
+    if !ff.in_field {
+        modes[i] = MODE_FREE;
+        causes[i] = CAUSE_NONE;
+    } else if !has(FLAG_ESCAPE) {
+        modes[i] = MODE_APF;
+    } else {
+        let c = anti_parallel_cosine(att, ff.f_rep);
+        if stays_in_escape(i, xi, c) {
+            // Still confined.
+        } else if modes[i] == MODE_ESCAPE {
+            modes[i] = MODE_APF;
+            causes[i] = CAUSE_NONE;
+        } else {
+            let to_goal = goal - xi;
+            let cause = escape_cause(c, stalled(tick, xi, uavs[ubase + i].checkpoint, to_goal));
+            if cause == CAUSE_NONE {
+                modes[i] = MODE_APF;
+            } else {
+                enter_escape(i, cause, xi, tie_break_sign(to_goal, xi, ff.grad));
+            }
+        }
+    }
+    if tick {
+        uavs[ubase + i].checkpoint = xi;
+    }
+}
+
+// cos of the angle between the attraction and the reversed net repulsion; 0 if either vanishes.
+fn anti_parallel_cosine(att: vec2<f32>, f_rep: vec2<f32>) -> f32 {
+    let na = norm(att);
+    let nr = norm(f_rep);
+    if na > 0.0 && nr > 0.0 {
+        return -(dot2(att, f_rep)) / (na * nr);
+    }
+    return 0.0;
+}
+
+// Exit rule of ESCAPE (hysteresis): angle-triggered holds while c >= cos theta_out,
+// stall-triggered until stall_exit_distance from the entry point. False outside ESCAPE.
+fn stays_in_escape(i: u32, xi: vec2<f32>, c: f32) -> bool {
+    if modes[i] == MODE_ESCAPE && causes[i] == CAUSE_ANGLE {
+        return c >= params.cos_out;
+    }
+    if modes[i] == MODE_ESCAPE && causes[i] == CAUSE_STALL {
+        return norm(xi - uavs[ubase + i].entry) < params.stall_exit_distance;
+    }
+    return false;
+}
+
+// At a checkpoint: moved less than stall_distance since the last one, still away from the goal.
+fn stalled(tick: bool, xi: vec2<f32>, checkpoint: vec2<f32>, to_goal: vec2<f32>) -> bool {
+    return tick && norm(xi - checkpoint) < params.stall_distance && norm(to_goal) > params.arrival_tolerance;
+}
+
+// Entry rule of ESCAPE: the angle test first, then the stall test.
+fn escape_cause(c: f32, is_stalled: bool) -> u32 {
+    if c >= params.cos_in {
+        return CAUSE_ANGLE;
+    }
+    if is_stalled {
+        return CAUSE_STALL;
+    }
+    return CAUSE_NONE;
+}
+
+// Tie-break sign latched at ESCAPE entry: the side of tie_break_reference(xi, grad) on which
+// the goal lies (+1 when straight along it or on the goal). The reference is formed only when
+// needed (Rust passes it as a closure).
+fn tie_break_sign(to_goal: vec2<f32>, xi: vec2<f32>, grad: vec2<f32>) -> f32 {
+    let dg = norm(to_goal);
+    var s = 0.0;
+    if dg > 0.0 {
+        s = dot2(perp(tie_break_reference(xi, grad)), to_goal) / dg;
+    }
+    if abs(s) < 1e-6 || s > 0.0 {
+        return 1.0;
+    }
+    return -1.0;
+}
+
+fn enter_escape(i: u32, cause: u32, xi: vec2<f32>, sigma: f32) {
+    modes[i] = MODE_ESCAPE;
+    causes[i] = cause;
+    uavs[ubase + i].entry = xi;
+    sigmas[i] = sigma;
+}
+
+// Net inter-UAV repulsion on UAV i (m/s^2), j ascending; zero with the field off.
+fn inter_uav_repulsion(i: u32) -> vec2<f32> {
+    var fc = vec2<f32>(0.0, 0.0);
+    if has(FLAG_INTER_UAV) {
+        let xi = xs[i];
+        for (var j = 0u; j < params.n; j++) {
+            if j == i {
+                continue;
+            }
+            let r = norm(xi - xs[j]);
+            let a = inter_uav(r);
+            if a > 0.0 {
+                fc += unit(xi - xs[j], r) * a;
+            }
+        }
+    }
+    return fc;
+}
+
+fn free_control(phi: vec2<f32>, fc: vec2<f32>) -> vec2<f32> {
+    if has(FLAG_FC_EVERYWHERE) {
+        return phi + fc;
+    }
+    return phi;
+}
+
+fn apf_control(phi: vec2<f32>, att: vec2<f32>, f_rep: vec2<f32>, fc: vec2<f32>) -> vec2<f32> {
+    return phi + att + f_rep + fc;
+}
+
+fn escape_control(i: u32, xi: vec2<f32>, goal: vec2<f32>, phi: vec2<f32>, ff: FieldForces, fc: vec2<f32>) -> vec2<f32> {
+    var gv = ff.grad;
+    if has(FLAG_GV_LITERAL) {
+        gv = velocity_disagreement(i) * ff.g_sum;
+    }
+    var out = phi + avoidance_acceleration(gv);
+    if !has(FLAG_ESCAPE_TARGET_TERM) {
+        out += (xi - goal) * params.alpha;
+    }
+    if has(FLAG_TIE_BREAK) {
+        out += tie_break(ff.grad, tie_break_reference(xi, ff.grad), sigmas[i]);
+    }
+    if has(FLAG_FC_EVERYWHERE) {
+        out += fc;
+    }
+    return out;
+}
+
+// -g_v / (2 wc^2) (m/s^2), its norm capped at a_cap.
+fn avoidance_acceleration(gv: vec2<f32>) -> vec2<f32> {
+    let esc = -(gv * cand.inv_2wc2);
+    let ne = norm(esc);
+    if ne > params.a_cap {
+        return esc * (params.a_cap / ne);
+    }
+    return esc;
+}
+
+// sigma kappa_t |grad| / (2 wc^2) perp(away) (m/s^2), magnitude capped at a_cap.
+fn tie_break(grad: vec2<f32>, away: vec2<f32>, sigma: f32) -> vec2<f32> {
+    let mag = min(params.kappa_t * norm(grad) * cand.inv_2wc2, params.a_cap);
+    return perp(away) * (mag * sigma);
 }
 
 // law.rs: saturate
@@ -587,6 +683,11 @@ fn saturate(v: vec2<f32>) -> vec2<f32> {
     return vec2<f32>(min(max(v.x, -params.vmax), params.vmax), min(max(v.y, -params.vmax), params.vmax));
 }
 
+// ---- episode.rs: run_episode_with --------------------------------------------------------
+// The kernel keeps no distance tables (the law and the judge recompute the equal distances),
+// no arrival or ESCAPE-entry times (only the ESCAPE mask) and none of the report-only
+// diagnostics (measure_diagnostics, accumulate_path).
+
 // episode.rs: integrate (semi-implicit Euler, Jacobi).
 fn integrate() {
     for (var i = 0u; i < params.n; i++) {
@@ -595,9 +696,114 @@ fn integrate() {
     }
 }
 
-// The tail of run_episode: spacing extremes and the shared result record. t_end is rewritten
-// on the host from `steps` exactly as the CPU computes it (k as f64 * dt).
-fn finish(local: u32, pbase: u32, st: ptr<function, EpisodeState>, outcome: u32) {
+// Formation error (m), closest pair (m) and smallest obstacle gap (m) of one state; F32_MAX
+// stands for Rust's +inf.
+struct Measurement {
+    formation_error: f32,
+    closest_pair: f32,
+    smallest_gap: f32,
+}
+
+// Measures the state and widens each pair's running extremes.
+fn measure() -> Measurement {
+    let n = params.n;
+    var e = 0.0;
+    var pi = 0u;
+    var closest_pair = F32_MAX;
+    for (var i = 0u; i < n; i++) {
+        for (var j = i + 1u; j < n; j++) {
+            let d = norm(xs[i] - xs[j]);
+            e += abs(d - scene.desired[pi]);
+            let pr = pairs[pbase + pi];
+            pairs[pbase + pi] = PairState(min(pr.min, d), max(pr.max, d));
+            closest_pair = min(closest_pair, d);
+            pi++;
+        }
+    }
+    var smallest_gap = F32_MAX;
+    let n_obs = fields[field_idx].count;
+    for (var i = 0u; i < n; i++) {
+        for (var o = 0u; o < n_obs; o++) {
+            let ob = fields[field_idx].obstacles[o];
+            let d = norm(xs[i] - ob.center);
+            smallest_gap = min(smallest_gap, d - ob.radius - params.body_radius);
+        }
+    }
+    return Measurement(e, closest_pair, smallest_gap);
+}
+
+// A contact of the collision judge, packed as EpisodeResult::collision.
+struct Contact {
+    found: bool,
+    code: u32,
+}
+
+// The first UAV-obstacle contact (UAV-major, obstacles in list order), else the first touching
+// UAV pair (row order); an obstacle contact takes precedence over a pair at the same step.
+fn first_contact(meas: Measurement) -> Contact {
+    let n = params.n;
+    let n_obs = fields[field_idx].count;
+    if meas.smallest_gap <= 0.0 {
+        for (var i = 0u; i < n; i++) {
+            for (var o = 0u; o < n_obs; o++) {
+                let ob = fields[field_idx].obstacles[o];
+                if norm(xs[i] - ob.center) - ob.radius - params.body_radius <= 0.0 {
+                    return Contact(true, (i & 0xffu) | ((o & 0xffu) << 8u));
+                }
+            }
+        }
+    }
+    let two_rho = params.body_radius + params.body_radius;
+    if meas.closest_pair <= two_rho {
+        for (var i = 0u; i < n; i++) {
+            for (var j = i + 1u; j < n; j++) {
+                if norm(xs[i] - xs[j]) <= two_rho {
+                    return Contact(true, (i & 0xffu) | ((j & 0xffu) << 8u) | (1u << 16u));
+                }
+            }
+        }
+    }
+    return Contact(false, 0u);
+}
+
+// Whether every UAV is within the arrival tolerance of its target.
+fn check_arrival() -> bool {
+    var all_arrived = true;
+    for (var i = 0u; i < params.n; i++) {
+        if !(norm(xs[i] - scene.targets[i]) < params.arrival_tolerance) {
+            all_arrived = false;
+        }
+    }
+    return all_arrived;
+}
+
+// Every trap_steps steps: trapped when no UAV away from its target moved stall_distance.
+fn trap_check(k: u32) -> bool {
+    if k == 0u || params.trap_steps == 0u || k % params.trap_steps != 0u {
+        return false;
+    }
+    var stuck = true;
+    for (var i = 0u; i < params.n; i++) {
+        let away = norm(xs[i] - scene.targets[i]) >= params.arrival_tolerance;
+        if away && norm(xs[i] - uavs[ubase + i].trap_ref) >= params.stall_distance {
+            stuck = false;
+        }
+        uavs[ubase + i].trap_ref = xs[i];
+    }
+    return stuck;
+}
+
+fn record_escape_entries(st: ptr<function, EpisodeState>) {
+    (*st).escape_mask |= escape_entered;
+}
+
+fn accumulate_metrics(st: ptr<function, EpisodeState>, meas: Measurement) {
+    (*st).err_int += meas.formation_error * params.dt;
+}
+
+// Spacing extremes and the shared result record. t_end is rewritten on the host from `steps`
+// exactly as the CPU computes it (k as f64 * dt).
+fn summarise(local: u32, st: ptr<function, EpisodeState>, outcome: u32) {
     (*st).outcome = outcome;
     (*st).status = STATUS_DONE;
     var min_sp = F32_MAX;
@@ -628,7 +834,59 @@ fn finish(local: u32, pbase: u32, st: ptr<function, EpisodeState>, outcome: u32)
     atomicAdd(&states.done_count, 1u);
 }
 
-@compute @workgroup_size(64)
+// Scratch::reset + Memory::new(x0): the episode's first dispatch.
+fn reset(st: ptr<function, EpisodeState>) {
+    for (var i = 0u; i < params.n; i++) {
+        var u: UavState;
+        u.x = scene.x0[i];
+        u.v = scene.v0[i];
+        u.entry = scene.x0[i];
+        u.checkpoint = scene.x0[i];
+        u.trap_ref = scene.x0[i];
+        u.sigma = 1.0;
+        u.mode = MODE_FREE;
+        u.cause = CAUSE_NONE;
+        u._pad = 0u;
+        uavs[ubase + i] = u;
+    }
+    for (var q = 0u; q < params.n_pairs; q++) {
+        pairs[pbase + q] = PairState(F32_MAX, 0.0);
+    }
+    (*st).k = 0u;
+    (*st).status = STATUS_RUNNING;
+    (*st).outcome = 0u;
+    (*st).collision = 0u;
+    (*st).has_collision = 0u;
+    (*st).escape_mask = 0u;
+    (*st).err_int = 0.0;
+    (*st).min_clear = F32_MAX;
+}
+
+// The hot state between the storage buffers (kept between dispatches) and private copies.
+fn load_uavs() {
+    for (var i = 0u; i < params.n; i++) {
+        let u = uavs[ubase + i];
+        xs[i] = u.x;
+        vs[i] = u.v;
+        modes[i] = u.mode;
+        causes[i] = u.cause;
+        sigmas[i] = u.sigma;
+        us[i] = vec2<f32>(0.0, 0.0);
+    }
+}
+
+fn store_uavs() {
+    for (var i = 0u; i < params.n; i++) {
+        uavs[ubase + i].x = xs[i];
+        uavs[ubase + i].v = vs[i];
+        uavs[ubase + i].mode = modes[i];
+        uavs[ubase + i].cause = causes[i];
+        uavs[ubase + i].sigma = sigmas[i];
+    }
+}
+
+// run_episode_with's step loop, for up to dispatch.chunk_steps steps of one episode.
+@compute @workgroup_size(WORKGROUP_SIZE)
 fn step_chunk(@builtin(global_invocation_id) gid: vec3<u32>) {
     let local = gid.x;
     if local >= dispatch.batch_len {
@@ -642,126 +900,47 @@ fn step_chunk(@builtin(global_invocation_id) gid: vec3<u32>) {
     let episode = dispatch.episode_base + local;
     cand = candidates[episode / dispatch.n_fields];
     field_idx = episode % dispatch.n_fields;
-    let n = params.n;
-    ubase = local * n;
-    let pbase = local * params.n_pairs;
+    ubase = local * params.n;
+    pbase = local * params.n_pairs;
 
     if st.status == STATUS_FRESH {
-        // Scratch::reset + Memory::new(x0).
-        for (var i = 0u; i < n; i++) {
-            var u: UavState;
-            u.x = scene.x0[i];
-            u.v = scene.v0[i];
-            u.entry = scene.x0[i];
-            u.checkpoint = scene.x0[i];
-            u.trap_ref = scene.x0[i];
-            u.sigma = 1.0;
-            u.mode = MODE_FREE;
-            u.cause = CAUSE_NONE;
-            u._pad = 0u;
-            uavs[ubase + i] = u;
-        }
-        for (var q = 0u; q < params.n_pairs; q++) {
-            pairs[pbase + q] = PairState(F32_MAX, 0.0);
-        }
-        st.k = 0u;
-        st.status = STATUS_RUNNING;
-        st.outcome = 0u;
-        st.collision = 0u;
-        st.has_collision = 0u;
-        st.escape_mask = 0u;
-        st.err_int = 0.0;
-        st.min_clear = F32_MAX;
+        reset(&st);
     }
+    load_uavs();
 
-    for (var i = 0u; i < n; i++) {
-        let u = uavs[ubase + i];
-        xs[i] = u.x;
-        vs[i] = u.v;
-        modes[i] = u.mode;
-        causes[i] = u.cause;
-        sigmas[i] = u.sigma;
-        us[i] = vec2<f32>(0.0, 0.0);
-    }
-
-    let dt = params.dt;
-    let two_rho = params.body_radius + params.body_radius;
-    let n_obs = fields[field_idx].count;
     var step = 0u;
     loop {
         if step >= dispatch.chunk_steps {
             break;
         }
-        // Measure state k.
-        var e = 0.0;
-        var pi = 0u;
-        for (var i = 0u; i < n; i++) {
-            for (var j = i + 1u; j < n; j++) {
-                let d = norm(xs[i] - xs[j]);
-                e += abs(d - scene.desired[pi]);
-                let pr = pairs[pbase + pi];
-                pairs[pbase + pi] = PairState(min(pr.min, d), max(pr.max, d));
-                if st.has_collision == 0u && d <= two_rho {
-                    st.has_collision = 1u;
-                    st.collision = (i & 0xffu) | ((j & 0xffu) << 8u) | (1u << 16u);
-                }
-                pi++;
-            }
-        }
-        for (var i = 0u; i < n; i++) {
-            for (var o = 0u; o < n_obs; o++) {
-                let ob = fields[field_idx].obstacles[o];
-                let d = norm(xs[i] - ob.center);
-                let gap = d - ob.radius - params.body_radius;
-                st.min_clear = min(st.min_clear, gap);
-                if gap <= 0.0 {
-                    // Obstacle contacts take precedence over a UAV pair touching at the same step.
-                    if st.has_collision == 0u || (st.collision >> 16u) == 1u {
-                        st.has_collision = 1u;
-                        st.collision = (i & 0xffu) | ((o & 0xffu) << 8u);
-                    }
-                }
-            }
-        }
-        if st.has_collision != 0u {
-            finish(local, pbase, &st, OUT_COLLIDED);
+        let meas = measure();
+        st.min_clear = min(st.min_clear, meas.smallest_gap);
+        let contact = first_contact(meas);
+        if contact.found {
+            st.has_collision = 1u;
+            st.collision = contact.code;
+            summarise(local, &st, OUT_COLLIDED);
             break;
         }
-        var all_arrived = true;
-        for (var i = 0u; i < n; i++) {
-            if !(norm(xs[i] - scene.targets[i]) < params.arrival_tolerance) {
-                all_arrived = false;
-            }
-        }
-        if all_arrived {
-            finish(local, pbase, &st, OUT_ARRIVED);
+        if check_arrival() {
+            summarise(local, &st, OUT_ARRIVED);
             break;
         }
         if st.k >= params.max_steps {
-            finish(local, pbase, &st, OUT_TIMEOUT);
+            summarise(local, &st, OUT_TIMEOUT);
             break;
         }
-        if st.k > 0u && params.trap_steps > 0u && st.k % params.trap_steps == 0u {
-            var stuck = true;
-            for (var i = 0u; i < n; i++) {
-                let away = norm(xs[i] - scene.targets[i]) >= params.arrival_tolerance;
-                if away && norm(xs[i] - uavs[ubase + i].trap_ref) >= params.stall_distance {
-                    stuck = false;
-                }
-                uavs[ubase + i].trap_ref = xs[i];
-            }
-            if stuck {
-                finish(local, pbase, &st, OUT_TRAPPED);
-                break;
-            }
+        if trap_check(st.k) {
+            summarise(local, &st, OUT_TRAPPED);
+            break;
         }
 
         if !control_law(st.k) {
-            finish(local, pbase, &st, OUT_NUMERIC_FAULT);
+            summarise(local, &st, OUT_NUMERIC_FAULT);
             break;
         }
-        st.escape_mask |= escape_entered;
-        st.err_int += e * dt;
+        record_escape_entries(&st);
+        accumulate_metrics(&st, meas);
         integrate();
         st.k += 1u;
         step++;
@@ -774,12 +953,6 @@ fn step_chunk(@builtin(global_invocation_id) gid: vec3<u32>) {
         atomicAdd(&states.cut_count, 1u);
     }
 
-    for (var i = 0u; i < n; i++) {
-        uavs[ubase + i].x = xs[i];
-        uavs[ubase + i].v = vs[i];
-        uavs[ubase + i].mode = modes[i];
-        uavs[ubase + i].cause = causes[i];
-        uavs[ubase + i].sigma = sigmas[i];
-    }
+    store_uavs();
     states.items[local] = st;
 }

@@ -1,7 +1,9 @@
 //! The hybrid switching law Phi (MODEL.md 3.9): per UAV and per step, FREE / APF / ESCAPE,
 //! the S1 detector (anti-parallel test with hysteresis, stall fallback) and the tie-break.
 //!
-//! Keep in sync with `shaders/episode.wgsl` (`control_law`): same loops, same order.
+//! `shaders/episode.wgsl` is the twin of the `f32` instantiation: `control_law` and every step
+//! below under the same name, with the same loops in the same order. Change one, change the
+//! other.
 
 use crate::control::avoidance::barrier;
 use crate::control::avoidance::barrier_gradient;

@@ -1,6 +1,8 @@
 //! The episode runner: control law, semi-implicit Euler (Jacobi update), the distance-based
 //! collision judge, arrival / trap / timeout, and on-line metrics. Generic over the float type;
-//! the `f32` instantiation is the path `shaders/episode.wgsl` mirrors (keep in sync).
+//! the `f32` instantiation is the path `shaders/episode.wgsl` mirrors: its `step_chunk` runs
+//! the step loop of [`run_episode_with`] with the steps under the same names, in the same
+//! order (keep in sync).
 
 use crate::control::law::{control_law_with, saturate, Distances, Memory};
 use crate::model::{Formation, Obstacle, Params};

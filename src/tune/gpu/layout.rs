@@ -432,7 +432,10 @@ pub fn bytes_per_episode(n: usize) -> u64 {
 /// one step of the kernel executes, for `n` UAVs, at most `m` obstacles per field and
 /// `sum_deg` neighbour-list entries; times 2 for margin (the measured cost on llvmpipe is
 /// about 1.15 times the count). Used to keep a dispatch under llvmpipe's limit of 65535 loop
-/// iterations per invocation group, shared by every loop of the shader.
+/// iterations per invocation group, shared by every loop of the shader. Left to the margin:
+/// the nearest-obstacle pass of `tie_break_reference` (only in ESCAPE with the
+/// nearest-obstacle reference: at most `n (m + 1)`, twice at entry) and `first_contact`'s
+/// passes (once per episode, at its last step).
 pub fn loop_iterations_per_step(n: usize, m: usize, sum_deg: usize) -> u64 {
     let (n, m, s) = (n as u64, m as u64, sum_deg as u64);
     let measure = (n + 1) + (n * (n - 1) / 2 + n) + (n + 1) + n * (m + 1) + (n + 1) + (n + 1);
