@@ -540,3 +540,222 @@ pub fn saturate<T: Real>(p: &Params<T>, v: V2<T>) -> V2<T> {
         V2::new(v.x.max(-p.vmax).min(p.vmax), v.y.max(-p.vmax).min(p.vmax))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    //! Claims of the S1 detector and the tie-break, each on one UAV at the origin flying to
+    //! (10, 0) with one obstacle 3 m away (inside its field, d0 = 5 m) at bearing theta from
+    //! the goal direction: attraction and net repulsion are then anti-parallel within theta.
+    use super::*;
+    use crate::model::{ControllerConfig, PhysParams, SimSettings};
+
+    const TARGET: [f64; 2] = [10.0, 0.0];
+
+    fn params(c: ControllerConfig) -> Params<f64> {
+        Params::new(&SimSettings::default(), &PhysParams::default(), &c)
+    }
+
+    /// Default switches (theta_in 5 deg, theta_out 10 deg, stall window 1 s = 100 steps,
+    /// stall distance 0.1 m, stall exit distance 1 m).
+    fn defaults() -> ControllerConfig {
+        ControllerConfig::default()
+    }
+
+    fn lone_uav() -> Formation<f64> {
+        Formation {
+            nbr_start: vec![0, 0],
+            nbr_idx: vec![],
+            offsets: vec![V2::zero()],
+            targets: vec![V2::of(TARGET)],
+            desired: vec![],
+        }
+    }
+
+    /// The obstacle 3 m from `x` at `theta_deg` from the direction to the goal.
+    fn obstacle_at(x: V2<f64>, theta_deg: f64) -> Obstacle<f64> {
+        let t = theta_deg.to_radians();
+        Obstacle {
+            center: x + V2::new(t.cos(), t.sin()).scale(3.0),
+            radius: 0.5,
+        }
+    }
+
+    /// One step of the law at `x` (m) with the obstacle at `theta_deg`; returns u (m/s^2) and
+    /// whether the UAV entered ESCAPE this step.
+    fn step(
+        p: &Params<f64>,
+        mem: &mut Memory<f64>,
+        x: V2<f64>,
+        theta_deg: f64,
+        k: u32,
+    ) -> (V2<f64>, bool) {
+        let mut u = [V2::zero()];
+        let upd = control_law(
+            p,
+            &lone_uav(),
+            &[obstacle_at(x, theta_deg)],
+            &[x],
+            &[V2::zero()],
+            std::slice::from_mut(mem),
+            k,
+            &mut u,
+        )
+        .expect("finite");
+        (u[0], upd.escape_entered & 1 != 0)
+    }
+
+    #[test]
+    fn angle_detector_has_hysteresis_between_theta_in_and_theta_out() {
+        let p = params(ControllerConfig {
+            stall_fallback: false,
+            ..defaults()
+        });
+        let x = V2::zero();
+        let mut mem = Memory::new(x);
+        // (bearing in deg, expected mode): 7 deg lies between theta_in and theta_out and keeps
+        // whichever mode the UAV is in.
+        let path = [
+            (20.0, Mode::Apf),
+            (7.0, Mode::Apf),
+            (3.0, Mode::Escape),
+            (7.0, Mode::Escape),
+            (9.5, Mode::Escape),
+            (12.0, Mode::Apf),
+            (7.0, Mode::Apf),
+            (-4.0, Mode::Escape),
+        ];
+        for (k, &(theta, want)) in path.iter().enumerate() {
+            step(&p, &mut mem, x, theta, k as u32 + 1);
+            assert_eq!(mem.mode, want, "step {k}: bearing {theta} deg");
+            if want == Mode::Escape {
+                assert_eq!(mem.cause, EscapeCause::Angle);
+            }
+        }
+        // Outside every field the UAV is FREE whatever its history.
+        let mut u = [V2::zero()];
+        let far = Obstacle::of([0.0, 6.0], 0.5);
+        control_law(
+            &p,
+            &lone_uav(),
+            &[far],
+            &[x],
+            &[V2::zero()],
+            std::slice::from_mut(&mut mem),
+            9,
+            &mut u,
+        )
+        .unwrap();
+        assert_eq!((mem.mode, mem.cause), (Mode::Free, EscapeCause::None));
+    }
+
+    #[test]
+    fn stall_fallback_enters_escape_at_a_checkpoint_when_the_uav_barely_moved() {
+        let p = params(defaults());
+        let window = p.stall_steps;
+        assert_eq!(window, 100, "1 s stall window at dt = 0.01 s");
+        // 60 deg: far from anti-parallel, so only the stall test can confine the UAV.
+        let creep = |total: f64| {
+            let mut mem = Memory::new(V2::zero());
+            for k in 1..=window {
+                let x = V2::new(total * k as f64 / window as f64, 0.0);
+                let (_, entered) = step(&p, &mut mem, x, 60.0, k);
+                if k < window {
+                    assert_eq!(
+                        mem.mode,
+                        Mode::Apf,
+                        "no test between checkpoints (step {k})"
+                    );
+                } else {
+                    assert_eq!(
+                        mem.checkpoint, x,
+                        "checkpoint moves to the state at the tick"
+                    );
+                    assert_eq!(entered, mem.mode == Mode::Escape);
+                }
+            }
+            (mem.mode, mem.cause)
+        };
+        // Moved 0.05 m < stall_distance (0.1 m) over one window: stalled.
+        assert_eq!(creep(0.05), (Mode::Escape, EscapeCause::Stall));
+        // Moved 0.15 m: not stalled.
+        assert_eq!(creep(0.15), (Mode::Apf, EscapeCause::None));
+        // Without the fallback the same creep never leaves APF.
+        let off = params(ControllerConfig {
+            stall_fallback: false,
+            ..defaults()
+        });
+        let mut mem = Memory::new(V2::zero());
+        for k in 1..=2 * window {
+            step(&off, &mut mem, V2::zero(), 60.0, k);
+        }
+        assert_eq!(mem.mode, Mode::Apf);
+        // A UAV that stalls on its goal (within the arrival tolerance) is not confined.
+        let near_goal = V2::new(9.8, 0.0);
+        let mut mem = Memory::new(near_goal);
+        step(&p, &mut mem, near_goal, 60.0, window);
+        assert_eq!(mem.mode, Mode::Apf);
+    }
+
+    #[test]
+    fn stall_escape_ends_at_stall_exit_distance_from_its_entry_point() {
+        let p = params(defaults());
+        let entry = V2::new(0.0, 0.0);
+        let stalled = Memory {
+            mode: Mode::Escape,
+            cause: EscapeCause::Stall,
+            sigma: 1.0,
+            entry,
+            checkpoint: entry,
+        };
+        // 60 deg would end an angle-triggered ESCAPE (cos 60 < cos theta_out); a stall-triggered
+        // one holds until the UAV is stall_exit_distance (1 m) from where it entered.
+        for (dx, want) in [(0.0, Mode::Escape), (0.9, Mode::Escape), (1.1, Mode::Apf)] {
+            let mut mem = stalled;
+            step(&p, &mut mem, V2::new(dx, 0.0), 60.0, 1);
+            assert_eq!(mem.mode, want, "{dx} m from the entry point");
+        }
+        let mut angle = Memory {
+            cause: EscapeCause::Angle,
+            ..stalled
+        };
+        step(&p, &mut angle, V2::new(0.5, 0.0), 60.0, 1);
+        assert_eq!(angle.mode, Mode::Apf, "the angle rule exits at once");
+    }
+
+    #[test]
+    fn tie_break_sign_is_latched_at_escape_entry() {
+        let on = params(defaults());
+        let off = params(ControllerConfig {
+            tie_break: false,
+            ..defaults()
+        });
+        let x = V2::zero();
+        // The tie-break's share of u and the tangent it turns along (perp of the direction away
+        // from the obstacle): their dot product has the sign applied.
+        let applied = |mem: &Memory<f64>, theta: f64| {
+            let (with, _) = step(&on, &mut mem.clone(), x, theta, 1);
+            let (without, _) = step(&off, &mut mem.clone(), x, theta, 1);
+            let away = (x - obstacle_at(x, theta).center).scale(1.0 / 3.0);
+            (with - without).dot(away.perp())
+        };
+        // Entering with the obstacle 3 deg left of the goal direction latches +1 ...
+        let mut mem = Memory::new(x);
+        let (_, entered) = step(&on, &mut mem, x, 3.0, 1);
+        assert!(entered && mem.mode == Mode::Escape);
+        assert_eq!(mem.sigma, 1.0);
+        // ... as a fresh entry 3 deg right would latch -1.
+        let mut fresh = Memory::new(x);
+        step(&on, &mut fresh, x, -3.0, 1);
+        assert_eq!((fresh.mode, fresh.sigma), (Mode::Escape, -1.0));
+        // Swinging the obstacle to the right while staying in ESCAPE keeps +1, in the memory
+        // and in the control.
+        for theta in [1.0, -1.0, -3.0, -8.0] {
+            let before = mem;
+            let (_, entered) = step(&on, &mut mem, x, theta, 2);
+            assert!(!entered && mem.mode == Mode::Escape, "{theta} deg");
+            assert_eq!(mem.sigma, 1.0, "{theta} deg");
+            assert!(applied(&before, theta) > 0.0, "{theta} deg");
+        }
+        assert!(applied(&fresh, -3.0) < 0.0);
+    }
+}
