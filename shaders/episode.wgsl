@@ -14,6 +14,8 @@
 // ln_f32 below (not the builtins, which are far less accurate). The consistency test measures
 // what remains.
 
+// Every constant up to the buffer structs has its twin in src/tune/gpu/layout.rs
+// (shared_constants); tests/gpu_shader.rs compares the values.
 const MAX_UAVS: u32 = 32u;
 const MAX_OBSTACLES: u32 = 32u;
 const MAX_PAIRS: u32 = 496u;
@@ -23,6 +25,7 @@ const WORKGROUP_SIZE: u32 = 64u;
 // Stands in for +inf as the start of running minima (f32::MAX; the CPU record clamps +inf to it).
 const F32_MAX: f32 = 3.40282347e38;
 
+// layout.rs: FLAGS, the bits GpuParams::new packs
 const FLAG_CLAMP_NORM: u32 = 1u;
 const FLAG_IMPROVED: u32 = 2u;
 const FLAG_ESCAPE: u32 = 4u;
@@ -35,14 +38,14 @@ const FLAG_STALL_FALLBACK: u32 = 256u;
 const FLAG_TIE_BREAK_GRADIENT: u32 = 512u;
 const FLAG_ESCAPE_TARGET_TERM: u32 = 1024u;
 
-// Outcome::code
+// Outcome::code (layout.rs: OUT_*)
 const OUT_ARRIVED: u32 = 0u;
 const OUT_TRAPPED: u32 = 1u;
 const OUT_COLLIDED: u32 = 2u;
 const OUT_TIMEOUT: u32 = 3u;
 const OUT_NUMERIC_FAULT: u32 = 4u;
 
-// Mode / EscapeCause as u8 in law.rs
+// Mode / EscapeCause as u32 (layout.rs: MODE_*, CAUSE_*)
 const MODE_FREE: u32 = 0u;
 const MODE_APF: u32 = 1u;
 const MODE_ESCAPE: u32 = 2u;
@@ -50,6 +53,7 @@ const CAUSE_NONE: u32 = 0u;
 const CAUSE_ANGLE: u32 = 1u;
 const CAUSE_STALL: u32 = 2u;
 
+// layout.rs: status
 const STATUS_FRESH: u32 = 0u;
 const STATUS_RUNNING: u32 = 1u;
 const STATUS_DONE: u32 = 2u;
@@ -243,6 +247,7 @@ fn finite(x: f32) -> bool {
 // 2^(j/32) split into an f32 head and tail.
 var<private> EXP2_HI: array<f32, 32> = array<f32, 32>(0x1.0p+0f, 0x1.059b0ep+0f, 0x1.0b5586p+0f, 0x1.11301ep+0f, 0x1.172b84p+0f, 0x1.1d4874p+0f, 0x1.2387a6p+0f, 0x1.29e9ep+0f, 0x1.306fep+0f, 0x1.371a74p+0f, 0x1.3dea64p+0f, 0x1.44e086p+0f, 0x1.4bfdaep+0f, 0x1.5342b6p+0f, 0x1.5ab07ep+0f, 0x1.6247ecp+0f, 0x1.6a09e6p+0f, 0x1.71f75ep+0f, 0x1.7a1148p+0f, 0x1.82589ap+0f, 0x1.8ace54p+0f, 0x1.93737cp+0f, 0x1.9c4918p+0f, 0x1.a5503cp+0f, 0x1.ae89fap+0f, 0x1.b7f77p+0f, 0x1.c199bep+0f, 0x1.cb720ep+0f, 0x1.d5818ep+0f, 0x1.dfc974p+0f, 0x1.ea4afap+0f, 0x1.f50766p+0f);
 var<private> EXP2_LO: array<f32, 32> = array<f32, 32>(0.0, -0x1.9d4f52p-25f, 0x1.9f3122p-25f, -0x1.fdb496p-25f, -0x1.c15742p-27f, -0x1.d2e8cap-25f, 0x1.ceac48p-25f, -0x1.5c0424p-25f, 0x1.4636e2p-25f, -0x1.18aac6p-25f, 0x1.824684p-25f, 0x1.8624b4p-30f, -0x1.593abcp-25f, -0x1.2c561p-25f, -0x1.5bd5ecp-27f, -0x1.f8b55p-25f, 0x1.9fcef4p-26f, 0x1.1d8beep-25f, -0x1.829fdp-25f, -0x1.accc7cp-26f, 0x1.15506ep-27f, -0x1.e64744p-25f, 0x1.51f848p-27f, -0x1.b83b54p-25f, -0x1.a94b14p-26f, -0x1.a09438p-25f, -0x1.3d56b2p-27f, -0x1.8837ccp-27f, -0x1.822dbcp-27f, -0x1.908c94p-25f, 0x1.52486cp-27f, -0x1.246ebp-26f);
+// The coefficients of exp_f32 and ln_f32 are kernel-only constants.
 // ln 2 / 32 as head (12 significant bits, so k * head is exact for |k| < 4096) and tail.
 const LN2_32_HI: f32 = 0x1.62ep-6f;
 const LN2_32_LO: f32 = 0x1.0bfbe8p-20f;

@@ -1,7 +1,11 @@
-//! The WGSL kernel parses and validates with naga (no adapter needed), and every buffer
-//! struct has the same size and member offsets in WGSL as its `#[repr(C)]` Rust twin.
+//! The WGSL kernel parses and validates with naga (no adapter needed), every buffer struct has
+//! the same size and member offsets in WGSL as its `#[repr(C)]` Rust twin, and every constant
+//! the kernel shares with the host has the host's value.
 
-use swarmfield::tune::gpu::layout::{member_offsets, struct_sizes};
+use std::collections::BTreeMap;
+use swarmfield::tune::gpu::layout::{
+    member_offsets, shared_constants, struct_sizes, SharedValue, FLAGS,
+};
 use swarmfield::tune::gpu::SHADER_SOURCE;
 
 fn module() -> naga::Module {
@@ -82,4 +86,83 @@ fn buffer_structs_match_rust_layout() {
 fn no_vec3_in_the_shader() {
     // vec3 has 16-byte alignment in WGSL and 12 in a Rust [f32; 3]: a classic layout bug.
     assert!(!SHADER_SOURCE.contains("vec3<f32>") && !SHADER_SOURCE.contains("vec3f"));
+}
+
+/// Kernel constants with no host twin: the coefficients of `exp_f32` and `ln_f32`.
+const KERNEL_ONLY: &[&str] = &["LN2_32_HI", "LN2_32_LO", "INV_LN2_32", "LN2_HI", "LN2_LO"];
+
+/// Every module-scope `const` of the kernel with its initializer, as naga evaluated it.
+fn wgsl_constants(m: &naga::Module) -> BTreeMap<String, naga::Expression> {
+    m.constants
+        .iter()
+        .map(|(_, c)| {
+            let name = c.name.clone().expect("WGSL constants are named");
+            (name, m.global_expressions[c.init].clone())
+        })
+        .collect()
+}
+
+#[test]
+fn shared_constants_match_rust() {
+    let m = module();
+    let wgsl = wgsl_constants(&m);
+    let rust = shared_constants();
+    let mut wrong = Vec::new();
+    for (name, want) in &rust {
+        let Some(init) = wgsl.get(*name) else {
+            wrong.push(format!("{name}: Rust has it, the kernel does not"));
+            continue;
+        };
+        let same = match (init, want) {
+            (naga::Expression::Literal(naga::Literal::U32(w)), SharedValue::U32(r)) => w == r,
+            (naga::Expression::Literal(naga::Literal::F32(w)), SharedValue::F32(r)) => {
+                w.to_bits() == r.to_bits()
+            }
+            _ => false,
+        };
+        if !same {
+            wrong.push(format!("{name}: kernel {init:?}, Rust {want:?}"));
+        }
+    }
+    for name in wgsl.keys() {
+        let twin = rust.iter().any(|(r, _)| r == name);
+        if !twin && !KERNEL_ONLY.contains(&name.as_str()) {
+            wrong.push(format!(
+                "{name}: kernel constant without a Rust twin (add it to layout::shared_constants, or to KERNEL_ONLY here if the host has no counterpart)"
+            ));
+        }
+    }
+    // naga keeps only typed constants (an abstract `const X = 7;` is folded into its uses),
+    // so every `const` of the source must be among them for the checks above to see it.
+    for line in SHADER_SOURCE.lines() {
+        if let Some(rest) = line.trim_start().strip_prefix("const ") {
+            let name: String = rest
+                .chars()
+                .take_while(|c| c.is_alphanumeric() || *c == '_')
+                .collect();
+            if !wgsl.contains_key(&name) {
+                wrong.push(format!(
+                    "{name}: not in naga's module (an untyped constant?): give it a type"
+                ));
+            }
+        }
+    }
+    for name in KERNEL_ONLY {
+        if !wgsl.contains_key(*name) {
+            wrong.push(format!(
+                "{name}: listed as kernel-only but not in the kernel"
+            ));
+        }
+    }
+    assert!(wrong.is_empty(), "shared constants:\n{}", wrong.join("\n"));
+}
+
+#[test]
+fn host_flags_are_distinct_single_bits() {
+    let mut seen = 0u32;
+    for (name, bit, _) in FLAGS {
+        assert!(bit.is_power_of_two(), "{name} = {bit} is not a single bit");
+        assert_eq!(seen & bit, 0, "{name} = {bit} reuses a bit");
+        seen |= bit;
+    }
 }

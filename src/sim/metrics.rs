@@ -29,7 +29,7 @@ impl Outcome {
         }
     }
     /// Stable small code shared with the GPU result buffer.
-    pub fn code(self) -> u32 {
+    pub const fn code(self) -> u32 {
         match self {
             Outcome::Arrived => 0,
             Outcome::Trapped => 1,

@@ -1,12 +1,15 @@
-//! Buffer layouts shared with the kernel. Keep in sync with `shaders/episode.wgsl`: every
-//! struct here has a WGSL twin with the same members in the same order, and
-//! `tests/gpu_shader.rs` checks sizes and member offsets against naga's layout of the shader.
+//! Buffer layouts and constants shared with the kernel. Keep in sync with
+//! `shaders/episode.wgsl`: every struct here has a WGSL twin with the same members in the same
+//! order, every constant of [`shared_constants`] a WGSL `const` of the same name, and
+//! `tests/gpu_shader.rs` checks sizes, member offsets and values against naga's module.
 //! No `vec3` anywhere (its 16-byte alignment differs between Rust and WGSL); planar vectors are
 //! `[f32; 2]` = `vec2<f32>`, both 8 bytes.
 
+use crate::control::law::{EscapeCause, Mode};
 use crate::error::{Error, Result};
 use crate::model::{Formation, Params};
 use crate::real::V2;
+use crate::sim::Outcome;
 use crate::tune::evaluate::Candidate;
 use crate::tune::fields::Field;
 use bytemuck::{Pod, Zeroable};
@@ -25,7 +28,7 @@ pub const NBR_START_LEN: usize = 36;
 /// `@workgroup_size` of the kernel.
 pub const WORKGROUP_SIZE: u32 = 64;
 
-/// Flag bits of [`GpuParams::flags`].
+/// Flag bits of [`GpuParams::flags`] (the kernel's `FLAG_*`).
 pub mod flags {
     pub const CLAMP_NORM: u32 = 1;
     pub const IMPROVED: u32 = 2;
@@ -38,6 +41,107 @@ pub mod flags {
     pub const STALL_FALLBACK: u32 = 256;
     pub const TIE_BREAK_GRADIENT: u32 = 512;
     pub const ESCAPE_TARGET_TERM: u32 = 1024;
+}
+
+/// A switch of [`Params`] as [`GpuParams::new`] packs it: the kernel constant's name, its
+/// [`flags`] bit, and the switch.
+pub type FlagSwitch = (&'static str, u32, fn(&Params<f32>) -> bool);
+
+/// Every flag the host packs, the one list [`GpuParams::new`] packs from (so a flag packed
+/// here is also in [`shared_constants`], which the naga test checks against the kernel).
+pub const FLAGS: [FlagSwitch; 11] = [
+    ("FLAG_CLAMP_NORM", flags::CLAMP_NORM, |p| p.clamp_norm),
+    ("FLAG_IMPROVED", flags::IMPROVED, |p| p.improved),
+    ("FLAG_ESCAPE", flags::ESCAPE, |p| p.escape),
+    ("FLAG_INTER_UAV", flags::INTER_UAV, |p| p.inter_uav),
+    ("FLAG_FC_EVERYWHERE", flags::FC_EVERYWHERE, |p| {
+        p.fc_everywhere
+    }),
+    ("FLAG_FC_SMOOTH", flags::FC_SMOOTH, |p| p.fc_smooth),
+    ("FLAG_GV_LITERAL", flags::GV_LITERAL, |p| p.gv_literal),
+    ("FLAG_TIE_BREAK", flags::TIE_BREAK, |p| p.tie_break),
+    ("FLAG_STALL_FALLBACK", flags::STALL_FALLBACK, |p| {
+        p.stall_fallback
+    }),
+    ("FLAG_TIE_BREAK_GRADIENT", flags::TIE_BREAK_GRADIENT, |p| {
+        p.tie_break_gradient
+    }),
+    ("FLAG_ESCAPE_TARGET_TERM", flags::ESCAPE_TARGET_TERM, |p| {
+        p.escape_target_term
+    }),
+];
+
+/// [`Mode`] as the kernel stores it (`UavState::mode`, [`super::TraceFrame::mode`]).
+pub const MODE_FREE: u32 = Mode::Free as u32;
+pub const MODE_APF: u32 = Mode::Apf as u32;
+pub const MODE_ESCAPE: u32 = Mode::Escape as u32;
+/// [`EscapeCause`] as the kernel stores it (`UavState::cause`).
+pub const CAUSE_NONE: u32 = EscapeCause::None as u32;
+pub const CAUSE_ANGLE: u32 = EscapeCause::Angle as u32;
+pub const CAUSE_STALL: u32 = EscapeCause::Stall as u32;
+/// [`Outcome::code`], as in `EpisodeResult::outcome`.
+pub const OUT_ARRIVED: u32 = Outcome::Arrived.code();
+pub const OUT_TRAPPED: u32 = Outcome::Trapped.code();
+pub const OUT_COLLIDED: u32 = Outcome::Collided.code();
+pub const OUT_TIMEOUT: u32 = Outcome::Timeout.code();
+pub const OUT_NUMERIC_FAULT: u32 = Outcome::NumericFault.code();
+
+// A new variant of Mode, EscapeCause or Outcome stops these matches compiling: give it a
+// constant above, in `shared_constants` and in the kernel.
+const _: fn(Mode, EscapeCause, Outcome) = |m, c, o| {
+    match m {
+        Mode::Free | Mode::Apf | Mode::Escape => {}
+    }
+    match c {
+        EscapeCause::None | EscapeCause::Angle | EscapeCause::Stall => {}
+    }
+    match o {
+        Outcome::Arrived
+        | Outcome::Trapped
+        | Outcome::Collided
+        | Outcome::Timeout
+        | Outcome::NumericFault => {}
+    }
+};
+
+/// Value of a constant shared with the kernel.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SharedValue {
+    U32(u32),
+    F32(f32),
+}
+
+/// Every constant the kernel shares with the host, under its WGSL name: the size limits, the
+/// workgroup size, the stand-in for +inf, the flag bits ([`FLAGS`]), the outcome, mode, cause
+/// and [`status`] codes. `tests/gpu_shader.rs` compares each with the kernel's.
+pub fn shared_constants() -> Vec<(&'static str, SharedValue)> {
+    use SharedValue::{F32, U32};
+    let mut v = vec![
+        ("MAX_UAVS", U32(MAX_UAVS as u32)),
+        ("MAX_OBSTACLES", U32(MAX_OBSTACLES as u32)),
+        ("MAX_PAIRS", U32(MAX_PAIRS as u32)),
+        ("MAX_NBR_IDX", U32(MAX_NBR_IDX as u32)),
+        ("NBR_START_LEN", U32(NBR_START_LEN as u32)),
+        ("WORKGROUP_SIZE", U32(WORKGROUP_SIZE)),
+        // Running minima start here; the CPU record clamps +inf to it.
+        ("F32_MAX", F32(f32::MAX)),
+        ("OUT_ARRIVED", U32(OUT_ARRIVED)),
+        ("OUT_TRAPPED", U32(OUT_TRAPPED)),
+        ("OUT_COLLIDED", U32(OUT_COLLIDED)),
+        ("OUT_TIMEOUT", U32(OUT_TIMEOUT)),
+        ("OUT_NUMERIC_FAULT", U32(OUT_NUMERIC_FAULT)),
+        ("MODE_FREE", U32(MODE_FREE)),
+        ("MODE_APF", U32(MODE_APF)),
+        ("MODE_ESCAPE", U32(MODE_ESCAPE)),
+        ("CAUSE_NONE", U32(CAUSE_NONE)),
+        ("CAUSE_ANGLE", U32(CAUSE_ANGLE)),
+        ("CAUSE_STALL", U32(CAUSE_STALL)),
+        ("STATUS_FRESH", U32(status::FRESH)),
+        ("STATUS_RUNNING", U32(status::RUNNING)),
+        ("STATUS_DONE", U32(status::DONE)),
+    ];
+    v.extend(FLAGS.iter().map(|&(name, bit, _)| (name, U32(bit))));
+    v
 }
 
 /// The scenario's scalar parameters (`Params<f32>` minus the per-candidate weights), uniform
@@ -92,20 +196,8 @@ const _: () = assert!(size_of::<GpuParams>() == 144);
 impl GpuParams {
     pub fn new(p: &Params<f32>, n: usize, max_steps: u32, trap_steps: u32) -> Self {
         let mut fl = 0;
-        for (on, bit) in [
-            (p.clamp_norm, flags::CLAMP_NORM),
-            (p.improved, flags::IMPROVED),
-            (p.escape, flags::ESCAPE),
-            (p.inter_uav, flags::INTER_UAV),
-            (p.fc_everywhere, flags::FC_EVERYWHERE),
-            (p.fc_smooth, flags::FC_SMOOTH),
-            (p.gv_literal, flags::GV_LITERAL),
-            (p.tie_break, flags::TIE_BREAK),
-            (p.stall_fallback, flags::STALL_FALLBACK),
-            (p.tie_break_gradient, flags::TIE_BREAK_GRADIENT),
-            (p.escape_target_term, flags::ESCAPE_TARGET_TERM),
-        ] {
-            if on {
+        for (_, bit, on) in FLAGS {
+            if on(p) {
                 fl |= bit;
             }
         }
