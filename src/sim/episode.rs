@@ -344,11 +344,13 @@ struct Running<T> {
     err_int: T,
     /// Smallest UAV-body-to-obstacle-surface gap so far (m); +inf without obstacles.
     min_clear: T,
-    /// Diagnostics ([`Observer::DIAGNOSTICS`]): control effort `sum_i |u_i|^2 dt` (m^2/s^3),
-    /// closest obstacle-centre distance (m), peak speed and peak per-axis speed (m/s).
+    /// Diagnostics ([`Observer::DIAGNOSTICS`]): control effort `sum_i |u_i|^2 dt` (m^2/s^3).
     effort: T,
+    /// Diagnostics: closest obstacle-centre distance so far (m); +inf without obstacles.
     min_dist: T,
+    /// Diagnostics: peak speed `max |v_i|` (m/s).
     peak: T,
+    /// Diagnostics: peak per-axis speed `max(|v_x|, |v_y|)` (m/s).
     peak_axis: T,
 }
 
