@@ -1,4 +1,4 @@
-//! Throughput of the sweep's f32 path (issue 4): one episode kernel and the whole CPU evaluator,
+//! Throughput of the sweep's f32 path: one episode kernel and the whole CPU evaluator,
 //! on the default paper set-up (4 UAVs, 5-obstacle standard fields). Criterion's "thrpt" line is
 //! in UAV-steps per second.
 //!

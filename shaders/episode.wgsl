@@ -322,7 +322,7 @@ fn repulsion_conventional(d_in: f32) -> f32 {
     return min(a, params.a_cap);
 }
 
-// Log space so that (d0/d)^beta cannot overflow; capped at a_cap (MODEL.md 3.10).
+// Log space so that (d0/d)^beta cannot overflow; capped at a_cap (docs/model.md 3.10).
 fn repulsion_improved(d_in: f32) -> f32 {
     if d_in >= params.d0 {
         return 0.0;

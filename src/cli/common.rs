@@ -56,7 +56,7 @@ pub enum Format {
     Json,
 }
 
-/// Evaluation-function coefficients (MODEL.md section 5).
+/// Evaluation-function coefficients (docs/model.md section 5).
 #[derive(Args, Debug, Clone, Copy)]
 pub struct RewardArgs {
     /// Formation-integrity coefficient c1 of the Reward (1/m).

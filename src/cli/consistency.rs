@@ -18,7 +18,7 @@ pub struct ConsistencyArgs {
     /// Random candidates: wp ~ U[0.5, 5], wv ~ U[0.5, 10], wc = 0.5.
     #[arg(long, default_value_t = 256)]
     pub candidates: usize,
-    /// Random obstacle fields (the scenario's [random_field] spec, else MODEL.md 5's default).
+    /// Random obstacle fields (the scenario's [random_field] spec, else docs/model.md 5's default).
     #[arg(long, default_value_t = 16)]
     pub fields: usize,
     /// Seed of candidates (ChaCha8 stream 0) and fields (streams 2^32 + k).

@@ -74,13 +74,13 @@ pub struct SweepArgs {
     /// How (wp, wv) are drawn.
     #[arg(long, value_enum, default_value_t = SamplerKind::Uniform)]
     pub sampler: SamplerKind,
-    /// Reject draws violating wv^2 lambda_2 >= 2 wp wc (R1 >= 0, MODEL.md 3.7); the count is reported.
+    /// Reject draws violating wv^2 lambda_2 >= 2 wp wc (R1 >= 0, docs/model.md 3.7); the count is reported.
     #[arg(long)]
     pub reject_r1: bool,
     /// A fixed candidate wp,wv (with --wc) or wp,wv,wc; repeatable; evaluated first (ids 0, 1, ...).
     #[arg(long, value_name = "WP,WV[,WC]")]
     pub include: Vec<String>,
-    /// Random-field generator: default (MODEL.md 5) or dense (stress). Default: the scenario's
+    /// Random-field generator: default (docs/model.md 5) or dense (stress). Default: the scenario's
     /// [random_field] block, else `default`.
     #[arg(long, value_name = "default|dense")]
     pub field_variant: Option<String>,

@@ -22,7 +22,7 @@ pub struct ValidateArgs {
     #[command(flatten)]
     pub scenario: ScenarioArgs,
     /// Validate on N random obstacle fields (the scenario's [random_field] generator, else the
-    /// default one of MODEL.md section 5) instead of the scenario's own obstacles.
+    /// default one of docs/model.md section 5) instead of the scenario's own obstacles.
     #[arg(long, value_name = "N")]
     pub random_fields: Option<u64>,
     /// Master seed of the random fields; field k depends only on (seed, k).

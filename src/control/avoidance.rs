@@ -1,4 +1,4 @@
-//! The avoidance potential g of the optimal-consensus cost and its gradient (MODEL.md 3.8).
+//! The avoidance potential g of the optimal-consensus cost and its gradient (docs/model.md 3.8).
 //! `r` is the configuration-space radius (obstacle radius + UAV body radius) and `R` the
 //! detection radius; both in metres.
 
@@ -57,7 +57,7 @@ mod tests {
 
     #[test]
     fn model_magnitudes_over_2wc2() {
-        // MODEL.md 3.8 with r = 0.5, R = 5, 1/(2 wc^2) = 2: d = 4 -> 1.8, 3 -> 14, 2 -> 158 m/s^2.
+        // docs/model.md 3.8 with r = 0.5, R = 5, 1/(2 wc^2) = 2: d = 4 -> 1.8, 3 -> 14, 2 -> 158 m/s^2.
         for (d, want) in [(4.0, 1.8), (3.0, 14.0), (2.0, 158.0)] {
             let a = barrier_gradient(0.5f64, 5.0, V2::new(d, 0.0)).norm() * 2.0;
             assert!((a / want - 1.0).abs() < 0.05, "d={d}: {a}");

@@ -1,4 +1,4 @@
-//! The improved optimal-consensus protocol (MODEL.md 3.6):
+//! The improved optimal-consensus protocol (docs/model.md 3.6):
 //! `phi_i = -(wp/wc) sum_j a_ij [(x_i - delta_i) - (x_j - delta_j)] - (wv/wc) sum_j a_ij (v_i - v_j)
 //!          - alpha (x_i - x_g,i) - alpha_v v_i` (m/s^2).
 

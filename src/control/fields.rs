@@ -1,18 +1,18 @@
-//! APF force fields (MODEL.md 3.1-3.4). Magnitudes are returned as accelerations `|F| / M`
-//! (m/s^2), capped at `a_cap` (MODEL.md 3.10), so that f32 never overflows; multiply by the mass
+//! APF force fields (docs/model.md 3.1-3.4). Magnitudes are returned as accelerations `|F| / M`
+//! (m/s^2), capped at `a_cap` (docs/model.md 3.10), so that f32 never overflows; multiply by the mass
 //! for newtons.
 
 use crate::model::Params;
 use crate::real::{Real, V2};
 
-/// Attraction `F_att / M = -(k/M) (x - x_g)` (m/s^2), MODEL.md 3.1.
+/// Attraction `F_att / M = -(k/M) (x - x_g)` (m/s^2), docs/model.md 3.1.
 #[inline(always)]
 pub fn attraction<T: Real>(p: &Params<T>, x: V2<T>, target: V2<T>) -> V2<T> {
     (x - target).scale(-(p.k * p.inv_mass))
 }
 
 /// Conventional (Khatib) repulsion magnitude `m (1/d - 1/d0) / d^2 / M` (m/s^2) for `d < d0`,
-/// else 0. `d` is the centre distance (m), clamped at `d_eps`. MODEL.md 3.2.
+/// else 0. `d` is the centre distance (m), clamped at `d_eps`. docs/model.md 3.2.
 #[inline(always)]
 pub fn repulsion_conventional<T: Real>(p: &Params<T>, d: T) -> T {
     if d >= p.d0 {
@@ -24,7 +24,7 @@ pub fn repulsion_conventional<T: Real>(p: &Params<T>, d: T) -> T {
 }
 
 /// Improved (power-function) repulsion magnitude `m (1/d - 1/d0) (d0/d)^beta / M` (m/s^2) for
-/// `d < d0`, else 0, evaluated in log space so that `(d0/d)^beta` cannot overflow. MODEL.md 3.3.
+/// `d < d0`, else 0, evaluated in log space so that `(d0/d)^beta` cannot overflow. docs/model.md 3.3.
 #[inline(always)]
 pub fn repulsion_improved<T: Real>(p: &Params<T>, d: T) -> T {
     if d >= p.d0 {
@@ -51,7 +51,7 @@ pub fn repulsion<T: Real>(p: &Params<T>, d: T) -> T {
 }
 
 /// Inter-UAV repulsion magnitude `k_c (p0/r)^mu / M` (m/s^2) for `r < p0`, else 0; with
-/// `fc_smooth` the field is `k_c ((p0/r)^mu - 1) / M`, continuous at `p0`. MODEL.md 3.4, 8.7.
+/// `fc_smooth` the field is `k_c ((p0/r)^mu - 1) / M`, continuous at `p0`. docs/model.md 3.4, 8.7.
 #[inline(always)]
 pub fn inter_uav<T: Real>(p: &Params<T>, r: T) -> T {
     if r >= p.p0 {
@@ -80,7 +80,7 @@ mod tests {
 
     #[test]
     fn improved_repulsion_matches_model_magnitudes() {
-        // MODEL.md 3.3: d = 4.5 -> 7.3 N, 4.0 -> 174 N, 3.5 -> 4.3e3 N, 3.0 -> 1.5e5 N; at
+        // docs/model.md 3.3: d = 4.5 -> 7.3 N, 4.0 -> 174 N, 3.5 -> 4.3e3 N, 3.0 -> 1.5e5 N; at
         // d = 2.0 (1.1e9 N) the acceleration cap a_cap * M = 5e7 N applies.
         let p = params();
         assert!((repulsion_improved(&p, 2.0) - 1e6).abs() < 1e-3);
@@ -118,7 +118,7 @@ mod tests {
         // 40 (1/2 - 1/5) / 4 = 3 N.
         assert!((repulsion_conventional(&p, 2.0) * 50.0 - 3.0).abs() < 1e-12);
         assert_eq!(repulsion_conventional(&p, 5.0), 0.0);
-        // Balance with 100 N of attraction near 0.70 m (MODEL.md 3.3).
+        // Balance with 100 N of attraction near 0.70 m (docs/model.md 3.3).
         let f = repulsion_conventional(&p, 0.70) * 50.0;
         assert!((f - 100.0).abs() < 10.0, "{f}");
     }

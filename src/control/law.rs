@@ -1,4 +1,4 @@
-//! The hybrid switching law Phi (MODEL.md 3.9): per UAV and per step, FREE / APF / ESCAPE,
+//! The hybrid switching law Phi (docs/model.md 3.9): per UAV and per step, FREE / APF / ESCAPE,
 //! the S1 detector (anti-parallel test with hysteresis, stall fallback) and the tie-break.
 //!
 //! `shaders/episode.wgsl` is the twin of the `f32` instantiation: `control_law` and every step
@@ -72,7 +72,7 @@ impl<T: Real> Memory<T> {
     }
 }
 
-/// A non-finite control: a bug or an input outside the numeric guards (MODEL.md 3.10).
+/// A non-finite control: a bug or an input outside the numeric guards (docs/model.md 3.10).
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
 #[error("non-finite control for UAV {uav} (1-based) at step {step}")]
 pub struct NumericFault {
@@ -291,7 +291,7 @@ fn tie_break_reference<T: Real>(
     }
 }
 
-/// The S1 detector and the mode switch of one UAV (MODEL.md 3.9), then the stall checkpoint.
+/// The S1 detector and the mode switch of one UAV (docs/model.md 3.9), then the stall checkpoint.
 ///
 /// Outside every field the UAV is FREE; inside, APF unless it is confined: attraction and net
 /// repulsion anti-parallel within theta_in ([`anti_parallel_cosine`] >= cos theta_in), or,
@@ -517,7 +517,7 @@ fn tie_break<T: Real>(p: &Params<T>, grad: V2<T>, away: V2<T>, sigma: T) -> V2<T
     away.perp().scale(mag * sigma)
 }
 
-/// `rel / d` with `d = ||rel||`, and `(1, 0)` when `d == 0` (MODEL.md 3.10).
+/// `rel / d` with `d = ||rel||`, and `(1, 0)` when `d == 0` (docs/model.md 3.10).
 #[inline(always)]
 fn unit<T: Real>(rel: V2<T>, d: T) -> V2<T> {
     if d > T::zero() {
@@ -527,7 +527,7 @@ fn unit<T: Real>(rel: V2<T>, d: T) -> V2<T> {
     }
 }
 
-/// Velocity saturation (MODEL.md 1): per axis or on the norm.
+/// Velocity saturation (docs/model.md 1): per axis or on the norm.
 #[inline(always)]
 pub fn saturate<T: Real>(p: &Params<T>, v: V2<T>) -> V2<T> {
     if p.clamp_norm {

@@ -1,5 +1,5 @@
 //! Fixed undirected communication graph: adjacency, degree, Laplacian `L = D - A`, connectivity
-//! and the spectrum of `L` (MODEL.md section 2).
+//! and the spectrum of `L` (docs/model.md section 2).
 
 use nalgebra::DMatrix;
 

@@ -1,4 +1,4 @@
-//! Numeric parameters (MODEL.md section 4). The `f64` structs are what a scenario holds, each
+//! Numeric parameters (docs/model.md section 4). The `f64` structs are what a scenario holds, each
 //! one block of the scenario file (`[sim]`, `[params]`, `[controller]`) deserialized directly,
 //! missing keys taking the documented default; the generic [`Params`] is the flattened,
 //! precomputed form the per-step law reads, instantiated at `f64` for scenario runs and `f32`
@@ -71,7 +71,7 @@ pub fn require_point(field: &str, p: [f64; 2]) -> Result<[f64; 2], ParamError> {
     }
 }
 
-/// Velocity saturation (MODEL.md 1, 8.4).
+/// Velocity saturation (docs/model.md 1, 8.4).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "lowercase")]
 pub enum VelocityClamp {
@@ -82,7 +82,7 @@ pub enum VelocityClamp {
     Norm,
 }
 
-/// Obstacle repulsion law (MODEL.md 3.2 / 3.3).
+/// Obstacle repulsion law (docs/model.md 3.2 / 3.3).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Repulsion {
@@ -92,7 +92,7 @@ pub enum Repulsion {
     Improved,
 }
 
-/// The velocity part `g_v` of the avoidance term used in ESCAPE (MODEL.md 3.8, 8.1).
+/// The velocity part `g_v` of the avoidance term used in ESCAPE (docs/model.md 3.8, 8.1).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum EscapeGv {
@@ -102,11 +102,11 @@ pub enum EscapeGv {
     Literal,
 }
 
-/// Reference of the tie-break tangent (MODEL.md 3.9).
+/// Reference of the tie-break tangent (docs/model.md 3.9).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum TieBreakRef {
-    /// Tangent about the nearest obstacle (MODEL.md's literal rule).
+    /// Tangent about the nearest obstacle (the reconstruction's rule, docs/model.md 3.9, 8.18).
     Nearest,
     /// Tangent to the net barrier gradient: the same as `nearest` when one obstacle is within
     /// R, and it goes around a cluster instead of into the gap between two obstacles (default).
@@ -157,13 +157,13 @@ impl SimSettings {
             ));
         }
         if self.dt > 0.05 {
-            return Err(ParamError::new("dt", format!("{} s is too coarse: the closed loop needs dt < 0.06 s (MODEL.md 1); use <= 0.05", self.dt)));
+            return Err(ParamError::new("dt", format!("{} s is too coarse: the closed loop needs dt < 0.06 s (docs/model.md 1); use <= 0.05", self.dt)));
         }
         Ok(())
     }
 }
 
-/// Physical and field parameters (MODEL.md table 4): the `[params]` block of a scenario.
+/// Physical and field parameters (docs/model.md section 4): the `[params]` block of a scenario.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct PhysParams {
@@ -248,7 +248,7 @@ impl PhysParams {
     }
 }
 
-/// Consensus weights wp, wv, wc (MODEL.md 3.6).
+/// Consensus weights wp, wv, wc (docs/model.md 3.6).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Weights {
     /// Position weight wp (-), >= 0.
@@ -273,7 +273,7 @@ impl Weights {
         wc: 1.0,
     };
 
-    /// `R1 >= 0` condition of MODEL.md 3.7: `wv^2 lambda_2 >= 2 wp wc`.
+    /// `R1 >= 0` condition of docs/model.md 3.7: `wv^2 lambda_2 >= 2 wp wc`.
     pub fn r1_nonnegative(&self, lambda2: f64) -> bool {
         self.wv * self.wv * lambda2 >= 2.0 * self.wp * self.wc
     }
@@ -287,7 +287,7 @@ impl Weights {
     }
 }
 
-/// The hybrid law's switches (MODEL.md 3.9, 8): the `[controller]` block of a scenario, whose
+/// The hybrid law's switches (docs/model.md 3.9, 8): the `[controller]` block of a scenario, whose
 /// preset sets `repulsion`, `escape`, `inter_uav` and the weights. The defaults are those of
 /// the `iapf-optimal` preset.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -299,20 +299,20 @@ pub struct ControllerConfig {
     pub escape: bool,
     /// Inter-UAV repulsion enabled. Default true.
     pub inter_uav: bool,
-    /// Apply F_c in every mode (true, MODEL.md 8.5) or only in APF mode (paper). Default true.
+    /// Apply F_c in every mode (true, docs/model.md 8.5) or only in APF mode (paper). Default true.
     pub fc_everywhere: bool,
     /// Smooth inter-UAV field `k_c ((p0/r)^mu - 1)` instead of the literal jump at p0.
     /// Default false.
     pub fc_smooth: bool,
     /// The g_v of the escape term. Default `gradient`.
     pub escape_gv: EscapeGv,
-    /// Tangential tie-break in ESCAPE (MODEL.md 3.9). Default true.
+    /// Tangential tie-break in ESCAPE (docs/model.md 3.9). Default true.
     pub tie_break: bool,
     /// What the tie-break's tangent turns about. Default `gradient`.
     pub tie_break_ref: TieBreakRef,
     /// Tie-break gain kappa_t (-), >= 0. Default 1.
     pub kappa_t: f64,
-    /// Keep the target term -alpha (x - x_g) of phi in ESCAPE (MODEL.md 8.11; the paper's law).
+    /// Keep the target term -alpha (x - x_g) of phi in ESCAPE (docs/model.md 8.11; the paper's law).
     /// Default true.
     pub escape_target_term: bool,
     /// S1 entry angle theta_in (deg), in (0, 90). Default 5.

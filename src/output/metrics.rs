@@ -43,7 +43,7 @@ pub struct MetricsDoc {
     /// The controller preset of a `compare` row; absent elsewhere.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub preset: Option<&'static str>,
-    /// MODEL.md section 5 Reward; null for -inf (no arrival).
+    /// docs/model.md section 5 Reward; null for -inf (no arrival).
     #[serde(serialize_with = "finite_or_null")]
     pub reward: f64,
     pub scenario: String,

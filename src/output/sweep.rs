@@ -21,7 +21,7 @@ pub const SWEEP_VERSION: u32 = 1;
 pub struct SweepDoc {
     /// The evaluator (`cpu (2 threads)`, the GPU adapter; shards' backends joined by ` + `).
     pub backend: String,
-    /// The first of the ranking (MODEL.md section 5); null before any candidate finished.
+    /// The first of the ranking (docs/model.md section 5); null before any candidate finished.
     pub best: Option<CandidateDoc>,
     /// Finished candidates.
     pub candidates: usize,

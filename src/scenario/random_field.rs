@@ -1,4 +1,4 @@
-//! The `[random_field]` block: the constraints of the random obstacle fields (MODEL.md
+//! The `[random_field]` block: the constraints of the random obstacle fields (docs/model.md
 //! section 5) that `sweep` and `validate --random-fields` draw. A variant is applied first and
 //! every key given in the file overrides it.
 

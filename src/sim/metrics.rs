@@ -1,4 +1,4 @@
-//! Episode outcome and metrics (MODEL.md section 5) and the Reward.
+//! Episode outcome and metrics (docs/model.md section 5) and the Reward.
 
 use serde::Serialize;
 
@@ -144,7 +144,7 @@ impl EpisodeSummary {
     }
 }
 
-/// Reward of MODEL.md section 5: `-(c1/t_f) int e dt - c2 t_f`, and `-inf` for any failure
+/// Reward of docs/model.md section 5: `-(c1/t_f) int e dt - c2 t_f`, and `-inf` for any failure
 /// (collision, trap, timeout, numeric fault).
 pub fn reward(outcome: Outcome, t_f: f64, error_integral: f64, c1: f64, c2: f64) -> f64 {
     if outcome != Outcome::Arrived || t_f <= 0.0 {

@@ -75,7 +75,7 @@ impl Verdict {
     }
 }
 
-/// What the paper reports for one preset (MODEL.md section 6); `None` where it gives no number.
+/// What the paper reports for one preset (docs/model.md section 6); `None` where it gives no number.
 #[derive(Debug, Clone, Copy)]
 pub struct PaperRow {
     pub figures: &'static str,
@@ -152,7 +152,7 @@ pub fn judge(p: Preset, rows: &[(Preset, EpisodeSummary)], vmax: f64) -> (Verdic
             (Outcome::Collided, Some((u, 0, t))) => (
                 Verdict::Holds,
                 format!(
-                    "holds: the mission fails at obstacle 1; where the paper's UAV1 and UAV4 stop in front of it, here UAV{} reaches the disc at {t:.2} s (with r = 0.5 m the conventional trap lies inside the disc, MODEL.md 8.8)",
+                    "holds: the mission fails at obstacle 1; where the paper's UAV1 and UAV4 stop in front of it, here UAV{} reaches the disc at {t:.2} s (with r = 0.5 m the conventional trap lies inside the disc, docs/model.md 8.8)",
                     u + 1
                 ),
             ),
@@ -314,7 +314,7 @@ pub fn sweep_size(quick: bool) -> (u64, u64) {
 /// The random field of Experiment 1 (index into the sweep's fields).
 pub const EXP1_FIELD: u64 = 0;
 
-/// The RSHO sweep of the unknown environment: MODEL.md section 5 settings
+/// The RSHO sweep of the unknown environment: docs/model.md section 5 settings
 /// ([`SweepSettings::paper`]) of [`sweep_size`]`(quick)`, seeded by `seed`, Reward coefficients
 /// `c1`, `c2`, with the HJB weights (2, 4, 0.5) as candidate 0.
 pub fn rsho_settings(seed: u64, quick: bool, c1: f64, c2: f64) -> SweepSettings {
@@ -423,7 +423,7 @@ pub fn rsho_sweep(set: &SweepSettings, pb: &dyn Progress) -> Result<RshoSweep> {
     })
 }
 
-/// The paper's numbers for one flight of an experiment (MODEL.md section 6); `None` where it
+/// The paper's numbers for one flight of an experiment (docs/model.md section 6); `None` where it
 /// gives none.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PaperExp {

@@ -23,7 +23,7 @@ pub struct TopValidation {
 /// Re-flies the `k` best candidates (ranking order) on every field of the sweep through the
 /// rapier2d co-simulation ([`validate_fields`], same generator, seed and field indices) and
 /// reports contacts and verdict agreement. The fast simulator of that cross-check runs at f64,
-/// so a rare verdict may differ from the f32 sweep's (MODEL.md 7). `tick` is called once per
+/// so a rare verdict may differ from the f32 sweep's (docs/model.md 7). `tick` is called once per
 /// field flown; `stop` ends the work after the current field.
 pub fn validate_top(
     sc: &Scenario,

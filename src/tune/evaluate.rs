@@ -48,7 +48,7 @@ impl EpisodeResult {
     pub fn outcome(&self) -> Outcome {
         Outcome::from_code(self.outcome)
     }
-    /// Reward with the given coefficients (MODEL.md section 5), computed in f64 from the f32
+    /// Reward with the given coefficients (docs/model.md section 5), computed in f64 from the f32
     /// record so that both backends score identically given identical records.
     pub fn reward(&self, c1: f64, c2: f64) -> f64 {
         crate::sim::reward(

@@ -1,4 +1,4 @@
-//! Random obstacle fields (MODEL.md section 5), drawn to a scenario's [`FieldSpec`]. Field `k`
+//! Random obstacle fields (docs/model.md section 5), drawn to a scenario's [`FieldSpec`]. Field `k`
 //! of a sweep depends only on `(seed, k)`: the generator is a ChaCha stream selected by `k`, so
 //! results never depend on thread count, shard split or evaluation order.
 

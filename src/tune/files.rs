@@ -59,8 +59,8 @@ pub fn scenario_hash(sc: &Scenario) -> String {
 }
 
 impl SweepSettings {
-    /// MODEL.md section 5 defaults: the standard field generator, uniform (wp, wv) in
-    /// [0.5, 5] x [0.5, 10] with wc = 0.5, c1 = 0.5, c2 = 0.1.
+    /// docs/model.md section 5 defaults: the standard field generator, uniform (wp, wv) in
+    /// [0.5, 5) x [0.5, 10) with wc = 0.5, c1 = 0.5, c2 = 0.1.
     pub fn paper(seed: u64, candidates: u64, fields: u64) -> Self {
         Self {
             seed,

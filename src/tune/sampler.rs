@@ -1,6 +1,6 @@
-//! Candidate weights for RSHO (MODEL.md section 5, step 1): wc fixed, (wp, wv) from a rectangle,
+//! Candidate weights for RSHO (docs/model.md section 5, step 1): wc fixed, (wp, wv) from a rectangle,
 //! either i.i.d. uniform or a low-discrepancy Halton sequence, optionally rejecting weights that
-//! violate `wv^2 lambda_2 >= 2 wp wc` (R1 >= 0, MODEL.md 3.7), plus fixed `--include` candidates.
+//! violate `wv^2 lambda_2 >= 2 wp wc` (R1 >= 0, docs/model.md 3.7), plus fixed `--include` candidates.
 //!
 //! Determinism: uniform candidate `j` (0-based among the drawn ones) uses the ChaCha stream `j`
 //! of the sweep seed, so it depends only on `(seed, j)`; fields use streams `2^32 + k`, the Halton
@@ -58,7 +58,7 @@ pub struct SamplerSpec {
 }
 
 impl Default for SamplerSpec {
-    /// MODEL.md section 5: wc = 0.5, wp in [0.5, 5], wv in [0.5, 10], uniform, no rejection.
+    /// docs/model.md section 5: wc = 0.5, wp in [0.5, 5), wv in [0.5, 10), uniform, no rejection.
     fn default() -> Self {
         Self {
             kind: SamplerKind::Uniform,

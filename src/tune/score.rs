@@ -1,4 +1,4 @@
-//! Per-candidate statistics over the fields and the ranking of MODEL.md section 5.
+//! Per-candidate statistics over the fields and the ranking of docs/model.md section 5.
 //!
 //! Ranking (lexicographic): more arrivals first (success rate, the same K fields for everyone),
 //! then the higher mean Reward over the successful episodes, then the lower candidate id. A
@@ -136,7 +136,7 @@ impl CandidateStats {
     }
 }
 
-/// MODEL.md section 5 order: `Less` means `a` ranks before (better than) `b`. Candidates of one
+/// docs/model.md section 5 order: `Less` means `a` ranks before (better than) `b`. Candidates of one
 /// sweep have the same number of episodes, so comparing arrivals is comparing success rates.
 pub fn rank_cmp(a: &CandidateStats, b: &CandidateStats) -> Ordering {
     b.success_rate()

@@ -167,7 +167,7 @@ fn path_map_svg_has_one_curve_per_uav_and_a_disc_and_ring_per_obstacle() {
     }
     assert!(
         s.escape_uavs().contains(&0),
-        "UAV1 enters ESCAPE at obstacle 1 (MODEL.md 7)"
+        "UAV1 enters ESCAPE at obstacle 1 (docs/model.md 7)"
     );
 
     let text = read(&dir.path().join("path_map.svg"));

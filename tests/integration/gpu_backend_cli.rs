@@ -1,9 +1,8 @@
 //! Backend selection from the command line, with adapters hidden from wgpu (WGPU_BACKEND set
 //! to a backend this platform does not have), so these run on every machine.
-//!
-//! `sweep --backend` arrives with the tune branch; until then the same selection code is
-//! exercised through `devices --backend` (and `--probe`, which flies episodes on the chosen
-//! backend) and `consistency`. At merge, add the same assertions for `sweep`.
+//! `devices --backend` (and `--probe`, which flies episodes on the chosen backend) and
+//! `consistency` go through the same selection as `sweep`, whose own assertions are in
+//! `sweep_cli.rs`.
 
 use crate::support::{swarmfield, text, NO_ADAPTERS};
 
@@ -46,7 +45,7 @@ fn backend_auto_without_adapter_falls_back_to_cpu_with_one_line() {
         .collect();
     assert_eq!(notes.len(), 1, "exactly one fallback line: {err}");
     assert!(out.contains("--backend auto: cpu"), "{out}");
-    // CPU results: the optimal weights arrive on field 0 (MODEL.md 5: 100 % on default fields).
+    // CPU results: the optimal weights arrive on field 0 (docs/model.md 5: 100 % on default fields).
     let probe = out
         .lines()
         .find(|l| l.starts_with("probe:"))

@@ -1,4 +1,4 @@
-//! Numeric guards (MODEL.md 3.10): whatever the geometry, no NaN reaches the state.
+//! Numeric guards (docs/model.md 3.10): whatever the geometry, no NaN reaches the state.
 
 use swarmfield::control::{control_law, Memory};
 use swarmfield::model::{

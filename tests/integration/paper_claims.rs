@@ -1,4 +1,4 @@
-//! The paper's qualitative claims under MODEL.md (section 7 acceptance) and the behaviour of the
+//! The paper's qualitative claims under docs/model.md (section 7 acceptance) and the behaviour of the
 //! shipped scenarios. These assert what a control engineer would check, not numbers copied from
 //! a run.
 

@@ -1,4 +1,4 @@
-//! The rapier2d co-simulation against the fast simulator (issue 3): contacts where the distance
+//! The rapier2d co-simulation against the fast simulator: contacts where the distance
 //! judge says collision, none where it does not, close contact-free agreement, and agreement over
 //! random fields.
 

@@ -88,7 +88,7 @@ fn quick_report_links_only_existing_valid_figures_and_is_deterministic() {
             "{p}: no section"
         );
     }
-    // MODEL.md section 7 acceptance, seen through the report: optimal IAPF arrives and its claim holds.
+    // docs/model.md section 7 acceptance, seen through the report: optimal IAPF arrives and its claim holds.
     let opt = md
         .lines()
         .find(|l| l.starts_with("| iapf-optimal |"))

@@ -1,4 +1,4 @@
-//! Sweep determinism, sharding, resume and ranking (issue 4), through the library API with small
+//! Sweep determinism, sharding, resume and ranking, through the library API with small
 //! sweeps so the suite stays quick.
 
 use std::path::Path;

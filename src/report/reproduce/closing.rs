@@ -42,18 +42,18 @@ pub(super) fn closing_section(known: &KnownEnvironment, unknown: &UnknownEnviron
     }
     b += "\nEvery flight above was also flown in the rapier2d co-simulation; its contact record is given beside each \
           flight (\"0 contacts\" or the list).\n";
-    b += "\nWhy results differ from the paper (choices of MODEL.md section 8): Table 4 is de-duplicated to two \
+    b += "\nWhy results differ from the paper (choices of docs/model.md section 8): Table 4 is de-duplicated to two \
           obstacles (8.9); a deterministic tie-break breaks the mirror-symmetric deadlock of the paper's own start \
           (8.2); the common mode is damped with alpha_v = 0.663 s^-1 so the formation stops at the goal (8.3); the \
           inter-UAV field acts as an acceleration with k_c = 50 (8.6); obstacles have radius r = 0.5 m, which the \
           paper does not report (8.8). Arrival means every UAV within 0.5 m of its target, so mission times are not \
           comparable to the digit.\n";
     b += "\nUnknown environment: the paper does not publish its random fields, its sweep size or its chosen \
-          weights, so Experiment 1 flies a field of this run's own generator (MODEL.md section 5) and the chosen \
+          weights, so Experiment 1 flies a field of this run's own generator (docs/model.md section 5) and the chosen \
           weights are this sweep's winner; what can be compared is the kind of result (success without collision, \
           spacing of the order of a metre, a small time gain over HJB on the Table 4 field), not the numbers. The \
-          sweep ranks by success rate before Reward (MODEL.md section 5) and scores in f32, while the flights \
-          above run in f64, so a rare verdict of the sweep can differ from its flight (MODEL.md section 7). The \
+          sweep ranks by success rate before Reward (docs/model.md section 5) and scores in f32, while the flights \
+          above run in f64, so a rare verdict of the sweep can differ from its flight (docs/model.md section 7). The \
           README's \"Departures\" section lists every departure of this implementation from the paper.\n";
     Section {
         title: "What reproduces and what does not".into(),

@@ -39,8 +39,8 @@ pub(super) fn known_section(
     let sc = &known.scenario;
     let mut b = String::new();
     b += &format!(
-        "Scenario `{}` ({}): {} UAVs, obstacles {}. Every preset flies with the MODEL.md defaults \
-         (alpha_v = {:.3} s^-1, k_c = {} N, tie-break on, r + rho = {} m). Paper values from MODEL.md \
+        "Scenario `{}` ({}): {} UAVs, obstacles {}. Every preset flies with the defaults of docs/model.md \
+         (alpha_v = {:.3} s^-1, k_c = {} N, tie-break on, r + rho = {} m). Paper values from docs/model.md \
          section 6 are in parentheses; `-` where the paper gives no number.\n\n",
         sc.name,
         sc.description,

@@ -2,7 +2,7 @@
 //! `report.md` with the figures inline.
 //!
 //! Sections: the known environment (paper Tables 2-4, Figs. 7-9: the five presets in a table
-//! beside the paper's values, MODEL.md section 6, with one sentence per claim and each flight's
+//! beside the paper's values, docs/model.md section 6, with one sentence per claim and each flight's
 //! figures), Fig. 9a (no inter-UAV field), the unknown environment (the RSHO sweep, its records
 //! and scatter, both experiments) and what reproduces. Every flight's rapier record is listed and
 //! drawn on its path map.
@@ -31,7 +31,7 @@ pub struct Options {
     pub quick: bool,
     /// Seed of every random draw (random fields, RSHO candidates).
     pub seed: u64,
-    /// Reward coefficients (MODEL.md section 5).
+    /// Reward coefficients (docs/model.md section 5).
     pub c1: f64,
     pub c2: f64,
 }
@@ -98,7 +98,7 @@ fn render(opts: &Options, sections: &[Section], pending: &[&str]) -> String {
     let mut s = String::new();
     s += "# swarmfield reproduction report\n\n";
     s += "Li et al., \"Multi-UAV Obstacle Avoidance and Formation Control in Unknown Environments\", Drones 2024, 8, 714, \
-          reproduced with the specification in MODEL.md.\n\n";
+          reproduced with the specification in docs/model.md.\n\n";
     s += &format!(
         "swarmfield {}; command `swarmfield reproduce --out <DIR> --seed {}{}`; Reward coefficients c1 = {}, c2 = {}.\n\n",
         env!("CARGO_PKG_VERSION"),

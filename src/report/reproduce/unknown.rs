@@ -66,7 +66,7 @@ fn experiments_text(
     b += &format!(
         "Both weight sets then fly in f64 (the fast simulator of the known-environment section), each validated with rapier: \
          Experiment 1 on field {EXP1_FIELD} of the sweep (obstacles {}), Experiment 2 on the Table 4 field (its HJB flight is the `iapf-optimal` \
-         flight of section 1). Paper values (MODEL.md section 6) in parentheses.\n\n",
+         flight of section 1). Paper values (docs/model.md section 6) in parentheses.\n\n",
         u.exp1.rsho.scenario.obstacles
             .iter()
             .map(|o| format!("({:.2}, {:.2})", o.center[0], o.center[1]))
@@ -135,7 +135,7 @@ fn sweep_text(opts: &Options, sweep: &RshoSweep) -> String {
     let best = &sweep.best;
     let mut b = String::new();
     b += &format!(
-        "RSHO random search (MODEL.md section 5) with the CPU tuner: {} sweep, {n_cand} candidates (wp uniform in [{}, {}), \
+        "RSHO random search (docs/model.md section 5) with the CPU tuner: {} sweep, {n_cand} candidates (wp uniform in [{}, {}), \
          wv in [{}, {}), wc = {}, draws violating R1 redrawn; candidate 0 is the HJB weights (2, 4, 0.5), included as a fixed \
          candidate) x {n_fields} random fields (standard generator: {} obstacles of r = {} m each), seed {}, c1 = {}, \
          c2 = {}; {} episodes in f32. Ranking: success rate, then mean Reward over the successful episodes, then id. \
@@ -183,7 +183,7 @@ fn sweep_text(opts: &Options, sweep: &RshoSweep) -> String {
             .collect();
         b += &format!(
             "The winner lies at the edge of the sampled box ({}): a wider range might score higher; the box is \
-             MODEL.md section 5's.\n\n",
+             docs/model.md section 5's.\n\n",
             edges.join(", ")
         );
     }

@@ -11,7 +11,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
-/// `count` candidates with wp ~ U[0.5, 5], wv ~ U[0.5, 10], wc = 0.5 (MODEL.md 5 step 1), from
+/// `count` candidates with wp ~ U[0.5, 5], wv ~ U[0.5, 10], wc = 0.5 (docs/model.md 5 step 1), from
 /// ChaCha8 seeded with `seed` on stream 0 (the fields use streams 2^32 + k). One stream for all
 /// candidates, unlike [`crate::tune::sampler`]'s stream per candidate: this is the sequence the
 /// consistency figures in docs/gpu.md were measured on.
@@ -30,7 +30,7 @@ pub fn random_candidates(seed: u64, count: usize) -> Vec<Candidate> {
         .collect()
 }
 
-/// Fields 0..count of the scenario's random-field spec (MODEL.md 5 default if it has none).
+/// Fields 0..count of the scenario's random-field spec (docs/model.md 5 default if it has none).
 pub fn random_fields(sc: &Scenario, seed: u64, count: usize) -> crate::Result<Vec<Field>> {
     let spec = sc.random_field.clone().unwrap_or_else(FieldSpec::standard);
     let (s, t) = (sc.starts(), sc.targets());
@@ -167,7 +167,7 @@ pub fn compare(
     let arrived_both = dr.len() as u64;
     let (rmax, rmed) = max_median(dr);
     let (tmax, tmed) = max_median(dt);
-    // MODEL.md 5's ranking of each backend's results (candidate-major, ids in order).
+    // docs/model.md 5's ranking of each backend's results (candidate-major, ids in order).
     let rank = |results: &[EpisodeResult]| {
         let stats: Vec<CandidateStats> = candidates
             .iter()
