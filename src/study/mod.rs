@@ -1,6 +1,7 @@
 //! Studies that several front ends share (the CLI, `reproduce`, the figures, library users):
 //! flying a scenario, comparing the controller presets, re-flying a sweep's best candidates in
-//! the rapier co-simulation. Everything here returns data; rendering is [`crate::report`]'s.
+//! the rapier co-simulation, and the paper's experiments behind `reproduce`. Everything here
+//! returns data; rendering is [`crate::report`]'s.
 
 pub mod flight;
 pub mod reproduce;
