@@ -11,6 +11,17 @@ pub fn fmt_t(t: Option<f64>) -> String {
     t.map(|t| format!("{t:.2}")).unwrap_or_else(|| "-".into())
 }
 
+/// The two header lines of a run summary: the scenario with its size, and the controller.
+pub fn scenario_lines(sc: &Scenario) -> String {
+    format!(
+        "scenario    {} ({} UAVs, {} obstacles)\ncontroller  {}\n",
+        sc.name,
+        sc.n(),
+        sc.obstacles.len(),
+        sc.controller_label()
+    )
+}
+
 /// One readable line per collision.
 pub fn collision_line(s: &EpisodeSummary) -> Option<String> {
     s.collision.map(|c| match c.kind {
@@ -38,13 +49,7 @@ pub fn summary_text(sc: &Scenario, s: &EpisodeSummary, c1: f64, c2: f64) -> Stri
             .collect::<Vec<_>>()
             .join(", ")
     };
-    o += &format!(
-        "scenario    {} ({} UAVs, {} obstacles)\ncontroller  {}\n",
-        sc.name,
-        sc.n(),
-        sc.obstacles.len(),
-        sc.controller_label()
-    );
+    o += &scenario_lines(sc);
     let outcome = match s.outcome {
         Outcome::Arrived => format!("arrived, mission time t_f = {:.2} s", s.t_end),
         Outcome::Collided => format!("collided: {}", collision_line(s).unwrap_or_default()),

@@ -29,13 +29,7 @@ fn fast_line(s: &EpisodeSummary) -> String {
 /// The readable summary of one validated episode.
 pub fn summary_text(sc: &Scenario, v: &Validation) -> String {
     let mut o = String::new();
-    o += &format!(
-        "scenario    {} ({} UAVs, {} obstacles)\ncontroller  {}\n",
-        sc.name,
-        sc.n(),
-        sc.obstacles.len(),
-        sc.controller_label()
-    );
+    o += &super::text::scenario_lines(sc);
     o += &format!("fast sim    {}\n", fast_line(&v.fast));
     let end = match v.cosim.outcome {
         Outcome::Arrived => format!("arrived at t = {:.2} s", v.cosim.t_end),

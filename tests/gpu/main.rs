@@ -55,6 +55,11 @@ const fn contains(text: &str, pat: &str) -> bool {
 }
 
 fn main() -> ExitCode {
+    // Mesa's Vulkan drivers complain on every probe of a headless machine without a runtime
+    // dir; give this process one before any thread starts, as the binary does.
+    if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
+        std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir());
+    }
     let mut args = Arguments::from_args();
     // libtest's environment default for --test-threads.
     if args.test_threads.is_none() {
