@@ -15,6 +15,9 @@ pub struct MergeArgs {
     /// Directory for the merged candidates.csv, fields.json, best.toml, sweep.json.
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
+    /// Overwrite a sweep (or merge) already in --out; --out is never one of the DIRs.
+    #[arg(long)]
+    pub force: bool,
     /// Rows of the top table.
     #[arg(long, default_value_t = 10)]
     pub top: usize,
@@ -24,7 +27,7 @@ pub struct MergeArgs {
 }
 
 pub fn run(a: MergeArgs) -> Result<()> {
-    let r = merge(&a.dirs, &a.out, a.top)?;
+    let r = merge(&a.dirs, &a.out, a.top, a.force)?;
     println!(
         "merged {} directories: {} candidates x {} fields, seed {}, backend {}",
         r.shards,

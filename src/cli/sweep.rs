@@ -99,6 +99,10 @@ pub struct SweepArgs {
     /// Overwrite a sweep already in --out.
     #[arg(long, conflicts_with = "resume")]
     pub force: bool,
+    /// With --resume: continue even though the earlier rows came from another backend (CPU vs
+    /// GPU, or another GPU adapter); sweep.json then names each backend in order.
+    #[arg(long, requires = "resume")]
+    pub force_backend: bool,
     /// Evaluate only the i-th of N contiguous slices of the candidates (1-based, e.g. 3/16);
     /// combine the shard directories with `swarmfield merge`.
     #[arg(long, value_name = "I/N", value_parser = parse_shard)]
@@ -223,6 +227,7 @@ pub fn run(a: SweepArgs) -> Result<()> {
         out: a.out.clone(),
         resume: a.resume,
         force: a.force,
+        force_backend: a.force_backend,
         shard: a.shard,
         progress: ProgressSink::new(Bar::episodes(!a.quiet)),
         stop: stop.clone(),

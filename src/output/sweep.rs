@@ -19,7 +19,9 @@ pub const SWEEP_VERSION: u32 = 1;
 /// The `sweep.json` document.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SweepDoc {
-    /// The evaluator (`cpu (2 threads)`, the GPU adapter; shards' backends joined by ` + `).
+    /// The evaluator (`cpu (2 threads)`, the GPU adapter); the backends of merged shards, or of
+    /// the parts of a sweep resumed with `--force-backend` in the order they wrote rows, joined
+    /// by ` + `.
     pub backend: String,
     /// The first of the ranking (docs/model.md section 5); null before any candidate finished.
     pub best: Option<CandidateDoc>,

@@ -2,7 +2,8 @@
 //! - `candidates.csv`: one row per finished candidate, in id order, appended as candidates finish.
 //!   Floats are written in Rust's shortest round-trip form, so a row read back (by `--resume` or
 //!   `merge`) gives the same numbers bit for bit; undefined means (no success) are empty cells,
-//!   the paper-strict Reward of a failing candidate is `-inf`.
+//!   the paper-strict Reward of a failing candidate is `-inf`. Both readers check every row
+//!   against the sweep ([`check_row`]) and refuse one that does not belong, naming its line.
 //! - `fields.json`: the generator settings, seed and every field's obstacles.
 //! - `sweep.json` ([`crate::output::sweep::SweepDoc`]): settings, backend, progress, wall time
 //!   and throughput (stable keys `backend`, `candidates`, `fields`, `episodes`, `wall_s`,
@@ -12,6 +13,7 @@
 use crate::error::{Error, Result};
 use crate::model::Weights;
 use crate::scenario::{FieldSpec, Scenario};
+use crate::tune::evaluate::Candidate;
 use crate::tune::fields::Field;
 use crate::tune::sampler::SamplerSpec;
 use crate::tune::score::CandidateStats;
@@ -165,6 +167,106 @@ pub fn parse_csv_row(line: &str) -> std::result::Result<CandidateStats, String> 
         mean_max_spacing_change: f(18)?,
         uav_steps: u(19)?,
     })
+}
+
+/// Checks that a row read back from `candidates.csv` is one this sweep could have written for
+/// candidate `expected`: the same id and weights (bit for bit, both follow from (seed, id)),
+/// `fields` episodes split into outcome counts that add up, the success means present exactly
+/// when something arrived, the paper-strict Reward consistent with them, and the text in the
+/// canonical form [`csv_row`] writes (so the rate columns match the counts). `line` is the raw
+/// text of the row, `row` what [`parse_csv_row`] made of it.
+pub fn check_row(
+    line: &str,
+    row: &CandidateStats,
+    expected: &Candidate,
+    fields: u64,
+) -> std::result::Result<(), String> {
+    if row.id != expected.id {
+        return Err(format!(
+            "it is candidate {}, expected candidate {}",
+            row.id, expected.id
+        ));
+    }
+    let (w, e) = (row.weights, expected.weights);
+    if [w.wp, w.wv, w.wc].map(f64::to_bits) != [e.wp, e.wv, e.wc].map(f64::to_bits) {
+        return Err(format!(
+            "candidate {} has weights ({}, {}, {}), but this sweep's seed gives ({}, {}, {})",
+            row.id,
+            fmt_f(w.wp),
+            fmt_f(w.wv),
+            fmt_f(w.wc),
+            e.wp,
+            e.wv,
+            e.wc
+        ));
+    }
+    if row.episodes as u64 != fields {
+        return Err(format!(
+            "candidate {} has {} episodes, the sweep has {fields} fields",
+            row.id, row.episodes
+        ));
+    }
+    let outcomes = [
+        row.arrived,
+        row.collided,
+        row.timeout,
+        row.trapped,
+        row.numeric_fault,
+    ]
+    .iter()
+    .map(|&k| k as u64)
+    .sum::<u64>();
+    if outcomes != fields {
+        return Err(format!(
+            "candidate {}: the outcome counts add up to {outcomes}, not to its {fields} episodes",
+            row.id
+        ));
+    }
+    let means = [
+        ("mean_reward_success", row.mean_reward_success),
+        ("mean_tf", row.mean_tf),
+        ("worst_tf", row.worst_tf),
+        ("mean_formation_error", row.mean_formation_error),
+        ("mean_max_spacing_change", row.mean_max_spacing_change),
+    ];
+    for (name, x) in means {
+        // An arrival at t = 0 gives a Reward of -inf, so the Reward mean may be -inf; every
+        // other mean of arrived episodes is a finite number >= 0.
+        let ok = if row.arrived == 0 {
+            x.is_nan()
+        } else if name == "mean_reward_success" {
+            !x.is_nan() && x != f64::INFINITY
+        } else {
+            x.is_finite() && x >= 0.0
+        };
+        if !ok {
+            return Err(format!(
+                "candidate {}: {name} = `{}` is not possible with {} arrivals",
+                row.id,
+                fmt_f(x),
+                row.arrived
+            ));
+        }
+    }
+    let strict = if row.arrived as u64 == fields {
+        row.mean_reward_success
+    } else {
+        f64::NEG_INFINITY
+    };
+    if row.mean_reward.to_bits() != strict.to_bits() {
+        return Err(format!(
+            "candidate {}: mean_reward = `{}` does not follow from its arrivals and mean_reward_success",
+            row.id,
+            fmt_f(row.mean_reward)
+        ));
+    }
+    if csv_row(row) != line {
+        return Err(format!(
+            "candidate {}: the row is not as a sweep writes it (the rates do not match the counts, or a number was reformatted)",
+            row.id
+        ));
+    }
+    Ok(())
 }
 
 /// The complete rows of a `candidates.csv` and the byte length they occupy (a torn last line

@@ -1,6 +1,6 @@
 //! `swarmfield merge`: shard directories of one sweep -> the output a single run would have
 //! written. `candidates.csv` rows are copied verbatim in id order, `fields.json` is checked to be
-//! identical in every shard and copied, `best.toml` comes from the ranking of all rows;
+//! identical in every shard and copied, every row is checked to belong to the sweep, `best.toml` comes from the ranking of all rows;
 //! `sweep.json` sums the shards' wall times and UAV-steps.
 
 use crate::error::{Error, Result};
@@ -23,16 +23,20 @@ pub struct MergeReport {
 }
 
 /// Merges `dirs` into `out`. Every directory must be a complete run of the same sweep and
-/// together they must cover every candidate exactly once.
-pub fn merge(dirs: &[PathBuf], out: &Path, top: usize) -> Result<MergeReport> {
+/// together they must cover every candidate exactly once, with every row one that sweep could
+/// have written ([`files::check_row`]). `out` must not be one of `dirs`, and a sweep already in
+/// `out` is replaced only with `force`.
+pub fn merge(dirs: &[PathBuf], out: &Path, top: usize, force: bool) -> Result<MergeReport> {
     if dirs.is_empty() {
         return Err(Error::Usage(
             "merge: give at least one shard directory".into(),
         ));
     }
+    check_out(dirs, out, force)?;
     let mut settings_json: Option<(Value, PathBuf)> = None;
     let mut fields_text: Option<(String, PathBuf)> = None;
-    let mut rows: Vec<(CandidateStats, String)> = Vec::new();
+    // (row, its text, its file, its line number)
+    let mut rows: Vec<(CandidateStats, String, PathBuf, usize)> = Vec::new();
     let mut backends: Vec<String> = Vec::new();
     let mut wall_s = 0.0;
     let mut rejected = None;
@@ -80,7 +84,13 @@ pub fn merge(dirs: &[PathBuf], out: &Path, top: usize) -> Result<MergeReport> {
         wall_s += doc["wall_s"].as_f64().unwrap_or(0.0);
         rejected = rejected.or(doc["rejected"].as_u64());
         let csv = files::read_csv(&d.join(CANDIDATES_CSV))?;
-        rows.extend(csv.rows.into_iter().zip(csv.lines));
+        rows.extend(
+            csv.rows
+                .into_iter()
+                .zip(csv.lines)
+                .enumerate()
+                .map(|(q, (s, l))| (s, l, d.join(CANDIDATES_CSV), q + 2)),
+        );
     }
     let (settings_v, first_dir) = settings_json.expect("at least one dir");
     let settings_doc: SettingsDoc = serde_json::from_value(settings_v).map_err(|e| {
@@ -90,7 +100,31 @@ pub fn merge(dirs: &[PathBuf], out: &Path, top: usize) -> Result<MergeReport> {
         )
     })?;
     let settings = settings_doc.sweep_settings();
-    rows.sort_by_key(|(s, _)| s.id);
+    let cand = settings
+        .sampler
+        .candidates(settings.seed, settings.candidates)
+        .map_err(|e| {
+            Error::io(
+                first_dir.join(SWEEP_JSON),
+                format!("settings do not give candidates: {e}"),
+            )
+        })?;
+    for (s, line, path, n) in &rows {
+        let checked = match cand.candidates.get(s.id as usize) {
+            Some(c) => files::check_row(line, s, c, settings.fields),
+            None => Err(format!(
+                "candidate {} is outside the sweep's {} candidates",
+                s.id, settings.candidates
+            )),
+        };
+        checked.map_err(|e| {
+            Error::Usage(format!(
+                "merge: {} line {n} does not belong to this sweep: {e}",
+                path.display()
+            ))
+        })?;
+    }
+    rows.sort_by_key(|r| r.0.id);
     for (q, w) in rows.windows(2).enumerate() {
         if w[0].0.id == w[1].0.id {
             return Err(Error::Usage(format!(
@@ -99,7 +133,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path, top: usize) -> Result<MergeReport> {
             )));
         }
     }
-    let have: Vec<u64> = rows.iter().map(|(s, _)| s.id).collect();
+    let have: Vec<u64> = rows.iter().map(|r| r.0.id).collect();
     if have.len() as u64 != settings.candidates
         || have.iter().enumerate().any(|(i, &id)| id != i as u64)
     {
@@ -116,7 +150,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path, top: usize) -> Result<MergeReport> {
 
     crate::output::ensure_dir(out)?;
     let mut w = CsvWriter::create(&out.join(CANDIDATES_CSV))?;
-    for (_, line) in &rows {
+    for (_, line, _, _) in &rows {
         w.line(line)?;
     }
     w.flush()?;
@@ -124,7 +158,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path, top: usize) -> Result<MergeReport> {
         &out.join(FIELDS_JSON),
         &fields_text.expect("at least one dir").0,
     )?;
-    let stats: Vec<CandidateStats> = rows.into_iter().map(|(s, _)| s).collect();
+    let stats: Vec<CandidateStats> = rows.into_iter().map(|r| r.0).collect();
     let order = ranking(&stats);
     if let Some(&b) = order.first() {
         files::write_best(out, &stats[b], &settings, "best of all candidates")?;
@@ -145,4 +179,30 @@ pub fn merge(dirs: &[PathBuf], out: &Path, top: usize) -> Result<MergeReport> {
         &(serde_json::to_string_pretty(&doc).expect("json") + "\n"),
     )?;
     Ok(report)
+}
+
+/// `--out` of a merge: never one of the inputs (they would be overwritten while being read),
+/// and a directory that already holds a sweep only with `force` (as `sweep` asks).
+fn check_out(dirs: &[PathBuf], out: &Path, force: bool) -> Result<()> {
+    let same = |a: &Path, b: &Path| match (a.canonicalize(), b.canonicalize()) {
+        (Ok(x), Ok(y)) => x == y,
+        _ => a == b,
+    };
+    if let Some(d) = dirs.iter().find(|d| same(d, out)) {
+        return Err(Error::Usage(format!(
+            "merge: --out {} is one of the shard directories ({}); choose another --out",
+            out.display(),
+            d.display()
+        )));
+    }
+    let holds = [CANDIDATES_CSV, SWEEP_JSON, FIELDS_JSON]
+        .iter()
+        .any(|f| out.join(f).exists());
+    if holds && !force {
+        return Err(Error::Usage(format!(
+            "merge: {} already holds a sweep; overwrite it with --force, or choose another --out",
+            out.display()
+        )));
+    }
+    Ok(())
 }

@@ -9,7 +9,7 @@ use crate::error::{Error, Result};
 use crate::output::sweep::{ShardDoc, SweepDoc};
 use crate::progress::ProgressSink;
 use crate::scenario::Scenario;
-use crate::tune::evaluate::{Evaluator, Job};
+use crate::tune::evaluate::{Candidate, Evaluator, Job};
 use crate::tune::fields::{generate, Field};
 pub use crate::tune::files::SweepSettings;
 use crate::tune::files::{self, CANDIDATES_CSV, FIELDS_JSON, SWEEP_JSON};
@@ -70,6 +70,9 @@ pub struct SweepOptions {
     pub resume: bool,
     /// Overwrite an existing sweep in `out`.
     pub force: bool,
+    /// With `resume`: continue a sweep whose rows another backend wrote (`sweep.json` then
+    /// names every backend, in order).
+    pub force_backend: bool,
     pub shard: Option<Shard>,
     /// Receives the episodes as they finish.
     pub progress: ProgressSink,
@@ -174,6 +177,46 @@ struct Resumed {
     stats: Vec<CandidateStats>,
     csv_len: u64,
     wall_s: f64,
+    /// The backend to record: the earlier parts' backends and this run's, joined by ` + `.
+    backend: String,
+}
+
+/// What decides whether two backends give the same rows: the CPU's thread count does not, the
+/// GPU adapter may (f32 arithmetic on other hardware).
+fn backend_family(name: &str) -> &str {
+    if name.starts_with("cpu") {
+        "cpu"
+    } else {
+        name
+    }
+}
+
+/// The `backend` of a resumed sweep: the earlier one with its last part replaced by `now` when
+/// they are the same family; another family only with `force_backend` (then appended, so
+/// `sweep.json` names every backend in the order they wrote rows).
+fn resumed_backend(
+    dir: &Path,
+    before: &str,
+    now: &str,
+    has_rows: bool,
+    force_backend: bool,
+) -> Result<String> {
+    if !has_rows || before.is_empty() {
+        return Ok(now.to_string());
+    }
+    let mut parts: Vec<&str> = before.split(" + ").collect();
+    let last = parts.last().copied().unwrap_or("");
+    if backend_family(last) == backend_family(now) {
+        *parts.last_mut().expect("one part") = now;
+    } else if force_backend {
+        parts.push(now);
+    } else {
+        return Err(Error::Usage(format!(
+            "--resume {}: its rows were written by {last}, this run uses {now}; the backends' rows differ in the last bits, so resume with the same --backend, or give --force-backend to mix them (sweep.json then names both)",
+            dir.display()
+        )));
+    }
+    Ok(parts.join(" + "))
 }
 
 fn prepare_out(
@@ -182,6 +225,8 @@ fn prepare_out(
     set: &SweepSettings,
     opts: &SweepOptions,
     fields_text: &str,
+    cand: &[Candidate],
+    backend_now: &str,
 ) -> Result<Option<Resumed>> {
     crate::output::ensure_dir(dir)?;
     let csv = dir.join(CANDIDATES_CSV);
@@ -219,18 +264,64 @@ fn prepare_out(
             .map(|s| s.json(set.candidates))
             .unwrap_or(Value::Null);
         if files::normalise(&doc["shard"]) != shard_now {
+            let was = match (
+                doc["shard"]["index"].as_u64(),
+                doc["shard"]["count"].as_u64(),
+            ) {
+                (Some(i), Some(n)) => format!("--shard {i}/{n}"),
+                _ => "a run without --shard".into(),
+            };
+            let now = opts
+                .shard
+                .map_or("without --shard".into(), |s| format!("with --shard {s}"));
             return Err(Error::Usage(format!(
-                "--resume {}: it was run with another --shard ({})",
-                dir.display(),
-                doc["shard"]
+                "--resume {}: the sweep there is {was}, this run is {now}; resume it with the same --shard",
+                dir.display()
             )));
         }
         let contents = files::read_csv(&csv)?;
+        // Rows are checked against what this sweep would write; a row that does not belong
+        // (another seed, an edited number) refuses the resume rather than being mixed in or
+        // silently dropped: the user decides what to keep.
+        let slice = opts
+            .shard
+            .map_or(0..set.candidates, |s| s.range(set.candidates));
+        let width = slice.end - slice.start;
+        if contents.rows.len() as u64 > width {
+            return Err(Error::io(
+                &csv,
+                format!(
+                    "holds {} rows, but the sweep (slice) has {width} candidates",
+                    contents.rows.len()
+                ),
+            ));
+        }
+        for (q, (row, line)) in contents.rows.iter().zip(&contents.lines).enumerate() {
+            let expected = &cand[(slice.start + q as u64) as usize];
+            files::check_row(line, row, expected, set.fields).map_err(|e| {
+                Error::io(
+                    &csv,
+                    format!(
+                        "line {} (row {}) does not belong to this sweep: {e}; remove that line and the ones after it to re-evaluate them, or start again with --force",
+                        q + 2,
+                        q + 1
+                    ),
+                )
+            })?;
+        }
+        let backend = resumed_backend(
+            dir,
+            doc["backend"].as_str().unwrap_or(""),
+            backend_now,
+            !contents.rows.is_empty(),
+            opts.force_backend,
+        )?;
         let wall_s = doc["wall_s"].as_f64().unwrap_or(0.0);
         return Ok(Some(Resumed {
             stats: contents.rows,
             csv_len: contents.complete_len,
             wall_s,
+            backend,
         }));
     }
     if csv.exists() && !opts.force {
@@ -281,7 +372,15 @@ pub fn sweep(
     let mut writer = None;
     let mut next = slice.start;
     if let Some(dir) = &opts.out {
-        match prepare_out(dir, sc, set, opts, &fields_text)? {
+        match prepare_out(
+            dir,
+            sc,
+            set,
+            opts,
+            &fields_text,
+            &cand.candidates,
+            &report.backend,
+        )? {
             Some(r) => {
                 for (q, s) in r.stats.iter().enumerate() {
                     if s.id != slice.start + q as u64 || s.episodes as u64 != set.fields {
@@ -300,6 +399,7 @@ pub fn sweep(
                 }
                 report.stats = r.stats;
                 report.total_wall_s = r.wall_s;
+                report.backend = r.backend;
                 writer = Some(files::CsvWriter::append(
                     &dir.join(CANDIDATES_CSV),
                     r.csv_len,

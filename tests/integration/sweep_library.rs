@@ -75,7 +75,7 @@ fn shards_merged_equal_a_single_run_byte_for_byte() {
         dirs.push(d);
     }
     let out = t.path().join("merged");
-    merge(&dirs, &out, 5).unwrap();
+    merge(&dirs, &out, 5, false).unwrap();
     for f in ["candidates.csv", "fields.json", "best.toml"] {
         assert_eq!(
             read(&t.path().join("single"), f),
@@ -110,7 +110,7 @@ fn shards_merged_equal_a_single_run_byte_for_byte() {
     assert_eq!(merged["merged_from"].as_array().unwrap().len(), 3);
     assert!(single.get("merged_from").is_none());
     // A missing shard is refused.
-    assert!(merge(&dirs[..2], &t.path().join("partial"), 5).is_err());
+    assert!(merge(&dirs[..2], &t.path().join("partial"), 5, false).is_err());
 }
 
 #[test]
