@@ -1,7 +1,7 @@
 //! `swarmfield merge`: shard directories of one sweep -> the output a single run would have
-//! written. `candidates.csv` rows are copied verbatim in id order, `fields.json` is checked to be
-//! identical in every shard and copied, every row is checked to belong to the sweep, `best.toml` comes from the ranking of all rows;
-//! `sweep.json` sums the shards' wall times and UAV-steps.
+//! written. `candidates.csv` rows are checked to belong to the sweep and copied verbatim in id
+//! order, `fields.json` is checked to be identical in every shard and copied, `best.toml` comes
+//! from the ranking of all rows; `sweep.json` sums the shards' wall times and UAV-steps.
 
 use crate::error::{Error, Result};
 use crate::output::sweep::{SettingsDoc, SweepDoc};
