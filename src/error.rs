@@ -25,6 +25,9 @@ pub enum Error {
     /// A physics co-simulation failure (NaN body, quarantined body, ...).
     #[error("physics: {0}")]
     Physics(String),
+    /// Stdout could not be written (a full disk, a closed pipe): the results were not delivered.
+    #[error("cannot write to stdout: {0}")]
+    Stdout(String),
     /// The run was interrupted (Ctrl-C); finished results are kept.
     #[error("interrupted: {0}")]
     Interrupted(String),
@@ -38,6 +41,11 @@ impl Error {
             Error::Interrupted(_) => 130,
             _ => 1,
         }
+    }
+
+    /// A failed write to stdout.
+    pub fn stdout(e: std::io::Error) -> Self {
+        Error::Stdout(e.to_string())
     }
 
     pub fn io(path: impl AsRef<std::path::Path>, e: impl std::fmt::Display) -> Self {

@@ -1,5 +1,6 @@
 //! Options shared by several subcommands.
 
+use super::io::note;
 use clap::{Args, ValueEnum};
 use std::path::{Path, PathBuf};
 use swarmfield::error::{Error, Result};
@@ -28,7 +29,7 @@ pub fn load_scenario(path: Option<&Path>) -> Result<Scenario> {
         None => Scenario::default_paper(),
     };
     for w in &sc.warnings {
-        eprintln!("warning: {}: {w}", sc.source);
+        note!("warning: {}: {w}", sc.source);
     }
     Ok(sc)
 }

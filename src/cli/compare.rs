@@ -1,6 +1,7 @@
 //! `swarmfield compare`: the paper's controller variants on one scenario.
 
 use super::common::{load_scenario, Format, RewardArgs};
+use super::io::outln;
 use clap::Args;
 use swarmfield::error::Result;
 use swarmfield::output::metrics::MetricsDoc;
@@ -29,21 +30,28 @@ pub fn run(a: CompareArgs) -> Result<()> {
                 ..MetricsDoc::new(&sc.clone().with_preset(*p), s, a.reward.c1, a.reward.c2)
             })
             .collect();
-        println!("{}", serde_json::to_string_pretty(&docs).expect("json"));
+        outln!("{}", serde_json::to_string_pretty(&docs).expect("json"))?;
         return Ok(());
     }
-    println!(
+    outln!(
         "scenario {} ({} UAVs, {} obstacles), c1 = {}, c2 = {}",
         sc.name,
         sc.n(),
         sc.obstacles.len(),
         a.reward.c1,
         a.reward.c2
-    );
-    println!(
+    )?;
+    outln!(
         "{:<26} {:<28} {:>7} {:>7} {:>7} {:>7} {:>8} {:>9}  escape",
-        "preset", "outcome", "t [s]", "max d", "min d", "max chg", "min clr", "Reward"
-    );
+        "preset",
+        "outcome",
+        "t [s]",
+        "max d",
+        "min d",
+        "max chg",
+        "min clr",
+        "Reward"
+    )?;
     for (p, s) in &rows {
         let r = s.reward(a.reward.c1, a.reward.c2);
         let esc = s
@@ -52,7 +60,7 @@ pub fn run(a: CompareArgs) -> Result<()> {
             .map(|i| (i + 1).to_string())
             .collect::<Vec<_>>()
             .join(",");
-        println!(
+        outln!(
             "{:<26} {:<28} {:>7} {:>7.2} {:>7.2} {:>7.2} {:>8} {:>9}  {}",
             p.name(),
             s.outcome_label(),
@@ -71,8 +79,8 @@ pub fn run(a: CompareArgs) -> Result<()> {
                 "-inf".into()
             },
             if esc.is_empty() { "-".into() } else { esc }
-        );
+        )?;
     }
-    println!("(t = mission time when arrived, else the time the run ended; min clr = closest approach to an obstacle centre)");
+    outln!("(t = mission time when arrived, else the time the run ended; min clr = closest approach to an obstacle centre)")?;
     Ok(())
 }

@@ -2,6 +2,7 @@
 //! far they agree. Needs an adapter.
 
 use super::common::{Format, RewardArgs, ScenarioArgs};
+use super::io::{out, outln};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use swarmfield::error::{Error, Result};
@@ -115,12 +116,12 @@ pub fn run(a: ConsistencyArgs) -> Result<()> {
             doc["gpu_seconds"] = serde_json::json!(tg);
             doc["cpu_uav_steps_per_s"] = serde_json::json!(sc_steps as f64 / tc.max(1e-9));
             doc["gpu_uav_steps_per_s"] = serde_json::json!(sg_steps as f64 / tg.max(1e-9));
-            println!("{}", serde_json::to_string_pretty(&doc).expect("json"));
+            outln!("{}", serde_json::to_string_pretty(&doc).expect("json"))?;
         }
-        Format::Text => print!(
+        Format::Text => out!(
             "{}",
             text(&a, &sc.name, &rep, (tc, sc_steps), (tg, sg_steps))
-        ),
+        )?,
     }
     Ok(())
 }

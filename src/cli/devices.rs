@@ -2,6 +2,7 @@
 //! and what a sweep's `--backend` choice resolves to; `--probe` flies a tiny sweep on it.
 
 use super::common::Format;
+use super::io::{note, out, outln};
 use clap::Args;
 use serde_json::json;
 use swarmfield::error::{Error, Result};
@@ -63,13 +64,13 @@ pub fn run(a: DevicesArgs) -> Result<()> {
     // Listing first, so that a failing `--backend gpu` still shows what was found.
     if a.format == Format::Text {
         if found.is_empty() {
-            println!(
+            outln!(
                 "no adapters found (wgpu backends: WGPU_BACKEND={})",
                 std::env::var("WGPU_BACKEND").unwrap_or_else(|_| "<all>".into())
-            );
+            )?;
         }
         for ad in &found {
-            print!("{}", adapter_text(ad));
+            out!("{}", adapter_text(ad))?;
         }
     }
     let sel = select(choice, &opts)?;
@@ -80,7 +81,7 @@ pub fn run(a: DevicesArgs) -> Result<()> {
         }
         Selected::Cpu { fallback } => {
             if let Some(l) = &fallback {
-                eprintln!("{l}");
+                note!("{l}");
             }
             let e = CpuEvaluator::new(None)?;
             let name = e.name();
@@ -101,12 +102,12 @@ pub fn run(a: DevicesArgs) -> Result<()> {
                 "fallback": fallback,
                 "probe": probe,
             });
-            println!("{}", serde_json::to_string_pretty(&doc).expect("json"));
+            outln!("{}", serde_json::to_string_pretty(&doc).expect("json"))?;
         }
         Format::Text => {
-            println!("--backend {}: {selected}", choice.name());
+            outln!("--backend {}: {selected}", choice.name())?;
             if let Some(p) = probe {
-                println!(
+                outln!(
                     "probe: {} episodes, outcomes {}, {:.3e} UAV-steps/s",
                     p["episodes"],
                     p["outcomes"]
@@ -118,7 +119,7 @@ pub fn run(a: DevicesArgs) -> Result<()> {
                             .join(" "))
                         .unwrap_or_default(),
                     p["uav_steps_per_s"].as_f64().unwrap_or(0.0)
-                );
+                )?;
             }
         }
     }

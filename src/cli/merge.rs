@@ -1,5 +1,6 @@
 //! `swarmfield merge`: combine the shard directories of one sweep.
 
+use super::io::{out, outln};
 use clap::Args;
 use std::path::PathBuf;
 use swarmfield::error::Result;
@@ -25,16 +26,16 @@ pub struct MergeArgs {
 
 pub fn run(a: MergeArgs) -> Result<()> {
     let r = merge(&a.dirs, &a.out, a.top)?;
-    println!(
+    outln!(
         "merged {} directories: {} candidates x {} fields, seed {}, backend {}",
         r.shards,
         r.stats.len(),
         r.fields,
         r.seed,
         r.backends.join(" + ")
-    );
-    print!("{}", top_table(&r.stats, a.top));
-    println!(
+    )?;
+    out!("{}", top_table(&r.stats, a.top))?;
+    outln!(
         "shards together: {} UAV-steps in {:.2} s of sweep time ({:.3e} UAV-steps/s)",
         r.uav_steps,
         r.wall_s,
@@ -43,18 +44,18 @@ pub fn run(a: MergeArgs) -> Result<()> {
         } else {
             0.0
         }
-    );
-    println!(
+    )?;
+    outln!(
         "wrote {0}/candidates.csv, {0}/fields.json, {0}/best.toml, {0}/sweep.json",
         a.out.display()
-    );
+    )?;
     if a.plot {
         let title = format!(
             "RSHO sweep (seed {}, {} fields, {} shards)",
             r.seed, r.fields, r.shards
         );
         for f in sweep_scatter_of(&a.out, &r.stats, &title)? {
-            println!("wrote {}", f.display());
+            outln!("wrote {}", f.display())?;
         }
     }
     Ok(())

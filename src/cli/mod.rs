@@ -5,6 +5,7 @@ pub mod common;
 pub mod compare;
 pub mod consistency;
 pub mod devices;
+pub mod io;
 pub mod merge;
 pub mod progress;
 pub mod reproduce;
@@ -12,6 +13,7 @@ pub mod run;
 pub mod sweep;
 pub mod validate;
 
+use self::io::note;
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
@@ -68,7 +70,7 @@ pub fn main() -> ExitCode {
     match res {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e}");
+            note!("error: {e}");
             ExitCode::from(e.exit_code())
         }
     }

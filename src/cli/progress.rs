@@ -1,6 +1,7 @@
 //! The terminal side of long work: an indicatif bar on a terminal, a plain line every 10 s
 //! when stderr is a file or a pipe (so a batch log shows the job is alive), and Ctrl-C.
 
+use super::io::note;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -71,7 +72,7 @@ impl Progress for Bar {
             0.0
         };
         let unit = self.unit;
-        eprintln!("progress: {done}/{len} {unit}, {rate:.0} {unit}/s, ETA {eta:.0} s");
+        note!("progress: {done}/{len} {unit}, {rate:.0} {unit}/s, ETA {eta:.0} s");
     }
 
     fn message(&self, msg: &str) {
@@ -79,7 +80,7 @@ impl Progress for Bar {
     }
 
     fn note(&self, line: &str) {
-        self.bar.suspend(|| eprintln!("{line}"));
+        self.bar.suspend(|| note!("{line}"));
     }
 
     fn finish(&self) {
@@ -94,12 +95,12 @@ pub fn install_ctrlc(stop: &Arc<AtomicBool>, after: &'static str, kept: &'static
     let flag = stop.clone();
     let res = ctrlc::set_handler(move || {
         if flag.swap(true, Ordering::SeqCst) {
-            eprintln!("\ninterrupted again: exiting now ({kept})");
+            note!("\ninterrupted again: exiting now ({kept})");
             std::process::exit(130);
         }
-        eprintln!("\nCtrl-C: stopping after the current {after} (press again to quit at once)");
+        note!("\nCtrl-C: stopping after the current {after} (press again to quit at once)");
     });
     if let Err(e) = res {
-        eprintln!("warning: cannot install the Ctrl-C handler ({e}); Ctrl-C will end the work at once ({kept})");
+        note!("warning: cannot install the Ctrl-C handler ({e}); Ctrl-C will end the work at once ({kept})");
     }
 }

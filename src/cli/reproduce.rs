@@ -1,6 +1,7 @@
 //! `swarmfield reproduce`: the paper's experiments end to end, written as `report.md`.
 
 use super::common::RewardArgs;
+use super::io::outln;
 use super::progress::Bar;
 use clap::Args;
 use std::path::PathBuf;
@@ -38,6 +39,6 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
         false,
     );
     let report = reproduce(&opts, &bar)?;
-    println!("wrote {}", report.display());
+    outln!("wrote {}", report.display())?;
     Ok(())
 }

@@ -1,6 +1,7 @@
 //! `swarmfield run`: fly one scenario with the fast simulator.
 
 use super::common::{Format, RewardArgs, ScenarioArgs};
+use super::io::{out, outln};
 use clap::Args;
 use std::path::PathBuf;
 use swarmfield::error::{Error, Result};
@@ -52,21 +53,21 @@ pub fn run(a: RunArgs) -> Result<()> {
         }
     }
     match a.format {
-        Format::Json => println!("{}", serde_json::to_string_pretty(&doc).expect("json")),
-        Format::Text => print!("{}", summary_text(&sc, &s, a.reward.c1, a.reward.c2)),
+        Format::Json => outln!("{}", serde_json::to_string_pretty(&doc).expect("json"))?,
+        Format::Text => out!("{}", summary_text(&sc, &s, a.reward.c1, a.reward.c2))?,
     }
     if let (Some(dir), Format::Text) = (&a.out, a.format) {
-        println!(
+        outln!(
             "wrote {}/trajectory.csv and {}/metrics.json",
             dir.display(),
             dir.display()
-        );
+        )?;
         if a.plot {
-            println!(
+            outln!(
                 "wrote {}/{{path_map,velocity,spacing}}.{{svg,png}} and {}/formation.gif",
                 dir.display(),
                 dir.display()
-            );
+            )?;
         }
     }
     Ok(())

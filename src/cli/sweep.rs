@@ -1,6 +1,7 @@
 //! `swarmfield sweep`: RSHO random search of the consensus weights over random obstacle fields.
 
 use super::common::{load_scenario, RewardArgs};
+use super::io::{note, Report};
 use super::progress::{install_ctrlc, Bar};
 use clap::Args;
 use std::path::PathBuf;
@@ -199,7 +200,7 @@ fn evaluator(a: &SweepArgs, stop: &Arc<AtomicBool>) -> Result<Box<dyn Evaluator>
         Selected::Gpu(g) => Ok(Box::new(g.with_cancel(stop.clone()))),
         Selected::Cpu { fallback } => {
             if let Some(line) = fallback {
-                eprintln!("{line}");
+                note!("{line}");
             }
             cpu()
         }
@@ -207,6 +208,8 @@ fn evaluator(a: &SweepArgs, stop: &Arc<AtomicBool>) -> Result<Box<dyn Evaluator>
 }
 
 pub fn run(a: SweepArgs) -> Result<()> {
+    // With --out the files are the result: a broken terminal does not stop the sweep.
+    let mut rep = Report::new(a.out.is_some());
     let (sc, set) = a.settings()?;
     // Input errors first, before a GPU is probed.
     check_settings(&set)?;
@@ -232,7 +235,7 @@ pub fn run(a: SweepArgs) -> Result<()> {
     let slice = a
         .shard
         .map_or(0..set.candidates, |s| s.range(set.candidates));
-    println!(
+    rep.line(format_args!(
         "sweep of {} ({} UAVs): {} candidates{} x {} fields ({} obstacles, r = {} m), seed {}, sampler {}, wp in [{}, {}), wv in [{}, {}), wc = {}, c1 = {}, c2 = {}, backend {}",
         sc.name,
         sc.n(),
@@ -251,19 +254,19 @@ pub fn run(a: SweepArgs) -> Result<()> {
         set.c1,
         set.c2,
         ev.name()
-    );
+    ))?;
     let r = sweep(&sc, &set, &opts, ev.as_mut(), a.top)?;
     if set.sampler.reject_r1.is_some() {
-        println!(
+        rep.line(format_args!(
             "R1 rule (wv^2 lambda_2 >= 2 wp wc, lambda_2 = {}): {} draws rejected",
             set.sampler.reject_r1.unwrap_or(0.0),
             r.rejected
-        );
+        ))?;
     }
     if !r.stats.is_empty() {
-        print!("{}", top_table(&r.stats, a.top));
+        rep.text(format_args!("{}", top_table(&r.stats, a.top)))?;
     }
-    println!(
+    rep.line(format_args!(
         "throughput: {} episodes, {} UAV-steps in {:.2} s: {:.3e} UAV-steps/s, {:.1} episodes/s, {:.2} candidate-evaluations/s ({})",
         r.episodes_run,
         r.uav_steps_run,
@@ -272,34 +275,34 @@ pub fn run(a: SweepArgs) -> Result<()> {
         r.episodes_per_s(),
         r.evaluations_per_s(),
         r.backend
-    );
+    ))?;
     let faults = r.numeric_faults();
     if faults > 0 {
-        eprintln!("warning: {faults} episodes ended in a numeric fault (non-finite control); they count as failures (column numeric_fault)");
+        note!("warning: {faults} episodes ended in a numeric fault (non-finite control); they count as failures (column numeric_fault)");
     }
     if r.complete && a.validate_top > 0 {
-        println!("validate-top {}: the best candidates in the rapier2d co-simulation on the sweep's fields", a.validate_top);
+        rep.line(format_args!("validate-top {}: the best candidates in the rapier2d co-simulation on the sweep's fields", a.validate_top))?;
         let bar = Bar::episodes(!a.quiet);
         bar.add_length(a.validate_top.min(r.stats.len()) as u64 * set.fields);
         let top = validate_top(&sc, &set, &r.stats, a.validate_top, &|| bar.inc(1), &stop);
         bar.finish();
         for v in top? {
-            println!("  {}", top_validation_line(&v));
+            rep.line(format_args!("  {}", top_validation_line(&v)))?;
         }
     }
     if let Some(dir) = &a.out {
         if r.complete {
-            println!(
+            rep.line(format_args!(
                 "wrote {0}/candidates.csv, {0}/fields.json, {0}/best.toml, {0}/sweep.json",
                 dir.display()
-            );
+            ))?;
             if a.plot {
                 let title = format!(
                     "RSHO sweep of {} (seed {}, {} fields)",
                     sc.name, set.seed, set.fields
                 );
                 for f in sweep_scatter_of(dir, &r.stats, &title)? {
-                    println!("wrote {}", f.display());
+                    rep.line(format_args!("wrote {}", f.display()))?;
                 }
             }
         }
@@ -315,5 +318,5 @@ pub fn run(a: SweepArgs) -> Result<()> {
             "{done} of {total} candidates finished; {how}"
         )));
     }
-    Ok(())
+    rep.finish()
 }

@@ -2,6 +2,7 @@
 //! and compare them, on the scenario's obstacles or on many random fields.
 
 use super::common::{Format, ScenarioArgs};
+use super::io::{out, outln};
 use super::progress::{install_ctrlc, Bar};
 use clap::Args;
 use std::path::{Path, PathBuf};
@@ -119,16 +120,16 @@ fn single(
         }
     }
     match a.format {
-        Format::Json => println!("{}", json_text(&doc)),
+        Format::Json => outln!("{}", json_text(&doc))?,
         Format::Text => {
-            print!("{}", summary_text(sc, &v));
+            out!("{}", summary_text(sc, &v))?;
             if let Some(dir) = &a.out {
                 let d = dir.display();
-                println!("wrote {d}/contacts.csv, {d}/trajectory.csv and {d}/validation.json");
+                outln!("wrote {d}/contacts.csv, {d}/trajectory.csv and {d}/validation.json")?;
                 if a.plot {
-                    println!(
+                    outln!(
                         "wrote {d}/{{path_map,velocity,spacing}}.{{svg,png}} and {d}/formation.gif"
-                    );
+                    )?;
                 }
             }
         }
@@ -186,12 +187,12 @@ fn many(
         })?;
     }
     match a.format {
-        Format::Json => println!("{}", json_text(&doc)),
+        Format::Json => outln!("{}", json_text(&doc))?,
         Format::Text => {
-            print!("{}", fields_text(&run, &rows));
+            out!("{}", fields_text(&run, &rows))?;
             if let Some(dir) = &a.out {
                 let d = dir.display();
-                println!("wrote {d}/fields.csv and {d}/validation.json");
+                outln!("wrote {d}/fields.csv and {d}/validation.json")?;
             }
         }
     }

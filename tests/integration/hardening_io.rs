@@ -1,0 +1,106 @@
+//! The binary on hostile terminals and inputs: a stdout or stderr that cannot be written, negative
+//! numbers in numeric flags, scenario paths that are not regular files, and control characters
+//! in names. Every case must end with a normal exit code and a one-line error, never a panic
+//! (exit 101), a hang or an unbounded read.
+
+use crate::support::{bin, scenario_path, text};
+use std::process::{Output, Stdio};
+
+/// Exit code of a Rust panic: must never be seen.
+const PANIC: i32 = 101;
+
+fn assert_no_panic(o: &Output, what: &str) {
+    let err = text(&o.stderr);
+    assert_ne!(o.status.code(), Some(PANIC), "{what} panicked: {err}");
+    assert!(!err.contains("panicked"), "{what} panicked: {err}");
+}
+
+/// `/dev/full` answers every write with ENOSPC.
+#[cfg(target_os = "linux")]
+fn dev_full() -> Stdio {
+    Stdio::from(std::fs::File::create("/dev/full").expect("/dev/full"))
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn full_stdout_ends_with_one_error_line_and_exit_1() {
+    let dup = tempfile::tempdir().unwrap();
+    let cases: Vec<Vec<String>> = vec![
+        vec!["run".into()],
+        vec!["run".into(), "--format".into(), "json".into()],
+        vec!["compare".into()],
+        vec![
+            "run".into(),
+            "--out".into(),
+            dup.path().join("run").display().to_string(),
+        ],
+    ];
+    for args in cases {
+        let o = bin()
+            .args(&args)
+            .stdout(dev_full())
+            .output()
+            .expect("run swarmfield");
+        let what = args.join(" ");
+        assert_no_panic(&o, &what);
+        assert_eq!(o.status.code(), Some(1), "{what}");
+        let err = text(&o.stderr);
+        let lines: Vec<&str> = err.lines().collect();
+        assert_eq!(lines.len(), 1, "{what}: {err}");
+        assert!(
+            lines[0].starts_with("error: cannot write to stdout"),
+            "{what}: {err}"
+        );
+    }
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn full_stderr_does_not_stop_a_run_with_warnings() {
+    // Without allow_duplicates the literal scenario's duplicate obstacles are dropped with a
+    // warning on stderr each.
+    let text_in = std::fs::read_to_string(scenario_path("paper_known_literal.toml")).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("dup.toml");
+    let body: String = text_in
+        .lines()
+        .filter(|l| !l.contains("allow_duplicates"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    std::fs::write(&p, body).unwrap();
+    let warned = bin().arg("run").arg(&p).output().unwrap();
+    assert!(
+        text(&warned.stderr).contains("warning:"),
+        "the scenario must warn"
+    );
+    let o = bin()
+        .arg("run")
+        .arg(&p)
+        .stderr(dev_full())
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0));
+    assert_eq!(o.stdout, warned.stdout, "stdout must not depend on stderr");
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn sweep_with_out_writes_its_files_when_stdout_is_full() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("sweep");
+    let o = bin()
+        .args(["sweep", "--candidates", "3", "--fields", "1", "--quiet"])
+        .args(["--backend", "cpu", "--out"])
+        .arg(&out)
+        .stdout(dev_full())
+        .output()
+        .unwrap();
+    assert_no_panic(&o, "sweep --out > /dev/full");
+    assert_eq!(o.status.code(), Some(1));
+    assert!(text(&o.stderr).contains("cannot write to stdout"));
+    for f in ["candidates.csv", "fields.json", "best.toml", "sweep.json"] {
+        assert!(out.join(f).is_file(), "{f} missing");
+    }
+    let csv = std::fs::read_to_string(out.join("candidates.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 4, "header and 3 candidates: {csv}");
+}
