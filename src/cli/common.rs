@@ -68,6 +68,18 @@ pub struct RewardArgs {
     pub c2: f64,
 }
 
+/// `value_parser`s of the whole-number flags: a negative or fractional value is rejected with
+/// the allowed range (clap adds the flag and the value).
+macro_rules! whole_parser {
+    ($($name:ident: $t:ty),*) => {$(
+        pub fn $name(s: &str) -> std::result::Result<$t, String> {
+            s.parse::<$t>()
+                .map_err(|_| format!("must be a whole number in 0..={}", <$t>::MAX))
+        }
+    )*};
+}
+whole_parser!(whole_u32: u32, whole_u64: u64, whole_usize: usize);
+
 impl RewardArgs {
     pub fn check(&self) -> Result<()> {
         for (n, v) in [("--c1", self.c1), ("--c2", self.c2)] {

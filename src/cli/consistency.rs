@@ -1,7 +1,7 @@
 //! `swarmfield consistency`: the same episodes on the CPU (f32 reference) and the GPU, and how
 //! far they agree. Needs an adapter.
 
-use super::common::{Format, RewardArgs, ScenarioArgs};
+use super::common::{whole_u32, whole_u64, whole_usize, Format, RewardArgs, ScenarioArgs};
 use super::io::{out, outln};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -17,22 +17,22 @@ pub struct ConsistencyArgs {
     #[command(flatten)]
     pub scenario: ScenarioArgs,
     /// Random candidates: wp ~ U[0.5, 5], wv ~ U[0.5, 10], wc = 0.5.
-    #[arg(long, default_value_t = 256)]
+    #[arg(long, default_value_t = 256, value_parser = whole_usize)]
     pub candidates: usize,
     /// Random obstacle fields (the scenario's [random_field] spec, else docs/model.md 5's default).
-    #[arg(long, default_value_t = 16)]
+    #[arg(long, default_value_t = 16, value_parser = whole_usize)]
     pub fields: usize,
     /// Seed of candidates (ChaCha8 stream 0) and fields (streams 2^32 + k).
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, value_parser = whole_u64)]
     pub seed: u64,
     /// Pick the adapter whose name or backend contains SUBSTRING (case-insensitive).
     #[arg(long, value_name = "SUBSTRING")]
     pub adapter: Option<String>,
     /// Simulation steps per GPU dispatch.
-    #[arg(long, default_value_t = DEFAULT_STEPS_PER_CHUNK)]
+    #[arg(long, default_value_t = DEFAULT_STEPS_PER_CHUNK, value_parser = whole_u32)]
     pub steps_per_chunk: u32,
     /// Flipped episodes listed in the text report (JSON lists all).
-    #[arg(long, default_value_t = 20)]
+    #[arg(long, default_value_t = 20, value_parser = whole_usize)]
     pub show: usize,
     #[arg(long, value_enum, default_value_t = Format::Text)]
     pub format: Format,

@@ -17,7 +17,7 @@ pub struct MergeArgs {
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
     /// Rows of the top table.
-    #[arg(long, default_value_t = 10)]
+    #[arg(long, default_value_t = 10, value_parser = super::common::whole_usize)]
     pub top: usize,
     /// Also draw sweep_scatter.svg/.png into --out.
     #[arg(long)]

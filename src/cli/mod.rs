@@ -34,21 +34,29 @@ pub struct Cli {
 #[derive(Subcommand, Debug)]
 pub enum Command {
     /// Fly one scenario with the fast simulator and print (or write) its metrics.
+    #[command(allow_negative_numbers = true)]
     Run(run::RunArgs),
     /// Fly the paper's five controller variants on one scenario, side by side.
+    #[command(allow_negative_numbers = true)]
     Compare(compare::CompareArgs),
     /// Run the paper's experiments and write report.md with the figures inline.
+    #[command(allow_negative_numbers = true)]
     Reproduce(reproduce::ReproduceArgs),
     /// Co-simulate a scenario in rapier2d (rigid bodies, real contacts) and cross-check the
     /// fast simulator's collision verdict, on its obstacles or on many random fields.
+    #[command(allow_negative_numbers = true)]
     Validate(validate::ValidateArgs),
     /// List the GPU adapters wgpu can see and what `--backend` resolves to.
+    #[command(allow_negative_numbers = true)]
     Devices(devices::DevicesArgs),
     /// Fly the same random sweep on the CPU (f32) and the GPU and report their agreement.
+    #[command(allow_negative_numbers = true)]
     Consistency(consistency::ConsistencyArgs),
     /// RSHO: random search of the consensus weights over random obstacle fields.
+    #[command(allow_negative_numbers = true)]
     Sweep(sweep::SweepArgs),
     /// Combine the shard directories of one sweep into the output of a single run.
+    #[command(allow_negative_numbers = true)]
     Merge(merge::MergeArgs),
 }
 
@@ -57,7 +65,18 @@ pub fn main() -> ExitCode {
     reset_sigpipe();
     quiet_mesa();
     let cli = Cli::parse();
-    let res = match cli.command {
+    match dispatch(cli.command) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            note!("error: {e}");
+            ExitCode::from(e.exit_code())
+        }
+    }
+}
+
+/// Runs one subcommand.
+fn dispatch(command: Command) -> swarmfield::error::Result<()> {
+    match command {
         Command::Run(a) => run::run(a),
         Command::Compare(a) => compare::run(a),
         Command::Reproduce(a) => reproduce::run(a),
@@ -66,13 +85,6 @@ pub fn main() -> ExitCode {
         Command::Consistency(a) => consistency::run(a),
         Command::Sweep(a) => sweep::run(a),
         Command::Merge(a) => merge::run(a),
-    };
-    match res {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            note!("error: {e}");
-            ExitCode::from(e.exit_code())
-        }
     }
 }
 
@@ -91,5 +103,85 @@ fn quiet_mesa() {
     #[cfg(unix)]
     if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
         std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir());
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::CommandFactory;
+    use std::any::TypeId;
+
+    /// The first line a user sees for `swarmfield ARGS`, and the exit code, without running
+    /// past the checks of the input.
+    fn first_error_line(args: &[&str]) -> Option<(String, i32)> {
+        match Cli::try_parse_from(args) {
+            Err(e) => {
+                let line = e
+                    .render()
+                    .to_string()
+                    .lines()
+                    .next()
+                    .unwrap_or("")
+                    .to_string();
+                Some((line, e.exit_code()))
+            }
+            Ok(cli) => dispatch(cli.command)
+                .err()
+                .map(|e| (e.to_string(), i32::from(e.exit_code()))),
+        }
+    }
+
+    #[test]
+    fn negative_numbers_are_values_of_every_numeric_flag() {
+        let numeric = [
+            TypeId::of::<f64>(),
+            TypeId::of::<u64>(),
+            TypeId::of::<u32>(),
+            TypeId::of::<usize>(),
+            TypeId::of::<[f64; 2]>(),
+        ];
+        let out = std::env::temp_dir().join("swarmfield-negative-flag-test");
+        let out = out.to_str().expect("utf-8 temp dir");
+        let mut tested = 0;
+        for sub in Cli::command().get_subcommands() {
+            let name = sub.get_name();
+            // Required arguments, so that the flag under test is what fails.
+            let mut base: Vec<&str> = vec!["swarmfield", name];
+            if sub.get_arguments().any(|a| a.get_id() == "dirs") {
+                base.push(out);
+            }
+            if sub
+                .get_arguments()
+                .any(|a| a.get_long() == Some("out") && a.is_required_set())
+            {
+                base.extend(["--out", out]);
+            }
+            for arg in sub.get_arguments() {
+                let Some(long) = arg.get_long() else { continue };
+                let ty = arg.get_value_parser().type_id();
+                if !numeric.iter().any(|t| ty == *t) {
+                    continue;
+                }
+                let flag = format!("--{long}");
+                let mut args = base.clone();
+                args.extend([flag.as_str(), "-1"]);
+                let (line, code) =
+                    first_error_line(&args).unwrap_or_else(|| panic!("{args:?} was accepted"));
+                assert_eq!(code, 2, "{args:?}: {line}");
+                assert!(
+                    line.contains(&flag) && line.contains("-1"),
+                    "{args:?}: the first line must name the flag and the value: {line}"
+                );
+                assert!(
+                    [">=", "<=", "> 0", "..=", "in ["]
+                        .iter()
+                        .any(|r| line.contains(r)),
+                    "{args:?}: the first line must give the allowed range: {line}"
+                );
+                tested += 1;
+            }
+        }
+        assert!(tested >= 14, "only {tested} numeric flags found");
     }
 }

@@ -1,6 +1,6 @@
 //! `swarmfield reproduce`: the paper's experiments end to end, written as `report.md`.
 
-use super::common::RewardArgs;
+use super::common::{whole_u64, RewardArgs};
 use super::io::outln;
 use super::progress::Bar;
 use clap::Args;
@@ -17,7 +17,7 @@ pub struct ReproduceArgs {
     #[arg(long)]
     pub quick: bool,
     /// Seed of every random draw (random fields, RSHO candidates).
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, value_parser = whole_u64)]
     pub seed: u64,
     #[command(flatten)]
     pub reward: RewardArgs,

@@ -1,6 +1,6 @@
 //! `swarmfield sweep`: RSHO random search of the consensus weights over random obstacle fields.
 
-use super::common::{load_scenario, RewardArgs};
+use super::common::{load_scenario, whole_u32, whole_u64, whole_usize, RewardArgs};
 use super::io::{note, Report};
 use super::progress::{install_ctrlc, Bar};
 use clap::Args;
@@ -59,15 +59,15 @@ pub struct SweepArgs {
     #[arg(long, default_value_t = 10, value_parser = parse_positive_u64)]
     pub fields: u64,
     /// Master seed: field k depends only on (seed, k), candidate c only on (seed, c).
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, value_parser = whole_u64)]
     pub seed: u64,
     #[command(flatten)]
     pub reward: RewardArgs,
     /// Range of wp as LOW,HIGH.
-    #[arg(long, value_name = "LOW,HIGH", default_value = "0.5,5", value_parser = parse_range)]
+    #[arg(long, value_name = "LOW,HIGH", default_value = "0.5,5", value_parser = parse_range, allow_hyphen_values = true)]
     pub wp_range: [f64; 2],
     /// Range of wv as LOW,HIGH.
-    #[arg(long, value_name = "LOW,HIGH", default_value = "0.5,10", value_parser = parse_range)]
+    #[arg(long, value_name = "LOW,HIGH", default_value = "0.5,10", value_parser = parse_range, allow_hyphen_values = true)]
     pub wv_range: [f64; 2],
     /// The fixed wc of drawn candidates.
     #[arg(long, default_value_t = 0.5)]
@@ -79,20 +79,20 @@ pub struct SweepArgs {
     #[arg(long)]
     pub reject_r1: bool,
     /// A fixed candidate wp,wv (with --wc) or wp,wv,wc; repeatable; evaluated first (ids 0, 1, ...).
-    #[arg(long, value_name = "WP,WV[,WC]")]
+    #[arg(long, value_name = "WP,WV[,WC]", allow_hyphen_values = true)]
     pub include: Vec<String>,
     /// Random-field generator: default (docs/model.md 5) or dense (stress). Default: the scenario's
     /// [random_field] block, else `default`.
     #[arg(long, value_name = "default|dense")]
     pub field_variant: Option<String>,
     /// Obstacles per field (overrides the generator's count).
-    #[arg(long)]
+    #[arg(long, value_parser = whole_u32)]
     pub obstacles: Option<u32>,
     /// Output directory for candidates.csv, fields.json, best.toml, sweep.json.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// Rows of the top table (and of sweep.json's `top`).
-    #[arg(long, default_value_t = 10)]
+    #[arg(long, default_value_t = 10, value_parser = whole_usize)]
     pub top: usize,
     /// Continue the interrupted sweep in --out (same flags).
     #[arg(long, requires = "out")]
@@ -113,14 +113,14 @@ pub struct SweepArgs {
     #[arg(long, value_name = "SUBSTRING")]
     pub adapter: Option<String>,
     /// GPU: steps every episode advances per dispatch.
-    #[arg(long, default_value_t = DEFAULT_STEPS_PER_CHUNK)]
+    #[arg(long, default_value_t = DEFAULT_STEPS_PER_CHUNK, value_parser = whole_u32)]
     pub steps_per_chunk: u32,
     /// CPU worker threads (default: all cores, or RAYON_NUM_THREADS).
-    #[arg(long)]
+    #[arg(long, value_parser = whole_usize)]
     pub threads: Option<usize>,
     /// Re-fly the K best candidates on every field through the rapier2d co-simulation and report
     /// contacts and verdict agreement.
-    #[arg(long, value_name = "K", default_value_t = 0)]
+    #[arg(long, value_name = "K", default_value_t = 0, value_parser = whole_usize)]
     pub validate_top: usize,
     /// Also draw sweep_scatter.svg/.png (candidates in the (wp, wv) plane by mean Reward) into
     /// --out.

@@ -1,7 +1,7 @@
 //! `swarmfield validate`: fly a scenario in the fast simulator and in the rapier2d co-simulation
 //! and compare them, on the scenario's obstacles or on many random fields.
 
-use super::common::{Format, ScenarioArgs};
+use super::common::{whole_u64, whole_usize, Format, ScenarioArgs};
 use super::io::{out, outln};
 use super::progress::{install_ctrlc, Bar};
 use clap::Args;
@@ -24,10 +24,10 @@ pub struct ValidateArgs {
     pub scenario: ScenarioArgs,
     /// Validate on N random obstacle fields (the scenario's [random_field] generator, else the
     /// default one of docs/model.md section 5) instead of the scenario's own obstacles.
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", value_parser = whole_u64)]
     pub random_fields: Option<u64>,
     /// Master seed of the random fields; field k depends only on (seed, k).
-    #[arg(long, requires = "random_fields", value_name = "S")]
+    #[arg(long, requires = "random_fields", value_name = "S", value_parser = whole_u64)]
     pub seed: Option<u64>,
     /// Directory for the results: contacts.csv, trajectory.csv (the co-simulation) and
     /// validation.json; with --random-fields: fields.csv and validation.json.
@@ -43,7 +43,7 @@ pub struct ValidateArgs {
     #[arg(long, default_value_t = 0.3)]
     pub friction: f64,
     /// rapier solver substeps per step (1..=64).
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, value_parser = whole_usize)]
     pub solver_iterations: usize,
     /// Turn rapier's continuous collision detection off.
     #[arg(long)]
@@ -53,7 +53,7 @@ pub struct ValidateArgs {
     #[arg(long, requires = "out", conflicts_with = "random_fields")]
     pub plot: bool,
     /// Worker threads for --random-fields (default: one per core). Results do not depend on it.
-    #[arg(long, value_name = "T")]
+    #[arg(long, value_name = "T", value_parser = whole_usize)]
     pub threads: Option<usize>,
 }
 

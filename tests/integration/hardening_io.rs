@@ -104,3 +104,40 @@ fn sweep_with_out_writes_its_files_when_stdout_is_full() {
     let csv = std::fs::read_to_string(out.join("candidates.csv")).unwrap();
     assert_eq!(csv.lines().count(), 4, "header and 3 candidates: {csv}");
 }
+
+/// Every numeric flag of every subcommand is covered by the binary's own unit test, which walks
+/// clap's command definition; this checks the same end to end for one flag of each kind.
+#[test]
+fn negative_number_is_the_flags_value_and_is_rejected_with_its_range() {
+    let cases: [(&[&str], &str, &str); 5] = [
+        (&["run", "--c2", "-1"], "--c2", ">= 0"),
+        (&["sweep", "--seed", "-1"], "--seed", "0..="),
+        (
+            &["sweep", "--wp-range", "-1,2"],
+            "--wp-range",
+            "0 <= LOW < HIGH",
+        ),
+        (
+            &["validate", "--restitution", "-0.5"],
+            "--restitution",
+            "[0, 1]",
+        ),
+        (
+            &["merge", "d", "--out", "o", "--top", "-3"],
+            "--top",
+            "0..=",
+        ),
+    ];
+    for (args, flag, range) in cases {
+        let o = bin().args(args).output().unwrap();
+        let err = text(&o.stderr);
+        let first = err.lines().next().unwrap_or_default();
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(!err.contains("unexpected argument"), "{args:?}: {err}");
+        let value = args.last().unwrap();
+        assert!(
+            first.contains(flag) && first.contains(value) && first.contains(range),
+            "{args:?}: the first line must name the flag, the value and the range: {first}"
+        );
+    }
+}
