@@ -6,6 +6,7 @@
 //! tests of each document check it. Non-finite numbers are written as `null`
 //! ([`finite_or_null`]).
 
+pub mod files;
 pub mod metrics;
 pub mod sweep;
 pub mod trace;

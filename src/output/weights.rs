@@ -25,8 +25,13 @@ struct WeightsBlock {
 
 /// Reads a weights file; every weight must be finite, wp, wv >= 0 and wc > 0.
 pub fn load(path: &Path) -> Result<Weights> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| Error::io(path, format!("cannot read weights file: {e}")))?;
+    let text = super::files::read_input(path).map_err(|e| {
+        use super::files::InputError;
+        match e {
+            InputError::Io(e) => Error::io(path, format!("cannot read weights file: {e}")),
+            e => Error::io(path, format!("weights file: {e}")),
+        }
+    })?;
     let f: WeightsFile = toml::from_str(&text).map_err(|e| {
         Error::io(
             path,

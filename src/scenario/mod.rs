@@ -29,6 +29,8 @@ use std::path::Path;
 /// The paper's known environment (Tables 2-4, de-duplicated), embedded in the binary.
 pub const DEFAULT_SCENARIO: &str = include_str!("../../scenarios/paper_known.toml");
 pub const DEFAULT_NAME: &str = "<built-in paper_known.toml>";
+/// The source name of a scenario read from standard input (`-`).
+pub const STDIN_NAME: &str = "<stdin>";
 
 /// One UAV of a checked scenario (m, m/s).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -72,13 +74,24 @@ impl Scenario {
         Self::from_toml(DEFAULT_SCENARIO, DEFAULT_NAME).expect("built-in scenario is valid")
     }
 
-    /// Loads and validates a scenario file.
+    /// Loads and validates a scenario file; `-` reads it from standard input. Either is read
+    /// only up to [`crate::output::files::MAX_INPUT_BYTES`], and only from a regular file.
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
-        let name = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError {
+        let stdin = path == Path::new("-");
+        let name = if stdin {
+            STDIN_NAME.to_string()
+        } else {
+            path.display().to_string()
+        };
+        let text = if stdin {
+            crate::output::files::read_stdin()
+        } else {
+            crate::output::files::read_input(path)
+        }
+        .map_err(|e| ScenarioError {
             file: name.clone(),
             field: "(file)".into(),
-            msg: format!("cannot read: {e}"),
+            msg: e.to_string(),
         })?;
         Self::from_toml(&text, &name)
     }

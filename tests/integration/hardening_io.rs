@@ -141,3 +141,102 @@ fn negative_number_is_the_flags_value_and_is_rejected_with_its_range() {
         );
     }
 }
+
+/// Runs `swarmfield ARGS`, killed after `secs` seconds: the answer must come well before.
+fn within(secs: u64, args: &[&str]) -> Output {
+    let mut child = bin()
+        .args(args)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let t0 = std::time::Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if t0.elapsed().as_secs() >= secs {
+            child.kill().unwrap();
+            panic!("{args:?} still running after {secs} s");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    child.wait_with_output().unwrap()
+}
+
+fn assert_rejected(o: &Output, path: &str, fragment: &str) {
+    let err = text(&o.stderr);
+    assert_no_panic(o, path);
+    assert_eq!(o.status.code(), Some(2), "{path}: {err}");
+    assert_eq!(err.lines().count(), 1, "{path}: {err}");
+    assert!(
+        err.contains(path) && err.contains(fragment),
+        "{path}: {err}"
+    );
+}
+
+#[cfg(unix)]
+#[test]
+fn scenario_and_weights_that_are_not_regular_files_are_refused_at_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let fifo = dir.path().join("scenario.fifo");
+    let made = std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap();
+    assert!(made.success());
+    let fifo = fifo.to_str().unwrap();
+    let dir_path = dir.path().to_str().unwrap();
+    for p in ["/dev/zero", "/dev/urandom", fifo, dir_path] {
+        assert_rejected(&within(20, &["run", p]), p, "not a regular file");
+        assert_rejected(&within(20, &["sweep", p]), p, "not a regular file");
+        assert_rejected(
+            &within(20, &["run", "--weights", p]),
+            p,
+            "not a regular file",
+        );
+    }
+}
+
+#[test]
+fn scenario_files_over_4_mib_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("huge.toml");
+    // Valid TOML (comments), so only the size can be the reason.
+    let line = "# padding padding padding padding padding padding padding padding\n";
+    std::fs::write(&p, line.repeat(4 * 1024 * 1024 / line.len() + 1)).unwrap();
+    let p = p.to_str().unwrap();
+    assert_rejected(&within(20, &["run", p]), p, "larger than 4 MiB");
+    assert_rejected(
+        &within(20, &["run", "--weights", p]),
+        p,
+        "larger than 4 MiB",
+    );
+}
+
+#[test]
+fn dash_reads_the_scenario_from_stdin_with_the_same_limit() {
+    use std::io::Write;
+    let file = scenario_path("obstacle_free.toml");
+    let from_file = bin().arg("run").arg(&file).output().unwrap();
+    let piped = |input: Vec<u8>| {
+        let mut child = bin()
+            .args(["run", "-"])
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let mut stdin = child.stdin.take().unwrap();
+        // The binary may stop reading at the limit; a broken pipe here is expected then.
+        let _ = stdin.write_all(&input);
+        drop(stdin);
+        child.wait_with_output().unwrap()
+    };
+    let o = piped(std::fs::read(&file).unwrap());
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    assert_eq!(
+        text(&o.stdout),
+        text(&from_file.stdout).replace(&file.display().to_string(), "<stdin>")
+    );
+    let o = piped(vec![b' '; 5 * 1024 * 1024]);
+    assert_rejected(&o, "<stdin>", "larger than 4 MiB");
+}
