@@ -3,7 +3,7 @@
 use super::io::note;
 use clap::{Args, ValueEnum};
 use std::path::{Path, PathBuf};
-use swarmfield::error::{Error, Result};
+use swarmfield::error::{one_line, Error, Result};
 use swarmfield::output::weights;
 use swarmfield::scenario::{Preset, Scenario};
 
@@ -29,7 +29,7 @@ pub fn load_scenario(path: Option<&Path>) -> Result<Scenario> {
         None => Scenario::default_paper(),
     };
     for w in &sc.warnings {
-        note!("warning: {}: {w}", sc.source);
+        note!("warning: {}: {}", one_line(&sc.source), one_line(w));
     }
     Ok(sc)
 }

@@ -3,9 +3,10 @@
 use super::common::{Format, RewardArgs, ScenarioArgs};
 use super::io::{out, outln};
 use clap::Args;
+use std::io::Write;
 use std::path::PathBuf;
 use swarmfield::error::{Error, Result};
-use swarmfield::output::{ensure_dir, metrics::MetricsDoc};
+use swarmfield::output::{ensure_dir, files::write_atomic, metrics::MetricsDoc};
 use swarmfield::report::text::summary_text;
 use swarmfield::study::fly_traced;
 
@@ -39,14 +40,9 @@ pub fn run(a: RunArgs) -> Result<()> {
     let doc = MetricsDoc::new(&sc, &s, a.reward.c1, a.reward.c2);
     if let Some(dir) = &a.out {
         ensure_dir(dir)?;
-        let p = dir.join("trajectory.csv");
-        let f = std::fs::File::create(&p).map_err(|e| Error::io(&p, e))?;
-        trace
-            .write_csv(std::io::BufWriter::new(f))
-            .map_err(|e| Error::io(&p, e))?;
-        let p = dir.join("metrics.json");
-        std::fs::write(&p, serde_json::to_string_pretty(&doc).expect("json"))
-            .map_err(|e| Error::io(&p, e))?;
+        write_atomic(&dir.join("trajectory.csv"), |w| trace.write_csv(w))?;
+        let json = serde_json::to_string_pretty(&doc).expect("json");
+        write_atomic(&dir.join("metrics.json"), |w| w.write_all(json.as_bytes()))?;
         if a.plot {
             let flight = swarmfield::report::figures::Flight::new(&sc, &trace, &s);
             swarmfield::report::figures::flight_figures(dir, &flight, true)?;

@@ -62,12 +62,7 @@ fn write_file(
     name: &str,
     f: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
 ) -> Result<()> {
-    let p = dir.join(name);
-    let file = std::fs::File::create(&p).map_err(|e| Error::io(&p, e))?;
-    let mut w = std::io::BufWriter::new(file);
-    f(&mut w)
-        .and_then(|_| std::io::Write::flush(&mut w))
-        .map_err(|e| Error::io(&p, e))
+    swarmfield::output::files::write_atomic(&dir.join(name), f)
 }
 
 fn json_text(v: &impl serde::Serialize) -> String {

@@ -240,3 +240,51 @@ fn dash_reads_the_scenario_from_stdin_with_the_same_limit() {
     let o = piped(vec![b' '; 5 * 1024 * 1024]);
     assert_rejected(&o, "<stdin>", "larger than 4 MiB");
 }
+
+#[test]
+fn control_characters_in_paths_are_escaped_in_the_one_line_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let missing = dir.path().join("two\nlines\r.toml");
+    let o = bin().arg("run").arg(&missing).output().unwrap();
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("two\\nlines\\r.toml"), "{err}");
+    let o = bin()
+        .args(["run", "--out"])
+        .arg(dir.path().join("out\nput").join("\u{1b}[31m"))
+        .output()
+        .unwrap();
+    // The directory may be creatable; the point is that nothing prints raw control characters.
+    let err = text(&o.stderr);
+    assert!(!err.contains('\u{1b}'), "{err}");
+}
+
+#[test]
+fn a_failed_write_of_run_out_leaves_no_partial_file() {
+    let dir = tempfile::tempdir().unwrap();
+    // A non-empty directory where metrics.json goes: the final rename must fail.
+    std::fs::create_dir_all(dir.path().join("metrics.json").join("keep")).unwrap();
+    let o = bin()
+        .args(["run", "--out"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    let err = text(&o.stderr);
+    assert_no_panic(&o, "run --out");
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("metrics.json"), "{err}");
+    let names: Vec<String> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert!(
+        names.iter().all(|n| !n.ends_with(".tmp")),
+        "temporary left behind: {names:?}"
+    );
+    // trajectory.csv, written before, is whole: every row has the header's columns.
+    let csv = std::fs::read_to_string(dir.path().join("trajectory.csv")).unwrap();
+    let cols = csv.lines().next().unwrap().split(',').count();
+    assert!(csv.ends_with('\n'));
+    assert!(csv.lines().all(|l| l.split(',').count() == cols));
+}
