@@ -1,8 +1,9 @@
 //! Options shared by several subcommands.
 
+use super::io::note;
 use clap::{Args, ValueEnum};
 use std::path::{Path, PathBuf};
-use swarmfield::error::{Error, Result};
+use swarmfield::error::{one_line, Error, Result};
 use swarmfield::output::weights;
 use swarmfield::scenario::{Preset, Scenario};
 
@@ -28,7 +29,7 @@ pub fn load_scenario(path: Option<&Path>) -> Result<Scenario> {
         None => Scenario::default_paper(),
     };
     for w in &sc.warnings {
-        eprintln!("warning: {}: {w}", sc.source);
+        note!("warning: {}: {}", one_line(&sc.source), one_line(w));
     }
     Ok(sc)
 }
@@ -66,6 +67,18 @@ pub struct RewardArgs {
     #[arg(long, default_value_t = 0.1)]
     pub c2: f64,
 }
+
+/// `value_parser`s of the whole-number flags: a negative or fractional value is rejected with
+/// the allowed range (clap adds the flag and the value).
+macro_rules! whole_parser {
+    ($($name:ident: $t:ty),*) => {$(
+        pub fn $name(s: &str) -> std::result::Result<$t, String> {
+            s.parse::<$t>()
+                .map_err(|_| format!("must be a whole number in 0..={}", <$t>::MAX))
+        }
+    )*};
+}
+whole_parser!(whole_u32: u32, whole_u64: u64, whole_usize: usize);
 
 impl RewardArgs {
     pub fn check(&self) -> Result<()> {

@@ -1,5 +1,6 @@
 //! `swarmfield merge`: combine the shard directories of one sweep.
 
+use super::io::{out, outln};
 use clap::Args;
 use std::path::PathBuf;
 use swarmfield::error::Result;
@@ -19,7 +20,7 @@ pub struct MergeArgs {
     #[arg(long)]
     pub force: bool,
     /// Rows of the top table.
-    #[arg(long, default_value_t = 10)]
+    #[arg(long, default_value_t = 10, value_parser = super::common::whole_usize)]
     pub top: usize,
     /// Also draw sweep_scatter.svg/.png into --out.
     #[arg(long)]
@@ -28,16 +29,16 @@ pub struct MergeArgs {
 
 pub fn run(a: MergeArgs) -> Result<()> {
     let r = merge(&a.dirs, &a.out, a.top, a.force)?;
-    println!(
+    outln!(
         "merged {} directories: {} candidates x {} fields, seed {}, backend {}",
         r.shards,
         r.stats.len(),
         r.fields,
         r.seed,
         r.backends.join(" + ")
-    );
-    print!("{}", top_table(&r.stats, a.top));
-    println!(
+    )?;
+    out!("{}", top_table(&r.stats, a.top))?;
+    outln!(
         "shards together: {} UAV-steps in {:.2} s of sweep time ({:.3e} UAV-steps/s)",
         r.uav_steps,
         r.wall_s,
@@ -46,18 +47,18 @@ pub fn run(a: MergeArgs) -> Result<()> {
         } else {
             0.0
         }
-    );
-    println!(
+    )?;
+    outln!(
         "wrote {0}/candidates.csv, {0}/fields.json, {0}/best.toml, {0}/sweep.json",
         a.out.display()
-    );
+    )?;
     if a.plot {
         let title = format!(
             "RSHO sweep (seed {}, {} fields, {} shards)",
             r.seed, r.fields, r.shards
         );
         for f in sweep_scatter_of(&a.out, &r.stats, &title)? {
-            println!("wrote {}", f.display());
+            outln!("wrote {}", f.display())?;
         }
     }
     Ok(())

@@ -1,6 +1,7 @@
 //! `swarmfield sweep`: RSHO random search of the consensus weights over random obstacle fields.
 
-use super::common::{load_scenario, RewardArgs};
+use super::common::{load_scenario, whole_u32, whole_u64, whole_usize, RewardArgs};
+use super::io::{note, Report};
 use super::progress::{install_ctrlc, Bar};
 use clap::Args;
 use std::path::PathBuf;
@@ -58,15 +59,15 @@ pub struct SweepArgs {
     #[arg(long, default_value_t = 10, value_parser = parse_positive_u64)]
     pub fields: u64,
     /// Master seed: field k depends only on (seed, k), candidate c only on (seed, c).
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, value_parser = whole_u64)]
     pub seed: u64,
     #[command(flatten)]
     pub reward: RewardArgs,
     /// Range of wp as LOW,HIGH.
-    #[arg(long, value_name = "LOW,HIGH", default_value = "0.5,5", value_parser = parse_range)]
+    #[arg(long, value_name = "LOW,HIGH", default_value = "0.5,5", value_parser = parse_range, allow_hyphen_values = true)]
     pub wp_range: [f64; 2],
     /// Range of wv as LOW,HIGH.
-    #[arg(long, value_name = "LOW,HIGH", default_value = "0.5,10", value_parser = parse_range)]
+    #[arg(long, value_name = "LOW,HIGH", default_value = "0.5,10", value_parser = parse_range, allow_hyphen_values = true)]
     pub wv_range: [f64; 2],
     /// The fixed wc of drawn candidates.
     #[arg(long, default_value_t = 0.5)]
@@ -78,20 +79,20 @@ pub struct SweepArgs {
     #[arg(long)]
     pub reject_r1: bool,
     /// A fixed candidate wp,wv (with --wc) or wp,wv,wc; repeatable; evaluated first (ids 0, 1, ...).
-    #[arg(long, value_name = "WP,WV[,WC]")]
+    #[arg(long, value_name = "WP,WV[,WC]", allow_hyphen_values = true)]
     pub include: Vec<String>,
     /// Random-field generator: default (docs/model.md 5) or dense (stress). Default: the scenario's
     /// [random_field] block, else `default`.
     #[arg(long, value_name = "default|dense")]
     pub field_variant: Option<String>,
     /// Obstacles per field (overrides the generator's count).
-    #[arg(long)]
+    #[arg(long, value_parser = whole_u32)]
     pub obstacles: Option<u32>,
     /// Output directory for candidates.csv, fields.json, best.toml, sweep.json.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// Rows of the top table (and of sweep.json's `top`).
-    #[arg(long, default_value_t = 10)]
+    #[arg(long, default_value_t = 10, value_parser = whole_usize)]
     pub top: usize,
     /// Continue the interrupted sweep in --out (same flags).
     #[arg(long, requires = "out")]
@@ -116,14 +117,14 @@ pub struct SweepArgs {
     #[arg(long, value_name = "SUBSTRING")]
     pub adapter: Option<String>,
     /// GPU: steps every episode advances per dispatch.
-    #[arg(long, default_value_t = DEFAULT_STEPS_PER_CHUNK)]
+    #[arg(long, default_value_t = DEFAULT_STEPS_PER_CHUNK, value_parser = whole_u32)]
     pub steps_per_chunk: u32,
     /// CPU worker threads (default: all cores, or RAYON_NUM_THREADS).
-    #[arg(long)]
+    #[arg(long, value_parser = whole_usize)]
     pub threads: Option<usize>,
     /// Re-fly the K best candidates on every field through the rapier2d co-simulation and report
     /// contacts and verdict agreement.
-    #[arg(long, value_name = "K", default_value_t = 0)]
+    #[arg(long, value_name = "K", default_value_t = 0, value_parser = whole_usize)]
     pub validate_top: usize,
     /// Also draw sweep_scatter.svg/.png (candidates in the (wp, wv) plane by mean Reward) into
     /// --out.
@@ -203,7 +204,7 @@ fn evaluator(a: &SweepArgs, stop: &Arc<AtomicBool>) -> Result<Box<dyn Evaluator>
         Selected::Gpu(g) => Ok(Box::new(g.with_cancel(stop.clone()))),
         Selected::Cpu { fallback } => {
             if let Some(line) = fallback {
-                eprintln!("{line}");
+                note!("{line}");
             }
             cpu()
         }
@@ -211,6 +212,8 @@ fn evaluator(a: &SweepArgs, stop: &Arc<AtomicBool>) -> Result<Box<dyn Evaluator>
 }
 
 pub fn run(a: SweepArgs) -> Result<()> {
+    // With --out the files are the result: a broken terminal does not stop the sweep.
+    let mut rep = Report::new(a.out.is_some());
     let (sc, set) = a.settings()?;
     // Input errors first, before a GPU is probed.
     check_settings(&set)?;
@@ -237,7 +240,7 @@ pub fn run(a: SweepArgs) -> Result<()> {
     let slice = a
         .shard
         .map_or(0..set.candidates, |s| s.range(set.candidates));
-    println!(
+    rep.line(format_args!(
         "sweep of {} ({} UAVs): {} candidates{} x {} fields ({} obstacles, r = {} m), seed {}, sampler {}, wp in [{}, {}), wv in [{}, {}), wc = {}, c1 = {}, c2 = {}, backend {}",
         sc.name,
         sc.n(),
@@ -256,19 +259,19 @@ pub fn run(a: SweepArgs) -> Result<()> {
         set.c1,
         set.c2,
         ev.name()
-    );
+    ))?;
     let r = sweep(&sc, &set, &opts, ev.as_mut(), a.top)?;
     if set.sampler.reject_r1.is_some() {
-        println!(
+        rep.line(format_args!(
             "R1 rule (wv^2 lambda_2 >= 2 wp wc, lambda_2 = {}): {} draws rejected",
             set.sampler.reject_r1.unwrap_or(0.0),
             r.rejected
-        );
+        ))?;
     }
     if !r.stats.is_empty() {
-        print!("{}", top_table(&r.stats, a.top));
+        rep.text(format_args!("{}", top_table(&r.stats, a.top)))?;
     }
-    println!(
+    rep.line(format_args!(
         "throughput: {} episodes, {} UAV-steps in {:.2} s: {:.3e} UAV-steps/s, {:.1} episodes/s, {:.2} candidate-evaluations/s ({})",
         r.episodes_run,
         r.uav_steps_run,
@@ -277,34 +280,34 @@ pub fn run(a: SweepArgs) -> Result<()> {
         r.episodes_per_s(),
         r.evaluations_per_s(),
         r.backend
-    );
+    ))?;
     let faults = r.numeric_faults();
     if faults > 0 {
-        eprintln!("warning: {faults} episodes ended in a numeric fault (non-finite control); they count as failures (column numeric_fault)");
+        note!("warning: {faults} episodes ended in a numeric fault (non-finite control); they count as failures (column numeric_fault)");
     }
     if r.complete && a.validate_top > 0 {
-        println!("validate-top {}: the best candidates in the rapier2d co-simulation on the sweep's fields", a.validate_top);
+        rep.line(format_args!("validate-top {}: the best candidates in the rapier2d co-simulation on the sweep's fields", a.validate_top))?;
         let bar = Bar::episodes(!a.quiet);
         bar.add_length(a.validate_top.min(r.stats.len()) as u64 * set.fields);
         let top = validate_top(&sc, &set, &r.stats, a.validate_top, &|| bar.inc(1), &stop);
         bar.finish();
         for v in top? {
-            println!("  {}", top_validation_line(&v));
+            rep.line(format_args!("  {}", top_validation_line(&v)))?;
         }
     }
     if let Some(dir) = &a.out {
         if r.complete {
-            println!(
+            rep.line(format_args!(
                 "wrote {0}/candidates.csv, {0}/fields.json, {0}/best.toml, {0}/sweep.json",
                 dir.display()
-            );
+            ))?;
             if a.plot {
                 let title = format!(
                     "RSHO sweep of {} (seed {}, {} fields)",
                     sc.name, set.seed, set.fields
                 );
                 for f in sweep_scatter_of(dir, &r.stats, &title)? {
-                    println!("wrote {}", f.display());
+                    rep.line(format_args!("wrote {}", f.display()))?;
                 }
             }
         }
@@ -320,5 +323,5 @@ pub fn run(a: SweepArgs) -> Result<()> {
             "{done} of {total} candidates finished; {how}"
         )));
     }
-    Ok(())
+    rep.finish()
 }
