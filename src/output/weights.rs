@@ -25,8 +25,8 @@ struct WeightsBlock {
 
 /// Reads a weights file; every weight must be finite, wp, wv >= 0 and wc > 0.
 pub fn load(path: &Path) -> Result<Weights> {
-    let text = super::files::read_input(path).map_err(|e| {
-        use super::files::InputError;
+    let text = crate::scenario::source::read_input(path).map_err(|e| {
+        use crate::scenario::source::InputError;
         match e {
             InputError::Io(e) => Error::io(path, format!("cannot read weights file: {e}")),
             e => Error::io(path, format!("weights file: {e}")),

@@ -11,6 +11,7 @@ mod layout;
 pub mod overlay;
 pub mod preset;
 pub mod random_field;
+pub mod source;
 #[cfg(test)]
 mod tests;
 
@@ -75,7 +76,7 @@ impl Scenario {
     }
 
     /// Loads and validates a scenario file; `-` reads it from standard input. Either is read
-    /// only up to [`crate::output::files::MAX_INPUT_BYTES`], and only from a regular file.
+    /// only up to [`source::MAX_INPUT_BYTES`], and only from a regular file.
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
         let stdin = path == Path::new("-");
         let name = if stdin {
@@ -84,9 +85,9 @@ impl Scenario {
             path.display().to_string()
         };
         let text = if stdin {
-            crate::output::files::read_stdin()
+            source::read_stdin()
         } else {
-            crate::output::files::read_input(path)
+            source::read_input(path)
         }
         .map_err(|e| ScenarioError {
             file: name.clone(),
