@@ -56,6 +56,139 @@ pub fn require_nonneg(field: &str, x: f64) -> Result<f64, ParamError> {
     }
 }
 
+/// Validation limits (docs/model.md section 4, "Validation limits"). They keep every quantity
+/// of an accepted scenario finite in f32 and f64 through a whole episode: positions stay within
+/// `COORD_MAX + SPEED_MAX * dt * MAX_STEPS <= 5e8 m` (the speed is clamped), so a linear term of
+/// at most `GAIN_MAX` per metre, summed over 64 neighbours, stays below 1e17 m/s^2 and its square
+/// below f32's 3.4e38; the capped fields are bounded by `A_CAP_MAX`.
+pub mod limits {
+    /// Largest |coordinate| of a start, target, offset, obstacle centre or field corner (m).
+    pub const COORD_MAX: f64 = 1e6;
+    /// Largest length parameter (radii, tolerances, distances) (m).
+    pub const LENGTH_MAX: f64 = 1e6;
+    /// Smallest distance clamp `d_eps` (m): `m / d_eps^3` stays finite in f32.
+    pub const D_EPS_MIN: f64 = 1e-6;
+    /// Largest speed limit and initial velocity component (m/s).
+    pub const SPEED_MAX: f64 = 1e3;
+    /// Largest acceleration per metre or per m/s of a linear term: `k / M`, `alpha`, `wp / wc`
+    /// (s^-2), `alpha_v`, `wv / wc` (s^-1).
+    pub const GAIN_MAX: f64 = 1e6;
+    /// Largest gain of a capped field, `m` (N m) and `k_c` (N).
+    pub const FIELD_GAIN_MAX: f64 = 1e12;
+    /// UAV mass range (kg).
+    pub const MASS_MIN: f64 = 1e-3;
+    pub const MASS_MAX: f64 = 1e12;
+    /// Largest field cap `a_cap` (m/s^2).
+    pub const A_CAP_MAX: f64 = 1e9;
+    /// Largest exponent `beta`, `mu` (-) and tie-break gain `kappa_t` (-).
+    pub const EXPONENT_MAX: f64 = 1e3;
+    /// `ln` of the largest power `(p0 / d_eps)^mu` the inter-UAV field may reach: f32 overflows
+    /// above e^88.7.
+    pub const LN_POWER_MAX: f64 = 88.0;
+    /// Control weight `wc` range (-): `1 / (2 wc^2)` stays below 5e5.
+    pub const WC_MIN: f64 = 1e-3;
+    pub const WC_MAX: f64 = 1e6;
+    /// Largest stall window (s).
+    pub const WINDOW_MAX: f64 = 1e6;
+    /// Most steps of an episode (`t_max / dt`) and of a trap window (`trap_window / dt`).
+    pub const MAX_STEPS: f64 = 1e7;
+}
+
+/// `x` when it is at most `max` (the checks of finiteness and sign come first).
+pub fn require_at_most(field: &str, x: f64, max: f64, unit: &str) -> Result<f64, ParamError> {
+    if x <= max {
+        Ok(x)
+    } else {
+        Err(ParamError::new(
+            field,
+            format!(
+                "must be <= {max:e}{} (validation limit, docs/model.md 4), got {}",
+                with_space(unit),
+                num(x)
+            ),
+        ))
+    }
+}
+
+/// `x` when it is at least `min` (the checks of finiteness and sign come first).
+pub fn require_at_least(field: &str, x: f64, min: f64, unit: &str) -> Result<f64, ParamError> {
+    if x >= min {
+        Ok(x)
+    } else {
+        Err(ParamError::new(
+            field,
+            format!(
+                "must be >= {min:e}{} (validation limit, docs/model.md 4), got {}",
+                with_space(unit),
+                num(x)
+            ),
+        ))
+    }
+}
+
+/// `x` for a message: plain when short, in exponent form when far from 1 (`1e300`).
+pub fn num(x: f64) -> String {
+    if x != 0.0 && !(1e-5..1e16).contains(&x.abs()) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}
+
+fn with_space(unit: &str) -> String {
+    if unit.is_empty() {
+        String::new()
+    } else {
+        format!(" {unit}")
+    }
+}
+
+/// `p` when both coordinates are finite and within `limits::COORD_MAX` (m).
+pub fn require_coordinate(field: &str, p: [f64; 2]) -> Result<[f64; 2], ParamError> {
+    require_bounded_point(field, p, limits::COORD_MAX, "m")
+}
+
+/// `v` when both components are finite and within `limits::SPEED_MAX` (m/s).
+pub fn require_velocity(field: &str, v: [f64; 2]) -> Result<[f64; 2], ParamError> {
+    require_bounded_point(field, v, limits::SPEED_MAX, "m/s")
+}
+
+fn require_bounded_point(
+    field: &str,
+    p: [f64; 2],
+    max: f64,
+    unit: &str,
+) -> Result<[f64; 2], ParamError> {
+    require_point(field, p)?;
+    if p.iter().all(|c| c.abs() <= max) {
+        Ok(p)
+    } else {
+        Err(ParamError::new(
+            field,
+            format!(
+                "[{}, {}] is out of range: each component must be within +-{max:e} {unit} (validation limit, docs/model.md 4)",
+                num(p[0]), num(p[1])
+            ),
+        ))
+    }
+}
+
+/// The number of steps `span / dt`, at most `limits::MAX_STEPS`; `field` is the span's key.
+fn require_steps(field: &str, span: f64, dt: f64) -> Result<(), ParamError> {
+    let steps = span / dt;
+    if steps <= limits::MAX_STEPS {
+        Ok(())
+    } else {
+        Err(ParamError::new(
+            field,
+            format!(
+                "sim.{field} / sim.dt = {steps:.3e} steps; at most {:e} are allowed (validation limit, docs/model.md 4): raise sim.dt or lower sim.{field}",
+                limits::MAX_STEPS
+            ),
+        ))
+    }
+}
+
 /// `p` when both coordinates are finite.
 pub fn require_point(field: &str, p: [f64; 2]) -> Result<[f64; 2], ParamError> {
     if p.iter().all(|v| v.is_finite()) {
@@ -117,17 +250,19 @@ pub enum TieBreakRef {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SimSettings {
-    /// Integration step dt (s), semi-implicit Euler; > 0 and <= 0.05, below t_max. Default 0.01.
+    /// Integration step dt (s), semi-implicit Euler; > 0 and <= 0.05, below t_max, with
+    /// t_max / dt <= 1e7 steps. Default 0.01.
     pub dt: f64,
-    /// Mission timeout T_max (s), > 0. Default 60.
+    /// Mission timeout T_max (s), > 0, at most 1e7 steps of dt. Default 60.
     pub t_max: f64,
-    /// Arrival tolerance eps_arr (m), > 0: all UAVs within it of their targets ends the
+    /// Arrival tolerance eps_arr (m), in (0, 1e6]: all UAVs within it of their targets ends the
     /// mission. Default 0.5.
     pub arrival_tolerance: f64,
     /// Velocity saturation, per component or on the speed. Default `axis`.
     pub velocity_clamp: VelocityClamp,
     /// A run is declared trapped (and stopped) when no UAV that has not arrived moved more than
-    /// `stall_distance` over this many seconds (s), >= 0; 0 disables the test. Default 5.
+    /// `stall_distance` over this many seconds (s), >= 0 and at most 1e7 steps of dt; 0 disables
+    /// the test. Default 5.
     pub trap_window: f64,
 }
 
@@ -159,6 +294,14 @@ impl SimSettings {
         if self.dt > 0.05 {
             return Err(ParamError::new("dt", format!("{} s is too coarse: the closed loop needs dt < 0.06 s (docs/model.md 1); use <= 0.05", self.dt)));
         }
+        require_steps("t_max", self.t_max, self.dt)?;
+        require_steps("trap_window", self.trap_window, self.dt)?;
+        require_at_most(
+            "arrival_tolerance",
+            self.arrival_tolerance,
+            limits::LENGTH_MAX,
+            "m",
+        )?;
         Ok(())
     }
 }
@@ -167,38 +310,40 @@ impl SimSettings {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct PhysParams {
-    /// Attraction gain k (N/m), >= 0. Default 10.
+    /// Attraction gain k (N/m), >= 0 with k / mass <= 1e6 s^-2. Default 10.
     pub k: f64,
-    /// Repulsion gain m (N m), >= 0. Default 40.
+    /// Repulsion gain m (N m), in [0, 1e12]. Default 40.
     pub m: f64,
-    /// Repulsive field radius d0 (m), > 0. Default 5.
+    /// Repulsive field radius d0 (m), in (0, 1e6]. Default 5.
     pub d0: f64,
-    /// Power of the improved repulsion beta (-), >= 0. Default 20.
+    /// Power of the improved repulsion beta (-), in [0, 1e3]. Default 20.
     pub beta: f64,
-    /// Inter-UAV field radius p0 (m), > 0. Default 0.8.
+    /// Inter-UAV field radius p0 (m), in (0, 1e6]. Default 0.8.
     pub p0: f64,
-    /// Inter-UAV field exponent mu (-), >= 0. Default 2.
+    /// Inter-UAV field exponent mu (-), in [0, 1e3] with mu ln(p0 / d_eps) <= 88, so that
+    /// `(p0 / d_eps)^mu` is finite in f32. Default 2.
     pub mu: f64,
-    /// Inter-UAV field gain k_c (N), >= 0; 50 = M (default), 1 = literal paper.
+    /// Inter-UAV field gain k_c (N), in [0, 1e12]; 50 = M (default), 1 = literal paper.
     pub k_c: f64,
-    /// Speed limit vmax (m/s), > 0. Default 3.
+    /// Speed limit vmax (m/s), in (0, 1e3]. Default 3.
     pub vmax: f64,
-    /// Target term gain alpha (s^-2), >= 0. Default 0.11.
+    /// Target term gain alpha (s^-2), in [0, 1e6]. Default 0.11.
     pub alpha: f64,
-    /// Absolute velocity damping alpha_v (s^-1), >= 0; 0 = literal paper. Default
+    /// Absolute velocity damping alpha_v (s^-1), in [0, 1e6]; 0 = literal paper. Default
     /// 2 sqrt(0.11) = 0.663 (critical damping of the target term).
     pub alpha_v: f64,
-    /// UAV mass M (kg), > 0. Default 50.
+    /// UAV mass M (kg), in [1e-3, 1e12]. Default 50.
     pub mass: f64,
-    /// Radius r of obstacles that give none (m), > 0. Default 0.5.
+    /// Radius r of obstacles that give none (m), in (0, 1e6]. Default 0.5.
     pub obstacle_radius: f64,
-    /// Detection radius R of the avoidance barrier g (m), > 0. Default 5.
+    /// Detection radius R of the avoidance barrier g (m), in (0, 1e6]. Default 5.
     pub detection_radius: f64,
-    /// UAV body radius rho (m), > 0: a collision is d <= r + rho or r_ij <= 2 rho. Default 0.05.
+    /// UAV body radius rho (m), in (0, 1e6]: a collision is d <= r + rho or r_ij <= 2 rho.
+    /// Default 0.05.
     pub body_radius: f64,
-    /// Distance clamp before division d_eps (m), > 0. Default 1e-3.
+    /// Distance clamp before division d_eps (m), in [1e-6, 1e6]. Default 1e-3.
     pub d_eps: f64,
-    /// Cap on every field acceleration a_cap (m/s^2), > 0. Default 1e6.
+    /// Cap on every field acceleration a_cap (m/s^2), in (0, 1e9]. Default 1e6.
     pub a_cap: f64,
 }
 
@@ -244,6 +389,48 @@ impl PhysParams {
         require_positive("body_radius", self.body_radius)?;
         require_positive("d_eps", self.d_eps)?;
         require_positive("a_cap", self.a_cap)?;
+        use limits::*;
+        for (key, x) in [
+            ("d0", self.d0),
+            ("p0", self.p0),
+            ("obstacle_radius", self.obstacle_radius),
+            ("detection_radius", self.detection_radius),
+            ("body_radius", self.body_radius),
+            ("d_eps", self.d_eps),
+        ] {
+            require_at_most(key, x, LENGTH_MAX, "m")?;
+        }
+        require_at_least("d_eps", self.d_eps, D_EPS_MIN, "m")?;
+        require_at_most("vmax", self.vmax, SPEED_MAX, "m/s")?;
+        require_at_least("mass", self.mass, MASS_MIN, "kg")?;
+        require_at_most("mass", self.mass, MASS_MAX, "kg")?;
+        if self.k / self.mass > GAIN_MAX {
+            return Err(ParamError::new(
+                "k",
+                format!(
+                    "k / mass = {:e} s^-2 must be <= {GAIN_MAX:e} (validation limit, docs/model.md 4), got k = {}, mass = {}",
+                    self.k / self.mass,
+                    num(self.k),
+                    num(self.mass)
+                ),
+            ));
+        }
+        require_at_most("alpha", self.alpha, GAIN_MAX, "s^-2")?;
+        require_at_most("alpha_v", self.alpha_v, GAIN_MAX, "s^-1")?;
+        require_at_most("m", self.m, FIELD_GAIN_MAX, "N m")?;
+        require_at_most("k_c", self.k_c, FIELD_GAIN_MAX, "N")?;
+        require_at_most("beta", self.beta, EXPONENT_MAX, "")?;
+        require_at_most("mu", self.mu, EXPONENT_MAX, "")?;
+        let ln_power = self.mu * (self.p0 / self.d_eps).ln().max(0.0);
+        if ln_power > LN_POWER_MAX {
+            return Err(ParamError::new(
+                "mu",
+                format!(
+                    "(p0 / d_eps)^mu = e^{ln_power:.1} overflows f32: mu * ln(p0 / d_eps) must be <= {LN_POWER_MAX} (validation limit, docs/model.md 4)"
+                ),
+            ));
+        }
+        require_at_most("a_cap", self.a_cap, A_CAP_MAX, "m/s^2")?;
         Ok(())
     }
 }
@@ -251,11 +438,11 @@ impl PhysParams {
 /// Consensus weights wp, wv, wc (docs/model.md 3.6).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Weights {
-    /// Position weight wp (-), >= 0.
+    /// Position weight wp (-), >= 0 with wp / wc <= 1e6 s^-2.
     pub wp: f64,
-    /// Velocity weight wv (-), >= 0.
+    /// Velocity weight wv (-), >= 0 with wv / wc <= 1e6 s^-1.
     pub wv: f64,
-    /// Control weight wc (-), > 0.
+    /// Control weight wc (-), in [1e-3, 1e6].
     pub wc: f64,
 }
 
@@ -283,6 +470,22 @@ impl Weights {
         require_nonneg("wp", self.wp)?;
         require_nonneg("wv", self.wv)?;
         require_positive("wc", self.wc)?;
+        use limits::{GAIN_MAX, WC_MAX, WC_MIN};
+        require_at_least("wc", self.wc, WC_MIN, "")?;
+        require_at_most("wc", self.wc, WC_MAX, "")?;
+        for (key, x, unit) in [("wp", self.wp, "s^-2"), ("wv", self.wv, "s^-1")] {
+            if x / self.wc > GAIN_MAX {
+                return Err(ParamError::new(
+                    key,
+                    format!(
+                        "{key} / wc = {:e} {unit} must be <= {GAIN_MAX:e} (validation limit, docs/model.md 4), got {key} = {}, wc = {}",
+                        x / self.wc,
+                        num(x),
+                        num(self.wc)
+                    ),
+                ));
+            }
+        }
         Ok(())
     }
 }
@@ -310,7 +513,7 @@ pub struct ControllerConfig {
     pub tie_break: bool,
     /// What the tie-break's tangent turns about. Default `gradient`.
     pub tie_break_ref: TieBreakRef,
-    /// Tie-break gain kappa_t (-), >= 0. Default 1.
+    /// Tie-break gain kappa_t (-), in [0, 1e3]. Default 1.
     pub kappa_t: f64,
     /// Keep the target term -alpha (x - x_g) of phi in ESCAPE (docs/model.md 8.11; the paper's law).
     /// Default true.
@@ -321,11 +524,11 @@ pub struct ControllerConfig {
     pub theta_out_deg: f64,
     /// Stall fallback of the S1 detector. Default true.
     pub stall_fallback: bool,
-    /// Stall test window (s), > 0; positions are compared at this period. Default 1.
+    /// Stall test window (s), in (0, 1e6]; positions are compared at this period. Default 1.
     pub stall_window: f64,
-    /// A UAV that moved less than this over one window is stalled (m), > 0. Default 0.1.
+    /// A UAV that moved less than this over one window is stalled (m), in (0, 1e6]. Default 0.1.
     pub stall_distance: f64,
-    /// A stall-triggered ESCAPE ends after moving this far from its entry point (m), > 0.
+    /// A stall-triggered ESCAPE ends after moving this far from its entry point (m), in (0, 1e6].
     /// Default 1.
     pub stall_exit_distance: f64,
     /// Consensus weights. Default [`Weights::OPTIMAL`]. A scenario gives them as the keys
@@ -380,6 +583,16 @@ impl ControllerConfig {
                 ),
             ));
         }
+        use limits::{EXPONENT_MAX, LENGTH_MAX, WINDOW_MAX};
+        require_at_most("kappa_t", self.kappa_t, EXPONENT_MAX, "")?;
+        require_at_most("stall_window", self.stall_window, WINDOW_MAX, "s")?;
+        require_at_most("stall_distance", self.stall_distance, LENGTH_MAX, "m")?;
+        require_at_most(
+            "stall_exit_distance",
+            self.stall_exit_distance,
+            LENGTH_MAX,
+            "m",
+        )?;
         Ok(())
     }
 }

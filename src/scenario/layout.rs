@@ -4,11 +4,13 @@
 use super::error::Checker;
 use super::file::{GraphFile, ObstacleFile, UavFile};
 use super::{ObstacleSpec, ScenarioError, Uav};
-use crate::model::params::{require_point, require_positive};
-use crate::model::{Graph, PhysParams};
+use crate::model::params::{
+    limits, require_at_most, require_coordinate, require_positive, require_velocity,
+};
+use crate::model::{Graph, PhysParams, SimSettings};
 
 /// The most UAVs, and the most obstacles, a scenario may have.
-const MAX_BODIES: usize = 64;
+pub(crate) const MAX_BODIES: usize = 64;
 
 /// The UAVs, numbered from 1 in messages; offsets are given for all or derived from the starts.
 pub(super) fn uavs(raw: &[UavFile], ck: &Checker) -> Result<Vec<Uav>, ScenarioError> {
@@ -29,14 +31,14 @@ pub(super) fn uavs(raw: &[UavFile], ck: &Checker) -> Result<Vec<Uav>, ScenarioEr
     let mut uavs = Vec::with_capacity(raw.len());
     for (i, u) in raw.iter().enumerate() {
         let f = |name: &str| format!("uav[{}].{name}", i + 1);
-        let start = ck.check(require_point(&f("start"), u.start.0))?;
-        let target = ck.check(require_point(&f("target"), u.target.0))?;
-        let velocity = ck.check(require_point(
+        let start = ck.check(require_coordinate(&f("start"), u.start.0))?;
+        let target = ck.check(require_coordinate(&f("target"), u.target.0))?;
+        let velocity = ck.check(require_velocity(
             &f("velocity"),
             u.velocity.map(|p| p.0).unwrap_or([1.0, 1.0]),
         ))?;
         let offset = match u.offset {
-            Some(o) => ck.check(require_point(&f("offset"), o.0))?,
+            Some(o) => ck.check(require_coordinate(&f("offset"), o.0))?,
             None => [start[0] - s0[0], start[1] - s0[1]],
         };
         uavs.push(Uav {
@@ -94,10 +96,16 @@ pub(super) fn obstacles(
     let mut obstacles: Vec<ObstacleSpec> = Vec::with_capacity(raw.len());
     for (o, ob) in raw.iter().enumerate() {
         let f = |name: &str| format!("obstacle[{}].{name}", o + 1);
-        let center = ck.check(require_point(&f("center"), ob.center.0))?;
+        let center = ck.check(require_coordinate(&f("center"), ob.center.0))?;
         let radius = ck.check(require_positive(
             &f("radius"),
             ob.radius.unwrap_or(phys.obstacle_radius),
+        ))?;
+        let radius = ck.check(require_at_most(
+            &f("radius"),
+            radius,
+            limits::LENGTH_MAX,
+            "m",
         ))?;
         let spec = ObstacleSpec { center, radius };
         if let Some(k) = obstacles.iter().position(|q| *q == spec) {
@@ -167,6 +175,26 @@ pub(super) fn placement(
                 ));
             }
         }
+    }
+    Ok(())
+}
+
+/// Some UAV starts outside its arrival tolerance: otherwise the mission is complete at step 0,
+/// with no flight to measure, and a zero mission time would make the Reward undefined
+/// (docs/model.md 3.11).
+pub(super) fn mission(uavs: &[Uav], sim: &SimSettings, ck: &Checker) -> Result<(), ScenarioError> {
+    let arrived = |u: &Uav| {
+        ((u.start[0] - u.target[0]).powi(2) + (u.start[1] - u.target[1]).powi(2)).sqrt()
+            < sim.arrival_tolerance
+    };
+    if uavs.iter().all(arrived) {
+        return Err(ck.err(
+            "uav",
+            format!(
+                "every UAV starts within sim.arrival_tolerance ({} m) of its target: the mission is complete at t = 0 and there is nothing to fly or score; move a start or a target",
+                sim.arrival_tolerance
+            ),
+        ));
     }
     Ok(())
 }

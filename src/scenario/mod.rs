@@ -112,10 +112,16 @@ impl Scenario {
             &mut warnings,
         )?;
         layout::placement(&uavs, &obstacles, &raw.params, &ck)?;
+        layout::mission(&uavs, &raw.sim, &ck)?;
         let random_field = raw
             .random_field
             .as_ref()
-            .map(|b| ck.check_block("random_field", random_field::random_field(b)))
+            .map(|b| {
+                ck.check_block(
+                    "random_field",
+                    random_field::random_field(b, raw.params.body_radius),
+                )
+            })
             .transpose()?;
         Ok(Scenario {
             name: raw.name.unwrap_or_else(|| source.to_string()),

@@ -354,3 +354,101 @@ fn a_variant_sets_only_its_keys_and_explicit_keys_override_it() {
     let sc = load(&format!("{ONE_UAV}[random_field]\nmax_tries = 0\n")).unwrap();
     assert_eq!(sc.random_field.unwrap().max_tries, 1);
 }
+
+#[test]
+fn every_numeric_key_is_bounded_so_an_accepted_scenario_stays_finite() {
+    for block in ["sim", "params", "controller", "random_field"] {
+        for (key, v) in block_defaults(block).unwrap() {
+            let huge = match v {
+                Value::Float(_) => "1e300",
+                Value::Array(a) if matches!(a[0], Value::Float(_)) => "[1e300, 0.0]",
+                _ => continue,
+            };
+            let e = load(&format!("[{block}]\n{key} = {huge}\n{ONE_UAV}"))
+                .expect_err(&format!("{block}.{key} = {huge} accepted"));
+            assert_eq!(e.field, format!("{block}.{key}"), "{e}");
+            assert!(!e.to_string().contains('\n'), "{e}");
+        }
+    }
+}
+
+#[test]
+fn coordinates_and_velocities_beyond_the_limits_are_rejected_under_their_names() {
+    let uav = |key: &str, v: &str| {
+        let mut t = ONE_UAV.to_string();
+        t = t
+            .replace(&format!("{key} = [0.0, 0.0]"), "")
+            .replace(&format!("{key} = [5.0, 5.0]"), "");
+        format!("{t}{key} = {v}\n")
+    };
+    for key in ["start", "target", "offset"] {
+        let e = load(&uav(key, "[1e300, 0.0]")).expect_err(key);
+        assert_eq!(e.field, format!("uav[1].{key}"), "{e}");
+        assert!(e.msg.contains("1e6"), "{e}");
+        // The largest coordinate the limits allow is accepted.
+        load(&uav(key, "[1e6, -1e6]")).unwrap_or_else(|e| panic!("{key}: {e}"));
+    }
+    let e = load(&uav("velocity", "[0.0, 1e4]")).expect_err("velocity");
+    assert_eq!(e.field, "uav[1].velocity", "{e}");
+    let e = load(&format!("{ONE_UAV}[[obstacle]]\ncenter = [-1e300, 0.0]\n")).expect_err("centre");
+    assert_eq!(e.field, "obstacle[1].center", "{e}");
+}
+
+#[test]
+fn the_number_of_steps_is_bounded_naming_dt_and_t_max() {
+    let e = load(&format!("[sim]\ndt = 1e-7\n{ONE_UAV}")).expect_err("6e8 steps accepted");
+    assert_eq!(e.field, "sim.t_max", "{e}");
+    assert!(e.msg.contains("sim.dt") && e.msg.contains("steps"), "{e}");
+    let e = load(&format!(
+        "[sim]\ndt = 1e-6\nt_max = 1.0\ntrap_window = 100.0\n{ONE_UAV}"
+    ))
+    .expect_err("a 1e8-step trap window accepted");
+    assert_eq!(e.field, "sim.trap_window", "{e}");
+    // 1e7 steps exactly is the limit and allowed.
+    load(&format!("[sim]\ndt = 0.01\nt_max = 1e5\n{ONE_UAV}")).unwrap();
+}
+
+#[test]
+fn gains_are_bounded_relative_to_the_mass_and_wc() {
+    let e = load(&format!("[params]\nk = 1e308\n{ONE_UAV}")).expect_err("k = 1e308");
+    assert_eq!(e.field, "params.k", "{e}");
+    let e = load(&format!("[params]\nk = 1e4\nmass = 1e-3\n{ONE_UAV}")).expect_err("k / M = 1e7");
+    assert_eq!(e.field, "params.k", "{e}");
+    let e = load(&format!("[controller]\nwp = 10.0\nwc = 1e-5\n{ONE_UAV}")).expect_err("wc");
+    assert_eq!(e.field, "controller.wc", "{e}");
+    let e = load(&format!("[controller]\nwp = 1e4\nwc = 1e-3\n{ONE_UAV}")).expect_err("wp/wc");
+    assert_eq!(e.field, "controller.wp", "{e}");
+    let e = load(&format!("[params]\nmu = 50.0\nd_eps = 1e-6\n{ONE_UAV}")).expect_err("mu");
+    assert_eq!(e.field, "params.mu", "{e}");
+    assert!(e.msg.contains("f32"), "{e}");
+}
+
+#[test]
+fn a_mission_complete_at_the_start_is_rejected_with_the_reason() {
+    let e = load("[[uav]]\nstart = [5.0, 5.0]\ntarget = [5.0, 5.0]\n").expect_err("empty mission");
+    assert_eq!(e.field, "uav", "{e}");
+    assert!(e.msg.contains("arrival_tolerance"), "{e}");
+    let e =
+        load("[sim]\narrival_tolerance = 2.0\n[[uav]]\nstart = [0.0, 0.0]\ntarget = [1.0, 1.0]\n")
+            .expect_err("within the tolerance");
+    assert_eq!(e.field, "uav", "{e}");
+    // One UAV already home is a mission as long as another still has to fly.
+    load("[[uav]]\nstart = [5.0, 5.0]\ntarget = [5.0, 5.0]\n[[uav]]\nstart = [0.0, 0.0]\ntarget = [9.0, 9.0]\n")
+        .unwrap();
+}
+
+#[test]
+fn a_random_field_whose_obstacles_could_cover_a_start_is_rejected() {
+    let e = load(&format!("{ONE_UAV}[random_field]\nradius = 10.0\n")).expect_err("radius 10");
+    assert_eq!(e.field, "random_field.min_clearance", "{e}");
+    assert!(e.msg.contains("body radius"), "{e}");
+    // The bound includes the body radius: min_clearance = radius + rho still touches.
+    let e = load(&format!(
+        "[params]\nbody_radius = 0.5\n{ONE_UAV}[random_field]\nradius = 5.0\n"
+    ))
+    .expect_err("5.5 = 5 + 0.5");
+    assert_eq!(e.field, "random_field.min_clearance", "{e}");
+    load(&format!("{ONE_UAV}[random_field]\nradius = 5.4\n")).unwrap();
+    let e = load(&format!("{ONE_UAV}[random_field]\ncount = 1000\n")).expect_err("count");
+    assert_eq!(e.field, "random_field.count", "{e}");
+}

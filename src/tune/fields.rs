@@ -10,7 +10,8 @@ use serde::{Deserialize, Serialize};
 /// Why a field could not be drawn.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum FieldError {
-    #[error("random field {field}: could not place obstacle {obstacle} after {tries} tries (constraints too tight: region, min_clearance, min_separation or on_path_distance)")]
+    /// `obstacle` counts from 1, like every obstacle in messages.
+    #[error("random field {field}: could not place obstacle {obstacle} after {tries} {} (constraints too tight: region, min_clearance, min_separation or on_path_distance)", if *tries == 1 { "try" } else { "tries" })]
     Infeasible {
         field: u64,
         obstacle: u32,
@@ -70,17 +71,20 @@ pub fn generate(
     let a = centroid(starts);
     let b = centroid(targets);
     let mut centers: Vec<[f64; 2]> = Vec::with_capacity(spec.count as usize);
+    let tries = spec.max_tries.max(1);
     for o in 0..spec.count {
         let mut placed = false;
-        for _ in 0..spec.max_tries {
+        for _ in 0..tries {
             let c = [
                 rng.random_range(spec.region_min[0]..spec.region_max[0]),
                 rng.random_range(spec.region_min[1]..spec.region_max[1]),
             ];
+            // The radius term keeps an obstacle off every start and target even for a spec
+            // whose min_clearance is below its radius (the scenario's validation rejects those).
             if starts
                 .iter()
                 .chain(targets)
-                .any(|&p| dist(p, c) < spec.min_clearance)
+                .any(|&p| dist(p, c) < spec.min_clearance || dist(p, c) <= spec.radius)
             {
                 continue;
             }
@@ -97,8 +101,8 @@ pub fn generate(
         if !placed {
             return Err(FieldError::Infeasible {
                 field: index,
-                obstacle: o,
-                tries: spec.max_tries,
+                obstacle: o + 1,
+                tries,
             });
         }
     }
@@ -164,8 +168,54 @@ mod tests {
         };
         let e = generate(&spec, 1, 0, &STARTS, &TARGETS).unwrap_err();
         assert!(
-            matches!(e, FieldError::Infeasible { obstacle: 1, .. }),
+            matches!(e, FieldError::Infeasible { obstacle: 2, .. }),
             "{e}"
         );
+    }
+
+    #[test]
+    fn no_obstacle_body_covers_a_start_or_target_even_without_clearance() {
+        let spec = FieldSpec {
+            count: 3,
+            radius: 3.0,
+            min_clearance: 0.0,
+            min_separation: 0.0,
+            on_path_distance: 100.0,
+            region_min: [-2.0, -2.0],
+            region_max: [2.0, 2.0],
+            ..FieldSpec::standard()
+        };
+        for k in 0..200 {
+            if let Ok(f) = generate(&spec, 3, k, &STARTS, &TARGETS) {
+                for &c in &f.centers {
+                    for &p in STARTS.iter().chain(&TARGETS) {
+                        assert!(dist(p, c) > spec.radius, "field {k}: {c:?} covers {p:?}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn an_infeasible_field_counts_obstacles_from_1_and_words_one_try() {
+        let spec = FieldSpec {
+            min_clearance: 1e5,
+            max_tries: 0,
+            ..FieldSpec::standard()
+        };
+        let e = generate(&spec, 1, 0, &STARTS, &TARGETS).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                FieldError::Infeasible {
+                    obstacle: 1,
+                    tries: 1,
+                    ..
+                }
+            ),
+            "{e}"
+        );
+        let msg = e.to_string();
+        assert!(msg.contains("obstacle 1 after 1 try "), "{msg}");
     }
 }
