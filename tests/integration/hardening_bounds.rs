@@ -1,0 +1,236 @@
+//! Whatever a scenario file says, the loader returns a checked scenario or one error line, and
+//! a scenario it accepts never ends in a numeric fault (docs/model.md 4, "Validation limits").
+
+use swarmfield::sim::{NoObserver, Outcome};
+use swarmfield::study::fly;
+use swarmfield::Scenario;
+
+const BASE: &str = include_str!("../../scenarios/paper_known.toml");
+
+/// The values that break naive range checks: zeros of both signs, denormal-scale, huge,
+/// negative and non-finite.
+const EXTREMES: [&str; 8] = [
+    "0.0", "-0.0", "1e-300", "1e300", "-1.0", "nan", "inf", "-inf",
+];
+
+/// Numeric keys of each settings block, added to the base file one at a time.
+const KEYS: [(&str, &[&str]); 4] = [
+    ("sim", &["dt", "t_max", "arrival_tolerance", "trap_window"]),
+    (
+        "params",
+        &[
+            "k",
+            "m",
+            "d0",
+            "beta",
+            "p0",
+            "mu",
+            "k_c",
+            "vmax",
+            "alpha",
+            "alpha_v",
+            "mass",
+            "obstacle_radius",
+            "detection_radius",
+            "body_radius",
+            "d_eps",
+            "a_cap",
+        ],
+    ),
+    (
+        "controller",
+        &[
+            "kappa_t",
+            "theta_in_deg",
+            "theta_out_deg",
+            "stall_window",
+            "stall_distance",
+            "stall_exit_distance",
+            "wp",
+            "wv",
+            "wc",
+        ],
+    ),
+    (
+        "random_field",
+        &[
+            "radius",
+            "min_clearance",
+            "min_separation",
+            "on_path_distance",
+            "count",
+            "max_tries",
+        ],
+    ),
+];
+
+/// Loads `text`; an accepted scenario flies a few hundred steps at both precisions without a
+/// numeric fault, a rejected one gives one line.
+fn check(text: &str, what: &str) {
+    match Scenario::from_toml(text, "fuzz.toml") {
+        Err(e) => {
+            let line = e.to_string();
+            assert!(
+                !line.contains('\n'),
+                "{what}: error is not one line: {line}"
+            );
+            assert!(line.starts_with("fuzz.toml: "), "{what}: {line}");
+        }
+        Ok(mut sc) => {
+            sc.sim.t_max = sc.sim.t_max.min(200.0 * sc.sim.dt);
+            let s = fly::<f64, _>(&sc, &mut NoObserver);
+            assert_ne!(
+                s.outcome,
+                Outcome::NumericFault,
+                "{what}: {:?}",
+                s.numeric_fault
+            );
+            assert!(
+                s.control_effort.is_finite(),
+                "{what}: effort {}",
+                s.control_effort
+            );
+            let s = fly::<f32, _>(&sc, &mut NoObserver);
+            assert_ne!(
+                s.outcome,
+                Outcome::NumericFault,
+                "{what} (f32): {:?}",
+                s.numeric_fault
+            );
+        }
+    }
+}
+
+/// Every number of `line` (`key = 1.0` or `key = [1.0, 2.0]`) replaced in turn by `x`.
+fn mutations(line: &str, x: &str) -> Vec<String> {
+    let Some((key, value)) = line.split_once(" = ") else {
+        return Vec::new();
+    };
+    let v = value.trim();
+    if let Some(inner) = v.strip_prefix('[').and_then(|r| r.strip_suffix(']')) {
+        let parts: Vec<&str> = inner.split(',').map(str::trim).collect();
+        if parts.iter().any(|p| p.parse::<f64>().is_err()) {
+            return Vec::new();
+        }
+        (0..parts.len())
+            .map(|i| {
+                let mut q: Vec<&str> = parts.clone();
+                q[i] = x;
+                format!("{key} = [{}]", q.join(", "))
+            })
+            .collect()
+    } else if v.parse::<f64>().is_ok() {
+        vec![format!("{key} = {x}")]
+    } else {
+        Vec::new()
+    }
+}
+
+#[test]
+fn mutated_scenario_files_load_or_fail_in_one_line_and_never_fault() {
+    let lines: Vec<&str> = BASE.lines().collect();
+    let with_line = |i: usize, new: &str| {
+        let mut l: Vec<&str> = lines.clone();
+        l[i] = new;
+        l.join("\n")
+    };
+    let mut cases = 0;
+    for (i, line) in lines.iter().enumerate() {
+        for x in EXTREMES {
+            for m in mutations(line, x) {
+                check(&with_line(i, &m), &format!("line {}: {m}", i + 1));
+                cases += 1;
+            }
+        }
+        let mut deleted = lines.clone();
+        deleted.remove(i);
+        check(&deleted.join("\n"), &format!("line {} deleted", i + 1));
+        if line.contains(" = ") {
+            let mut dup = lines.clone();
+            dup.insert(i, line);
+            check(&dup.join("\n"), &format!("line {} duplicated", i + 1));
+        }
+        cases += 2;
+    }
+    for (block, keys) in KEYS {
+        for key in keys {
+            for x in EXTREMES {
+                // A block the base lacks is appended; one it has gets the key at its end.
+                let text = if BASE.contains(&format!("[{block}]\n")) {
+                    BASE.replace(
+                        &format!("[{block}]\n"),
+                        &format!("[{block}]\n{key} = {x}\n"),
+                    )
+                } else {
+                    format!("{BASE}\n[{block}]\n{key} = {x}\n")
+                };
+                check(&text, &format!("{block}.{key} = {x}"));
+                cases += 1;
+            }
+        }
+    }
+    assert!(cases > 400, "only {cases} mutations");
+}
+
+#[test]
+fn a_scenario_at_every_upper_limit_flies_without_numeric_fault() {
+    // The largest gains, exponents, speeds and coordinates the limits allow, the UAVs far from
+    // their targets and next to an obstacle, both precisions.
+    let text = r#"
+        [sim]
+        dt = 0.05
+        t_max = 10.0
+        arrival_tolerance = 1e-6
+        [params]
+        mass = 1e-3
+        k = 1e3
+        alpha = 1e6
+        alpha_v = 1e6
+        m = 1e12
+        k_c = 1e12
+        beta = 1e3
+        d_eps = 1e-6
+        p0 = 1e6
+        mu = 3.1
+        a_cap = 1e9
+        vmax = 1e3
+        d0 = 1e6
+        detection_radius = 1e6
+        [controller]
+        wp = 1e3
+        wv = 1e3
+        wc = 1e-3
+        kappa_t = 1e3
+        [[uav]]
+        start = [-1e6, -1e6]
+        velocity = [1e3, -1e3]
+        target = [1e6, 1e6]
+        [[uav]]
+        start = [-1e6, -999999.8]
+        velocity = [-1e3, 1e3]
+        target = [-1e6, 1e6]
+        [[obstacle]]
+        center = [-999999.0, -1e6]
+        radius = 0.5
+    "#;
+    let sc = Scenario::from_toml(text, "limits").unwrap();
+    for p in swarmfield::Preset::ALL {
+        let sc = sc.clone().with_preset(p);
+        let s = fly::<f64, _>(&sc, &mut NoObserver);
+        assert_ne!(
+            s.outcome,
+            Outcome::NumericFault,
+            "{p}: {:?}",
+            s.numeric_fault
+        );
+        assert!(s.control_effort.is_finite(), "{p}: {}", s.control_effort);
+        assert!(s.formation_error_integral.is_finite(), "{p}");
+        let s = fly::<f32, _>(&sc, &mut NoObserver);
+        assert_ne!(
+            s.outcome,
+            Outcome::NumericFault,
+            "{p} (f32): {:?}",
+            s.numeric_fault
+        );
+    }
+}
