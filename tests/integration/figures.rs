@@ -461,3 +461,34 @@ fn plot_without_out_is_a_usage_error() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--out"));
 }
+
+#[test]
+fn figures_of_out_of_range_settings_and_a_huge_name_are_drawn_quickly_or_fail_in_one_line() {
+    // Settings beyond the validation limits reach the figure code only through the library;
+    // the figures must still get finite axes, clipped titles and no panic or hang.
+    let (sc, s, t) = fly(Preset::IapfOptimal);
+    for (what, change) in [
+        (
+            "d0 = 1e308",
+            (|sc: &mut Scenario| sc.phys.d0 = 1e308) as fn(&mut Scenario),
+        ),
+        ("vmax = 1e308", |sc: &mut Scenario| sc.phys.vmax = 1e308),
+        ("vmax = inf", |sc: &mut Scenario| {
+            sc.phys.vmax = f64::INFINITY
+        }),
+        ("100 KB name", |sc: &mut Scenario| {
+            sc.name = "n".repeat(100_000)
+        }),
+    ] {
+        let mut bad = sc.clone();
+        change(&mut bad);
+        let dir = tempfile::tempdir().unwrap();
+        let t0 = std::time::Instant::now();
+        let r = figures::flight_figures(dir.path(), &Flight::new(&bad, &t, &s), false);
+        let secs = t0.elapsed().as_secs_f64();
+        if let Err(e) = r {
+            assert!(!e.to_string().contains('\n'), "{what}: {e}");
+        }
+        assert!(secs < 20.0, "{what}: figures took {secs:.1} s");
+    }
+}

@@ -73,6 +73,42 @@ pub(super) fn text_style(px: f64) -> TextStyle<'static> {
     TextStyle::from((FONT, px).into_font()).color(&BLACK)
 }
 
+/// Longest title or subtitle (characters): a longer one cannot be read on a 1000 px figure and
+/// only costs layout time.
+pub(super) const TITLE_MAX: usize = 120;
+
+/// `text` cut to [`TITLE_MAX`] characters, the cut marked with "...".
+pub(super) fn clip_title(text: &str) -> String {
+    if text.chars().count() <= TITLE_MAX {
+        return text.to_string();
+    }
+    let mut out: String = text.chars().take(TITLE_MAX - 3).collect();
+    out.push_str("...");
+    out
+}
+
+/// Largest |axis bound| (data units); far beyond any validated scenario's 5e8 m.
+const AXIS_MAX: f64 = 1e12;
+
+/// A finite, non-empty axis range: bounds clamped to +-[`AXIS_MAX`] (a non-finite bound to its
+/// side's limit, NaN to 0) and an empty range widened by one unit, so plotters never sees a NaN
+/// span. A range that already satisfies this is returned unchanged.
+pub(super) fn axis_range(r: Range<f64>) -> Range<f64> {
+    let clamp = |x: f64| {
+        if x.is_nan() {
+            0.0
+        } else {
+            x.clamp(-AXIS_MAX, AXIS_MAX)
+        }
+    };
+    let (lo, hi) = (clamp(r.start), clamp(r.end));
+    if hi > lo {
+        lo..hi
+    } else {
+        lo..lo + 1.0
+    }
+}
+
 /// White canvas, a title and a subtitle; returns (plot area, legend column).
 pub(super) fn frame<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
@@ -86,9 +122,9 @@ where
     root.fill(&WHITE)?;
     let body = root
         .margin(6, 0, 0, 0)
-        .titled(title, text_style(size::TITLE))?;
+        .titled(&clip_title(title), text_style(size::TITLE))?;
     let body = body.titled(
-        subtitle,
+        &clip_title(subtitle),
         TextStyle::from((FONT, size::SUBTITLE).into_font()).color(&RGBColor(0x40, 0x40, 0x40)),
     )?;
     let (w, _) = body.dim_in_pixel();
@@ -210,7 +246,7 @@ where
         .margin(MARGIN)
         .x_label_area_size(X_LABEL)
         .y_label_area_size(Y_LABEL)
-        .build_cartesian_2d(x, y)?)
+        .build_cartesian_2d(axis_range(x), axis_range(y))?)
 }
 
 /// The mesh every chart shares: a light grid with one light line between bold ones, tick labels
@@ -276,6 +312,7 @@ pub(super) fn curve<DB: DrawingBackend>(
 where
     DB::ErrorType: 'static,
 {
+    let pts = &in_view(chart, pts);
     if !raster || width <= 1 {
         chart.draw_series(LineSeries::new(
             pts.iter().copied(),
@@ -296,6 +333,20 @@ where
         }
     }
     Ok(())
+}
+
+/// `pts` with every coordinate clamped to the chart's range widened by ten spans on each side:
+/// plotters clips what lies outside anyway, and a point at 1e300 would overflow its pixel
+/// arithmetic.
+fn in_view<DB: DrawingBackend>(chart: &Chart<'_, DB>, pts: &[(f64, f64)]) -> Vec<(f64, f64)> {
+    let widen = |r: Range<f64>| {
+        let span = r.end - r.start;
+        (r.start - 10.0 * span, r.end + 10.0 * span)
+    };
+    let ((x0, x1), (y0, y1)) = (widen(chart.x_range()), widen(chart.y_range()));
+    pts.iter()
+        .map(|&(x, y)| (x.clamp(x0, x1), y.clamp(y0, y1)))
+        .collect()
 }
 
 /// Pixels per unit of a chart's x and y axes.
@@ -336,6 +387,35 @@ pub(super) fn fmt_num(x: f64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn axis_ranges_are_finite_and_non_empty() {
+        assert_eq!(axis_range(-2.0..3.0), -2.0..3.0);
+        for r in [
+            f64::NAN..1.0,
+            f64::NEG_INFINITY..f64::INFINITY,
+            -1e308..1e308,
+            5.0..5.0,
+            3.0..-3.0,
+            f64::NAN..f64::NAN,
+        ] {
+            let a = axis_range(r.clone());
+            assert!(
+                a.start.is_finite() && a.end.is_finite() && a.end > a.start,
+                "{r:?} -> {a:?}"
+            );
+            assert!((a.end - a.start).is_finite(), "{r:?} -> {a:?}");
+        }
+    }
+
+    #[test]
+    fn long_titles_are_clipped_with_an_ellipsis() {
+        assert_eq!(clip_title("paper_known"), "paper_known");
+        let long = "é".repeat(100_000);
+        let t = clip_title(&long);
+        assert_eq!(t.chars().count(), TITLE_MAX);
+        assert!(t.ends_with("..."));
+    }
 
     #[test]
     fn fmt_num_is_short() {

@@ -81,7 +81,8 @@ where
         .y_labels(10)
         .draw()?;
     let (xr, _) = chart.plotting_area().get_pixel_range();
-    let px_per_m = (xr.end - xr.start) as f64 / (hi[0] - lo[0]);
+    let x = chart.x_range();
+    let px_per_m = (xr.end - xr.start) as f64 / (x.end - x.start);
     Ok((chart, px_per_m))
 }
 
@@ -96,7 +97,7 @@ where
     DB::ErrorType: 'static,
 {
     let d0 = f.scenario.phys.d0;
-    let px = |m: f64| ((m * px_per_m).round() as i32).max(2);
+    let px = |m: f64| disc_px(m * px_per_m, 2);
     for o in &f.scenario.obstacles {
         let c = (o.center[0], o.center[1]);
         chart.draw_series(std::iter::once(Circle::new(
@@ -134,7 +135,16 @@ where
 
 /// Pixel radius of the arrival-tolerance ring around a target at `px_per_m` (at least 4 px).
 pub(super) fn tolerance_px(f: &Flight, px_per_m: f64) -> i32 {
-    ((f.scenario.sim.arrival_tolerance * px_per_m).round() as i32).max(4)
+    disc_px(f.scenario.sim.arrival_tolerance * px_per_m, 4)
+}
+
+/// Largest disc radius drawn (px): far beyond any canvas, and rasterising a larger one would
+/// take minutes.
+const DISC_PX_MAX: i32 = 100_000;
+
+/// A radius of `px` pixels rounded, at least `min` and at most [`DISC_PX_MAX`] (NaN gives `min`).
+fn disc_px(px: f64, min: i32) -> i32 {
+    (px.round() as i32).clamp(min, DISC_PX_MAX)
 }
 
 #[cfg(test)]

@@ -1,8 +1,8 @@
 //! The velocity figure: vx (top) and vy (bottom) of every UAV over time with the +/- vmax limits.
 
 use super::frame::{
-    curve, fmt_num, frame, legend, mesh, save, scales, t_range, text_style, thin, uav_rows,
-    DrawResult, Glyph, StaticFigure, LEGEND_W, MARGIN, X_LABEL, Y_LABEL,
+    axis_range, curve, fmt_num, frame, legend, mesh, save, scales, t_range, text_style, thin,
+    uav_rows, DrawResult, Glyph, StaticFigure, LEGEND_W, MARGIN, X_LABEL, Y_LABEL,
 };
 use super::inputs::Flight;
 use super::style::{self, size};
@@ -61,12 +61,15 @@ where
     let vmax = f.scenario.phys.vmax;
     let (t0, t1) = t_range(f);
     let lim = vmax * 1.2;
+    let y_range = axis_range(-lim..lim);
+    // The limit lines stay inside the axes even for a vmax beyond them.
+    let v_line = vmax.min(y_range.end);
     let mut chart = ChartBuilder::on(panel)
         .margin(MARGIN)
         .margin_bottom(if axis == 0 { 4 } else { MARGIN })
         .x_label_area_size(if axis == 0 { 36 } else { X_LABEL })
         .y_label_area_size(Y_LABEL)
-        .build_cartesian_2d(t0..t1, -lim..lim)?;
+        .build_cartesian_2d(axis_range(t0..t1), y_range)?;
     let mut m = mesh(&mut chart, size::TICK, size::AXIS);
     m.y_desc(if axis == 0 { "vx [m/s]" } else { "vy [m/s]" })
         .x_labels(12)
@@ -75,7 +78,7 @@ where
         m.x_desc("time t [s]");
     }
     m.draw()?;
-    for v in [vmax, -vmax] {
+    for v in [v_line, -v_line] {
         chart.draw_series(DashedLineSeries::new(
             [(t0, v), (t1, v)],
             12,
@@ -84,7 +87,7 @@ where
         ))?;
     }
     chart.draw_series(std::iter::once(
-        EmptyElement::at((t1, vmax))
+        EmptyElement::at((t1, v_line))
             + Text::new(
                 format!("+vmax = {} m/s", fmt_num(vmax)),
                 (-8, 6),
