@@ -9,6 +9,7 @@ mod figures;
 mod gpu_backend_cli;
 mod gpu_shader;
 mod guards;
+mod hardening_bounds;
 mod hardening_io;
 mod hardening_resume;
 mod obstacle_free;
