@@ -8,13 +8,13 @@ use nalgebra::DMatrix;
 pub enum GraphError {
     #[error("adjacency must be {n}x{n} (one row per UAV), got {rows} rows")]
     WrongRows { n: usize, rows: usize },
-    #[error("adjacency row {row} has {len} entries, expected {n}")]
+    #[error("adjacency row {} has {len} entries, expected {n}", .row + 1)]
     WrongRowLen { row: usize, len: usize, n: usize },
-    #[error("adjacency entries must be 0 or 1, got {value} at [{i}][{j}]")]
+    #[error("adjacency entries must be 0 or 1, got {value} at [{}][{}] (1-based)", .i + 1, .j + 1)]
     NotBinary { i: usize, j: usize, value: f64 },
-    #[error("adjacency diagonal must be 0 (no self-loops), got {value} at [{i}][{i}]")]
+    #[error("adjacency diagonal must be 0 (no self-loops), got {value} at [{}][{}] (1-based)", .i + 1, .i + 1)]
     SelfLoop { i: usize, value: f64 },
-    #[error("adjacency is not symmetric: a[{i}][{j}] != a[{j}][{i}] (the protocol needs an undirected graph)")]
+    #[error("adjacency is not symmetric: a[{}][{}] != a[{}][{}] (1-based; the protocol needs an undirected graph)", .i + 1, .j + 1, .j + 1, .i + 1)]
     Asymmetric { i: usize, j: usize },
     #[error("graph is disconnected: UAV {uav} (1-based) cannot be reached from UAV 1, so consensus cannot form")]
     Disconnected { uav: usize },
