@@ -50,7 +50,11 @@ fn benches(c: &mut Criterion) {
     g.finish();
 
     // The evaluator on a sweep-like job: 16 drawn candidates x 16 fields.
-    let cands = SamplerSpec::default().candidates(7, 16).unwrap().candidates;
+    let cands = SamplerSpec::default()
+        .candidates(7, 16)
+        .unwrap()
+        .take(16)
+        .unwrap();
     let job = Job {
         scenario: &sc,
         candidates: &cands,

@@ -75,6 +75,7 @@ pub fn run(a: ConsistencyArgs) -> Result<()> {
         return Err(Error::Usage("--steps-per-chunk must be at least 1".into()));
     }
     let sc = a.scenario.load()?;
+    swarmfield::tune::gpu::consistency::check_size(&sc, a.candidates, a.fields)?;
     let opts = GpuOptions {
         adapter: a.adapter.clone(),
         steps_per_chunk: a.steps_per_chunk,

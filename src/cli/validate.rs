@@ -81,8 +81,8 @@ pub fn run(a: ValidateArgs) -> Result<()> {
         ccd: !a.no_ccd,
     };
     physics.check()?;
-    if a.threads == Some(0) {
-        return Err(Error::Usage("--threads must be at least 1".into()));
+    if let Some(t) = a.threads {
+        swarmfield::tune::cpu::check_threads(t).map_err(Error::Usage)?;
     }
     let sc = a.scenario.load()?;
     match a.random_fields {

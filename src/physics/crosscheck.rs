@@ -311,48 +311,82 @@ pub fn validate_fields(
     progress: &(dyn Fn() + Sync),
     stop: &AtomicBool,
 ) -> Result<Vec<FieldValidation>> {
+    let mut rows = Vec::new();
+    validate_fields_each(sc, spec, seed, count, opts, progress, stop, &mut |r| {
+        rows.push(r);
+        Ok(())
+    })?;
+    Ok(rows)
+}
+
+/// Fields validated in parallel per chunk: enough to keep every worker busy, while memory stays
+/// independent of the field count.
+const FIELDS_PER_CHUNK: u64 = 256;
+
+/// [`validate_fields`], handing each row to `on_row` in field order as its chunk finishes, so the
+/// rows need not be held. Stops between fields when `stop` is set; `on_row` may end the run with
+/// an error.
+#[allow(clippy::too_many_arguments)]
+pub fn validate_fields_each(
+    sc: &Scenario,
+    spec: &FieldSpec,
+    seed: u64,
+    count: u64,
+    opts: &ValidateOptions,
+    progress: &(dyn Fn() + Sync),
+    stop: &AtomicBool,
+    on_row: &mut dyn FnMut(FieldValidation) -> Result<()>,
+) -> Result<()> {
     let (starts, targets) = (sc.starts(), sc.targets());
-    let rows: Vec<Option<Result<FieldValidation>>> = (0..count)
-        .into_par_iter()
-        .map(|k| {
-            if stop.load(Ordering::Relaxed) {
-                return None;
-            }
-            let r = (|| {
-                let f = generate(spec, seed, k, &starts, &targets).map_err(Error::Field)?;
-                let obstacles: Vec<ObstacleSpec> = f
-                    .centers
-                    .iter()
-                    .map(|&c| ObstacleSpec {
-                        center: c,
-                        radius: f.radius,
+    let mut next = 0u64;
+    while next < count && !stop.load(Ordering::Relaxed) {
+        let end = (next + FIELDS_PER_CHUNK).min(count);
+        let rows: Vec<Option<Result<FieldValidation>>> = (next..end)
+            .into_par_iter()
+            .map(|k| {
+                if stop.load(Ordering::Relaxed) {
+                    return None;
+                }
+                let r = (|| {
+                    let f = generate(spec, seed, k, &starts, &targets).map_err(Error::Field)?;
+                    let obstacles: Vec<ObstacleSpec> = f
+                        .centers
+                        .iter()
+                        .map(|&c| ObstacleSpec {
+                            center: c,
+                            radius: f.radius,
+                        })
+                        .collect();
+                    let v = validate_episode(
+                        sc,
+                        &obstacles,
+                        &ValidateOptions {
+                            keep_traces: false,
+                            ..*opts
+                        },
+                    )?;
+                    Ok(FieldValidation {
+                        index: k,
+                        obstacles,
+                        fast_outcome: v.fast.outcome,
+                        fast_collided: v.fast_collided,
+                        rapier_collided: v.rapier_collided,
+                        first_contact: v.contacts.first().cloned(),
+                        contacts: v.contacts.len(),
+                        max_position_diff_before_contact: v.max_position_diff_before_contact,
+                        disagreement: v.disagreement,
                     })
-                    .collect();
-                let v = validate_episode(
-                    sc,
-                    &obstacles,
-                    &ValidateOptions {
-                        keep_traces: false,
-                        ..*opts
-                    },
-                )?;
-                Ok(FieldValidation {
-                    index: k,
-                    obstacles,
-                    fast_outcome: v.fast.outcome,
-                    fast_collided: v.fast_collided,
-                    rapier_collided: v.rapier_collided,
-                    first_contact: v.contacts.first().cloned(),
-                    contacts: v.contacts.len(),
-                    max_position_diff_before_contact: v.max_position_diff_before_contact,
-                    disagreement: v.disagreement,
-                })
-            })();
-            progress();
-            Some(r)
-        })
-        .collect();
-    rows.into_iter().flatten().collect()
+                })();
+                progress();
+                Some(r)
+            })
+            .collect();
+        for r in rows.into_iter().flatten() {
+            on_row(r?)?;
+        }
+        next = end;
+    }
+    Ok(())
 }
 
 #[cfg(test)]

@@ -106,12 +106,35 @@ pub struct CpuEvaluator {
     pool: Option<rayon::ThreadPool>,
 }
 
+/// Most worker threads `--threads` accepts: 4 per available core, at most 256 (more only add
+/// memory and scheduling cost; results never depend on the count).
+pub fn max_threads() -> usize {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    (4 * cores).clamp(1, 256)
+}
+
+/// Checks a `--threads` count: 1 to [`max_threads`].
+pub fn check_threads(t: usize) -> std::result::Result<usize, String> {
+    let most = max_threads();
+    if t == 0 {
+        Err("--threads must be at least 1".into())
+    } else if t <= most {
+        Ok(t)
+    } else {
+        Err(format!(
+            "--threads {t} is out of range: give 1 to {most} (4 per core, at most 256)"
+        ))
+    }
+}
+
 impl CpuEvaluator {
     /// `threads = None`: rayon's global pool (all cores, or `RAYON_NUM_THREADS`).
     pub fn new(threads: Option<usize>) -> Result<Self> {
+        if let Some(t) = threads {
+            check_threads(t).map_err(Error::Usage)?;
+        }
         let pool = match threads {
             None => None,
-            Some(0) => return Err(Error::Usage("--threads must be at least 1".into())),
             Some(t) => Some(
                 rayon::ThreadPoolBuilder::new()
                     .num_threads(t)
@@ -157,6 +180,21 @@ mod tests {
     use crate::scenario::{FieldSpec, Scenario};
     use crate::tune::evaluate::{episode_f32, Candidate};
     use crate::tune::fields::generate;
+
+    #[test]
+    fn thread_counts_are_bounded_by_a_multiple_of_the_cores() {
+        let most = max_threads();
+        assert!((1..=256).contains(&most));
+        assert_eq!(check_threads(most), Ok(most));
+        assert!(check_threads(0).is_err());
+        let e = check_threads(100_000).unwrap_err();
+        assert!(e.contains(&most.to_string()), "{e}");
+        // Refused before any thread is started.
+        assert!(matches!(
+            CpuEvaluator::new(Some(100_000)),
+            Err(Error::Usage(_))
+        ));
+    }
 
     #[test]
     fn cpu_evaluator_equals_the_reference_episode_in_slot_order() {

@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 /// Why a field could not be drawn.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum FieldError {
-    #[error("random field {field}: could not place obstacle {obstacle} after {tries} tries (constraints too tight: region, min_clearance, min_separation or on_path_distance)")]
+    #[error("random field {field}: could not place obstacle {obstacle} after {tries} tries (constraints too tight: count, region, min_clearance, min_separation or on_path_distance)")]
     Infeasible {
         field: u64,
         obstacle: u32,
@@ -53,7 +53,13 @@ fn centroid(p: &[[f64; 2]]) -> [f64; 2] {
     ]
 }
 
-/// Draws field `index` of the sweep with master `seed`, for the given starts and targets.
+/// Most distance tests (a candidate centre against one start, target or placed obstacle) spent on
+/// one field before it is declared infeasible: bounds the time of a field whatever `count` and
+/// `max_tries` are (about 0.1 s).
+pub const MAX_DISTANCE_TESTS: u64 = 50_000_000;
+
+/// Draws field `index` of the sweep with master `seed`, for the given starts and targets. Each
+/// obstacle gets `spec.max_tries` draws, and the whole field [`MAX_DISTANCE_TESTS`].
 pub fn generate(
     spec: &FieldSpec,
     seed: u64,
@@ -69,10 +75,24 @@ pub fn generate(
     rng.set_stream((1u64 << 32) | index);
     let a = centroid(starts);
     let b = centroid(targets);
-    let mut centers: Vec<[f64; 2]> = Vec::with_capacity(spec.count as usize);
+    let mut centers: Vec<[f64; 2]> = Vec::new();
+    let fixed = (starts.len() + targets.len()) as u64;
+    let mut tests = 0u64;
+    let mut all_tries = 0u64;
     for o in 0..spec.count {
         let mut placed = false;
-        for _ in 0..spec.max_tries {
+        let mut tries = 0u32;
+        while tries < spec.max_tries {
+            tests += fixed + centers.len() as u64;
+            if tests > MAX_DISTANCE_TESTS {
+                return Err(FieldError::Infeasible {
+                    field: index,
+                    obstacle: o,
+                    tries: all_tries.min(u32::MAX as u64) as u32,
+                });
+            }
+            tries += 1;
+            all_tries += 1;
             let c = [
                 rng.random_range(spec.region_min[0]..spec.region_max[0]),
                 rng.random_range(spec.region_min[1]..spec.region_max[1]),
@@ -167,5 +187,23 @@ mod tests {
             matches!(e, FieldError::Infeasible { obstacle: 1, .. }),
             "{e}"
         );
+    }
+
+    #[test]
+    fn a_huge_obstacle_count_gives_up_within_the_distance_test_budget() {
+        // A million obstacles that would fit individually: placing them all costs O(count^2)
+        // distance tests, so the generator stops at its budget with the typed error.
+        let spec = FieldSpec {
+            count: 1_000_000,
+            radius: 0.01,
+            min_separation: 0.0,
+            min_clearance: 0.0,
+            on_path_distance: 1e9,
+            ..FieldSpec::standard()
+        };
+        let t0 = std::time::Instant::now();
+        let e = generate(&spec, 1, 0, &STARTS, &TARGETS).unwrap_err();
+        assert!(matches!(e, FieldError::Infeasible { .. }), "{e}");
+        assert!(t0.elapsed().as_secs() < 30);
     }
 }

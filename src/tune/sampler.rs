@@ -100,11 +100,142 @@ pub enum SamplerError {
     },
 }
 
-/// The candidates, and how many draws the R1 rule rejected.
-#[derive(Debug, Clone, PartialEq)]
-pub struct CandidateSet {
-    pub candidates: Vec<Candidate>,
-    pub rejected: u64,
+/// The candidates of a sweep, drawn on demand: candidate `c` is produced without materialising
+/// candidates `0..c`, so memory stays independent of `--candidates`. Uniform candidates are
+/// seekable; Halton candidates with `--reject-r1` are the accepted points in sequence order, so
+/// reaching id `c` walks the sequence (time O(c), memory O(1)).
+#[derive(Debug, Clone)]
+pub struct CandidateStream {
+    spec: SamplerSpec,
+    seed: u64,
+    total: u64,
+    next: u64,
+    rejected: u64,
+    halton_shift: [f64; 2],
+    /// Index of the last Halton point used (1-based sequence).
+    halton_q: u64,
+}
+
+impl CandidateStream {
+    /// Ids are `0..total()`.
+    pub fn total(&self) -> u64 {
+        self.total
+    }
+
+    /// Id of the candidate the next [`CandidateStream::draw`] returns.
+    pub fn next_id(&self) -> u64 {
+        self.next
+    }
+
+    /// Whether the R1 rule is on (draws can be rejected).
+    pub fn rejects(&self) -> bool {
+        self.spec.reject_r1.is_some()
+    }
+
+    /// Draws the R1 rule rejected for the candidates drawn or skipped so far.
+    pub fn rejected(&self) -> u64 {
+        self.rejected
+    }
+
+    fn unsatisfiable(&self) -> SamplerError {
+        let s = &self.spec;
+        SamplerError::Unsatisfiable {
+            wp: s.wp,
+            wv: s.wv,
+            wc: s.wc,
+            lambda2: s.reject_r1.unwrap_or(0.0),
+            tries: MAX_TRIES,
+        }
+    }
+
+    /// The next candidate, `None` after the last one.
+    pub fn draw(&mut self) -> Result<Option<Candidate>, SamplerError> {
+        if self.next >= self.total {
+            return Ok(None);
+        }
+        let id = self.next;
+        let first = self.spec.include.len() as u64;
+        let weights = if id < first {
+            self.spec.include[id as usize]
+        } else {
+            match self.spec.kind {
+                SamplerKind::Uniform => self.uniform(id - first)?,
+                SamplerKind::Halton => self.halton()?,
+            }
+        };
+        self.next += 1;
+        Ok(Some(Candidate { id, weights }))
+    }
+
+    /// Drawn candidate `j`: ChaCha stream `j`, redrawn from the same stream while rejected.
+    fn uniform(&mut self, j: u64) -> Result<Weights, SamplerError> {
+        let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
+        rng.set_stream(j);
+        let mut tries = 0;
+        loop {
+            let w = self.spec.weights(rng.random::<f64>(), rng.random::<f64>());
+            if self.spec.accept(&w) {
+                return Ok(w);
+            }
+            self.rejected += 1;
+            tries += 1;
+            if tries >= MAX_TRIES {
+                return Err(self.unsatisfiable());
+            }
+        }
+    }
+
+    /// The next accepted point of the shifted Halton sequence.
+    fn halton(&mut self) -> Result<Weights, SamplerError> {
+        let mut misses = 0u32;
+        loop {
+            self.halton_q += 1;
+            let q = self.halton_q;
+            let u = (radical_inverse(q, 2) + self.halton_shift[0]).fract();
+            let v = (radical_inverse(q, 3) + self.halton_shift[1]).fract();
+            let w = self.spec.weights(u, v);
+            if self.spec.accept(&w) {
+                return Ok(w);
+            }
+            self.rejected += 1;
+            misses += 1;
+            if misses >= MAX_TRIES {
+                return Err(self.unsatisfiable());
+            }
+        }
+    }
+
+    /// Up to `n` next candidates (fewer at the end).
+    pub fn take(&mut self, n: u64) -> Result<Vec<Candidate>, SamplerError> {
+        let n = n.min(self.total - self.next);
+        let mut out = Vec::with_capacity(n as usize);
+        for _ in 0..n {
+            match self.draw()? {
+                Some(c) => out.push(c),
+                None => break,
+            }
+        }
+        Ok(out)
+    }
+
+    /// Moves to id `id` (at most `total()`). Without rejection this is a jump; with rejection the
+    /// skipped candidates are drawn so that [`CandidateStream::rejected`] counts them.
+    pub fn skip_to(&mut self, id: u64) -> Result<(), SamplerError> {
+        let id = id.min(self.total);
+        if self.spec.reject_r1.is_none() {
+            if id > self.next {
+                let first = self.spec.include.len() as u64;
+                // Without rejection the drawn candidate `j` is Halton point `j + 1`.
+                self.halton_q = id.saturating_sub(first);
+                self.next = id;
+            }
+            return Ok(());
+        }
+        while self.next < id {
+            self.draw()?;
+        }
+        Ok(())
+    }
 }
 
 impl SamplerSpec {
@@ -138,8 +269,9 @@ impl SamplerSpec {
     }
 
     /// The `total` candidates of a sweep with master `seed`: the included ones first, then
-    /// `total - include.len()` drawn ones. Ids are `0..total`.
-    pub fn candidates(&self, seed: u64, total: u64) -> Result<CandidateSet, SamplerError> {
+    /// `total - include.len()` drawn ones. Ids are `0..total`. Checks the settings and draws the
+    /// first drawn candidate, so an unsatisfiable R1 rule is reported here.
+    pub fn candidates(&self, seed: u64, total: u64) -> Result<CandidateStream, SamplerError> {
         self.check()?;
         if total == 0 {
             return Err(SamplerError::NoCandidates);
@@ -147,83 +279,31 @@ impl SamplerSpec {
         if total > u32::MAX as u64 {
             return Err(SamplerError::TooMany(total));
         }
-        if (total as usize) < self.include.len() {
+        if total < self.include.len() as u64 {
             return Err(SamplerError::TooFewForIncludes {
                 total,
                 include: self.include.len(),
             });
         }
-        let mut out = Vec::with_capacity(total as usize);
-        for (c, w) in self.include.iter().enumerate() {
-            out.push(Candidate {
-                id: c as u64,
-                weights: *w,
-            });
-        }
-        let drawn = total - self.include.len() as u64;
-        let first = self.include.len() as u64;
-        let mut rejected = 0u64;
-        let unsat = || SamplerError::Unsatisfiable {
-            wp: self.wp,
-            wv: self.wv,
-            wc: self.wc,
-            lambda2: self.reject_r1.unwrap_or(0.0),
-            tries: MAX_TRIES,
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        rng.set_stream(HALTON_SHIFT_STREAM);
+        let halton_shift = [rng.random::<f64>(), rng.random::<f64>()];
+        let stream = CandidateStream {
+            spec: self.clone(),
+            seed,
+            total,
+            next: 0,
+            rejected: 0,
+            halton_shift,
+            halton_q: 0,
         };
-        match self.kind {
-            SamplerKind::Uniform => {
-                for j in 0..drawn {
-                    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-                    rng.set_stream(j);
-                    let mut tries = 0;
-                    let w = loop {
-                        let w = self.weights(rng.random::<f64>(), rng.random::<f64>());
-                        if self.accept(&w) {
-                            break w;
-                        }
-                        rejected += 1;
-                        tries += 1;
-                        if tries >= MAX_TRIES {
-                            return Err(unsat());
-                        }
-                    };
-                    out.push(Candidate {
-                        id: first + j,
-                        weights: w,
-                    });
-                }
-            }
-            SamplerKind::Halton => {
-                let mut rng = ChaCha8Rng::seed_from_u64(seed);
-                rng.set_stream(HALTON_SHIFT_STREAM);
-                let shift = [rng.random::<f64>(), rng.random::<f64>()];
-                let mut q: u64 = 0;
-                let mut misses = 0u32;
-                while (out.len() as u64) < total {
-                    q += 1;
-                    let u = (radical_inverse(q, 2) + shift[0]).fract();
-                    let v = (radical_inverse(q, 3) + shift[1]).fract();
-                    let w = self.weights(u, v);
-                    if self.accept(&w) {
-                        out.push(Candidate {
-                            id: out.len() as u64,
-                            weights: w,
-                        });
-                        misses = 0;
-                    } else {
-                        rejected += 1;
-                        misses += 1;
-                        if misses >= MAX_TRIES {
-                            return Err(unsat());
-                        }
-                    }
-                }
-            }
+        let first = self.include.len() as u64;
+        if first < total {
+            let mut probe = stream.clone();
+            probe.next = first;
+            probe.draw()?;
         }
-        Ok(CandidateSet {
-            candidates: out,
-            rejected,
-        })
+        Ok(stream)
     }
 }
 
@@ -277,28 +357,36 @@ pub fn parse_include(s: &str, wc: f64) -> Result<Weights, String> {
 mod tests {
     use super::*;
 
+    /// All `total` candidates and the rejected draws.
+    fn all(s: &SamplerSpec, seed: u64, total: u64) -> (Vec<Candidate>, u64) {
+        let mut st = s.candidates(seed, total).unwrap();
+        let c = st.take(total).unwrap();
+        assert_eq!(st.draw(), Ok(None));
+        (c, st.rejected())
+    }
+
     #[test]
     fn uniform_candidates_stay_in_range_and_depend_only_on_seed_and_index() {
         let s = SamplerSpec::default();
-        let a = s.candidates(7, 200).unwrap();
-        for c in &a.candidates {
+        let (a, _) = all(&s, 7, 200);
+        for c in &a {
             assert!(c.weights.wp >= 0.5 && c.weights.wp < 5.0);
             assert!(c.weights.wv >= 0.5 && c.weights.wv < 10.0);
             assert_eq!(c.weights.wc, 0.5);
         }
         // A shorter list is a prefix of the longer one (candidate j does not see the total).
-        let b = s.candidates(7, 50).unwrap();
-        assert_eq!(&a.candidates[..50], &b.candidates[..]);
+        let (b, _) = all(&s, 7, 50);
+        assert_eq!(&a[..50], &b[..]);
         // Includes shift ids, not the drawn values of later draws' streams.
         let with = SamplerSpec {
             include: vec![Weights::OPTIMAL],
             ..s.clone()
         };
-        let c = with.candidates(7, 51).unwrap();
-        assert_eq!(c.candidates[0].weights, Weights::OPTIMAL);
-        assert_eq!(c.candidates[1].weights, a.candidates[0].weights);
-        assert_eq!(c.candidates[1].id, 1);
-        assert_ne!(s.candidates(8, 50).unwrap().candidates, b.candidates);
+        let (c, _) = all(&with, 7, 51);
+        assert_eq!(c[0].weights, Weights::OPTIMAL);
+        assert_eq!(c[1].weights, a[0].weights);
+        assert_eq!(c[1].id, 1);
+        assert_ne!(all(&s, 8, 50).0, b);
     }
 
     #[test]
@@ -311,12 +399,10 @@ mod tests {
             ..SamplerSpec::default()
         };
         for kind in [SamplerKind::Uniform, SamplerKind::Halton] {
-            let set = SamplerSpec { kind, ..s.clone() }
-                .candidates(3, 300)
-                .unwrap();
-            assert_eq!(set.candidates.len(), 300);
-            assert!(set.rejected > 0, "{kind:?}");
-            assert!(set.candidates.iter().all(|c| c.weights.r1_nonnegative(2.0)));
+            let (set, rejected) = all(&SamplerSpec { kind, ..s.clone() }, 3, 300);
+            assert_eq!(set.len(), 300);
+            assert!(rejected > 0, "{kind:?}");
+            assert!(set.iter().all(|c| c.weights.r1_nonnegative(2.0)));
         }
         let impossible = SamplerSpec {
             wp: [4.0, 5.0],
@@ -340,9 +426,9 @@ mod tests {
             wv: [0.0, 1.0],
             ..SamplerSpec::default()
         };
-        let set = s.candidates(11, 256).unwrap();
+        let (set, _) = all(&s, 11, 256);
         let mut cells = [0u32; 64];
-        for c in &set.candidates {
+        for c in &set {
             let i = (c.weights.wp * 8.0) as usize;
             let j = (c.weights.wv * 8.0) as usize;
             cells[i.min(7) * 8 + j.min(7)] += 1;
@@ -364,10 +450,10 @@ mod tests {
             s.candidates(0, 10),
             Err(SamplerError::BadRange { .. })
         ));
-        assert_eq!(
+        assert!(matches!(
             SamplerSpec::default().candidates(0, 0),
             Err(SamplerError::NoCandidates)
-        );
+        ));
         let inc = SamplerSpec {
             include: vec![Weights::OPTIMAL; 3],
             ..SamplerSpec::default()
@@ -383,5 +469,41 @@ mod tests {
                 && parse_include("1,x", 0.5).is_err()
                 && parse_include("1,1,0", 0.5).is_err()
         );
+    }
+
+    #[test]
+    fn the_largest_candidate_count_is_drawn_on_demand_and_seekable() {
+        // u32::MAX candidates: building the stream allocates nothing proportional to the count,
+        // and a far id is reached by seeking, giving the same candidate as a sequential draw.
+        for kind in [SamplerKind::Uniform, SamplerKind::Halton] {
+            let s = SamplerSpec {
+                kind,
+                include: vec![Weights::OPTIMAL],
+                ..SamplerSpec::default()
+            };
+            let mut far = s.candidates(5, u32::MAX as u64).unwrap();
+            assert_eq!(far.total(), u32::MAX as u64);
+            far.skip_to(u32::MAX as u64 - 1).unwrap();
+            let last = far.draw().unwrap().unwrap();
+            assert_eq!(last.id, u32::MAX as u64 - 1);
+            assert_eq!(far.draw(), Ok(None));
+            let (seq, _) = all(&s, 5, 300);
+            let mut st = s.candidates(5, 300).unwrap();
+            st.skip_to(200).unwrap();
+            assert_eq!(st.take(1000).unwrap(), seq[200..]);
+        }
+        // With rejection, skipping counts the rejections of the skipped candidates.
+        let r = SamplerSpec {
+            wp: [4.0, 5.0],
+            wv: [0.5, 2.5],
+            reject_r1: Some(2.0),
+            kind: SamplerKind::Halton,
+            ..SamplerSpec::default()
+        };
+        let (seq, rejected) = all(&r, 3, 100);
+        let mut st = r.candidates(3, 100).unwrap();
+        st.skip_to(60).unwrap();
+        assert_eq!(st.take(40).unwrap(), seq[60..]);
+        assert_eq!(st.rejected(), rejected);
     }
 }

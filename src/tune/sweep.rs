@@ -8,11 +8,13 @@
 use crate::error::{Error, Result};
 use crate::output::sweep::{ShardDoc, SweepDoc};
 use crate::progress::ProgressSink;
+use crate::scenario::FieldSpec;
 use crate::scenario::Scenario;
 use crate::tune::evaluate::{Evaluator, Job};
 use crate::tune::fields::{generate, Field};
 pub use crate::tune::files::SweepSettings;
 use crate::tune::files::{self, CANDIDATES_CSV, FIELDS_JSON, SWEEP_JSON};
+use crate::tune::sampler::{CandidateStream, SamplerError};
 use crate::tune::score::{ranking, CandidateStats};
 use serde_json::Value;
 use std::ops::Range;
@@ -146,6 +148,15 @@ pub fn check_settings(s: &SweepSettings) -> Result<()> {
             u32::MAX
         )));
     }
+    let most = max_fields(&s.field_spec);
+    if s.fields > most {
+        return Err(Error::Usage(format!(
+            "--fields {} is too large: at most {most} fields of {} obstacles fit the {} MiB the fields may take",
+            s.fields,
+            s.field_spec.count,
+            FIELDS_MEMORY_BUDGET >> 20
+        )));
+    }
     for (n, v) in [("--c1", s.c1), ("--c2", s.c2)] {
         if !v.is_finite() || v < 0.0 {
             return Err(Error::Usage(format!(
@@ -154,6 +165,41 @@ pub fn check_settings(s: &SweepSettings) -> Result<()> {
         }
     }
     s.sampler.check().map_err(|e| Error::Usage(e.to_string()))
+}
+
+/// Memory the fields of one sweep may take (bytes): every candidate is flown on every field, so
+/// they are all held at once, with their `fields.json` text.
+pub const FIELDS_MEMORY_BUDGET: u64 = 1 << 30;
+
+/// Bytes one field of `spec` takes in memory and in `fields.json` (an upper estimate).
+fn field_bytes(spec: &FieldSpec) -> u64 {
+    let per_obstacle = (std::mem::size_of::<[f64; 2]>() + 48) as u64;
+    (std::mem::size_of::<Field>() + 64) as u64 + spec.count as u64 * per_obstacle
+}
+
+/// Most `--fields` of `spec` that fit [`FIELDS_MEMORY_BUDGET`] (at least 1).
+pub fn max_fields(spec: &FieldSpec) -> u64 {
+    (FIELDS_MEMORY_BUDGET / field_bytes(spec)).max(1)
+}
+
+/// Draws the R1 rule rejects over all candidates of `stream` (0 without the rule): the count
+/// `sweep.json` reports, the same for every shard. Walks the candidates without keeping them.
+fn all_rejected(stream: &CandidateStream, stop: &AtomicBool) -> Result<u64> {
+    let mut walk = stream.clone();
+    if walk.rejects() {
+        let total = walk.total();
+        while walk.next_id() < total {
+            if stop.load(Ordering::SeqCst) {
+                return Err(Error::Interrupted(
+                    "stopped while counting the draws the R1 rule rejects; nothing was evaluated"
+                        .into(),
+                ));
+            }
+            let to = (walk.next_id() + 4096).min(total);
+            walk.skip_to(to).map_err(|e| Error::Usage(e.to_string()))?;
+        }
+    }
+    Ok(walk.rejected())
 }
 
 /// The fields of a sweep (field `k` from `(seed, k)` only).
@@ -253,10 +299,12 @@ pub fn sweep(
     top: usize,
 ) -> Result<SweepReport> {
     check_settings(set)?;
-    let cand = set
+    let usage = |e: SamplerError| Error::Usage(e.to_string());
+    let mut stream = set
         .sampler
         .candidates(set.seed, set.candidates)
-        .map_err(|e| Error::Usage(e.to_string()))?;
+        .map_err(usage)?;
+    let rejected = all_rejected(&stream, &opts.stop)?;
     let fields = sweep_fields(sc, set)?;
     let slice = opts
         .shard
@@ -270,7 +318,7 @@ pub fn sweep(
         slice: slice.clone(),
         stats: Vec::new(),
         complete: false,
-        rejected: cand.rejected,
+        rejected,
         wall_s: 0.0,
         episodes_run: 0,
         uav_steps_run: 0,
@@ -325,6 +373,7 @@ pub fn sweep(
     let t0 = Instant::now();
     let n_uavs = sc.n();
     let mut finished_here = 0u64;
+    stream.skip_to(next).map_err(usage)?;
     while next < slice.end {
         if opts.stop.load(Ordering::SeqCst)
             || opts.max_candidates.is_some_and(|m| finished_here >= m)
@@ -332,10 +381,10 @@ pub fn sweep(
             break;
         }
         let end = (next + chunk).min(slice.end);
-        let cands = &cand.candidates[next as usize..end as usize];
+        let cands = stream.take(end - next).map_err(usage)?;
         let job = Job {
             scenario: sc,
-            candidates: cands,
+            candidates: &cands,
             fields: &fields,
         };
         let inc = |n: u64| bar.inc(n);

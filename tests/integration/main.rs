@@ -9,6 +9,7 @@ mod figures;
 mod gpu_backend_cli;
 mod gpu_shader;
 mod guards;
+mod hardening_sizes;
 mod obstacle_free;
 mod paper_claims;
 mod rapier_validation;

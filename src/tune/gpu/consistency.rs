@@ -30,6 +30,25 @@ pub fn random_candidates(seed: u64, count: usize) -> Vec<Candidate> {
         .collect()
 }
 
+/// Most episodes (candidates x fields) one consistency run flies: both backends' results and the
+/// GPU's episode state are held at once, about 0.5 KiB an episode, so this keeps it near 2 GiB.
+pub const MAX_EPISODES: u64 = 1 << 22;
+
+/// Checks that `candidates x fields` episodes of `sc` fit [`MAX_EPISODES`] and the fields fit
+/// [`crate::tune::sweep::max_fields`], before anything is allocated.
+pub fn check_size(sc: &Scenario, candidates: usize, fields: usize) -> crate::Result<()> {
+    let spec = sc.random_field.clone().unwrap_or_else(FieldSpec::standard);
+    let most_fields = crate::tune::sweep::max_fields(&spec);
+    let episodes = (candidates as u64).saturating_mul(fields as u64);
+    if fields as u64 > most_fields || episodes > MAX_EPISODES {
+        return Err(crate::Error::Usage(format!(
+            "--candidates {candidates} x --fields {fields} is too large: at most {MAX_EPISODES} episodes (candidates x fields) and {most_fields} fields of {} obstacles",
+            spec.count
+        )));
+    }
+    Ok(())
+}
+
 /// Fields 0..count of the scenario's random-field spec (docs/model.md 5 default if it has none).
 pub fn random_fields(sc: &Scenario, seed: u64, count: usize) -> crate::Result<Vec<Field>> {
     let spec = sc.random_field.clone().unwrap_or_else(FieldSpec::standard);
@@ -224,6 +243,19 @@ mod tests {
             t_end: t,
             formation_error_integral: err,
             ..Default::default()
+        }
+    }
+
+    #[test]
+    fn oversized_runs_are_refused_before_allocating() {
+        let sc = crate::scenario::Scenario::default_paper();
+        assert!(check_size(&sc, 256, 16).is_ok());
+        for (c, f) in [
+            (u32::MAX as usize, 1),
+            (1, 1_000_000_000),
+            (1 << 12, 1 << 11),
+        ] {
+            assert!(matches!(check_size(&sc, c, f), Err(crate::Error::Usage(_))));
         }
     }
 
