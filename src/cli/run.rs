@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use swarmfield::error::{Error, Result};
 use swarmfield::output::{ensure_dir, metrics::MetricsDoc};
 use swarmfield::report::text::summary_text;
-use swarmfield::study::fly_traced;
+use swarmfield::study::{fly_summary, fly_traced};
 
 #[derive(Args, Debug)]
 pub struct RunArgs {
@@ -34,9 +34,13 @@ pub fn run(a: RunArgs) -> Result<()> {
         ));
     }
     let sc = a.scenario.load()?;
-    let (s, trace) = fly_traced(&sc)?;
+    // The trajectory is kept only for the files that need it.
+    let (s, trace) = match a.out {
+        Some(_) => fly_traced(&sc).map(|(s, t)| (s, Some(t)))?,
+        None => (fly_summary(&sc)?, None),
+    };
     let doc = MetricsDoc::new(&sc, &s, a.reward.c1, a.reward.c2);
-    if let Some(dir) = &a.out {
+    if let (Some(dir), Some(trace)) = (&a.out, &trace) {
         ensure_dir(dir)?;
         let p = dir.join("trajectory.csv");
         let f = std::fs::File::create(&p).map_err(|e| Error::io(&p, e))?;
@@ -47,7 +51,7 @@ pub fn run(a: RunArgs) -> Result<()> {
         std::fs::write(&p, serde_json::to_string_pretty(&doc).expect("json"))
             .map_err(|e| Error::io(&p, e))?;
         if a.plot {
-            let flight = swarmfield::report::figures::Flight::new(&sc, &trace, &s);
+            let flight = swarmfield::report::figures::Flight::new(&sc, trace, &s);
             swarmfield::report::figures::flight_figures(dir, &flight, true)?;
         }
     }

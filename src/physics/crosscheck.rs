@@ -3,13 +3,15 @@
 //! differ. [`validate_episode`] is the library entry point (also for the tuner's candidates);
 //! [`validate_fields`] runs it over random obstacle fields in parallel.
 
+use crate::control::law::Memory;
 use crate::error::{Error, Result};
 use crate::output::trace::Trace;
 use crate::physics::contacts::{Body, Contact, ContactKind, NearMiss};
 use crate::physics::cosim::{cosimulate, fly_fast};
 use crate::physics::world::PhysicsSettings;
+use crate::real::V2;
 use crate::scenario::{FieldSpec, ObstacleSpec, Scenario};
-use crate::sim::{CollisionKind, EpisodeSummary, Outcome};
+use crate::sim::{CollisionKind, EpisodeSummary, Observer, Outcome};
 use crate::tune::fields::generate;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -109,6 +111,29 @@ impl Validation {
     }
 }
 
+/// A [`Trace`] whose episode ends when `stop` is raised (Ctrl-C during one long episode).
+struct StoppableTrace<'a> {
+    trace: Trace,
+    stop: &'a AtomicBool,
+}
+
+impl Observer<f64> for StoppableTrace<'_> {
+    fn state(
+        &mut self,
+        step: u32,
+        t: f64,
+        x: &[V2<f64>],
+        v: &[V2<f64>],
+        u: &[V2<f64>],
+        mem: &[Memory<f64>],
+    ) {
+        self.trace.state(step, t, x, v, u, mem);
+    }
+    fn stop_requested(&self) -> bool {
+        self.stop.load(Ordering::Relaxed)
+    }
+}
+
 /// Runs the fast simulator and the rapier co-simulation on `sc` among `obstacles` and compares
 /// them.
 pub fn validate_episode(
@@ -116,11 +141,36 @@ pub fn validate_episode(
     obstacles: &[ObstacleSpec],
     opts: &ValidateOptions,
 ) -> Result<Validation> {
+    validate_episode_until(sc, obstacles, opts, &AtomicBool::new(false))
+}
+
+/// [`validate_episode`] that ends with [`Error::Interrupted`] within a few steps of `stop`
+/// being raised.
+pub fn validate_episode_until(
+    sc: &Scenario,
+    obstacles: &[ObstacleSpec],
+    opts: &ValidateOptions,
+    stop: &AtomicBool,
+) -> Result<Validation> {
     let n = sc.n();
-    let mut ft = Trace::new(n);
+    let interrupted = || Error::Interrupted("stopped during an episode".into());
+    let mut ft = StoppableTrace {
+        trace: Trace::new(n),
+        stop,
+    };
     let fast = fly_fast(sc, obstacles, &mut ft)?;
-    let mut ct = Trace::new(n);
+    if stop.load(Ordering::Relaxed) {
+        return Err(interrupted());
+    }
+    let mut ct = StoppableTrace {
+        trace: Trace::new(n),
+        stop,
+    };
     let co = cosimulate(sc, obstacles, &opts.physics, &mut ct)?;
+    if stop.load(Ordering::Relaxed) {
+        return Err(interrupted());
+    }
+    let (ft, ct) = (ft.trace, ct.trace);
     let dt = sc.sim.dt;
 
     // States before the first contact of either side.
@@ -357,13 +407,14 @@ pub fn validate_fields_each(
                             radius: f.radius,
                         })
                         .collect();
-                    let v = validate_episode(
+                    let v = validate_episode_until(
                         sc,
                         &obstacles,
                         &ValidateOptions {
                             keep_traces: false,
                             ..*opts
                         },
+                        stop,
                     )?;
                     Ok(FieldValidation {
                         index: k,
@@ -377,6 +428,10 @@ pub fn validate_fields_each(
                         disagreement: v.disagreement,
                     })
                 })();
+                // A field cut short by the stop is unfinished, like one never started.
+                if matches!(r, Err(Error::Interrupted(_))) && stop.load(Ordering::Relaxed) {
+                    return None;
+                }
                 progress();
                 Some(r)
             })

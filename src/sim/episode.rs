@@ -27,7 +27,17 @@ pub trait Observer<T> {
         u: &[V2<T>],
         mem: &[Memory<T>],
     );
+    /// Whether the caller asks the run to end now (Ctrl-C), polled every [`STOP_CHECK_STEPS`]
+    /// steps. A stopped run ends at that step with outcome Timeout; the caller that asked for
+    /// the stop reports an interruption instead of the summary. Default: never.
+    #[inline(always)]
+    fn stop_requested(&self) -> bool {
+        false
+    }
 }
+
+/// Steps between two polls of [`Observer::stop_requested`] (cheap against a step's work).
+pub const STOP_CHECK_STEPS: u32 = 1024;
 
 /// Observer that records nothing; the summary is complete.
 pub struct NoObserver;
@@ -294,6 +304,10 @@ pub fn run_episode_with<T: Real, O: Observer<T>, S: Stepper<T>>(
         }
         if trap_check(p, k, ep.trap_steps, x, targets, trap_ref) {
             outcome = Outcome::Trapped;
+            break;
+        }
+        if k % STOP_CHECK_STEPS == 0 && obs.stop_requested() {
+            outcome = Outcome::Timeout;
             break;
         }
 

@@ -6,6 +6,6 @@ pub mod metrics;
 
 pub use episode::{
     integrate, run_episode, run_episode_with, Episode, EulerStepper, Lean, NoObserver, Observer,
-    Scratch, Stepper,
+    Scratch, Stepper, STOP_CHECK_STEPS,
 };
 pub use metrics::{reward, Collision, CollisionKind, EpisodeSummary, Outcome};

@@ -4,7 +4,7 @@ use crate::error::{Error, Result};
 use crate::output::trace::Trace;
 use crate::real::Real;
 use crate::scenario::{Preset, Scenario};
-use crate::sim::{run_episode, Episode, EpisodeSummary, Observer, Scratch};
+use crate::sim::{run_episode, Episode, EpisodeSummary, NoObserver, Observer, Scratch};
 
 /// Flies `sc` at precision `T` (f64 for scenario runs, f32 as the sweeps do), reporting every
 /// state to `obs`.
@@ -35,10 +35,20 @@ pub fn fly_traced(sc: &Scenario) -> Result<(EpisodeSummary, Trace)> {
     Ok((s, trace))
 }
 
+/// Flies `sc` at f64 keeping no trajectory (memory independent of the episode length); the
+/// summary equals [`fly_traced`]'s. A numeric fault is an error.
+pub fn fly_summary(sc: &Scenario) -> Result<EpisodeSummary> {
+    let s = fly::<f64, _>(sc, &mut NoObserver);
+    if let Some(f) = &s.numeric_fault {
+        return Err(Error::Numeric(format!("{}: {f}", sc.source)));
+    }
+    Ok(s)
+}
+
 /// Flies every preset ([`Preset::ALL`], the paper's five variants) on `sc`.
 pub fn compare(sc: &Scenario) -> Result<Vec<(Preset, EpisodeSummary)>> {
     Preset::ALL
         .iter()
-        .map(|&p| Ok((p, fly_traced(&sc.clone().with_preset(p))?.0)))
+        .map(|&p| Ok((p, fly_summary(&sc.clone().with_preset(p))?)))
         .collect()
 }

@@ -6,5 +6,5 @@ pub mod flight;
 pub mod reproduce;
 pub mod top;
 
-pub use flight::{compare, fly, fly_traced};
+pub use flight::{compare, fly, fly_summary, fly_traced};
 pub use top::{validate_top, TopValidation};

@@ -85,3 +85,62 @@ fn a_billion_random_fields_stream_rows_and_stop_on_request() {
     assert!(!rows.is_empty() && rows.len() <= 256, "{}", rows.len());
     assert!(rows.windows(2).all(|w| w[0] < w[1]));
 }
+
+/// Counts the states it sees and asks to stop from the first poll on.
+struct StopAtOnce {
+    states: u32,
+}
+
+impl swarmfield::sim::Observer<f64> for StopAtOnce {
+    fn state(
+        &mut self,
+        _: u32,
+        _: f64,
+        _: &[swarmfield::real::V2<f64>],
+        _: &[swarmfield::real::V2<f64>],
+        _: &[swarmfield::real::V2<f64>],
+        _: &[swarmfield::control::law::Memory<f64>],
+    ) {
+        self.states += 1;
+    }
+    fn stop_requested(&self) -> bool {
+        true
+    }
+}
+
+#[test]
+fn an_episode_ends_at_the_first_stop_poll() {
+    use swarmfield::sim::STOP_CHECK_STEPS;
+    use swarmfield::study::{fly, fly_summary};
+    let sc = Scenario::default_paper();
+    let full = fly_summary(&sc).unwrap();
+    assert!(full.steps > STOP_CHECK_STEPS, "{}", full.steps);
+    let mut obs = StopAtOnce { states: 0 };
+    let s = fly::<f64, _>(&sc, &mut obs);
+    assert!(s.steps <= STOP_CHECK_STEPS, "{}", s.steps);
+    assert_eq!(obs.states, s.steps + 1);
+}
+
+#[test]
+fn a_run_without_files_keeps_no_trajectory_and_reports_the_same_summary() {
+    use swarmfield::study::{fly_summary, fly_traced};
+    let sc = Scenario::default_paper();
+    let (traced, trace) = fly_traced(&sc).unwrap();
+    assert!(trace.steps() > 1);
+    assert_eq!(fly_summary(&sc).unwrap(), traced);
+}
+
+#[test]
+fn a_raised_stop_interrupts_a_validation_episode() {
+    use std::sync::atomic::AtomicBool;
+    use swarmfield::physics::{validate_episode_until, ValidateOptions};
+    let sc = Scenario::default_paper();
+    let e = validate_episode_until(
+        &sc,
+        &sc.obstacles,
+        &ValidateOptions::default(),
+        &AtomicBool::new(true),
+    )
+    .unwrap_err();
+    assert!(matches!(e, Error::Interrupted(_)), "{e}");
+}
