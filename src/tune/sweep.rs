@@ -188,18 +188,27 @@ fn all_rejected(stream: &CandidateStream, stop: &AtomicBool) -> Result<u64> {
     let mut walk = stream.clone();
     if walk.rejects() {
         let total = walk.total();
-        while walk.next_id() < total {
-            if stop.load(Ordering::SeqCst) {
-                return Err(Error::Interrupted(
-                    "stopped while counting the draws the R1 rule rejects; nothing was evaluated"
-                        .into(),
-                ));
-            }
-            let to = (walk.next_id() + 4096).min(total);
-            walk.skip_to(to).map_err(|e| Error::Usage(e.to_string()))?;
-        }
+        walk_to(&mut walk, total, stop)?;
     }
     Ok(walk.rejected())
+}
+
+/// Moves `stream` to candidate `id`, honouring `stop` (a walk through rejected Halton draws
+/// takes time proportional to `id`).
+fn walk_to(stream: &mut CandidateStream, id: u64, stop: &AtomicBool) -> Result<()> {
+    while stream.next_id() < id {
+        if stop.load(Ordering::SeqCst) {
+            return Err(Error::Interrupted(
+                "stopped while drawing the candidates before the first one to fly; nothing was evaluated"
+                    .into(),
+            ));
+        }
+        let to = (stream.next_id() + 4096).min(id);
+        stream
+            .skip_to(to)
+            .map_err(|e| Error::Usage(e.to_string()))?;
+    }
+    Ok(())
 }
 
 /// The fields of a sweep (field `k` from `(seed, k)` only).
@@ -373,7 +382,7 @@ pub fn sweep(
     let t0 = Instant::now();
     let n_uavs = sc.n();
     let mut finished_here = 0u64;
-    stream.skip_to(next).map_err(usage)?;
+    walk_to(&mut stream, next, &opts.stop)?;
     while next < slice.end {
         if opts.stop.load(Ordering::SeqCst)
             || opts.max_candidates.is_some_and(|m| finished_here >= m)
