@@ -114,7 +114,8 @@ pub struct SweepArgs {
     /// GPU: steps every episode advances per dispatch.
     #[arg(long, default_value_t = DEFAULT_STEPS_PER_CHUNK)]
     pub steps_per_chunk: u32,
-    /// CPU worker threads (default: all cores, or RAYON_NUM_THREADS).
+    /// CPU worker threads, 1 to 4 per core (at most 256) (default: all cores, or
+    /// RAYON_NUM_THREADS).
     #[arg(long)]
     pub threads: Option<usize>,
     /// Re-fly the K best candidates on every field through the rapier2d co-simulation and report

@@ -51,7 +51,8 @@ pub struct ValidateArgs {
     /// velocity, spacing (SVG and PNG) and formation.gif. Single scenario only.
     #[arg(long, requires = "out", conflicts_with = "random_fields")]
     pub plot: bool,
-    /// Worker threads for --random-fields (default: one per core). Results do not depend on it.
+    /// Worker threads for --random-fields, 1 to 4 per core (at most 256) (default: one per
+    /// core). Results do not depend on it.
     #[arg(long, value_name = "T")]
     pub threads: Option<usize>,
 }
