@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use swarmfield::error::{Error, Result};
 use swarmfield::output::{ensure_dir, files::write_atomic, metrics::MetricsDoc};
 use swarmfield::report::text::summary_text;
-use swarmfield::study::fly_traced;
+use swarmfield::study::{fly_summary, fly_traced};
 
 #[derive(Args, Debug)]
 pub struct RunArgs {
@@ -36,15 +36,19 @@ pub fn run(a: RunArgs) -> Result<()> {
         ));
     }
     let sc = a.scenario.load()?;
-    let (s, trace) = fly_traced(&sc)?;
+    // The trajectory is kept only for the files that need it.
+    let (s, trace) = match a.out {
+        Some(_) => fly_traced(&sc).map(|(s, t)| (s, Some(t)))?,
+        None => (fly_summary(&sc)?, None),
+    };
     let doc = MetricsDoc::new(&sc, &s, a.reward.c1, a.reward.c2);
-    if let Some(dir) = &a.out {
+    if let (Some(dir), Some(trace)) = (&a.out, &trace) {
         ensure_dir(dir)?;
         write_atomic(&dir.join("trajectory.csv"), |w| trace.write_csv(w))?;
         let json = serde_json::to_string_pretty(&doc).expect("json");
         write_atomic(&dir.join("metrics.json"), |w| w.write_all(json.as_bytes()))?;
         if a.plot {
-            let flight = swarmfield::report::figures::Flight::new(&sc, &trace, &s);
+            let flight = swarmfield::report::figures::Flight::new(&sc, trace, &s);
             swarmfield::report::figures::flight_figures(dir, &flight, true)?;
         }
     }

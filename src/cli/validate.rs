@@ -52,7 +52,8 @@ pub struct ValidateArgs {
     /// velocity, spacing (SVG and PNG) and formation.gif. Single scenario only.
     #[arg(long, requires = "out", conflicts_with = "random_fields")]
     pub plot: bool,
-    /// Worker threads for --random-fields (default: one per core). Results do not depend on it.
+    /// Worker threads for --random-fields, 1 to 4 per core (at most 256) (default: one per
+    /// core). Results do not depend on it.
     #[arg(long, value_name = "T", value_parser = whole_usize)]
     pub threads: Option<usize>,
 }
@@ -77,8 +78,8 @@ pub fn run(a: ValidateArgs) -> Result<()> {
         ccd: !a.no_ccd,
     };
     physics.check()?;
-    if a.threads == Some(0) {
-        return Err(Error::Usage("--threads must be at least 1".into()));
+    if let Some(t) = a.threads {
+        swarmfield::tune::cpu::check_threads(t).map_err(Error::Usage)?;
     }
     let sc = a.scenario.load()?;
     match a.random_fields {

@@ -3,13 +3,15 @@
 //! differ. [`validate_episode`] is the library entry point (also for the tuner's candidates);
 //! [`validate_fields`] runs it over random obstacle fields in parallel.
 
+use crate::control::law::Memory;
 use crate::error::{Error, Result};
 use crate::output::trace::Trace;
 use crate::physics::contacts::{Body, Contact, ContactKind, NearMiss};
 use crate::physics::cosim::{cosimulate, fly_fast};
 use crate::physics::world::PhysicsSettings;
+use crate::real::V2;
 use crate::scenario::{FieldSpec, ObstacleSpec, Scenario};
-use crate::sim::{CollisionKind, EpisodeSummary, Outcome};
+use crate::sim::{CollisionKind, EpisodeSummary, Observer, Outcome};
 use crate::tune::fields::generate;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -109,6 +111,29 @@ impl Validation {
     }
 }
 
+/// A [`Trace`] whose episode ends when `stop` is raised (Ctrl-C during one long episode).
+struct StoppableTrace<'a> {
+    trace: Trace,
+    stop: &'a AtomicBool,
+}
+
+impl Observer<f64> for StoppableTrace<'_> {
+    fn state(
+        &mut self,
+        step: u32,
+        t: f64,
+        x: &[V2<f64>],
+        v: &[V2<f64>],
+        u: &[V2<f64>],
+        mem: &[Memory<f64>],
+    ) {
+        self.trace.state(step, t, x, v, u, mem);
+    }
+    fn stop_requested(&self) -> bool {
+        self.stop.load(Ordering::Relaxed)
+    }
+}
+
 /// Runs the fast simulator and the rapier co-simulation on `sc` among `obstacles` and compares
 /// them.
 pub fn validate_episode(
@@ -116,11 +141,36 @@ pub fn validate_episode(
     obstacles: &[ObstacleSpec],
     opts: &ValidateOptions,
 ) -> Result<Validation> {
+    validate_episode_until(sc, obstacles, opts, &AtomicBool::new(false))
+}
+
+/// [`validate_episode`] that ends with [`Error::Interrupted`] within a few steps of `stop`
+/// being raised.
+pub fn validate_episode_until(
+    sc: &Scenario,
+    obstacles: &[ObstacleSpec],
+    opts: &ValidateOptions,
+    stop: &AtomicBool,
+) -> Result<Validation> {
     let n = sc.n();
-    let mut ft = Trace::new(n);
+    let interrupted = || Error::Interrupted("stopped during an episode".into());
+    let mut ft = StoppableTrace {
+        trace: Trace::new(n),
+        stop,
+    };
     let fast = fly_fast(sc, obstacles, &mut ft)?;
-    let mut ct = Trace::new(n);
+    if stop.load(Ordering::Relaxed) {
+        return Err(interrupted());
+    }
+    let mut ct = StoppableTrace {
+        trace: Trace::new(n),
+        stop,
+    };
     let co = cosimulate(sc, obstacles, &opts.physics, &mut ct)?;
+    if stop.load(Ordering::Relaxed) {
+        return Err(interrupted());
+    }
+    let (ft, ct) = (ft.trace, ct.trace);
     let dt = sc.sim.dt;
 
     // States before the first contact of either side.
@@ -311,48 +361,87 @@ pub fn validate_fields(
     progress: &(dyn Fn() + Sync),
     stop: &AtomicBool,
 ) -> Result<Vec<FieldValidation>> {
+    let mut rows = Vec::new();
+    validate_fields_each(sc, spec, seed, count, opts, progress, stop, &mut |r| {
+        rows.push(r);
+        Ok(())
+    })?;
+    Ok(rows)
+}
+
+/// Fields validated in parallel per chunk: enough to keep every worker busy, while memory stays
+/// independent of the field count.
+const FIELDS_PER_CHUNK: u64 = 256;
+
+/// [`validate_fields`], handing each row to `on_row` in field order as its chunk finishes, so the
+/// rows need not be held. Stops between fields when `stop` is set; `on_row` may end the run with
+/// an error.
+#[allow(clippy::too_many_arguments)]
+pub fn validate_fields_each(
+    sc: &Scenario,
+    spec: &FieldSpec,
+    seed: u64,
+    count: u64,
+    opts: &ValidateOptions,
+    progress: &(dyn Fn() + Sync),
+    stop: &AtomicBool,
+    on_row: &mut dyn FnMut(FieldValidation) -> Result<()>,
+) -> Result<()> {
     let (starts, targets) = (sc.starts(), sc.targets());
-    let rows: Vec<Option<Result<FieldValidation>>> = (0..count)
-        .into_par_iter()
-        .map(|k| {
-            if stop.load(Ordering::Relaxed) {
-                return None;
-            }
-            let r = (|| {
-                let f = generate(spec, seed, k, &starts, &targets).map_err(Error::Field)?;
-                let obstacles: Vec<ObstacleSpec> = f
-                    .centers
-                    .iter()
-                    .map(|&c| ObstacleSpec {
-                        center: c,
-                        radius: f.radius,
+    let mut next = 0u64;
+    while next < count && !stop.load(Ordering::Relaxed) {
+        let end = (next + FIELDS_PER_CHUNK).min(count);
+        let rows: Vec<Option<Result<FieldValidation>>> = (next..end)
+            .into_par_iter()
+            .map(|k| {
+                if stop.load(Ordering::Relaxed) {
+                    return None;
+                }
+                let r = (|| {
+                    let f = generate(spec, seed, k, &starts, &targets).map_err(Error::Field)?;
+                    let obstacles: Vec<ObstacleSpec> = f
+                        .centers
+                        .iter()
+                        .map(|&c| ObstacleSpec {
+                            center: c,
+                            radius: f.radius,
+                        })
+                        .collect();
+                    let v = validate_episode_until(
+                        sc,
+                        &obstacles,
+                        &ValidateOptions {
+                            keep_traces: false,
+                            ..*opts
+                        },
+                        stop,
+                    )?;
+                    Ok(FieldValidation {
+                        index: k,
+                        obstacles,
+                        fast_outcome: v.fast.outcome,
+                        fast_collided: v.fast_collided,
+                        rapier_collided: v.rapier_collided,
+                        first_contact: v.contacts.first().cloned(),
+                        contacts: v.contacts.len(),
+                        max_position_diff_before_contact: v.max_position_diff_before_contact,
+                        disagreement: v.disagreement,
                     })
-                    .collect();
-                let v = validate_episode(
-                    sc,
-                    &obstacles,
-                    &ValidateOptions {
-                        keep_traces: false,
-                        ..*opts
-                    },
-                )?;
-                Ok(FieldValidation {
-                    index: k,
-                    obstacles,
-                    fast_outcome: v.fast.outcome,
-                    fast_collided: v.fast_collided,
-                    rapier_collided: v.rapier_collided,
-                    first_contact: v.contacts.first().cloned(),
-                    contacts: v.contacts.len(),
-                    max_position_diff_before_contact: v.max_position_diff_before_contact,
-                    disagreement: v.disagreement,
-                })
-            })();
-            progress();
-            Some(r)
-        })
-        .collect();
-    rows.into_iter().flatten().collect()
+                })();
+                // A field cut short by the stop is unfinished, like one never started.
+                if matches!(r, Err(Error::Interrupted(_))) && stop.load(Ordering::Relaxed) {
+                    return None;
+                }
+                progress();
+                Some(r)
+            })
+            .collect();
+        for r in rows.into_iter().flatten() {
+            on_row(r?)?;
+        }
+        next = end;
+    }
+    Ok(())
 }
 
 #[cfg(test)]

@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum FieldError {
     /// `obstacle` counts from 1, like every obstacle in messages.
-    #[error("random field {field}: could not place obstacle {obstacle} after {tries} {} (constraints too tight: region, min_clearance, min_separation or on_path_distance)", if *tries == 1 { "try" } else { "tries" })]
+    #[error("random field {field}: could not place obstacle {obstacle} after {tries} {} (constraints too tight: count, region, min_clearance, min_separation or on_path_distance)", if *tries == 1 { "try" } else { "tries" })]
     Infeasible {
         field: u64,
         obstacle: u32,
@@ -54,7 +54,13 @@ fn centroid(p: &[[f64; 2]]) -> [f64; 2] {
     ]
 }
 
-/// Draws field `index` of the sweep with master `seed`, for the given starts and targets.
+/// Most distance tests (a candidate centre against one start, target or placed obstacle) spent on
+/// one field before it is declared infeasible: bounds the time of a field whatever `count` and
+/// `max_tries` are (about 0.1 s).
+pub const MAX_DISTANCE_TESTS: u64 = 50_000_000;
+
+/// Draws field `index` of the sweep with master `seed`, for the given starts and targets. Each
+/// obstacle gets `spec.max_tries` draws, and the whole field [`MAX_DISTANCE_TESTS`].
 pub fn generate(
     spec: &FieldSpec,
     seed: u64,
@@ -70,11 +76,25 @@ pub fn generate(
     rng.set_stream((1u64 << 32) | index);
     let a = centroid(starts);
     let b = centroid(targets);
-    let mut centers: Vec<[f64; 2]> = Vec::with_capacity(spec.count as usize);
-    let tries = spec.max_tries.max(1);
+    let mut centers: Vec<[f64; 2]> = Vec::new();
+    let max_tries = spec.max_tries.max(1);
+    let fixed = (starts.len() + targets.len()) as u64;
+    let mut tests = 0u64;
+    let mut all_tries = 0u64;
     for o in 0..spec.count {
         let mut placed = false;
-        for _ in 0..tries {
+        let mut tries = 0u32;
+        while tries < max_tries {
+            tests += fixed + centers.len() as u64;
+            if tests > MAX_DISTANCE_TESTS {
+                return Err(FieldError::Infeasible {
+                    field: index,
+                    obstacle: o + 1,
+                    tries: all_tries.min(u32::MAX as u64) as u32,
+                });
+            }
+            tries += 1;
+            all_tries += 1;
             let c = [
                 rng.random_range(spec.region_min[0]..spec.region_max[0]),
                 rng.random_range(spec.region_min[1]..spec.region_max[1]),
@@ -217,5 +237,25 @@ mod tests {
         );
         let msg = e.to_string();
         assert!(msg.contains("obstacle 1 after 1 try "), "{msg}");
+    }
+
+    #[test]
+    fn a_huge_obstacle_count_gives_up_within_the_distance_test_budget() {
+        // A million obstacles that would fit individually: placing them all costs O(count^2)
+        // distance tests, so the generator stops at its budget with the typed error.
+        let spec = FieldSpec {
+            count: 1_000_000,
+            radius: 0.01,
+            min_separation: 0.0,
+            min_clearance: 0.0,
+            on_path_distance: 1e9,
+            ..FieldSpec::standard()
+        };
+        let e = generate(&spec, 1, 0, &STARTS, &TARGETS).unwrap_err();
+        // It stopped at the budget, long before the last obstacle.
+        match e {
+            FieldError::Infeasible { obstacle, .. } => assert!(obstacle < 100_000, "{obstacle}"),
+            _ => panic!("{e}"),
+        }
     }
 }

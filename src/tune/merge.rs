@@ -100,22 +100,37 @@ pub fn merge(dirs: &[PathBuf], out: &Path, top: usize, force: bool) -> Result<Me
         )
     })?;
     let settings = settings_doc.sweep_settings();
-    let cand = settings
+    let bad_settings = |e: crate::tune::sampler::SamplerError| {
+        Error::io(
+            first_dir.join(SWEEP_JSON),
+            format!("settings do not give candidates: {e}"),
+        )
+    };
+    let mut cand = settings
         .sampler
         .candidates(settings.seed, settings.candidates)
-        .map_err(|e| {
-            Error::io(
-                first_dir.join(SWEEP_JSON),
-                format!("settings do not give candidates: {e}"),
-            )
-        })?;
+        .map_err(bad_settings)?;
+    // Rows in id order, so the candidate stream only moves forward.
+    rows.sort_by_key(|r| r.0.id);
     for (s, line, path, n) in &rows {
-        let checked = match cand.candidates.get(s.id as usize) {
-            Some(c) => files::check_row(line, s, c, settings.fields),
-            None => Err(format!(
+        let checked = if s.id >= settings.candidates {
+            Err(format!(
                 "candidate {} is outside the sweep's {} candidates",
                 s.id, settings.candidates
-            )),
+            ))
+        } else {
+            if cand.next_id() > s.id {
+                // A duplicate id: drawn again from a fresh stream; the duplicate check below names it.
+                cand = settings
+                    .sampler
+                    .candidates(settings.seed, settings.candidates)
+                    .map_err(bad_settings)?;
+            }
+            cand.skip_to(s.id).map_err(bad_settings)?;
+            match cand.draw().map_err(bad_settings)? {
+                Some(c) => files::check_row(line, s, &c, settings.fields),
+                None => Err(format!("candidate {} could not be drawn", s.id)),
+            }
         };
         checked.map_err(|e| {
             Error::Usage(format!(
@@ -124,7 +139,6 @@ pub fn merge(dirs: &[PathBuf], out: &Path, top: usize, force: bool) -> Result<Me
             ))
         })?;
     }
-    rows.sort_by_key(|r| r.0.id);
     for (q, w) in rows.windows(2).enumerate() {
         if w[0].0.id == w[1].0.id {
             return Err(Error::Usage(format!(

@@ -12,6 +12,7 @@ mod guards;
 mod hardening_bounds;
 mod hardening_io;
 mod hardening_resume;
+mod hardening_sizes;
 mod obstacle_free;
 mod paper_claims;
 mod rapier_validation;
