@@ -5,15 +5,19 @@ use super::common::{whole_u64, whole_usize, Format, ScenarioArgs};
 use super::io::{out, outln};
 use super::progress::{install_ctrlc, Bar};
 use clap::Args;
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 use swarmfield::error::{Error, Result};
 use swarmfield::output::ensure_dir;
 use swarmfield::output::validation::{
-    write_contacts_csv, write_fields_csv, FieldsRun, FieldsValidationDoc, ValidationDoc,
+    write_contacts_csv, write_field_row, FieldsRun, FieldsValidationDoc, ValidationDoc,
+    FIELDS_CSV_HEADER,
 };
-use swarmfield::physics::{validate_episode, validate_fields, PhysicsSettings, ValidateOptions};
+use swarmfield::physics::{
+    validate_episode, validate_fields_each, PhysicsSettings, ValidateOptions,
+};
 use swarmfield::progress::Progress;
 use swarmfield::report::validation::{fields_text, summary_text};
 use swarmfield::scenario::FieldSpec;
@@ -162,10 +166,36 @@ fn many(
         b.build()
             .map_err(|e| Error::Backend(format!("thread pool: {e}")))?
     };
+    // fields.csv grows as fields finish (like a sweep's candidates.csv), so a killed run keeps
+    // every finished row; validation.json, a summary, is written at the end.
+    let mut csv = match &a.out {
+        Some(dir) => {
+            ensure_dir(dir)?;
+            let p = dir.join("fields.csv");
+            let mut w =
+                std::io::BufWriter::new(std::fs::File::create(&p).map_err(|e| Error::io(&p, e))?);
+            writeln!(w, "{FIELDS_CSV_HEADER}")
+                .and_then(|_| w.flush())
+                .map_err(|e| Error::io(&p, e))?;
+            Some((w, p))
+        }
+        None => None,
+    };
     let t0 = std::time::Instant::now();
-    let rows = pool.install(|| validate_fields(sc, &spec, seed, n, &opts, &|| pb.inc(1), &stop));
+    let mut rows = Vec::new();
+    let res = pool.install(|| {
+        validate_fields_each(sc, &spec, seed, n, &opts, &|| pb.inc(1), &stop, &mut |r| {
+            if let Some((w, p)) = csv.as_mut() {
+                write_field_row(&mut *w, &r)
+                    .and_then(|_| w.flush())
+                    .map_err(|e| Error::io(&*p, e))?;
+            }
+            rows.push(r);
+            Ok(())
+        })
+    });
     pb.finish();
-    let rows = rows?;
+    res?;
     let run = FieldsRun {
         sc,
         seed,
@@ -176,8 +206,6 @@ fn many(
     };
     let doc = FieldsValidationDoc::new(&run, &rows);
     if let Some(dir) = &a.out {
-        ensure_dir(dir)?;
-        write_file(dir, "fields.csv", |w| write_fields_csv(&rows, w))?;
         write_file(dir, "validation.json", |w| {
             std::io::Write::write_all(w, json_text(&doc).as_bytes())
         })?;

@@ -385,36 +385,41 @@ pub fn write_contacts_csv<W: Write>(contacts: &[Contact], mut w: W) -> std::io::
     Ok(())
 }
 
+/// Header line of `fields.csv` (no newline).
+pub const FIELDS_CSV_HEADER: &str = "field,fast_outcome,fast_collided,rapier_collided,agree,contacts,first_contact_t,first_contact_kind,first_contact_a,first_contact_b,max_position_diff_before_contact_m,disagreement";
+
 /// `fields.csv`: one row per field.
 pub fn write_fields_csv<W: Write>(rows: &[FieldValidation], mut w: W) -> std::io::Result<()> {
-    writeln!(
-        w,
-        "field,fast_outcome,fast_collided,rapier_collided,agree,contacts,first_contact_t,first_contact_kind,first_contact_a,first_contact_b,max_position_diff_before_contact_m,disagreement"
-    )?;
+    writeln!(w, "{FIELDS_CSV_HEADER}")?;
     for r in rows {
-        let (t, k, a, b) = match &r.first_contact {
-            Some(c) => (
-                format!("{:.4}", c.t),
-                c.kind.name().to_string(),
-                c.a.label(),
-                c.b.label(),
-            ),
-            None => Default::default(),
-        };
-        writeln!(
-            w,
-            "{},{},{},{},{},{},{t},{k},{a},{b},{:.3e},{}",
-            r.index,
-            r.fast_outcome.name(),
-            r.fast_collided,
-            r.rapier_collided,
-            r.fast_collided == r.rapier_collided,
-            r.contacts,
-            r.max_position_diff_before_contact,
-            r.disagreement.as_ref().map(|d| d.kind()).unwrap_or("")
-        )?;
+        write_field_row(&mut w, r)?;
     }
     Ok(())
+}
+
+/// One `fields.csv` row with its newline, so a run can append rows as fields finish.
+pub fn write_field_row<W: Write>(mut w: W, r: &FieldValidation) -> std::io::Result<()> {
+    let (t, k, a, b) = match &r.first_contact {
+        Some(c) => (
+            format!("{:.4}", c.t),
+            c.kind.name().to_string(),
+            c.a.label(),
+            c.b.label(),
+        ),
+        None => Default::default(),
+    };
+    writeln!(
+        w,
+        "{},{},{},{},{},{},{t},{k},{a},{b},{:.3e},{}",
+        r.index,
+        r.fast_outcome.name(),
+        r.fast_collided,
+        r.rapier_collided,
+        r.fast_collided == r.rapier_collided,
+        r.contacts,
+        r.max_position_diff_before_contact,
+        r.disagreement.as_ref().map(|d| d.kind()).unwrap_or("")
+    )
 }
 
 #[cfg(test)]

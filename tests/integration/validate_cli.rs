@@ -200,3 +200,67 @@ fn plot_draws_the_cosimulated_flight_with_rapier_contacts() {
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
 }
+
+#[test]
+fn random_field_rows_reach_fields_csv_as_they_finish_so_a_killed_run_keeps_them() {
+    let full = tempfile::tempdir().unwrap();
+    let o = bin()
+        .args([
+            "validate",
+            "--random-fields",
+            "6",
+            "--seed",
+            "3",
+            "--threads",
+            "1",
+        ])
+        .arg("--out")
+        .arg(full.path())
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let complete = std::fs::read_to_string(full.path().join("fields.csv")).unwrap();
+    assert_eq!(complete.lines().count(), 7, "{complete}");
+
+    // The same run with many more fields, killed once two rows are on disk.
+    let cut = tempfile::tempdir().unwrap();
+    let mut child = bin()
+        .args([
+            "validate",
+            "--random-fields",
+            "100000",
+            "--seed",
+            "3",
+            "--threads",
+            "1",
+        ])
+        .arg("--out")
+        .arg(cut.path())
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let csv = cut.path().join("fields.csv");
+    let rows_on_disk = || {
+        std::fs::read_to_string(&csv)
+            .map(|t| t.lines().count().saturating_sub(1))
+            .unwrap_or(0)
+    };
+    // A hang guard, not a timing assertion: the rows appear within well under a minute.
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(120);
+    while rows_on_disk() < 2 && std::time::Instant::now() < deadline {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let kept = std::fs::read_to_string(&csv).unwrap();
+    let lines: Vec<&str> = kept.lines().collect();
+    assert!(lines.len() >= 3, "{kept}");
+    // Every complete line kept is the uninterrupted run's line (field k depends only on seed, k).
+    let want: Vec<&str> = complete.lines().collect();
+    for (k, l) in lines.iter().enumerate().take(want.len()) {
+        if kept.ends_with('\n') || k + 1 < lines.len() {
+            assert_eq!(*l, want[k], "line {}", k + 1);
+        }
+    }
+}
