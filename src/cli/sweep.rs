@@ -286,14 +286,22 @@ pub fn run(a: SweepArgs) -> Result<()> {
     if faults > 0 {
         note!("warning: {faults} episodes ended in a numeric fault (non-finite control); they count as failures (column numeric_fault)");
     }
+    // The sweep's files are its result: a failed re-validation is reported after them and the
+    // figure, not instead of them.
+    let mut top_failed = None;
     if r.complete && a.validate_top > 0 {
         rep.line(format_args!("validate-top {}: the best candidates in the rapier2d co-simulation on the sweep's fields", a.validate_top))?;
         let bar = Bar::episodes(!a.quiet);
         bar.add_length(a.validate_top.min(r.stats.len()) as u64 * set.fields);
         let top = validate_top(&sc, &set, &r.stats, a.validate_top, &|| bar.inc(1), &stop);
         bar.finish();
-        for v in top? {
-            rep.line(format_args!("  {}", top_validation_line(&v)))?;
+        match top {
+            Ok(top) => {
+                for v in top {
+                    rep.line(format_args!("  {}", top_validation_line(&v)))?;
+                }
+            }
+            Err(e) => top_failed = Some(e),
         }
     }
     if let Some(dir) = &a.out {
@@ -312,6 +320,9 @@ pub fn run(a: SweepArgs) -> Result<()> {
                 }
             }
         }
+    }
+    if let Some(e) = top_failed {
+        return Err(e);
     }
     if !r.complete {
         let done = r.stats.len();
