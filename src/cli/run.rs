@@ -6,9 +6,11 @@ use clap::Args;
 use std::io::Write;
 use std::path::PathBuf;
 use swarmfield::error::{Error, Result};
-use swarmfield::output::{ensure_dir, files::write_atomic, metrics::MetricsDoc};
+use swarmfield::output::{ensure_dir, files::write_atomic, metrics::MetricsDoc, trace::CsvTrace};
 use swarmfield::report::text::summary_text;
-use swarmfield::study::{fly_summary, fly_traced};
+use swarmfield::scenario::Scenario;
+use swarmfield::sim::EpisodeSummary;
+use swarmfield::study::{fly, fly_summary, fly_traced};
 
 #[derive(Args, Debug)]
 pub struct RunArgs {
@@ -36,18 +38,25 @@ pub fn run(a: RunArgs) -> Result<()> {
         ));
     }
     let sc = a.scenario.load()?;
-    // The trajectory is kept only for the files that need it.
-    let (s, trace) = match a.out {
-        Some(_) => fly_traced(&sc).map(|(s, t)| (s, Some(t)))?,
-        None => (fly_summary(&sc)?, None),
+    // The trajectory is held in memory only for the figures; trajectory.csv alone is written
+    // while the episode flies.
+    let (s, trace) = match (&a.out, a.plot) {
+        (Some(_), true) => fly_traced(&sc).map(|(s, t)| (s, Some(t)))?,
+        (Some(dir), false) => {
+            ensure_dir(dir)?;
+            (fly_to_csv(&sc, &dir.join("trajectory.csv"))?, None)
+        }
+        (None, _) => (fly_summary(&sc)?, None),
     };
     let doc = MetricsDoc::new(&sc, &s, a.reward.c1, a.reward.c2);
-    if let (Some(dir), Some(trace)) = (&a.out, &trace) {
+    if let Some(dir) = &a.out {
         ensure_dir(dir)?;
-        write_atomic(&dir.join("trajectory.csv"), |w| trace.write_csv(w))?;
+        if let Some(trace) = &trace {
+            write_atomic(&dir.join("trajectory.csv"), |w| trace.write_csv(w))?;
+        }
         let json = serde_json::to_string_pretty(&doc).expect("json");
         write_atomic(&dir.join("metrics.json"), |w| w.write_all(json.as_bytes()))?;
-        if a.plot {
+        if let (true, Some(trace)) = (a.plot, &trace) {
             let flight = swarmfield::report::figures::Flight::new(&sc, trace, &s);
             swarmfield::report::figures::flight_figures(dir, &flight, true)?;
         }
@@ -71,4 +80,29 @@ pub fn run(a: RunArgs) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// Flies `sc` at f64 writing `path` (trajectory.csv) as it goes, through a temporary file that
+/// replaces `path` only when the whole flight is written; a numeric fault leaves no file.
+fn fly_to_csv(sc: &Scenario, path: &std::path::Path) -> Result<EpisodeSummary> {
+    let mut summary = None;
+    let written = write_atomic(path, |w| {
+        let mut csv = CsvTrace::new(w);
+        let s = fly::<f64, _>(sc, &mut csv);
+        csv.finish()?;
+        let faulted = s.numeric_fault.is_some();
+        summary = Some(s);
+        if faulted {
+            // Abandons the temporary file; the fault itself is reported below.
+            return Err(std::io::Error::other("numeric fault"));
+        }
+        Ok(())
+    });
+    match summary {
+        Some(s) => match &s.numeric_fault {
+            Some(f) => Err(Error::Numeric(format!("{}: {f}", sc.source))),
+            None => written.map(|()| s),
+        },
+        None => written.and(Err(Error::io(path, "the flight wrote nothing"))),
+    }
 }

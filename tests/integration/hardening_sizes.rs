@@ -144,3 +144,27 @@ fn a_raised_stop_interrupts_a_validation_episode() {
     .unwrap_err();
     assert!(matches!(e, Error::Interrupted(_)), "{e}");
 }
+
+#[test]
+fn run_out_streams_the_trajectory_with_the_bytes_of_the_recorded_one() {
+    // Without --plot the trajectory goes to disk as the episode flies (memory independent of
+    // its length); with --plot it is recorded for the figures. Both files must be the same.
+    let streamed = tempfile::tempdir().unwrap();
+    let recorded = tempfile::tempdir().unwrap();
+    for (dir, plot) in [(&streamed, false), (&recorded, true)] {
+        let mut cmd = crate::support::bin();
+        cmd.args(["run", "--out"]).arg(dir.path());
+        if plot {
+            cmd.arg("--plot");
+        }
+        let o = cmd.output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let a = std::fs::read(streamed.path().join("trajectory.csv")).unwrap();
+    let b = std::fs::read(recorded.path().join("trajectory.csv")).unwrap();
+    assert!(a.len() > 1000);
+    assert!(a == b, "streamed and recorded trajectory.csv differ");
+    let m1 = std::fs::read(streamed.path().join("metrics.json")).unwrap();
+    let m2 = std::fs::read(recorded.path().join("metrics.json")).unwrap();
+    assert_eq!(m1, m2);
+}
