@@ -218,6 +218,9 @@ pub fn run(a: SweepArgs) -> Result<()> {
     let (sc, set) = a.settings()?;
     // Input errors first, before a GPU is probed.
     check_settings(&set)?;
+    if let Some(t) = a.threads {
+        swarmfield::tune::cpu::check_threads(t).map_err(Error::Usage)?;
+    }
     set.sampler
         .candidates(set.seed, set.candidates)
         .map_err(|e| Error::Usage(e.to_string()))?;
