@@ -15,6 +15,26 @@ pub struct Sample {
     pub mode: Mode,
 }
 
+impl Sample {
+    /// UAV `i` of one state the episode runner reports to an observer.
+    fn of<T: Real>(
+        t: f64,
+        x: &[V2<T>],
+        v: &[V2<T>],
+        u: &[V2<T>],
+        mem: &[Memory<T>],
+        i: usize,
+    ) -> Self {
+        Self {
+            t,
+            x: x[i].to_f64(),
+            v: v[i].to_f64(),
+            u: u[i].to_f64(),
+            mode: mem[i].mode,
+        }
+    }
+}
+
 /// Every state of a run, `samples[k * n + i]`.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Trace {
@@ -104,13 +124,7 @@ impl<T: Real, W: Write> Observer<T> for CsvTrace<W> {
             return;
         }
         for i in 0..x.len() {
-            let s = Sample {
-                t,
-                x: x[i].to_f64(),
-                v: v[i].to_f64(),
-                u: u[i].to_f64(),
-                mode: mem[i].mode,
-            };
+            let s = Sample::of(t, x, v, u, mem, i);
             if let Err(e) = write_sample_row(&mut self.w, &s, i) {
                 self.error = Some(e);
                 return;
@@ -134,13 +148,7 @@ impl<T: Real> Observer<T> for Trace {
         mem: &[Memory<T>],
     ) {
         for i in 0..x.len() {
-            self.samples.push(Sample {
-                t,
-                x: x[i].to_f64(),
-                v: v[i].to_f64(),
-                u: u[i].to_f64(),
-                mode: mem[i].mode,
-            });
+            self.samples.push(Sample::of(t, x, v, u, mem, i));
         }
     }
 }
