@@ -126,31 +126,31 @@ fn mutations(line: &str, x: &str) -> Vec<String> {
     }
 }
 
-#[test]
-fn mutated_scenario_files_load_or_fail_in_one_line_and_never_fault() {
+/// The mutated scenario texts, each with a description: every number of the base replaced by
+/// each extreme, every line deleted, every key line duplicated, every settings key added with
+/// each extreme.
+fn mutated_cases() -> Vec<(String, String)> {
     let lines: Vec<&str> = BASE.lines().collect();
     let with_line = |i: usize, new: &str| {
         let mut l: Vec<&str> = lines.clone();
         l[i] = new;
         l.join("\n")
     };
-    let mut cases = 0;
+    let mut cases = Vec::new();
     for (i, line) in lines.iter().enumerate() {
         for x in EXTREMES {
             for m in mutations(line, x) {
-                check(&with_line(i, &m), &format!("line {}: {m}", i + 1));
-                cases += 1;
+                cases.push((with_line(i, &m), format!("line {}: {m}", i + 1)));
             }
         }
         let mut deleted = lines.clone();
         deleted.remove(i);
-        check(&deleted.join("\n"), &format!("line {} deleted", i + 1));
+        cases.push((deleted.join("\n"), format!("line {} deleted", i + 1)));
         if line.contains(" = ") {
             let mut dup = lines.clone();
             dup.insert(i, line);
-            check(&dup.join("\n"), &format!("line {} duplicated", i + 1));
+            cases.push((dup.join("\n"), format!("line {} duplicated", i + 1)));
         }
-        cases += 2;
     }
     for (block, keys) in KEYS {
         for key in keys {
@@ -164,12 +164,135 @@ fn mutated_scenario_files_load_or_fail_in_one_line_and_never_fault() {
                 } else {
                     format!("{BASE}\n[{block}]\n{key} = {x}\n")
                 };
-                check(&text, &format!("{block}.{key} = {x}"));
-                cases += 1;
+                cases.push((text, format!("{block}.{key} = {x}")));
             }
         }
     }
-    assert!(cases > 400, "only {cases} mutations");
+    cases
+}
+
+#[test]
+fn mutated_scenario_files_load_or_fail_in_one_line_and_never_fault() {
+    let cases = mutated_cases();
+    assert!(cases.len() > 400, "only {} mutations", cases.len());
+    for (text, what) in &cases {
+        check(text, what);
+    }
+}
+
+/// What one run of the binary did: exit code (None when killed by a signal), its stderr, peak
+/// resident memory and wall time.
+#[cfg(target_os = "linux")]
+struct Run {
+    code: Option<i32>,
+    stderr: String,
+    peak_rss_kib: i64,
+    wall: std::time::Duration,
+}
+
+/// Runs the binary with `args`, stdin closed and stderr to a file (so a chatty child cannot
+/// block on a full pipe), killing it after `limit`; the peak memory is the child's own
+/// (`wait4`), not that of every child this test process ever had.
+#[cfg(target_os = "linux")]
+fn run_bounded(args: &[&str], dir: &std::path::Path, limit: std::time::Duration) -> Run {
+    use std::process::Stdio;
+    use std::time::Instant;
+    let err_path = dir.join("stderr.txt");
+    let err = std::fs::File::create(&err_path).unwrap();
+    let t0 = Instant::now();
+    let child = crate::support::bin()
+        .args(args)
+        .current_dir(dir)
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(err)
+        .spawn()
+        .expect("spawn swarmfield");
+    let pid = child.id() as libc::pid_t;
+    let mut status = 0;
+    // SAFETY: rusage is plain data; wait4 fills it for the child we spawned and own.
+    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
+    loop {
+        let r = unsafe { libc::wait4(pid, &mut status, libc::WNOHANG, &mut usage) };
+        assert!(r >= 0, "wait4 failed for {args:?}");
+        if r == pid {
+            break;
+        }
+        if t0.elapsed() > limit {
+            unsafe { libc::kill(pid, libc::SIGKILL) };
+            unsafe { libc::wait4(pid, &mut status, 0, &mut usage) };
+            panic!("{args:?} still running after {limit:?}: a hang");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+    let code = libc::WIFEXITED(status).then(|| libc::WEXITSTATUS(status));
+    Run {
+        code,
+        stderr: crate::support::read_text(&err_path),
+        peak_rss_kib: usage.ru_maxrss,
+        wall: t0.elapsed(),
+    }
+}
+
+/// The binary on a sample of the same mutated files, through the three commands that fly
+/// them: each run ends by itself within the wall-time bound, under the memory bound, exits 0
+/// or 2 (never a signal, a panic's 101 or an abort), and a rejection is exactly one line.
+#[cfg(target_os = "linux")]
+#[test]
+fn the_binary_on_mutated_files_exits_0_or_2_within_time_and_memory_bounds() {
+    const WALL: std::time::Duration = std::time::Duration::from_secs(60);
+    const PEAK_RSS_KIB: i64 = 512 * 1024;
+    let dir = tempfile::tempdir().unwrap();
+    let cases = mutated_cases();
+    // Every 5th case: all mutation kinds are represented and the run stays a few seconds.
+    let sample: Vec<&(String, String)> = cases.iter().step_by(5).collect();
+    assert!(sample.len() > 80, "only {} cases", sample.len());
+    let (mut accepted, mut rejected) = (0, 0);
+    for (text, what) in sample {
+        let file = dir.path().join("case.toml");
+        std::fs::write(&file, text).unwrap();
+        let file = file.to_str().unwrap();
+        for cmd in [
+            &["run", file][..],
+            &["validate", file],
+            &[
+                "sweep",
+                file,
+                "--candidates",
+                "2",
+                "--fields",
+                "1",
+                "--backend",
+                "cpu",
+            ],
+        ] {
+            let r = run_bounded(cmd, dir.path(), WALL);
+            let ctx = format!("{what}, {}: {}", cmd[0], r.stderr);
+            assert!(!r.stderr.contains("panicked"), "{ctx}");
+            assert!(
+                r.peak_rss_kib < PEAK_RSS_KIB,
+                "{ctx}: {} KiB",
+                r.peak_rss_kib
+            );
+            assert!(r.wall < WALL, "{ctx}");
+            match r.code {
+                Some(0) => accepted += 1,
+                Some(2) => {
+                    let lines: Vec<&str> = r.stderr.lines().filter(|l| !l.is_empty()).collect();
+                    let errors = lines.iter().filter(|l| l.starts_with("error: ")).count();
+                    assert_eq!(errors, 1, "{ctx}");
+                    assert!(lines.last().unwrap().starts_with("error: "), "{ctx}");
+                    rejected += 1;
+                }
+                other => panic!("{ctx}: exit {other:?}"),
+            }
+        }
+    }
+    // The sample exercises both sides of the loader.
+    assert!(
+        accepted > 0 && rejected > 0,
+        "{accepted} accepted, {rejected} rejected"
+    );
 }
 
 #[test]
