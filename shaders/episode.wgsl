@@ -238,16 +238,15 @@ fn finite(x: f32) -> bool {
 }
 
 // ---- exp and ln ----------------------------------------------------------------------
-// WGSL's exp is exp2(x * log2 e) (up to 17 ULP from Rust's f32::exp on llvmpipe) and its log
-// is log2(x) * ln 2 (up to 2 ULP). These table-driven versions carry about 0.01 ULP of error
-// into the final rounding, so they round like Rust's (nearly correctly rounded) f32::exp and
-// f32::ln in over 99 % of cases (tests/gpu_consistency.rs measures it on the adapter).
-// Domain: exp on [-87.3, 88.7], ln on positive normal numbers.
+// Twin of src/real/exp_ln.rs (the f32 exp and ln of every CPU path), same names, constants,
+// tables and order of operations; tests/gpu_shader.rs compares constants and tables. WGSL's
+// builtin exp is exp2(x * log2 e) (up to 17 ULP off on llvmpipe) and its log is log2(x) * ln 2.
+// Domain here: exp on [EXP_MIN_ARG, EXP_MAX_ARG], ln on positive normal numbers (the Rust twin
+// also handles the rest of f32).
 
 // 2^(j/32) split into an f32 head and tail.
 var<private> EXP2_HI: array<f32, 32> = array<f32, 32>(0x1.0p+0f, 0x1.059b0ep+0f, 0x1.0b5586p+0f, 0x1.11301ep+0f, 0x1.172b84p+0f, 0x1.1d4874p+0f, 0x1.2387a6p+0f, 0x1.29e9ep+0f, 0x1.306fep+0f, 0x1.371a74p+0f, 0x1.3dea64p+0f, 0x1.44e086p+0f, 0x1.4bfdaep+0f, 0x1.5342b6p+0f, 0x1.5ab07ep+0f, 0x1.6247ecp+0f, 0x1.6a09e6p+0f, 0x1.71f75ep+0f, 0x1.7a1148p+0f, 0x1.82589ap+0f, 0x1.8ace54p+0f, 0x1.93737cp+0f, 0x1.9c4918p+0f, 0x1.a5503cp+0f, 0x1.ae89fap+0f, 0x1.b7f77p+0f, 0x1.c199bep+0f, 0x1.cb720ep+0f, 0x1.d5818ep+0f, 0x1.dfc974p+0f, 0x1.ea4afap+0f, 0x1.f50766p+0f);
 var<private> EXP2_LO: array<f32, 32> = array<f32, 32>(0.0, -0x1.9d4f52p-25f, 0x1.9f3122p-25f, -0x1.fdb496p-25f, -0x1.c15742p-27f, -0x1.d2e8cap-25f, 0x1.ceac48p-25f, -0x1.5c0424p-25f, 0x1.4636e2p-25f, -0x1.18aac6p-25f, 0x1.824684p-25f, 0x1.8624b4p-30f, -0x1.593abcp-25f, -0x1.2c561p-25f, -0x1.5bd5ecp-27f, -0x1.f8b55p-25f, 0x1.9fcef4p-26f, 0x1.1d8beep-25f, -0x1.829fdp-25f, -0x1.accc7cp-26f, 0x1.15506ep-27f, -0x1.e64744p-25f, 0x1.51f848p-27f, -0x1.b83b54p-25f, -0x1.a94b14p-26f, -0x1.a09438p-25f, -0x1.3d56b2p-27f, -0x1.8837ccp-27f, -0x1.822dbcp-27f, -0x1.908c94p-25f, 0x1.52486cp-27f, -0x1.246ebp-26f);
-// The coefficients of exp_f32 and ln_f32 are kernel-only constants.
 // ln 2 / 32 as head (12 significant bits, so k * head is exact for |k| < 4096) and tail.
 const LN2_32_HI: f32 = 0x1.62ep-6f;
 const LN2_32_LO: f32 = 0x1.0bfbe8p-20f;
@@ -258,12 +257,19 @@ var<private> LNC_LO: array<f32, 32> = array<f32, 32>(0.0, 0x1.361cfp-19f, 0x1.86
 // ln 2 as head (16 significant bits, a multiple of 2^-17, so e * head is exact) and tail.
 const LN2_HI: f32 = 0x1.62e4p-1f;
 const LN2_LO: f32 = 0x1.7f7d1cp-20f;
+// 1/6, 1/24 (e^r - 1) and 1/3, 1/5 (ln(1 + r)).
+const EXP_C3: f32 = 0x1.555556p-3f;
+const EXP_C4: f32 = 0x1.555556p-5f;
+const LN_C3: f32 = 0x1.555556p-2f;
+const LN_C5: f32 = 0x1.99999ap-3f;
+const EXP_MAX_ARG: f32 = 88.72;
+const EXP_MIN_ARG: f32 = -87.33;
 
 fn exp_f32(x: f32) -> f32 {
-    if x > 88.72 {
+    if x > EXP_MAX_ARG {
         return bitcast<f32>(0x7f800000u);
     }
-    if x < -87.33 {
+    if x < EXP_MIN_ARG {
         return 0.0;
     }
     // x = k ln2/32 + r, |r| <= ln2/64; exp(x) = 2^(k div 32) 2^((k mod 32)/32) e^r.
@@ -271,7 +277,7 @@ fn exp_f32(x: f32) -> f32 {
     let k = i32(kf);
     let r = (x - kf * LN2_32_HI) - kf * LN2_32_LO;
     // e^r - 1 to 1e-12 on |r| <= 0.0109.
-    let p = r + r * r * (0.5 + r * (0x1.555556p-3f + r * 0x1.555556p-5f));
+    let p = r + r * r * (0.5 + r * (EXP_C3 + r * EXP_C4));
     let j = u32(k & 31);
     let t = EXP2_HI[j];
     let y = t + (t * p + EXP2_LO[j]);
@@ -298,13 +304,21 @@ fn ln_f32(x: f32) -> f32 {
     let c = 1.0 + f32(j) * 0.03125;
     let r = (m - c) / c;
     // ln(1 + r) to 1e-10 relative on |r| < 1/32.
-    let p = r - r * r * (0.5 - r * (0x1.555556p-2f - r * (0.25 - r * 0x1.99999ap-3f)));
+    let p = r - r * r * (0.5 - r * (LN_C3 - r * (0.25 - r * LN_C5)));
     // Both heads are multiples of 2^-17 below 2^7, so h is exact (no error term needed; a
     // TwoSum would not survive the driver's float reassociation anyway).
     let ef = f32(e);
     let h = ef * LN2_HI + LNC_HI[j];
     let lo = (ef * LN2_LO + LNC_LO[j]) + p;
     return h + lo;
+}
+
+// x^y for x > 0: x * x for y == 2 (one rounding), else exp_f32(y ln_f32(x)).
+fn powf_f32(x: f32, y: f32) -> f32 {
+    if y == 2.0 {
+        return x * x;
+    }
+    return exp_f32(y * ln_f32(x));
 }
 
 // ---- fields.rs -------------------------------------------------------------------------
@@ -350,13 +364,7 @@ fn inter_uav(r_in: f32) -> f32 {
     }
     let r = max(r_in, params.d_eps);
     let q = params.p0 / r;
-    var s: f32;
-    // powf(q, 2) rounds q^2 once, like q * q; WGSL pow is exp2(y log2 x) and is not.
-    if params.mu == 2.0 {
-        s = q * q;
-    } else {
-        s = pow(q, params.mu);
-    }
+    var s = powf_f32(q, params.mu);
     if has(FLAG_FC_SMOOTH) {
         s = s - 1.0;
     }

@@ -1,6 +1,9 @@
 //! The float type the model is written in. Scenario runs use `f64`, sweeps `f32`; the WGSL kernel
 //! mirrors the `f32` instantiation. Everything numeric in `control` and `sim` is generic over
-//! [`Real`] so that there is one source of truth per formula.
+//! [`Real`] so that there is one source of truth per formula. The model's `exp`, `ln` and `powf`
+//! go through [`Real::exp_shared`] and its siblings, so f32 uses one software pair everywhere.
+
+pub mod exp_ln;
 
 use num_traits::Float;
 use std::fmt::Debug;
@@ -12,6 +15,13 @@ pub trait Real: Float + Debug + Default + Send + Sync + AddAssign + SubAssign + 
     fn of(x: f64) -> Self;
     /// Widening conversion for reporting.
     fn f64(self) -> f64;
+    /// `e^x` as the model computes it: for `f32` the software [`exp_ln::exp_f32`] shared with
+    /// the WGSL kernel (and every other f32 path), so they all round alike; `std` for `f64`.
+    fn exp_shared(self) -> Self;
+    /// `ln x`: [`exp_ln::ln_f32`] for `f32`, `std` for `f64` (see [`Real::exp_shared`]).
+    fn ln_shared(self) -> Self;
+    /// `x^y` for `x > 0`: [`exp_ln::powf_f32`] for `f32`, `std` for `f64`.
+    fn powf_shared(self, y: Self) -> Self;
 }
 
 impl Real for f32 {
@@ -23,6 +33,18 @@ impl Real for f32 {
     fn f64(self) -> f64 {
         self as f64
     }
+    #[inline(always)]
+    fn exp_shared(self) -> Self {
+        exp_ln::exp_f32(self)
+    }
+    #[inline(always)]
+    fn ln_shared(self) -> Self {
+        exp_ln::ln_f32(self)
+    }
+    #[inline(always)]
+    fn powf_shared(self, y: Self) -> Self {
+        exp_ln::powf_f32(self, y)
+    }
 }
 
 impl Real for f64 {
@@ -33,6 +55,18 @@ impl Real for f64 {
     #[inline(always)]
     fn f64(self) -> f64 {
         self
+    }
+    #[inline(always)]
+    fn exp_shared(self) -> Self {
+        self.exp()
+    }
+    #[inline(always)]
+    fn ln_shared(self) -> Self {
+        self.ln()
+    }
+    #[inline(always)]
+    fn powf_shared(self, y: Self) -> Self {
+        self.powf(y)
     }
 }
 

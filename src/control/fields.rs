@@ -35,9 +35,9 @@ pub fn repulsion_improved<T: Real>(p: &Params<T>, d: T) -> T {
     if gap <= T::zero() {
         return T::zero();
     }
-    let ln_a = p.ln_m + gap.ln() + p.beta * (p.ln_d0 - d.ln()) - p.ln_mass;
+    let ln_a = p.ln_m + gap.ln_shared() + p.beta * (p.ln_d0 - d.ln_shared()) - p.ln_mass;
     // exp(ln a_cap) rounds above a_cap in f32: clamp once more so the cap is exact.
-    ln_a.min(p.ln_a_cap).exp().min(p.a_cap)
+    ln_a.min(p.ln_a_cap).exp_shared().min(p.a_cap)
 }
 
 /// Obstacle repulsion magnitude of the configured law (m/s^2).
@@ -58,7 +58,7 @@ pub fn inter_uav<T: Real>(p: &Params<T>, r: T) -> T {
         return T::zero();
     }
     let r = r.max(p.d_eps);
-    let mut s = (p.p0 / r).powf(p.mu);
+    let mut s = (p.p0 / r).powf_shared(p.mu);
     if p.fc_smooth {
         s -= T::one();
     }

@@ -492,11 +492,14 @@ pub fn kernel_exp_and_ln_round_like_rust() {
     // ln a in [-30, ln a_cap]), plus ln near 1 (only reached deep inside the capped wall).
     /// (name, WGSL expression, inputs, Rust reference, required share of equal results)
     type Case = (&'static str, &'static str, Vec<f32>, fn(f32) -> f32, f64);
+    // The reference is the CPU's own f32 pair (its twin), so any difference is the driver's
+    // rounding of division or an FMA contraction.
+    use swarmfield::real::exp_ln::{exp_f32, ln_f32};
     let sets: [Case; 4] = [
-        ("ln(d)", "ln_f32(x)", draw(1.5, 5.0), f32::ln, 0.99),
-        ("ln(gap)", "ln_f32(x)", draw(1e-7, 0.47), f32::ln, 0.99),
-        ("exp(ln a)", "exp_f32(x)", draw(-30.0, 13.9), f32::exp, 0.99),
-        ("ln near 1", "ln_f32(x)", draw(0.7, 1.42), f32::ln, 0.9),
+        ("ln(d)", "ln_f32(x)", draw(1.5, 5.0), ln_f32, 0.99),
+        ("ln(gap)", "ln_f32(x)", draw(1e-7, 0.47), ln_f32, 0.99),
+        ("exp(ln a)", "exp_f32(x)", draw(-30.0, 13.9), exp_f32, 0.99),
+        ("ln near 1", "ln_f32(x)", draw(0.7, 1.42), ln_f32, 0.9),
     ];
     let ulps = |a: f32, b: f32| (a.to_bits() as i64 - b.to_bits() as i64).abs();
     for (name, expr, xs, f, want) in sets {
@@ -512,7 +515,7 @@ pub fn kernel_exp_and_ln_round_like_rust() {
         let same =
             xs.iter().zip(&got).filter(|(&x, &g)| g == f(x)).count() as f64 / xs.len() as f64;
         eprintln!(
-            "{name}: {:.2} % equal to Rust's f32, worst {worst} ulp",
+            "{name}: {:.2} % equal to the CPU's f32, worst {worst} ulp",
             100.0 * same
         );
         assert!(worst <= 1, "{name}: {worst} ulp");

@@ -4,7 +4,7 @@
 
 use std::collections::BTreeMap;
 use swarmfield::tune::gpu::layout::{
-    member_offsets, shared_constants, struct_sizes, SharedValue, FLAGS,
+    member_offsets, shared_constants, shared_tables, struct_sizes, SharedValue, FLAGS,
 };
 use swarmfield::tune::gpu::SHADER_SOURCE;
 
@@ -88,8 +88,8 @@ fn no_vec3_in_the_shader() {
     assert!(!SHADER_SOURCE.contains("vec3<f32>") && !SHADER_SOURCE.contains("vec3f"));
 }
 
-/// Kernel constants with no host twin: the coefficients of `exp_f32` and `ln_f32`.
-const KERNEL_ONLY: &[&str] = &["LN2_32_HI", "LN2_32_LO", "INV_LN2_32", "LN2_HI", "LN2_LO"];
+/// Kernel constants with no host twin (none today; the list keeps the check's shape).
+const KERNEL_ONLY: &[&str] = &[];
 
 /// Every module-scope `const` of the kernel with its initializer, as naga evaluated it.
 fn wgsl_constants(m: &naga::Module) -> BTreeMap<String, naga::Expression> {
@@ -155,6 +155,44 @@ fn shared_constants_match_rust() {
         }
     }
     assert!(wrong.is_empty(), "shared constants:\n{}", wrong.join("\n"));
+}
+
+/// An f32 the constant evaluator left in `e`: a literal, or a negated one.
+fn f32_value(m: &naga::Module, e: naga::Handle<naga::Expression>) -> Option<f32> {
+    match &m.global_expressions[e] {
+        naga::Expression::Literal(naga::Literal::F32(v)) => Some(*v),
+        naga::Expression::Unary {
+            op: naga::UnaryOperator::Negate,
+            expr,
+        } => f32_value(m, *expr).map(|v| -v),
+        _ => None,
+    }
+}
+
+#[test]
+fn exp_ln_tables_match_rust_bit_for_bit() {
+    let m = module();
+    for (name, rust) in shared_tables() {
+        let var = m
+            .global_variables
+            .iter()
+            .find(|(_, g)| g.name.as_deref() == Some(name))
+            .unwrap_or_else(|| panic!("{name}: not a module-scope variable of the kernel"))
+            .1;
+        let init = var.init.unwrap_or_else(|| panic!("{name}: no initializer"));
+        let naga::Expression::Compose { components, .. } = &m.global_expressions[init] else {
+            panic!("{name}: initializer is not an array literal");
+        };
+        let kernel: Vec<Option<f32>> = components.iter().map(|&c| f32_value(&m, c)).collect();
+        assert_eq!(kernel.len(), rust.len(), "{name}: length");
+        for (j, (k, r)) in kernel.iter().zip(rust).enumerate() {
+            assert_eq!(
+                k.map(f32::to_bits),
+                Some(r.to_bits()),
+                "{name}[{j}]: kernel {k:?}, Rust {r:e}"
+            );
+        }
+    }
 }
 
 #[test]

@@ -113,7 +113,8 @@ pub enum SharedValue {
 
 /// Every constant the kernel shares with the host, under its WGSL name: the size limits, the
 /// workgroup size, the stand-in for +inf, the flag bits ([`FLAGS`]), the outcome, mode, cause
-/// and [`status`] codes. `tests/gpu_shader.rs` compares each with the kernel's.
+/// and [`status`] codes, the coefficients and range of `exp_f32` / `ln_f32`
+/// ([`crate::real::exp_ln`]). `tests/gpu_shader.rs` compares each with the kernel's.
 pub fn shared_constants() -> Vec<(&'static str, SharedValue)> {
     use SharedValue::{F32, U32};
     let mut v = vec![
@@ -141,7 +142,35 @@ pub fn shared_constants() -> Vec<(&'static str, SharedValue)> {
         ("STATUS_DONE", U32(status::DONE)),
     ];
     v.extend(FLAGS.iter().map(|&(name, bit, _)| (name, U32(bit))));
+    {
+        use crate::real::exp_ln::*;
+        v.extend([
+            ("LN2_32_HI", F32(LN2_32_HI)),
+            ("LN2_32_LO", F32(LN2_32_LO)),
+            ("INV_LN2_32", F32(INV_LN2_32)),
+            ("LN2_HI", F32(LN2_HI)),
+            ("LN2_LO", F32(LN2_LO)),
+            ("EXP_C3", F32(EXP_C3)),
+            ("EXP_C4", F32(EXP_C4)),
+            ("LN_C3", F32(LN_C3)),
+            ("LN_C5", F32(LN_C5)),
+            ("EXP_MAX_ARG", F32(EXP_MAX_ARG)),
+            ("EXP_MIN_ARG", F32(EXP_MIN_ARG)),
+        ]);
+    }
     v
+}
+
+/// The tables of `exp_f32` / `ln_f32` the kernel carries as `var<private>` arrays under these
+/// names ([`crate::real::exp_ln`]); `tests/gpu_shader.rs` compares them entry by entry.
+pub fn shared_tables() -> [(&'static str, &'static [f32; 32]); 4] {
+    use crate::real::exp_ln::*;
+    [
+        ("EXP2_HI", &EXP2_HI),
+        ("EXP2_LO", &EXP2_LO),
+        ("LNC_HI", &LNC_HI),
+        ("LNC_LO", &LNC_LO),
+    ]
 }
 
 /// The scenario's scalar parameters (`Params<f32>` minus the per-candidate weights), uniform
