@@ -4,7 +4,7 @@ use super::io::{out, outln};
 use clap::Args;
 use std::path::PathBuf;
 use swarmfield::error::Result;
-use swarmfield::report::figures::sweep_scatter_of;
+use swarmfield::report::figures::{sweep_scatter_of, ScatterColour};
 use swarmfield::report::text::top_table;
 use swarmfield::tune::merge::merge;
 
@@ -57,7 +57,7 @@ pub fn run(a: MergeArgs) -> Result<()> {
             "RSHO sweep (seed {}, {} fields, {} shards)",
             r.seed, r.fields, r.shards
         );
-        for f in sweep_scatter_of(&a.out, &r.stats, &title)? {
+        for f in sweep_scatter_of(&a.out, &r.stats, &title, ScatterColour::default())? {
             outln!("wrote {}", f.display())?;
         }
     }

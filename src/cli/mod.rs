@@ -5,6 +5,7 @@ pub mod common;
 pub mod compare;
 pub mod consistency;
 pub mod devices;
+pub mod figures;
 pub mod io;
 pub mod merge;
 pub mod progress;

@@ -1,6 +1,7 @@
 //! `swarmfield run`: fly one scenario with the fast simulator.
 
 use super::common::{Format, RewardArgs, ScenarioArgs};
+use super::figures::FigureArgs;
 use super::io::{out, outln};
 use clap::Args;
 use std::io::Write;
@@ -24,10 +25,12 @@ pub struct RunArgs {
     pub format: Format,
     #[command(flatten)]
     pub reward: RewardArgs,
-    /// Also draw the figures into --out: path_map, velocity, spacing (SVG and PNG) and
-    /// formation.gif (see docs/figures.md).
+    /// Also draw the figures into --out: path_map, snapshots, velocity, spacing (SVG and PNG)
+    /// and formation.gif (see docs/figures.md).
     #[arg(long, requires = "out")]
     pub plot: bool,
+    #[command(flatten)]
+    pub figures: FigureArgs,
 }
 
 pub fn run(a: RunArgs) -> Result<()> {
@@ -58,7 +61,7 @@ pub fn run(a: RunArgs) -> Result<()> {
         write_atomic(&dir.join("metrics.json"), |w| w.write_all(json.as_bytes()))?;
         if let (true, Some(trace)) = (a.plot, &trace) {
             let flight = swarmfield::report::figures::Flight::new(&sc, trace, &s);
-            swarmfield::report::figures::flight_figures(dir, &flight, true)?;
+            swarmfield::report::figures::flight_figures(dir, &flight, &a.figures.options())?;
         }
     }
     match a.format {
@@ -72,11 +75,7 @@ pub fn run(a: RunArgs) -> Result<()> {
             dir.display()
         )?;
         if a.plot {
-            outln!(
-                "wrote {}/{{path_map,velocity,spacing}}.{{svg,png}} and {}/formation.gif",
-                dir.display(),
-                dir.display()
-            )?;
+            outln!("{}", super::figures::wrote_line(dir, &a.figures))?;
         }
     }
     Ok(())

@@ -10,7 +10,7 @@ use std::sync::Arc;
 use swarmfield::error::{Error, Result};
 use swarmfield::model::Weights;
 use swarmfield::progress::{Progress, ProgressSink};
-use swarmfield::report::figures::sweep_scatter_of;
+use swarmfield::report::figures::{sweep_scatter_of, ScatterColour};
 use swarmfield::report::text::{top_table, top_validation_line};
 use swarmfield::scenario::FieldSpec;
 use swarmfield::scenario::Scenario;
@@ -127,13 +127,35 @@ pub struct SweepArgs {
     /// contacts and verdict agreement.
     #[arg(long, value_name = "K", default_value_t = 0, value_parser = whole_usize)]
     pub validate_top: usize,
-    /// Also draw sweep_scatter.svg/.png (candidates in the (wp, wv) plane by mean Reward) into
-    /// --out.
+    /// Also draw sweep_scatter.svg/.png (candidates in the (wp, wv) plane) into --out.
     #[arg(long, requires = "out")]
     pub plot: bool,
+    /// What colours the sweep scatter's candidates: `reward` (mean Reward over the successful
+    /// episodes, what the ranking uses after the success rate), `success` (success rate) or
+    /// `strict-reward` (the paper-strict mean Reward, only candidates that arrived everywhere).
+    #[arg(long, value_enum, default_value_t = ColourBy::Reward, requires = "plot")]
+    pub colour_by: ColourBy,
     /// No progress bar.
     #[arg(long, short)]
     pub quiet: bool,
+}
+
+/// `--colour-by` of the sweep scatter.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ColourBy {
+    Reward,
+    Success,
+    StrictReward,
+}
+
+impl ColourBy {
+    fn scatter(self) -> ScatterColour {
+        match self {
+            ColourBy::Reward => ScatterColour::SuccessReward,
+            ColourBy::Success => ScatterColour::SuccessRate,
+            ColourBy::StrictReward => ScatterColour::StrictReward,
+        }
+    }
 }
 
 impl SweepArgs {
@@ -318,7 +340,7 @@ pub fn run(a: SweepArgs) -> Result<()> {
                     "RSHO sweep of {} (seed {}, {} fields)",
                     sc.name, set.seed, set.fields
                 );
-                for f in sweep_scatter_of(dir, &r.stats, &title)? {
+                for f in sweep_scatter_of(dir, &r.stats, &title, a.colour_by.scatter())? {
                     rep.line(format_args!("wrote {}", f.display()))?;
                 }
             }

@@ -2,6 +2,7 @@
 //! and compare them, on the scenario's obstacles or on many random fields.
 
 use super::common::{whole_u64, whole_usize, Format, ScenarioArgs};
+use super::figures::FigureArgs;
 use super::io::{out, outln};
 use super::progress::{install_ctrlc, Bar};
 use clap::Args;
@@ -53,9 +54,11 @@ pub struct ValidateArgs {
     #[arg(long)]
     pub no_ccd: bool,
     /// Also draw the co-simulated flight into --out: path_map (with rapier's contacts marked),
-    /// velocity, spacing (SVG and PNG) and formation.gif. Single scenario only.
+    /// snapshots, velocity, spacing (SVG and PNG) and formation.gif. Single scenario only.
     #[arg(long, requires = "out", conflicts_with = "random_fields")]
     pub plot: bool,
+    #[command(flatten)]
+    pub figures: FigureArgs,
     /// Worker threads for --random-fields, 1 to 4 per core (at most 256) (default: one per
     /// core). Results do not depend on it.
     #[arg(long, value_name = "T", value_parser = whole_usize)]
@@ -113,10 +116,12 @@ fn single(
             std::io::Write::write_all(w, json_text(&doc).as_bytes())
         })?;
         if a.plot {
-            let marks = swarmfield::report::figures::contact_marks(sc, &v);
-            let mut flight = swarmfield::report::figures::Flight::new(sc, trace, &v.cosim);
-            flight.contacts = &marks;
-            swarmfield::report::figures::flight_figures(dir, &flight, true)?;
+            use swarmfield::report::figures::{self, Flight, COSIMULATION};
+            let marks = figures::contact_marks(sc, &v);
+            let flight = Flight::new(sc, trace, &v.cosim)
+                .with_simulator(COSIMULATION)
+                .with_contacts(&marks);
+            figures::flight_figures(dir, &flight, &a.figures.options())?;
         }
     }
     match a.format {
@@ -127,9 +132,7 @@ fn single(
                 let d = dir.display();
                 outln!("wrote {d}/contacts.csv, {d}/trajectory.csv and {d}/validation.json")?;
                 if a.plot {
-                    outln!(
-                        "wrote {d}/{{path_map,velocity,spacing}}.{{svg,png}} and {d}/formation.gif"
-                    )?;
+                    outln!("{}", super::figures::wrote_line(dir, &a.figures))?;
                 }
             }
         }

@@ -4,7 +4,10 @@
 use crate::support::read_text as read;
 use swarmfield::control::Mode;
 use swarmfield::report::figures::style;
-use swarmfield::report::figures::{self, ContactMark, Flight, Sweep};
+use swarmfield::report::figures::{
+    self, ContactMark, FigureOptions, Flight, ScatterColour, SnapshotTime, Snapshots, Sweep,
+    SweepPoint,
+};
 use swarmfield::study::fly_traced;
 use swarmfield::{Preset, Scenario};
 
@@ -272,30 +275,52 @@ fn velocity_curves_stay_between_the_vmax_lines() {
     assert!((s.peak_axis_speed - sc.phys.vmax).abs() < 1e-9);
 }
 
+/// Graph links `(i, j)`, `i < j`, in row order.
+fn graph_links(sc: &Scenario) -> Vec<(usize, usize)> {
+    let n = sc.n();
+    (0..n)
+        .flat_map(|i| ((i + 1)..n).map(move |j| (i, j)))
+        .filter(|&(i, j)| sc.graph.a(i, j) != 0)
+        .collect()
+}
+
 #[test]
-fn spacing_has_every_pair_and_the_reference_levels() {
+fn spacing_has_one_curve_per_graph_link_and_the_reference_levels() {
     let (sc, s, t) = fly(Preset::IapfNonoptimal);
     let dir = tempfile::tempdir().unwrap();
     figures::spacing(dir.path(), &Flight::new(&sc, &t, &s)).unwrap();
     let svg = read(&dir.path().join("spacing.svg"));
     let els = elements(&svg);
+    let links = graph_links(&sc);
     let n = sc.n();
-    let pairs = n * (n - 1) / 2;
-    let long = (0..pairs)
-        .map(|q| curves(&els, &style::svg_hex(style::pair_color(q))).len())
-        .sum::<usize>();
-    assert_eq!(long, pairs, "one curve per pair");
+    assert!(
+        links.len() < n * (n - 1) / 2,
+        "the paper graph leaves a pair unlinked"
+    );
+    for q in 0..links.len() {
+        assert_eq!(
+            curves(&els, &style::svg_hex(style::pair_color(q))).len(),
+            1,
+            "one curve for link {q}"
+        );
+    }
+    for (i, j) in &links {
+        let label = format!("UAV{}-UAV{}", i + 1, j + 1);
+        assert!(svg.contains(&label), "legend lacks link {label}");
+    }
+    // UAV2 and UAV3 do not communicate: no curve of theirs, but the closest pair is drawn.
+    assert!(!svg.contains("UAV2-UAV3"));
+    assert!(svg.contains("closest pair, any"));
+    assert_eq!(curves(&els, "#000000").len(), 1, "one closest-pair curve");
     for label in [
-        "UAV1-UAV2",
-        "UAV3-UAV4",
-        "desired spacing",
+        "desired link distance",
         "1, 1.414 m",
         "collision 0.1 m",
         "time t [s]",
     ] {
         assert!(svg.contains(label), "spacing figure lacks `{label}`");
     }
-    // The collision level is a horizontal line below every pair curve (nobody collided).
+    // The collision level is a horizontal line below every link curve (nobody collided).
     let width = |e: &El| {
         e.points()
             .iter()
@@ -309,14 +334,42 @@ fn spacing_has_every_pair_and_the_reference_levels() {
         .max_by(|a, b| width(a).total_cmp(&width(b)))
         .expect("collision line");
     let y_coll = coll.points()[0].1;
-    for q in 0..pairs {
+    for q in 0..links.len() {
         for c in curves(&els, &style::svg_hex(style::pair_color(q))) {
             assert!(
                 c.points().iter().all(|p| p.1 < y_coll),
-                "pair {q} drawn below the collision line"
+                "link {q} drawn below the collision line"
             );
         }
     }
+}
+
+#[test]
+fn spacing_of_many_links_is_a_band_and_the_formation_error() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/scenarios/octet_ring.toml"
+    ))
+    .unwrap()
+    .replace("family = \"ring\"", "family = \"complete\"");
+    let sc = Scenario::from_toml(&text, "octet_complete").expect("scenario");
+    let (s, t) = fly_traced(&sc).expect("flight");
+    assert_eq!(graph_links(&sc).len(), 28);
+    let dir = tempfile::tempdir().unwrap();
+    figures::spacing(dir.path(), &Flight::new(&sc, &t, &s)).unwrap();
+    let svg = read(&dir.path().join("spacing.svg"));
+    let els = elements(&svg);
+    let per_link: usize = (0..12)
+        .map(|q| curves(&els, &style::svg_hex(style::pair_color(q))).len())
+        .sum();
+    assert_eq!(per_link, 0, "no per-link curves above 12 links");
+    assert!(svg.contains("28 links, min to max") && svg.contains("formation error"));
+    assert!(!svg.contains("UAV1-UAV2"));
+    let band = els
+        .iter()
+        .filter(|e| e.tag == "polygon" && e.points().len() > 40)
+        .count();
+    assert_eq!(band, 1, "one min/max band");
 }
 
 fn decode_png(p: &std::path::Path) -> (u32, u32, Vec<u8>, png::ColorType) {
@@ -334,8 +387,13 @@ fn decode_png(p: &std::path::Path) -> (u32, u32, Vec<u8>, png::ColorType) {
 fn run_plot_writes_decodable_png_and_gif_with_uav_colours() {
     let (sc, s, t) = fly(Preset::IapfOptimal);
     let dir = tempfile::tempdir().unwrap();
-    let files = figures::flight_figures(dir.path(), &Flight::new(&sc, &t, &s), true).unwrap();
-    assert_eq!(files.len(), 7, "3 x (SVG + PNG) + GIF");
+    let files = figures::flight_figures(
+        dir.path(),
+        &Flight::new(&sc, &t, &s),
+        &FigureOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(files.len(), 9, "4 x (SVG + PNG) + GIF");
     for p in files
         .iter()
         .filter(|p| p.extension().is_some_and(|e| e == "png"))
@@ -345,11 +403,10 @@ fn run_plot_writes_decodable_png_and_gif_with_uav_colours() {
         assert_eq!(ct, png::ColorType::Rgb);
         // Curves are drawn in their exact colour: UAV colours, or pair colours in the spacing plot.
         let spacing = p.file_stem().is_some_and(|s| s == "spacing");
-        let n = sc.n();
         let colours: Vec<_> = if spacing {
-            (0..n * (n - 1) / 2).map(style::pair_color).collect()
+            (0..graph_links(&sc).len()).map(style::pair_color).collect()
         } else {
-            (0..n).map(style::uav_color).collect()
+            (0..sc.n()).map(style::uav_color).collect()
         };
         for (q, c) in colours.iter().enumerate() {
             let found = px.chunks(3).any(|x| x == [c.0, c.1, c.2]);
@@ -364,22 +421,52 @@ fn run_plot_writes_decodable_png_and_gif_with_uav_colours() {
         assert!(white < px.len() / 3, "{}: almost blank", p.display());
     }
     let gif = dir.path().join(figures::ANIMATION);
+    let (frames, delays) = decode_gif(&gif);
+    assert!(frames.len() >= 20, "{} frames", frames.len());
+    assert_ne!(frames[0], frames[frames.len() / 2], "the formation moves");
+    let hold = *delays.last().unwrap();
+    assert!(
+        hold >= 10 * delays[0],
+        "the last frame is held: {hold} cs vs {} cs",
+        delays[0]
+    );
+    // The bodies are drawn in their exact UAV colours (one global palette keeps them).
+    let last = frames.last().unwrap();
+    for i in 0..sc.n() {
+        let c = style::uav_color(i);
+        assert!(
+            last.chunks(4).any(|x| x[..3] == [c.0, c.1, c.2]),
+            "GIF: no pixel of UAV{}",
+            i + 1
+        );
+    }
+}
+
+/// Every frame of a GIF composed onto the canvas (RGBA), and each frame's delay (1/100 s).
+fn decode_gif(p: &std::path::Path) -> (Vec<Vec<u8>>, Vec<u16>) {
     let mut opts = gif::DecodeOptions::new();
     opts.set_color_output(gif::ColorOutput::RGBA);
     let mut d = opts
-        .read_info(std::fs::File::open(&gif).unwrap())
+        .read_info(std::fs::File::open(p).unwrap())
         .expect("valid GIF");
-    let mut frames = Vec::new();
+    let (w, h) = (d.width() as usize, d.height() as usize);
+    let mut canvas = vec![0u8; w * h * 4];
+    let (mut frames, mut delays) = (Vec::new(), Vec::new());
     while let Some(f) = d.read_next_frame().unwrap() {
-        frames.push(f.buffer.to_vec());
+        for y in 0..f.height as usize {
+            for x in 0..f.width as usize {
+                let s = 4 * (y * f.width as usize + x);
+                if f.buffer[s + 3] == 0 {
+                    continue;
+                }
+                let o = 4 * ((y + f.top as usize) * w + x + f.left as usize);
+                canvas[o..o + 4].copy_from_slice(&f.buffer[s..s + 4]);
+            }
+        }
+        frames.push(canvas.clone());
+        delays.push(f.delay);
     }
-    assert!(frames.len() >= 20, "{} frames", frames.len());
-    assert_ne!(frames[0], frames[frames.len() / 2], "the formation moves");
-    assert_eq!(
-        frames[frames.len() - 1],
-        frames[frames.len() - 2],
-        "the last frame is held"
-    );
+    (frames, delays)
 }
 
 #[test]
@@ -387,8 +474,9 @@ fn figures_are_byte_identical_across_runs() {
     let (sc, s, t) = fly(Preset::IapfOptimal);
     let f = Flight::new(&sc, &t, &s);
     let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
-    let fa = figures::flight_figures(a.path(), &f, true).unwrap();
-    let fb = figures::flight_figures(b.path(), &f, true).unwrap();
+    let opts = FigureOptions::default();
+    let fa = figures::flight_figures(a.path(), &f, &opts).unwrap();
+    let fb = figures::flight_figures(b.path(), &f, &opts).unwrap();
     for (pa, pb) in fa.iter().zip(&fb) {
         assert_eq!(
             std::fs::read(pa).unwrap(),
@@ -399,47 +487,86 @@ fn figures_are_byte_identical_across_runs() {
     }
 }
 
+/// Candidate `k` of a synthetic sweep: every fifth collided everywhere, the next failed
+/// everywhere without a collision, the next arrived on half the fields, the rest everywhere.
+fn sweep_point(k: usize) -> SweepPoint {
+    let (wp, wv) = (0.5 + 0.15 * k as f64, 0.5 + (k * 7 % 30) as f64 * 0.3);
+    let r = -2.0 - 0.05 * k as f64;
+    let (rate, collided) = match k % 5 {
+        0 => (0.0, true),
+        1 => (0.0, false),
+        2 => (0.5, false),
+        _ => (1.0, false),
+    };
+    SweepPoint {
+        wp,
+        wv,
+        success_rate: rate,
+        reward_success: if rate > 0.0 { r } else { f64::NAN },
+        reward_strict: if rate == 1.0 { r } else { f64::NEG_INFINITY },
+        collided,
+    }
+}
+
+fn circles_with<'a>(els: &'a [El], key: &str, c: &str) -> Vec<&'a El> {
+    els.iter()
+        .filter(|e| e.tag == "circle" && e.get(key) == Some(c))
+        .collect()
+}
+
 #[test]
 fn sweep_scatter_marks_winner_collisions_and_failures() {
-    let pts: Vec<(f64, f64, f64, bool)> = (0..30)
-        .map(|k| {
-            let (wp, wv) = (0.5 + 0.15 * k as f64, 0.5 + (k * 7 % 30) as f64 * 0.3);
-            match k % 5 {
-                0 => (wp, wv, f64::NEG_INFINITY, true),
-                1 => (wp, wv, f64::NEG_INFINITY, false),
-                _ => (wp, wv, -2.0 - 0.05 * k as f64, false),
-            }
-        })
-        .collect();
+    let pts: Vec<SweepPoint> = (0..30).map(sweep_point).collect();
     let dir = tempfile::tempdir().unwrap();
     let s = Sweep {
         points: &pts,
         winner: Some(2),
         reference: Some((2.0, 4.0, "HJB (2, 4)")),
         title: "RSHO sweep",
+        colour: ScatterColour::SuccessReward,
     };
     let files = figures::sweep_scatter(dir.path(), &s).unwrap();
     assert_eq!(files.len(), 2);
     let svg = read(&dir.path().join("sweep_scatter.svg"));
     let els = elements(&svg);
-    let collided = pts.iter().filter(|p| p.3).count();
-    let failed = pts.iter().filter(|p| !p.2.is_finite() && !p.3).count();
-    // Crosses are two lines each; the legend adds one cross and one grey ring.
-    assert_eq!(contact_lines(&svg), 2 * (collided + 1));
-    let grey = els
+    let none_collided = pts
         .iter()
-        .filter(|e| e.tag == "circle" && e.get("stroke") == Some(&style::svg_hex(style::FAILED)))
+        .filter(|p| p.success_rate == 0.0 && p.collided)
         .count();
-    assert_eq!(grey, failed + 1);
-    // The best finite candidate gets the top colour of the map, the worst the bottom one.
+    let none_clean = pts
+        .iter()
+        .filter(|p| p.success_rate == 0.0 && !p.collided)
+        .count();
+    let partial = pts
+        .iter()
+        .filter(|p| p.success_rate > 0.0 && p.success_rate < 1.0)
+        .count();
+    // Crosses are two lines each; the legend adds one cross, one grey ring, one dark outline.
+    assert_eq!(contact_lines(&svg), 2 * (none_collided + 1));
+    let grey = circles_with(&els, "stroke", &style::svg_hex(style::FAILED)).len();
+    assert_eq!(grey, none_clean + 1);
+    let outlined = circles_with(&els, "stroke", &style::svg_hex(style::PARTIAL)).len();
+    assert_eq!(outlined, partial + 1, "partial successes are outlined");
+    // The best coloured candidate gets the top colour of the map, the worst the bottom one.
     let best = style::svg_hex(style::sequential(1.0));
     let worst = style::svg_hex(style::sequential(0.0));
-    let filled = |c: &str| {
+    assert!(
+        !circles_with(&els, "fill", &best).is_empty()
+            && !circles_with(&els, "fill", &worst).is_empty()
+    );
+    // The winner (a partial success) is coloured, not drawn as a failure.
+    let winner_ring = els
+        .iter()
+        .find(|e| e.tag == "circle" && e.get("stroke") == Some("#000000") && e.num("r") == 15.0)
+        .expect("winner ring");
+    let at_winner =
+        |e: &&El| e.num("cx") == winner_ring.num("cx") && e.num("cy") == winner_ring.num("cy");
+    assert!(
         els.iter()
-            .filter(|e| e.tag == "circle" && e.get("fill") == Some(c))
-            .count()
-    };
-    assert!(filled(&best) >= 1 && filled(&worst) >= 1);
+            .filter(at_winner)
+            .any(|e| e.tag == "circle" && e.get("fill").is_some_and(|f| f != "none")),
+        "the winner has a colour"
+    );
     assert!(
         svg.contains("wp = 0.8, wv = 4.7"),
         "the legend names the winner (candidate 2)"
@@ -450,6 +577,52 @@ fn sweep_scatter_marks_winner_collisions_and_failures() {
             && svg.contains("velocity weight wv")
     );
     decode_png(&dir.path().join("sweep_scatter.png"));
+
+    // The strict Reward colours only the candidates that arrived everywhere.
+    figures::sweep_scatter(
+        dir.path(),
+        &Sweep {
+            colour: ScatterColour::StrictReward,
+            ..s.clone()
+        },
+    )
+    .unwrap();
+    let els = elements(&read(&dir.path().join("sweep_scatter.svg")));
+    let grey = circles_with(&els, "stroke", &style::svg_hex(style::FAILED)).len();
+    assert_eq!(grey, none_clean + partial + 1);
+}
+
+#[test]
+fn a_sweep_failing_somewhere_everywhere_still_has_a_colour_bar() {
+    let pts: Vec<SweepPoint> = (0..20)
+        .map(|k| SweepPoint {
+            success_rate: 0.5,
+            reward_strict: f64::NEG_INFINITY,
+            collided: true,
+            ..sweep_point(k * 5 + 3)
+        })
+        .collect();
+    let dir = tempfile::tempdir().unwrap();
+    let bar = |colour| {
+        figures::sweep_scatter(
+            dir.path(),
+            &Sweep {
+                points: &pts,
+                winner: None,
+                reference: None,
+                title: "all partial",
+                colour,
+            },
+        )
+        .unwrap();
+        read(&dir.path().join("sweep_scatter.svg")).contains("(best)")
+    };
+    assert!(bar(ScatterColour::SuccessReward));
+    assert!(bar(ScatterColour::SuccessRate));
+    assert!(
+        !bar(ScatterColour::StrictReward),
+        "no strict Reward to colour"
+    );
 }
 
 #[test]
@@ -484,11 +657,180 @@ fn figures_of_out_of_range_settings_and_a_huge_name_are_drawn_quickly_or_fail_in
         change(&mut bad);
         let dir = tempfile::tempdir().unwrap();
         let t0 = std::time::Instant::now();
-        let r = figures::flight_figures(dir.path(), &Flight::new(&bad, &t, &s), false);
+        let r = figures::flight_figures(
+            dir.path(),
+            &Flight::new(&bad, &t, &s),
+            &FigureOptions::default().without_gif(),
+        );
         let secs = t0.elapsed().as_secs_f64();
         if let Err(e) = r {
             assert!(!e.to_string().contains('\n'), "{what}: {e}");
         }
         assert!(secs < 20.0, "{what}: figures took {secs:.1} s");
     }
+}
+
+/// Pixel position of map point `p` (m) in a map SVG, from the first two obstacles' d0 rings,
+/// whose centres fix the map's offset and scale (pixel centres are rounded, so positions are
+/// good to about 2 px).
+fn map_px(els: &[El], sc: &Scenario, p: [f64; 2]) -> (f64, f64) {
+    let rings: Vec<&El> = els
+        .iter()
+        .filter(|e| {
+            e.tag == "circle"
+                && e.get("stroke") == Some(&style::svg_hex(style::FIELD))
+                && e.num("r") > 20.0
+        })
+        .collect();
+    let (a, b) = (sc.obstacles[0].center, sc.obstacles[1].center);
+    let px =
+        (rings[1].num("cx") - rings[0].num("cx")).hypot(rings[1].num("cy") - rings[0].num("cy"));
+    let ppm = px / (b[0] - a[0]).hypot(b[1] - a[1]);
+    (
+        rings[0].num("cx") + (p[0] - a[0]) * ppm,
+        rings[0].num("cy") - (p[1] - a[1]) * ppm,
+    )
+}
+
+#[test]
+fn snapshots_show_one_body_per_uav_and_the_graph_links_at_each_time() {
+    let (sc, s, t) = fly(Preset::IapfOptimal);
+    let times: Vec<f64> = (0..t.steps()).map(|k| t.at(k, 0).t).collect();
+    let steps = Snapshots::At(vec![
+        SnapshotTime::Seconds(0.0),
+        SnapshotTime::Seconds(5.0),
+        SnapshotTime::Seconds(10.0),
+        SnapshotTime::End,
+    ])
+    .steps(&times);
+    assert_eq!(steps.len(), 4);
+    assert_eq!(*steps.last().unwrap(), t.steps() - 1);
+    let dir = tempfile::tempdir().unwrap();
+    figures::snapshots(dir.path(), &Flight::new(&sc, &t, &s), &steps).unwrap();
+    let svg = read(&dir.path().join("snapshots.svg"));
+    let els = elements(&svg);
+    let near = |e: &El, p: (f64, f64)| (e.num("cx") - p.0).hypot(e.num("cy") - p.1) <= 3.0;
+    for i in 0..sc.n() {
+        let bodies: Vec<&El> = circles_with(&els, "fill", &style::svg_hex(style::uav_color(i)))
+            .into_iter()
+            .filter(|e| e.get("opacity") == Some("1"))
+            .collect();
+        assert_eq!(
+            bodies.len(),
+            steps.len(),
+            "UAV{}: one body per snapshot",
+            i + 1
+        );
+        for &k in &steps {
+            let p = map_px(&els, &sc, t.at(k, i).x);
+            assert!(
+                bodies.iter().any(|b| near(b, p)),
+                "UAV{} at step {k}: no body at {p:?}",
+                i + 1
+            );
+        }
+    }
+    // Links: dark two-point lines between bodies of one snapshot, exactly the graph's edges.
+    let link_ends: Vec<((f64, f64), (f64, f64))> = els
+        .iter()
+        .filter(|e| {
+            e.tag == "polyline"
+                && e.get("stroke") == Some(&style::svg_hex(style::SNAPSHOT_LINK))
+                && e.points().len() == 2
+        })
+        .map(|e| (e.points()[0], e.points()[1]))
+        .collect();
+    let close = |a: (f64, f64), b: (f64, f64)| (a.0 - b.0).hypot(a.1 - b.1) <= 3.0;
+    let mut on_map = 0;
+    for &k in &steps {
+        let px: Vec<(f64, f64)> = (0..sc.n())
+            .map(|i| map_px(&els, &sc, t.at(k, i).x))
+            .collect();
+        let mut found = Vec::new();
+        for &(a, b) in &link_ends {
+            let ia = px.iter().position(|&p| close(p, a));
+            let ib = px.iter().position(|&p| close(p, b));
+            if let (Some(i), Some(j)) = (ia, ib) {
+                found.push((i.min(j), i.max(j)));
+            }
+        }
+        found.sort_unstable();
+        on_map += found.len();
+        assert_eq!(
+            found,
+            graph_links(&sc),
+            "links at step {k} are the graph's edges"
+        );
+    }
+    assert_eq!(on_map, steps.len() * graph_links(&sc).len());
+    for k in &steps {
+        let label = format!("t = {} s", fmt_time(times[*k]));
+        assert!(svg.contains(&label), "no label `{label}`");
+    }
+    assert!(svg.contains("desired shape") && svg.contains("graph link"));
+}
+
+/// A time as the figures print it (at most 3 decimals, no trailing zeros).
+fn fmt_time(t: f64) -> String {
+    let s = format!("{t:.3}");
+    s.trim_end_matches('0').trim_end_matches('.').to_string()
+}
+
+/// ESCAPE intervals of UAV `i` read from the trace's mode column.
+fn escape_intervals(t: &swarmfield::output::trace::Trace, i: usize) -> usize {
+    let mut n = 0;
+    let mut prev = Mode::Free;
+    for k in 0..t.steps() {
+        let m = t.at(k, i).mode;
+        if m == Mode::Escape && prev != Mode::Escape {
+            n += 1;
+        }
+        prev = m;
+    }
+    n
+}
+
+#[test]
+fn escape_intervals_are_shaded_once_per_interval_in_velocity_and_spacing() {
+    let (sc, s, t) = fly(Preset::IapfOptimal);
+    let dir = tempfile::tempdir().unwrap();
+    let f = Flight::new(&sc, &t, &s);
+    figures::velocity(dir.path(), &f).unwrap();
+    figures::spacing(dir.path(), &f).unwrap();
+    let mut any = false;
+    for (file, panels) in [("velocity.svg", 2), ("spacing.svg", 1)] {
+        let els = elements(&read(&dir.path().join(file)));
+        for i in 0..sc.n() {
+            let c = style::svg_hex(style::uav_color(i));
+            let rects = |opaque: bool| {
+                els.iter()
+                    .filter(|e| {
+                        e.tag == "rect"
+                            && e.get("fill") == Some(c.as_str())
+                            && (e.get("opacity") == Some("1")) == opaque
+                    })
+                    .count()
+            };
+            let expect = escape_intervals(&t, i) * panels;
+            any |= expect > 0;
+            assert_eq!(
+                rects(true),
+                expect,
+                "{file} UAV{}: one lane band per interval",
+                i + 1
+            );
+            assert_eq!(
+                rects(false),
+                expect,
+                "{file} UAV{}: one shade per interval",
+                i + 1
+            );
+            let entries = els
+                .iter()
+                .filter(|e| e.tag == "polygon" && e.get("fill") == Some(c.as_str()))
+                .count();
+            assert_eq!(entries, expect, "{file} UAV{}: every entry marked", i + 1);
+        }
+    }
+    assert!(any, "the paper scenario enters ESCAPE (docs/model.md 7)");
 }

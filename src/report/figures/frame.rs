@@ -143,6 +143,8 @@ pub(super) enum Glyph {
     Disc(RGBColor),
     Triangle(RGBColor),
     Cross(RGBColor),
+    /// Disc with a black outline: where a UAV ended.
+    End(RGBColor),
     /// Light disc with a ring: a field region.
     Field,
     /// No glyph: an indented detail line in a smaller font.
@@ -198,6 +200,10 @@ where
                 area.draw(&TriangleMarker::new((gx, gy + 1), 7, c.filled()))?;
             }
             Glyph::Cross(c) => area.draw(&Cross::new((gx, gy), 8, c.stroke_width(4)))?,
+            Glyph::End(c) => {
+                area.draw(&Circle::new((gx, gy), 6, c.filled()))?;
+                area.draw(&Circle::new((gx, gy), 6, BLACK.stroke_width(2)))?;
+            }
             Glyph::Field => {
                 area.draw(&Circle::new((gx, gy), 12, style::FIELD.mix(0.12).filled()))?;
                 area.draw(&Circle::new((gx, gy), 12, style::FIELD.stroke_width(2)))?;

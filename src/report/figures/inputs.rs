@@ -41,6 +41,11 @@ pub fn contact_marks(sc: &Scenario, v: &crate::physics::Validation) -> Vec<Conta
         .collect()
 }
 
+/// The fast simulator's name on the figures.
+pub const FAST_SIMULATOR: &str = "fast simulator";
+/// The co-simulation's name on the figures.
+pub const COSIMULATION: &str = "rapier2d co-simulation";
+
 /// One flight, everything its figures show.
 #[derive(Debug, Clone, Copy)]
 pub struct Flight<'a> {
@@ -49,6 +54,11 @@ pub struct Flight<'a> {
     pub summary: &'a EpisodeSummary,
     /// Extra contacts to mark (see [`ContactMark`]).
     pub contacts: &'a [ContactMark],
+    /// Who recorded `contacts` (named in the legend and the subtitle), `None` when no record was
+    /// attached.
+    pub contact_source: Option<&'a str>,
+    /// Which simulator flew `trace` (named in the subtitle): [`FAST_SIMULATOR`] by default.
+    pub simulator: &'a str,
 }
 
 impl<'a> Flight<'a> {
@@ -58,12 +68,37 @@ impl<'a> Flight<'a> {
             trace,
             summary,
             contacts: &[],
+            contact_source: None,
+            simulator: FAST_SIMULATOR,
         }
     }
 
-    pub fn with_contacts(mut self, contacts: &'a [ContactMark]) -> Self {
+    /// Attaches rapier2d's contact record (see [`contact_marks`]).
+    pub fn with_contacts(self, contacts: &'a [ContactMark]) -> Self {
+        self.with_contacts_from(contacts, "rapier2d")
+    }
+
+    /// Attaches a contact record and names its source.
+    pub fn with_contacts_from(mut self, contacts: &'a [ContactMark], source: &'a str) -> Self {
         self.contacts = contacts;
+        self.contact_source = Some(source);
         self
+    }
+
+    /// Names the simulator that flew the trace (e.g. [`COSIMULATION`]).
+    pub fn with_simulator(mut self, simulator: &'a str) -> Self {
+        self.simulator = simulator;
+        self
+    }
+
+    /// The subtitle: simulator, how the run ended and, with a contact record, its count.
+    pub(super) fn subtitle(&self) -> String {
+        let mut s = format!("{}: {}", self.simulator, self.outcome_line());
+        if let Some(src) = self.contact_source {
+            let n = self.contacts.len();
+            s += &format!("; {src}: {n} contact{}", if n == 1 { "" } else { "s" });
+        }
+        s
     }
 
     /// "paper_known, iapf-optimal"; weights that differ from the preset's are shown with at most
@@ -113,16 +148,40 @@ impl<'a> Flight<'a> {
 
     /// Every step at which UAV `i` entered ESCAPE (from the trace's mode column).
     pub(super) fn escape_entries(&self, i: usize) -> Vec<usize> {
+        self.escape_intervals(i)
+            .into_iter()
+            .map(|(k, _)| k)
+            .collect()
+    }
+
+    /// ESCAPE intervals of UAV `i`: (entry step, first step back in FREE or the last step).
+    pub(super) fn escape_intervals(&self, i: usize) -> Vec<(usize, usize)> {
+        let steps = self.trace.steps();
         let mut out = Vec::new();
-        let mut prev = crate::control::Mode::Free;
-        for k in 0..self.trace.steps() {
-            let m = self.trace.at(k, i).mode;
-            if m == crate::control::Mode::Escape && prev != crate::control::Mode::Escape {
-                out.push(k);
+        let mut open = None;
+        for k in 0..steps {
+            let esc = self.trace.at(k, i).mode == crate::control::Mode::Escape;
+            match (esc, open) {
+                (true, None) => open = Some(k),
+                (false, Some(k0)) => {
+                    out.push((k0, k));
+                    open = None;
+                }
+                _ => {}
             }
-            prev = m;
+        }
+        if let Some(k0) = open {
+            out.push((k0, steps - 1));
         }
         out
+    }
+
+    /// Where UAV `i` ended (its last sample), if the trace has any.
+    pub(super) fn end(&self, i: usize) -> Option<[f64; 2]> {
+        self.trace
+            .steps()
+            .checked_sub(1)
+            .map(|k| self.trace.at(k, i).x)
     }
 
     /// The simulator's collision (where it happened) followed by the extra contacts.
@@ -150,33 +209,97 @@ impl<'a> Flight<'a> {
     }
 }
 
+/// One candidate of a sweep, as the scatter draws it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SweepPoint {
+    pub wp: f64,
+    pub wv: f64,
+    /// Share of the fields on which the candidate arrived, in [0, 1].
+    pub success_rate: f64,
+    /// Mean Reward over the successful episodes (NaN or -inf without one).
+    pub reward_success: f64,
+    /// Paper-strict mean Reward over every episode (-inf when any failed).
+    pub reward_strict: f64,
+    /// Whether any episode ended in a collision.
+    pub collided: bool,
+}
+
+/// What colours the sweep scatter's candidates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ScatterColour {
+    /// Mean Reward over the successful episodes (what the ranking uses after the success rate);
+    /// every candidate with at least one success gets a colour.
+    #[default]
+    SuccessReward,
+    /// The success rate.
+    SuccessRate,
+    /// The paper-strict mean Reward: only candidates that succeeded everywhere get a colour.
+    StrictReward,
+}
+
+impl ScatterColour {
+    /// The coloured value of `p`, `None` when it has none in this mode.
+    pub(super) fn value(self, p: &SweepPoint) -> Option<f64> {
+        let v = match self {
+            ScatterColour::SuccessReward if p.success_rate > 0.0 => p.reward_success,
+            ScatterColour::SuccessReward => f64::NAN,
+            ScatterColour::SuccessRate => p.success_rate,
+            ScatterColour::StrictReward => p.reward_strict,
+        };
+        v.is_finite().then_some(v)
+    }
+
+    /// The colour bar's title.
+    pub(super) fn label(self) -> &'static str {
+        match self {
+            ScatterColour::SuccessReward => "mean Reward, successes",
+            ScatterColour::SuccessRate => "success rate",
+            ScatterColour::StrictReward => "strict mean Reward",
+        }
+    }
+}
+
 /// A sweep over the (wp, wv) plane (wc fixed), as plain data so any tuner can draw it.
 #[derive(Debug, Clone)]
 pub struct Sweep<'a> {
-    /// One entry per candidate: `(wp, wv, mean Reward or -inf, collided)`. `-inf` marks a
-    /// candidate without a successful episode; `collided` says whether any of its episodes ended
-    /// in a collision (drawn as a red cross), otherwise a failed candidate is a grey ring.
-    pub points: &'a [(f64, f64, f64, bool)],
-    /// Index of the chosen candidate; `None` picks the highest finite Reward.
+    pub points: &'a [SweepPoint],
+    /// Index of the chosen candidate; `None` picks the highest success rate, then the highest
+    /// success-only Reward, then the lowest index.
     pub winner: Option<usize>,
     /// An extra reference point to mark, e.g. the HJB weights `(2, 4)`.
     pub reference: Option<(f64, f64, &'a str)>,
     pub title: &'a str,
+    pub colour: ScatterColour,
 }
 
 impl Sweep<'_> {
-    /// The chosen candidate: `winner` when it is a valid index, else the highest finite Reward.
+    /// The chosen candidate: `winner` when it is a valid index, else the best by success rate,
+    /// then success-only Reward, then index.
     pub(super) fn winner_index(&self) -> Option<usize> {
+        let key = |p: &SweepPoint| {
+            let r = if p.reward_success.is_nan() {
+                f64::NEG_INFINITY
+            } else {
+                p.reward_success
+            };
+            (p.success_rate, r)
+        };
         self.winner.filter(|&w| w < self.points.len()).or_else(|| {
-            self.points
-                .iter()
-                .enumerate()
-                .filter(|(_, p)| p.2.is_finite())
-                .fold(None, |best: Option<(usize, f64)>, (i, p)| match best {
-                    Some((_, r)) if r >= p.2 => best,
-                    _ => Some((i, p.2)),
-                })
-                .map(|(i, _)| i)
+            let mut best: Option<usize> = None;
+            for (i, p) in self.points.iter().enumerate() {
+                if p.success_rate.is_nan() || p.success_rate <= 0.0 {
+                    continue;
+                }
+                match best {
+                    Some(b)
+                        if {
+                            let (kb, kp) = (key(&self.points[b]), key(p));
+                            kb.0 > kp.0 || (kb.0 == kp.0 && kb.1 >= kp.1)
+                        } => {}
+                    _ => best = Some(i),
+                }
+            }
+            best
         })
     }
 }
@@ -185,35 +308,56 @@ impl Sweep<'_> {
 mod tests {
     use super::*;
 
+    fn pt(rate: f64, r: f64) -> SweepPoint {
+        SweepPoint {
+            wp: 1.0,
+            wv: 1.0,
+            success_rate: rate,
+            reward_success: r,
+            reward_strict: if rate == 1.0 { r } else { f64::NEG_INFINITY },
+            collided: rate < 1.0,
+        }
+    }
+
     #[test]
-    fn winner_defaults_to_best_finite_reward() {
+    fn winner_defaults_to_success_rate_then_reward() {
         let pts = [
-            (1.0, 1.0, -3.0, false),
-            (2.0, 2.0, f64::NEG_INFINITY, true),
-            (3.0, 3.0, -2.0, false),
+            pt(0.5, -1.0),
+            pt(0.0, f64::NAN),
+            pt(1.0, -3.0),
+            pt(1.0, -2.0),
         ];
         let s = Sweep {
             points: &pts,
             winner: None,
             reference: None,
             title: "t",
+            colour: ScatterColour::default(),
         };
-        assert_eq!(s.winner_index(), Some(2));
+        assert_eq!(s.winner_index(), Some(3));
         let s = Sweep {
             winner: Some(0),
             ..s
         };
         assert_eq!(s.winner_index(), Some(0));
-        let none = [(1.0, 1.0, f64::NEG_INFINITY, true)];
+        let none = [pt(0.0, f64::NAN)];
         assert_eq!(
             Sweep {
                 points: &none,
                 winner: None,
-                reference: None,
-                title: "t"
+                ..s
             }
             .winner_index(),
             None
         );
+    }
+
+    #[test]
+    fn every_candidate_with_a_success_has_a_success_reward_colour() {
+        let partial = pt(0.5, -1.0);
+        assert_eq!(ScatterColour::SuccessReward.value(&partial), Some(-1.0));
+        assert_eq!(ScatterColour::StrictReward.value(&partial), None);
+        assert_eq!(ScatterColour::SuccessRate.value(&partial), Some(0.5));
+        assert_eq!(ScatterColour::SuccessReward.value(&pt(0.0, f64::NAN)), None);
     }
 }

@@ -138,6 +138,20 @@ pub(super) fn tolerance_px(f: &Flight, px_per_m: f64) -> i32 {
     disc_px(f.scenario.sim.arrival_tolerance * px_per_m, 4)
 }
 
+/// Smallest body radius drawn (px): a body smaller than this on the map would vanish.
+const BODY_PX_MIN: i32 = 3;
+
+/// Pixel radius of a UAV body at `px_per_m`: the body radius rho to scale, at least
+/// [`BODY_PX_MIN`].
+pub(super) fn body_px(f: &Flight, px_per_m: f64) -> i32 {
+    disc_px(f.scenario.phys.body_radius * px_per_m, BODY_PX_MIN)
+}
+
+/// Whether [`body_px`] draws the body to scale (not enlarged to its minimum).
+pub(super) fn body_to_scale(f: &Flight, px_per_m: f64) -> bool {
+    (f.scenario.phys.body_radius * px_per_m).round() >= BODY_PX_MIN as f64
+}
+
 /// Largest disc radius drawn (px): far beyond any canvas, and rasterising a larger one would
 /// take minutes.
 const DISC_PX_MAX: i32 = 100_000;

@@ -1,5 +1,5 @@
-//! The figures (plotters): path map, velocity, spacing, the animated formation flight and the
-//! sweep scatter, one per module. Each static figure is written as SVG and PNG with the same
+//! The figures (plotters): path map, formation snapshots, velocity, spacing, the animated
+//! formation flight and the sweep scatter, one per module. Each static figure is written as SVG and PNG with the same
 //! layout (the shared `frame` module): a title, a subtitle (controller and outcome), the plot,
 //! and a legend column on the right that never covers data. Axes are in metres and seconds;
 //! colours come from [`style`] so UAV k has the same colour in every figure.
@@ -7,18 +7,26 @@
 //! Output is deterministic: the same inputs give the same bytes (no timestamps, no hash order).
 
 mod animation;
+mod escape;
 mod frame;
 mod inputs;
 mod map;
+mod options;
 mod path_map;
+mod snapshots;
 mod spacing;
 pub mod style;
 mod sweep_scatter;
 mod velocity;
 
 pub use animation::animation;
-pub use inputs::{contact_marks, ContactMark, Flight, Sweep};
+pub use inputs::{
+    contact_marks, ContactMark, Flight, ScatterColour, Sweep, SweepPoint, COSIMULATION,
+    FAST_SIMULATOR,
+};
+pub use options::{FigureOptions, SnapshotTime, Snapshots, MAX_SNAPSHOTS};
 pub use path_map::path_map;
+pub use snapshots::snapshots;
 pub use spacing::spacing;
 pub use sweep_scatter::{sweep_scatter, sweep_scatter_of};
 pub use velocity::velocity;
@@ -28,18 +36,25 @@ use std::path::{Path, PathBuf};
 
 /// File stems of a flight's figures inside the output directory.
 pub const PATH_MAP: &str = "path_map";
+pub const SNAPSHOTS: &str = "snapshots";
 pub const VELOCITY: &str = "velocity";
 pub const SPACING: &str = "spacing";
 pub const ANIMATION: &str = "formation.gif";
 pub const SWEEP: &str = "sweep_scatter";
 
-/// Writes the three static figures and, with `animate`, `formation.gif`; returns every file.
-pub fn flight_figures(dir: &Path, f: &Flight, animate: bool) -> Result<Vec<PathBuf>> {
+/// Writes the path map, velocity and spacing figures, the snapshot figure (unless
+/// `opts.snapshots` selects none) and, with `opts.gif`, `formation.gif`; returns every file.
+pub fn flight_figures(dir: &Path, f: &Flight, opts: &FigureOptions) -> Result<Vec<PathBuf>> {
     crate::output::ensure_dir(dir)?;
     let mut out = path_map(dir, f)?;
+    let times: Vec<f64> = (0..f.trace.steps()).map(|k| f.trace.at(k, 0).t).collect();
+    let steps = opts.snapshots.steps(&times);
+    if !steps.is_empty() {
+        out.extend(snapshots(dir, f, &steps)?);
+    }
     out.extend(velocity(dir, f)?);
     out.extend(spacing(dir, f)?);
-    if animate {
+    if opts.gif {
         let p = dir.join(ANIMATION);
         animation(&p, f)?;
         out.push(p);

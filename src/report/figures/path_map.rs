@@ -1,4 +1,4 @@
-//! The path map: every UAV's trajectory on an equal-scale x-y map, start and target markers,
+//! The path map: every UAV's trajectory on an equal-scale x-y map, start, target and end markers,
 //! obstacles with their field radius d0, ESCAPE entries and contacts.
 
 use super::frame::{
@@ -20,6 +20,9 @@ pub fn path_map(dir: &Path, f: &Flight) -> Result<Vec<PathBuf>> {
     save(&PathMap(f), &dir.join(PATH_MAP))
 }
 
+/// Radius of the end mark (px).
+const END_PX: i32 = 6;
+
 /// Most contacts the legend lists one by one.
 const MAX_CONTACT_ROWS: usize = 4;
 
@@ -36,7 +39,7 @@ impl StaticFigure for PathMap<'_> {
         let (plot, leg) = frame(
             root,
             &format!("Path map: {}", f.title()),
-            &f.outcome_line(),
+            &f.subtitle(),
             LEGEND_W,
         )?;
         let (mut chart, ppm) = map_chart(&plot, f, size::TICK, size::AXIS)?;
@@ -57,7 +60,8 @@ impl StaticFigure for PathMap<'_> {
     }
 }
 
-/// Start squares, target rings, ESCAPE triangles and contact crosses.
+/// Start squares, target rings, end discs (where each UAV stopped: a trapped run is read from
+/// there), ESCAPE triangles and contact crosses.
 fn draw_markers<DB: DrawingBackend>(
     chart: &mut Chart<'_, DB>,
     f: &Flight,
@@ -79,6 +83,15 @@ where
             tol_px,
             c.stroke_width(3),
         )))?;
+    }
+    for i in 0..f.scenario.n() {
+        if let Some(x) = f.end(i) {
+            chart.draw_series(std::iter::once(
+                EmptyElement::at((x[0], x[1]))
+                    + Circle::new((0, 0), END_PX, style::uav_color(i).filled())
+                    + Circle::new((0, 0), END_PX, BLACK.stroke_width(2)),
+            ))?;
+        }
     }
     for i in 0..f.scenario.n() {
         let c = style::uav_color(i);
@@ -111,16 +124,22 @@ where
 fn legend_rows(f: &Flight, contacts: &[ContactMark]) -> Vec<(Glyph, String)> {
     let n = f.scenario.n();
     let mut rows = uav_rows(n, Glyph::Line);
-    rows.push((Glyph::Square(RGBColor(0x50, 0x50, 0x50)), "start".into()));
+    let grey = RGBColor(0x50, 0x50, 0x50);
+    rows.push((Glyph::Square(grey), "start".into()));
+    rows.push((Glyph::Ring(grey), "target".into()));
     rows.push((
-        Glyph::Ring(RGBColor(0x50, 0x50, 0x50)),
-        format!("target ({} m)", fmt_num(f.scenario.sim.arrival_tolerance)),
+        Glyph::Note,
+        format!(
+            "arrival radius {} m",
+            fmt_num(f.scenario.sim.arrival_tolerance)
+        ),
     ));
+    rows.push((Glyph::End(grey), "end of the run".into()));
     let entries: Vec<Vec<usize>> = (0..n).map(|i| f.escape_entries(i)).collect();
     let total: usize = entries.iter().map(Vec::len).sum();
     rows.push((
         Glyph::Triangle(RGBColor(0xFF, 0xFF, 0xFF)),
-        format!("ESCAPE entry ({total})"),
+        format!("entered ESCAPE ({total}x)"),
     ));
     if n <= 8 {
         // Markers of nearby entries overlap on the map, so the legend also lists them.
@@ -143,6 +162,12 @@ fn legend_rows(f: &Flight, contacts: &[ContactMark]) -> Vec<(Glyph, String)> {
         Glyph::Cross(style::CONTACT),
         format!("contact ({})", contacts.len()),
     ));
+    if let Some(src) = f.contact_source {
+        // Contacts by source: the simulator's own collision and the attached record.
+        let own = contacts.len() - f.contacts.len();
+        rows.push((Glyph::Note, format!("{}: {own}", f.simulator)));
+        rows.push((Glyph::Note, format!("{src}: {}", f.contacts.len())));
+    }
     for c in contacts.iter().take(MAX_CONTACT_ROWS) {
         // The legend has room for who touched what; details stay in the text record.
         let who = c.what.split(" at t =").next().unwrap_or(&c.what);
@@ -156,8 +181,9 @@ fn legend_rows(f: &Flight, contacts: &[ContactMark]) -> Vec<(Glyph, String)> {
     }
     if !f.scenario.obstacles.is_empty() {
         rows.push((Glyph::Disc(style::OBSTACLE), "obstacle".into()));
+        rows.push((Glyph::Field, "repulsive field".into()));
         rows.push((
-            Glyph::Field,
+            Glyph::Note,
             format!("field d0 = {} m", fmt_num(f.scenario.phys.d0)),
         ));
     }

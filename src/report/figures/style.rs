@@ -43,9 +43,11 @@ pub mod size {
     pub const NOTE: f64 = 17.0;
 }
 
-/// Colour-blind-safe UAV colours (Okabe-Ito order without red and yellow, which are kept for
-/// contacts and limits), then further distinct hues for larger swarms.
-const UAV_COLORS: [RGBColor; 8] = [
+/// UAV colours: the colour-blind-safe Okabe-Ito hues (without red and yellow, which are kept
+/// for contacts and limits), then Kelly's colours of maximum contrast (reds, near-whites and the
+/// ones too close to an earlier entry dropped), so up to 20 UAVs are told apart; beyond, hues
+/// on the golden angle.
+const UAV_COLORS: [RGBColor; 20] = [
     RGBColor(0x00, 0x72, 0xB2), // blue
     RGBColor(0xE6, 0x9F, 0x00), // orange
     RGBColor(0x00, 0x9E, 0x73), // bluish green
@@ -54,6 +56,18 @@ const UAV_COLORS: [RGBColor; 8] = [
     RGBColor(0x8C, 0x56, 0x2D), // brown
     RGBColor(0x44, 0x44, 0x44), // dark grey
     RGBColor(0x7B, 0x3F, 0xC4), // violet
+    RGBColor(0x93, 0xAA, 0x00), // vivid yellowish green
+    RGBColor(0xF6, 0x76, 0x8E), // strong purplish pink
+    RGBColor(0x00, 0x53, 0x8A), // strong blue
+    RGBColor(0xCE, 0xA2, 0x62), // greyish yellow
+    RGBColor(0x80, 0x3E, 0x75), // strong purple
+    RGBColor(0x23, 0x2C, 0x16), // dark olive green
+    RGBColor(0xA6, 0xBD, 0xD7), // very light blue
+    RGBColor(0xFF, 0x68, 0x00), // vivid orange
+    RGBColor(0x00, 0x7D, 0x34), // vivid green
+    RGBColor(0x59, 0x33, 0x15), // deep yellowish brown
+    RGBColor(0x81, 0x70, 0x66), // medium grey
+    RGBColor(0x53, 0x37, 0x7A), // strong violet
 ];
 
 /// The colour of UAV `i` (0-based) in every figure.
@@ -61,7 +75,7 @@ pub fn uav_color(i: usize) -> RGBColor {
     if i < UAV_COLORS.len() {
         return UAV_COLORS[i];
     }
-    // Beyond eight UAVs: walk the hue circle by the golden angle (deterministic, distinct enough).
+    // Beyond: walk the hue circle by the golden angle (deterministic, distinct enough).
     let h = (i as f64 * 137.508) % 360.0;
     hsv(h, 0.75, 0.75)
 }
@@ -69,7 +83,7 @@ pub fn uav_color(i: usize) -> RGBColor {
 /// Colours of UAV pairs in the spacing figure (pairs are not UAVs, so they get their own palette,
 /// after Paul Tol's "muted" scheme with the pale entries replaced by darker ones for contrast on
 /// white).
-const PAIR_COLORS: [RGBColor; 9] = [
+const PAIR_COLORS: [RGBColor; 12] = [
     RGBColor(0x33, 0x22, 0x88), // indigo
     RGBColor(0x11, 0x77, 0x33), // green
     RGBColor(0xCC, 0x66, 0x77), // rose
@@ -79,9 +93,13 @@ const PAIR_COLORS: [RGBColor; 9] = [
     RGBColor(0x88, 0x22, 0x55), // wine
     RGBColor(0xAA, 0x44, 0x99), // purple
     RGBColor(0x66, 0x99, 0xCC), // mid blue
+    RGBColor(0x00, 0x55, 0x77), // petrol
+    RGBColor(0x88, 0x66, 0x00), // dark ochre
+    RGBColor(0x55, 0x22, 0x00), // dark brown
 ];
 
-/// The colour of pair number `q` (in the order 1-2, 1-3, ..., 2-3, ...).
+/// The colour of link number `q` in the spacing figure (links in row order 1-2, 1-3, ..., 2-3,
+/// ...); 12 distinct colours, then repeated.
 pub fn pair_color(q: usize) -> RGBColor {
     PAIR_COLORS[q % PAIR_COLORS.len()]
 }
@@ -98,10 +116,22 @@ pub const LIMIT: RGBColor = RGBColor(0xC0, 0x20, 0x20);
 pub const REFERENCE: RGBColor = RGBColor(0x30, 0x30, 0x30);
 /// Formation links in the animation.
 pub const LINK: RGBColor = RGBColor(0xA0, 0xA0, 0xA0);
+/// Formation links in the snapshot figure.
+pub const SNAPSHOT_LINK: RGBColor = RGBColor(0x30, 0x30, 0x30);
+/// The desired shape, ghosted behind a snapshot.
+pub const GHOST: RGBColor = RGBColor(0xB4, 0xB4, 0xB4);
 /// Grid lines.
 pub const GRID: RGBColor = RGBColor(0xE4, 0xE4, 0xE4);
+/// Outline of a coloured sweep candidate that failed on some field.
+pub const PARTIAL: RGBColor = RGBColor(0x20, 0x20, 0x20);
 /// Failed sweep candidates that did not collide (timeout, trap).
 pub const FAILED: RGBColor = RGBColor(0x9A, 0x9A, 0x9A);
+
+/// `c` faded towards white (40 % colour, 60 % white), opaque: a path drawn behind snapshots.
+pub fn faint(c: RGBColor) -> RGBColor {
+    let f = |x: u8| (0.4 * x as f64 + 0.6 * 255.0).round() as u8;
+    RGBColor(f(c.0), f(c.1), f(c.2))
+}
 
 /// A colour from hue (degrees), saturation and value in [0, 1].
 fn hsv(h: f64, s: f64, v: f64) -> RGBColor {

@@ -1,11 +1,13 @@
-//! The sweep scatter: every candidate in the (wp, wv) plane coloured by its mean Reward, failures
-//! marked, the winner ringed and a reference point (the HJB weights) squared, with a colour bar.
+//! The sweep scatter: every candidate in the (wp, wv) plane coloured by its success-only mean
+//! Reward (or its success rate, or the paper-strict Reward), candidates that failed somewhere
+//! marked, those without a colour drawn as failures, the winner ringed and a reference point (the
+//! HJB weights) squared, with a colour bar.
 
 use super::frame::{
     fmt_num, frame, legend, mesh, save, text_style, xy_chart, DrawResult, Glyph, StaticFigure,
     LEGEND_W,
 };
-use super::inputs::Sweep;
+use super::inputs::{ScatterColour, Sweep, SweepPoint};
 use super::style::{self, size};
 use super::SWEEP;
 use crate::error::Result;
@@ -22,14 +24,25 @@ pub fn sweep_scatter(dir: &Path, s: &Sweep) -> Result<Vec<PathBuf>> {
     save(&Scatter(s), &dir.join(SWEEP))
 }
 
-/// Draws `sweep_scatter.{svg,png}` into `dir`: every candidate in the (wp, wv) plane, coloured by
-/// its paper-strict mean Reward when it succeeded on every field, a red cross when it collided
-/// anywhere, a grey ring for other failures; the winner (ranking order) ringed and the HJB
-/// weights (2, 4) marked when the sweep's wc is theirs (0.5). Returns the files written.
-pub fn sweep_scatter_of(dir: &Path, stats: &[CandidateStats], title: &str) -> Result<Vec<PathBuf>> {
-    let points: Vec<(f64, f64, f64, bool)> = stats
+/// Draws `sweep_scatter.{svg,png}` into `dir` from a tuner's candidate statistics, coloured by
+/// `colour`; the winner (ranking order) ringed and the HJB weights (2, 4) marked when the sweep's
+/// wc is theirs (0.5). Returns the files written.
+pub fn sweep_scatter_of(
+    dir: &Path,
+    stats: &[CandidateStats],
+    title: &str,
+    colour: ScatterColour,
+) -> Result<Vec<PathBuf>> {
+    let points: Vec<SweepPoint> = stats
         .iter()
-        .map(|s| (s.weights.wp, s.weights.wv, s.mean_reward, s.collided > 0))
+        .map(|s| SweepPoint {
+            wp: s.weights.wp,
+            wv: s.weights.wv,
+            success_rate: s.success_rate(),
+            reward_success: s.mean_reward_success,
+            reward_strict: s.mean_reward,
+            collided: s.collided > 0,
+        })
         .collect();
     let winner = ranking(stats).first().copied();
     let hjb = Weights::OPTIMAL;
@@ -45,6 +58,7 @@ pub fn sweep_scatter_of(dir: &Path, stats: &[CandidateStats], title: &str) -> Re
             winner,
             reference,
             title,
+            colour,
         },
     )
 }
@@ -59,26 +73,28 @@ impl StaticFigure for Scatter<'_> {
         DB::ErrorType: 'static,
     {
         let s = self.0;
-        let finite: Vec<f64> = s
-            .points
-            .iter()
-            .map(|p| p.2)
-            .filter(|r| r.is_finite())
-            .collect();
-        let (rmin, rmax) = finite
+        let values: Vec<f64> = s.points.iter().filter_map(|p| s.colour.value(p)).collect();
+        let (rmin, rmax) = values
             .iter()
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &r| {
                 (a.min(r), b.max(r))
             });
-        let ok = finite.len();
-        let collided = s.points.iter().filter(|p| !p.2.is_finite() && p.3).count();
-        let failed = s.points.len() - ok - collided;
-        let subtitle = format!("{} candidates: {ok} with a finite mean Reward, {collided} collided, {failed} failed otherwise", s.points.len());
+        let all = s.points.iter().filter(|p| p.success_rate >= 1.0).count();
+        let some = s
+            .points
+            .iter()
+            .filter(|p| p.success_rate > 0.0 && p.success_rate < 1.0)
+            .count();
+        let none = s.points.len() - all - some;
+        let subtitle = format!(
+            "{} candidates: {all} arrived on every field, {some} on some, {none} on none",
+            s.points.len()
+        );
         let (plot, leg) = frame(root, s.title, &subtitle, LEGEND_W)?;
         draw_points(&plot, s, (rmin, rmax))?;
         let below = legend(&leg, "Legend", &legend_rows(s))?;
-        if ok > 0 {
-            colour_bar(&leg, below, (rmin, rmax))?;
+        if !values.is_empty() {
+            colour_bar(&leg, below, (rmin, rmax), s.colour)?;
         }
         Ok(())
     }
@@ -97,7 +113,7 @@ where
     let mut lo = [f64::INFINITY; 2];
     let mut hi = [f64::NEG_INFINITY; 2];
     let refpt = s.reference.map(|r| (r.0, r.1));
-    for p in s.points.iter().map(|p| (p.0, p.1)).chain(refpt) {
+    for p in s.points.iter().map(|p| (p.wp, p.wv)).chain(refpt) {
         lo = [lo[0].min(p.0), lo[1].min(p.1)];
         hi = [hi[0].max(p.0), hi[1].max(p.1)];
     }
@@ -119,24 +135,31 @@ where
             1.0
         }
     };
-    // Failures first, so the successful candidates are drawn on top of them.
+    let value = |p: &SweepPoint| s.colour.value(p);
+    // Candidates without a value first, so the coloured ones are drawn on top of them.
     chart.draw_series(
         s.points
             .iter()
-            .filter(|p| !p.2.is_finite() && !p.3)
-            .map(|p| Circle::new((p.0, p.1), 6, style::FAILED.stroke_width(2))),
+            .filter(|p| value(p).is_none() && !p.collided)
+            .map(|p| Circle::new((p.wp, p.wv), 6, style::FAILED.stroke_width(2))),
     )?;
     chart.draw_series(
         s.points
             .iter()
-            .filter(|p| !p.2.is_finite() && p.3)
-            .map(|p| Cross::new((p.0, p.1), 6, style::CONTACT.stroke_width(2))),
+            .filter(|p| value(p).is_none() && p.collided)
+            .map(|p| Cross::new((p.wp, p.wv), 6, style::CONTACT.stroke_width(2))),
     )?;
+    // A coloured candidate that failed somewhere gets a thin dark outline (in the success-rate
+    // mode its colour says so already).
+    let partial = |p: &SweepPoint| s.colour != ScatterColour::SuccessRate && p.success_rate < 1.0;
+    chart.draw_series(s.points.iter().filter_map(|p| {
+        value(p).map(|v| Circle::new((p.wp, p.wv), 7, style::sequential(frac(v)).filled()))
+    }))?;
     chart.draw_series(
         s.points
             .iter()
-            .filter(|p| p.2.is_finite())
-            .map(|p| Circle::new((p.0, p.1), 7, style::sequential(frac(p.2)).filled())),
+            .filter(|p| value(p).is_some() && partial(p))
+            .map(|p| Circle::new((p.wp, p.wv), 7, style::PARTIAL.stroke_width(2))),
     )?;
     // Names go to the legend: in-plot labels of nearby points would overlap.
     if let Some((x, y, _)) = s.reference {
@@ -147,7 +170,7 @@ where
     if let Some(w) = s.winner_index() {
         let p = s.points[w];
         chart.draw_series(std::iter::once(Circle::new(
-            (p.0, p.1),
+            (p.wp, p.wv),
             15,
             BLACK.stroke_width(3),
         )))?;
@@ -157,26 +180,35 @@ where
 
 /// The marker kinds, then the winner's and the reference's weights.
 fn legend_rows(s: &Sweep) -> Vec<(Glyph, String)> {
-    let mut rows = vec![
-        (
-            Glyph::Disc(style::sequential(0.75)),
-            "mean Reward".to_string(),
-        ),
-        (Glyph::Cross(style::CONTACT), "collided".to_string()),
-        (
-            Glyph::Ring(style::FAILED),
-            "failed, no collision".to_string(),
-        ),
-    ];
+    let mut rows = vec![(
+        Glyph::Disc(style::sequential(0.75)),
+        s.colour.label().to_string(),
+    )];
+    if s.colour != ScatterColour::SuccessRate {
+        rows.push((Glyph::Ring(style::PARTIAL), "failed on some field".into()));
+    }
+    let none = match s.colour {
+        ScatterColour::StrictReward => "failed somewhere",
+        _ => "arrived nowhere",
+    };
+    rows.push((Glyph::Cross(style::CONTACT), format!("{none}, collided")));
+    rows.push((Glyph::Ring(style::FAILED), format!("{none}, no collision")));
     if let Some(w) = s.winner_index() {
         let p = s.points[w];
         rows.push((Glyph::Ring(BLACK), "winner".into()));
         rows.push((
             Glyph::Note,
-            format!("wp = {}, wv = {}", fmt_num(p.0), fmt_num(p.1)),
+            format!("wp = {}, wv = {}", fmt_num(p.wp), fmt_num(p.wv)),
         ));
-        if p.2.is_finite() {
-            rows.push((Glyph::Note, format!("mean Reward {:.3}", p.2)));
+        rows.push((
+            Glyph::Note,
+            format!("success {:.0} %", 100.0 * p.success_rate),
+        ));
+        if p.reward_success.is_finite() {
+            rows.push((
+                Glyph::Note,
+                format!("Reward {:.3} (successes)", p.reward_success),
+            ));
         }
     }
     if let Some((x, y, label)) = s.reference {
@@ -189,12 +221,13 @@ fn legend_rows(s: &Sweep) -> Vec<(Glyph, String)> {
     rows
 }
 
-/// The colour bar of the mean Reward from `rmin` (bottom) to `rmax` (top), `below` the legend
-/// rows.
+/// The colour bar of the coloured value from `rmin` (bottom) to `rmax` (top), `below` the
+/// legend rows.
 fn colour_bar<DB: DrawingBackend>(
     leg: &DrawingArea<DB, Shift>,
     below: i32,
     (rmin, rmax): (f64, f64),
+    colour: ScatterColour,
 ) -> DrawResult
 where
     DB::ErrorType: 'static,
@@ -221,7 +254,7 @@ where
     ))?;
     leg.draw(&Text::new(lab(rmin), (bx + 36, top + bh), st))?;
     leg.draw(&Text::new(
-        "mean Reward".to_string(),
+        colour.label().to_string(),
         (bx, top - 22),
         text_style(size::NOTE).pos(Pos::new(HPos::Left, VPos::Center)),
     ))?;

@@ -1,4 +1,5 @@
-//! The velocity figure: vx (top) and vy (bottom) of every UAV over time with the +/- vmax limits.
+//! The velocity figure: vx (top) and vy (bottom) of every UAV over time with the +/- vmax limits
+//! and the ESCAPE intervals.
 
 use super::frame::{
     axis_range, curve, fmt_num, frame, legend, mesh, save, scales, t_range, text_style, thin,
@@ -32,7 +33,7 @@ impl StaticFigure for Velocity<'_> {
         let (plot, leg) = frame(
             root,
             &format!("Velocity: {}", f.title()),
-            &f.outcome_line(),
+            &f.subtitle(),
             LEGEND_W,
         )?;
         for (axis, panel) in plot.split_evenly((2, 1)).iter().enumerate() {
@@ -43,6 +44,7 @@ impl StaticFigure for Velocity<'_> {
             Glyph::Dashed(style::LIMIT),
             format!("±vmax ({} m/s)", fmt_num(vmax)),
         ));
+        rows.extend(super::escape::legend_rows(f));
         legend(&leg, "Legend", &rows)?;
         Ok(())
     }
@@ -96,6 +98,7 @@ where
                     .pos(Pos::new(HPos::Right, VPos::Top)),
             ),
     ))?;
+    super::escape::draw_escape(&mut chart, f)?;
     let (sx, sy) = scales(&chart);
     for i in 0..f.scenario.n() {
         let pts = (0..f.trace.steps()).map(|k| {

@@ -70,11 +70,12 @@ pub(super) fn figure_link(alt: &str, rel: &str, stem: &str) -> String {
     format!("![{alt}]({rel}/{stem}.png)\n[SVG]({rel}/{stem}.svg)\n\n")
 }
 
-/// A flight's figures in `rel`: path map, velocity and spacing, and the GIF with `gif`.
+/// A flight's figures in `rel`: path map, snapshots, velocity and spacing, and the GIF with `gif`.
 pub(super) fn figure_block(rel: &str, label: &str, gif: bool) -> String {
     let mut s = String::new();
     for (stem, what) in [
         (figures::PATH_MAP, "Path map"),
+        (figures::SNAPSHOTS, "Formation snapshots"),
         (figures::VELOCITY, "Velocity"),
         (figures::SPACING, "Pair spacing"),
     ] {

@@ -89,7 +89,11 @@ pub fn reproduce(opts: &Options, pb: &dyn Progress) -> Result<PathBuf> {
 fn draw_flight(out: &Path, rel: &str, f: &Flown, animate: bool) -> Result<Vec<ContactMark>> {
     let marks = figures::contact_marks(&f.scenario, &f.validation);
     let flight = Flight::new(&f.scenario, &f.trace, &f.summary).with_contacts(&marks);
-    figures::flight_figures(&out.join(rel), &flight, animate)?;
+    let opts = figures::FigureOptions {
+        gif: animate,
+        ..Default::default()
+    };
+    figures::flight_figures(&out.join(rel), &flight, &opts)?;
     Ok(marks)
 }
 

@@ -38,7 +38,12 @@ pub(super) fn unknown_section(
         "RSHO sweep: {} candidates x {} random fields, seed {}",
         set.candidates, set.fields, opts.seed
     );
-    figures::sweep_scatter_of(&dir, &sweep.report.stats, &title)?;
+    figures::sweep_scatter_of(
+        &dir,
+        &sweep.report.stats,
+        &title,
+        figures::ScatterColour::default(),
+    )?;
     let mut marks = Vec::new();
     for (e, dirs) in [&u.exp1, &u.exp2].into_iter().zip(FLIGHT_DIRS) {
         let mut m = Vec::new();

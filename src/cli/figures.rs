@@ -1,0 +1,115 @@
+//! The figure flags shared by `run --plot` and `validate --plot`.
+
+use clap::Args;
+use swarmfield::report::figures::{FigureOptions, SnapshotTime, Snapshots, MAX_SNAPSHOTS};
+
+#[derive(Args, Debug, Clone)]
+pub struct FigureArgs {
+    /// Times of the formation snapshot figure (snapshots.svg/.png): a comma-separated list of
+    /// seconds, `tf` for the end of the flight (e.g. `0,5,10,tf`), or one whole number N for N
+    /// times evenly spaced from 0 to the end (`0` draws no snapshot figure). At most 12.
+    #[arg(long, value_name = "TIMES|N", default_value = "4", value_parser = parse_snapshots)]
+    pub snapshots: Snapshots,
+    /// Do not write formation.gif.
+    #[arg(long)]
+    pub no_gif: bool,
+}
+
+impl FigureArgs {
+    pub fn options(&self) -> FigureOptions {
+        FigureOptions {
+            gif: !self.no_gif,
+            snapshots: self.snapshots.clone(),
+        }
+    }
+}
+
+/// "wrote DIR/{path_map,snapshots,velocity,spacing}.{svg,png} and DIR/formation.gif".
+pub fn wrote_line(dir: &std::path::Path, a: &FigureArgs) -> String {
+    let d = dir.display();
+    let stems = if a.snapshots == Snapshots::Evenly(0) {
+        "path_map,velocity,spacing"
+    } else {
+        "path_map,snapshots,velocity,spacing"
+    };
+    let mut s = format!("wrote {d}/{{{stems}}}.{{svg,png}}");
+    if !a.no_gif {
+        s += &format!(" and {d}/formation.gif");
+    }
+    s
+}
+
+/// `--snapshots`: `N` (a lone whole number) or `t1,t2,...` with seconds or `tf`.
+pub fn parse_snapshots(s: &str) -> Result<Snapshots, String> {
+    let s = s.trim();
+    let allowed = "a whole number N (N evenly spaced times) or a comma-separated list of seconds \
+                   and `tf`, e.g. 0,5,10,tf";
+    if !s.contains(',')
+        && !s.contains('.')
+        && s.chars().all(|c| c.is_ascii_digit())
+        && !s.is_empty()
+    {
+        let n: usize = s
+            .parse()
+            .map_err(|_| format!("`{s}` is too large; allowed: 0 to {MAX_SNAPSHOTS}"))?;
+        if n > MAX_SNAPSHOTS {
+            return Err(format!("{n} snapshots; allowed: 0 to {MAX_SNAPSHOTS}"));
+        }
+        return Ok(Snapshots::Evenly(n));
+    }
+    let items: Vec<&str> = s.split(',').map(str::trim).collect();
+    if items.len() > MAX_SNAPSHOTS {
+        return Err(format!(
+            "{} snapshot times; allowed: at most {MAX_SNAPSHOTS}",
+            items.len()
+        ));
+    }
+    items
+        .iter()
+        .map(|&t| match t {
+            "tf" | "t_f" | "end" => Ok(SnapshotTime::End),
+            _ => match t.parse::<f64>() {
+                Ok(x) if x.is_finite() && x >= 0.0 => Ok(SnapshotTime::Seconds(x)),
+                Ok(x) => Err(format!("time `{x}` must be finite and >= 0 s")),
+                Err(_) => Err(format!("`{t}` is not a time; allowed: {allowed}")),
+            },
+        })
+        .collect::<Result<Vec<_>, _>>()
+        .map(Snapshots::At)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn snapshots_flag_reads_counts_and_times() {
+        assert_eq!(parse_snapshots("6"), Ok(Snapshots::Evenly(6)));
+        assert_eq!(parse_snapshots("0"), Ok(Snapshots::Evenly(0)));
+        assert_eq!(
+            parse_snapshots("0, 5,10.5,tf"),
+            Ok(Snapshots::At(vec![
+                SnapshotTime::Seconds(0.0),
+                SnapshotTime::Seconds(5.0),
+                SnapshotTime::Seconds(10.5),
+                SnapshotTime::End
+            ]))
+        );
+        assert_eq!(
+            parse_snapshots("5.0"),
+            Ok(Snapshots::At(vec![SnapshotTime::Seconds(5.0)]))
+        );
+        for bad in [
+            "",
+            "13",
+            "-1,2",
+            "a",
+            "1,,2",
+            "nan",
+            "inf",
+            "99999999999999999999999",
+        ] {
+            assert!(parse_snapshots(bad).is_err(), "{bad}");
+        }
+    }
+}

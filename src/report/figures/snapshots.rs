@@ -1,0 +1,196 @@
+//! Formation snapshots: the formation's shape at chosen times over the path map. Each snapshot
+//! shows every UAV body to scale, the communication graph's links between them, the desired shape
+//! (the offsets delta_i placed on the formation's centroid) ghosted behind it, and the time.
+
+use super::frame::{
+    curve, fmt_num, frame, legend, save, text_style, thin, uav_rows, Chart, DrawResult, Glyph,
+    StaticFigure, LEGEND_W,
+};
+use super::inputs::Flight;
+use super::map::{body_px, body_to_scale, draw_obstacles, map_chart, tolerance_px};
+use super::style::{self, size};
+use super::SNAPSHOTS;
+use crate::error::Result;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+use std::path::{Path, PathBuf};
+
+/// Writes `snapshots.{svg,png}` into `dir`: the formation at the trace samples `steps`.
+pub fn snapshots(dir: &Path, f: &Flight, steps: &[usize]) -> Result<Vec<PathBuf>> {
+    let steps: Vec<usize> = steps
+        .iter()
+        .copied()
+        .filter(|&k| k < f.trace.steps())
+        .collect();
+    save(&Snapshots { f, steps: &steps }, &dir.join(SNAPSHOTS))
+}
+
+struct Snapshots<'a> {
+    f: &'a Flight<'a>,
+    steps: &'a [usize],
+}
+
+impl StaticFigure for Snapshots<'_> {
+    const SIZE: (u32, u32) = (1120, 940);
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, raster: bool) -> DrawResult
+    where
+        DB::ErrorType: 'static,
+    {
+        let f = self.f;
+        let times: Vec<String> = self
+            .steps
+            .iter()
+            .map(|&k| fmt_num(f.trace.at(k, 0).t))
+            .collect();
+        let (plot, leg) = frame(
+            root,
+            &format!("Formation snapshots: {}", f.title()),
+            &format!("{}; t = {} s", f.subtitle(), times.join(", ")),
+            LEGEND_W,
+        )?;
+        let (mut chart, ppm) = map_chart(&plot, f, size::TICK, size::AXIS)?;
+        draw_obstacles(&mut chart, f, ppm, true)?;
+        let tol_px = tolerance_px(f, ppm);
+        for (i, u) in f.scenario.uavs.iter().enumerate() {
+            let c = style::uav_color(i);
+            curve(
+                &mut chart,
+                &thin(f.path(i), ppm, ppm, 2.0),
+                style::faint(c),
+                2,
+                raster,
+            )?;
+            chart.draw_series(std::iter::once(Circle::new(
+                (u.target[0], u.target[1]),
+                tol_px,
+                style::faint(c).stroke_width(2),
+            )))?;
+        }
+        for &k in self.steps {
+            draw_snapshot(&mut chart, f, k, ppm)?;
+        }
+        legend(&leg, "Legend", &legend_rows(f, ppm))?;
+        Ok(())
+    }
+}
+
+/// The ghosted desired shape, the graph's links, the bodies and the time of sample `k`.
+fn draw_snapshot<DB: DrawingBackend>(
+    chart: &mut Chart<'_, DB>,
+    f: &Flight,
+    k: usize,
+    ppm: f64,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    let n = f.scenario.n();
+    let pos: Vec<(f64, f64)> = (0..n)
+        .map(|i| {
+            let x = f.trace.at(k, i).x;
+            (x[0], x[1])
+        })
+        .collect();
+    let ghost = desired_shape(f, &pos);
+    let r = body_px(f, ppm);
+    let links = || {
+        (0..n).flat_map(move |i| {
+            f.scenario
+                .graph
+                .neighbours(i)
+                .filter(move |&j| j > i)
+                .map(move |j| (i, j))
+        })
+    };
+    for (i, j) in links() {
+        chart.draw_series(std::iter::once(PathElement::new(
+            vec![ghost[i], ghost[j]],
+            style::GHOST.stroke_width(1),
+        )))?;
+    }
+    for &g in &ghost {
+        chart.draw_series(std::iter::once(Circle::new(
+            g,
+            r,
+            style::GHOST.stroke_width(1),
+        )))?;
+    }
+    for (i, j) in links() {
+        chart.draw_series(std::iter::once(PathElement::new(
+            vec![pos[i], pos[j]],
+            style::SNAPSHOT_LINK.stroke_width(2),
+        )))?;
+    }
+    for (i, &p) in pos.iter().enumerate() {
+        chart.draw_series(std::iter::once(Circle::new(
+            p,
+            r,
+            style::uav_color(i).filled(),
+        )))?;
+    }
+    // The time above the formation's highest body.
+    let top = pos
+        .iter()
+        .copied()
+        .fold(pos[0], |a, b| if b.1 > a.1 { b } else { a });
+    let cx = pos.iter().map(|p| p.0).sum::<f64>() / n as f64;
+    chart.draw_series(std::iter::once(
+        EmptyElement::at((cx, top.1))
+            + Text::new(
+                format!("t = {} s", fmt_num(f.trace.at(k, 0).t)),
+                (0, -(r + 6)),
+                text_style(size::NOTE).pos(Pos::new(HPos::Center, VPos::Bottom)),
+            ),
+    ))?;
+    Ok(())
+}
+
+/// The desired shape on the formation's centroid: `c + delta_i - mean(delta)`, where `c` is the
+/// mean of the positions `pos` (m).
+fn desired_shape(f: &Flight, pos: &[(f64, f64)]) -> Vec<(f64, f64)> {
+    let n = pos.len().max(1) as f64;
+    let mean = |v: &mut dyn Iterator<Item = (f64, f64)>| {
+        let (sx, sy) = v.fold((0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1));
+        (sx / n, sy / n)
+    };
+    let c = mean(&mut pos.iter().copied());
+    let d = mean(&mut f.scenario.uavs.iter().map(|u| (u.offset[0], u.offset[1])));
+    f.scenario
+        .uavs
+        .iter()
+        .map(|u| (c.0 + u.offset[0] - d.0, c.1 + u.offset[1] - d.1))
+        .collect()
+}
+
+/// UAV paths, bodies, links, the desired shape, targets, obstacles and their field, on a map of
+/// `ppm` pixels per metre.
+fn legend_rows(f: &Flight, ppm: f64) -> Vec<(Glyph, String)> {
+    let mut rows = uav_rows(f.scenario.n(), Glyph::Line);
+    rows.push((Glyph::Disc(style::REFERENCE), "UAV body".into()));
+    let rho = f.scenario.phys.body_radius;
+    rows.push((
+        Glyph::Note,
+        if body_to_scale(f, ppm) {
+            format!("radius {} m, to scale", fmt_num(rho))
+        } else {
+            format!("radius {} m, drawn larger", fmt_num(rho))
+        },
+    ));
+    rows.push((Glyph::Line(style::SNAPSHOT_LINK), "graph link".into()));
+    rows.push((Glyph::Ring(style::GHOST), "desired shape".into()));
+    rows.push((Glyph::Note, "on the centroid".into()));
+    rows.push((
+        Glyph::Ring(RGBColor(0x50, 0x50, 0x50)),
+        format!("target ({} m)", fmt_num(f.scenario.sim.arrival_tolerance)),
+    ));
+    if !f.scenario.obstacles.is_empty() {
+        rows.push((Glyph::Disc(style::OBSTACLE), "obstacle".into()));
+        rows.push((
+            Glyph::Field,
+            format!("field d0 = {} m", fmt_num(f.scenario.phys.d0)),
+        ));
+    }
+    rows
+}
