@@ -27,10 +27,7 @@ fn benches(c: &mut Criterion) {
     let fields = sweep_fields(&sc, &SweepSettings::paper(7, 1, 16)).unwrap();
 
     // One candidate, the paper optimum, on 16 fields, one after the other on one core.
-    let opt = [Candidate {
-        id: 0,
-        weights: Weights::OPTIMAL,
-    }];
+    let opt = [Candidate::new(0, Weights::OPTIMAL)];
     let job = Job {
         scenario: &sc,
         candidates: &opt,

@@ -28,10 +28,7 @@ fn main() {
         for k in 0..40 {
             let f = generate(&spec, 3, k, &sc.starts(), &sc.targets()).expect("field");
             for (c, &(wp, wv, wc)) in ws.iter().enumerate() {
-                let cand = Candidate {
-                    id: c as u64,
-                    weights: Weights { wp, wv, wc },
-                };
+                let cand = Candidate::new(c as u64, Weights { wp, wv, wc });
                 let r = episode_f32(&sc, &cand, &f, &mut s);
                 let bits: &[u32] = bytemuck::cast_slice(std::slice::from_ref(&r));
                 println!("{k} {c} {bits:?}");

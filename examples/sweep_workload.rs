@@ -37,10 +37,7 @@ fn main() {
     for _ in 0..2 {
         for f in &fields {
             for (c, &(wp, wv, wc)) in weights.iter().enumerate() {
-                let cand = Candidate {
-                    id: c as u64,
-                    weights: Weights { wp, wv, wc },
-                };
+                let cand = Candidate::new(c as u64, Weights { wp, wv, wc });
                 uav_steps += episode_f32(&sc, &cand, f, &mut s).steps as u64 * sc.n() as u64;
             }
         }

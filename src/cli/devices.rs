@@ -131,14 +131,8 @@ pub fn run(a: DevicesArgs) -> Result<()> {
 fn probe(eval: &mut dyn Evaluator) -> Result<serde_json::Value> {
     let sc = Scenario::default_paper();
     let cands = [
-        Candidate {
-            id: 0,
-            weights: swarmfield::model::Weights::OPTIMAL,
-        },
-        Candidate {
-            id: 1,
-            weights: swarmfield::model::Weights::NON_OPTIMAL,
-        },
+        Candidate::new(0, swarmfield::model::Weights::OPTIMAL),
+        Candidate::new(1, swarmfield::model::Weights::NON_OPTIMAL),
     ];
     let fields = random_fields(&sc, 1, 2)?;
     let job = Job {

@@ -54,7 +54,7 @@ pub enum Command {
     Consistency(consistency::ConsistencyArgs),
     /// RSHO: random search of the consensus weights over random obstacle fields.
     #[command(allow_negative_numbers = true)]
-    Sweep(sweep::SweepArgs),
+    Sweep(Box<sweep::SweepArgs>),
     /// Combine the shard directories of one sweep into the output of a single run.
     #[command(allow_negative_numbers = true)]
     Merge(merge::MergeArgs),
@@ -83,7 +83,7 @@ fn dispatch(command: Command) -> swarmfield::error::Result<()> {
         Command::Validate(a) => validate::run(a),
         Command::Devices(a) => devices::run(a),
         Command::Consistency(a) => consistency::run(a),
-        Command::Sweep(a) => sweep::run(a),
+        Command::Sweep(a) => sweep::run(*a),
         Command::Merge(a) => merge::run(a),
     }
 }

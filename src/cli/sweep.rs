@@ -18,9 +18,16 @@ use swarmfield::study::validate_top;
 use swarmfield::tune::cpu::CpuEvaluator;
 use swarmfield::tune::evaluate::Evaluator;
 use swarmfield::tune::files::SweepSettings;
+use swarmfield::tune::files::{write_best, write_pareto};
 use swarmfield::tune::gpu::backend::{select, BackendChoice, Selected};
+use swarmfield::tune::gpu::layout::check_gpu_settings;
 use swarmfield::tune::gpu::{GpuOptions, DEFAULT_STEPS_PER_CHUNK};
-use swarmfield::tune::sampler::{parse_include, SamplerKind, SamplerSpec};
+use swarmfield::tune::pareto::{pareto_front, parse_objectives, pick, Objective};
+use swarmfield::tune::sampler::{parse_include, ParamRange, SamplerKind, SamplerSpec};
+use swarmfield::tune::score::CandidateStats;
+use swarmfield::tune::search::{
+    budget_episodes, check_strategy, halving_plan, search, SearchOptions, Strategy,
+};
 use swarmfield::tune::sweep::{check_settings, sweep, Shard, SweepOptions};
 
 fn parse_range(s: &str) -> std::result::Result<[f64; 2], String> {
@@ -45,6 +52,14 @@ fn parse_positive_u64(s: &str) -> std::result::Result<u64, String> {
 
 fn parse_shard(s: &str) -> std::result::Result<Shard, String> {
     Shard::parse(s)
+}
+
+/// `--strategy`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum StrategyName {
+    Random,
+    Halving,
+    Cmaes,
 }
 
 #[derive(Args, Debug)]
@@ -72,9 +87,48 @@ pub struct SweepArgs {
     /// The fixed wc of drawn candidates.
     #[arg(long, default_value_t = 0.5)]
     pub wc: f64,
-    /// How (wp, wv) are drawn.
+    /// How the points of the box are drawn.
     #[arg(long, value_enum, default_value_t = SamplerKind::Uniform)]
     pub sampler: SamplerKind,
+    /// Vary a numeric scenario setting by its key over [LO, HI), uniformly or (`,log`) in
+    /// ln x: `controller.wp`/`controller.wv` replace --wp-range/--wv-range, `controller.wc`
+    /// makes wc vary, any other key (`params.d0`, `params.k_c`, `controller.kappa_t`, ...) adds a
+    /// dimension and a candidates.csv column. Repeatable; CPU backend for non-weight keys.
+    #[arg(
+        long = "param",
+        value_name = "KEY=LO..HI[,log]",
+        allow_hyphen_values = true
+    )]
+    pub params: Vec<String>,
+    /// Search strategy: `random` (the paper's RSHO, every candidate on every field), `halving`
+    /// (successive halving across blocks of fields, see --eta, --first-block) or `cmaes`
+    /// (CMA-ES over the box, --population candidates per generation on every field; --candidates
+    /// is the total budget of candidates).
+    #[arg(long, value_enum, default_value_t = StrategyName::Random)]
+    pub strategy: StrategyName,
+    /// halving: keep the best 1/eta after each round.
+    #[arg(long, default_value_t = 2, value_parser = whole_u32)]
+    pub eta: u32,
+    /// halving: fields of the first round (each later round has eta times as many); default
+    /// such that about log_eta(candidates) rounds fit the fields.
+    #[arg(long, value_parser = parse_positive_u64)]
+    pub first_block: Option<u64>,
+    /// cmaes: candidates per generation (default 4 + floor(3 ln d) for d dimensions).
+    #[arg(long, default_value_t = 0, value_parser = whole_usize)]
+    pub population: usize,
+    /// cmaes: initial step size in unit coordinates of the box.
+    #[arg(long, default_value_t = 0.3)]
+    pub sigma0: f64,
+    /// Objectives for the Pareto set, e.g. success:max,tf:min,spacing_change:min (names:
+    /// success, collision, timeout, reward, tf, worst_tf, formation_error, spacing_change; the
+    /// direction defaults to the natural one). Writes pareto.csv (and pareto.svg/.png with
+    /// --plot) into --out.
+    #[arg(long, value_name = "NAME[:min|max],...")]
+    pub objectives: Option<String>,
+    /// With --objectives: best.toml is the non-dominated candidate best by this objective
+    /// (default: the paper's ranking over all candidates).
+    #[arg(long, value_name = "NAME[:min|max]", requires = "objectives")]
+    pub pick: Option<String>,
     /// Reject draws violating wv^2 lambda_2 >= 2 wp wc (R1 >= 0, docs/model.md 3.7); the count is reported.
     #[arg(long)]
     pub reject_r1: bool,
@@ -137,6 +191,30 @@ pub struct SweepArgs {
 }
 
 impl SweepArgs {
+    /// The strategy from the flags (`None` for random search).
+    pub fn strategy(&self, set: &SweepSettings) -> Option<Strategy> {
+        match self.strategy {
+            StrategyName::Random => None,
+            StrategyName::Halving => Some(Strategy::Halving {
+                eta: self.eta,
+                first_block: self.first_block.unwrap_or_else(|| {
+                    // About log_eta(n) rounds over the fields: F / (1 + eta + ... ) fields first.
+                    let rounds = (set.candidates.max(2) as f64)
+                        .log(self.eta.max(2) as f64)
+                        .ceil() as u32;
+                    let sum: u64 = (0..rounds.max(1))
+                        .map(|r| (self.eta.max(2) as u64).saturating_pow(r))
+                        .fold(0u64, u64::saturating_add);
+                    (set.fields / sum.max(1)).max(1)
+                }),
+            }),
+            StrategyName::Cmaes => Some(Strategy::Cmaes {
+                population: self.population,
+                sigma0: self.sigma0,
+            }),
+        }
+    }
+
     /// Scenario, field generator and settings from the flags.
     pub fn settings(&self) -> Result<(Scenario, SweepSettings)> {
         self.reward.check()?;
@@ -174,6 +252,12 @@ impl SweepArgs {
                 .reject_r1
                 .then(|| (sc.graph.algebraic_connectivity() * 1e9).round() / 1e9),
             include,
+            params: self
+                .params
+                .iter()
+                .map(|p| ParamRange::parse(p))
+                .collect::<std::result::Result<_, _>>()
+                .map_err(Error::Usage)?,
         };
         let set = SweepSettings {
             seed: self.seed,
@@ -190,8 +274,21 @@ impl SweepArgs {
 
 /// The evaluator for `--backend`: a GPU when one is chosen and usable, else the CPU; one note
 /// line on stderr when `auto` falls back.
-fn evaluator(a: &SweepArgs, stop: &Arc<AtomicBool>) -> Result<Box<dyn Evaluator>> {
-    let choice = BackendChoice::resolve(a.backend)?;
+fn evaluator(
+    a: &SweepArgs,
+    set: &SweepSettings,
+    stop: &Arc<AtomicBool>,
+) -> Result<Box<dyn Evaluator>> {
+    let mut choice = BackendChoice::resolve(a.backend)?;
+    let keys = set.sampler.setting_keys();
+    match choice {
+        BackendChoice::Gpu => check_gpu_settings(&keys)?,
+        BackendChoice::Auto if check_gpu_settings(&keys).is_err() => {
+            note!("backend auto: the CPU, since the GPU kernel varies only the weights per candidate and --param varies {}", keys[0]);
+            choice = BackendChoice::Cpu;
+        }
+        _ => {}
+    }
     let cpu = || -> Result<Box<dyn Evaluator>> { Ok(Box::new(CpuEvaluator::new(a.threads)?)) };
     let opts = GpuOptions {
         adapter: a.adapter.clone(),
@@ -224,12 +321,52 @@ pub fn run(a: SweepArgs) -> Result<()> {
     set.sampler
         .candidates(set.seed, set.candidates)
         .map_err(|e| Error::Usage(e.to_string()))?;
+    set.sampler.check_box(&sc).map_err(Error::Usage)?;
+    let objectives = a
+        .objectives
+        .as_deref()
+        .map(parse_objectives)
+        .transpose()
+        .map_err(Error::Usage)?;
+    let picked = a
+        .pick
+        .as_deref()
+        .map(|p| Objective::parse(p).map_err(|e| Error::Usage(format!("--pick: {e}"))))
+        .transpose()?;
+    let strategy = a.strategy(&set);
+    if let Some(st) = &strategy {
+        check_strategy(&set, st)?;
+        for (given, flag) in [
+            (a.shard.is_some(), "--shard"),
+            (a.validate_top > 0, "--validate-top"),
+        ] {
+            if given {
+                return Err(Error::Usage(format!(
+                    "{flag} is for --strategy random; {} does not shard (each round or generation depends on the one before)",
+                    st.name()
+                )));
+            }
+        }
+    }
     if let Some(dir) = &a.out {
         swarmfield::output::ensure_dir(dir)?;
     }
     let stop = Arc::new(AtomicBool::new(false));
-    let mut ev = evaluator(&a, &stop)?;
+    let mut ev = evaluator(&a, &set, &stop)?;
     install_ctrlc(&stop, "chunk", "finished rows are on disk");
+    if let Some(st) = strategy {
+        return run_search(
+            &a,
+            &sc,
+            &set,
+            st,
+            ev.as_mut(),
+            stop,
+            objectives,
+            picked,
+            rep,
+        );
+    }
     let opts = SweepOptions {
         out: a.out.clone(),
         resume: a.resume,
@@ -245,7 +382,7 @@ pub fn run(a: SweepArgs) -> Result<()> {
         .shard
         .map_or(0..set.candidates, |s| s.range(set.candidates));
     rep.line(format_args!(
-        "sweep of {} ({} UAVs): {} candidates{} x {} fields ({} obstacles, r = {} m), seed {}, sampler {}, wp in [{}, {}), wv in [{}, {}), wc = {}, c1 = {}, c2 = {}, backend {}",
+        "sweep of {} ({} UAVs): {} candidates{} x {} fields ({} obstacles, r = {} m), seed {}, sampler {}, wp in [{}, {}), wv in [{}, {}), wc = {}, c1 = {}, c2 = {}, backend {}{}",
         sc.name,
         sc.n(),
         slice.end - slice.start,
@@ -262,7 +399,13 @@ pub fn run(a: SweepArgs) -> Result<()> {
         set.sampler.wc,
         set.c1,
         set.c2,
-        ev.name()
+        ev.name(),
+        if set.sampler.params.is_empty() {
+            String::new()
+        } else {
+            let p: Vec<String> = set.sampler.params.iter().map(|p| p.flag()).collect();
+            format!(", --param {} (overrides the ranges above)", p.join(" "))
+        }
     ))?;
     let r = sweep(&sc, &set, &opts, ev.as_mut(), a.top)?;
     if set.sampler.reject_r1.is_some() {
@@ -322,6 +465,15 @@ pub fn run(a: SweepArgs) -> Result<()> {
                     rep.line(format_args!("wrote {}", f.display()))?;
                 }
             }
+            if let Some(objs) = &objectives {
+                let scope = match a.shard {
+                    Some(s) => format!("shard {s}"),
+                    None => "all candidates".into(),
+                };
+                multi_objective(
+                    &mut rep, dir, &sc, &set, &r.stats, objs, picked, a.plot, &scope,
+                )?;
+            }
         }
     }
     if let Some(e) = top_failed {
@@ -337,6 +489,188 @@ pub fn run(a: SweepArgs) -> Result<()> {
         return Err(Error::Interrupted(format!(
             "{done} of {total} candidates finished; {how}"
         )));
+    }
+    rep.finish()
+}
+
+/// `--objectives`: `pareto.csv`, the Pareto figure with `--plot`, and `best.toml` by `--pick`.
+#[allow(clippy::too_many_arguments)]
+fn multi_objective(
+    rep: &mut Report,
+    dir: &std::path::Path,
+    sc: &Scenario,
+    set: &SweepSettings,
+    stats: &[CandidateStats],
+    objs: &[Objective],
+    picked: Option<Objective>,
+    plot: bool,
+    scope: &str,
+) -> Result<()> {
+    let front = pareto_front(stats, objs);
+    write_pareto(dir, &set.sampler.setting_keys(), stats, &front)?;
+    rep.line(format_args!(
+        "Pareto set of {} candidates by {}: {}/pareto.csv",
+        front.len(),
+        objs.iter()
+            .map(|o| o.label())
+            .collect::<Vec<_>>()
+            .join(", "),
+        dir.display()
+    ))?;
+    if let Some(p) = picked {
+        if let Some(b) = pick(stats, &front, &p) {
+            let s = &stats[b];
+            write_best(
+                dir,
+                s,
+                set,
+                &format!("--pick {}: of the Pareto set of {scope}", p.label()),
+            )?;
+            rep.line(format_args!(
+                "best.toml: candidate {} (wp = {}, wv = {}, wc = {}), the Pareto candidate best by {}",
+                s.id,
+                s.weights.wp,
+                s.weights.wv,
+                s.weights.wc,
+                p.label()
+            ))?;
+        }
+    }
+    if plot {
+        let title = format!("Pareto set of {} (seed {})", sc.name, set.seed);
+        for f in swarmfield::report::figures::pareto_figure(dir, stats, &front, objs, &title)? {
+            rep.line(format_args!("wrote {}", f.display()))?;
+        }
+    }
+    Ok(())
+}
+
+/// `--strategy halving|cmaes`.
+#[allow(clippy::too_many_arguments)]
+fn run_search(
+    a: &SweepArgs,
+    sc: &Scenario,
+    set: &SweepSettings,
+    st: Strategy,
+    ev: &mut dyn Evaluator,
+    stop: Arc<AtomicBool>,
+    objectives: Option<Vec<Objective>>,
+    picked: Option<Objective>,
+    mut rep: Report,
+) -> Result<()> {
+    let budget = budget_episodes(set, &st);
+    let how = match st {
+        Strategy::Halving { eta, first_block } => {
+            let plan = halving_plan(set.candidates, set.fields, eta, first_block);
+            let rounds: Vec<String> = plan
+                .iter()
+                .map(|r| format!("{} x {}", r.candidates, r.block.end - r.block.start))
+                .collect();
+            format!(
+                "successive halving, eta = {eta}, rounds (candidates x fields): {}",
+                rounds.join(", ")
+            )
+        }
+        Strategy::Cmaes { population, sigma0 } => {
+            let lambda = Strategy::cmaes_population(population, set.sampler.dims().len());
+            format!(
+                "CMA-ES, {} generations of {lambda} candidates on all {} fields, sigma0 = {sigma0}",
+                set.candidates / lambda as u64,
+                set.fields
+            )
+        }
+    };
+    rep.line(format_args!(
+        "{} search of {} ({} UAVs): {how}; budget {budget} episodes (random search: {}); seed {}, sampler box {}, backend {}",
+        st.name(),
+        sc.name,
+        sc.n(),
+        set.candidates * set.fields,
+        set.seed,
+        set.sampler
+            .dims()
+            .iter()
+            .map(|p| p.flag())
+            .collect::<Vec<_>>()
+            .join(" "),
+        ev.name()
+    ))?;
+    let opts = SearchOptions {
+        out: a.out.clone(),
+        resume: a.resume,
+        force: a.force,
+        progress: ProgressSink::new(Bar::episodes(!a.quiet)),
+        stop,
+        max_calls: None,
+        chunk_candidates: None,
+    };
+    let r = search(sc, set, &st, &opts, ev)?;
+    if !r.complete {
+        let how = match &a.out {
+            Some(d) => format!("rerun with --resume --out {} to continue", d.display()),
+            None => "no --out was given, so nothing was saved".into(),
+        };
+        return Err(Error::Interrupted(format!(
+            "{} of {budget} episodes flown; {how}",
+            r.episodes_run
+        )));
+    }
+    if let Some(b) = r.best {
+        let s = &r.stats[b];
+        rep.line(format_args!(
+            "best: candidate {} (wp = {}, wv = {}, wc = {}{}), success {}/{} fields, mean Reward {:.4} over the successful episodes",
+            s.id,
+            s.weights.wp,
+            s.weights.wv,
+            s.weights.wc,
+            s.settings
+                .iter()
+                .map(|(k, x)| format!(", {k} = {x}"))
+                .collect::<String>(),
+            s.arrived,
+            s.episodes,
+            s.rank_score()
+        ))?;
+    }
+    rep.line(format_args!(
+        "throughput: {} episodes flown in {:.2} s ({:.3e} UAV-steps/s, {})",
+        r.episodes_run,
+        r.wall_s,
+        if r.wall_s > 0.0 {
+            r.uav_steps_run as f64 / r.wall_s
+        } else {
+            0.0
+        },
+        r.backend
+    ))?;
+    if let Some(dir) = &a.out {
+        let extra = match st {
+            Strategy::Halving { .. } => "rounds.csv",
+            Strategy::Cmaes { .. } => "generations.csv",
+        };
+        rep.line(format_args!(
+            "wrote {0}/candidates.csv, {0}/fields.json, {0}/best.toml, {0}/{extra}, {0}/search.json ({0}/episodes.bin is the resume log)",
+            dir.display()
+        ))?;
+        if a.plot {
+            let title = format!("{} search of {} (seed {})", st.name(), sc.name, set.seed);
+            for f in sweep_scatter_of(dir, &r.stats, &title)? {
+                rep.line(format_args!("wrote {}", f.display()))?;
+            }
+        }
+        if let Some(objs) = &objectives {
+            multi_objective(
+                &mut rep,
+                dir,
+                sc,
+                set,
+                &r.stats,
+                objs,
+                picked,
+                a.plot,
+                &format!("the {} search", st.name()),
+            )?;
+        }
     }
     rep.finish()
 }

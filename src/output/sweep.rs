@@ -4,10 +4,10 @@
 
 use crate::model::Weights;
 use crate::output::{finite_or_null, sorted_keys};
-use crate::scenario::{FieldSpec, Scenario};
+use crate::scenario::{FieldSpec, Scenario, SettingKey};
 use crate::tune::files::{scenario_hash, SweepSettings};
 use crate::tune::merge::MergeReport;
-use crate::tune::sampler::{SamplerKind, SamplerSpec};
+use crate::tune::sampler::{ParamRange, SamplerKind, SamplerSpec};
 use crate::tune::score::{ranking, CandidateStats};
 use crate::tune::sweep::{rate, Shard, SweepReport};
 use serde::{Deserialize, Serialize};
@@ -68,6 +68,9 @@ pub struct CandidateDoc {
     pub mean_reward_success: f64,
     #[serde(serialize_with = "finite_or_null")]
     pub mean_tf: f64,
+    /// The `--param` settings it varied, by scenario key; absent for the (wp, wv) search.
+    #[serde(skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub settings: std::collections::BTreeMap<String, f64>,
     pub success_rate: f64,
     pub timeout_rate: f64,
     pub wc: f64,
@@ -85,6 +88,7 @@ impl From<&CandidateStats> for CandidateDoc {
             mean_reward: s.mean_reward,
             mean_reward_success: s.mean_reward_success,
             mean_tf: s.mean_tf,
+            settings: s.settings.iter().map(|(k, x)| (k.name(), x)).collect(),
             success_rate: s.success_rate(),
             timeout_rate: s.timeout_rate(),
             wc: s.weights.wc,
@@ -119,9 +123,23 @@ pub struct SamplerDoc {
     pub kind: SamplerKind,
     /// lambda_2 of the R1 rejection rule, null without it.
     pub reject_r1_lambda2: Option<f64>,
+    /// `--param` ranges in the order given; absent for the paper's (wp, wv) search.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub params: Vec<ParamDoc>,
     pub wc: f64,
     pub wp_range: [f64; 2],
     pub wv_range: [f64; 2],
+}
+
+/// One `--param` range, `[lo, hi)`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ParamDoc {
+    pub hi: f64,
+    /// The scenario key, e.g. `params.d0`.
+    pub key: SettingKey,
+    pub lo: f64,
+    /// Drawn uniformly in ln x.
+    pub log: bool,
 }
 
 impl SettingsDoc {
@@ -141,6 +159,17 @@ impl SettingsDoc {
                     .collect(),
                 kind: s.sampler.kind,
                 reject_r1_lambda2: s.sampler.reject_r1,
+                params: s
+                    .sampler
+                    .params
+                    .iter()
+                    .map(|p| ParamDoc {
+                        hi: p.hi,
+                        key: p.key,
+                        lo: p.lo,
+                        log: p.log,
+                    })
+                    .collect(),
                 wc: s.sampler.wc,
                 wp_range: s.sampler.wp,
                 wv_range: s.sampler.wv,
@@ -169,6 +198,17 @@ impl SettingsDoc {
                     .include
                     .iter()
                     .map(|&[wp, wv, wc]| Weights { wp, wv, wc })
+                    .collect(),
+                params: self
+                    .sampler
+                    .params
+                    .iter()
+                    .map(|p| ParamRange {
+                        key: p.key,
+                        lo: p.lo,
+                        hi: p.hi,
+                        log: p.log,
+                    })
                     .collect(),
             },
             c1: self.c1,
@@ -303,10 +343,7 @@ mod tests {
             formation_error_integral: 1.0,
             ..Default::default()
         };
-        let c = Candidate {
-            id,
-            weights: Weights::OPTIMAL,
-        };
+        let c = Candidate::new(id, Weights::OPTIMAL);
         CandidateStats::from_results(&c, &[r], 4, 0.5, 0.1)
     }
 

@@ -11,6 +11,7 @@ mod layout;
 pub mod overlay;
 pub mod preset;
 pub mod random_field;
+pub mod setting;
 pub mod source;
 #[cfg(test)]
 mod tests;
@@ -18,6 +19,7 @@ mod tests;
 pub use error::ScenarioError;
 pub use preset::Preset;
 pub use random_field::FieldSpec;
+pub use setting::{SettingKey, Settings};
 
 use crate::model::{
     ControllerConfig, Formation, Graph, Obstacle, Params, PhysParams, SimSettings, Weights,

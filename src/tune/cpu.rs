@@ -33,16 +33,7 @@ pub struct PreparedJob {
 impl PreparedJob {
     pub fn new(job: &Job<'_>) -> Self {
         let sc = job.scenario;
-        let params = job
-            .candidates
-            .iter()
-            .map(|c| {
-                // Same as `sc.clone().with_weights(c.weights).params()`, without the clone.
-                let mut ctl = sc.controller;
-                ctl.weights = c.weights;
-                Params::new(&sc.sim, &sc.phys, &ctl)
-            })
-            .collect();
+        let params = job.candidates.iter().map(|c| c.params(sc)).collect();
         let mut obstacles = Vec::new();
         let mut offsets = vec![0];
         for f in job.fields {
@@ -203,22 +194,16 @@ mod tests {
             .map(|k| generate(&FieldSpec::standard(), 5, k, &sc.starts(), &sc.targets()).unwrap())
             .collect();
         let candidates = [
-            Candidate {
-                id: 0,
-                weights: Weights::OPTIMAL,
-            },
-            Candidate {
-                id: 1,
-                weights: Weights::NON_OPTIMAL,
-            },
-            Candidate {
-                id: 2,
-                weights: Weights {
+            Candidate::new(0, Weights::OPTIMAL),
+            Candidate::new(1, Weights::NON_OPTIMAL),
+            Candidate::new(
+                2,
+                Weights {
                     wp: 0.6,
                     wv: 7.0,
                     wc: 0.5,
                 },
-            },
+            ),
         ];
         let job = Job {
             scenario: &sc,

@@ -6,16 +6,39 @@
 use crate::error::Result;
 use crate::model::{Obstacle, Weights};
 use crate::real::V2;
-use crate::scenario::Scenario;
+use crate::scenario::{Scenario, Settings};
 use crate::sim::{run_episode, Episode, EpisodeSummary, Lean, Observer, Outcome, Scratch};
 use crate::tune::fields::Field;
 
-/// One candidate of a sweep.
+/// One candidate of a sweep: a point of the search box.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Candidate {
     /// Global candidate index (stable across shards).
     pub id: u64,
     pub weights: Weights,
+    /// The other settings it varies (`--param`), over the scenario's values; empty for the
+    /// paper's (wp, wv) search.
+    pub settings: Settings,
+}
+
+impl Candidate {
+    /// A candidate that varies only the weights.
+    pub fn new(id: u64, weights: Weights) -> Self {
+        Self {
+            id,
+            weights,
+            settings: Settings::default(),
+        }
+    }
+
+    /// The `Params` it flies with on scenario `sc`: the weights and settings over the
+    /// scenario's blocks. Every backend derives per-candidate parameters from this.
+    pub fn params<T: crate::real::Real>(&self, sc: &Scenario) -> crate::model::Params<T> {
+        let (mut phys, mut ctl) = (sc.phys, sc.controller);
+        ctl.weights = self.weights;
+        self.settings.apply(&mut phys, &mut ctl);
+        crate::model::Params::new(&sc.sim, &phys, &ctl)
+    }
 }
 
 /// The result of one episode, as both backends produce it (f32 throughout, since both fly the
@@ -115,8 +138,7 @@ pub fn episode_f32_observed<O: Observer<f32>>(
     scratch: &mut Scratch<f32>,
     obs: &mut O,
 ) -> EpisodeSummary {
-    let sc_w = sc.clone().with_weights(c.weights);
-    let params = sc_w.params::<f32>();
+    let params = c.params::<f32>(sc);
     let formation = sc.formation::<f32>();
     let obstacles: Vec<Obstacle<f32>> = field
         .centers

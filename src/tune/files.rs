@@ -12,7 +12,7 @@
 
 use crate::error::{Error, Result};
 use crate::model::Weights;
-use crate::scenario::{FieldSpec, Scenario};
+use crate::scenario::{FieldSpec, Scenario, SettingKey, Settings};
 use crate::tune::evaluate::Candidate;
 use crate::tune::fields::Field;
 use crate::tune::sampler::SamplerSpec;
@@ -26,8 +26,40 @@ pub const FIELDS_JSON: &str = "fields.json";
 pub const SWEEP_JSON: &str = "sweep.json";
 pub const BEST_TOML: &str = "best.toml";
 
-/// Header of `candidates.csv`.
+/// Header of `candidates.csv` of the paper's (wp, wv) search.
 pub const CSV_HEADER: &str = "id,wp,wv,wc,episodes,arrived,collided,timeout,trapped,numeric_fault,success_rate,collision_rate,timeout_rate,mean_reward,mean_reward_success,mean_tf,worst_tf,mean_formation_error,mean_max_spacing_change,uav_steps";
+
+/// Columns before the `--param` settings (id, wp, wv, wc).
+const LEAD_COLUMNS: usize = 4;
+
+/// Header of `candidates.csv` with one column per varied setting (named by its scenario key)
+/// after `wc`; [`CSV_HEADER`] without any.
+pub fn csv_header(keys: &[SettingKey]) -> String {
+    if keys.is_empty() {
+        return CSV_HEADER.to_string();
+    }
+    let mut cols: Vec<String> = CSV_HEADER.split(',').map(str::to_string).collect();
+    let extra = keys.iter().map(|k| k.name());
+    cols.splice(LEAD_COLUMNS..LEAD_COLUMNS, extra);
+    cols.join(",")
+}
+
+/// The setting keys of a `candidates.csv` header, `None` when it is not one [`csv_header`]
+/// writes.
+pub fn header_keys(line: &str) -> Option<Vec<SettingKey>> {
+    let cols: Vec<&str> = line.split(',').collect();
+    let base = CSV_HEADER.split(',').count();
+    if cols.len() < base || cols.len() - base > crate::scenario::setting::MAX_SETTINGS {
+        return None;
+    }
+    let n = cols.len() - base;
+    let keys: Option<Vec<SettingKey>> = cols[LEAD_COLUMNS..LEAD_COLUMNS + n]
+        .iter()
+        .map(|c| SettingKey::parse(c).ok())
+        .collect();
+    let keys = keys?;
+    (csv_header(&keys) == line).then_some(keys)
+}
 
 /// What makes two sweep runs the same sweep (checked by `--resume` and `merge`).
 #[derive(Debug, Clone, PartialEq)]
@@ -99,11 +131,9 @@ fn fmt_f(x: f64) -> String {
 /// One `candidates.csv` row (no newline).
 pub fn csv_row(s: &CandidateStats) -> String {
     let w = s.weights;
-    [
-        s.id.to_string(),
-        fmt_f(w.wp),
-        fmt_f(w.wv),
-        fmt_f(w.wc),
+    let mut cols = vec![s.id.to_string(), fmt_f(w.wp), fmt_f(w.wv), fmt_f(w.wc)];
+    cols.extend(s.settings.iter().map(|(_, x)| fmt_f(x)));
+    cols.extend([
         s.episodes.to_string(),
         s.arrived.to_string(),
         s.collided.to_string(),
@@ -120,20 +150,34 @@ pub fn csv_row(s: &CandidateStats) -> String {
         fmt_f(s.mean_formation_error),
         fmt_f(s.mean_max_spacing_change),
         s.uav_steps.to_string(),
-    ]
-    .join(",")
+    ]);
+    cols.join(",")
 }
 
-/// Parses a row written by [`csv_row`].
-pub fn parse_csv_row(line: &str) -> std::result::Result<CandidateStats, String> {
-    let c: Vec<&str> = line.split(',').collect();
-    if c.len() != CSV_HEADER.split(',').count() {
-        return Err(format!(
-            "expected {} columns, found {}",
-            CSV_HEADER.split(',').count(),
-            c.len()
-        ));
+/// Parses a row written by [`csv_row`] for a sweep that varies `keys` besides the weights.
+pub fn parse_csv_row(
+    line: &str,
+    keys: &[SettingKey],
+) -> std::result::Result<CandidateStats, String> {
+    let all: Vec<&str> = line.split(',').collect();
+    let want = CSV_HEADER.split(',').count() + keys.len();
+    if all.len() != want {
+        return Err(format!("expected {want} columns, found {}", all.len()));
     }
+    let mut settings = Settings::default();
+    for (q, &k) in keys.iter().enumerate() {
+        let t = all[LEAD_COLUMNS + q];
+        let x = t.parse::<f64>().map_err(|_| {
+            format!(
+                "column {} ({k}) is not a number: `{t}`",
+                LEAD_COLUMNS + q + 1
+            )
+        })?;
+        settings.push(k, x);
+    }
+    // The statistics columns at their places in [`CSV_HEADER`].
+    let mut c: Vec<&str> = all[..LEAD_COLUMNS].to_vec();
+    c.extend(&all[LEAD_COLUMNS + keys.len()..]);
     let f = |i: usize| -> std::result::Result<f64, String> {
         if c[i].is_empty() {
             Ok(f64::NAN)
@@ -153,6 +197,7 @@ pub fn parse_csv_row(line: &str) -> std::result::Result<CandidateStats, String> 
             wv: f(2)?,
             wc: f(3)?,
         },
+        settings,
         episodes: u(4)? as u32,
         arrived: u(5)? as u32,
         collided: u(6)? as u32,
@@ -198,6 +243,23 @@ pub fn check_row(
             e.wp,
             e.wv,
             e.wc
+        ));
+    }
+    let bits = |s: &Settings| -> Vec<(SettingKey, u64)> {
+        s.iter().map(|(k, x)| (k, x.to_bits())).collect()
+    };
+    if bits(&row.settings) != bits(&expected.settings) {
+        let show = |s: &Settings| -> String {
+            s.iter()
+                .map(|(k, x)| format!("{k} = {x}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        return Err(format!(
+            "candidate {} has settings ({}), but this sweep's seed gives ({})",
+            row.id,
+            show(&row.settings),
+            show(&expected.settings)
         ));
     }
     if row.episodes as u64 != fields {
@@ -272,6 +334,8 @@ pub fn check_row(
 /// The complete rows of a `candidates.csv` and the byte length they occupy (a torn last line
 /// from a killed run is not counted, so the caller can truncate it away).
 pub struct CsvContents {
+    /// The varied settings its header names.
+    pub keys: Vec<SettingKey>,
     pub rows: Vec<CandidateStats>,
     /// The raw text of each row, without newline.
     pub lines: Vec<String>,
@@ -285,21 +349,19 @@ pub fn read_csv(path: &Path) -> Result<CsvContents> {
     let mut lines = Vec::new();
     let mut pos = 0usize;
     let mut first = true;
+    let mut keys = Vec::new();
     for piece in text.split_inclusive('\n') {
         if !piece.ends_with('\n') {
             break; // torn line
         }
         let line = &piece[..piece.len() - 1];
         if first {
-            if line != CSV_HEADER {
-                return Err(Error::io(
-                    path,
-                    "not a swarmfield candidates.csv (header differs)",
-                ));
-            }
+            keys = header_keys(line).ok_or_else(|| {
+                Error::io(path, "not a swarmfield candidates.csv (header differs)")
+            })?;
             first = false;
         } else {
-            let row = parse_csv_row(line)
+            let row = parse_csv_row(line, &keys)
                 .map_err(|e| Error::io(path, format!("line {}: {e}", lines.len() + 2)))?;
             rows.push(row);
             lines.push(line.to_string());
@@ -310,6 +372,7 @@ pub fn read_csv(path: &Path) -> Result<CsvContents> {
         pos = 0;
     }
     Ok(CsvContents {
+        keys,
         rows,
         lines,
         complete_len: pos as u64,
@@ -323,21 +386,27 @@ pub struct CsvWriter {
 }
 
 impl CsvWriter {
-    /// A fresh file with the header.
+    /// A fresh file with the header of the paper's search ([`CSV_HEADER`]).
     pub fn create(path: &Path) -> Result<Self> {
+        Self::create_with(path, CSV_HEADER)
+    }
+
+    /// A fresh file with `header`.
+    pub fn create_with(path: &Path, header: &str) -> Result<Self> {
         let f = std::fs::File::create(path)
             .map_err(|e| Error::io(path, format!("cannot create: {e}")))?;
         let mut w = Self {
             file: std::io::BufWriter::new(f),
             path: path.to_path_buf(),
         };
-        w.line(CSV_HEADER)?;
+        w.line(header)?;
         w.flush()?;
         Ok(w)
     }
 
-    /// Opens an existing file, cuts it to `len` bytes (dropping a torn line) and appends.
-    pub fn append(path: &Path, len: u64) -> Result<Self> {
+    /// Opens an existing file, cuts it to `len` bytes (dropping a torn line) and appends;
+    /// `header` starts a file that had none.
+    pub fn append(path: &Path, len: u64, header: &str) -> Result<Self> {
         let f = std::fs::OpenOptions::new()
             .write(true)
             .open(path)
@@ -350,7 +419,7 @@ impl CsvWriter {
             path: path.to_path_buf(),
         };
         if len == 0 {
-            w.line(CSV_HEADER)?;
+            w.line(header)?;
         }
         Ok(w)
     }
@@ -404,7 +473,38 @@ pub fn write_best(
         settings.c1,
         settings.c2
     );
+    let note = if s.settings.is_empty() {
+        note
+    } else {
+        let set: Vec<String> = s
+            .settings
+            .iter()
+            .map(|(k, x)| format!("{k} = {x}"))
+            .collect();
+        format!(
+            "{note}; it also sets {} (give those in the scenario: --weights applies wp, wv, wc only)",
+            set.join(", ")
+        )
+    };
     crate::output::weights::save(&dir.join(BEST_TOML), &s.weights, Some(&note))
+}
+
+pub const PARETO_CSV: &str = "pareto.csv";
+
+/// Writes `pareto.csv`: the `candidates.csv` rows (same header) of the non-dominated
+/// candidates `front` (indices into `stats`, ascending).
+pub fn write_pareto(
+    dir: &Path,
+    keys: &[SettingKey],
+    stats: &[CandidateStats],
+    front: &[usize],
+) -> Result<()> {
+    let mut text = csv_header(keys) + "\n";
+    for &i in front {
+        text += &csv_row(&stats[i]);
+        text.push('\n');
+    }
+    write_file(&dir.join(PARETO_CSV), &text)
 }
 
 /// Writes a whole file, naming it in the error.
@@ -433,6 +533,7 @@ mod tests {
                 wv: 9.87654321,
                 wc: 0.5,
             },
+            settings: Settings::default(),
             episodes: 8,
             arrived: 7,
             collided: 1,
@@ -448,7 +549,7 @@ mod tests {
             uav_steps: 123456,
         };
         let line = csv_row(&s);
-        let back = parse_csv_row(&line).unwrap();
+        let back = parse_csv_row(&line, &[]).unwrap();
         assert_eq!(csv_row(&back), line);
         assert_eq!(back.weights.wp.to_bits(), s.weights.wp.to_bits());
         assert_eq!(back.mean_reward, f64::NEG_INFINITY);

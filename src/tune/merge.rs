@@ -163,7 +163,8 @@ pub fn merge(dirs: &[PathBuf], out: &Path, top: usize, force: bool) -> Result<Me
     }
 
     crate::output::ensure_dir(out)?;
-    let mut w = CsvWriter::create(&out.join(CANDIDATES_CSV))?;
+    let header = files::csv_header(&settings.sampler.setting_keys());
+    let mut w = CsvWriter::create_with(&out.join(CANDIDATES_CSV), &header)?;
     for (_, line, _, _) in &rows {
         w.line(line)?;
     }

@@ -1,18 +1,132 @@
-//! Candidate weights for RSHO (docs/model.md section 5, step 1): wc fixed, (wp, wv) from a rectangle,
-//! either i.i.d. uniform or a low-discrepancy Halton sequence, optionally rejecting weights that
-//! violate `wv^2 lambda_2 >= 2 wp wc` (R1 >= 0, docs/model.md 3.7), plus fixed `--include` candidates.
+//! Candidates for RSHO (docs/model.md section 5, step 1): wc fixed, (wp, wv) from a rectangle,
+//! either i.i.d. uniform or a low-discrepancy Halton or scrambled Sobol sequence, optionally
+//! rejecting weights that violate `wv^2 lambda_2 >= 2 wp wc` (R1 >= 0, docs/model.md 3.7), plus
+//! fixed `--include` candidates. `--param KEY=LO..HI[,log]` ([`ParamRange`]) replaces the range
+//! of wp or wv or adds a dimension for any other numeric setting ([`SettingKey`]); the box is
+//! then wp, wv, then the other parameters in the order given.
 //!
 //! Determinism: uniform candidate `j` (0-based among the drawn ones) uses the ChaCha stream `j`
 //! of the sweep seed, so it depends only on `(seed, j)`; fields use streams `2^32 + k`, the Halton
 //! shift stream `2^33`, so they can never collide. A rejected uniform draw is redrawn from the same
-//! stream. Halton candidate `j` is the `j`-th accepted point of the shifted sequence. The whole list
-//! is cheap to build and every process (thread, shard, resumed run) builds the same one.
+//! stream; the dimensions of one draw come from the stream in box order. Halton (Sobol) candidate
+//! `j` is the `j`-th accepted point of the shifted (scrambled) sequence. The whole list is cheap
+//! to build and every process (thread, shard, resumed run) builds the same one.
 
 use crate::model::Weights;
+use crate::scenario::setting::{ControllerKey, MAX_SETTINGS};
+use crate::scenario::{SettingKey, Settings};
 use crate::tune::evaluate::Candidate;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
+
+/// ChaCha stream of the Sobol scramble seed (next to the Halton shift stream).
+const SOBOL_SEED_STREAM: u64 = (1 << 33) + 1;
+
+/// Points of one scrambled Sobol block: the generator's longest sequence (2^16). Longer
+/// candidate lists use further independently scrambled blocks.
+const SOBOL_BLOCK: u64 = 1 << 16;
+
+/// Halton bases of the box dimensions (the first primes).
+const HALTON_BASES: [u64; 2 + MAX_SETTINGS] = [2, 3, 5, 7, 11, 13, 17, 19, 23, 29];
+
+/// `--param KEY=LO..HI[,log]`: one dimension of the search box, `[lo, hi)`; `log` draws
+/// `ln x` uniformly (both bounds > 0).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ParamRange {
+    pub key: SettingKey,
+    pub lo: f64,
+    pub hi: f64,
+    pub log: bool,
+}
+
+impl ParamRange {
+    /// The value at `u` in [0, 1).
+    pub fn at(&self, u: f64) -> f64 {
+        if self.log {
+            (self.lo.ln() + (self.hi.ln() - self.lo.ln()) * u).exp()
+        } else {
+            self.lo + (self.hi - self.lo) * u
+        }
+    }
+
+    /// Where `x` lies in the box, the inverse of [`ParamRange::at`] (CMA-ES searches this unit
+    /// coordinate).
+    pub fn unit(&self, x: f64) -> f64 {
+        if self.log {
+            (x.ln() - self.lo.ln()) / (self.hi.ln() - self.lo.ln())
+        } else {
+            (x - self.lo) / (self.hi - self.lo)
+        }
+    }
+
+    /// Parses `KEY=LO..HI` or `KEY=LO..HI,log`.
+    pub fn parse(s: &str) -> Result<ParamRange, String> {
+        let form = "give KEY=LO..HI or KEY=LO..HI,log, e.g. --param params.d0=3..8";
+        let (key, range) = s
+            .split_once('=')
+            .ok_or_else(|| format!("--param `{s}`: {form}"))?;
+        let key = SettingKey::parse(key.trim()).map_err(|e| format!("--param {e}"))?;
+        let (range, log) = match range.split_once(',') {
+            Some((r, "log")) => (r, true),
+            Some((_, other)) => {
+                return Err(format!(
+                    "--param `{s}`: `{other}` is not an option (the only one is `log`); {form}"
+                ))
+            }
+            None => (range, false),
+        };
+        let (lo, hi) = range
+            .split_once("..")
+            .ok_or_else(|| format!("--param `{s}`: {form}"))?;
+        let num = |t: &str| {
+            t.trim()
+                .parse::<f64>()
+                .ok()
+                .filter(|x| x.is_finite())
+                .ok_or_else(|| format!("--param `{s}`: `{t}` is not a finite number; {form}"))
+        };
+        let p = ParamRange {
+            key,
+            lo: num(lo)?,
+            hi: num(hi)?,
+            log,
+        };
+        p.check().map_err(|e| e.to_string())?;
+        Ok(p)
+    }
+
+    fn check(&self) -> Result<(), SamplerError> {
+        if !(self.lo.is_finite() && self.hi.is_finite() && self.lo < self.hi) {
+            return Err(SamplerError::BadParam {
+                key: self.key.name(),
+                lo: self.lo,
+                hi: self.hi,
+                why: "the range is empty or inverted: give LO < HIGH",
+            });
+        }
+        if self.log && self.lo <= 0.0 {
+            return Err(SamplerError::BadParam {
+                key: self.key.name(),
+                lo: self.lo,
+                hi: self.hi,
+                why: "a log range needs both bounds > 0",
+            });
+        }
+        Ok(())
+    }
+
+    /// The `--param` text that gives this range.
+    pub fn flag(&self) -> String {
+        format!(
+            "{}={}..{}{}",
+            self.key,
+            self.lo,
+            self.hi,
+            if self.log { ",log" } else { "" }
+        )
+    }
+}
 
 /// ChaCha stream of the Halton shift (above the candidate streams `< 2^32` and the field streams
 /// `2^32 + k`, `k < 2^32`).
@@ -27,9 +141,13 @@ pub const MAX_TRIES: u32 = 10_000;
 pub enum SamplerKind {
     /// I.i.d. uniform draws (the paper's random search).
     Uniform,
-    /// Halton sequence (bases 2, 3) with a seeded random shift: covers the rectangle more evenly
-    /// than i.i.d. draws for the same budget.
+    /// Halton sequence (bases 2, 3, 5, ...) with a seeded random shift: covers the rectangle more
+    /// evenly than i.i.d. draws for the same budget.
     Halton,
+    /// Owen-scrambled Sobol sequence (Burley's hash-based scrambling, seeded): even coverage
+    /// like Halton and better in more than two dimensions. Blocks of 2^16 points are scrambled
+    /// independently.
+    Sobol,
 }
 
 impl SamplerKind {
@@ -37,12 +155,13 @@ impl SamplerKind {
         match self {
             SamplerKind::Uniform => "uniform",
             SamplerKind::Halton => "halton",
+            SamplerKind::Sobol => "sobol",
         }
     }
 }
 
 /// The candidate set of a sweep.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct SamplerSpec {
     pub kind: SamplerKind,
     /// Range of wp, `[low, high)` (-).
@@ -53,8 +172,12 @@ pub struct SamplerSpec {
     pub wc: f64,
     /// `Some(lambda_2)`: reject draws with `wv^2 lambda_2 < 2 wp wc`.
     pub reject_r1: Option<f64>,
-    /// Fixed candidates evaluated first (ids 0..), never rejected.
+    /// Fixed candidates evaluated first (ids 0..), never rejected. They take the scenario's
+    /// value of every `params` setting.
     pub include: Vec<Weights>,
+    /// `--param` ranges in the order given: one for `controller.wp` or `controller.wv`
+    /// replaces `wp` or `wv`, one for `controller.wc` makes wc vary, any other adds a dimension.
+    pub params: Vec<ParamRange>,
 }
 
 impl Default for SamplerSpec {
@@ -67,6 +190,7 @@ impl Default for SamplerSpec {
             wc: 0.5,
             reject_r1: None,
             include: Vec::new(),
+            params: Vec::new(),
         }
     }
 }
@@ -82,6 +206,17 @@ pub enum SamplerError {
         lo: f64,
         hi: f64,
     },
+    #[error("--param {key}={lo}..{hi}: {why}")]
+    BadParam {
+        key: String,
+        lo: f64,
+        hi: f64,
+        why: &'static str,
+    },
+    #[error("--param {0} is given twice")]
+    DuplicateParam(String),
+    #[error("--param: at most {MAX_SETTINGS} settings besides wp, wv and wc can vary (got {0})")]
+    TooManyParams(usize),
     #[error("--wc {0} is not allowed: wc must be a finite number > 0")]
     BadWc(f64),
     #[error("--candidates must be at least 1")]
@@ -111,8 +246,11 @@ pub struct CandidateStream {
     total: u64,
     next: u64,
     rejected: u64,
-    halton_shift: [f64; 2],
-    /// Index of the last Halton point used (1-based sequence).
+    /// The box, in draw order.
+    dims: Vec<ParamRange>,
+    halton_shift: Vec<f64>,
+    sobol_seed: u32,
+    /// Index of the last Halton or Sobol point used (1-based sequence).
     halton_q: u64,
 }
 
@@ -155,26 +293,66 @@ impl CandidateStream {
         }
         let id = self.next;
         let first = self.spec.include.len() as u64;
-        let weights = if id < first {
-            self.spec.include[id as usize]
+        let (weights, settings) = if id < first {
+            (self.spec.include[id as usize], Settings::default())
         } else {
             match self.spec.kind {
                 SamplerKind::Uniform => self.uniform(id - first)?,
-                SamplerKind::Halton => self.halton()?,
+                SamplerKind::Halton | SamplerKind::Sobol => self.sequence()?,
             }
         };
         self.next += 1;
-        Ok(Some(Candidate { id, weights }))
+        Ok(Some(Candidate {
+            id,
+            weights,
+            settings,
+        }))
+    }
+
+    /// The point of the box at unit coordinates `u` (one per dimension).
+    pub fn point(&self, u: &[f64]) -> (Weights, Settings) {
+        self.spec.point(&self.dims, u)
+    }
+
+    /// The box, in draw order.
+    pub fn dims(&self) -> &[ParamRange] {
+        &self.dims
+    }
+
+    /// Unit coordinates of quasi-random point `q` (1-based).
+    fn sequence_point(&self, q: u64, u: &mut [f64]) {
+        match self.spec.kind {
+            SamplerKind::Sobol => {
+                let i = q - 1;
+                let block = i / SOBOL_BLOCK;
+                // Each block of 2^16 points gets its own scramble seed.
+                let seed = self
+                    .sobol_seed
+                    .wrapping_add((block as u32).wrapping_mul(0x9e37_79b9));
+                for (d, x) in u.iter_mut().enumerate() {
+                    *x = sobol_burley::sample((i % SOBOL_BLOCK) as u32, d as u32, seed) as f64;
+                }
+            }
+            _ => {
+                for (d, x) in u.iter_mut().enumerate() {
+                    *x = (radical_inverse(q, HALTON_BASES[d]) + self.halton_shift[d]).fract();
+                }
+            }
+        }
     }
 
     /// Drawn candidate `j`: ChaCha stream `j`, redrawn from the same stream while rejected.
-    fn uniform(&mut self, j: u64) -> Result<Weights, SamplerError> {
+    fn uniform(&mut self, j: u64) -> Result<(Weights, Settings), SamplerError> {
         let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
         rng.set_stream(j);
         let mut tries = 0;
+        let mut u = vec![0.0; self.dims.len()];
         loop {
-            let w = self.spec.weights(rng.random::<f64>(), rng.random::<f64>());
-            if self.spec.accept(&w) {
+            for x in u.iter_mut() {
+                *x = rng.random::<f64>();
+            }
+            let w = self.point(&u);
+            if self.spec.accept(&w.0) {
                 return Ok(w);
             }
             self.rejected += 1;
@@ -185,16 +363,15 @@ impl CandidateStream {
         }
     }
 
-    /// The next accepted point of the shifted Halton sequence.
-    fn halton(&mut self) -> Result<Weights, SamplerError> {
+    /// The next accepted point of the shifted Halton or scrambled Sobol sequence.
+    fn sequence(&mut self) -> Result<(Weights, Settings), SamplerError> {
         let mut misses = 0u32;
+        let mut u = vec![0.0; self.dims.len()];
         loop {
             self.halton_q += 1;
-            let q = self.halton_q;
-            let u = (radical_inverse(q, 2) + self.halton_shift[0]).fract();
-            let v = (radical_inverse(q, 3) + self.halton_shift[1]).fract();
-            let w = self.spec.weights(u, v);
-            if self.spec.accept(&w) {
+            self.sequence_point(self.halton_q, &mut u);
+            let w = self.point(&u);
+            if self.spec.accept(&w.0) {
                 return Ok(w);
             }
             self.rejected += 1;
@@ -239,8 +416,75 @@ impl CandidateStream {
 }
 
 impl SamplerSpec {
+    /// The box in draw order: wp, wv (their `--param` range if given, else `wp`, `wv`), then
+    /// every other `--param` in the order given.
+    pub fn dims(&self) -> Vec<ParamRange> {
+        let find = |k: ControllerKey| {
+            self.params
+                .iter()
+                .find(|p| p.key == SettingKey::Controller(k))
+                .copied()
+        };
+        let lin = |k: ControllerKey, r: [f64; 2]| ParamRange {
+            key: SettingKey::Controller(k),
+            lo: r[0],
+            hi: r[1],
+            log: false,
+        };
+        let mut d = vec![
+            find(ControllerKey::Wp).unwrap_or(lin(ControllerKey::Wp, self.wp)),
+            find(ControllerKey::Wv).unwrap_or(lin(ControllerKey::Wv, self.wv)),
+        ];
+        d.extend(self.params.iter().copied().filter(|p| {
+            !matches!(
+                p.key,
+                SettingKey::Controller(ControllerKey::Wp | ControllerKey::Wv)
+            )
+        }));
+        d
+    }
+
+    /// The non-weight settings that vary, in column order of `candidates.csv`.
+    pub fn setting_keys(&self) -> Vec<SettingKey> {
+        self.params
+            .iter()
+            .map(|p| p.key)
+            .filter(|k| !k.weight())
+            .collect()
+    }
+
+    /// The point of box `dims` at unit coordinates `u`.
+    fn point(&self, dims: &[ParamRange], u: &[f64]) -> (Weights, Settings) {
+        let mut w = Weights {
+            wp: 0.0,
+            wv: 0.0,
+            wc: self.wc,
+        };
+        let mut s = Settings::default();
+        for (p, &x) in dims.iter().zip(u) {
+            let v = p.at(x);
+            match p.key {
+                SettingKey::Controller(ControllerKey::Wp) => w.wp = v,
+                SettingKey::Controller(ControllerKey::Wv) => w.wv = v,
+                SettingKey::Controller(ControllerKey::Wc) => w.wc = v,
+                k => s.push(k, v),
+            }
+        }
+        (w, s)
+    }
+
     /// Checks ranges and wc.
     pub fn check(&self) -> Result<(), SamplerError> {
+        for (i, p) in self.params.iter().enumerate() {
+            p.check()?;
+            if self.params[..i].iter().any(|q| q.key == p.key) {
+                return Err(SamplerError::DuplicateParam(p.key.name()));
+            }
+        }
+        let n = self.setting_keys().len();
+        if n > MAX_SETTINGS {
+            return Err(SamplerError::TooManyParams(n));
+        }
         for (name, r) in [("--wp-range", self.wp), ("--wv-range", self.wv)] {
             if !(r[0].is_finite() && r[1].is_finite() && r[0] >= 0.0 && r[0] < r[1]) {
                 return Err(SamplerError::BadRange {
@@ -260,14 +504,6 @@ impl SamplerSpec {
         self.reject_r1.is_none_or(|l2| w.r1_nonnegative(l2))
     }
 
-    fn weights(&self, u: f64, v: f64) -> Weights {
-        Weights {
-            wp: self.wp[0] + (self.wp[1] - self.wp[0]) * u,
-            wv: self.wv[0] + (self.wv[1] - self.wv[0]) * v,
-            wc: self.wc,
-        }
-    }
-
     /// The `total` candidates of a sweep with master `seed`: the included ones first, then
     /// `total - include.len()` drawn ones. Ids are `0..total`. Checks the settings and draws the
     /// first drawn candidate, so an unsatisfiable R1 rule is reported here.
@@ -285,16 +521,22 @@ impl SamplerSpec {
                 include: self.include.len(),
             });
         }
+        let dims = self.dims();
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         rng.set_stream(HALTON_SHIFT_STREAM);
-        let halton_shift = [rng.random::<f64>(), rng.random::<f64>()];
+        let halton_shift = dims.iter().map(|_| rng.random::<f64>()).collect();
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        rng.set_stream(SOBOL_SEED_STREAM);
+        let sobol_seed = rng.random::<u32>();
         let stream = CandidateStream {
             spec: self.clone(),
             seed,
             total,
             next: 0,
             rejected: 0,
+            dims,
             halton_shift,
+            sobol_seed,
             halton_q: 0,
         };
         let first = self.include.len() as u64;
@@ -304,6 +546,78 @@ impl SamplerSpec {
             probe.draw()?;
         }
         Ok(stream)
+    }
+}
+
+/// Most dimensions whose box corners [`SamplerSpec::check_box`] tries (2^10 corners).
+const MAX_CORNER_DIMS: usize = 2 + MAX_SETTINGS;
+
+impl SamplerSpec {
+    /// Checks that every corner of the box is a valid scenario (each block's own validation).
+    /// Every limit of the blocks is monotone in each setting, so valid corners mean every
+    /// candidate of the box is valid. The error is one line naming the corner and the key.
+    pub fn check_box(&self, sc: &crate::scenario::Scenario) -> Result<(), String> {
+        self.check().map_err(|e| e.to_string())?;
+        let mut dims = self.dims();
+        if !dims
+            .iter()
+            .any(|p| p.key == SettingKey::Controller(ControllerKey::Wc))
+        {
+            dims.push(ParamRange {
+                key: SettingKey::Controller(ControllerKey::Wc),
+                lo: self.wc,
+                hi: self.wc,
+                log: false,
+            });
+        }
+        let d = dims.len().min(MAX_CORNER_DIMS + 1);
+        for corner in 0u32..(1 << d) {
+            let mut s = sc.clone();
+            // Weights first, all at once: their limits are ratios to wc.
+            let value = |q: usize| {
+                let p = &dims[q];
+                if corner >> q & 1 == 0 {
+                    p.lo
+                } else {
+                    p.hi
+                }
+            };
+            let mut w = s.controller.weights;
+            for (q, p) in dims.iter().enumerate().take(d) {
+                match p.key {
+                    SettingKey::Controller(ControllerKey::Wp) => w.wp = value(q),
+                    SettingKey::Controller(ControllerKey::Wv) => w.wv = value(q),
+                    SettingKey::Controller(ControllerKey::Wc) => w.wc = value(q),
+                    _ => {}
+                }
+            }
+            let shown = || {
+                (0..d)
+                    .map(|q| format!("{} = {}", dims[q].key, value(q)))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            };
+            let bad = |e: crate::scenario::ScenarioError| {
+                format!(
+                    "--param: the search box is not valid at its corner ({}): {}: {}",
+                    shown(),
+                    e.field,
+                    e.msg
+                )
+            };
+            s.set(SettingKey::Controller(ControllerKey::Wc), w.wc)
+                .map_err(bad)?;
+            s.set(SettingKey::Controller(ControllerKey::Wp), w.wp)
+                .map_err(bad)?;
+            s.set(SettingKey::Controller(ControllerKey::Wv), w.wv)
+                .map_err(bad)?;
+            for (q, p) in dims.iter().enumerate().take(d) {
+                if !p.key.weight() {
+                    s.set(p.key, value(q)).map_err(bad)?;
+                }
+            }
+        }
+        Ok(())
     }
 }
 
@@ -438,6 +752,46 @@ mod tests {
             (radical_inverse(1, 2) - 0.5).abs() < 1e-15
                 && (radical_inverse(5, 3) - 7.0 / 9.0).abs() < 1e-15
         );
+    }
+
+    #[test]
+    fn sobol_covers_a_four_dimensional_box_evenly_and_is_seekable() {
+        // wp, wv and two more settings. Each coordinate of the first 256 scrambled Sobol points
+        // falls once into each of 256 equal bins, and (wp, wv) once into each cell of a
+        // 16 x 16 grid (net properties Owen scrambling keeps); i.i.d. draws practically never.
+        let s = SamplerSpec {
+            kind: SamplerKind::Sobol,
+            wp: [0.0, 1.0],
+            wv: [0.0, 1.0],
+            params: vec![
+                ParamRange::parse("params.d0=1..5").unwrap(),
+                ParamRange::parse("params.k_c=1..100,log").unwrap(),
+            ],
+            ..SamplerSpec::default()
+        };
+        let (set, _) = all(&s, 4, 256);
+        let mut bins = vec![[0u32; 4]; 256];
+        let mut cells = vec![0u32; 256];
+        for c in &set {
+            let v: Vec<(SettingKey, f64)> = c.settings.iter().collect();
+            let u = [
+                c.weights.wp,
+                c.weights.wv,
+                (v[0].1 - 1.0) / 4.0,
+                v[1].1.ln() / 100f64.ln(),
+            ];
+            for (d, x) in u.iter().enumerate() {
+                assert!((0.0..1.0).contains(x));
+                bins[((x * 256.0) as usize).min(255)][d] += 1;
+            }
+            cells[((u[0] * 16.0) as usize).min(15) * 16 + ((u[1] * 16.0) as usize).min(15)] += 1;
+        }
+        assert!(bins.iter().all(|b| *b == [1; 4]), "{bins:?}");
+        assert!(cells.iter().all(|&n| n == 1), "{cells:?}");
+        let mut st = s.candidates(4, 256).unwrap();
+        st.skip_to(200).unwrap();
+        assert_eq!(st.take(100).unwrap(), set[200..]);
+        assert_ne!(all(&s, 5, 16).0, set[..16]);
     }
 
     #[test]

@@ -8,6 +8,7 @@
 //! next to it.
 
 use crate::model::Weights;
+use crate::scenario::Settings;
 use crate::sim::Outcome;
 use crate::tune::evaluate::{Candidate, EpisodeResult};
 use std::cmp::Ordering;
@@ -18,6 +19,8 @@ use std::cmp::Ordering;
 pub struct CandidateStats {
     pub id: u64,
     pub weights: Weights,
+    /// The `--param` settings it varied (empty for the paper's search).
+    pub settings: Settings,
     /// Episodes flown (= fields).
     pub episodes: u32,
     pub arrived: u32,
@@ -53,6 +56,7 @@ impl CandidateStats {
         let mut s = CandidateStats {
             id: c.id,
             weights: c.weights,
+            settings: c.settings,
             episodes: results.len() as u32,
             arrived: 0,
             collided: 0,
@@ -167,16 +171,7 @@ mod tests {
     }
 
     fn stats(id: u64, eps: &[EpisodeResult]) -> CandidateStats {
-        CandidateStats::from_results(
-            &Candidate {
-                id,
-                weights: Weights::OPTIMAL,
-            },
-            eps,
-            4,
-            0.5,
-            0.1,
-        )
+        CandidateStats::from_results(&Candidate::new(id, Weights::OPTIMAL), eps, 4, 0.5, 0.1)
     }
 
     #[test]

@@ -408,6 +408,7 @@ pub fn sweep(
     top: usize,
 ) -> Result<SweepReport> {
     check_settings(set)?;
+    set.sampler.check_box(sc).map_err(Error::Usage)?;
     let usage = |e: SamplerError| Error::Usage(e.to_string());
     let mut stream = set
         .sampler
@@ -437,6 +438,7 @@ pub fn sweep(
     // Output directory: fresh or resumed.
     let mut writer = None;
     let mut next = slice.start;
+    let header = files::csv_header(&set.sampler.setting_keys());
     if let Some(dir) = &opts.out {
         match prepare_out(dir, sc, set, opts, &fields_text, &report.backend)? {
             Some(r) => {
@@ -461,9 +463,15 @@ pub fn sweep(
                 writer = Some(files::CsvWriter::append(
                     &dir.join(CANDIDATES_CSV),
                     r.csv_len,
+                    &header,
                 )?);
             }
-            None => writer = Some(files::CsvWriter::create(&dir.join(CANDIDATES_CSV))?),
+            None => {
+                writer = Some(files::CsvWriter::create_with(
+                    &dir.join(CANDIDATES_CSV),
+                    &header,
+                )?)
+            }
         }
         report.complete = next == slice.end;
         files::write_file(

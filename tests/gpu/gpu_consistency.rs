@@ -69,10 +69,7 @@ pub fn paper_trajectory_matches_cpu_before_first_mode_switch() {
         return;
     };
     let sc = Scenario::default_paper();
-    let c = Candidate {
-        id: 0,
-        weights: Weights::OPTIMAL,
-    };
+    let c = Candidate::new(0, Weights::OPTIMAL);
     let field = paper_field(&sc);
     let cpu = cpu_trace(&sc, &c, &field);
     let job = Job {
@@ -194,14 +191,8 @@ pub fn sweep_256x16_agrees_with_cpu() {
 /// (overlapping walls: traps, timeouts and collisions besides arrivals).
 fn small_job_parts(sc: &Scenario) -> (Vec<Candidate>, Vec<Field>) {
     let mut cands = random_candidates(5, 4);
-    cands.push(Candidate {
-        id: 4,
-        weights: Weights::OPTIMAL,
-    });
-    cands.push(Candidate {
-        id: 5,
-        weights: Weights::NON_OPTIMAL,
-    });
+    cands.push(Candidate::new(4, Weights::OPTIMAL));
+    cands.push(Candidate::new(5, Weights::NON_OPTIMAL));
     let (st, tg) = (sc.starts(), sc.targets());
     let fields = (0..3)
         .map(|k| generate(&FieldSpec::dense(), 5, k, &st, &tg).unwrap())
@@ -346,10 +337,7 @@ pub fn too_many_uavs_or_obstacles_is_a_clear_usage_error() {
         return;
     };
     let sc = Scenario::default_paper();
-    let c = [Candidate {
-        id: 0,
-        weights: Weights::OPTIMAL,
-    }];
+    let c = [Candidate::new(0, Weights::OPTIMAL)];
     let crowded = Field {
         index: 7,
         centers: (0..33).map(|k| [100.0 + 3.0 * k as f64, -50.0]).collect(),
@@ -604,14 +592,8 @@ pub fn thirty_two_uavs_and_thirty_two_obstacles_match_cpu() {
         radius: 0.5,
     };
     let cands = [
-        Candidate {
-            id: 0,
-            weights: Weights::OPTIMAL,
-        },
-        Candidate {
-            id: 1,
-            weights: Weights::NON_OPTIMAL,
-        },
+        Candidate::new(0, Weights::OPTIMAL),
+        Candidate::new(1, Weights::NON_OPTIMAL),
     ];
     let job = Job {
         scenario: &sc,

@@ -19,4 +19,5 @@ mod rapier_validation;
 mod reproduce;
 mod sweep_cli;
 mod sweep_library;
+mod tuner;
 mod validate_cli;

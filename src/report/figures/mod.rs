@@ -1,8 +1,8 @@
-//! The figures (plotters): path map, velocity, spacing, the animated formation flight and the
-//! sweep scatter, one per module. Each static figure is written as SVG and PNG with the same
-//! layout (the shared `frame` module): a title, a subtitle (controller and outcome), the plot,
-//! and a legend column on the right that never covers data. Axes are in metres and seconds;
-//! colours come from [`style`] so UAV k has the same colour in every figure.
+//! The figures (plotters): path map, velocity, spacing, the animated formation flight, the
+//! sweep scatter and the Pareto panels, one per module. Each static figure is written as SVG and
+//! PNG with the same layout (the shared `frame` module): a title, a subtitle (controller and
+//! outcome), the plot, and a legend column on the right that never covers data. Axes are in
+//! metres and seconds; colours come from [`style`] so UAV k has the same colour in every figure.
 //!
 //! Output is deterministic: the same inputs give the same bytes (no timestamps, no hash order).
 
@@ -10,6 +10,7 @@ mod animation;
 mod frame;
 mod inputs;
 mod map;
+mod pareto;
 mod path_map;
 mod spacing;
 pub mod style;
@@ -18,6 +19,7 @@ mod velocity;
 
 pub use animation::animation;
 pub use inputs::{contact_marks, ContactMark, Flight, Sweep};
+pub use pareto::{pareto_figure, PARETO};
 pub use path_map::path_map;
 pub use spacing::spacing;
 pub use sweep_scatter::{sweep_scatter, sweep_scatter_of};

@@ -22,10 +22,7 @@ pub fn random_candidates(seed: u64, count: usize) -> Vec<Candidate> {
         .map(|i| {
             let wp = rng.random_range(0.5..5.0);
             let wv = rng.random_range(0.5..10.0);
-            Candidate {
-                id: i as u64,
-                weights: Weights { wp, wv, wc: 0.5 },
-            }
+            Candidate::new(i as u64, Weights { wp, wv, wc: 0.5 })
         })
         .collect()
 }

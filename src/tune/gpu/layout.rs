@@ -327,6 +327,17 @@ pub struct GpuCandidate {
 }
 const _: () = assert!(size_of::<GpuCandidate>() == 16);
 
+/// The settings the kernel takes per candidate: the consensus weights. Any other `--param`
+/// setting is a scenario-wide uniform there, so a job that varies one is refused.
+pub fn check_gpu_settings(keys: &[crate::scenario::SettingKey]) -> crate::error::Result<()> {
+    match keys.iter().find(|k| !k.weight()) {
+        None => Ok(()),
+        Some(k) => Err(crate::error::Error::Usage(format!(
+            "--backend gpu cannot vary {k} per candidate: the kernel takes only controller.wp, controller.wv and controller.wc per candidate; use --backend cpu for --param {k}"
+        ))),
+    }
+}
+
 impl GpuCandidate {
     /// `base` is the scenario's `Params<f32>` builder input; only the weights change.
     pub fn new(sc: &crate::scenario::Scenario, c: &Candidate) -> Self {

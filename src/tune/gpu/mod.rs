@@ -659,6 +659,10 @@ impl Evaluator for GpuEvaluator {
         job: &Job<'_>,
         progress: &(dyn Fn(u64) + Sync),
     ) -> Result<Vec<EpisodeResult>> {
+        for c in job.candidates {
+            let keys: Vec<_> = c.settings.iter().map(|(k, _)| k).collect();
+            layout::check_gpu_settings(&keys)?;
+        }
         let plan = self.plan(job)?;
         self.run(job, plan, progress, None)
     }
