@@ -1,8 +1,9 @@
 //! The figures (plotters): path map, formation snapshots, velocity, spacing, the animated
-//! formation flight and the sweep scatter, one per module. Each static figure is written as SVG and PNG with the same
-//! layout (the shared `frame` module): a title, a subtitle (controller and outcome), the plot,
-//! and a legend column on the right that never covers data. Axes are in metres and seconds;
-//! colours come from [`style`] so UAV k has the same colour in every figure.
+//! formation flight, the sweep scatter and the Pareto panels, one per module. Each static figure
+//! is written as SVG and PNG with the same layout (the shared `frame` module): a title, a
+//! subtitle (controller and outcome), the plot, and a legend column on the right that never
+//! covers data. Axes are in metres and seconds; colours come from [`style`] so UAV k has the
+//! same colour in every figure.
 //!
 //! Output is deterministic: the same inputs give the same bytes (no timestamps, no hash order).
 
@@ -12,6 +13,7 @@ mod frame;
 mod inputs;
 mod map;
 mod options;
+mod pareto;
 mod path_map;
 mod snapshots;
 mod spacing;
@@ -25,6 +27,7 @@ pub use inputs::{
     FAST_SIMULATOR,
 };
 pub use options::{FigureOptions, SnapshotTime, Snapshots, MAX_SNAPSHOTS};
+pub use pareto::{pareto_figure, PARETO};
 pub use path_map::path_map;
 pub use snapshots::snapshots;
 pub use spacing::spacing;
