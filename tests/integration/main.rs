@@ -17,6 +17,7 @@ mod obstacle_free;
 mod paper_claims;
 mod rapier_validation;
 mod reproduce;
+mod slurm;
 mod sweep_cli;
 mod sweep_library;
 mod tuner;
