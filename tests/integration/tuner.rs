@@ -138,6 +138,28 @@ fn a_param_box_varies_each_setting_in_its_range_and_writes_its_columns() {
         std::fs::read_to_string(t.path().join("candidates.csv")).unwrap(),
         csv
     );
+    // Two shards merged: the single run's rows, header included.
+    let mut dirs = Vec::new();
+    for i in 1..=2 {
+        let d = t.path().join(format!("s{i}"));
+        let o = SweepOptions {
+            out: Some(d.clone()),
+            shard: Some(swarmfield::tune::sweep::Shard { index: i, count: 2 }),
+            ..Default::default()
+        };
+        sweep(&sc, &set, &o, &mut ev, 3).unwrap();
+        dirs.push(d);
+    }
+    let all = t.path().join("all");
+    swarmfield::tune::merge::merge(&dirs, &all, 3, false).unwrap();
+    assert_eq!(
+        std::fs::read_to_string(all.join("candidates.csv")).unwrap(),
+        csv
+    );
+    assert_eq!(
+        std::fs::read(all.join("best.toml")).unwrap(),
+        std::fs::read(t.path().join("best.toml")).unwrap()
+    );
 }
 
 /// Column `name` of a candidates.csv row (NaN for an empty cell).
