@@ -4,6 +4,7 @@ use crate::control::{Memory, Mode};
 use crate::real::{Real, V2};
 use crate::sim::Observer;
 use std::io::Write;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// One UAV at one state: time (s), position (m), velocity (m/s), control (m/s^2), mode.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -150,5 +151,29 @@ impl<T: Real> Observer<T> for Trace {
         for i in 0..x.len() {
             self.samples.push(Sample::of(t, x, v, u, mem, i));
         }
+    }
+}
+
+/// A [`Trace`] that asks the episode to stop once `stop` is raised (Ctrl-C in a front end).
+pub struct TraceUntil<'a> {
+    pub trace: Trace,
+    pub stop: &'a AtomicBool,
+}
+
+impl<T: Real> Observer<T> for TraceUntil<'_> {
+    fn state(
+        &mut self,
+        step: u32,
+        t: f64,
+        x: &[V2<T>],
+        v: &[V2<T>],
+        u: &[V2<T>],
+        mem: &[Memory<T>],
+    ) {
+        self.trace.state(step, t, x, v, u, mem);
+    }
+
+    fn stop_requested(&self) -> bool {
+        self.stop.load(Ordering::Relaxed)
     }
 }

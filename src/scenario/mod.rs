@@ -11,6 +11,7 @@ mod layout;
 pub mod overlay;
 pub mod preset;
 pub mod random_field;
+pub mod setting;
 pub mod source;
 #[cfg(test)]
 mod tests;

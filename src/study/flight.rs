@@ -1,10 +1,11 @@
 //! One scenario flown by the fast simulator, and the paper's presets side by side.
 
 use crate::error::{Error, Result};
-use crate::output::trace::Trace;
+use crate::output::trace::{Trace, TraceUntil};
 use crate::real::Real;
 use crate::scenario::{Preset, Scenario};
 use crate::sim::{run_episode, Episode, EpisodeSummary, NoObserver, Observer, Scratch};
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Flies `sc` at precision `T` (f64 for scenario runs, f32 as the sweeps do), reporting every
 /// state to `obs`.
@@ -27,12 +28,24 @@ pub fn fly<T: Real, O: Observer<T>>(sc: &Scenario, obs: &mut O) -> EpisodeSummar
 
 /// Flies `sc` at f64 with a full trace; a numeric fault is an error, never a silent NaN.
 pub fn fly_traced(sc: &Scenario) -> Result<(EpisodeSummary, Trace)> {
-    let mut trace = Trace::new(sc.n());
-    let s = fly::<f64, _>(sc, &mut trace);
+    fly_traced_until(sc, &AtomicBool::new(false))
+}
+
+/// [`fly_traced`] that ends with [`Error::Interrupted`] within a few steps of `stop` being
+/// raised.
+pub fn fly_traced_until(sc: &Scenario, stop: &AtomicBool) -> Result<(EpisodeSummary, Trace)> {
+    let mut obs = TraceUntil {
+        trace: Trace::new(sc.n()),
+        stop,
+    };
+    let s = fly::<f64, _>(sc, &mut obs);
+    if stop.load(Ordering::Relaxed) {
+        return Err(Error::Interrupted("stopped during the flight".into()));
+    }
     if let Some(f) = &s.numeric_fault {
         return Err(Error::Numeric(format!("{}: {f}", sc.source)));
     }
-    Ok((s, trace))
+    Ok((s, obs.trace))
 }
 
 /// Flies `sc` at f64 keeping no trajectory (memory independent of the episode length); the

@@ -7,5 +7,5 @@ pub mod flight;
 pub mod reproduce;
 pub mod top;
 
-pub use flight::{compare, fly, fly_summary, fly_traced};
+pub use flight::{compare, fly, fly_summary, fly_traced, fly_traced_until};
 pub use top::{validate_top, TopValidation};

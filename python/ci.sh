@@ -1,0 +1,22 @@
+#!/usr/bin/env bash
+# Builds the Python package into a fresh virtual environment and runs its pytest suite against
+# the CLI. Run from anywhere; .ci/run calls it after `cargo test`. The package is built with the
+# dev profile so that it reuses what `cargo test` compiled (the numbers do not depend on the
+# profile: the tests compare them with the CLI bit for bit); users install with
+# `pip install ./python`, a release build.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+if ! python3 -c 'import ensurepip, venv' >/dev/null 2>&1; then
+  apt-get update -qq
+  apt-get install -y -qq python3-venv >/dev/null
+fi
+venv="$(mktemp -d)/venv"
+python3 -m venv "$venv"
+"$venv/bin/pip" install -q --disable-pip-version-check maturin numpy pytest
+
+cargo build -q --bin swarmfield
+# --no-build-isolation: maturin from the venv above, no second download.
+PATH="$venv/bin:$PATH" MATURIN_PEP517_ARGS="--profile dev" \
+  "$venv/bin/pip" install -q --disable-pip-version-check --no-build-isolation ./python
+SWARMFIELD_BIN="$PWD/target/debug/swarmfield" "$venv/bin/python" -m pytest -q python/tests

@@ -1,0 +1,224 @@
+"""swarmfield from Python: multi-UAV formation scenarios, flights and batched evaluation.
+
+The engine is the Rust library behind the ``swarmfield`` command line; every function here calls
+the same library functions as the CLI, so the numbers are the CLI's. Units: metres, seconds,
+m/s, m/s^2. Bad input raises ``ValueError`` with the CLI's one-line message; Ctrl-C during a
+long call stops it and raises ``KeyboardInterrupt``.
+
+>>> import swarmfield as sf
+>>> sc = sf.Scenario.paper()
+>>> flight = sf.fly(sc)
+>>> flight.metrics["outcome"]
+'arrived'
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+import warnings
+from dataclasses import dataclass
+from typing import Any, Dict, Mapping, Optional, Sequence, Tuple, Union
+
+import numpy as np
+
+from . import _native
+from ._native import MODE_NAMES, Scenario, __version__
+
+__all__ = [
+    "MODE_NAMES",
+    "OUTCOMES",
+    "PRESETS",
+    "Fields",
+    "Flight",
+    "Scenario",
+    "evaluate",
+    "fly",
+    "random_fields",
+    "validate",
+    "__version__",
+]
+
+#: Outcome names by code: ``OUTCOMES[evaluate(...)["outcome"][c, f]]``.
+OUTCOMES: Tuple[str, ...] = tuple(_native.outcome_names())
+
+#: The controller presets (``Scenario.with_preset``, ``fly(controller=...)``).
+PRESETS: Tuple[str, ...] = tuple(Scenario.presets())
+
+
+@dataclass(frozen=True)
+class Flight:
+    """One flight of the fast simulator (f64), state by state, as ``swarmfield run`` flies it.
+
+    Attributes:
+        t: times (T,) (s), from 0 in steps of dt.
+        x: positions (T, n, 2) (m).
+        v: velocities (T, n, 2) (m/s).
+        u: controls (T, n, 2) (m/s^2).
+        mode: law modes (T, n), uint8 codes into ``MODE_NAMES`` (free, apf, escape).
+        metrics: ``metrics.json`` of the run as a dict (the CLI's stable keys).
+    """
+
+    t: np.ndarray
+    x: np.ndarray
+    v: np.ndarray
+    u: np.ndarray
+    mode: np.ndarray
+    metrics: Dict[str, Any]
+
+
+def fly(
+    scenario: Scenario,
+    controller: Optional[str] = None,
+    *,
+    c1: float = 0.5,
+    c2: float = 0.1,
+) -> Flight:
+    """Flies ``scenario`` (with the preset ``controller`` if given) like ``swarmfield run``.
+
+    ``c1`` (1/m) and ``c2`` (1/s) are the Reward coefficients of the metrics. The GIL is released
+    while it flies; Ctrl-C stops the flight and raises ``KeyboardInterrupt``.
+    """
+    t, x, v, u, mode, metrics = _native.fly(scenario, controller, c1, c2)
+    return Flight(t=t, x=x, v=v, u=u, mode=mode, metrics=metrics)
+
+
+def validate(
+    scenario: Scenario,
+    controller: Optional[str] = None,
+    *,
+    restitution: float = 0.5,
+    friction: float = 0.3,
+    solver_iterations: int = 1,
+    ccd: bool = True,
+) -> Dict[str, Any]:
+    """Co-simulates ``scenario`` in rapier2d and cross-checks the fast simulator, like
+    ``swarmfield validate``; returns ``validation.json`` as a dict.
+
+    ``result["contacts"]`` lists every touching interval: ``t``/``t_end`` (s), the bodies ``a``,
+    ``b``, ``kind``, ``duration_s``, ``max_force`` (N), ``max_impulse`` (N s) and
+    ``max_penetration_m`` (m); ``verdicts_agree`` and ``max_position_diff_before_contact_m`` (m)
+    compare the two simulators.
+    """
+    return _native.validate(scenario, controller, restitution, friction, solver_iterations, ccd)
+
+
+class Fields(np.ndarray):
+    """Obstacle centres of random fields, shape (count, k, 2) (m), with their common ``radius``
+    (m). A plain ``ndarray`` in every other respect; ``evaluate`` reads the radius from it."""
+
+    radius: float
+
+    def __new__(cls, centres: np.ndarray, radius: float) -> "Fields":
+        obj = np.asarray(centres, dtype=np.float64).view(cls)
+        obj.radius = float(radius)
+        return obj
+
+    def __array_finalize__(self, obj: Any) -> None:
+        self.radius = getattr(obj, "radius", float("nan"))
+
+    def __reduce__(self) -> Any:
+        return (Fields, (np.asarray(self), self.radius))
+
+
+def random_fields(
+    seed: int,
+    count: int,
+    spec: Union[None, str, Mapping[str, Any]] = None,
+    *,
+    scenario: Optional[Scenario] = None,
+) -> Fields:
+    """Random obstacle fields ``0..count`` of master ``seed``: exactly the fields that
+    ``swarmfield sweep --seed SEED --fields COUNT`` flies (field k depends only on (seed, k)).
+
+    ``spec``: None (the scenario's ``[random_field]`` block, else the default generator), a
+    variant name (``"default"``, ``"dense"``) or a dict of ``[random_field]`` keys
+    (scenarios/README.md). ``scenario`` (default the paper scenario) supplies the starts and
+    targets the fields keep clear of. Returns centres (count, k, 2) (m) with ``.radius`` (m).
+    """
+    sc = scenario if scenario is not None else Scenario.paper()
+    centres, radius = _native.random_fields(sc, seed, count, spec)
+    return Fields(centres, radius)
+
+
+WeightsLike = Union[np.ndarray, Sequence[Sequence[float]], Mapping[str, Any]]
+
+
+def _weights_array(scenario: Scenario, weights: WeightsLike) -> np.ndarray:
+    if isinstance(weights, Mapping):
+        allowed = ("wp", "wv", "wc")
+        unknown = [k for k in weights if k not in allowed]
+        if unknown:
+            raise ValueError(
+                f"weights: unknown parameter {unknown[0]!r}; allowed: wp, wv, wc "
+                "(the other settings are the scenario's: Scenario.with_params)"
+            )
+        cols = {k: np.atleast_1d(np.asarray(v, dtype=np.float64)) for k, v in weights.items()}
+        lengths = {len(c) for c in cols.values() if c.ndim == 1}
+        if any(c.ndim != 1 for c in cols.values()) or len(lengths) > 1:
+            raise ValueError("weights: every parameter array must be 1-D and of the same length")
+        n = lengths.pop() if lengths else 1
+        base = scenario.weights
+        out = np.empty((n, 3), dtype=np.float64)
+        for j, k in enumerate(allowed):
+            col = cols.get(k)
+            out[:, j] = base[j] if col is None else np.broadcast_to(col, (n,))
+        return out
+    arr = np.asarray(weights, dtype=np.float64)
+    if arr.ndim == 1 and arr.shape == (3,):
+        arr = arr[None, :]
+    if arr.ndim != 2 or arr.shape[1] != 3:
+        raise ValueError(f"weights: shape (N, 3) of wp, wv, wc expected, got {arr.shape}")
+    return np.ascontiguousarray(arr)
+
+
+def evaluate(
+    scenario: Scenario,
+    weights: WeightsLike,
+    fields: np.ndarray,
+    backend: str = "auto",
+    *,
+    radius: Optional[float] = None,
+    c1: float = 0.5,
+    c2: float = 0.1,
+    adapter: Optional[str] = None,
+    threads: Optional[int] = None,
+) -> Dict[str, np.ndarray]:
+    """Flies every candidate on every field, exactly as ``swarmfield sweep`` does (f32 episodes
+    on the CPU or a GPU; common random numbers).
+
+    Args:
+        scenario: formation, parameters, controller switches, starts and targets.
+        weights: candidates as an (N, 3) array of (wp, wv, wc), or a dict of parameter arrays
+            ``{"wp": (N,), "wv": (N,), "wc": (N,)}`` (a missing one takes the scenario's).
+        fields: obstacle centres (F, k, 2) (m), e.g. from ``random_fields``.
+        backend: ``"auto"`` (a real GPU if wgpu finds one, else the CPU), ``"gpu"`` or ``"cpu"``.
+        radius: obstacle radius (m); default ``fields.radius``, else the scenario's generator's.
+        c1, c2: Reward coefficients (1/m, 1/s).
+        adapter: GPU adapter name substring; threads: CPU worker threads (default all cores).
+
+    Returns a dict of (N, F) arrays, candidate c on field f at ``[c, f]``: ``outcome`` (uint32
+    codes into ``OUTCOMES``), ``steps`` (uint32), ``t_f`` (float32, s: the mission time when
+    arrived, else the time the run ended), ``reward`` (float64, -inf unless arrived),
+    ``formation_error_integral`` (float32, m s), ``max_spacing_change``, ``min_spacing``,
+    ``max_spacing`` (float32, m), ``min_clearance`` (float32, m: UAV body to obstacle surface),
+    ``escape_mask`` (uint32, bit i: UAV i entered ESCAPE). The GIL is released while it runs;
+    Ctrl-C stops it within about a second and raises ``KeyboardInterrupt``.
+    """
+    w = _weights_array(scenario, weights)
+    if radius is None:
+        radius = getattr(fields, "radius", None)
+    if radius is None or radius != radius:
+        radius = random_fields(0, 0, scenario=scenario).radius
+    f = np.ascontiguousarray(np.asarray(fields, dtype=np.float64))
+    if f.ndim != 3:
+        raise ValueError(f"fields: shape (F, k, 2) of obstacle centres expected, got {f.shape}")
+    if backend != "cpu":
+        # Mesa's Vulkan drivers complain on every adapter probe without a runtime dir.
+        os.environ.setdefault("XDG_RUNTIME_DIR", tempfile.gettempdir())
+    out, _backend, note = _native.evaluate(
+        scenario, w, f, float(radius), backend, c1, c2, adapter, threads
+    )
+    if note:
+        warnings.warn(note, RuntimeWarning, stacklevel=2)
+    return out
