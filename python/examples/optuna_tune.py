@@ -6,7 +6,7 @@ episodes. Trials are asked for in batches and flown in one `evaluate` call, so t
 GPU) sees many episodes at once. TPE is compared with a quasi-Monte Carlo sampler (Sobol), the
 closest Optuna has to the paper's random search.
 
-    pip install optuna
+    pip install optuna scipy    # scipy: QMCSampler
     python python/examples/optuna_tune.py [--trials 64] [--batch 16] [--fields 16]
 """
 

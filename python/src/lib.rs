@@ -677,6 +677,9 @@ fn run_job(
     threads: Option<usize>,
     stop: &AtomicBool,
 ) -> Result<(Vec<EpisodeResult>, String, Option<String>), Error> {
+    if candidates.is_empty() || fields.is_empty() {
+        return Ok((Vec::new(), "none (no episodes)".into(), None));
+    }
     let mut cpu;
     let mut cache = GPU.lock().unwrap_or_else(|p| p.into_inner());
     let key = (choice, adapter.clone());

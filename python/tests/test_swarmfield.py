@@ -244,6 +244,7 @@ def test_evaluate_shapes_and_dtypes():
     # A 2 s horizon is too short to arrive.
     assert all(sf.OUTCOMES[k] != "arrived" for k in res["outcome"].ravel())
     assert np.all(np.isneginf(res["reward"]))
+    assert sf.evaluate(sc, np.zeros((0, 3)), fields, "cpu")["reward"].shape == (0, 3)
     one = sf.evaluate(sc, {"wp": [3.0]}, fields, "cpu")
     assert one["outcome"].shape == (1, 3)
     with pytest.raises(ValueError, match=r"weights\[1\]: controller\.wc"):

@@ -79,7 +79,7 @@ fn set<T: Serialize + DeserializeOwned>(
     };
     // Fields the file does not give directly (the controller's weights table) stay out.
     let fields = struct_fields::<T>();
-    table.retain(|k, _| fields.iter().any(|f| *f == k));
+    table.retain(|k, _| fields.contains(&k));
     table.insert(key.to_string(), value);
     toml::Value::Table(table)
         .try_into()
