@@ -4,6 +4,9 @@
 //! go through [`Real::exp_shared`] and its siblings, so f32 uses one software pair everywhere.
 
 pub mod exp_ln;
+pub mod lane;
+
+pub use lane::{Lane, Mask};
 
 use num_traits::Float;
 use std::fmt::Debug;
@@ -16,7 +19,7 @@ pub trait Real: Float + Debug + Default + Send + Sync + AddAssign + SubAssign + 
     /// Widening conversion for reporting.
     fn f64(self) -> f64;
     /// `e^x` as the model computes it: for `f32` the software [`exp_ln::exp_f32`] shared with
-    /// the WGSL kernel (and every other f32 path), so they all round alike; `std` for `f64`.
+    /// the lane evaluator and the WGSL kernel, so every f32 path rounds alike; `std` for `f64`.
     fn exp_shared(self) -> Self;
     /// `ln x`: [`exp_ln::ln_f32`] for `f32`, `std` for `f64` (see [`Real::exp_shared`]).
     fn ln_shared(self) -> Self;
@@ -81,6 +84,13 @@ pub struct V2<T> {
 
 impl<T: Real> V2<T> {
     #[inline(always)]
+    pub fn to_f64(self) -> [f64; 2] {
+        [self.x.f64(), self.y.f64()]
+    }
+}
+
+impl<T: Lane> V2<T> {
+    #[inline(always)]
     pub fn new(x: T, y: T) -> Self {
         Self { x, y }
     }
@@ -92,9 +102,10 @@ impl<T: Real> V2<T> {
     pub fn of(p: [f64; 2]) -> Self {
         Self::new(T::of(p[0]), T::of(p[1]))
     }
+    /// `a` where `m`, else `b` (per lane; `if` for one float).
     #[inline(always)]
-    pub fn to_f64(self) -> [f64; 2] {
-        [self.x.f64(), self.y.f64()]
+    pub fn select(m: T::Mask, a: Self, b: Self) -> Self {
+        Self::new(T::select(m, a.x, b.x), T::select(m, a.y, b.y))
     }
     #[inline(always)]
     pub fn dot(self, o: Self) -> T {
@@ -118,47 +129,47 @@ impl<T: Real> V2<T> {
         Self::new(self.x * s, self.y * s)
     }
     #[inline(always)]
-    pub fn is_finite(self) -> bool {
-        self.x.is_finite() && self.y.is_finite()
+    pub fn is_finite(self) -> T::Mask {
+        self.x.is_finite() & self.y.is_finite()
     }
 }
 
-impl<T: Real> Add for V2<T> {
+impl<T: Lane> Add for V2<T> {
     type Output = Self;
     #[inline(always)]
     fn add(self, o: Self) -> Self {
         Self::new(self.x + o.x, self.y + o.y)
     }
 }
-impl<T: Real> Sub for V2<T> {
+impl<T: Lane> Sub for V2<T> {
     type Output = Self;
     #[inline(always)]
     fn sub(self, o: Self) -> Self {
         Self::new(self.x - o.x, self.y - o.y)
     }
 }
-impl<T: Real> Neg for V2<T> {
+impl<T: Lane> Neg for V2<T> {
     type Output = Self;
     #[inline(always)]
     fn neg(self) -> Self {
         Self::new(-self.x, -self.y)
     }
 }
-impl<T: Real> Mul<T> for V2<T> {
+impl<T: Lane> Mul<T> for V2<T> {
     type Output = Self;
     #[inline(always)]
     fn mul(self, s: T) -> Self {
         self.scale(s)
     }
 }
-impl<T: Real> AddAssign for V2<T> {
+impl<T: Lane> AddAssign for V2<T> {
     #[inline(always)]
     fn add_assign(&mut self, o: Self) {
         self.x += o.x;
         self.y += o.y;
     }
 }
-impl<T: Real> SubAssign for V2<T> {
+impl<T: Lane> SubAssign for V2<T> {
     #[inline(always)]
     fn sub_assign(&mut self, o: Self) {
         self.x -= o.x;

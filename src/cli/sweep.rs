@@ -192,7 +192,13 @@ impl SweepArgs {
 /// line on stderr when `auto` falls back.
 fn evaluator(a: &SweepArgs, stop: &Arc<AtomicBool>) -> Result<Box<dyn Evaluator>> {
     let choice = BackendChoice::resolve(a.backend)?;
-    let cpu = || -> Result<Box<dyn Evaluator>> { Ok(Box::new(CpuEvaluator::new(a.threads)?)) };
+    let cpu = || -> Result<Box<dyn Evaluator>> {
+        Ok(Box::new(if choice == BackendChoice::CpuScalar {
+            CpuEvaluator::scalar(a.threads)?
+        } else {
+            CpuEvaluator::new(a.threads)?
+        }))
+    };
     let opts = GpuOptions {
         adapter: a.adapter.clone(),
         steps_per_chunk: a.steps_per_chunk,

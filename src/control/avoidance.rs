@@ -2,33 +2,35 @@
 //! `r` is the configuration-space radius (obstacle radius + UAV body radius) and `R` the
 //! detection radius; both in metres.
 
-use crate::real::{Real, V2};
+use crate::real::{Lane, Mask, V2};
 
 /// `g = ((R^2 - s) / (s - r^2))^2` for `r^2 < s < R^2`, else 0, with `s = ||x - Ob||^2` (m^2).
 #[inline(always)]
-pub fn barrier<T: Real>(r: T, big_r: T, s: T) -> T {
+pub fn barrier<T: Lane>(r: T, big_r: T, s: T) -> T {
     let r2 = r * r;
     let big_r2 = big_r * big_r;
-    if s <= r2 || s >= big_r2 {
+    let out = s.less_eq(r2) | s.greater_eq(big_r2);
+    if out.all() {
         return T::zero();
     }
     let q = (big_r2 - s) / (s - r2);
-    q * q
+    T::select(out, T::zero(), q * q)
 }
 
 /// `grad g = -4 (R^2 - r^2)(R^2 - s) / (s - r^2)^3 * (x - Ob)` for `r^2 < s < R^2`, else 0.
 /// `rel = x - Ob` (m). It points toward the obstacle, so `-grad g` repels.
 #[inline(always)]
-pub fn barrier_gradient<T: Real>(r: T, big_r: T, rel: V2<T>) -> V2<T> {
+pub fn barrier_gradient<T: Lane>(r: T, big_r: T, rel: V2<T>) -> V2<T> {
     let s = rel.norm2();
     let r2 = r * r;
     let big_r2 = big_r * big_r;
-    if s <= r2 || s >= big_r2 {
+    let out = s.less_eq(r2) | s.greater_eq(big_r2);
+    if out.all() {
         return V2::zero();
     }
     let den = s - r2;
     let coef = T::of(-4.0) * (big_r2 - r2) * (big_r2 - s) / (den * den * den);
-    rel.scale(coef)
+    V2::select(out, V2::zero(), rel.scale(coef))
 }
 
 #[cfg(test)]

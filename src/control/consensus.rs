@@ -3,12 +3,12 @@
 //!          - alpha (x_i - x_g,i) - alpha_v v_i` (m/s^2).
 
 use crate::model::Params;
-use crate::real::{Real, V2};
+use crate::real::{Lane, V2};
 
 /// `phi_i` for UAV `i`; `nbrs` are its neighbours in ascending order (fixed summation order).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-pub fn consensus<T: Real>(
+pub fn consensus<T: Lane>(
     p: &Params<T>,
     i: usize,
     nbrs: &[u32],
@@ -30,7 +30,7 @@ pub fn consensus<T: Real>(
 
 /// Velocity disagreement `sum_j a_ij (v_i - v_j)` (m/s), used by the literal `g_v`.
 #[inline(always)]
-pub fn velocity_disagreement<T: Real>(i: usize, nbrs: &[u32], v: &[V2<T>]) -> V2<T> {
+pub fn velocity_disagreement<T: Lane>(i: usize, nbrs: &[u32], v: &[V2<T>]) -> V2<T> {
     let mut dv = V2::zero();
     for &j in nbrs {
         dv += v[i] - v[j as usize];

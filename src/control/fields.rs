@@ -1,48 +1,53 @@
 //! APF force fields (docs/model.md 3.1-3.4). Magnitudes are returned as accelerations `|F| / M`
 //! (m/s^2), capped at `a_cap` (docs/model.md 3.10), so that f32 never overflows; multiply by the mass
-//! for newtons.
+//! for newtons. A branch on the distance is a [`Lane::select`], so several episodes can be
+//! evaluated side by side; a formula whose every lane is outside its range is skipped.
 
 use crate::model::Params;
-use crate::real::{Real, V2};
+use crate::real::{Lane, Mask, V2};
 
 /// Attraction `F_att / M = -(k/M) (x - x_g)` (m/s^2), docs/model.md 3.1.
 #[inline(always)]
-pub fn attraction<T: Real>(p: &Params<T>, x: V2<T>, target: V2<T>) -> V2<T> {
+pub fn attraction<T: Lane>(p: &Params<T>, x: V2<T>, target: V2<T>) -> V2<T> {
     (x - target).scale(-(p.k * p.inv_mass))
 }
 
 /// Conventional (Khatib) repulsion magnitude `m (1/d - 1/d0) / d^2 / M` (m/s^2) for `d < d0`,
 /// else 0. `d` is the centre distance (m), clamped at `d_eps`. docs/model.md 3.2.
 #[inline(always)]
-pub fn repulsion_conventional<T: Real>(p: &Params<T>, d: T) -> T {
-    if d >= p.d0 {
+pub fn repulsion_conventional<T: Lane>(p: &Params<T>, d: T) -> T {
+    let out = d.greater_eq(p.d0);
+    if out.all() {
         return T::zero();
     }
     let d = d.max(p.d_eps);
     let a = p.m * (T::one() / d - p.inv_d0) / (d * d) * p.inv_mass;
-    a.min(p.a_cap)
+    T::select(out, T::zero(), a.min(p.a_cap))
 }
 
 /// Improved (power-function) repulsion magnitude `m (1/d - 1/d0) (d0/d)^beta / M` (m/s^2) for
 /// `d < d0`, else 0, evaluated in log space so that `(d0/d)^beta` cannot overflow. docs/model.md 3.3.
 #[inline(always)]
-pub fn repulsion_improved<T: Real>(p: &Params<T>, d: T) -> T {
-    if d >= p.d0 {
+pub fn repulsion_improved<T: Lane>(p: &Params<T>, d: T) -> T {
+    let out = d.greater_eq(p.d0);
+    if out.all() {
         return T::zero();
     }
     let d = d.max(p.d_eps);
     let gap = T::one() / d - p.inv_d0;
-    if gap <= T::zero() {
+    let none = out | gap.less_eq(T::zero());
+    if none.all() {
         return T::zero();
     }
     let ln_a = p.ln_m + gap.ln_shared() + p.beta * (p.ln_d0 - d.ln_shared()) - p.ln_mass;
     // exp(ln a_cap) rounds above a_cap in f32: clamp once more so the cap is exact.
-    ln_a.min(p.ln_a_cap).exp_shared().min(p.a_cap)
+    let a = ln_a.min(p.ln_a_cap).exp_shared().min(p.a_cap);
+    T::select(none, T::zero(), a)
 }
 
 /// Obstacle repulsion magnitude of the configured law (m/s^2).
 #[inline(always)]
-pub fn repulsion<T: Real>(p: &Params<T>, d: T) -> T {
+pub fn repulsion<T: Lane>(p: &Params<T>, d: T) -> T {
     if p.improved {
         repulsion_improved(p, d)
     } else {
@@ -53,8 +58,9 @@ pub fn repulsion<T: Real>(p: &Params<T>, d: T) -> T {
 /// Inter-UAV repulsion magnitude `k_c (p0/r)^mu / M` (m/s^2) for `r < p0`, else 0; with
 /// `fc_smooth` the field is `k_c ((p0/r)^mu - 1) / M`, continuous at `p0`. docs/model.md 3.4, 8.7.
 #[inline(always)]
-pub fn inter_uav<T: Real>(p: &Params<T>, r: T) -> T {
-    if r >= p.p0 {
+pub fn inter_uav<T: Lane>(p: &Params<T>, r: T) -> T {
+    let out = r.greater_eq(p.p0);
+    if out.all() {
         return T::zero();
     }
     let r = r.max(p.d_eps);
@@ -62,7 +68,7 @@ pub fn inter_uav<T: Real>(p: &Params<T>, r: T) -> T {
     if p.fc_smooth {
         s -= T::one();
     }
-    (p.k_c * s * p.inv_mass).min(p.a_cap)
+    T::select(out, T::zero(), (p.k_c * s * p.inv_mass).min(p.a_cap))
 }
 
 #[cfg(test)]

@@ -1,6 +1,11 @@
 //! The hybrid switching law Phi (docs/model.md 3.9): per UAV and per step, FREE / APF / ESCAPE,
 //! the S1 detector (anti-parallel test with hysteresis, stall fallback) and the tie-break.
 //!
+//! Written once over [`Lane`]: for one float (`f32`, `f64`) every branch is the plain `if` it
+//! reads as; for lanes of f32 (several episodes side by side, `sim::lanes`) a branch on a
+//! per-episode value is a [`Lane::select`] of both sides, each side formed only where some lane
+//! takes it, so each lane gets exactly the scalar f32 numbers.
+//!
 //! `shaders/episode.wgsl` is the twin of the `f32` instantiation: `control_law` and every step
 //! below under the same name, with the same loops in the same order. Change one, change the
 //! other.
@@ -10,7 +15,8 @@ use crate::control::avoidance::barrier_gradient;
 use crate::control::consensus::{consensus, velocity_disagreement};
 use crate::control::fields::{attraction, inter_uav, repulsion};
 use crate::model::{Formation, Obstacle, Params};
-use crate::real::{Real, V2};
+use crate::real::lane::{TagValue, Tags};
+use crate::real::{Lane, Mask, Real, V2};
 
 /// Mode of one UAV.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -35,6 +41,21 @@ impl Mode {
     }
 }
 
+impl TagValue for Mode {
+    #[inline(always)]
+    fn code(self) -> u32 {
+        self as u32
+    }
+    #[inline(always)]
+    fn from_code(c: u32) -> Self {
+        match c {
+            0 => Mode::Free,
+            1 => Mode::Apf,
+            _ => Mode::Escape,
+        }
+    }
+}
+
 /// What triggered an ESCAPE episode.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[repr(u8)]
@@ -47,11 +68,26 @@ pub enum EscapeCause {
     Stall = 2,
 }
 
-/// Latched state of the hybrid law for one UAV.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct Memory<T> {
-    pub mode: Mode,
-    pub cause: EscapeCause,
+impl TagValue for EscapeCause {
+    #[inline(always)]
+    fn code(self) -> u32 {
+        self as u32
+    }
+    #[inline(always)]
+    fn from_code(c: u32) -> Self {
+        match c {
+            0 => EscapeCause::None,
+            1 => EscapeCause::Angle,
+            _ => EscapeCause::Stall,
+        }
+    }
+}
+
+/// Latched state of the hybrid law for one UAV (one per lane for lanes).
+#[derive(Debug, Clone, Copy)]
+pub struct Memory<T: Lane> {
+    pub mode: T::Tag<Mode>,
+    pub cause: T::Tag<EscapeCause>,
     /// Tie-break sign sigma_i, latched at ESCAPE entry (+1 / -1).
     pub sigma: T,
     /// Position at ESCAPE entry (m).
@@ -60,11 +96,11 @@ pub struct Memory<T> {
     pub checkpoint: V2<T>,
 }
 
-impl<T: Real> Memory<T> {
+impl<T: Lane> Memory<T> {
     pub fn new(x0: V2<T>) -> Self {
         Self {
-            mode: Mode::Free,
-            cause: EscapeCause::None,
+            mode: Tags::splat(Mode::Free),
+            cause: Tags::splat(EscapeCause::None),
             sigma: T::one(),
             entry: x0,
             checkpoint: x0,
@@ -104,7 +140,7 @@ pub struct Direct<'a, T> {
     pub obstacles: &'a [Obstacle<T>],
 }
 
-impl<T: Real> Distances<T> for Direct<'_, T> {
+impl<T: Lane> Distances<T> for Direct<'_, T> {
     #[inline(always)]
     fn obstacles(&self, i: usize) -> impl Iterator<Item = T> {
         let xi = self.x[i];
@@ -145,11 +181,6 @@ pub fn control_law<T: Real>(
 }
 
 /// [`control_law`] with the state's distances supplied by `dist` (bit-identical results).
-///
-/// Per UAV, in this order: the consensus term, the obstacle terms ([`field_forces`]), the
-/// attraction, the mode update ([`update_mode`]), the inter-UAV repulsion
-/// ([`inter_uav_repulsion`]), then the control of the mode ([`free_control`],
-/// [`apf_control`] or [`escape_control`]).
 #[allow(clippy::too_many_arguments)]
 #[inline]
 pub fn control_law_with<T: Real, D: Distances<T>>(
@@ -163,10 +194,43 @@ pub fn control_law_with<T: Real, D: Distances<T>>(
     u: &mut [V2<T>],
     dist: &D,
 ) -> Result<ModeUpdate, NumericFault> {
-    let n = x.len();
     let mut upd = ModeUpdate::default();
     let tick = stall_checkpoint(p, step);
+    control_law_lanes(p, f, obstacles, x, v, mem, tick, u, dist, |i, entered| {
+        if entered {
+            upd.escape_entered |= 1u64 << (i as u32 & 63);
+        }
+    })
+    .map_err(|uav| NumericFault { uav: uav + 1, step })?;
+    Ok(upd)
+}
+
+/// The law for one float or for lanes: `tick` marks the lanes at a stall checkpoint
+/// ([`stall_checkpoint`]); `entered(i, m)` hears, per UAV, the lanes where UAV `i` entered
+/// ESCAPE this step. Returns the lanes whose control came out non-finite (no lane for one
+/// float: there the first such UAV ends the step, as `Err(i)`, 0-based).
+///
+/// Per UAV, in this order: the consensus term, the obstacle terms ([`field_forces`]), the
+/// attraction, the mode update ([`update_mode`]), the inter-UAV repulsion
+/// ([`inter_uav_repulsion`]), then the control of the mode ([`free_control`],
+/// [`apf_control`] or [`escape_control`]).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub fn control_law_lanes<T: Lane, D: Distances<T>>(
+    p: &Params<T>,
+    f: &Formation<T>,
+    obstacles: &[Obstacle<T>],
+    x: &[V2<T>],
+    v: &[V2<T>],
+    mem: &mut [Memory<T>],
+    tick: T::Mask,
+    u: &mut [V2<T>],
+    dist: &D,
+    mut entered: impl FnMut(usize, T::Mask),
+) -> Result<T::Mask, usize> {
+    let n = x.len();
     let far = far_field(p);
+    let mut fault = T::Mask::splat(false);
     for i in 0..n {
         let xi = x[i];
         let target = f.targets[i];
@@ -178,30 +242,41 @@ pub fn control_law_with<T: Real, D: Distances<T>>(
         let away = || tie_break_reference(p, xi, ff.grad, obstacles, dist.obstacles(i));
 
         let m = &mut mem[i];
-        let prev = m.mode;
+        let was_escape = m.mode.is(Mode::Escape);
         update_mode(p, m, xi, target, att, &ff, tick, away);
-        if m.mode == Mode::Escape && prev != Mode::Escape {
-            upd.escape_entered |= 1u64 << (i as u32 & 63);
-        }
+        entered(i, m.mode.is(Mode::Escape) & !was_escape);
 
         let fc = inter_uav_repulsion(p, i, x, dist.uavs(i));
-        let ui = match m.mode {
-            Mode::Free => free_control(p, phi, fc),
-            Mode::Apf => apf_control(phi, att, ff.f_rep, fc),
-            Mode::Escape => escape_control(p, i, nbrs, v, xi, target, phi, &ff, fc, m.sigma, away),
-        };
-        if !ui.is_finite() {
-            return Err(NumericFault { uav: i + 1, step });
+        let mut ui = V2::zero();
+        let free = m.mode.is(Mode::Free);
+        if free.any() {
+            ui = V2::select(free, free_control(p, phi, fc), ui);
+        }
+        let apf = m.mode.is(Mode::Apf);
+        if apf.any() {
+            ui = V2::select(apf, apf_control(phi, att, ff.f_rep, fc), ui);
+        }
+        let esc = m.mode.is(Mode::Escape);
+        if esc.any() {
+            let e = escape_control(p, i, nbrs, v, xi, target, phi, &ff, fc, m.sigma, away);
+            ui = V2::select(esc, e, ui);
+        }
+        let bad = !ui.is_finite();
+        if bad.any() {
+            if T::LANES == 1 {
+                return Err(i);
+            }
+            fault = fault | bad;
         }
         u[i] = ui;
     }
-    Ok(upd)
+    Ok(fault)
 }
 
 /// Whether step `step` is a stall checkpoint: every `stall_steps` steps (one stall window)
 /// after the start, when the stall fallback is on.
 #[inline(always)]
-fn stall_checkpoint<T: Real>(p: &Params<T>, step: u32) -> bool {
+pub fn stall_checkpoint<T: Lane>(p: &Params<T>, step: u32) -> bool {
     p.stall_fallback && step > 0 && step % p.stall_steps == 0
 }
 
@@ -209,13 +284,13 @@ fn stall_checkpoint<T: Real>(p: &Params<T>, step: u32) -> bool {
 /// the barrier's range (R), with a margin that covers rounding (d > 1.0001 R implies
 /// s = ||x - Ob||^2 >= R^2 in either precision): such an obstacle contributes exactly nothing.
 #[inline(always)]
-fn far_field<T: Real>(p: &Params<T>) -> T {
+fn far_field<T: Lane>(p: &Params<T>) -> T {
     p.d0.max(p.detection_radius) * T::of(1.0001)
 }
 
 /// The obstacle terms of one UAV's law, from one pass over the obstacles.
 #[derive(Debug, Clone, Copy)]
-struct FieldForces<T> {
+struct FieldForces<T: Lane> {
     /// Net obstacle repulsion `sum_o F_rep,o / M` (m/s^2).
     f_rep: V2<T>,
     /// Net barrier gradient `sum_o grad g_o` (1/m); points toward the obstacles.
@@ -223,14 +298,14 @@ struct FieldForces<T> {
     /// `sum_o g_o` (-), summed only for the literal `g_v`.
     g_sum: T,
     /// Inside at least one repulsive field (`d < d0`).
-    in_field: bool,
+    in_field: T::Mask,
 }
 
 /// [`FieldForces`] of a UAV at `xi` (m); `d` yields `||xi - Ob_o||` (m) in list order.
 /// Obstacles beyond `far` (m, [`far_field`]) are skipped. The net repulsion is formed in every
 /// mode: it drives the S1 detector even in ESCAPE.
 #[inline(always)]
-fn field_forces<T: Real>(
+fn field_forces<T: Lane>(
     p: &Params<T>,
     far: T,
     xi: V2<T>,
@@ -241,21 +316,26 @@ fn field_forces<T: Real>(
         f_rep: V2::zero(),
         grad: V2::zero(),
         g_sum: T::zero(),
-        in_field: false,
+        in_field: T::Mask::splat(false),
     };
     for (ob, d_raw) in obstacles.iter().zip(d) {
-        if d_raw > far {
+        let near = !d_raw.greater(far);
+        if !near.any() {
             continue;
         }
         let rel = xi - ob.center;
-        if d_raw < p.d0 {
-            ff.in_field = true;
-            ff.f_rep += unit(rel, d_raw).scale(repulsion(p, d_raw));
+        let inside = near & d_raw.less(p.d0);
+        if inside.any() {
+            ff.in_field = ff.in_field | inside;
+            let f = ff.f_rep + unit(rel, d_raw).scale(repulsion(p, d_raw));
+            ff.f_rep = V2::select(inside, f, ff.f_rep);
         }
         let r_cs = ob.radius + p.body_radius;
-        ff.grad += barrier_gradient(r_cs, p.detection_radius, rel);
+        let g = ff.grad + barrier_gradient(r_cs, p.detection_radius, rel);
+        ff.grad = V2::select(near, g, ff.grad);
         if p.gv_literal {
-            ff.g_sum += barrier(r_cs, p.detection_radius, rel.norm2());
+            let gs = ff.g_sum + barrier(r_cs, p.detection_radius, rel.norm2());
+            ff.g_sum = T::select(near, gs, ff.g_sum);
         }
     }
     ff
@@ -266,7 +346,7 @@ fn field_forces<T: Real>(
 /// identical for one), else, or where the gradient vanishes, away from the nearest obstacle
 /// (the first at the smallest of the distances `d`, m), and `(1, 0)` without obstacles.
 #[inline(always)]
-fn tie_break_reference<T: Real>(
+fn tie_break_reference<T: Lane>(
     p: &Params<T>,
     xi: V2<T>,
     grad: V2<T>,
@@ -274,21 +354,26 @@ fn tie_break_reference<T: Real>(
     d: impl Iterator<Item = T>,
 ) -> V2<T> {
     let gn = grad.norm();
-    if p.tie_break_gradient && gn > T::zero() {
-        return -(grad.scale(T::one() / gn));
+    let use_grad = T::Mask::splat(p.tie_break_gradient) & gn.greater(T::zero());
+    let along = -(grad.scale(T::one() / gn));
+    if use_grad.all() {
+        return along;
     }
     let mut nearest_d = T::infinity();
-    let mut nearest = None;
-    for (o, d) in d.enumerate() {
-        if d < nearest_d {
-            nearest_d = d;
-            nearest = Some(o);
-        }
+    let mut nearest = V2::zero();
+    let mut found = T::Mask::splat(false);
+    for (ob, d) in obstacles.iter().zip(d) {
+        let closer = d.less(nearest_d);
+        nearest_d = T::select(closer, d, nearest_d);
+        nearest = V2::select(closer, ob.center, nearest);
+        found = found | closer;
     }
-    match nearest {
-        Some(o) => unit(xi - obstacles[o].center, nearest_d),
-        None => V2::new(T::one(), T::zero()),
-    }
+    let away = V2::select(
+        found,
+        unit(xi - nearest, nearest_d),
+        V2::new(T::one(), T::zero()),
+    );
+    V2::select(use_grad, along, away)
 }
 
 /// The S1 detector and the mode switch of one UAV (docs/model.md 3.9), then the stall checkpoint.
@@ -301,54 +386,51 @@ fn tie_break_reference<T: Real>(
 /// reference ([`tie_break_reference`]), formed only at ESCAPE entry.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn update_mode<T: Real>(
+fn update_mode<T: Lane>(
     p: &Params<T>,
     m: &mut Memory<T>,
     xi: V2<T>,
     target: V2<T>,
     att: V2<T>,
     ff: &FieldForces<T>,
-    tick: bool,
+    tick: T::Mask,
     away: impl FnOnce() -> V2<T>,
 ) {
-    if !ff.in_field {
-        m.mode = Mode::Free;
-        m.cause = EscapeCause::None;
-    } else if !p.escape {
-        m.mode = Mode::Apf;
-    } else {
+    let inside = ff.in_field;
+    m.mode.set(!inside, Mode::Free);
+    m.cause.set(!inside, EscapeCause::None);
+    if !p.escape {
+        m.mode.set(inside, Mode::Apf);
+    } else if inside.any() {
         let c = anti_parallel_cosine(att, ff.f_rep);
-        if stays_in_escape(p, m, xi, c) {
-            // Still confined.
-        } else if m.mode == Mode::Escape {
-            m.mode = Mode::Apf;
-            m.cause = EscapeCause::None;
-        } else {
+        let stays = inside & stays_in_escape(p, m, xi, c);
+        let was_escape = m.mode.is(Mode::Escape);
+        // Leaves ESCAPE for APF; or, not in ESCAPE, tests the entry rule.
+        let leave = inside & !stays & was_escape;
+        let test = inside & !stays & !was_escape;
+        m.mode.set(leave, Mode::Apf);
+        m.cause.set(leave, EscapeCause::None);
+        if test.any() {
             let to_goal = target - xi;
-            let cause = escape_cause(p, c, stalled(p, tick, xi, m.checkpoint, to_goal));
-            if cause == EscapeCause::None {
-                m.mode = Mode::Apf;
-            } else {
-                enter_escape(m, cause, xi, tie_break_sign(to_goal, away));
+            let (angle, stall) = escape_cause(p, c, stalled(p, tick, xi, m.checkpoint, to_goal));
+            let enter = test & (angle | stall);
+            m.mode.set(test & !enter, Mode::Apf);
+            if enter.any() {
+                enter_escape(m, enter, angle, xi, tie_break_sign(to_goal, away));
             }
         }
     }
-    if tick {
-        m.checkpoint = xi;
-    }
+    m.checkpoint = V2::select(tick, xi, m.checkpoint);
 }
 
 /// `cos` of the angle between the attraction `att` and the reversed net repulsion `-f_rep`
 /// (both m/s^2): 1 when they are exactly anti-parallel, 0 when either vanishes.
 #[inline(always)]
-fn anti_parallel_cosine<T: Real>(att: V2<T>, f_rep: V2<T>) -> T {
+fn anti_parallel_cosine<T: Lane>(att: V2<T>, f_rep: V2<T>) -> T {
     let na = att.norm();
     let nr = f_rep.norm();
-    if na > T::zero() && nr > T::zero() {
-        -(att.dot(f_rep)) / (na * nr)
-    } else {
-        T::zero()
-    }
+    let both = na.greater(T::zero()) & nr.greater(T::zero());
+    T::select(both, -(att.dot(f_rep)) / (na * nr), T::zero())
 }
 
 /// Exit rule of ESCAPE (hysteresis): an angle-triggered ESCAPE holds while the cosine `c` of
@@ -356,72 +438,70 @@ fn anti_parallel_cosine<T: Real>(att: V2<T>, f_rep: V2<T>) -> T {
 /// one until the UAV at `xi` (m) is `stall_exit_distance` (m) from its entry point. False
 /// outside ESCAPE.
 #[inline(always)]
-fn stays_in_escape<T: Real>(p: &Params<T>, m: &Memory<T>, xi: V2<T>, c: T) -> bool {
-    match (m.mode, m.cause) {
-        (Mode::Escape, EscapeCause::Angle) => c >= p.cos_out,
-        (Mode::Escape, EscapeCause::Stall) => (xi - m.entry).norm() < p.stall_exit_distance,
-        _ => false,
-    }
+fn stays_in_escape<T: Lane>(p: &Params<T>, m: &Memory<T>, xi: V2<T>, c: T) -> T::Mask {
+    let esc = m.mode.is(Mode::Escape);
+    let angle = esc & m.cause.is(EscapeCause::Angle) & c.greater_eq(p.cos_out);
+    let stall =
+        esc & m.cause.is(EscapeCause::Stall) & (xi - m.entry).norm().less(p.stall_exit_distance);
+    angle | stall
 }
 
 /// The stall fallback's test at a checkpoint (`tick`): the UAV at `xi` (m) moved less than
 /// `stall_distance` (m) since the last checkpoint `checkpoint` while still farther than the
 /// arrival tolerance from its target (`to_goal = target - xi`, m).
 #[inline(always)]
-fn stalled<T: Real>(
+fn stalled<T: Lane>(
     p: &Params<T>,
-    tick: bool,
+    tick: T::Mask,
     xi: V2<T>,
     checkpoint: V2<T>,
     to_goal: V2<T>,
-) -> bool {
-    tick && (xi - checkpoint).norm() < p.stall_distance && to_goal.norm() > p.arrival_tolerance
+) -> T::Mask {
+    tick & (xi - checkpoint).norm().less(p.stall_distance)
+        & to_goal.norm().greater(p.arrival_tolerance)
 }
 
 /// Entry rule of ESCAPE: the angle test (`c >= cos theta_in`) first, then the stall test.
+/// Returns (angle-triggered, stall-triggered); neither: no entry.
 #[inline(always)]
-fn escape_cause<T: Real>(p: &Params<T>, c: T, stalled: bool) -> EscapeCause {
-    if c >= p.cos_in {
-        EscapeCause::Angle
-    } else if stalled {
-        EscapeCause::Stall
-    } else {
-        EscapeCause::None
-    }
+fn escape_cause<T: Lane>(p: &Params<T>, c: T, stalled: T::Mask) -> (T::Mask, T::Mask) {
+    let angle = c.greater_eq(p.cos_in);
+    (angle, !angle & stalled)
 }
 
 /// Tie-break sign sigma (+1 / -1) latched at ESCAPE entry: the side of the reference
 /// direction `away()` ([`tie_break_reference`]) on which the goal lies (`to_goal`, m); +1 when
 /// the goal is (nearly) straight along it or the UAV is on the goal.
 #[inline(always)]
-fn tie_break_sign<T: Real>(to_goal: V2<T>, away: impl FnOnce() -> V2<T>) -> T {
+fn tie_break_sign<T: Lane>(to_goal: V2<T>, away: impl FnOnce() -> V2<T>) -> T {
     let dg = to_goal.norm();
-    let s = if dg > T::zero() {
-        away().perp().dot(to_goal) / dg
-    } else {
-        T::zero()
-    };
-    if s.abs() < T::of(1e-6) || s > T::zero() {
-        T::one()
-    } else {
-        -T::one()
-    }
+    let s = T::select(
+        dg.greater(T::zero()),
+        away().perp().dot(to_goal) / dg,
+        T::zero(),
+    );
+    T::select(
+        s.abs().less(T::of(1e-6)) | s.greater(T::zero()),
+        T::one(),
+        -T::one(),
+    )
 }
 
-/// Switches one UAV to ESCAPE for `cause`, latching the entry point `xi` (m) and the
-/// tie-break sign `sigma`.
+/// Switches the lanes `enter` of one UAV to ESCAPE, caused by the angle test where `angle` and
+/// else by the stall test, latching the entry point `xi` (m) and the tie-break sign `sigma`.
 #[inline(always)]
-fn enter_escape<T: Real>(m: &mut Memory<T>, cause: EscapeCause, xi: V2<T>, sigma: T) {
-    m.mode = Mode::Escape;
-    m.cause = cause;
-    m.entry = xi;
-    m.sigma = sigma;
+fn enter_escape<T: Lane>(m: &mut Memory<T>, enter: T::Mask, angle: T::Mask, xi: V2<T>, sigma: T) {
+    m.mode.set(enter, Mode::Escape);
+    m.cause.set(enter & angle, EscapeCause::Angle);
+    m.cause.set(enter & !angle, EscapeCause::Stall);
+    m.entry = V2::select(enter, xi, m.entry);
+    m.sigma = T::select(enter, sigma, m.sigma);
 }
 
 /// Net inter-UAV repulsion `sum_j F_c,ij / M` (m/s^2) on UAV `i`, j ascending; `r` yields
 /// `||x_i - x_j||` (m) in index order. Zero with `inter_uav` off.
 #[inline(always)]
-fn inter_uav_repulsion<T: Real>(
+fn inter_uav_repulsion<T: Lane>(
     p: &Params<T>,
     i: usize,
     x: &[V2<T>],
@@ -435,8 +515,9 @@ fn inter_uav_repulsion<T: Real>(
                 continue;
             }
             let a = inter_uav(p, r);
-            if a > T::zero() {
-                fc += unit(xi - xj, r).scale(a);
+            let on = a.greater(T::zero());
+            if on.any() {
+                fc = V2::select(on, fc + unit(xi - xj, r).scale(a), fc);
             }
         }
     }
@@ -446,7 +527,7 @@ fn inter_uav_repulsion<T: Real>(
 /// FREE: consensus `phi` only, plus the inter-UAV repulsion `fc` with `fc_everywhere`
 /// (m/s^2).
 #[inline(always)]
-fn free_control<T: Real>(p: &Params<T>, phi: V2<T>, fc: V2<T>) -> V2<T> {
+fn free_control<T: Lane>(p: &Params<T>, phi: V2<T>, fc: V2<T>) -> V2<T> {
     if p.fc_everywhere {
         phi + fc
     } else {
@@ -456,7 +537,7 @@ fn free_control<T: Real>(p: &Params<T>, phi: V2<T>, fc: V2<T>) -> V2<T> {
 
 /// APF: consensus + attraction + net obstacle repulsion + inter-UAV repulsion (m/s^2).
 #[inline(always)]
-fn apf_control<T: Real>(phi: V2<T>, att: V2<T>, f_rep: V2<T>, fc: V2<T>) -> V2<T> {
+fn apf_control<T: Lane>(phi: V2<T>, att: V2<T>, f_rep: V2<T>, fc: V2<T>) -> V2<T> {
     phi + att + f_rep + fc
 }
 
@@ -465,7 +546,7 @@ fn apf_control<T: Real>(phi: V2<T>, att: V2<T>, f_rep: V2<T>, fc: V2<T>) -> V2<T
 /// the tie-break ([`tie_break`]) and, with `fc_everywhere`, the inter-UAV repulsion (m/s^2).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn escape_control<T: Real>(
+fn escape_control<T: Lane>(
     p: &Params<T>,
     i: usize,
     nbrs: &[u32],
@@ -499,11 +580,12 @@ fn escape_control<T: Real>(
 /// Avoidance term of the optimal-consensus law, `-g_v / (2 wc^2)` (m/s^2), with its norm
 /// capped at `a_cap`.
 #[inline(always)]
-fn avoidance_acceleration<T: Real>(p: &Params<T>, gv: V2<T>) -> V2<T> {
+fn avoidance_acceleration<T: Lane>(p: &Params<T>, gv: V2<T>) -> V2<T> {
     let esc = -(gv.scale(p.inv_2wc2));
     let ne = esc.norm();
-    if ne > p.a_cap {
-        esc.scale(p.a_cap / ne)
+    let over = ne.greater(p.a_cap);
+    if over.any() {
+        V2::select(over, esc.scale(p.a_cap / ne), esc)
     } else {
         esc
     }
@@ -512,30 +594,32 @@ fn avoidance_acceleration<T: Real>(p: &Params<T>, gv: V2<T>) -> V2<T> {
 /// Tangential tie-break `sigma kappa_t |grad| / (2 wc^2) perp(away)` (m/s^2), its magnitude
 /// capped at `a_cap`: turns the UAV round the obstacle on the latched side `sigma`.
 #[inline(always)]
-fn tie_break<T: Real>(p: &Params<T>, grad: V2<T>, away: V2<T>, sigma: T) -> V2<T> {
+fn tie_break<T: Lane>(p: &Params<T>, grad: V2<T>, away: V2<T>, sigma: T) -> V2<T> {
     let mag = (p.kappa_t * grad.norm() * p.inv_2wc2).min(p.a_cap);
     away.perp().scale(mag * sigma)
 }
 
 /// `rel / d` with `d = ||rel||`, and `(1, 0)` when `d == 0` (docs/model.md 3.10).
 #[inline(always)]
-fn unit<T: Real>(rel: V2<T>, d: T) -> V2<T> {
-    if d > T::zero() {
-        rel.scale(T::one() / d)
-    } else {
-        V2::new(T::one(), T::zero())
+fn unit<T: Lane>(rel: V2<T>, d: T) -> V2<T> {
+    let pos = d.greater(T::zero());
+    if pos.all() {
+        return rel.scale(T::one() / d);
     }
+    V2::select(pos, rel.scale(T::one() / d), V2::new(T::one(), T::zero()))
 }
 
 /// Velocity saturation (docs/model.md 1): per axis or on the norm.
 #[inline(always)]
-pub fn saturate<T: Real>(p: &Params<T>, v: V2<T>) -> V2<T> {
+pub fn saturate<T: Lane>(p: &Params<T>, v: V2<T>) -> V2<T> {
     if p.clamp_norm {
         let s = v.norm();
-        if s > p.vmax {
-            return v.scale(p.vmax / s);
+        let over = s.greater(p.vmax);
+        if over.any() {
+            V2::select(over, v.scale(p.vmax / s), v)
+        } else {
+            v
         }
-        v
     } else {
         V2::new(v.x.max(-p.vmax).min(p.vmax), v.y.max(-p.vmax).min(p.vmax))
     }

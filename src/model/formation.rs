@@ -54,7 +54,9 @@ impl<T: Real> Formation<T> {
             desired,
         }
     }
+}
 
+impl<T> Formation<T> {
     pub fn n(&self) -> usize {
         self.offsets.len()
     }

@@ -2,16 +2,18 @@
 //! collision judge, arrival / trap / timeout, and on-line metrics. Generic over the float type;
 //! the `f32` instantiation is the path `shaders/episode.wgsl` mirrors: its `step_chunk` runs
 //! the step loop of [`run_episode_with`] with the steps under the same names, in the same
-//! order (keep in sync).
+//! order (keep in sync). The steps are written over [`Lane`], so that `sim::lanes` flies several
+//! episodes side by side through the same code.
 
 use crate::control::law::{control_law_with, saturate, Distances, Memory};
 use crate::model::{Formation, Obstacle, Params};
-use crate::real::{Real, V2};
+use crate::real::lane::Tags;
+use crate::real::{Lane, Mask, Real, V2};
 use crate::sim::metrics::{Collision, CollisionKind, EpisodeSummary, Outcome};
 
 /// Receives every simulated state (for traces). `u` is the control applied from that state
 /// (zero for the final state).
-pub trait Observer<T> {
+pub trait Observer<T: Lane> {
     /// Whether the runner accumulates the diagnostics that only reports read: control effort,
     /// path length, peak speeds, time per mode and the closest obstacle-centre distance.
     /// Sweeps set it to `false`; those fields of the summary then keep their initial values (0,
@@ -41,7 +43,7 @@ pub const STOP_CHECK_STEPS: u32 = 1024;
 
 /// Observer that records nothing; the summary is complete.
 pub struct NoObserver;
-impl<T> Observer<T> for NoObserver {
+impl<T: Lane> Observer<T> for NoObserver {
     #[inline(always)]
     fn state(&mut self, _: u32, _: f64, _: &[V2<T>], _: &[V2<T>], _: &[V2<T>], _: &[Memory<T>]) {}
 }
@@ -49,7 +51,7 @@ impl<T> Observer<T> for NoObserver {
 /// Observer for sweeps: records nothing and skips the report-only diagnostics
 /// ([`Observer::DIAGNOSTICS`] is `false`).
 pub struct Lean;
-impl<T> Observer<T> for Lean {
+impl<T: Lane> Observer<T> for Lean {
     const DIAGNOSTICS: bool = false;
     #[inline(always)]
     fn state(&mut self, _: u32, _: f64, _: &[V2<T>], _: &[V2<T>], _: &[V2<T>], _: &[Memory<T>]) {}
@@ -72,18 +74,18 @@ pub struct Episode<'a, T> {
 
 /// Reusable per-thread buffers, so the step loop never allocates.
 #[derive(Debug, Default)]
-pub struct Scratch<T> {
+pub struct Scratch<T: Lane> {
     pub x: Vec<V2<T>>,
     pub v: Vec<V2<T>>,
     pub u: Vec<V2<T>>,
     pub mem: Vec<Memory<T>>,
-    pair_min: Vec<T>,
-    pair_max: Vec<T>,
+    pub(crate) pair_min: Vec<T>,
+    pub(crate) pair_max: Vec<T>,
     trap_ref: Vec<V2<T>>,
-    path: Vec<T>,
-    mode_steps: Vec<[u32; 3]>,
-    arrival: Vec<u32>,
-    escape: Vec<u32>,
+    pub(crate) path: Vec<T>,
+    pub(crate) mode_steps: Vec<[u32; 3]>,
+    pub(crate) arrival: Vec<u32>,
+    pub(crate) escape: Vec<u32>,
     /// Distances of the current state, filled by the measurement and read by the law:
     /// `d_obs[i * obstacles + o] = ||x_i - Ob_o||`, `d_uav[i * n + j] = ||x_i - x_j||` (m).
     d_obs: Vec<T>,
@@ -91,14 +93,14 @@ pub struct Scratch<T> {
 }
 
 /// The distance table of [`Scratch`] as the law's [`Distances`] source.
-struct Table<'a, T> {
-    d_obs: &'a [T],
-    d_uav: &'a [T],
-    n: usize,
-    n_obs: usize,
+pub(crate) struct Table<'a, T> {
+    pub d_obs: &'a [T],
+    pub d_uav: &'a [T],
+    pub n: usize,
+    pub n_obs: usize,
 }
 
-impl<T: Real> Distances<T> for Table<'_, T> {
+impl<T: Lane> Distances<T> for Table<'_, T> {
     #[inline(always)]
     fn obstacles(&self, i: usize) -> impl Iterator<Item = T> {
         self.d_obs[i * self.n_obs..(i + 1) * self.n_obs]
@@ -111,10 +113,10 @@ impl<T: Real> Distances<T> for Table<'_, T> {
     }
 }
 
-const NEVER: u32 = u32::MAX;
+pub(crate) const NEVER: u32 = u32::MAX;
 
 impl<T: Real> Scratch<T> {
-    fn reset(&mut self, x0: &[V2<T>], v0: &[V2<T>], n_obs: usize) {
+    pub(crate) fn reset(&mut self, x0: &[V2<T>], v0: &[V2<T>], n_obs: usize) {
         let n = x0.len();
         self.d_obs.clear();
         self.d_obs.resize(n * n_obs, T::zero());
@@ -148,7 +150,7 @@ impl<T: Real> Scratch<T> {
 
 /// Semi-implicit Euler, Jacobi: `v <- sat(v + dt u)`, then `x <- x + dt v` for every UAV.
 #[inline(always)]
-pub fn integrate<T: Real>(p: &Params<T>, x: &mut [V2<T>], v: &mut [V2<T>], u: &[V2<T>]) {
+pub fn integrate<T: Lane>(p: &Params<T>, x: &mut [V2<T>], v: &mut [V2<T>], u: &[V2<T>]) {
     for i in 0..x.len() {
         v[i] = saturate(p, v[i] + u[i].scale(p.dt));
         x[i] += v[i].scale(p.dt);
@@ -158,22 +160,14 @@ pub fn integrate<T: Real>(p: &Params<T>, x: &mut [V2<T>], v: &mut [V2<T>], u: &[
 /// `min` for values known not to be NaN (every distance and gap of a finite state): one compare
 /// instead of the NaN-aware `Float::min`, with the same result.
 #[inline(always)]
-fn lower<T: Real>(a: T, b: T) -> T {
-    if b < a {
-        b
-    } else {
-        a
-    }
+pub(crate) fn lower<T: Lane>(a: T, b: T) -> T {
+    T::select(b.less(a), b, a)
 }
 
 /// `max` for values known not to be NaN (see [`lower`]).
 #[inline(always)]
-fn upper<T: Real>(a: T, b: T) -> T {
-    if b > a {
-        b
-    } else {
-        a
-    }
+pub(crate) fn upper<T: Lane>(a: T, b: T) -> T {
+    T::select(b.greater(a), b, a)
 }
 
 /// Advances the state by one step from the control computed at that state: the fast
@@ -280,15 +274,16 @@ pub fn run_episode_with<T: Real, O: Observer<T>, S: Stepper<T>>(
         }
         // Only the first contact of a run is recorded (a stepper may fly on through contacts).
         if run.collision.is_none() {
-            run.collision =
-                first_contact(p, n, obstacles, d_obs, d_uav, &meas).map(|(kind, uav, other)| {
-                    Collision {
-                        t: time(p, k),
-                        kind,
-                        uav,
-                        other,
-                    }
-                });
+            let (hit, code) = first_contact(p, n, obstacles, d_obs, d_uav, &meas);
+            run.collision = hit.then(|| {
+                let (kind, uav, other) = contact_of(code, n, n_obs);
+                Collision {
+                    t: time(p, k),
+                    kind,
+                    uav,
+                    other,
+                }
+            });
         }
         if run.collision.is_some() && stepper.stops_on_collision() {
             outcome = Outcome::Collided;
@@ -302,7 +297,7 @@ pub fn run_episode_with<T: Real, O: Observer<T>, S: Stepper<T>>(
             outcome = Outcome::Timeout;
             break;
         }
-        if trap_check(p, k, ep.trap_steps, x, targets, trap_ref) {
+        if trap_check(p, trap_due(k, ep.trap_steps), x, targets, trap_ref) {
             outcome = Outcome::Trapped;
             break;
         }
@@ -346,18 +341,18 @@ pub fn run_episode_with<T: Real, O: Observer<T>, S: Stepper<T>>(
 
 /// Time of step `k` (s), `k dt` in f64.
 #[inline(always)]
-fn time<T: Real>(p: &Params<T>, k: u32) -> f64 {
+pub(crate) fn time<T: Real>(p: &Params<T>, k: u32) -> f64 {
     k as f64 * p.dt.f64()
 }
 
 /// The running metrics of one episode.
-struct Running<T> {
+pub(crate) struct Running<T> {
     /// The first contact the collision judge saw.
-    collision: Option<Collision>,
+    pub collision: Option<Collision>,
     /// Integral of the formation error `sum_{i<j} |d_ij - delta_ij|` over time (m s).
-    err_int: T,
+    pub err_int: T,
     /// Smallest UAV-body-to-obstacle-surface gap so far (m); +inf without obstacles.
-    min_clear: T,
+    pub min_clear: T,
     /// Diagnostics ([`Observer::DIAGNOSTICS`]): control effort `sum_i |u_i|^2 dt` (m^2/s^3).
     effort: T,
     /// Diagnostics: closest obstacle-centre distance so far (m); +inf without obstacles.
@@ -369,7 +364,7 @@ struct Running<T> {
 }
 
 impl<T: Real> Running<T> {
-    fn new() -> Self {
+    pub(crate) fn new() -> Self {
         Self {
             collision: None,
             err_int: T::zero(),
@@ -383,13 +378,13 @@ impl<T: Real> Running<T> {
 }
 
 /// What [`measure`] found in one state (besides the distance tables it fills).
-struct Measurement<T> {
+pub(crate) struct Measurement<T> {
     /// Formation error `sum_{i<j} |d_ij - delta_ij|` (m).
-    formation_error: T,
+    pub formation_error: T,
     /// Smallest UAV-UAV centre distance (m); +inf with one UAV.
-    closest_pair: T,
+    pub closest_pair: T,
     /// Smallest UAV-body-to-obstacle-surface gap `d - r - rho` (m); +inf without obstacles.
-    smallest_gap: T,
+    pub smallest_gap: T,
 }
 
 /// Measures state `x` (m): fills the distance tables `d_uav[i n + j] = ||x_i - x_j||` and
@@ -399,7 +394,7 @@ struct Measurement<T> {
 /// anything touched is decided here and [`first_contact`] only runs on contact.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn measure<T: Real>(
+pub(crate) fn measure<T: Lane>(
     p: &Params<T>,
     x: &[V2<T>],
     obstacles: &[Obstacle<T>],
@@ -459,85 +454,108 @@ fn measure_diagnostics<T: Real>(d_obs: &[T], v: &[V2<T>], run: &mut Running<T>) 
 
 /// The distance-based collision judge: the first UAV-obstacle contact (`d - r - rho <= 0`,
 /// UAV-major, obstacles in list order), else the first touching UAV pair (`d_ij <= 2 rho`, row
-/// order), as `(kind, uav, obstacle or other UAV)`; an obstacle contact takes precedence over
-/// a pair touching at the same step. Reads the tables of [`measure`] for `n` UAVs.
+/// order); an obstacle contact takes precedence over a pair touching at the same step. Reads
+/// the tables of [`measure`] for `n` UAVs. Returns where a contact was found and its code
+/// ([`contact_of`] reads it): `i n_obs + o` for UAV `i` on obstacle `o`, `n n_obs + i n + j`
+/// for the pair `i < j`.
 #[inline(always)]
-fn first_contact<T: Real>(
+pub(crate) fn first_contact<T: Lane>(
     p: &Params<T>,
     n: usize,
     obstacles: &[Obstacle<T>],
     d_obs: &[T],
     d_uav: &[T],
     meas: &Measurement<T>,
-) -> Option<(CollisionKind, usize, usize)> {
+) -> (T::Mask, T::Tag<u32>) {
     let n_obs = obstacles.len();
-    if meas.smallest_gap <= T::zero() {
-        for i in 0..n {
+    let mut found = T::Mask::splat(false);
+    let mut code = T::Tag::<u32>::splat(0);
+    if meas.smallest_gap.less_eq(T::zero()).any() {
+        'obstacles: for i in 0..n {
             for (o, ob) in obstacles.iter().enumerate() {
-                if d_obs[i * n_obs + o] - ob.radius - p.body_radius <= T::zero() {
-                    return Some((CollisionKind::UavObstacle, i, o));
+                let hit =
+                    !found & (d_obs[i * n_obs + o] - ob.radius - p.body_radius).less_eq(T::zero());
+                code.set(hit, (i * n_obs + o) as u32);
+                found = found | hit;
+                if found.all() {
+                    break 'obstacles;
                 }
             }
         }
     }
     let two_rho = p.body_radius + p.body_radius;
-    if meas.closest_pair <= two_rho {
-        for i in 0..n {
+    if (!found & meas.closest_pair.less_eq(two_rho)).any() {
+        'pairs: for i in 0..n {
             for j in (i + 1)..n {
-                if d_uav[i * n + j] <= two_rho {
-                    return Some((CollisionKind::UavUav, i, j));
+                let hit = !found & d_uav[i * n + j].less_eq(two_rho);
+                code.set(hit, (n * n_obs + i * n + j) as u32);
+                found = found | hit;
+                if found.all() {
+                    break 'pairs;
                 }
             }
         }
     }
-    None
+    (found, code)
+}
+
+/// The contact of a [`first_contact`] code for `n` UAVs and `n_obs` obstacles, as
+/// `(kind, uav, obstacle or other UAV)`.
+pub(crate) fn contact_of(code: u32, n: usize, n_obs: usize) -> (CollisionKind, usize, usize) {
+    let c = code as usize;
+    if c < n * n_obs {
+        (CollisionKind::UavObstacle, c / n_obs, c % n_obs)
+    } else {
+        let q = c - n * n_obs;
+        (CollisionKind::UavUav, q / n, q % n)
+    }
 }
 
 /// Records the first step at which each UAV is within the arrival tolerance of its target
 /// (`arrival`, [`NEVER`] until then) and says whether all are at step `k`.
 #[inline(always)]
-fn check_arrival<T: Real>(
+pub(crate) fn check_arrival<T: Lane>(
     p: &Params<T>,
-    k: u32,
+    k: T::Tag<u32>,
     x: &[V2<T>],
     targets: &[V2<T>],
-    arrival: &mut [u32],
-) -> bool {
-    let mut all_arrived = true;
+    arrival: &mut [T::Tag<u32>],
+) -> T::Mask {
+    let mut all_arrived = T::Mask::splat(true);
     for i in 0..x.len() {
-        if (x[i] - targets[i]).norm() < p.arrival_tolerance {
-            if arrival[i] == NEVER {
-                arrival[i] = k;
-            }
-        } else {
-            all_arrived = false;
-        }
+        let near = (x[i] - targets[i]).norm().less(p.arrival_tolerance);
+        arrival[i] = Tags::select(near & arrival[i].is(NEVER), k, arrival[i]);
+        all_arrived = all_arrived & near;
     }
     all_arrived
 }
 
-/// The trap test, every `trap_steps` steps (0: never): trapped when no UAV away from its
-/// target moved `stall_distance` (m) or more since the last test; `trap_ref` (m) then holds
-/// this state for the next one.
+/// Whether step `k` is a trap test: every `trap_steps` steps after the start (0: never).
 #[inline(always)]
-fn trap_check<T: Real>(
+pub(crate) fn trap_due(k: u32, trap_steps: u32) -> bool {
+    k != 0 && trap_steps != 0 && k % trap_steps == 0
+}
+
+/// The trap test where `due` ([`trap_due`]): trapped when no UAV away from its target moved
+/// `stall_distance` (m) or more since the last test; `trap_ref` (m) then holds this state for
+/// the next one.
+#[inline(always)]
+pub(crate) fn trap_check<T: Lane>(
     p: &Params<T>,
-    k: u32,
-    trap_steps: u32,
+    due: T::Mask,
     x: &[V2<T>],
     targets: &[V2<T>],
     trap_ref: &mut [V2<T>],
-) -> bool {
-    if k == 0 || trap_steps == 0 || k % trap_steps != 0 {
-        return false;
+) -> T::Mask {
+    if !due.any() {
+        return due;
     }
-    let mut stuck = true;
+    let mut stuck = due;
     for i in 0..x.len() {
-        let away = (x[i] - targets[i]).norm() >= p.arrival_tolerance;
-        if away && (x[i] - trap_ref[i]).norm() >= p.stall_distance {
-            stuck = false;
-        }
-        trap_ref[i] = x[i];
+        let away = (x[i] - targets[i]).norm().greater_eq(p.arrival_tolerance);
+        let moved = away & (x[i] - trap_ref[i]).norm().greater_eq(p.stall_distance);
+        stuck = stuck & !moved;
+        trap_ref[i] = V2::select(due, x[i], trap_ref[i]);
     }
     stuck
 }
@@ -568,13 +586,19 @@ fn accumulate_metrics<T: Real>(
     diagnostics: bool,
 ) {
     let dt = p.dt;
-    run.err_int += meas.formation_error * dt;
+    run.err_int += formation_error_share(p, meas);
     if diagnostics {
         for i in 0..u.len() {
             run.effort += u[i].norm2() * dt;
             mode_steps[i][mem[i].mode as usize] += 1;
         }
     }
+}
+
+/// Step k's share of the formation-error integral: the formation error times dt (m s).
+#[inline(always)]
+pub(crate) fn formation_error_share<T: Lane>(p: &Params<T>, meas: &Measurement<T>) -> T {
+    meas.formation_error * p.dt
 }
 
 /// Adds the distance flown over one step, `|v_i| dt` (m), to each UAV's path length.
@@ -588,7 +612,7 @@ fn accumulate_path<T: Real>(p: &Params<T>, v: &[V2<T>], path: &mut [T]) {
 /// The episode's summary after its last step `k`: spacing extremes over every pair, the
 /// UAVs left away from their targets (trapped or timed out), times of arrival and ESCAPE
 /// entry, and the diagnostics.
-fn summarise<T: Real>(
+pub(crate) fn summarise<T: Real>(
     ep: &Episode<'_, T>,
     s: &Scratch<T>,
     k: u32,

@@ -1,7 +1,9 @@
 //! The fast simulator: semi-implicit Euler on the double integrators, the distance-based
-//! collision judge, arrival/timeout/trap detection, and the episode metrics.
+//! collision judge, arrival/timeout/trap detection, and the episode metrics; one episode at a
+//! time ([`run_episode`]) or several in SIMD lanes ([`lanes`]).
 
 pub mod episode;
+pub mod lanes;
 pub mod metrics;
 
 pub use episode::{

@@ -1,5 +1,8 @@
 //! The CPU backend: every episode of a [`Job`] on a rayon pool, each by the core f32 step
-//! ([`run_episode`] with the [`Lean`] observer, i.e. exactly [`episode_f32`]).
+//! ([`run_episode`] with the [`Lean`] observer, i.e. exactly [`episode_f32`]), either one
+//! episode at a time (scalar) or in SIMD lanes ([`crate::sim::lanes`], the default: the widest
+//! instruction set the CPU runs, or the one `SWARMFIELD_CPU_ISA` names), with the same results
+//! bit for bit.
 //!
 //! Fast the plain way: per-candidate `Params` and per-field obstacles are converted once per job,
 //! each rayon task reuses one [`Scratch`] (no allocation in the step loop), episodes stop at
@@ -12,9 +15,12 @@
 use crate::error::{Error, Result};
 use crate::model::{Formation, Obstacle, Params};
 use crate::real::V2;
+use crate::sim::lanes::{self, LaneEpisode, LaneIsa, LaneJob, Occupancy};
 use crate::sim::{run_episode, Episode, Lean, Scratch};
 use crate::tune::evaluate::{summary_to_result, EpisodeResult, Evaluator, Job};
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
 
 /// A job converted to f32 once: what every episode reads.
 pub struct PreparedJob {
@@ -80,6 +86,78 @@ impl PreparedJob {
         summary_to_result(&run_episode(&ep, scratch, &mut Lean))
     }
 
+    /// Whether every field has the same number of obstacles (what the lane runner needs).
+    pub fn lanes_fit(&self) -> bool {
+        let n0 = self.offsets[1] - self.offsets[0];
+        self.offsets.windows(2).all(|w| w[1] - w[0] == n0)
+    }
+
+    /// [`PreparedJob::fly_into`] in `isa`'s SIMD lanes: one lane group per rayon worker, each
+    /// taking the job's next episode whenever one of its lanes is free; results land in their
+    /// own slot, so they do not depend on the thread count, the lane count or the order in
+    /// which the groups took the episodes. Needs [`PreparedJob::lanes_fit`] (else it flies
+    /// the scalar way). Returns the lane occupancy.
+    pub fn fly_lanes_into(
+        &self,
+        isa: LaneIsa,
+        first: usize,
+        out: &mut [EpisodeResult],
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Occupancy {
+        if out.is_empty() {
+            return Occupancy::default();
+        }
+        if !self.lanes_fit() {
+            self.fly_into(first, out, progress);
+            return Occupancy::default();
+        }
+        let k = self.fields();
+        let job = LaneJob {
+            formation: &self.formation,
+            x0: &self.x0,
+            v0: &self.v0,
+            max_steps: self.max_steps,
+            trap_steps: self.trap_steps,
+        };
+        let next_q = AtomicUsize::new(0);
+        let total = out.len();
+        let results = Mutex::new(out);
+        let occ = Mutex::new(Occupancy::default());
+        let groups = rayon::current_num_threads().max(1);
+        rayon::scope(|sc| {
+            for _ in 0..groups {
+                sc.spawn(|_| {
+                    let mut next = || {
+                        let q = next_q.fetch_add(1, Ordering::Relaxed);
+                        (q < total).then(|| {
+                            let e = first + q;
+                            let (c, f) = (e / k, e % k);
+                            LaneEpisode {
+                                slot: q,
+                                params: &self.params[c],
+                                obstacles: &self.obstacles[self.offsets[f]..self.offsets[f + 1]],
+                            }
+                        })
+                    };
+                    let mut finished: Vec<(usize, EpisodeResult)> = Vec::new();
+                    let mut done = |slot: usize, s: crate::sim::EpisodeSummary| {
+                        finished.push((slot, summary_to_result(&s)));
+                        progress(1);
+                    };
+                    let o = lanes::fly(isa, &job, &mut next, &mut done);
+                    let mut r = results.lock().unwrap_or_else(|e| e.into_inner());
+                    for (slot, res) in finished {
+                        r[slot] = res;
+                    }
+                    let mut t = occ.lock().unwrap_or_else(|e| e.into_inner());
+                    t.used += o.used;
+                    t.offered += o.offered;
+                });
+            }
+        });
+        occ.into_inner().unwrap_or_else(|e| e.into_inner())
+    }
+
     /// Flies episodes `first..first + out.len()` (candidate-major) into `out` on the current
     /// rayon pool, calling `progress(1)` per episode. Episodes are scheduled one by one (their
     /// lengths differ by 30x, so coarser blocks leave a core idle at the end of a job); each
@@ -101,9 +179,37 @@ impl PreparedJob {
     }
 }
 
-/// The CPU evaluator: a rayon pool of `threads` workers (the global pool when not given).
+/// The CPU evaluator: a rayon pool of `threads` workers (the global pool when not given),
+/// flying in SIMD lanes of `isa` or, without one, one episode at a time.
 pub struct CpuEvaluator {
     pool: Option<rayon::ThreadPool>,
+    isa: Option<LaneIsa>,
+    occupancy: Occupancy,
+}
+
+/// Environment variable forcing the CPU evaluator's instruction set: one of
+/// [`LaneIsa::supported`]'s names (`avx512`, `avx2`, `sse2`, `neon`, `portable`) or `scalar`.
+pub const ISA_ENV: &str = "SWARMFIELD_CPU_ISA";
+
+/// The lane instruction set for the CPU evaluator: `SWARMFIELD_CPU_ISA` if set (`scalar`:
+/// none), else the widest this CPU runs.
+pub fn lane_isa_from_env() -> Result<Option<LaneIsa>> {
+    match std::env::var(ISA_ENV) {
+        Ok(v) if !v.trim().is_empty() => {
+            let v = v.trim().to_ascii_lowercase();
+            if v == "scalar" {
+                return Ok(None);
+            }
+            LaneIsa::parse_supported(&v).map(Some).ok_or_else(|| {
+                let names: Vec<&str> = LaneIsa::supported().iter().map(|i| i.name()).collect();
+                Error::Usage(format!(
+                    "{ISA_ENV}={v:?}: this CPU runs {} or scalar",
+                    names.join(", ")
+                ))
+            })
+        }
+        _ => Ok(Some(LaneIsa::detect())),
+    }
 }
 
 /// Most worker threads `--threads` accepts: 4 per available core, at most 256 (more only add
@@ -128,8 +234,19 @@ pub fn check_threads(t: usize) -> std::result::Result<usize, String> {
 }
 
 impl CpuEvaluator {
-    /// `threads = None`: rayon's global pool (all cores, or `RAYON_NUM_THREADS`).
+    /// `threads = None`: rayon's global pool (all cores, or `RAYON_NUM_THREADS`). Flies in
+    /// lanes as [`lane_isa_from_env`] says.
     pub fn new(threads: Option<usize>) -> Result<Self> {
+        Self::with_isa(threads, lane_isa_from_env()?)
+    }
+
+    /// One episode at a time (`--backend cpu-scalar`).
+    pub fn scalar(threads: Option<usize>) -> Result<Self> {
+        Self::with_isa(threads, None)
+    }
+
+    /// In lanes of `isa` (`None`: scalar); `isa` must be one of [`LaneIsa::supported`].
+    pub fn with_isa(threads: Option<usize>, isa: Option<LaneIsa>) -> Result<Self> {
         if let Some(t) = threads {
             check_threads(t).map_err(Error::Usage)?;
         }
@@ -142,7 +259,21 @@ impl CpuEvaluator {
                     .map_err(|e| Error::Backend(format!("cpu: cannot start {t} threads: {e}")))?,
             ),
         };
-        Ok(Self { pool })
+        Ok(Self {
+            pool,
+            isa,
+            occupancy: Occupancy::default(),
+        })
+    }
+
+    /// The lane instruction set, `None` when scalar.
+    pub fn isa(&self) -> Option<LaneIsa> {
+        self.isa
+    }
+
+    /// Lane occupancy over every `evaluate` so far (lanes only).
+    pub fn occupancy(&self) -> Occupancy {
+        self.occupancy
     }
 
     pub fn threads(&self) -> usize {
@@ -155,7 +286,11 @@ impl CpuEvaluator {
 impl Evaluator for CpuEvaluator {
     fn name(&self) -> String {
         let t = self.threads();
-        format!("cpu ({t} thread{})", if t == 1 { "" } else { "s" })
+        let s = if t == 1 { "" } else { "s" };
+        match self.isa {
+            Some(isa) => format!("cpu ({t} thread{s}, {} x{})", isa.name(), isa.lanes()),
+            None => format!("cpu-scalar ({t} thread{s})"),
+        }
     }
 
     fn evaluate(
@@ -165,10 +300,19 @@ impl Evaluator for CpuEvaluator {
     ) -> Result<Vec<EpisodeResult>> {
         let prep = PreparedJob::new(job);
         let mut out = vec![EpisodeResult::default(); job.episodes() as usize];
-        match &self.pool {
-            Some(p) => p.install(|| prep.fly_into(0, &mut out, progress)),
-            None => prep.fly_into(0, &mut out, progress),
-        }
+        let fly = |out: &mut [EpisodeResult]| match self.isa {
+            Some(isa) => prep.fly_lanes_into(isa, 0, out, progress),
+            None => {
+                prep.fly_into(0, out, progress);
+                Occupancy::default()
+            }
+        };
+        let o = match &self.pool {
+            Some(p) => p.install(|| fly(&mut out)),
+            None => fly(&mut out),
+        };
+        self.occupancy.used += o.used;
+        self.occupancy.offered += o.offered;
         Ok(out)
     }
 }
@@ -241,6 +385,61 @@ mod tests {
                     episode_f32(&sc, cand, field, &mut s),
                     "candidate {c} field {f}"
                 );
+            }
+        }
+    }
+
+    #[test]
+    fn lanes_give_the_scalar_records_bit_for_bit_for_every_supported_isa() {
+        let sc = Scenario::default_paper();
+        let spec = FieldSpec {
+            count: 9,
+            ..FieldSpec::dense()
+        };
+        let fields: Vec<_> = (0..5)
+            .map(|k| generate(&spec, 9, k, &sc.starts(), &sc.targets()).unwrap())
+            .collect();
+        // Damped and undamped, slow and fast gains: arrivals, collisions and traps of many
+        // lengths, so lanes are refilled at different steps.
+        let candidates: Vec<Candidate> = (0..7)
+            .map(|c| Candidate {
+                id: c,
+                weights: Weights {
+                    wp: 0.5 + 2.0 * c as f64,
+                    wv: [0.1, 4.0, 9.0][c as usize % 3],
+                    wc: 0.5,
+                },
+            })
+            .collect();
+        let job = Job {
+            scenario: &sc,
+            candidates: &candidates,
+            fields: &fields,
+        };
+        let bits = |r: Vec<EpisodeResult>| bytemuck::cast_slice::<EpisodeResult, u32>(&r).to_vec();
+        let want = bits(
+            CpuEvaluator::scalar(Some(1))
+                .unwrap()
+                .evaluate(&job, &|_| {})
+                .unwrap(),
+        );
+        let outcomes: std::collections::BTreeSet<u32> = want.chunks(12).map(|r| r[0]).collect();
+        assert!(
+            outcomes.len() >= 2,
+            "the job should end in several ways: {outcomes:?}"
+        );
+        for isa in crate::sim::lanes::LaneIsa::supported() {
+            for threads in [1, 2] {
+                let mut ev = CpuEvaluator::with_isa(Some(threads), Some(isa)).unwrap();
+                let got = bits(ev.evaluate(&job, &|_| {}).unwrap());
+                assert!(
+                    got == want,
+                    "{} x{} on {threads} thread(s)",
+                    isa.name(),
+                    isa.lanes()
+                );
+                let occ = ev.occupancy();
+                assert!(occ.used > 0 && occ.used <= occ.offered);
             }
         }
     }

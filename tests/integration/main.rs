@@ -13,6 +13,7 @@ mod hardening_bounds;
 mod hardening_io;
 mod hardening_resume;
 mod hardening_sizes;
+mod lanes;
 mod obstacle_free;
 mod paper_claims;
 mod rapier_validation;

@@ -16,8 +16,10 @@ pub enum BackendChoice {
     Auto,
     /// The GPU; no adapter is an error.
     Gpu,
-    /// The CPU.
+    /// The CPU, in SIMD lanes (`SWARMFIELD_CPU_ISA` may force the instruction set).
     Cpu,
+    /// The CPU, one episode at a time (the reference the lanes equal bit for bit).
+    CpuScalar,
 }
 
 impl BackendChoice {
@@ -26,6 +28,7 @@ impl BackendChoice {
             BackendChoice::Auto => "auto",
             BackendChoice::Gpu => "gpu",
             BackendChoice::Cpu => "cpu",
+            BackendChoice::CpuScalar => "cpu-scalar",
         }
     }
 
@@ -37,7 +40,7 @@ impl BackendChoice {
         match std::env::var(BACKEND_ENV) {
             Ok(v) if !v.trim().is_empty() => Self::parse(&v).ok_or_else(|| {
                 Error::Usage(format!(
-                    "{BACKEND_ENV}={v:?}: allowed values are auto, gpu, cpu"
+                    "{BACKEND_ENV}={v:?}: allowed values are auto, gpu, cpu, cpu-scalar"
                 ))
             }),
             _ => Ok(BackendChoice::Auto),
@@ -49,6 +52,7 @@ impl BackendChoice {
             "auto" => Some(BackendChoice::Auto),
             "gpu" => Some(BackendChoice::Gpu),
             "cpu" => Some(BackendChoice::Cpu),
+            "cpu-scalar" => Some(BackendChoice::CpuScalar),
             _ => None,
         }
     }
@@ -70,10 +74,11 @@ pub enum Selected {
 
 /// Resolves a choice to a GPU evaluator or "use the CPU". No printing.
 pub fn select(choice: BackendChoice, opts: &GpuOptions) -> Result<Selected> {
-    if choice == BackendChoice::Cpu {
+    if matches!(choice, BackendChoice::Cpu | BackendChoice::CpuScalar) {
         if let Some(a) = &opts.adapter {
             return Err(Error::Usage(format!(
-                "--adapter {a:?} needs --backend gpu or auto, not cpu"
+                "--adapter {a:?} needs --backend gpu or auto, not {}",
+                choice.name()
             )));
         }
         return Ok(Selected::Cpu { fallback: None });

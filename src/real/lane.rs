@@ -1,0 +1,516 @@
+//! The number type the law and the episode steps are written in: one float (`f32`, `f64`, every
+//! [`Real`]) or `W` f32 values side by side ([`F32s`]), one episode per lane. A comparison gives
+//! a [`Lane::Mask`] (`bool` for one float), a branch on a per-episode value is a
+//! [`Lane::select`], and per-lane small integers (mode, escape cause, step counts) are
+//! [`Lane::Tag`]s. So the formulas stay single-source: the scalar instantiation is the plain
+//! code it always was (`select` of a `bool` is `if`), the lane instantiation runs the same
+//! operations on every lane, in the same order, with IEEE-exact add, mul, div and sqrt and the
+//! shared software exp/ln ([`super::exp_ln`]), so each lane's numbers equal the scalar f32 ones
+//! bit for bit.
+
+use super::Real;
+use std::fmt::Debug;
+use std::ops::{
+    Add, AddAssign, BitAnd, BitOr, Div, DivAssign, Mul, MulAssign, Neg, Not, Sub, SubAssign,
+};
+
+/// A comparison result: one `bool` or one per lane.
+pub trait Mask:
+    Copy + Debug + BitAnd<Output = Self> + BitOr<Output = Self> + Not<Output = Self>
+{
+    /// The same answer in every lane.
+    fn splat(b: bool) -> Self;
+    /// True in at least one lane.
+    fn any(self) -> bool;
+    /// True in every lane.
+    fn all(self) -> bool;
+}
+
+impl Mask for bool {
+    #[inline(always)]
+    fn splat(b: bool) -> Self {
+        b
+    }
+    #[inline(always)]
+    fn any(self) -> bool {
+        self
+    }
+    #[inline(always)]
+    fn all(self) -> bool {
+        self
+    }
+}
+
+/// A per-lane small value (a mode, a cause, a step count) stored as `u32`.
+pub trait TagValue: Copy + Debug + PartialEq + Send + Sync + 'static {
+    fn code(self) -> u32;
+    fn from_code(c: u32) -> Self;
+}
+
+impl TagValue for u32 {
+    #[inline(always)]
+    fn code(self) -> u32 {
+        self
+    }
+    #[inline(always)]
+    fn from_code(c: u32) -> Self {
+        c
+    }
+}
+
+/// One [`TagValue`] per lane.
+pub trait Tags<E: TagValue, M: Mask>: Copy + Debug + Send + Sync {
+    fn splat(e: E) -> Self;
+    /// Where the lane holds `e`.
+    fn is(self, e: E) -> M;
+    /// Sets the lanes of `m` to `e`.
+    fn set(&mut self, m: M, e: E);
+    /// `a` where `m`, else `b`.
+    fn select(m: M, a: Self, b: Self) -> Self;
+}
+
+impl<E: TagValue> Tags<E, bool> for E {
+    #[inline(always)]
+    fn splat(e: E) -> Self {
+        e
+    }
+    #[inline(always)]
+    fn is(self, e: E) -> bool {
+        self == e
+    }
+    #[inline(always)]
+    fn set(&mut self, m: bool, e: E) {
+        if m {
+            *self = e;
+        }
+    }
+    #[inline(always)]
+    fn select(m: bool, a: Self, b: Self) -> Self {
+        if m {
+            a
+        } else {
+            b
+        }
+    }
+}
+
+/// One float or `W` lanes of f32 (see the module doc). Method names differ from
+/// `num_traits::Float`'s where the meaning differs (comparisons), so the two never clash.
+pub trait Lane:
+    Copy
+    + Debug
+    + Default
+    + Send
+    + Sync
+    + 'static
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + Neg<Output = Self>
+    + AddAssign
+    + SubAssign
+{
+    type Mask: Mask;
+    type Tag<E: TagValue>: Tags<E, Self::Mask>;
+    /// Values side by side: 1 for one float.
+    const LANES: usize;
+    /// The same value (a scenario value, always `f64`) in every lane, rounded to the lane type.
+    fn of(x: f64) -> Self;
+    fn zero() -> Self;
+    fn one() -> Self;
+    fn infinity() -> Self;
+    fn less(self, o: Self) -> Self::Mask;
+    fn less_eq(self, o: Self) -> Self::Mask;
+    fn greater(self, o: Self) -> Self::Mask;
+    fn greater_eq(self, o: Self) -> Self::Mask;
+    /// `a` where `m`, else `b`.
+    fn select(m: Self::Mask, a: Self, b: Self) -> Self;
+    fn sqrt(self) -> Self;
+    fn abs(self) -> Self;
+    /// `Float::min`: the smaller, the other one when one is NaN, `self` on a tie.
+    fn min(self, o: Self) -> Self;
+    /// `Float::max`: the larger, the other one when one is NaN, `self` on a tie.
+    fn max(self, o: Self) -> Self;
+    fn is_finite(self) -> Self::Mask;
+    /// [`Real::exp_shared`] per lane.
+    fn exp_shared(self) -> Self;
+    /// [`Real::ln_shared`] per lane.
+    fn ln_shared(self) -> Self;
+    /// [`Real::powf_shared`] per lane.
+    fn powf_shared(self, y: Self) -> Self;
+}
+
+/// `Float::min` spelt out (`o < a ? o : a`, then `o` where `a` is NaN: what it compiles to on
+/// x86-64), so that a tie of +0 and -0 resolves the same way in every instantiation.
+#[inline(always)]
+fn min_of<T: Real>(a: T, o: T) -> T {
+    let m = if o < a { o } else { a };
+    if a.is_nan() {
+        o
+    } else {
+        m
+    }
+}
+
+/// `Float::max` spelt out, as [`min_of`].
+#[inline(always)]
+fn max_of<T: Real>(a: T, o: T) -> T {
+    let m = if o > a { o } else { a };
+    if a.is_nan() {
+        o
+    } else {
+        m
+    }
+}
+
+impl<T: Real> Lane for T {
+    type Mask = bool;
+    type Tag<E: TagValue> = E;
+    const LANES: usize = 1;
+    #[inline(always)]
+    fn of(x: f64) -> Self {
+        Real::of(x)
+    }
+    #[inline(always)]
+    fn zero() -> Self {
+        num_traits::Zero::zero()
+    }
+    #[inline(always)]
+    fn one() -> Self {
+        num_traits::One::one()
+    }
+    #[inline(always)]
+    fn infinity() -> Self {
+        num_traits::Float::infinity()
+    }
+    #[inline(always)]
+    fn less(self, o: Self) -> bool {
+        self < o
+    }
+    #[inline(always)]
+    fn less_eq(self, o: Self) -> bool {
+        self <= o
+    }
+    #[inline(always)]
+    fn greater(self, o: Self) -> bool {
+        self > o
+    }
+    #[inline(always)]
+    fn greater_eq(self, o: Self) -> bool {
+        self >= o
+    }
+    #[inline(always)]
+    fn select(m: bool, a: Self, b: Self) -> Self {
+        if m {
+            a
+        } else {
+            b
+        }
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        num_traits::Float::sqrt(self)
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        num_traits::Float::abs(self)
+    }
+    #[inline(always)]
+    fn min(self, o: Self) -> Self {
+        min_of(self, o)
+    }
+    #[inline(always)]
+    fn max(self, o: Self) -> Self {
+        max_of(self, o)
+    }
+    #[inline(always)]
+    fn is_finite(self) -> bool {
+        num_traits::Float::is_finite(self)
+    }
+    #[inline(always)]
+    fn exp_shared(self) -> Self {
+        Real::exp_shared(self)
+    }
+    #[inline(always)]
+    fn ln_shared(self) -> Self {
+        Real::ln_shared(self)
+    }
+    #[inline(always)]
+    fn powf_shared(self, y: Self) -> Self {
+        Real::powf_shared(self, y)
+    }
+}
+
+/// `W` f32 lanes. Every operation is a plain loop over the lanes that the compiler turns into
+/// vector instructions of the target (the lane evaluator compiles its hot loop once per ISA).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C, align(64))]
+pub struct F32s<const W: usize>(pub [f32; W]);
+
+impl<const W: usize> Default for F32s<W> {
+    #[inline(always)]
+    fn default() -> Self {
+        Self([0.0; W])
+    }
+}
+
+/// One mask bit per lane, as all-ones / all-zeros `u32` so that selects are bitwise blends.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C, align(64))]
+pub struct Mask32<const W: usize>(pub [u32; W]);
+
+impl<const W: usize> Mask32<W> {
+    #[inline(always)]
+    pub fn lane(self, k: usize) -> bool {
+        self.0[k] != 0
+    }
+    #[inline(always)]
+    pub fn from_fn(f: impl Fn(usize) -> bool) -> Self {
+        let mut m = [0u32; W];
+        for (k, slot) in m.iter_mut().enumerate() {
+            *slot = if f(k) { u32::MAX } else { 0 };
+        }
+        Self(m)
+    }
+}
+
+impl<const W: usize> BitAnd for Mask32<W> {
+    type Output = Self;
+    #[inline(always)]
+    fn bitand(self, o: Self) -> Self {
+        let mut m = self.0;
+        for k in 0..W {
+            m[k] &= o.0[k];
+        }
+        Self(m)
+    }
+}
+impl<const W: usize> BitOr for Mask32<W> {
+    type Output = Self;
+    #[inline(always)]
+    fn bitor(self, o: Self) -> Self {
+        let mut m = self.0;
+        for k in 0..W {
+            m[k] |= o.0[k];
+        }
+        Self(m)
+    }
+}
+impl<const W: usize> Not for Mask32<W> {
+    type Output = Self;
+    #[inline(always)]
+    fn not(self) -> Self {
+        let mut m = self.0;
+        for x in m.iter_mut() {
+            *x = !*x;
+        }
+        Self(m)
+    }
+}
+
+impl<const W: usize> Mask for Mask32<W> {
+    #[inline(always)]
+    fn splat(b: bool) -> Self {
+        Self([if b { u32::MAX } else { 0 }; W])
+    }
+    #[inline(always)]
+    fn any(self) -> bool {
+        let mut a = 0;
+        for x in self.0 {
+            a |= x;
+        }
+        a != 0
+    }
+    #[inline(always)]
+    fn all(self) -> bool {
+        let mut a = u32::MAX;
+        for x in self.0 {
+            a &= x;
+        }
+        a != 0
+    }
+}
+
+/// `W` [`TagValue`]s.
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(64))]
+pub struct Tag32<const W: usize, E>(pub [u32; W], std::marker::PhantomData<E>);
+
+impl<const W: usize, E: TagValue> Tag32<W, E> {
+    /// Lane `l` holds `codes[l]`.
+    #[inline(always)]
+    pub fn from_codes(codes: [u32; W]) -> Self {
+        Self(codes, std::marker::PhantomData)
+    }
+    #[inline(always)]
+    pub fn lane(self, k: usize) -> E {
+        E::from_code(self.0[k])
+    }
+    #[inline(always)]
+    pub fn set_lane(&mut self, k: usize, e: E) {
+        self.0[k] = e.code();
+    }
+}
+
+impl<const W: usize, E: TagValue> Tags<E, Mask32<W>> for Tag32<W, E> {
+    #[inline(always)]
+    fn splat(e: E) -> Self {
+        Self([e.code(); W], std::marker::PhantomData)
+    }
+    #[inline(always)]
+    fn is(self, e: E) -> Mask32<W> {
+        let c = e.code();
+        Mask32::from_fn(|k| self.0[k] == c)
+    }
+    #[inline(always)]
+    fn set(&mut self, m: Mask32<W>, e: E) {
+        let c = e.code();
+        for k in 0..W {
+            self.0[k] = (c & m.0[k]) | (self.0[k] & !m.0[k]);
+        }
+    }
+    #[inline(always)]
+    fn select(m: Mask32<W>, a: Self, b: Self) -> Self {
+        let mut r = b;
+        for k in 0..W {
+            r.0[k] = (a.0[k] & m.0[k]) | (b.0[k] & !m.0[k]);
+        }
+        r
+    }
+}
+
+impl<const W: usize> F32s<W> {
+    #[inline(always)]
+    pub fn splat(x: f32) -> Self {
+        Self([x; W])
+    }
+    #[inline(always)]
+    fn map(self, f: impl Fn(f32) -> f32) -> Self {
+        let mut r = self.0;
+        for x in r.iter_mut() {
+            *x = f(*x);
+        }
+        Self(r)
+    }
+    #[inline(always)]
+    fn zip(self, o: Self, f: impl Fn(f32, f32) -> f32) -> Self {
+        let mut r = self.0;
+        for k in 0..W {
+            r[k] = f(r[k], o.0[k]);
+        }
+        Self(r)
+    }
+    #[inline(always)]
+    fn cmp(self, o: Self, f: impl Fn(f32, f32) -> bool) -> Mask32<W> {
+        Mask32::from_fn(|k| f(self.0[k], o.0[k]))
+    }
+}
+
+macro_rules! lane_op {
+    ($tr:ident, $f:ident, $op:tt, $tra:ident, $fa:ident) => {
+        impl<const W: usize> $tr for F32s<W> {
+            type Output = Self;
+            #[inline(always)]
+            fn $f(self, o: Self) -> Self {
+                self.zip(o, |a, b| a $op b)
+            }
+        }
+        impl<const W: usize> $tra for F32s<W> {
+            #[inline(always)]
+            fn $fa(&mut self, o: Self) {
+                *self = self.zip(o, |a, b| a $op b);
+            }
+        }
+    };
+}
+lane_op!(Add, add, +, AddAssign, add_assign);
+lane_op!(Sub, sub, -, SubAssign, sub_assign);
+lane_op!(Mul, mul, *, MulAssign, mul_assign);
+lane_op!(Div, div, /, DivAssign, div_assign);
+
+impl<const W: usize> Neg for F32s<W> {
+    type Output = Self;
+    #[inline(always)]
+    fn neg(self) -> Self {
+        self.map(|a| -a)
+    }
+}
+
+impl<const W: usize> Lane for F32s<W> {
+    type Mask = Mask32<W>;
+    type Tag<E: TagValue> = Tag32<W, E>;
+    const LANES: usize = W;
+    #[inline(always)]
+    fn of(x: f64) -> Self {
+        Self::splat(x as f32)
+    }
+    #[inline(always)]
+    fn zero() -> Self {
+        Self::splat(0.0)
+    }
+    #[inline(always)]
+    fn one() -> Self {
+        Self::splat(1.0)
+    }
+    #[inline(always)]
+    fn infinity() -> Self {
+        Self::splat(f32::INFINITY)
+    }
+    #[inline(always)]
+    fn less(self, o: Self) -> Mask32<W> {
+        self.cmp(o, |a, b| a < b)
+    }
+    #[inline(always)]
+    fn less_eq(self, o: Self) -> Mask32<W> {
+        self.cmp(o, |a, b| a <= b)
+    }
+    #[inline(always)]
+    fn greater(self, o: Self) -> Mask32<W> {
+        self.cmp(o, |a, b| a > b)
+    }
+    #[inline(always)]
+    fn greater_eq(self, o: Self) -> Mask32<W> {
+        self.cmp(o, |a, b| a >= b)
+    }
+    #[inline(always)]
+    fn select(m: Mask32<W>, a: Self, b: Self) -> Self {
+        let mut r = [0.0f32; W];
+        for k in 0..W {
+            r[k] = f32::from_bits((a.0[k].to_bits() & m.0[k]) | (b.0[k].to_bits() & !m.0[k]));
+        }
+        Self(r)
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        self.map(f32::sqrt)
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        self.map(f32::abs)
+    }
+    #[inline(always)]
+    fn min(self, o: Self) -> Self {
+        self.zip(o, min_of)
+    }
+    #[inline(always)]
+    fn max(self, o: Self) -> Self {
+        self.zip(o, max_of)
+    }
+    #[inline(always)]
+    fn is_finite(self) -> Mask32<W> {
+        Mask32::from_fn(|k| self.0[k].is_finite())
+    }
+    #[inline(always)]
+    fn exp_shared(self) -> Self {
+        self.map(super::exp_ln::exp_f32)
+    }
+    #[inline(always)]
+    fn ln_shared(self) -> Self {
+        self.map(super::exp_ln::ln_f32)
+    }
+    #[inline(always)]
+    fn powf_shared(self, y: Self) -> Self {
+        self.zip(y, super::exp_ln::powf_f32)
+    }
+}

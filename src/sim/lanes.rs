@@ -1,0 +1,589 @@
+//! The episode runner in SIMD lanes: `W` f32 episodes side by side, one per lane, through the
+//! same step functions as [`run_episode`](super::run_episode) (the law and the steps of
+//! `sim::episode` instantiated for [`F32s<W>`]), so that every lane's result equals the scalar
+//! f32 run of that episode bit for bit.
+//!
+//! Episodes differ ~30x in length, so a lane whose episode ends takes the next episode of the
+//! job at once ([`fly`] asks `next` for it): a lane group never idles on its slowest lane, and
+//! only the tail of a job leaves lanes empty. Each episode's numbers depend only on the episode
+//! (lanes never mix), so the results do not depend on which lane or group flew it.
+//!
+//! The hot loop is compiled once per instruction set and chosen at run time ([`LaneIsa`]):
+//! AVX-512 (16 lanes), AVX2 (8), SSE2 (4, every x86-64) and NEON (4, every aarch64); the lane
+//! operations are plain per-lane loops that the compiler turns into that set's vector code.
+
+use crate::control::law::{control_law_lanes, stall_checkpoint, Memory, Mode};
+use crate::model::{Formation, Obstacle, Params};
+use crate::real::lane::{F32s, Mask32, Tag32, Tags};
+use crate::real::{Mask, V2};
+use crate::sim::episode::{
+    check_arrival, contact_of, first_contact, formation_error_share, integrate, lower, measure,
+    summarise, time, trap_check, trap_due, Episode, Running, Scratch, Table, NEVER,
+};
+use crate::sim::metrics::{Collision, EpisodeSummary, Outcome};
+
+/// What every episode of a job shares: the formation, the initial state and the limits.
+#[derive(Clone, Copy)]
+pub struct LaneJob<'a> {
+    pub formation: &'a Formation<f32>,
+    /// Initial positions (m) and velocities (m/s).
+    pub x0: &'a [V2<f32>],
+    pub v0: &'a [V2<f32>],
+    /// Timeout in steps (T_max / dt).
+    pub max_steps: u32,
+    /// Trap window in steps.
+    pub trap_steps: u32,
+}
+
+/// One episode for a lane: its slot (the caller's index), the candidate's parameters and the
+/// field's obstacles. Every episode of one [`fly`] call has the same number of obstacles and
+/// parameters that differ only in their real values (weights), not in their switches.
+#[derive(Clone, Copy)]
+pub struct LaneEpisode<'a> {
+    pub slot: usize,
+    pub params: &'a Params<f32>,
+    pub obstacles: &'a [Obstacle<f32>],
+}
+
+/// Lane-steps flown: `used` of them advanced an episode, `offered` = lanes x steps.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Occupancy {
+    pub used: u64,
+    pub offered: u64,
+}
+
+impl Occupancy {
+    /// Fraction of lane-steps that did useful work.
+    pub fn fraction(&self) -> f64 {
+        if self.offered == 0 {
+            1.0
+        } else {
+            self.used as f64 / self.offered as f64
+        }
+    }
+}
+
+/// The instruction sets the lane runner is compiled for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LaneIsa {
+    /// x86-64 AVX-512F, 16 lanes.
+    Avx512,
+    /// x86-64 AVX2, 8 lanes.
+    Avx2,
+    /// x86-64 baseline SSE2, 4 lanes.
+    Sse2,
+    /// aarch64 NEON, 4 lanes.
+    Neon,
+    /// Any other target: 4 lanes of portable code.
+    Portable,
+}
+
+impl LaneIsa {
+    pub fn name(self) -> &'static str {
+        match self {
+            LaneIsa::Avx512 => "avx512",
+            LaneIsa::Avx2 => "avx2",
+            LaneIsa::Sse2 => "sse2",
+            LaneIsa::Neon => "neon",
+            LaneIsa::Portable => "portable",
+        }
+    }
+    /// Episodes flown side by side.
+    pub fn lanes(self) -> usize {
+        match self {
+            LaneIsa::Avx512 => 16,
+            LaneIsa::Avx2 => 8,
+            _ => 4,
+        }
+    }
+    /// The widest set this CPU runs.
+    pub fn detect() -> Self {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx512f") {
+                return LaneIsa::Avx512;
+            }
+            if std::arch::is_x86_feature_detected!("avx2") {
+                return LaneIsa::Avx2;
+            }
+            LaneIsa::Sse2
+        }
+        #[cfg(target_arch = "aarch64")]
+        {
+            LaneIsa::Neon
+        }
+        #[cfg(not(any(target_arch = "x86_64", target_arch = "aarch64")))]
+        {
+            LaneIsa::Portable
+        }
+    }
+    /// Every set this CPU runs, widest first.
+    pub fn supported() -> Vec<Self> {
+        let all = [
+            LaneIsa::Avx512,
+            LaneIsa::Avx2,
+            LaneIsa::Sse2,
+            LaneIsa::Neon,
+            LaneIsa::Portable,
+        ];
+        let best = Self::detect();
+        let from = all.iter().position(|&i| i == best).unwrap_or(0);
+        all[from..]
+            .iter()
+            .copied()
+            .filter(|i| match i {
+                LaneIsa::Neon => cfg!(target_arch = "aarch64"),
+                LaneIsa::Sse2 => cfg!(target_arch = "x86_64"),
+                LaneIsa::Portable => !cfg!(any(target_arch = "x86_64", target_arch = "aarch64")),
+                _ => true,
+            })
+            .collect()
+    }
+    /// The set named `s` (as [`LaneIsa::name`] writes it) if this CPU runs it.
+    pub fn parse_supported(s: &str) -> Option<Self> {
+        Self::supported().into_iter().find(|i| i.name() == s)
+    }
+}
+
+/// Flies episodes from `next` until it has none, `isa`'s lane count at a time, handing each
+/// finished episode's summary to `done` with its slot. The summary's outcome, steps, end time,
+/// collision, formation-error integral, clearance, spacing extremes and ESCAPE entries (as a
+/// set: the entry time reads 0) are those of [`run_episode`](super::run_episode) with the
+/// [`Lean`](super::Lean) observer; the report-only diagnostics keep their initial values.
+/// `isa` must be one of [`LaneIsa::supported`] (else the portable 4-lane code runs).
+pub fn fly<'a>(
+    isa: LaneIsa,
+    job: &LaneJob<'a>,
+    next: &mut dyn FnMut() -> Option<LaneEpisode<'a>>,
+    done: &mut dyn FnMut(usize, EpisodeSummary),
+) -> Occupancy {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if isa == LaneIsa::Avx512 && std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU has AVX-512F (checked above).
+            return unsafe { fly_avx512(job, next, done) };
+        }
+        if isa == LaneIsa::Avx2 && std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (checked above).
+            return unsafe { fly_avx2(job, next, done) };
+        }
+    }
+    run::<4>(job, next, done)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn fly_avx512<'a>(
+    job: &LaneJob<'a>,
+    next: &mut dyn FnMut() -> Option<LaneEpisode<'a>>,
+    done: &mut dyn FnMut(usize, EpisodeSummary),
+) -> Occupancy {
+    run::<16>(job, next, done)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn fly_avx2<'a>(
+    job: &LaneJob<'a>,
+    next: &mut dyn FnMut() -> Option<LaneEpisode<'a>>,
+    done: &mut dyn FnMut(usize, EpisodeSummary),
+) -> Occupancy {
+    run::<8>(job, next, done)
+}
+
+/// `Params` fields that hold a real value (one per lane) and the switches every lane shares.
+/// The struct literal in [`splat_params`] names every field, so a new field of `Params` that
+/// is not listed here stops this module compiling.
+macro_rules! params_fields {
+    ($m:ident) => {
+        $m!(
+            [
+                dt,
+                vmax,
+                k,
+                m,
+                ln_m,
+                d0,
+                inv_d0,
+                ln_d0,
+                beta,
+                p0,
+                mu,
+                k_c,
+                alpha,
+                alpha_v,
+                inv_mass,
+                ln_mass,
+                body_radius,
+                detection_radius,
+                d_eps,
+                a_cap,
+                ln_a_cap,
+                kp,
+                kv,
+                inv_2wc2,
+                kappa_t,
+                cos_in,
+                cos_out,
+                stall_distance,
+                stall_exit_distance,
+                arrival_tolerance
+            ],
+            [
+                clamp_norm,
+                improved,
+                escape,
+                inter_uav,
+                fc_everywhere,
+                fc_smooth,
+                gv_literal,
+                tie_break,
+                tie_break_gradient,
+                escape_target_term,
+                stall_fallback,
+                stall_steps
+            ]
+        )
+    };
+}
+
+/// `p` in every lane.
+fn splat_params<const W: usize>(p: &Params<f32>) -> Params<F32s<W>> {
+    macro_rules! build {
+        ([$($r:ident),*], [$($s:ident),*]) => {
+            Params { $($r: F32s::splat(p.$r),)* $($s: p.$s,)* }
+        };
+    }
+    params_fields!(build)
+}
+
+/// Puts `p` into lane `l` of `lp`. `p`'s switches must be `lp`'s.
+#[inline]
+fn set_params_lane<const W: usize>(lp: &mut Params<F32s<W>>, l: usize, p: &Params<f32>) {
+    macro_rules! set {
+        ([$($r:ident),*], [$($s:ident),*]) => {{
+            $(lp.$r.0[l] = p.$r;)*
+            assert!(true $(&& lp.$s == p.$s)*, "lane episodes must share the controller's switches");
+        }};
+    }
+    params_fields!(set)
+}
+
+fn splat_v2<const W: usize>(v: V2<f32>) -> V2<F32s<W>> {
+    V2::new(F32s::splat(v.x), F32s::splat(v.y))
+}
+
+#[inline(always)]
+fn set_v2<const W: usize>(v: &mut V2<F32s<W>>, l: usize, to: V2<f32>) {
+    v.x.0[l] = to.x;
+    v.y.0[l] = to.y;
+}
+
+#[inline(always)]
+fn get_v2<const W: usize>(v: &V2<F32s<W>>, l: usize) -> V2<f32> {
+    V2::new(v.x.0[l], v.y.0[l])
+}
+
+/// The state of `W` lanes.
+struct Group<'a, const W: usize> {
+    job: LaneJob<'a>,
+    n: usize,
+    n_obs: usize,
+    /// The scalar parameters of the first episode: the switches every lane shares.
+    first: Params<f32>,
+    params: Params<F32s<W>>,
+    formation: Formation<F32s<W>>,
+    obstacles: Vec<Obstacle<F32s<W>>>,
+    x: Vec<V2<F32s<W>>>,
+    v: Vec<V2<F32s<W>>>,
+    u: Vec<V2<F32s<W>>>,
+    mem: Vec<Memory<F32s<W>>>,
+    pair_min: Vec<F32s<W>>,
+    pair_max: Vec<F32s<W>>,
+    trap_ref: Vec<V2<F32s<W>>>,
+    arrival: Vec<Tag32<W, u32>>,
+    escaped: Vec<Mask32<W>>,
+    entered: Vec<Mask32<W>>,
+    d_obs: Vec<F32s<W>>,
+    d_uav: Vec<F32s<W>>,
+    err_int: F32s<W>,
+    min_clear: F32s<W>,
+    k: [u32; W],
+    lane: [Option<LaneEpisode<'a>>; W],
+    /// Scalar buffers for the summary of a finished lane.
+    scratch: Scratch<f32>,
+}
+
+impl<'a, const W: usize> Group<'a, W> {
+    fn new(job: &LaneJob<'a>, first: &LaneEpisode<'a>) -> Self {
+        let n = job.x0.len();
+        let n_obs = first.obstacles.len();
+        let pairs = n * n.saturating_sub(1) / 2;
+        let f = job.formation;
+        let formation = Formation {
+            nbr_start: f.nbr_start.clone(),
+            nbr_idx: f.nbr_idx.clone(),
+            offsets: f.offsets.iter().map(|&o| splat_v2(o)).collect(),
+            targets: f.targets.iter().map(|&t| splat_v2(t)).collect(),
+            desired: f.desired.iter().map(|&d| F32s::splat(d)).collect(),
+        };
+        let obstacles = first
+            .obstacles
+            .iter()
+            .map(|o| Obstacle {
+                center: splat_v2(o.center),
+                radius: F32s::splat(o.radius),
+            })
+            .collect();
+        let x: Vec<_> = job.x0.iter().map(|&x| splat_v2(x)).collect();
+        Self {
+            job: *job,
+            n,
+            n_obs,
+            first: *first.params,
+            params: splat_params(first.params),
+            formation,
+            obstacles,
+            v: job.v0.iter().map(|&v| splat_v2(v)).collect(),
+            u: vec![V2::zero(); n],
+            mem: x.iter().map(|&x| Memory::new(x)).collect(),
+            trap_ref: x.clone(),
+            x,
+            pair_min: vec![F32s::splat(f32::INFINITY); pairs],
+            pair_max: vec![F32s::splat(0.0); pairs],
+            arrival: vec![Tags::splat(NEVER); n],
+            escaped: vec![Mask32::splat(false); n],
+            entered: vec![Mask32::splat(false); n],
+            d_obs: vec![F32s::splat(0.0); n * n_obs],
+            d_uav: vec![F32s::splat(0.0); n * n],
+            err_int: F32s::splat(0.0),
+            min_clear: F32s::splat(f32::INFINITY),
+            k: [0; W],
+            lane: [None; W],
+            scratch: Scratch::default(),
+        }
+    }
+
+    /// Starts episode `e` in lane `l`: the state of [`Scratch::reset`] and a fresh
+    /// [`Running`], lane by lane.
+    fn start(&mut self, l: usize, e: LaneEpisode<'a>) {
+        assert_eq!(
+            e.obstacles.len(),
+            self.n_obs,
+            "lane episodes must have the same number of obstacles"
+        );
+        set_params_lane(&mut self.params, l, e.params);
+        for (lo, o) in self.obstacles.iter_mut().zip(e.obstacles) {
+            set_v2(&mut lo.center, l, o.center);
+            lo.radius.0[l] = o.radius;
+        }
+        for i in 0..self.n {
+            let x0 = self.job.x0[i];
+            set_v2(&mut self.x[i], l, x0);
+            set_v2(&mut self.v[i], l, self.job.v0[i]);
+            set_v2(&mut self.u[i], l, V2::zero());
+            set_v2(&mut self.trap_ref[i], l, x0);
+            let m = &mut self.mem[i];
+            m.mode.set_lane(l, Mode::Free);
+            m.cause.set_lane(l, crate::control::law::EscapeCause::None);
+            m.sigma.0[l] = 1.0;
+            set_v2(&mut m.entry, l, x0);
+            set_v2(&mut m.checkpoint, l, x0);
+            self.arrival[i].set_lane(l, NEVER);
+            self.escaped[i].0[l] = 0;
+        }
+        for q in 0..self.pair_min.len() {
+            self.pair_min[q].0[l] = f32::INFINITY;
+            self.pair_max[q].0[l] = 0.0;
+        }
+        self.err_int.0[l] = 0.0;
+        self.min_clear.0[l] = f32::INFINITY;
+        self.k[l] = 0;
+        self.lane[l] = Some(e);
+    }
+
+    /// The summary of lane `l`'s episode, ended at its step by `outcome` (`contact`: the
+    /// [`first_contact`] code of a collision), through the scalar runner's [`summarise`].
+    fn finish(
+        &mut self,
+        l: usize,
+        outcome: Outcome,
+        contact: Option<u32>,
+    ) -> (usize, EpisodeSummary) {
+        let e = self.lane[l]
+            .take()
+            .expect("a finished lane holds an episode");
+        let k = self.k[l];
+        let ep = Episode {
+            params: e.params,
+            formation: self.job.formation,
+            obstacles: e.obstacles,
+            x0: self.job.x0,
+            v0: self.job.v0,
+            max_steps: self.job.max_steps,
+            trap_steps: self.job.trap_steps,
+        };
+        let s = &mut self.scratch;
+        s.reset(self.job.x0, self.job.v0, self.n_obs);
+        for i in 0..self.n {
+            s.x[i] = get_v2(&self.x[i], l);
+            s.arrival[i] = self.arrival[i].lane(l);
+            s.escape[i] = if self.escaped[i].lane(l) { 0 } else { NEVER };
+        }
+        for q in 0..self.pair_min.len() {
+            s.pair_min[q] = self.pair_min[q].0[l];
+            s.pair_max[q] = self.pair_max[q].0[l];
+        }
+        let mut run = Running::new();
+        run.err_int = self.err_int.0[l];
+        run.min_clear = self.min_clear.0[l];
+        run.collision = contact.map(|code| {
+            let (kind, uav, other) = contact_of(code, self.n, self.n_obs);
+            Collision {
+                t: time(e.params, k),
+                kind,
+                uav,
+                other,
+            }
+        });
+        let fault =
+            (outcome == Outcome::NumericFault).then(|| format!("non-finite control at step {k}"));
+        (e.slot, summarise(&ep, s, k, outcome, run, fault))
+    }
+
+    fn active(&self) -> Mask32<W> {
+        Mask32::from_fn(|l| self.lane[l].is_some())
+    }
+}
+
+/// The lane runner for `W` lanes (see [`fly`]).
+#[inline(always)]
+fn run<'a, const W: usize>(
+    job: &LaneJob<'a>,
+    next: &mut dyn FnMut() -> Option<LaneEpisode<'a>>,
+    done: &mut dyn FnMut(usize, EpisodeSummary),
+) -> Occupancy {
+    let mut occ = Occupancy::default();
+    let Some(first) = next() else {
+        return occ;
+    };
+    let mut g = Group::<W>::new(job, &first);
+    g.start(0, first);
+    for l in 1..W {
+        if let Some(e) = next() {
+            g.start(l, e);
+        }
+    }
+    let n = g.n;
+    let pairs = g.pair_min.len();
+    // Lanes whose episode ended in the law (numeric fault): refilled before the next checks.
+    let mut refill = [false; W];
+    loop {
+        // The checks of step k (measure, collision, arrival, timeout, trap), repeated for
+        // lanes that took a new episode at step 0; a repeat changes nothing in the others
+        // (the measurement is the same, arrival and extremes are idempotent, and the trap test,
+        // never due at step 0, runs once).
+        for l in 0..W {
+            if refill[l] {
+                refill[l] = false;
+                if let Some(e) = next() {
+                    g.start(l, e);
+                }
+            }
+        }
+        let mut first_pass = true;
+        let meas = loop {
+            let meas = measure(
+                &g.params,
+                &g.x,
+                &g.obstacles,
+                &g.formation.desired[..pairs],
+                &mut g.pair_min,
+                &mut g.pair_max,
+                &mut g.d_uav,
+                &mut g.d_obs,
+            );
+            g.min_clear = lower(g.min_clear, meas.smallest_gap);
+            let (hit, code) = first_contact(&g.params, n, &g.obstacles, &g.d_obs, &g.d_uav, &meas);
+            let k = Tag32::from_codes(g.k);
+            let arrived = check_arrival(&g.params, k, &g.x, &g.formation.targets, &mut g.arrival);
+            let timeout = Mask32::<W>::from_fn(|l| g.k[l] >= job.max_steps);
+            let trapped = if first_pass {
+                let due = Mask32::<W>::from_fn(|l| trap_due(g.k[l], job.trap_steps));
+                trap_check(&g.params, due, &g.x, &g.formation.targets, &mut g.trap_ref)
+            } else {
+                Mask32::splat(false)
+            };
+            first_pass = false;
+            let ended = g.active() & (hit | arrived | timeout | trapped);
+            if !ended.any() {
+                break meas;
+            }
+            for l in 0..W {
+                if !ended.lane(l) {
+                    continue;
+                }
+                let (outcome, contact) = if hit.lane(l) {
+                    (Outcome::Collided, Some(code.lane(l)))
+                } else if arrived.lane(l) {
+                    (Outcome::Arrived, None)
+                } else if timeout.lane(l) {
+                    (Outcome::Timeout, None)
+                } else {
+                    (Outcome::Trapped, None)
+                };
+                let (slot, summary) = g.finish(l, outcome, contact);
+                done(slot, summary);
+                if let Some(e) = next() {
+                    g.start(l, e);
+                }
+            }
+        };
+        let active = g.active();
+        if !active.any() {
+            return occ;
+        }
+        occ.offered += W as u64;
+        occ.used += (0..W).filter(|&l| active.lane(l)).count() as u64;
+
+        let tick = Mask32::<W>::from_fn(|l| stall_checkpoint(&g.first, g.k[l]));
+        let table = Table {
+            d_obs: &g.d_obs,
+            d_uav: &g.d_uav,
+            n,
+            n_obs: g.n_obs,
+        };
+        let entered = &mut g.entered;
+        let fault = control_law_lanes(
+            &g.params,
+            &g.formation,
+            &g.obstacles,
+            &g.x,
+            &g.v,
+            &mut g.mem,
+            tick,
+            &mut g.u,
+            &table,
+            |i, m| entered[i] = m,
+        )
+        .unwrap_or(Mask32::splat(true))
+            & active;
+        for i in 0..n {
+            g.escaped[i] = g.escaped[i] | (g.entered[i] & !fault);
+        }
+        if fault.any() {
+            for (l, r) in refill.iter_mut().enumerate() {
+                if fault.lane(l) {
+                    let (slot, summary) = g.finish(l, Outcome::NumericFault, None);
+                    done(slot, summary);
+                    *r = true;
+                }
+            }
+        }
+        g.err_int += formation_error_share(&g.params, &meas);
+        integrate(&g.params, &mut g.x, &mut g.v, &g.u);
+        for k in g.k.iter_mut() {
+            *k += 1;
+        }
+    }
+}
