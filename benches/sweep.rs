@@ -1,5 +1,5 @@
-//! Throughput of the sweep's f32 path: one episode kernel and the whole CPU evaluator,
-//! on the default paper set-up (4 UAVs, 5-obstacle standard fields). Criterion's "thrpt" line is
+//! Throughput of the sweep's f32 path: one episode kernel and the whole CPU evaluator (scalar
+//! and in SIMD lanes, 1 thread and all threads), on the default paper set-up (4 UAVs, 5-obstacle standard fields). Criterion's "thrpt" line is
 //! in UAV-steps per second.
 //!
 //! cargo bench --bench sweep -- --warm-up-time 1 --measurement-time 3
@@ -7,6 +7,7 @@
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use swarmfield::model::Weights;
 use swarmfield::scenario::Scenario;
+use swarmfield::sim::lanes::LaneIsa;
 use swarmfield::sim::Scratch;
 use swarmfield::tune::cpu::{CpuEvaluator, PreparedJob};
 use swarmfield::tune::evaluate::{Candidate, Evaluator, Job};
@@ -14,7 +15,7 @@ use swarmfield::tune::sampler::SamplerSpec;
 use swarmfield::tune::sweep::{sweep_fields, SweepSettings};
 
 fn uav_steps(sc: &Scenario, job: &Job<'_>) -> u64 {
-    let mut ev = CpuEvaluator::new(Some(1)).unwrap();
+    let mut ev = CpuEvaluator::scalar(Some(1)).unwrap();
     ev.evaluate(job, &|_| {})
         .unwrap()
         .iter()
@@ -63,12 +64,26 @@ fn benches(c: &mut Criterion) {
     let mut g = c.benchmark_group("cpu_evaluator");
     g.throughput(Throughput::Elements(uav_steps(&sc, &job)));
     g.sample_size(10);
-    for threads in [1, 2] {
-        let mut ev = CpuEvaluator::new(Some(threads)).unwrap();
-        g.bench_function(
-            format!("16 candidates x 16 fields, {threads} threads"),
-            |b| b.iter(|| std::hint::black_box(ev.evaluate(&job, &|_| {}).unwrap())),
-        );
+    // Scalar and lanes side by side on the same job, one thread and all threads.
+    let all = std::thread::available_parallelism().map_or(1, |n| n.get());
+    for threads in [1, all] {
+        let isa = LaneIsa::detect();
+        let lanes = format!("{} x{}", isa.name(), isa.lanes());
+        for (name, mut ev) in [
+            (
+                "scalar".to_string(),
+                CpuEvaluator::scalar(Some(threads)).unwrap(),
+            ),
+            (
+                lanes,
+                CpuEvaluator::with_isa(Some(threads), Some(isa)).unwrap(),
+            ),
+        ] {
+            g.bench_function(
+                format!("16 candidates x 16 fields, {name}, {threads} threads"),
+                |b| b.iter(|| std::hint::black_box(ev.evaluate(&job, &|_| {}).unwrap())),
+            );
+        }
     }
     g.finish();
 }
