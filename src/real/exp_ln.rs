@@ -161,6 +161,105 @@ pub fn powf_f32(x: f32, y: f32) -> f32 {
     }
 }
 
+/// [`exp_f32`] of `W` lanes, bit for bit: the same operations in the same order, written
+/// without early returns (the range ends become selects) so that the compiler vectorizes it.
+#[inline(always)]
+pub fn exp_f32_lanes<const W: usize>(x: &[f32; W]) -> [f32; W] {
+    let mut out = [0.0f32; W];
+    for l in 0..W {
+        let x = x[l];
+        let kf = (x * INV_LN2_32).round_ties_even();
+        let k = kf as i32;
+        let r = (x - kf * LN2_32_HI) - kf * LN2_32_LO;
+        let p = r + r * r * (0.5 + r * (EXP_C3 + r * EXP_C4));
+        let j = (k & 31) as usize;
+        let t = EXP2_HI[j];
+        let y = t + (t * p + EXP2_LO[j]);
+        // scale_pow2 with wrapping integer steps: only out-of-range lanes wrap, and they are
+        // replaced below.
+        let e = k >> 5;
+        let a = e >> 1;
+        let b = e.wrapping_sub(a);
+        let pow2 = |n: i32| f32::from_bits((n.wrapping_add(127) as u32) << 23);
+        let v = y * pow2(a) * pow2(b);
+        out[l] = if x > EXP_MAX_ARG {
+            f32::INFINITY
+        } else if x < EXP_MIN_ARG {
+            0.0
+        } else {
+            v
+        };
+    }
+    out
+}
+
+/// [`ln_f32`] of `W` lanes, bit for bit (see [`exp_f32_lanes`]).
+#[inline(always)]
+pub fn ln_f32_lanes<const W: usize>(x: &[f32; W]) -> [f32; W] {
+    let mut out = [0.0f32; W];
+    for l in 0..W {
+        let x0 = x[l];
+        let sub = x0 < f32::MIN_POSITIVE;
+        let x = if sub {
+            x0 * f32::from_bits(0x4b000000)
+        } else {
+            x0
+        };
+        let bias = if sub { -23 } else { 0 };
+        let b = x.to_bits();
+        let e = (b >> 23) as i32 - 127 + bias;
+        let j = (b >> 18) & 31;
+        let near_one = e == -1 && j == 31;
+        let m = if near_one {
+            x
+        } else {
+            f32::from_bits((b & 0x007f_ffff) | 0x3f80_0000)
+        };
+        let e = if near_one { 0 } else { e };
+        let j = if near_one { 0 } else { j as usize };
+        let c = 1.0 + j as f32 * 0.03125;
+        let r = (m - c) / c;
+        let p = r - r * r * (0.5 - r * (LN_C3 - r * (0.25 - r * LN_C5)));
+        let ef = e as f32;
+        let h = ef * LN2_HI + LNC_HI[j];
+        let lo = (ef * LN2_LO + LNC_LO[j]) + p;
+        let v = h + lo;
+        out[l] = if x0 == 0.0 {
+            f32::NEG_INFINITY
+        } else if x0.is_nan() || x0 < 0.0 {
+            f32::NAN
+        } else if x0 == f32::INFINITY {
+            x0
+        } else {
+            v
+        };
+    }
+    out
+}
+
+/// [`powf_f32`] of `W` lanes, bit for bit.
+#[inline(always)]
+pub fn powf_f32_lanes<const W: usize>(x: &[f32; W], y: &[f32; W]) -> [f32; W] {
+    let mut sq = [0.0f32; W];
+    for l in 0..W {
+        sq[l] = x[l] * x[l];
+    }
+    if y.iter().all(|&y| y == 2.0) {
+        return sq;
+    }
+    let mut arg = [0.0f32; W];
+    let ln = ln_f32_lanes(x);
+    for l in 0..W {
+        arg[l] = y[l] * ln[l];
+    }
+    let e = exp_f32_lanes(&arg);
+    let mut out = [0.0f32; W];
+    for l in 0..W {
+        out[l] = if y[l] == 2.0 { sq[l] } else { e[l] };
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -268,6 +367,24 @@ mod tests {
             // y ln x carries about half an ulp of its own size into the exponent.
             let bound = 2.0 + 4.0 * 3.0 * (q as f64).ln();
             assert!(ulps(powf_f32(q, 3.0), want) < bound, "{q}^3");
+        }
+    }
+
+    #[test]
+    fn lane_versions_equal_the_scalar_ones_bit_for_bit() {
+        // Every 4099th bit pattern of f32 (both signs, NaNs, infinities, subnormals), 8 at a time.
+        let xs: Vec<f32> = (0..=u32::MAX).step_by(4099).map(f32::from_bits).collect();
+        let same = |a: f32, b: f32| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
+        for chunk in xs.chunks_exact(8) {
+            let x: [f32; 8] = chunk.try_into().unwrap();
+            let (e, l) = (exp_f32_lanes(&x), ln_f32_lanes(&x));
+            let p = powf_f32_lanes(&x.map(f32::abs), &[3.0, 2.0, 0.5, 2.0, 20.0, 2.0, 1.0, 2.0]);
+            for k in 0..8 {
+                assert!(same(e[k], exp_f32(x[k])), "exp({:e})", x[k]);
+                assert!(same(l[k], ln_f32(x[k])), "ln({:e})", x[k]);
+                let y = [3.0, 2.0, 0.5, 2.0, 20.0, 2.0, 1.0, 2.0][k];
+                assert!(same(p[k], powf_f32(x[k].abs(), y)), "{:e}^{y}", x[k]);
+            }
         }
     }
 }

@@ -503,14 +503,14 @@ impl<const W: usize> Lane for F32s<W> {
     }
     #[inline(always)]
     fn exp_shared(self) -> Self {
-        self.map(super::exp_ln::exp_f32)
+        Self(super::exp_ln::exp_f32_lanes(&self.0))
     }
     #[inline(always)]
     fn ln_shared(self) -> Self {
-        self.map(super::exp_ln::ln_f32)
+        Self(super::exp_ln::ln_f32_lanes(&self.0))
     }
     #[inline(always)]
     fn powf_shared(self, y: Self) -> Self {
-        self.zip(y, super::exp_ln::powf_f32)
+        Self(super::exp_ln::powf_f32_lanes(&self.0, &y.0))
     }
 }
