@@ -196,7 +196,9 @@ fn resume_on_another_backend_is_refused_unless_forced_and_then_recorded() {
         },
     )
     .unwrap();
-    assert_eq!(r.backend, "cpu (1 thread)");
+    let cpu_name = CpuEvaluator::new(Some(1)).unwrap().name();
+    assert!(cpu_name.starts_with("cpu (1 thread"), "{cpu_name}");
+    assert_eq!(r.backend, cpu_name);
 
     let forced = SweepOptions {
         force_backend: true,
@@ -206,7 +208,7 @@ fn resume_on_another_backend_is_refused_unless_forced_and_then_recorded() {
     assert!(r.complete);
     let doc: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(part.join("sweep.json")).unwrap()).unwrap();
-    assert_eq!(doc["backend"], "cpu (1 thread) + gpu: test adapter");
+    assert_eq!(doc["backend"], format!("{cpu_name} + gpu: test adapter"));
 }
 
 fn cli(args: &[&str]) -> (i32, String) {
