@@ -311,7 +311,13 @@ fn evaluator(
         }
         _ => {}
     }
-    let cpu = || -> Result<Box<dyn Evaluator>> { Ok(Box::new(CpuEvaluator::new(a.threads)?)) };
+    let cpu = || -> Result<Box<dyn Evaluator>> {
+        Ok(Box::new(if choice == BackendChoice::CpuScalar {
+            CpuEvaluator::scalar(a.threads)?
+        } else {
+            CpuEvaluator::new(a.threads)?
+        }))
+    };
     let opts = GpuOptions {
         adapter: a.adapter.clone(),
         steps_per_chunk: a.steps_per_chunk,
