@@ -1,7 +1,7 @@
 //! The figure flags shared by `run --plot` and `validate --plot`.
 
 use clap::Args;
-use swarmfield::report::figures::{FigureOptions, SnapshotTime, Snapshots, MAX_SNAPSHOTS};
+use swarmfield::report::figures::{FigureOptions, Page, SnapshotTime, Snapshots, MAX_SNAPSHOTS};
 
 #[derive(Args, Debug, Clone)]
 pub struct FigureArgs {
@@ -13,15 +13,53 @@ pub struct FigureArgs {
     /// Do not write formation.gif.
     #[arg(long)]
     pub no_gif: bool,
+    /// Size of every static figure in inches, WIDTH,HEIGHT (e.g. 3.5,2.8 for a journal column);
+    /// the layout is fitted so that text printed at this size has --font-pt points.
+    #[arg(long, value_name = "W,H", value_parser = parse_size)]
+    pub size: Option<[f64; 2]>,
+    /// Tick-label size in points at --size (titles and legends scale with it).
+    #[arg(long, value_name = "PT", default_value_t = 8.0, requires = "size")]
+    pub font_pt: f64,
+    /// PNG resolution in pixels per inch (30 to 1200; default: one pixel per layout pixel, about
+    /// 100 per inch without --size).
+    #[arg(long, value_name = "DPI")]
+    pub dpi: Option<f64>,
+    /// Also write every static figure as PDF (vector, text embedded) beside its SVG and PNG.
+    #[arg(long)]
+    pub pdf: bool,
 }
 
 impl FigureArgs {
-    pub fn options(&self) -> FigureOptions {
-        FigureOptions {
+    /// The figure options, or a usage error naming the flag and what is allowed.
+    pub fn options(&self) -> Result<FigureOptions, swarmfield::error::Error> {
+        let page = Page {
+            size_in: self.size,
+            font_pt: self.font_pt,
+            dpi: self.dpi,
+            pdf: self.pdf,
+        };
+        page.check()
+            .map_err(|e| swarmfield::error::Error::Usage(format!("--size/--font-pt/--dpi: {e}")))?;
+        Ok(FigureOptions {
             gif: !self.no_gif,
             snapshots: self.snapshots.clone(),
-        }
+            page,
+        })
     }
+}
+
+/// `--size W,H` in inches.
+fn parse_size(s: &str) -> Result<[f64; 2], String> {
+    let bad = || format!("`{s}` is not a size; allowed: WIDTH,HEIGHT in inches, e.g. 3.5,2.8");
+    let (w, h) = s.split_once(',').ok_or_else(bad)?;
+    let (w, h): (f64, f64) = (
+        w.trim().parse().map_err(|_| bad())?,
+        h.trim().parse().map_err(|_| bad())?,
+    );
+    if !(w.is_finite() && h.is_finite()) {
+        return Err(bad());
+    }
+    Ok([w, h])
 }
 
 /// "wrote DIR/{path_map,snapshots,velocity,spacing}.{svg,png} and DIR/formation.gif".
@@ -32,7 +70,8 @@ pub fn wrote_line(dir: &std::path::Path, a: &FigureArgs) -> String {
     } else {
         "path_map,snapshots,velocity,spacing"
     };
-    let mut s = format!("wrote {d}/{{{stems}}}.{{svg,png}}");
+    let ext = if a.pdf { "svg,png,pdf" } else { "svg,png" };
+    let mut s = format!("wrote {d}/{{{stems}}}.{{{ext}}}");
     if !a.no_gif {
         s += &format!(" and {d}/formation.gif");
     }

@@ -35,6 +35,7 @@ pub struct RunArgs {
 
 pub fn run(a: RunArgs) -> Result<()> {
     a.reward.check()?;
+    let figure_opts = a.figures.options()?;
     if a.plot && a.out.is_none() {
         return Err(Error::Usage(
             "--plot needs --out DIR (the directory the figures are written to)".into(),
@@ -61,7 +62,7 @@ pub fn run(a: RunArgs) -> Result<()> {
         write_atomic(&dir.join("metrics.json"), |w| w.write_all(json.as_bytes()))?;
         if let (true, Some(trace)) = (a.plot, &trace) {
             let flight = swarmfield::report::figures::Flight::new(&sc, trace, &s);
-            swarmfield::report::figures::flight_figures(dir, &flight, &a.figures.options())?;
+            swarmfield::report::figures::flight_figures(dir, &flight, &figure_opts)?;
         }
     }
     match a.format {

@@ -101,6 +101,7 @@ fn single(
     sc: &swarmfield::scenario::Scenario,
     physics: PhysicsSettings,
 ) -> Result<()> {
+    let figure_opts = a.figures.options()?;
     let opts = ValidateOptions {
         physics,
         keep_traces: a.out.is_some(),
@@ -121,7 +122,7 @@ fn single(
             let flight = Flight::new(sc, trace, &v.cosim)
                 .with_simulator(COSIMULATION)
                 .with_contacts(&marks);
-            figures::flight_figures(dir, &flight, &a.figures.options())?;
+            figures::flight_figures(dir, &flight, &figure_opts)?;
         }
     }
     match a.format {

@@ -5,7 +5,7 @@ use crate::support::read_text as read;
 use swarmfield::control::Mode;
 use swarmfield::report::figures::style;
 use swarmfield::report::figures::{
-    self, ContactMark, FigureOptions, Flight, ScatterColour, SnapshotTime, Snapshots, Sweep,
+    self, ContactMark, FigureOptions, Flight, Page, ScatterColour, SnapshotTime, Snapshots, Sweep,
     SweepPoint,
 };
 use swarmfield::study::fly_traced;
@@ -93,7 +93,7 @@ fn curves<'a>(els: &'a [El], c: &str) -> Vec<&'a El> {
 fn path_map_svg_has_one_curve_per_uav_and_a_disc_and_ring_per_obstacle() {
     let (sc, s, trace) = fly(Preset::IapfOptimal);
     let dir = tempfile::tempdir().unwrap();
-    figures::path_map(dir.path(), &Flight::new(&sc, &trace, &s)).unwrap();
+    figures::path_map(dir.path(), &Flight::new(&sc, &trace, &s), &Page::default()).unwrap();
     let els = elements(&read(&dir.path().join("path_map.svg")));
 
     for i in 0..sc.n() {
@@ -199,7 +199,7 @@ fn contacts_are_marked_from_the_run_and_from_an_extra_record() {
     let dir = tempfile::tempdir().unwrap();
     let (sc, s, t) = fly(Preset::IapfOptimal);
     assert!(s.collision.is_none());
-    figures::path_map(dir.path(), &Flight::new(&sc, &t, &s)).unwrap();
+    figures::path_map(dir.path(), &Flight::new(&sc, &t, &s), &Page::default()).unwrap();
     let clean = contact_lines(&read(&dir.path().join("path_map.svg")));
 
     let extra = [ContactMark {
@@ -207,7 +207,12 @@ fn contacts_are_marked_from_the_run_and_from_an_extra_record() {
         pos: [3.0, 1.0],
         what: "UAV2 - UAV3".into(),
     }];
-    figures::path_map(dir.path(), &Flight::new(&sc, &t, &s).with_contacts(&extra)).unwrap();
+    figures::path_map(
+        dir.path(),
+        &Flight::new(&sc, &t, &s).with_contacts(&extra),
+        &Page::default(),
+    )
+    .unwrap();
     let svg = read(&dir.path().join("path_map.svg"));
     assert_eq!(
         contact_lines(&svg),
@@ -223,7 +228,7 @@ fn contacts_are_marked_from_the_run_and_from_an_extra_record() {
     let c = s
         .collision
         .expect("conventional APF collides at obstacle 1");
-    figures::path_map(dir.path(), &Flight::new(&sc, &t, &s)).unwrap();
+    figures::path_map(dir.path(), &Flight::new(&sc, &t, &s), &Page::default()).unwrap();
     let svg = read(&dir.path().join("path_map.svg"));
     assert_eq!(
         contact_lines(&svg),
@@ -237,7 +242,7 @@ fn contacts_are_marked_from_the_run_and_from_an_extra_record() {
 fn velocity_curves_stay_between_the_vmax_lines() {
     let (sc, s, t) = fly(Preset::IapfOptimal);
     let dir = tempfile::tempdir().unwrap();
-    figures::velocity(dir.path(), &Flight::new(&sc, &t, &s)).unwrap();
+    figures::velocity(dir.path(), &Flight::new(&sc, &t, &s), &Page::default()).unwrap();
     let els = elements(&read(&dir.path().join("velocity.svg")));
     // The dashed limit lines: four heights, +vmax and -vmax in each panel, each made of many
     // dashes across the time axis (the legend glyph has only three).
@@ -288,7 +293,7 @@ fn graph_links(sc: &Scenario) -> Vec<(usize, usize)> {
 fn spacing_has_one_curve_per_graph_link_and_the_reference_levels() {
     let (sc, s, t) = fly(Preset::IapfNonoptimal);
     let dir = tempfile::tempdir().unwrap();
-    figures::spacing(dir.path(), &Flight::new(&sc, &t, &s)).unwrap();
+    figures::spacing(dir.path(), &Flight::new(&sc, &t, &s), &Page::default()).unwrap();
     let svg = read(&dir.path().join("spacing.svg"));
     let els = elements(&svg);
     let links = graph_links(&sc);
@@ -356,7 +361,7 @@ fn spacing_of_many_links_is_a_band_and_the_formation_error() {
     let (s, t) = fly_traced(&sc).expect("flight");
     assert_eq!(graph_links(&sc).len(), 28);
     let dir = tempfile::tempdir().unwrap();
-    figures::spacing(dir.path(), &Flight::new(&sc, &t, &s)).unwrap();
+    figures::spacing(dir.path(), &Flight::new(&sc, &t, &s), &Page::default()).unwrap();
     let svg = read(&dir.path().join("spacing.svg"));
     let els = elements(&svg);
     let per_link: usize = (0..12)
@@ -706,7 +711,13 @@ fn snapshots_show_one_body_per_uav_and_the_graph_links_at_each_time() {
     assert_eq!(steps.len(), 4);
     assert_eq!(*steps.last().unwrap(), t.steps() - 1);
     let dir = tempfile::tempdir().unwrap();
-    figures::snapshots(dir.path(), &Flight::new(&sc, &t, &s), &steps).unwrap();
+    figures::snapshots(
+        dir.path(),
+        &Flight::new(&sc, &t, &s),
+        &steps,
+        &Page::default(),
+    )
+    .unwrap();
     let svg = read(&dir.path().join("snapshots.svg"));
     let els = elements(&svg);
     let near = |e: &El, p: (f64, f64)| (e.num("cx") - p.0).hypot(e.num("cy") - p.1) <= 3.0;
@@ -795,8 +806,8 @@ fn escape_intervals_are_shaded_once_per_interval_in_velocity_and_spacing() {
     let (sc, s, t) = fly(Preset::IapfOptimal);
     let dir = tempfile::tempdir().unwrap();
     let f = Flight::new(&sc, &t, &s);
-    figures::velocity(dir.path(), &f).unwrap();
-    figures::spacing(dir.path(), &f).unwrap();
+    figures::velocity(dir.path(), &f, &Page::default()).unwrap();
+    figures::spacing(dir.path(), &f, &Page::default()).unwrap();
     let mut any = false;
     for (file, panels) in [("velocity.svg", 2), ("spacing.svg", 1)] {
         let els = elements(&read(&dir.path().join(file)));
@@ -833,4 +844,30 @@ fn escape_intervals_are_shaded_once_per_interval_in_velocity_and_spacing() {
         }
     }
     assert!(any, "the paper scenario enters ESCAPE (docs/model.md 7)");
+}
+
+#[test]
+fn a_column_wide_page_writes_a_pdf_and_a_png_at_the_asked_resolution() {
+    let (sc, s, t) = fly(Preset::IapfOptimal);
+    let dir = tempfile::tempdir().unwrap();
+    let page = Page {
+        size_in: Some([3.5, 3.0]),
+        font_pt: 8.0,
+        dpi: Some(150.0),
+        pdf: true,
+    };
+    let files = figures::path_map(dir.path(), &Flight::new(&sc, &t, &s), &page).unwrap();
+    assert_eq!(files.len(), 3, "SVG, PNG and PDF");
+    let (w, h, _, _) = decode_png(&dir.path().join("path_map.png"));
+    assert_eq!((w, h), (525, 450), "3.5 x 3 in at 150 dpi");
+    let pdf = std::fs::read(dir.path().join("path_map.pdf")).unwrap();
+    assert!(pdf.starts_with(b"%PDF-"));
+    // The page is 3.5 x 3 in: 252 x 216 pt.
+    let text = String::from_utf8_lossy(&pdf);
+    assert!(
+        text.contains("/MediaBox [0 0 252 216]"),
+        "PDF page is not 3.5 x 3 in"
+    );
+    // The text is embedded as text with the figure font, not as outlines only.
+    assert!(text.contains("DejaVu"), "PDF lacks the embedded font");
 }

@@ -3,6 +3,7 @@
 //! formatting.
 
 use super::inputs::Flight;
+use super::options::Page;
 use super::style::{self, size, FONT};
 use crate::error::{Error, Result};
 use plotters::chart::MeshStyle;
@@ -33,28 +34,39 @@ pub(super) trait StaticFigure {
         DB::ErrorType: 'static;
 }
 
-/// Writes `<stem>.svg` and `<stem>.png` of `fig`; returns both paths.
-pub(super) fn save<F: StaticFigure>(fig: &F, stem: &Path) -> Result<Vec<PathBuf>> {
+/// Writes `<stem>.svg` and `<stem>.png` of `fig` (and `<stem>.pdf` with `page.pdf`) at the size
+/// and resolution of `page`; returns the paths.
+pub(super) fn save<F: StaticFigure>(fig: &F, stem: &Path, page: &Page) -> Result<Vec<PathBuf>> {
     style::ensure_fonts();
+    let size = page.canvas(F::SIZE);
     let svg = stem.with_extension("svg");
     let mut text = String::new();
     {
-        let root = SVGBackend::with_string(&mut text, F::SIZE).into_drawing_area();
+        let root = SVGBackend::with_string(&mut text, size).into_drawing_area();
         fig.draw(&root, false)
             .map_err(|e| Error::io(&svg, format!("cannot draw figure: {e}")))?;
         root.present()
             .map_err(|e| Error::io(&svg, format!("cannot draw figure: {e}")))?;
     }
-    std::fs::write(&svg, text).map_err(|e| Error::io(&svg, e))?;
+    std::fs::write(&svg, &text).map_err(|e| Error::io(&svg, e))?;
     let png = stem.with_extension("png");
-    {
-        let root = BitMapBackend::new(&png, F::SIZE).into_drawing_area();
-        fig.draw(&root, true)
-            .map_err(|e| Error::io(&png, format!("cannot draw figure: {e}")))?;
-        root.present()
-            .map_err(|e| Error::io(&png, format!("cannot write PNG: {e}")))?;
+    match page.dpi {
+        Some(dpi) => super::publish::write_png(&text, dpi / page.layout_ppi(), &png)?,
+        None => {
+            let root = BitMapBackend::new(&png, size).into_drawing_area();
+            fig.draw(&root, true)
+                .map_err(|e| Error::io(&png, format!("cannot draw figure: {e}")))?;
+            root.present()
+                .map_err(|e| Error::io(&png, format!("cannot write PNG: {e}")))?;
+        }
     }
-    Ok(vec![svg, png])
+    let mut out = vec![svg, png];
+    if page.pdf {
+        let pdf = stem.with_extension("pdf");
+        super::publish::write_pdf(&text, page.layout_ppi(), &pdf)?;
+        out.push(pdf);
+    }
+    Ok(out)
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -13,6 +13,7 @@ mod inputs;
 mod map;
 mod options;
 mod path_map;
+mod publish;
 mod snapshots;
 mod spacing;
 pub mod style;
@@ -24,7 +25,7 @@ pub use inputs::{
     contact_marks, ContactMark, Flight, ScatterColour, Sweep, SweepPoint, COSIMULATION,
     FAST_SIMULATOR,
 };
-pub use options::{FigureOptions, SnapshotTime, Snapshots, MAX_SNAPSHOTS};
+pub use options::{FigureOptions, Page, SnapshotTime, Snapshots, MAX_SNAPSHOTS};
 pub use path_map::path_map;
 pub use snapshots::snapshots;
 pub use spacing::spacing;
@@ -46,14 +47,15 @@ pub const SWEEP: &str = "sweep_scatter";
 /// `opts.snapshots` selects none) and, with `opts.gif`, `formation.gif`; returns every file.
 pub fn flight_figures(dir: &Path, f: &Flight, opts: &FigureOptions) -> Result<Vec<PathBuf>> {
     crate::output::ensure_dir(dir)?;
-    let mut out = path_map(dir, f)?;
+    let page = &opts.page;
+    let mut out = path_map(dir, f, page)?;
     let times: Vec<f64> = (0..f.trace.steps()).map(|k| f.trace.at(k, 0).t).collect();
     let steps = opts.snapshots.steps(&times);
     if !steps.is_empty() {
-        out.extend(snapshots(dir, f, &steps)?);
+        out.extend(snapshots(dir, f, &steps, page)?);
     }
-    out.extend(velocity(dir, f)?);
-    out.extend(spacing(dir, f)?);
+    out.extend(velocity(dir, f, page)?);
+    out.extend(spacing(dir, f, page)?);
     if opts.gif {
         let p = dir.join(ANIMATION);
         animation(&p, f)?;

@@ -72,22 +72,125 @@ impl Snapshots {
     }
 }
 
+/// Physical size, resolution and formats of the static figures.
+///
+/// Figures are laid out in layout pixels: text, markers and margins have fixed layout sizes (tick
+/// labels 18 px), and the canvas is as many layout pixels as the figure needs. Without a size the
+/// canvas is each figure's own (about 1100 x 900) at 100 layout pixels per inch. With `size_in`
+/// the canvas becomes `size_in` inches at `18 px * 72 / font_pt` layout pixels per inch, so that
+/// printed at that size the tick labels are `font_pt` points and everything else scales with
+/// them. SVG and PDF carry the layout (the PDF page is `size_in` inches); the PNG has one pixel
+/// per layout pixel, or `dpi` pixels per inch when set (rendered from the SVG).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Page {
+    /// Figure size in inches (width, height).
+    pub size_in: Option<[f64; 2]>,
+    /// Tick-label size in points at `size_in` (default 8; titles and legends scale with it).
+    pub font_pt: f64,
+    /// PNG resolution in pixels per inch.
+    pub dpi: Option<f64>,
+    /// Also write `<stem>.pdf` (vector, text embedded) beside the SVG and PNG.
+    pub pdf: bool,
+}
+
+impl Default for Page {
+    fn default() -> Self {
+        Self {
+            size_in: None,
+            font_pt: 8.0,
+            dpi: None,
+            pdf: false,
+        }
+    }
+}
+
+/// Tick-label size in layout pixels (the layout's reference text size).
+const TICK_LAYOUT_PX: f64 = 18.0;
+/// Layout pixels per inch without a size.
+const DEFAULT_LAYOUT_PPI: f64 = 100.0;
+/// Smallest layout canvas (px): below, the legend column and the axis labels leave no plot.
+const MIN_CANVAS: (f64, f64) = (560.0, 420.0);
+/// Largest PNG side (px), which bounds the bitmap's memory.
+const MAX_PNG_PX: f64 = 8000.0;
+
+impl Page {
+    /// Layout pixels per inch.
+    pub fn layout_ppi(&self) -> f64 {
+        match self.size_in {
+            Some(_) => TICK_LAYOUT_PX * 72.0 / self.font_pt,
+            None => DEFAULT_LAYOUT_PPI,
+        }
+    }
+
+    /// The layout canvas (px) of a figure whose own canvas is `own`.
+    pub fn canvas(&self, own: (u32, u32)) -> (u32, u32) {
+        match self.size_in {
+            Some([w, h]) => {
+                let ppi = self.layout_ppi();
+                ((w * ppi).round() as u32, (h * ppi).round() as u32)
+            }
+            None => own,
+        }
+    }
+
+    /// Checks the ranges: size 1 to 40 in, font 4 to 30 pt, dpi 30 to 1200, a layout canvas of at
+    /// least 560 x 420 px (the size in inches times `18 * 72 / font_pt`) and a PNG of at most
+    /// 8000 px a side. The message names the setting and what is allowed.
+    pub fn check(&self) -> std::result::Result<(), String> {
+        if let Some([w, h]) = self.size_in {
+            if !(1.0..=40.0).contains(&w) || !(1.0..=40.0).contains(&h) {
+                return Err(format!("size {w} x {h} in: each side must be 1 to 40 in"));
+            }
+        }
+        if !(4.0..=30.0).contains(&self.font_pt) {
+            return Err(format!("font size {} pt: allowed 4 to 30 pt", self.font_pt));
+        }
+        if let Some([w, h]) = self.size_in {
+            let ppi = self.layout_ppi();
+            if w * ppi < MIN_CANVAS.0 || h * ppi < MIN_CANVAS.1 {
+                let pt = TICK_LAYOUT_PX * 72.0 / (MIN_CANVAS.0 / w).max(MIN_CANVAS.1 / h);
+                return Err(format!(
+                    "{w} x {h} in leaves no room for {} pt text; allowed: at most {:.1} pt at this size, or a larger size",
+                    self.font_pt,
+                    pt
+                ));
+            }
+        }
+        if let Some(d) = self.dpi {
+            if !(30.0..=1200.0).contains(&d) {
+                return Err(format!("dpi {d}: allowed 30 to 1200"));
+            }
+            let (w, h) = self.canvas((1200, 940));
+            let s = d / self.layout_ppi();
+            if w as f64 * s > MAX_PNG_PX || h as f64 * s > MAX_PNG_PX {
+                return Err(format!(
+                    "dpi {d} gives a PNG over {MAX_PNG_PX} px a side; allowed: a smaller --dpi or --size"
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
 /// What [`flight_figures`](super::flight_figures) writes besides the path map, velocity and
-/// spacing figures.
+/// spacing figures, and how.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FigureOptions {
     /// Write `formation.gif`.
     pub gif: bool,
     /// Times of the formation snapshot figure (`snapshots.svg`, `.png`); `Evenly(0)` skips it.
     pub snapshots: Snapshots,
+    /// Size, resolution and formats of the static figures.
+    pub page: Page,
 }
 
 impl Default for FigureOptions {
-    /// Every figure: the GIF and four evenly spaced snapshots.
+    /// Every figure: the GIF and four evenly spaced snapshots, SVG and PNG at the default layout.
     fn default() -> Self {
         Self {
             gif: true,
             snapshots: Snapshots::default(),
+            page: Page::default(),
         }
     }
 }
@@ -103,6 +206,34 @@ impl FigureOptions {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_column_wide_page_scales_the_layout_to_the_font() {
+        let p = Page {
+            size_in: Some([3.5, 2.8]),
+            font_pt: 8.0,
+            dpi: Some(300.0),
+            pdf: true,
+        };
+        assert_eq!(p.check(), Ok(()));
+        // 8 pt ticks: 18 layout px per 8/72 in, so 162 px per inch.
+        assert!((p.layout_ppi() - 162.0).abs() < 1e-9);
+        assert_eq!(p.canvas((1, 1)), (567, 454));
+        assert!(Page { font_pt: 12.0, ..p }.check().is_err());
+        assert!(Page {
+            dpi: Some(5000.0),
+            ..p
+        }
+        .check()
+        .is_err());
+        assert!(Page {
+            size_in: Some([0.5, 3.0]),
+            ..p
+        }
+        .check()
+        .is_err());
+        assert_eq!(Page::default().canvas((1120, 940)), (1120, 940));
+    }
 
     #[test]
     fn snapshot_steps_map_times_to_samples() {

@@ -7,6 +7,7 @@ use super::frame::{
 };
 use super::inputs::{ContactMark, Flight};
 use super::map::{draw_obstacles, map_chart, tolerance_px};
+use super::options::Page;
 use super::style::{self, size};
 use super::PATH_MAP;
 use crate::error::Result;
@@ -16,8 +17,8 @@ use std::path::{Path, PathBuf};
 
 /// Writes `path_map.{svg,png}` into `dir`: trajectories, start and target markers, obstacles and
 /// their field radius d0, ESCAPE entries and contacts.
-pub fn path_map(dir: &Path, f: &Flight) -> Result<Vec<PathBuf>> {
-    save(&PathMap(f), &dir.join(PATH_MAP))
+pub fn path_map(dir: &Path, f: &Flight, page: &Page) -> Result<Vec<PathBuf>> {
+    save(&PathMap(f), &dir.join(PATH_MAP), page)
 }
 
 /// Radius of the end mark (px).

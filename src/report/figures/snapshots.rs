@@ -8,6 +8,7 @@ use super::frame::{
 };
 use super::inputs::Flight;
 use super::map::{body_px, body_to_scale, draw_obstacles, map_chart, tolerance_px};
+use super::options::Page;
 use super::style::{self, size};
 use super::SNAPSHOTS;
 use crate::error::Result;
@@ -17,13 +18,13 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::path::{Path, PathBuf};
 
 /// Writes `snapshots.{svg,png}` into `dir`: the formation at the trace samples `steps`.
-pub fn snapshots(dir: &Path, f: &Flight, steps: &[usize]) -> Result<Vec<PathBuf>> {
+pub fn snapshots(dir: &Path, f: &Flight, steps: &[usize], page: &Page) -> Result<Vec<PathBuf>> {
     let steps: Vec<usize> = steps
         .iter()
         .copied()
         .filter(|&k| k < f.trace.steps())
         .collect();
-    save(&Snapshots { f, steps: &steps }, &dir.join(SNAPSHOTS))
+    save(&Snapshots { f, steps: &steps }, &dir.join(SNAPSHOTS), page)
 }
 
 struct Snapshots<'a> {

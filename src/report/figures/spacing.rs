@@ -9,6 +9,7 @@ use super::frame::{
     DrawResult, Glyph, StaticFigure, LEGEND_W,
 };
 use super::inputs::Flight;
+use super::options::Page;
 use super::style::{self, size};
 use super::SPACING;
 use crate::error::Result;
@@ -19,8 +20,8 @@ use std::path::{Path, PathBuf};
 
 /// Writes `spacing.{svg,png}`: the link distances over time with the desired distances, the
 /// closest pair and the collision distance 2 rho.
-pub fn spacing(dir: &Path, f: &Flight) -> Result<Vec<PathBuf>> {
-    save(&Spacing(f), &dir.join(SPACING))
+pub fn spacing(dir: &Path, f: &Flight, page: &Page) -> Result<Vec<PathBuf>> {
+    save(&Spacing(f), &dir.join(SPACING), page)
 }
 
 /// Most links drawn (and named) one by one.

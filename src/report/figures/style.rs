@@ -12,7 +12,7 @@ use std::sync::Once;
 /// The font family every figure uses (registered under this name).
 pub const FONT: &str = "sans-serif";
 
-static FONT_BYTES: &[u8] = include_bytes!("../../../assets/fonts/DejaVuSans.ttf");
+pub(super) static FONT_BYTES: &[u8] = include_bytes!("../../../assets/fonts/DejaVuSans.ttf");
 static REGISTER: Once = Once::new();
 
 /// Registers the embedded font with plotters (idempotent, thread-safe). Every drawing entry point

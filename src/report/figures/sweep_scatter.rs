@@ -21,7 +21,11 @@ use std::path::{Path, PathBuf};
 /// Writes `sweep_scatter.{svg,png}` into `dir`.
 pub fn sweep_scatter(dir: &Path, s: &Sweep) -> Result<Vec<PathBuf>> {
     crate::output::ensure_dir(dir)?;
-    save(&Scatter(s), &dir.join(SWEEP))
+    save(
+        &Scatter(s),
+        &dir.join(SWEEP),
+        &super::options::Page::default(),
+    )
 }
 
 /// Draws `sweep_scatter.{svg,png}` into `dir` from a tuner's candidate statistics, coloured by

@@ -6,6 +6,7 @@ use super::frame::{
     uav_rows, DrawResult, Glyph, StaticFigure, LEGEND_W, MARGIN, X_LABEL, Y_LABEL,
 };
 use super::inputs::Flight;
+use super::options::Page;
 use super::style::{self, size};
 use super::VELOCITY;
 use crate::error::Result;
@@ -15,8 +16,8 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::path::{Path, PathBuf};
 
 /// Writes `velocity.{svg,png}`: vx and vy of every UAV over time with +/- vmax.
-pub fn velocity(dir: &Path, f: &Flight) -> Result<Vec<PathBuf>> {
-    save(&Velocity(f), &dir.join(VELOCITY))
+pub fn velocity(dir: &Path, f: &Flight, page: &Page) -> Result<Vec<PathBuf>> {
+    save(&Velocity(f), &dir.join(VELOCITY), page)
 }
 
 struct Velocity<'a>(&'a Flight<'a>);

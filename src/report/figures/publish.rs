@@ -1,0 +1,62 @@
+//! Publication formats made from a figure's SVG: a vector PDF (svg2pdf, text embedded with the
+//! figure font) and a PNG at a chosen resolution (resvg), both through one usvg tree that reads
+//! the SVG with the embedded DejaVu Sans as its sans-serif family.
+
+use super::style::FONT_BYTES;
+use crate::error::{Error, Result};
+use resvg::{tiny_skia, usvg};
+use std::path::Path;
+use std::sync::{Arc, OnceLock};
+
+/// The font database with the embedded font, built once.
+fn fonts() -> Arc<usvg::fontdb::Database> {
+    static DB: OnceLock<Arc<usvg::fontdb::Database>> = OnceLock::new();
+    DB.get_or_init(|| {
+        let mut db = usvg::fontdb::Database::new();
+        db.load_font_data(FONT_BYTES.to_vec());
+        db.set_sans_serif_family("DejaVu Sans");
+        Arc::new(db)
+    })
+    .clone()
+}
+
+/// The SVG text as a usvg tree.
+fn tree(svg: &str, path: &Path) -> Result<usvg::Tree> {
+    let opt = usvg::Options {
+        fontdb: fonts(),
+        font_family: "DejaVu Sans".into(),
+        ..usvg::Options::default()
+    };
+    usvg::Tree::from_str(svg, &opt).map_err(|e| Error::io(path, format!("cannot read figure: {e}")))
+}
+
+/// Writes `svg` as a PDF whose page is the SVG's canvas at `ppi` layout pixels per inch.
+pub(super) fn write_pdf(svg: &str, ppi: f64, path: &Path) -> Result<()> {
+    let t = tree(svg, path)?;
+    let pdf = svg2pdf::to_pdf(
+        &t,
+        svg2pdf::ConversionOptions::default(),
+        svg2pdf::PageOptions { dpi: ppi as f32 },
+    )
+    .map_err(|e| Error::io(path, format!("cannot write PDF: {e}")))?;
+    std::fs::write(path, pdf).map_err(|e| Error::io(path, e))
+}
+
+/// Writes `svg` as a PNG scaled by `scale` (PNG pixels per layout pixel).
+pub(super) fn write_png(svg: &str, scale: f64, path: &Path) -> Result<()> {
+    let t = tree(svg, path)?;
+    let s = scale as f32;
+    let size = t.size();
+    let (w, h) = (
+        (size.width() * s).round().max(1.0) as u32,
+        (size.height() * s).round().max(1.0) as u32,
+    );
+    let mut pm = tiny_skia::Pixmap::new(w, h)
+        .ok_or_else(|| Error::io(path, format!("cannot make a {w} x {h} px image")))?;
+    pm.fill(tiny_skia::Color::WHITE);
+    resvg::render(&t, tiny_skia::Transform::from_scale(s, s), &mut pm.as_mut());
+    let png = pm
+        .encode_png()
+        .map_err(|e| Error::io(path, format!("cannot write PNG: {e}")))?;
+    std::fs::write(path, png).map_err(|e| Error::io(path, e))
+}
