@@ -181,7 +181,17 @@ where
         text_style(size::LEGEND).pos(Pos::new(HPos::Left, VPos::Center)),
     ))?;
     y += row_h;
-    for (g, label) in rows {
+    let bottom = area.dim_in_pixel().1 as i32 - row_h / 2;
+    for (k, (g, label)) in rows.iter().enumerate() {
+        // Rows that would run off a small canvas are cut, the cut marked.
+        if y > bottom && k + 1 < rows.len() {
+            area.draw(&Text::new(
+                format!("... {} more", rows.len() - k),
+                (x0, y - row_h / 2),
+                text_style(size::NOTE).pos(Pos::new(HPos::Left, VPos::Center)),
+            ))?;
+            break;
+        }
         let (gx, gy) = (x0 + 18, y);
         match *g {
             Glyph::Line(c) => area.draw(&PathElement::new(
