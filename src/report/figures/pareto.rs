@@ -41,6 +41,7 @@ pub fn pareto_figure(
             title,
         },
         &dir.join(PARETO),
+        &super::options::Page::default(),
     )
 }
 
