@@ -1,19 +1,46 @@
 //! `swarmfield compare`: the paper's controller variants on one scenario.
 
-use super::common::{load_scenario, Format, RewardArgs};
-use super::io::outln;
-use clap::Args;
+use super::common::{load_scenario, RewardArgs};
+use super::io::{out, outln};
+use clap::{Args, ValueEnum};
+use std::path::PathBuf;
 use swarmfield::error::Result;
+use swarmfield::output::compare::{compare_csv, compare_markdown, CompareRow};
+use swarmfield::output::files::{write_atomic, write_resolved_scenario, RESOLVED_SCENARIO};
 use swarmfield::output::metrics::MetricsDoc;
-use swarmfield::report::text::fmt_t;
-use swarmfield::study::compare;
+use swarmfield::output::{ensure_dir, weights};
+use swarmfield::report::text::compare_table;
+use swarmfield::scenario::Preset;
+use swarmfield::study::{compare, fly_summary};
+
+/// Output format of `compare` on stdout.
+#[derive(ValueEnum, Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum CompareFormat {
+    /// Readable table.
+    #[default]
+    Text,
+    /// One metrics document per row (the keys of metrics.json, plus `preset`).
+    Json,
+    /// One line per row, header first.
+    Csv,
+    /// A Markdown table.
+    Md,
+}
 
 #[derive(Args, Debug)]
 pub struct CompareArgs {
-    /// Scenario file (default: the built-in paper scenario).
-    pub scenario: Option<std::path::PathBuf>,
-    #[arg(long, value_enum, default_value_t = Format::Text)]
-    pub format: Format,
+    /// Scenario file (TOML; `-` reads standard input). Default: the built-in paper scenario.
+    pub scenario: Option<PathBuf>,
+    /// Output format on stdout.
+    #[arg(long, value_enum, default_value_t = CompareFormat::Text)]
+    pub format: CompareFormat,
+    /// Weights file (e.g. a sweep's best.toml); adds a row flying `iapf-optimal` with these
+    /// weights beside the five presets.
+    #[arg(long, value_name = "FILE")]
+    pub weights: Option<PathBuf>,
+    /// Directory for compare.json, compare.csv, compare.md and scenario.resolved.toml.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
     #[command(flatten)]
     pub reward: RewardArgs,
 }
@@ -21,66 +48,44 @@ pub struct CompareArgs {
 pub fn run(a: CompareArgs) -> Result<()> {
     a.reward.check()?;
     let sc = load_scenario(a.scenario.as_deref())?;
-    let rows = compare(&sc)?;
-    if a.format == Format::Json {
-        let docs: Vec<_> = rows
-            .iter()
-            .map(|(p, s)| MetricsDoc {
-                preset: Some(p.name()),
-                ..MetricsDoc::new(&sc.clone().with_preset(*p), s, a.reward.c1, a.reward.c2)
-            })
-            .collect();
-        outln!("{}", serde_json::to_string_pretty(&docs).expect("json"))?;
-        return Ok(());
+    let mut rows: Vec<CompareRow> = compare(&sc)?
+        .into_iter()
+        .map(|(p, s)| CompareRow::new(p, sc.clone().with_preset(p), s))
+        .collect::<Result<_>>()?;
+    if let Some(path) = &a.weights {
+        let tuned = sc
+            .clone()
+            .with_preset(Preset::IapfOptimal)
+            .with_weights(weights::load(path)?);
+        let s = fly_summary(&tuned)?;
+        rows.push(CompareRow::new(Preset::IapfOptimal, tuned, s)?);
     }
-    outln!(
-        "scenario {} ({} UAVs, {} obstacles), c1 = {}, c2 = {}",
-        sc.name,
-        sc.n(),
-        sc.obstacles.len(),
-        a.reward.c1,
-        a.reward.c2
-    )?;
-    outln!(
-        "{:<26} {:<28} {:>7} {:>7} {:>7} {:>7} {:>8} {:>9}  escape",
-        "preset",
-        "outcome",
-        "t [s]",
-        "max d",
-        "min d",
-        "max chg",
-        "min clr",
-        "Reward"
-    )?;
-    for (p, s) in &rows {
-        let r = s.reward(a.reward.c1, a.reward.c2);
-        let esc = s
-            .escape_uavs()
-            .iter()
-            .map(|i| (i + 1).to_string())
-            .collect::<Vec<_>>()
-            .join(",");
-        outln!(
-            "{:<26} {:<28} {:>7} {:>7.2} {:>7.2} {:>7.2} {:>8} {:>9}  {}",
-            p.name(),
-            s.outcome_label(),
-            fmt_t(Some(s.t_end)),
-            s.max_spacing,
-            s.min_spacing,
-            s.max_spacing_change,
-            if s.min_obstacle_distance.is_finite() {
-                format!("{:.2}", s.min_obstacle_distance)
-            } else {
-                "-".into()
-            },
-            if r.is_finite() {
-                format!("{r:.3}")
-            } else {
-                "-inf".into()
-            },
-            if esc.is_empty() { "-".into() } else { esc }
-        )?;
+    let (c1, c2) = (a.reward.c1, a.reward.c2);
+    let docs: Vec<MetricsDoc> = rows.iter().map(|r| r.doc(c1, c2)).collect();
+    let json = || serde_json::to_string_pretty(&docs).expect("json");
+    if let Some(dir) = &a.out {
+        ensure_dir(dir)?;
+        let text = json() + "\n";
+        write_atomic(&dir.join("compare.json"), |w| w.write_all(text.as_bytes()))?;
+        let csv = compare_csv(&rows, c1, c2);
+        write_atomic(&dir.join("compare.csv"), |w| w.write_all(csv.as_bytes()))?;
+        let md = compare_markdown(&rows, c1, c2);
+        write_atomic(&dir.join("compare.md"), |w| w.write_all(md.as_bytes()))?;
+        write_resolved_scenario(dir, &sc)?;
     }
-    outln!("(t = mission time when arrived, else the time the run ended; min clr = closest approach to an obstacle centre)")?;
+    match a.format {
+        CompareFormat::Json => outln!("{}", json())?,
+        CompareFormat::Csv => out!("{}", compare_csv(&rows, c1, c2))?,
+        CompareFormat::Md => out!("{}", compare_markdown(&rows, c1, c2))?,
+        CompareFormat::Text => {
+            out!("{}", compare_table(&sc, &rows, c1, c2))?;
+            if let Some(dir) = &a.out {
+                let d = dir.display();
+                outln!("wrote {d}/compare.json, {d}/compare.csv, {d}/compare.md and {d}/{RESOLVED_SCENARIO}")?;
+            }
+        }
+    }
     Ok(())
 }
+
+use std::io::Write as _;

@@ -38,6 +38,9 @@ pub struct ConsistencyArgs {
     pub format: Format,
     #[command(flatten)]
     pub reward: RewardArgs,
+    /// No progress bar.
+    #[arg(long, short)]
+    pub quiet: bool,
 }
 
 /// Flies `job` on `e` with a progress bar; returns results, seconds.
@@ -49,12 +52,12 @@ fn timed(e: &mut dyn Evaluator, job: &Job<'_>, show: bool) -> Result<(Vec<Episod
     };
     pb.set_style(
         ProgressStyle::with_template(
-            "{prefix:>4} [{bar:30}] {pos}/{len} episodes {elapsed} (eta {eta})",
+            "{elapsed_precise} [{bar:32.cyan/blue}] {human_pos}/{human_len} episodes  {per_sec}  ETA {eta}  {msg}",
         )
         .expect("template")
         .progress_chars("=> "),
     );
-    pb.set_prefix(if e.name().starts_with("gpu") {
+    pb.set_message(if e.name().starts_with("gpu") {
         "gpu"
     } else {
         "cpu"
@@ -94,7 +97,7 @@ pub fn run(a: ConsistencyArgs) -> Result<()> {
         fields: &fields,
     };
     let mut cpu = CpuEvaluator::new(None)?;
-    let show = a.format == Format::Text;
+    let show = a.format == Format::Text && !a.quiet;
     let (rc, tc) = timed(&mut cpu, &job, show)?;
     let (rg, tg) = timed(&mut gpu, &job, show)?;
     let rep = compare(
@@ -117,6 +120,7 @@ pub fn run(a: ConsistencyArgs) -> Result<()> {
             doc["gpu_seconds"] = serde_json::json!(tg);
             doc["cpu_uav_steps_per_s"] = serde_json::json!(sc_steps as f64 / tc.max(1e-9));
             doc["gpu_uav_steps_per_s"] = serde_json::json!(sg_steps as f64 / tg.max(1e-9));
+            doc["version"] = serde_json::json!(1);
             outln!("{}", serde_json::to_string_pretty(&doc).expect("json"))?;
         }
         Format::Text => out!(

@@ -101,6 +101,7 @@ pub fn run(a: DevicesArgs) -> Result<()> {
                 "selected": selected,
                 "fallback": fallback,
                 "probe": probe,
+                "version": 1,
             });
             outln!("{}", serde_json::to_string_pretty(&doc).expect("json"))?;
         }

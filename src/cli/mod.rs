@@ -3,6 +3,7 @@
 
 pub mod common;
 pub mod compare;
+pub mod completions;
 pub mod consistency;
 pub mod devices;
 pub mod io;
@@ -58,6 +59,10 @@ pub enum Command {
     /// Combine the shard directories of one sweep into the output of a single run.
     #[command(allow_negative_numbers = true)]
     Merge(merge::MergeArgs),
+    /// Print the shell completion script for SHELL (bash, zsh, fish, elvish, powershell).
+    Completions(completions::CompletionsArgs),
+    /// Print the man page (roff), or write every page with --out DIR.
+    Man(completions::ManArgs),
 }
 
 /// Parses the command line, dispatches, prints errors as one line.
@@ -85,6 +90,8 @@ fn dispatch(command: Command) -> swarmfield::error::Result<()> {
         Command::Consistency(a) => consistency::run(a),
         Command::Sweep(a) => sweep::run(a),
         Command::Merge(a) => merge::run(a),
+        Command::Completions(a) => completions::completions(a),
+        Command::Man(a) => completions::man(a),
     }
 }
 

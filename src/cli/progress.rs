@@ -39,14 +39,18 @@ impl Bar {
         }
     }
 
+    /// The one bar of every long command: elapsed time, bar, done/total `unit`, rate and ETA,
+    /// then the current message (what is running now), with the plain lines off a terminal.
+    pub fn counting(show: bool, unit: &'static str) -> Self {
+        let template = format!(
+            "{{elapsed_precise}} [{{bar:32.cyan/blue}}] {{human_pos}}/{{human_len}} {unit}  {{per_sec}}  ETA {{eta}}  {{msg}}"
+        );
+        Self::new(show, &template, unit, true)
+    }
+
     /// The sweep's bar: episodes with rate and ETA.
     pub fn episodes(show: bool) -> Self {
-        Self::new(
-            show,
-            "{elapsed_precise} [{bar:32.cyan/blue}] {human_pos}/{human_len} episodes  {per_sec}  ETA {eta}",
-            "episodes",
-            true,
-        )
+        Self::counting(show, "episodes")
     }
 }
 

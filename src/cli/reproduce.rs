@@ -21,6 +21,9 @@ pub struct ReproduceArgs {
     pub seed: u64,
     #[command(flatten)]
     pub reward: RewardArgs,
+    /// No progress bar.
+    #[arg(long, short)]
+    pub quiet: bool,
 }
 
 pub fn run(a: ReproduceArgs) -> Result<()> {
@@ -32,12 +35,7 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
         c1: a.reward.c1,
         c2: a.reward.c2,
     };
-    let bar = Bar::new(
-        true,
-        "{spinner} [{bar:30}] {pos}/{len} {msg}",
-        "flights",
-        false,
-    );
+    let bar = Bar::counting(!a.quiet, "flights");
     let report = reproduce(&opts, &bar)?;
     outln!("wrote {}", report.display())?;
     Ok(())

@@ -4,12 +4,15 @@ use super::common::{Format, RewardArgs, ScenarioArgs};
 use super::io::{out, outln};
 use clap::Args;
 use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use swarmfield::error::{Error, Result};
-use swarmfield::output::{ensure_dir, files::write_atomic, metrics::MetricsDoc, trace::CsvTrace};
-use swarmfield::report::text::summary_text;
+use swarmfield::output::files::{write_atomic, write_resolved_scenario, RESOLVED_SCENARIO};
+use swarmfield::output::trace::{write_edges_csv, write_obstacles_csv, Both, CsvTrace, NpyTrace};
+use swarmfield::output::{ensure_dir, metrics::MetricsDoc};
+use swarmfield::report::text::{oscillation_line, summary_text};
 use swarmfield::scenario::Scenario;
 use swarmfield::sim::EpisodeSummary;
+use swarmfield::study::oscillation::oscillating_uavs;
 use swarmfield::study::{fly, fly_summary, fly_traced};
 
 #[derive(Args, Debug)]
@@ -24,6 +27,14 @@ pub struct RunArgs {
     pub format: Format,
     #[command(flatten)]
     pub reward: RewardArgs,
+    /// Write every K-th state to trajectory.csv (steps 0, K, 2K, ...; metrics.json keeps the
+    /// end of the run).
+    #[arg(long, value_name = "K", default_value_t = 1, value_parser = every_parser, requires = "out")]
+    pub every: u32,
+    /// Also write trajectory.npy (NumPy, f64, shape (states, UAVs, 8): t, x, y, vx, vy, ux, uy,
+    /// mode 0 free / 1 apf / 2 escape) into --out.
+    #[arg(long, requires = "out")]
+    pub npy: bool,
     /// Also draw the figures into --out: path_map, velocity, spacing (SVG and PNG) and
     /// formation.gif (see docs/figures.md).
     #[arg(long, requires = "out")]
@@ -44,18 +55,29 @@ pub fn run(a: RunArgs) -> Result<()> {
         (Some(_), true) => fly_traced(&sc).map(|(s, t)| (s, Some(t)))?,
         (Some(dir), false) => {
             ensure_dir(dir)?;
-            (fly_to_csv(&sc, &dir.join("trajectory.csv"))?, None)
+            (fly_to_files(&sc, dir, a.every, a.npy)?, None)
         }
         (None, _) => (fly_summary(&sc)?, None),
     };
-    let doc = MetricsDoc::new(&sc, &s, a.reward.c1, a.reward.c2);
+    let oscillating = oscillating_uavs(&sc, &s)?;
+    let doc = MetricsDoc::new(&sc, &s, a.reward.c1, a.reward.c2).with_oscillation(&oscillating);
     if let Some(dir) = &a.out {
         ensure_dir(dir)?;
         if let Some(trace) = &trace {
-            write_atomic(&dir.join("trajectory.csv"), |w| trace.write_csv(w))?;
+            write_atomic(&dir.join("trajectory.csv"), |w| {
+                trace.write_csv_every(w, a.every)
+            })?;
+            if a.npy {
+                write_atomic(&dir.join("trajectory.npy"), |w| {
+                    trace.write_npy_every(w, a.every)
+                })?;
+            }
         }
+        write_atomic(&dir.join("obstacles.csv"), |w| write_obstacles_csv(&sc, w))?;
+        write_atomic(&dir.join("edges.csv"), |w| write_edges_csv(&sc, w))?;
         let json = serde_json::to_string_pretty(&doc).expect("json");
         write_atomic(&dir.join("metrics.json"), |w| w.write_all(json.as_bytes()))?;
+        write_resolved_scenario(dir, &sc)?;
         if let (true, Some(trace)) = (a.plot, &trace) {
             let flight = swarmfield::report::figures::Flight::new(&sc, trace, &s);
             swarmfield::report::figures::flight_figures(dir, &flight, true)?;
@@ -63,14 +85,21 @@ pub fn run(a: RunArgs) -> Result<()> {
     }
     match a.format {
         Format::Json => outln!("{}", serde_json::to_string_pretty(&doc).expect("json"))?,
-        Format::Text => out!("{}", summary_text(&sc, &s, a.reward.c1, a.reward.c2))?,
+        Format::Text => {
+            out!("{}", summary_text(&sc, &s, a.reward.c1, a.reward.c2))?;
+            if !oscillating.is_empty() {
+                out!("{}", oscillation_line(&oscillating))?;
+            }
+        }
     }
     if let (Some(dir), Format::Text) = (&a.out, a.format) {
-        outln!(
-            "wrote {}/trajectory.csv and {}/metrics.json",
-            dir.display(),
-            dir.display()
-        )?;
+        let d = dir.display();
+        let npy = if a.npy {
+            format!(", {d}/trajectory.npy")
+        } else {
+            String::new()
+        };
+        outln!("wrote {d}/trajectory.csv{npy}, {d}/obstacles.csv, {d}/edges.csv, {d}/metrics.json and {d}/{RESOLVED_SCENARIO}")?;
         if a.plot {
             outln!(
                 "wrote {}/{{path_map,velocity,spacing}}.{{svg,png}} and {}/formation.gif",
@@ -82,13 +111,52 @@ pub fn run(a: RunArgs) -> Result<()> {
     Ok(())
 }
 
-/// Flies `sc` at f64 writing `path` (trajectory.csv) as it goes, through a temporary file that
-/// replaces `path` only when the whole flight is written; a numeric fault leaves no file.
-fn fly_to_csv(sc: &Scenario, path: &std::path::Path) -> Result<EpisodeSummary> {
+/// `--every`: a whole number >= 1.
+fn every_parser(s: &str) -> std::result::Result<u32, String> {
+    match s.parse::<u32>() {
+        Ok(k) if k >= 1 => Ok(k),
+        _ => Err(format!("must be a whole number in 1..={}", u32::MAX)),
+    }
+}
+
+/// Flies `sc` at f64 writing `DIR/trajectory.csv` (and `trajectory.npy` when `npy`) as it goes,
+/// each through a temporary file that replaces the old one only when the whole flight is
+/// written; a numeric fault leaves no file.
+fn fly_to_files(sc: &Scenario, dir: &Path, every: u32, npy: bool) -> Result<EpisodeSummary> {
     let mut summary = None;
-    let written = write_atomic(path, |w| {
-        let mut csv = CsvTrace::new(w);
-        let s = fly::<f64, _>(sc, &mut csv);
+    let csv_path = dir.join("trajectory.csv");
+    let npy_path = dir.join("trajectory.npy");
+    let written = write_atomic(&csv_path, |w| {
+        let mut csv = CsvTrace::every(w, every);
+        let s = if npy {
+            let mut inner = None;
+            let written_npy = write_atomic(&npy_path, |w2| {
+                let mut n = NpyTrace::new(w2, sc.n(), every)?;
+                let s = fly::<f64, _>(sc, &mut Both(&mut csv, &mut n));
+                let faulted = s.numeric_fault.is_some();
+                inner = Some(s);
+                if faulted {
+                    return Err(std::io::Error::other("numeric fault"));
+                }
+                n.finish()
+            });
+            let as_io = |e: Error| std::io::Error::other(e.to_string());
+            match inner {
+                // The fault is reported below.
+                Some(s) if s.numeric_fault.is_some() => s,
+                Some(s) => {
+                    written_npy.map_err(as_io)?;
+                    s
+                }
+                None => {
+                    return Err(written_npy
+                        .err()
+                        .map_or_else(|| std::io::Error::other("the flight wrote nothing"), as_io))
+                }
+            }
+        } else {
+            fly::<f64, _>(sc, &mut csv)
+        };
         csv.finish()?;
         let faulted = s.numeric_fault.is_some();
         summary = Some(s);
@@ -103,6 +171,6 @@ fn fly_to_csv(sc: &Scenario, path: &std::path::Path) -> Result<EpisodeSummary> {
             Some(f) => Err(Error::Numeric(format!("{}: {f}", sc.source))),
             None => written.map(|()| s),
         },
-        None => written.and(Err(Error::io(path, "the flight wrote nothing"))),
+        None => written.and(Err(Error::io(&csv_path, "the flight wrote nothing"))),
     }
 }

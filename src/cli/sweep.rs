@@ -147,7 +147,7 @@ impl SweepArgs {
                     "--field-variant `{v}` is not known; allowed: default, dense"
                 ))
             })?,
-            None => sc.random_field.clone().unwrap_or_else(FieldSpec::standard),
+            None => sc.field_spec(),
         };
         if let Some(n) = self.obstacles {
             spec.count = n;
@@ -226,6 +226,9 @@ pub fn run(a: SweepArgs) -> Result<()> {
         .map_err(|e| Error::Usage(e.to_string()))?;
     if let Some(dir) = &a.out {
         swarmfield::output::ensure_dir(dir)?;
+        let mut flown = sc.clone();
+        flown.random_field = Some(set.field_spec.clone());
+        swarmfield::output::files::write_resolved_scenario(dir, &flown)?;
     }
     let stop = Arc::new(AtomicBool::new(false));
     let mut ev = evaluator(&a, &stop)?;
@@ -245,13 +248,13 @@ pub fn run(a: SweepArgs) -> Result<()> {
         .shard
         .map_or(0..set.candidates, |s| s.range(set.candidates));
     rep.line(format_args!(
-        "sweep of {} ({} UAVs): {} candidates{} x {} fields ({} obstacles, r = {} m), seed {}, sampler {}, wp in [{}, {}), wv in [{}, {}), wc = {}, c1 = {}, c2 = {}, backend {}",
+        "sweep of {} ({}): {} candidates{} x {} fields ({}, r = {} m), seed {}, sampler {}, wp in [{}, {}), wv in [{}, {}), wc = {}, c1 = {}, c2 = {}, backend {}",
         sc.name,
-        sc.n(),
+        swarmfield::report::text::count(sc.n(), "UAV"),
         slice.end - slice.start,
         a.shard.map(|s| format!(" (shard {s}: ids {}..{} of {})", slice.start, slice.end, set.candidates)).unwrap_or_default(),
         set.fields,
-        set.field_spec.count,
+        swarmfield::report::text::count(set.field_spec.count as usize, "obstacle"),
         set.field_spec.radius,
         set.seed,
         set.sampler.kind.name(),
@@ -273,6 +276,13 @@ pub fn run(a: SweepArgs) -> Result<()> {
         ))?;
     }
     if !r.stats.is_empty() {
+        if !r.complete {
+            rep.line(format_args!(
+                "PARTIAL ranking: interrupted with {} of {} candidates finished; the table ranks only those",
+                r.stats.len(),
+                slice.end - slice.start
+            ))?;
+        }
         rep.text(format_args!("{}", top_table(&r.stats, a.top)))?;
     }
     rep.line(format_args!(
@@ -285,6 +295,14 @@ pub fn run(a: SweepArgs) -> Result<()> {
         r.evaluations_per_s(),
         r.backend
     ))?;
+    if r.complete {
+        if let Some(&b) = swarmfield::tune::score::ranking(&r.stats).first() {
+            match swarmfield::study::checks::winner_warnings(&sc, &set, r.stats[b].weights) {
+                Ok(lines) => lines.iter().for_each(|w| note!("warning: {w}")),
+                Err(e) => note!("warning: the winner could not be checked: {e}"),
+            }
+        }
+    }
     let faults = r.numeric_faults();
     if faults > 0 {
         note!("warning: {faults} episodes ended in a numeric fault (non-finite control); they count as failures (column numeric_fault)");
@@ -310,8 +328,9 @@ pub fn run(a: SweepArgs) -> Result<()> {
     if let Some(dir) = &a.out {
         if r.complete {
             rep.line(format_args!(
-                "wrote {0}/candidates.csv, {0}/fields.json, {0}/best.toml, {0}/sweep.json",
-                dir.display()
+                "wrote {0}/candidates.csv, {0}/fields.json, {0}/best.toml, {0}/sweep.json, {0}/{1}",
+                dir.display(),
+                swarmfield::output::files::RESOLVED_SCENARIO
             ))?;
             if a.plot {
                 let title = format!(

@@ -11,6 +11,7 @@ use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 use swarmfield::error::{Error, Result};
 use swarmfield::output::ensure_dir;
+use swarmfield::output::files::{write_resolved_scenario, RESOLVED_SCENARIO};
 use swarmfield::output::validation::{
     write_contacts_csv, write_field_row, FieldsRun, FieldsValidationDoc, ValidationDoc,
     FIELDS_CSV_HEADER,
@@ -20,7 +21,6 @@ use swarmfield::physics::{
 };
 use swarmfield::progress::Progress;
 use swarmfield::report::validation::{fields_text, summary_text};
-use swarmfield::scenario::FieldSpec;
 
 #[derive(Args, Debug)]
 pub struct ValidateArgs {
@@ -60,6 +60,9 @@ pub struct ValidateArgs {
     /// core). Results do not depend on it.
     #[arg(long, value_name = "T", value_parser = whole_usize)]
     pub threads: Option<usize>,
+    /// No progress bar.
+    #[arg(long, short)]
+    pub quiet: bool,
 }
 
 fn write_file(
@@ -112,6 +115,7 @@ fn single(
         write_file(dir, "validation.json", |w| {
             std::io::Write::write_all(w, json_text(&doc).as_bytes())
         })?;
+        write_resolved_scenario(dir, sc)?;
         if a.plot {
             let marks = swarmfield::report::figures::contact_marks(sc, &v);
             let mut flight = swarmfield::report::figures::Flight::new(sc, trace, &v.cosim);
@@ -125,7 +129,7 @@ fn single(
             out!("{}", summary_text(sc, &v))?;
             if let Some(dir) = &a.out {
                 let d = dir.display();
-                outln!("wrote {d}/contacts.csv, {d}/trajectory.csv and {d}/validation.json")?;
+                outln!("wrote {d}/contacts.csv, {d}/trajectory.csv, {d}/validation.json and {d}/{RESOLVED_SCENARIO}")?;
                 if a.plot {
                     outln!(
                         "wrote {d}/{{path_map,velocity,spacing}}.{{svg,png}} and {d}/formation.gif"
@@ -143,7 +147,7 @@ fn many(
     physics: PhysicsSettings,
     n: u64,
 ) -> Result<()> {
-    let spec = sc.random_field.clone().unwrap_or_else(FieldSpec::standard);
+    let spec = sc.field_spec();
     let seed = a.seed.unwrap_or(0);
     let opts = ValidateOptions {
         physics,
@@ -151,12 +155,7 @@ fn many(
     };
     let stop = Arc::new(AtomicBool::new(false));
     install_ctrlc(&stop, "field", "the fields validated so far are reported");
-    let pb = Bar::new(
-        true,
-        "{elapsed_precise} [{bar:40}] {pos}/{len} fields ({per_sec}, eta {eta})",
-        "fields",
-        false,
-    );
+    let pb = Bar::counting(!a.quiet, "fields");
     pb.add_length(n);
     let pool = {
         let mut b = rayon::ThreadPoolBuilder::new();
@@ -171,6 +170,7 @@ fn many(
     let mut csv = match &a.out {
         Some(dir) => {
             ensure_dir(dir)?;
+            write_resolved_scenario(dir, sc)?;
             let p = dir.join("fields.csv");
             let mut w =
                 std::io::BufWriter::new(std::fs::File::create(&p).map_err(|e| Error::io(&p, e))?);
@@ -216,7 +216,7 @@ fn many(
             out!("{}", fields_text(&run, &rows))?;
             if let Some(dir) = &a.out {
                 let d = dir.display();
-                outln!("wrote {d}/fields.csv and {d}/validation.json")?;
+                outln!("wrote {d}/fields.csv, {d}/validation.json and {d}/{RESOLVED_SCENARIO}")?;
             }
         }
     }

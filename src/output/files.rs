@@ -26,6 +26,20 @@ pub fn write_atomic(
     })
 }
 
+/// The resolved scenario in every output directory ([`crate::scenario::resolved::resolved_toml`]).
+pub const RESOLVED_SCENARIO: &str = "scenario.resolved.toml";
+
+/// Writes `DIR/scenario.resolved.toml` of `sc`.
+pub fn write_resolved_scenario(
+    dir: &Path,
+    sc: &crate::scenario::Scenario,
+) -> crate::error::Result<()> {
+    let text = crate::scenario::resolved::resolved_toml(sc);
+    write_atomic(&dir.join(RESOLVED_SCENARIO), |w| {
+        w.write_all(text.as_bytes())
+    })
+}
+
 /// `DIR/.NAME.tmp`: hidden, and on the same file system as the target so the rename is atomic.
 fn temporary_name(path: &Path) -> PathBuf {
     let name = path

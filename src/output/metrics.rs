@@ -2,16 +2,19 @@
 //! JSON form of an episode's metrics. Keys listed in the README are stable; more may be added.
 //! UAV and obstacle numbers are 1-based as in the paper.
 
-use crate::output::{finite_or_null, WeightsDoc};
+use crate::output::{finite_or_null, sig, sig_opt, WeightsDoc};
 use crate::scenario::Scenario;
 use crate::sim::{CollisionKind, EpisodeSummary, Outcome};
 use serde::Serialize;
 
 /// Format version of `metrics.json`.
-pub const METRICS_VERSION: u32 = 1;
+///
+/// 2: unit suffixes `control_effort_m2_s3`, `formation_error_integral_m_s`, `t_s` (collisions
+/// and per-UAV outcomes); numbers rounded to [`crate::output::SIGNIFICANT_DIGITS`].
+pub const METRICS_VERSION: u32 = 2;
 
 /// The metrics document of one episode.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct MetricsDoc {
     /// Formation-integrity coefficient of the Reward (1/m).
     pub c1: f64,
@@ -19,24 +22,31 @@ pub struct MetricsDoc {
     pub c2: f64,
     /// The first collision, if any (the run stops there).
     pub collisions: Vec<CollisionDoc>,
-    pub control_effort: f64,
+    /// Integral over the run of sum_i |u_i|^2 (m^2/s^3).
+    pub control_effort_m2_s3: f64,
     pub controller: String,
     /// UAVs that entered ESCAPE mode.
     pub escape_uavs: Vec<usize>,
-    pub formation_error_integral: f64,
+    /// Integral of the formation error (m s).
+    pub formation_error_integral_m_s: f64,
     pub max_spacing_change_m: f64,
     pub max_spacing_m: f64,
     /// Smallest gap between a UAV body and an obstacle surface (m).
     #[serde(serialize_with = "finite_or_null")]
+    #[schemars(with = "Option<f64>")]
     pub min_clearance_m: f64,
     /// Closest approach of a UAV centre to an obstacle centre (m).
     #[serde(serialize_with = "finite_or_null")]
+    #[schemars(with = "Option<f64>")]
     pub min_obstacle_distance_m: f64,
     pub min_spacing_m: f64,
     /// Null unless every UAV arrived (s).
     pub mission_time_s: Option<f64>,
     pub numeric_fault: Option<String>,
-    /// "arrived" | "trapped" | "collided" | "timeout" | "numeric_fault".
+    /// UAVs in a limit cycle at the end of a failed run (1-based); empty otherwise.
+    pub oscillating_uavs: Vec<usize>,
+    /// "arrived" | "trapped" | "oscillating" (trapped or timed out in a limit cycle, see
+    /// [`MetricsDoc::with_oscillation`]) | "collided" | "timeout" | "numeric_fault".
     pub outcome: &'static str,
     pub peak_axis_speed_mps: f64,
     pub peak_speed_mps: f64,
@@ -45,6 +55,7 @@ pub struct MetricsDoc {
     pub preset: Option<&'static str>,
     /// docs/model.md section 5 Reward; null for -inf (no arrival).
     #[serde(serialize_with = "finite_or_null")]
+    #[schemars(with = "Option<f64>")]
     pub reward: f64,
     pub scenario: String,
     pub stuck_uavs: Vec<usize>,
@@ -58,17 +69,17 @@ pub struct MetricsDoc {
 }
 
 /// A collision: `other` is the obstacle number for uav-obstacle, the UAV number for uav-uav.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct CollisionDoc {
     /// "uav-obstacle" | "uav-uav".
     pub kind: &'static str,
     pub other: usize,
-    pub t: f64,
+    pub t_s: f64,
     pub uav: usize,
 }
 
 /// One UAV's record.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct UavDoc {
     pub arrival_time_s: Option<f64>,
     pub escape_entry_s: Option<f64>,
@@ -81,15 +92,15 @@ pub struct UavDoc {
 }
 
 /// How one UAV's flight ended, with the time (s).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, schemars::JsonSchema)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum UavOutcome {
-    CollidedObstacle { obstacle: usize, t: f64 },
-    CollidedUav { t: f64, uav: usize },
-    Arrived { t: Option<f64> },
-    Trapped { t: f64 },
-    Timeout { t: f64 },
-    InFlight { t: f64 },
+    CollidedObstacle { obstacle: usize, t_s: f64 },
+    CollidedUav { t_s: f64, uav: usize },
+    Arrived { t_s: Option<f64> },
+    Trapped { t_s: f64 },
+    Timeout { t_s: f64 },
+    InFlight { t_s: f64 },
 }
 
 fn uav_outcome(s: &EpisodeSummary, i: usize) -> UavOutcome {
@@ -99,29 +110,44 @@ fn uav_outcome(s: &EpisodeSummary, i: usize) -> UavOutcome {
     match (hit, s.outcome) {
         (Some(c), _) if c.kind == CollisionKind::UavObstacle => UavOutcome::CollidedObstacle {
             obstacle: c.other + 1,
-            t: c.t,
+            t_s: sig(c.t),
         },
         (Some(c), _) => {
             let other = if c.uav == i { c.other } else { c.uav };
             UavOutcome::CollidedUav {
-                t: c.t,
+                t_s: sig(c.t),
                 uav: other + 1,
             }
         }
         (None, Outcome::Arrived) => UavOutcome::Arrived {
-            t: s.arrival_time[i],
+            t_s: sig_opt(s.arrival_time[i]),
         },
-        (None, Outcome::Trapped) if s.stuck.contains(&i) => UavOutcome::Trapped { t: s.t_end },
-        (None, Outcome::Timeout) if s.stuck.contains(&i) => UavOutcome::Timeout { t: s.t_end },
+        (None, Outcome::Trapped) if s.stuck.contains(&i) => {
+            UavOutcome::Trapped { t_s: sig(s.t_end) }
+        }
+        (None, Outcome::Timeout) if s.stuck.contains(&i) => {
+            UavOutcome::Timeout { t_s: sig(s.t_end) }
+        }
         // The run ended for another UAV's reason; this one was at its target.
         (None, Outcome::Trapped | Outcome::Timeout) => UavOutcome::Arrived {
-            t: s.arrival_time[i],
+            t_s: sig_opt(s.arrival_time[i]),
         },
-        _ => UavOutcome::InFlight { t: s.t_end },
+        _ => UavOutcome::InFlight { t_s: sig(s.t_end) },
     }
 }
 
 impl MetricsDoc {
+    /// Marks a trapped or timed-out run whose UAVs `uavs` (0-based, from
+    /// [`crate::study::oscillation::oscillating_uavs`]) were in a limit cycle: the outcome
+    /// becomes `oscillating`. Nothing changes when `uavs` is empty.
+    pub fn with_oscillation(mut self, uavs: &[usize]) -> Self {
+        if !uavs.is_empty() {
+            self.outcome = "oscillating";
+            self.oscillating_uavs = uavs.iter().map(|i| i + 1).collect();
+        }
+        self
+    }
+
     /// The document of episode `s` of `sc`, with the Reward coefficients `c1`, `c2`.
     pub fn new(sc: &Scenario, s: &EpisodeSummary, c1: f64, c2: f64) -> Self {
         let collisions = s
@@ -133,19 +159,19 @@ impl MetricsDoc {
                     CollisionKind::UavUav => "uav-uav",
                 },
                 other: c.other + 1,
-                t: c.t,
+                t_s: sig(c.t),
                 uav: c.uav + 1,
             })
             .collect();
         let uavs = (0..sc.n())
             .map(|i| UavDoc {
-                arrival_time_s: s.arrival_time[i],
-                escape_entry_s: s.escape_entry[i],
+                arrival_time_s: sig_opt(s.arrival_time[i]),
+                escape_entry_s: sig_opt(s.escape_entry[i]),
                 outcome: uav_outcome(s, i),
-                path_length_m: s.path_length[i],
-                time_apf_s: s.mode_time[i][1],
-                time_escape_s: s.mode_time[i][2],
-                time_free_s: s.mode_time[i][0],
+                path_length_m: sig(s.path_length[i]),
+                time_apf_s: sig(s.mode_time[i][1]),
+                time_escape_s: sig(s.mode_time[i][2]),
+                time_free_s: sig(s.mode_time[i][0]),
                 uav: i + 1,
             })
             .collect();
@@ -153,25 +179,26 @@ impl MetricsDoc {
             c1,
             c2,
             collisions,
-            control_effort: s.control_effort,
+            control_effort_m2_s3: sig(s.control_effort),
             controller: sc.controller_label(),
             escape_uavs: s.escape_uavs().iter().map(|i| i + 1).collect(),
-            formation_error_integral: s.formation_error_integral,
-            max_spacing_change_m: s.max_spacing_change,
-            max_spacing_m: s.max_spacing,
-            mission_time_s: s.mission_time,
-            min_clearance_m: s.min_clearance,
-            min_obstacle_distance_m: s.min_obstacle_distance,
-            min_spacing_m: s.min_spacing,
+            formation_error_integral_m_s: sig(s.formation_error_integral),
+            max_spacing_change_m: sig(s.max_spacing_change),
+            max_spacing_m: sig(s.max_spacing),
+            mission_time_s: sig_opt(s.mission_time),
+            min_clearance_m: sig(s.min_clearance),
+            min_obstacle_distance_m: sig(s.min_obstacle_distance),
+            min_spacing_m: sig(s.min_spacing),
             numeric_fault: s.numeric_fault.clone(),
             outcome: s.outcome.name(),
-            peak_axis_speed_mps: s.peak_axis_speed,
-            peak_speed_mps: s.peak_speed,
+            oscillating_uavs: Vec::new(),
+            peak_axis_speed_mps: sig(s.peak_axis_speed),
+            peak_speed_mps: sig(s.peak_speed),
             preset: None,
-            reward: s.reward(c1, c2),
+            reward: sig(s.reward(c1, c2)),
             scenario: sc.name.clone(),
             stuck_uavs: s.stuck.iter().map(|i| i + 1).collect(),
-            t_end_s: s.t_end,
+            t_end_s: sig(s.t_end),
             uavs,
             version: METRICS_VERSION,
             warnings: sc.warnings.clone(),

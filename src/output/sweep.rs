@@ -3,7 +3,7 @@
 //! `backend`, `candidates`, `fields`, `episodes`, `wall_s`, `uav_steps_per_s`, `best`.
 
 use crate::model::Weights;
-use crate::output::{finite_or_null, sorted_keys};
+use crate::output::{finite_or_null, sig, sorted_keys};
 use crate::scenario::{FieldSpec, Scenario};
 use crate::tune::files::{scenario_hash, SweepSettings};
 use crate::tune::merge::MergeReport;
@@ -14,10 +14,14 @@ use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
 /// Format version of `sweep.json`.
-pub const SWEEP_VERSION: u32 = 1;
+///
+/// 2: `mean_tf_s`, `worst_tf_s` (were `mean_tf`, `worst_tf`); measured numbers rounded to
+/// [`crate::output::SIGNIFICANT_DIGITS`] (the settings are written exactly, `--resume` and
+/// `merge` compare them).
+pub const SWEEP_VERSION: u32 = 2;
 
 /// The `sweep.json` document.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct SweepDoc {
     /// The evaluator (`cpu (2 threads)`, the GPU adapter); the backends of merged shards, or of
     /// the parts of a sweep resumed with `--force-backend` in the order they wrote rows, joined
@@ -57,22 +61,26 @@ pub struct SweepDoc {
 }
 
 /// One candidate's scores; rates in 0..1, times in s, undefined means null.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct CandidateDoc {
     pub collision_rate: f64,
     pub id: u64,
     /// Paper-strict mean Reward (null for -inf: a failure on some field).
     #[serde(serialize_with = "finite_or_null")]
+    #[schemars(with = "Option<f64>")]
     pub mean_reward: f64,
     #[serde(serialize_with = "finite_or_null")]
+    #[schemars(with = "Option<f64>")]
     pub mean_reward_success: f64,
     #[serde(serialize_with = "finite_or_null")]
-    pub mean_tf: f64,
+    #[schemars(with = "Option<f64>")]
+    pub mean_tf_s: f64,
     pub success_rate: f64,
     pub timeout_rate: f64,
     pub wc: f64,
     #[serde(serialize_with = "finite_or_null")]
-    pub worst_tf: f64,
+    #[schemars(with = "Option<f64>")]
+    pub worst_tf_s: f64,
     pub wp: f64,
     pub wv: f64,
 }
@@ -80,23 +88,23 @@ pub struct CandidateDoc {
 impl From<&CandidateStats> for CandidateDoc {
     fn from(s: &CandidateStats) -> Self {
         Self {
-            collision_rate: s.collision_rate(),
+            collision_rate: sig(s.collision_rate()),
             id: s.id,
-            mean_reward: s.mean_reward,
-            mean_reward_success: s.mean_reward_success,
-            mean_tf: s.mean_tf,
-            success_rate: s.success_rate(),
-            timeout_rate: s.timeout_rate(),
-            wc: s.weights.wc,
-            worst_tf: s.worst_tf,
-            wp: s.weights.wp,
-            wv: s.weights.wv,
+            mean_reward: sig(s.mean_reward),
+            mean_reward_success: sig(s.mean_reward_success),
+            mean_tf_s: sig(s.mean_tf),
+            success_rate: sig(s.success_rate()),
+            timeout_rate: sig(s.timeout_rate()),
+            wc: sig(s.weights.wc),
+            worst_tf_s: sig(s.worst_tf),
+            wp: sig(s.weights.wp),
+            wv: sig(s.weights.wv),
         }
     }
 }
 
 /// What makes two runs the same sweep (compared by `--resume` and `merge`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct SettingsDoc {
     pub c1: f64,
     pub c2: f64,
@@ -112,7 +120,7 @@ pub struct SettingsDoc {
 }
 
 /// The candidate sampler.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct SamplerDoc {
     /// `--include` candidates as `[wp, wv, wc]`.
     pub include: Vec<[f64; 3]>,
@@ -178,7 +186,7 @@ impl SettingsDoc {
 }
 
 /// The candidate ids of one shard: `first..end`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct ShardDoc {
     pub count: u32,
     pub end: u64,
@@ -234,8 +242,8 @@ impl SweepDoc {
             candidates: r.stats.len(),
             complete: r.complete,
             episodes: k.episodes,
-            episodes_per_s: rate(k.episodes as f64, wall),
-            evaluations_per_s: rate(r.stats.len() as f64, wall),
+            episodes_per_s: sig(rate(k.episodes as f64, wall)),
+            evaluations_per_s: sig(rate(r.stats.len() as f64, wall)),
             fields: r.settings.fields,
             merged_from: None,
             numeric_faults: k.numeric_faults,
@@ -247,9 +255,9 @@ impl SweepDoc {
             top: k.top,
             total_candidates: r.settings.candidates,
             uav_steps: k.uav_steps,
-            uav_steps_per_s: rate(k.uav_steps as f64, wall),
+            uav_steps_per_s: sig(rate(k.uav_steps as f64, wall)),
             version: SWEEP_VERSION,
-            wall_s: wall,
+            wall_s: sig(wall),
         }
     }
 
@@ -269,8 +277,8 @@ impl SweepDoc {
             candidates: m.stats.len(),
             complete: true,
             episodes: k.episodes,
-            episodes_per_s: rate(k.episodes as f64, m.wall_s),
-            evaluations_per_s: rate(m.stats.len() as f64, m.wall_s),
+            episodes_per_s: sig(rate(k.episodes as f64, m.wall_s)),
+            evaluations_per_s: sig(rate(m.stats.len() as f64, m.wall_s)),
             fields: settings.fields,
             merged_from: Some(dirs.iter().map(|d| d.display().to_string()).collect()),
             numeric_faults: k.numeric_faults,
@@ -281,9 +289,9 @@ impl SweepDoc {
             top: k.top,
             total_candidates: settings.candidates,
             uav_steps: k.uav_steps,
-            uav_steps_per_s: rate(k.uav_steps as f64, m.wall_s),
+            uav_steps_per_s: sig(rate(k.uav_steps as f64, m.wall_s)),
             version: SWEEP_VERSION,
-            wall_s: m.wall_s,
+            wall_s: sig(m.wall_s),
             settings,
         }
     }

@@ -3,22 +3,26 @@
 //! Bodies are written as labels (`UAV2`, `obstacle 1`); UAV and obstacle numbers are 1-based as
 //! in the paper.
 
-use crate::output::{finite_or_null, WeightsDoc};
+use crate::output::{finite_or_null, sig, WeightsDoc};
 use crate::physics::contacts::{Body, Contact, NearMiss};
 use crate::physics::crosscheck::{Agreement, Disagreement, FieldValidation, Validation};
 use crate::physics::world::PhysicsSettings;
 use crate::scenario::Scenario;
-use crate::sim::{CollisionKind, EpisodeSummary};
+use crate::sim::{CollisionKind, EpisodeSummary, Outcome};
 use serde::Serialize;
 use std::io::Write;
 
 /// Format version of `validation.json` (both forms; the many-fields form is the one with
 /// `fields`).
-pub const VALIDATION_VERSION: u32 = 1;
+///
+/// 2: unit suffixes `t_s`, `t_end_s`, `max_force_n`, `max_impulse_ns`, `center_m`, `radius_m`,
+/// `wall_s` (was `seconds`); numbers rounded to [`crate::output::SIGNIFICANT_DIGITS`]; the
+/// many-fields form gained the outcome rates of both simulators and `rapier_outcome`.
+pub const VALIDATION_VERSION: u32 = 2;
 
 /// `validation.json` of one episode. Stable keys: `contacts`, `max_position_diff_before_contact_m`,
 /// `verdicts_agree`; more may be added.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct ValidationDoc {
     /// States compared before the first contact.
     pub compared_steps: usize,
@@ -41,7 +45,7 @@ pub struct ValidationDoc {
 }
 
 /// One touching interval of a body pair (force in N, impulse in N s, times in s).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct ContactDoc {
     pub a: String,
     pub a_number: usize,
@@ -50,11 +54,11 @@ pub struct ContactDoc {
     pub duration_s: f64,
     /// "uav-obstacle" | "uav-uav".
     pub kind: &'static str,
-    pub max_force: f64,
-    pub max_impulse: f64,
+    pub max_force_n: f64,
+    pub max_impulse_ns: f64,
     pub max_penetration_m: f64,
-    pub t: f64,
-    pub t_end: f64,
+    pub t_end_s: f64,
+    pub t_s: f64,
 }
 
 impl From<&Contact> for ContactDoc {
@@ -64,26 +68,27 @@ impl From<&Contact> for ContactDoc {
             a_number: c.a.number(),
             b: c.b.label(),
             b_number: c.b.number(),
-            duration_s: c.duration(),
+            duration_s: sig(c.duration()),
             kind: c.kind.name(),
-            max_force: c.max_force,
-            max_impulse: c.max_impulse,
-            max_penetration_m: c.max_penetration,
-            t: c.t,
-            t_end: c.t_end,
+            max_force_n: sig(c.max_force),
+            max_impulse_ns: sig(c.max_impulse),
+            max_penetration_m: sig(c.max_penetration),
+            t_end_s: sig(c.t_end),
+            t_s: sig(c.t),
         }
     }
 }
 
 /// A pair that entered rapier's speculative margin without touching.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct NearMissDoc {
     pub a: String,
     pub b: String,
     pub kind: &'static str,
     #[serde(serialize_with = "finite_or_null")]
+    #[schemars(with = "Option<f64>")]
     pub min_gap_m: f64,
-    pub t: f64,
+    pub t_s: f64,
 }
 
 impl From<&NearMiss> for NearMissDoc {
@@ -92,14 +97,14 @@ impl From<&NearMiss> for NearMissDoc {
             a: m.a.label(),
             b: m.b.label(),
             kind: m.kind.name(),
-            min_gap_m: m.min_gap,
-            t: m.t,
+            min_gap_m: sig(m.min_gap),
+            t_s: sig(m.t),
         }
     }
 }
 
 /// Why the verdicts differ.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct DisagreementDoc {
     pub explanation: String,
     /// "grazing" | "marginal" | "diverged" | "unexplained".
@@ -116,12 +121,12 @@ impl DisagreementDoc {
 }
 
 /// The fast simulator's collision (its distance judge).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct CollisionDoc {
     pub a: String,
     pub b: String,
     pub kind: &'static str,
-    pub t: f64,
+    pub t_s: f64,
 }
 
 impl CollisionDoc {
@@ -135,18 +140,19 @@ impl CollisionDoc {
                 a: Body::Uav(c.uav).label(),
                 b: other.label(),
                 kind,
-                t: c.t,
+                t_s: sig(c.t),
             }
         })
     }
 }
 
 /// The fast simulator's side of the comparison.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct FastDoc {
     pub collided: bool,
     pub collision: Option<CollisionDoc>,
     #[serde(serialize_with = "finite_or_null")]
+    #[schemars(with = "Option<f64>")]
     pub min_clearance_m: f64,
     pub min_spacing_m: f64,
     pub outcome: &'static str,
@@ -154,10 +160,11 @@ pub struct FastDoc {
 }
 
 /// The co-simulation's side of the comparison.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct RapierDoc {
     pub collided: bool,
     #[serde(serialize_with = "finite_or_null")]
+    #[schemars(with = "Option<f64>")]
     pub min_clearance_m: f64,
     pub min_spacing_m: f64,
     pub outcome: &'static str,
@@ -165,7 +172,7 @@ pub struct RapierDoc {
 }
 
 /// The physics engine and its settings.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct PhysicsDoc {
     pub ccd: bool,
     pub dt_s: f64,
@@ -199,20 +206,20 @@ impl ValidationDoc {
             fast: FastDoc {
                 collided: v.fast_collided,
                 collision: CollisionDoc::of(&v.fast),
-                min_clearance_m: v.fast.min_clearance,
-                min_spacing_m: v.fast.min_spacing,
+                min_clearance_m: sig(v.fast.min_clearance),
+                min_spacing_m: sig(v.fast.min_spacing),
                 outcome: v.fast.outcome.name(),
-                t_end_s: v.fast.t_end,
+                t_end_s: sig(v.fast.t_end),
             },
-            max_position_diff_before_contact_m: v.max_position_diff_before_contact,
+            max_position_diff_before_contact_m: sig(v.max_position_diff_before_contact),
             near_misses: v.near_misses.iter().map(NearMissDoc::from).collect(),
             physics: PhysicsDoc::new(set, sc),
             rapier: RapierDoc {
                 collided: v.rapier_collided,
-                min_clearance_m: v.cosim.min_clearance,
-                min_spacing_m: v.cosim.min_spacing,
+                min_clearance_m: sig(v.cosim.min_clearance),
+                min_spacing_m: sig(v.cosim.min_spacing),
                 outcome: v.cosim.outcome.name(),
-                t_end_s: v.cosim.t_end,
+                t_end_s: sig(v.cosim.t_end),
             },
             scenario: sc.name.clone(),
             verdicts_agree: v.verdicts_agree(),
@@ -238,7 +245,7 @@ pub struct FieldsRun<'a> {
 
 /// `validation.json` of a many-fields run. Stable keys: `table`, `agreeing`, `episodes`,
 /// `disagreements`, `max_position_diff_before_contact_m`, `fields`.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct FieldsValidationDoc {
     /// Episodes whose verdicts agree.
     pub agreeing: u64,
@@ -247,22 +254,70 @@ pub struct FieldsValidationDoc {
     /// Episodes whose verdicts agree although their trajectories parted before any contact.
     pub diverged_but_agreeing: u64,
     pub episodes: u64,
+    /// How the fast simulator's flights ended, as rates.
+    pub fast_outcomes: OutcomeRates,
     pub fields: Vec<FieldDoc>,
     /// Largest over all fields (m).
     pub max_position_diff_before_contact_m: f64,
     pub physics: PhysicsDoc,
+    /// How the co-simulated flights ended, as rates.
+    pub rapier_outcomes: OutcomeRates,
     pub requested: u64,
     pub scenario: String,
-    pub seconds: f64,
     pub seed: u64,
     pub table: AgreementTable,
     pub threads: usize,
     /// [`VALIDATION_VERSION`].
     pub version: u32,
+    /// Wall time (s).
+    pub wall_s: f64,
+}
+
+/// The share of episodes (0..1) that ended each way; 0 without episodes.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, schemars::JsonSchema)]
+pub struct OutcomeRates {
+    pub arrived: f64,
+    pub collided: f64,
+    pub numeric_fault: f64,
+    pub timeout: f64,
+    pub trapped: f64,
+}
+
+impl OutcomeRates {
+    /// The rates of `outcomes`.
+    pub fn of(outcomes: impl Iterator<Item = Outcome>) -> Self {
+        let mut n = [0u64; 5];
+        let mut total = 0u64;
+        for o in outcomes {
+            let i = match o {
+                Outcome::Arrived => 0,
+                Outcome::Collided => 1,
+                Outcome::NumericFault => 2,
+                Outcome::Timeout => 3,
+                Outcome::Trapped => 4,
+            };
+            n[i] += 1;
+            total += 1;
+        }
+        let r = |k: u64| {
+            if total == 0 {
+                0.0
+            } else {
+                sig(k as f64 / total as f64)
+            }
+        };
+        Self {
+            arrived: r(n[0]),
+            collided: r(n[1]),
+            numeric_fault: r(n[2]),
+            timeout: r(n[3]),
+            trapped: r(n[4]),
+        }
+    }
 }
 
 /// Fast verdict x rapier verdict counts.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct AgreementTable {
     pub fast_clear_rapier_contact: u64,
     pub fast_clear_rapier_none: u64,
@@ -271,7 +326,7 @@ pub struct AgreementTable {
 }
 
 /// Disagreements by kind.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct DisagreementCounts {
     pub diverged: u64,
     pub grazing: u64,
@@ -280,14 +335,14 @@ pub struct DisagreementCounts {
 }
 
 /// An obstacle of a random field (centre and radius in m).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct ObstacleDoc {
-    pub center: [f64; 2],
-    pub radius: f64,
+    pub center_m: [f64; 2],
+    pub radius_m: f64,
 }
 
 /// One field's validation.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct FieldDoc {
     /// Number of contacts in the co-simulation.
     pub contacts: usize,
@@ -300,6 +355,7 @@ pub struct FieldDoc {
     pub max_position_diff_before_contact_m: f64,
     pub obstacles: Vec<ObstacleDoc>,
     pub rapier_collided: bool,
+    pub rapier_outcome: &'static str,
     pub verdicts_agree: bool,
 }
 
@@ -312,16 +368,17 @@ impl From<&FieldValidation> for FieldDoc {
             fast_outcome: r.fast_outcome.name(),
             field: r.index,
             first_contact: r.first_contact.as_ref().map(ContactDoc::from),
-            max_position_diff_before_contact_m: r.max_position_diff_before_contact,
+            max_position_diff_before_contact_m: sig(r.max_position_diff_before_contact),
             obstacles: r
                 .obstacles
                 .iter()
                 .map(|o| ObstacleDoc {
-                    center: o.center,
-                    radius: o.radius,
+                    center_m: o.center.map(sig),
+                    radius_m: sig(o.radius),
                 })
                 .collect(),
             rapier_collided: r.rapier_collided,
+            rapier_outcome: r.rapier_outcome.name(),
             verdicts_agree: r.fast_collided == r.rapier_collided,
         }
     }
@@ -342,12 +399,13 @@ impl FieldsValidationDoc {
             },
             diverged_but_agreeing: a.diverged_agreeing,
             episodes: a.episodes(),
+            fast_outcomes: OutcomeRates::of(rows.iter().map(|r| r.fast_outcome)),
             fields: rows.iter().map(FieldDoc::from).collect(),
-            max_position_diff_before_contact_m: a.max_diff,
+            max_position_diff_before_contact_m: sig(a.max_diff),
             physics: PhysicsDoc::new(run.physics, run.sc),
+            rapier_outcomes: OutcomeRates::of(rows.iter().map(|r| r.rapier_outcome)),
             requested: run.requested,
             scenario: run.sc.name.clone(),
-            seconds: run.seconds,
             seed: run.seed,
             table: AgreementTable {
                 fast_clear_rapier_contact: a.table[0][1],
@@ -357,6 +415,7 @@ impl FieldsValidationDoc {
             },
             threads: run.threads,
             version: VALIDATION_VERSION,
+            wall_s: sig(run.seconds),
         }
     }
 }
@@ -386,7 +445,7 @@ pub fn write_contacts_csv<W: Write>(contacts: &[Contact], mut w: W) -> std::io::
 }
 
 /// Header line of `fields.csv` (no newline).
-pub const FIELDS_CSV_HEADER: &str = "field,fast_outcome,fast_collided,rapier_collided,agree,contacts,first_contact_t,first_contact_kind,first_contact_a,first_contact_b,max_position_diff_before_contact_m,disagreement";
+pub const FIELDS_CSV_HEADER: &str = "field,fast_outcome,rapier_outcome,fast_collided,rapier_collided,agree,contacts,first_contact_t,first_contact_kind,first_contact_a,first_contact_b,max_position_diff_before_contact_m,disagreement";
 
 /// `fields.csv`: one row per field.
 pub fn write_fields_csv<W: Write>(rows: &[FieldValidation], mut w: W) -> std::io::Result<()> {
@@ -410,9 +469,10 @@ pub fn write_field_row<W: Write>(mut w: W, r: &FieldValidation) -> std::io::Resu
     };
     writeln!(
         w,
-        "{},{},{},{},{},{},{t},{k},{a},{b},{:.3e},{}",
+        "{},{},{},{},{},{},{},{t},{k},{a},{b},{:.3e},{}",
         r.index,
         r.fast_outcome.name(),
+        r.rapier_outcome.name(),
         r.fast_collided,
         r.rapier_collided,
         r.fast_collided == r.rapier_collided,
@@ -468,6 +528,7 @@ mod tests {
                 radius: 0.5,
             }],
             fast_outcome: crate::sim::Outcome::Arrived,
+            rapier_outcome: crate::sim::Outcome::Collided,
             fast_collided: false,
             rapier_collided: true,
             first_contact: Some(contact),

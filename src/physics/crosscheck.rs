@@ -297,6 +297,8 @@ pub struct FieldValidation {
     pub index: u64,
     pub obstacles: Vec<ObstacleSpec>,
     pub fast_outcome: Outcome,
+    /// How the co-simulated flight ended (its collision judge is rapier's first contact).
+    pub rapier_outcome: Outcome,
     pub fast_collided: bool,
     pub rapier_collided: bool,
     pub first_contact: Option<Contact>,
@@ -420,6 +422,7 @@ pub fn validate_fields_each(
                         index: k,
                         obstacles,
                         fast_outcome: v.fast.outcome,
+                        rapier_outcome: v.cosim.outcome,
                         fast_collided: v.fast_collided,
                         rapier_collided: v.rapier_collided,
                         first_contact: v.contacts.first().cloned(),
@@ -467,6 +470,11 @@ mod tests {
             index: 0,
             obstacles: vec![],
             fast_outcome: if fast {
+                Outcome::Collided
+            } else {
+                Outcome::Arrived
+            },
+            rapier_outcome: if rapier {
                 Outcome::Collided
             } else {
                 Outcome::Arrived

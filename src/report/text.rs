@@ -1,6 +1,7 @@
 //! Text renderings shared by the front ends and the reports: the run summary, outcome and
 //! collision lines, table cells and the sweep's top table. Pure functions of results.
 
+use crate::output::compare::CompareRow;
 use crate::scenario::Scenario;
 use crate::sim::{CollisionKind, EpisodeSummary, Outcome};
 use crate::study::TopValidation;
@@ -11,15 +12,96 @@ pub fn fmt_t(t: Option<f64>) -> String {
     t.map(|t| format!("{t:.2}")).unwrap_or_else(|| "-".into())
 }
 
+/// One line on a failed run whose UAVs `uavs` (0-based) were in a limit cycle.
+pub fn oscillation_line(uavs: &[usize]) -> String {
+    let names: Vec<String> = uavs.iter().map(|i| format!("UAV{}", i + 1)).collect();
+    format!(
+        "oscillating {} swung back and forth over the last trap window without progress: a limit cycle between obstacles too close together for the fields, not a standstill (docs/model.md 8.20)\n",
+        names.join(", ")
+    )
+}
+
+/// `n` and `noun`, plural unless `n` is 1: "1 UAV", "4 UAVs", "0 obstacles".
+pub fn count(n: usize, noun: &str) -> String {
+    if n == 1 {
+        format!("1 {noun}")
+    } else {
+        format!("{n} {noun}s")
+    }
+}
+
+/// The scenario's size: "4 UAVs, 5 obstacles".
+pub fn size(sc: &Scenario) -> String {
+    format!(
+        "{}, {}",
+        count(sc.n(), "UAV"),
+        count(sc.obstacles.len(), "obstacle")
+    )
+}
+
 /// The two header lines of a run summary: the scenario with its size, and the controller.
 pub fn scenario_lines(sc: &Scenario) -> String {
     format!(
-        "scenario    {} ({} UAVs, {} obstacles)\ncontroller  {}\n",
+        "scenario    {} ({})\ncontroller  {}\n",
         sc.name,
-        sc.n(),
-        sc.obstacles.len(),
+        size(sc),
         sc.controller_label()
     )
+}
+
+/// Minus infinity as text and CSV spell it (`-inf`), else `x` with `p` decimals.
+pub fn fmt_reward(x: f64, p: usize) -> String {
+    if x.is_finite() {
+        format!("{x:.p$}")
+    } else if x < 0.0 {
+        "-inf".into()
+    } else {
+        "-".into()
+    }
+}
+
+/// The table of `compare`: one line per controller, clearance as the surface gap.
+pub fn compare_table(sc: &Scenario, rows: &[CompareRow], c1: f64, c2: f64) -> String {
+    let mut o = format!(
+        "scenario {} ({}), c1 = {c1}, c2 = {c2}\n",
+        sc.name,
+        size(sc)
+    );
+    o += &format!(
+        "{:<26} {:<28} {:>7} {:>7} {:>7} {:>7} {:>8} {:>9}  escape\n",
+        "controller", "outcome", "t [s]", "max d", "min d", "max chg", "min clr", "Reward"
+    );
+    for r in rows {
+        let s = &r.summary;
+        let esc = s
+            .escape_uavs()
+            .iter()
+            .map(|i| (i + 1).to_string())
+            .collect::<Vec<_>>()
+            .join(",");
+        o += &format!(
+            "{:<26} {:<28} {:>7} {:>7.2} {:>7.2} {:>7.2} {:>8} {:>9}  {}\n",
+            r.scenario.controller_label(),
+            if r.oscillating.is_empty() {
+                s.outcome_label()
+            } else {
+                "oscillating".into()
+            },
+            fmt_t(Some(s.t_end)),
+            s.max_spacing,
+            s.min_spacing,
+            s.max_spacing_change,
+            if s.min_clearance.is_finite() {
+                format!("{:.2}", s.min_clearance)
+            } else {
+                "-".into()
+            },
+            fmt_reward(s.reward(c1, c2), 3),
+            if esc.is_empty() { "-".into() } else { esc }
+        );
+    }
+    o += "(t = mission time when arrived, else the time the run ended; d = UAV spacing in m; min clr = smallest gap between a UAV body and an obstacle surface in m)\n";
+    o
 }
 
 /// One readable line per collision.
@@ -97,14 +179,9 @@ pub fn summary_text(sc: &Scenario, s: &EpisodeSummary, c1: f64, c2: f64) -> Stri
             esc.join(", ")
         }
     );
-    let r = s.reward(c1, c2);
     o += &format!(
         "reward      {} (c1 = {c1}, c2 = {c2})\n",
-        if r.is_finite() {
-            format!("{r:.3}")
-        } else {
-            "-inf".into()
-        }
+        fmt_reward(s.reward(c1, c2), 3)
     );
     o
 }

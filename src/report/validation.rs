@@ -1,7 +1,7 @@
 //! The readable summaries of `validate`: one validated episode ([`summary_text`]) and the
 //! agreement table of a many-fields run ([`fields_text`]). Pure functions of results.
 
-use crate::output::validation::FieldsRun;
+use crate::output::validation::{FieldsRun, OutcomeRates};
 use crate::physics::contacts::Body;
 use crate::physics::crosscheck::{Agreement, FieldValidation, Validation, DIVERGED_M};
 use crate::scenario::Scenario;
@@ -72,9 +72,9 @@ pub fn fields_text(run: &FieldsRun<'_>, rows: &[FieldValidation]) -> String {
     let a = Agreement::of(rows);
     let mut o = String::new();
     o += &format!(
-        "scenario {} ({} UAVs), controller {}, {} random fields (seed {})\n",
+        "scenario {} ({}), controller {}, {} random fields (seed {})\n",
         run.sc.name,
-        run.sc.n(),
+        crate::report::text::count(run.sc.n(), "UAV"),
         run.sc.controller_label(),
         a.episodes(),
         run.seed
@@ -105,10 +105,38 @@ pub fn fields_text(run: &FieldsRun<'_>, rows: &[FieldValidation]) -> String {
         a.diverged,
         a.unexplained
     );
+    let rates = |r: &OutcomeRates| {
+        format!(
+            "arrived {:.1} %, collided {:.1} %, timeout {:.1} %, trapped {:.1} %{}",
+            100.0 * r.arrived,
+            100.0 * r.collided,
+            100.0 * r.timeout,
+            100.0 * r.trapped,
+            if r.numeric_fault > 0.0 {
+                format!(", numeric fault {:.1} %", 100.0 * r.numeric_fault)
+            } else {
+                String::new()
+            }
+        )
+    };
     o += &format!(
-        "pre-contact position difference: max {:.2e} m; {} episode(s) parted by more than {DIVERGED_M} m before any contact with verdicts still agreeing\n",
-        a.max_diff, a.diverged_agreeing
+        "outcomes    fast sim: {}\n            rapier:   {}\n",
+        rates(&OutcomeRates::of(rows.iter().map(|r| r.fast_outcome))),
+        rates(&OutcomeRates::of(rows.iter().map(|r| r.rapier_outcome)))
     );
+    o += &format!(
+        "largest position difference between the simulators before any contact: {:.2e} m\n",
+        a.max_diff
+    );
+    if a.diverged_agreeing > 0 {
+        // Two f64/f32 flights of a chaotic closed loop part when a mode switch is decided one
+        // step apart; the verdict can still agree, and the count says how often that happened.
+        o += &format!(
+            "{} episode(s) reached the same verdict although the two flights parted by more than {} mm before any contact (a mode switch decided one step apart by rounding)\n",
+            a.diverged_agreeing,
+            DIVERGED_M * 1e3
+        );
+    }
     for r in rows {
         if let Some(d) = &r.disagreement {
             let rapier = r

@@ -58,6 +58,32 @@ pub(super) fn uavs(raw: &[UavFile], ck: &Checker) -> Result<Vec<Uav>, ScenarioEr
     Ok(uavs)
 }
 
+/// A warning when the targets are not the formation's shape: UAV i's target relative to UAV 1's
+/// differs from its offset relative to UAV 1's by more than the arrival tolerance `tol` (m).
+/// Consensus then pulls towards the shape and the target term towards the targets, and the
+/// UAVs settle between them, possibly outside the tolerance.
+pub(super) fn shape_mismatch(uavs: &[Uav], tol: f64) -> Option<String> {
+    let (g0, o0) = (uavs.first()?.target, uavs[0].offset);
+    let (i, err) = uavs
+        .iter()
+        .enumerate()
+        .skip(1)
+        .map(|(i, u)| {
+            let e = [
+                (u.target[0] - g0[0]) - (u.offset[0] - o0[0]),
+                (u.target[1] - g0[1]) - (u.offset[1] - o0[1]),
+            ];
+            (i, e[0].hypot(e[1]))
+        })
+        .max_by(|a, b| a.1.total_cmp(&b.1))?;
+    (err > tol).then(|| {
+        format!(
+            "the targets do not match the formation offsets: UAV{}'s target is {err:.2} m from where the offsets place it relative to UAV1's target (arrival tolerance {tol} m); consensus and the target term pull apart, so the UAVs may never all arrive (give offsets equal to the target differences)",
+            i + 1
+        )
+    })
+}
+
 /// The communication graph of `n` UAVs.
 pub(super) fn graph(g: &GraphFile, n: usize, ck: &Checker) -> Result<Graph, ScenarioError> {
     match (&g.family, &g.adjacency) {

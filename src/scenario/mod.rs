@@ -11,6 +11,7 @@ mod layout;
 pub mod overlay;
 pub mod preset;
 pub mod random_field;
+pub mod resolved;
 pub mod source;
 #[cfg(test)]
 mod tests;
@@ -69,6 +70,15 @@ pub struct Scenario {
     pub warnings: Vec<String>,
 }
 
+/// "UAV1, UAV2 and UAV3".
+fn list(items: &[String]) -> String {
+    match items {
+        [] => String::new(),
+        [one] => one.clone(),
+        [init @ .., last] => format!("{} and {last}", init.join(", ")),
+    }
+}
+
 impl Scenario {
     /// The built-in default scenario.
     pub fn default_paper() -> Self {
@@ -118,6 +128,22 @@ impl Scenario {
         let uavs = layout::uavs(&raw.uav, &ck)?;
         let graph = layout::graph(&raw.graph, uavs.len(), &ck)?;
         let mut warnings = Vec::new();
+        let defaulted: Vec<String> = raw
+            .uav
+            .iter()
+            .enumerate()
+            .filter(|(_, u)| u.velocity.is_none())
+            .map(|(i, _)| format!("UAV{}", i + 1))
+            .collect();
+        if !defaulted.is_empty() {
+            warnings.push(format!(
+                "uav.velocity is not given for {}: the default initial velocity [1, 1] m/s is used (give velocity = [0.0, 0.0] to start at rest)",
+                list(&defaulted)
+            ));
+        }
+        if let Some(w) = layout::shape_mismatch(&uavs, raw.sim.arrival_tolerance) {
+            warnings.push(w);
+        }
         let obstacles = layout::obstacles(
             &raw.obstacle,
             raw.allow_duplicates,
@@ -137,6 +163,13 @@ impl Scenario {
                 )
             })
             .transpose()?;
+        if let Some(spec) = &random_field {
+            let starts: Vec<_> = uavs.iter().map(|u| u.start).collect();
+            let targets: Vec<_> = uavs.iter().map(|u| u.target).collect();
+            if let Some(w) = random_field::far_from_path(spec, &starts, &targets) {
+                warnings.push(w);
+            }
+        }
         Ok(Scenario {
             name: raw.name.unwrap_or_else(|| source.to_string()),
             description: raw.description.unwrap_or_default(),
@@ -215,6 +248,21 @@ impl Scenario {
     /// T_max in steps.
     pub fn max_steps(&self) -> u32 {
         (self.sim.t_max / self.sim.dt).round() as u32
+    }
+
+    /// The random-field generator of `sweep` and `validate --random-fields` for this scenario:
+    /// its `[random_field]` block, else the default of docs/model.md section 5 with its region
+    /// following the mission ([`random_field::mission_region`]).
+    pub fn field_spec(&self) -> FieldSpec {
+        self.random_field.clone().unwrap_or_else(|| {
+            let (region_min, region_max) =
+                random_field::mission_region(&self.starts(), &self.targets());
+            FieldSpec {
+                region_min,
+                region_max,
+                ..FieldSpec::standard()
+            }
+        })
     }
 
     /// Trap window in steps (0 disables the trap test).

@@ -12,7 +12,7 @@ use crate::model::ParamError;
 use serde::{Deserialize, Serialize};
 
 /// Constraints of the random-field generator. The defaults are the `default` variant.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct FieldSpec {
     /// Number of obstacles, at most 64. Default 5.
@@ -133,6 +133,62 @@ impl FieldSpec {
         }
         Ok(())
     }
+}
+
+/// Margin (m) of the default region around the mission's starts and targets.
+pub const MISSION_MARGIN_M: f64 = 4.0;
+
+/// The default region of a scenario without a `[random_field]` block: the bounding box of its
+/// starts and targets grown by [`MISSION_MARGIN_M`], so obstacles fall around the mission
+/// whatever its heading.
+pub fn mission_region(starts: &[[f64; 2]], targets: &[[f64; 2]]) -> ([f64; 2], [f64; 2]) {
+    let mut lo = [f64::INFINITY; 2];
+    let mut hi = [f64::NEG_INFINITY; 2];
+    for p in starts.iter().chain(targets) {
+        for k in 0..2 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    (
+        [lo[0] - MISSION_MARGIN_M, lo[1] - MISSION_MARGIN_M],
+        [hi[0] + MISSION_MARGIN_M, hi[1] + MISSION_MARGIN_M],
+    )
+}
+
+fn centroid(p: &[[f64; 2]]) -> [f64; 2] {
+    let n = p.len().max(1) as f64;
+    let s = p.iter().fold([0.0, 0.0], |a, q| [a[0] + q[0], a[1] + q[1]]);
+    [s[0] / n, s[1] / n]
+}
+
+/// A warning when the block's region misses the mission: the start or target centroid lies more
+/// than [`MISSION_MARGIN_M`] outside it (e.g. the paper's diagonal box given to an east-bound
+/// mission), so most drawn obstacles fall away from the path.
+pub fn far_from_path(
+    spec: &FieldSpec,
+    starts: &[[f64; 2]],
+    targets: &[[f64; 2]],
+) -> Option<String> {
+    let outside = |p: [f64; 2]| {
+        let dx = (spec.region_min[0] - p[0])
+            .max(p[0] - spec.region_max[0])
+            .max(0.0);
+        let dy = (spec.region_min[1] - p[1])
+            .max(p[1] - spec.region_max[1])
+            .max(0.0);
+        dx.hypot(dy)
+    };
+    let (a, b) = (centroid(starts), centroid(targets));
+    let d = outside(a).max(outside(b));
+    (d > MISSION_MARGIN_M).then(|| {
+        let (lo, hi) = mission_region(starts, targets);
+        format!(
+            "random_field: the region [{}, {}] x [{}, {}] lies up to {d:.1} m away from the mission (start centroid [{}, {}], target centroid [{}, {}]), so most random obstacles miss the path; give region_min = [{}, {}] and region_max = [{}, {}], or leave the block out to have the region follow the mission",
+            spec.region_min[0], spec.region_max[0], spec.region_min[1], spec.region_max[1],
+            a[0], a[1], b[0], b[1], lo[0], lo[1], hi[0], hi[1]
+        )
+    })
 }
 
 /// The largest rejection-sampling budget per obstacle: 64 obstacles of 1e6 tries each draw in

@@ -3,7 +3,9 @@
 //! the rapier co-simulation, and the paper's experiments behind `reproduce`. Everything here
 //! returns data; rendering is [`crate::report`]'s.
 
+pub mod checks;
 pub mod flight;
+pub mod oscillation;
 pub mod reproduce;
 pub mod top;
 

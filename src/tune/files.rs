@@ -26,6 +26,9 @@ pub const FIELDS_JSON: &str = "fields.json";
 pub const SWEEP_JSON: &str = "sweep.json";
 pub const BEST_TOML: &str = "best.toml";
 
+/// Format version of `fields.json`.
+pub const FIELDS_VERSION: u32 = 1;
+
 /// Header of `candidates.csv`.
 pub const CSV_HEADER: &str = "id,wp,wv,wc,episodes,arrived,collided,timeout,trapped,numeric_fault,success_rate,collision_rate,timeout_rate,mean_reward,mean_reward_success,mean_tf,worst_tf,mean_formation_error,mean_max_spacing_change,uav_steps";
 
@@ -368,7 +371,7 @@ impl CsvWriter {
 /// One field per line, so that thousands of fields stay readable.
 pub fn fields_json(spec: &FieldSpec, seed: u64, fields: &[Field]) -> String {
     let mut o = format!(
-        "{{\n  \"seed\": {seed},\n  \"spec\": {},\n  \"fields\": [\n",
+        "{{\n  \"version\": {FIELDS_VERSION},\n  \"seed\": {seed},\n  \"spec\": {},\n  \"fields\": [\n",
         serde_json::to_string(spec).expect("json")
     );
     for (q, f) in fields.iter().enumerate() {

@@ -172,6 +172,12 @@ pub fn merge(dirs: &[PathBuf], out: &Path, top: usize, force: bool) -> Result<Me
         &out.join(FIELDS_JSON),
         &fields_text.expect("at least one dir").0,
     )?;
+    // The shards flew one scenario (their settings hash it); the first one's resolved file is
+    // the merge's.
+    let resolved = dirs[0].join(crate::output::files::RESOLVED_SCENARIO);
+    if let Ok(text) = crate::scenario::source::read_input(&resolved) {
+        files::write_file(&out.join(crate::output::files::RESOLVED_SCENARIO), &text)?;
+    }
     let stats: Vec<CandidateStats> = rows.into_iter().map(|r| r.0).collect();
     let order = ranking(&stats);
     if let Some(&b) = order.first() {

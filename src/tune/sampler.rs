@@ -22,7 +22,9 @@ const HALTON_SHIFT_STREAM: u64 = 1 << 33;
 pub const MAX_TRIES: u32 = 10_000;
 
 /// How the free weights are drawn.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum, schemars::JsonSchema,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum SamplerKind {
     /// I.i.d. uniform draws (the paper's random search).

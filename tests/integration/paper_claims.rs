@@ -197,7 +197,18 @@ fn literal_table4_warns_or_keeps_duplicates() {
         .replace("allow_duplicates = true", "");
     let dedup = Scenario::from_toml(&text, "literal-dedup").unwrap();
     assert_eq!(dedup.obstacles.len(), 2);
-    assert_eq!(dedup.warnings.len(), 3);
+    // Three copies dropped (the file also leaves the velocities to their default, a fourth
+    // warning).
+    assert_eq!(
+        dedup
+            .warnings
+            .iter()
+            .filter(|w| w.contains("duplicate"))
+            .count(),
+        3,
+        "{:?}",
+        dedup.warnings
+    );
     let a = fly(&dedup, Preset::IapfOptimal);
     let b = fly(&Scenario::default_paper(), Preset::IapfOptimal);
     assert_eq!(a, b);

@@ -27,7 +27,7 @@ fn out_dir_gets_contacts_trajectory_and_validation_json() {
     assert_eq!(doc, file);
     assert_eq!(doc["version"], VALIDATION_VERSION);
     let c = &doc["contacts"][0];
-    for key in ["t", "kind", "a", "b", "max_force", "max_penetration_m"] {
+    for key in ["t_s", "kind", "a", "b", "max_force_n", "max_penetration_m"] {
         assert!(!c[key].is_null(), "contact key {key} missing: {c}");
     }
     assert_eq!(c["kind"], "uav-obstacle");
@@ -140,7 +140,7 @@ fn random_field_results_do_not_depend_on_the_thread_count() {
         assert!(out.status.success());
         let mut doc: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
         let o = doc.as_object_mut().unwrap();
-        o.remove("seconds");
+        o.remove("wall_s");
         o.remove("threads");
         doc
     };

@@ -2,7 +2,7 @@
 //! candidate ranking. Used by `swarmfield consistency` and `tests/gpu_consistency.rs`.
 
 use crate::model::Weights;
-use crate::scenario::{FieldSpec, Scenario};
+use crate::scenario::Scenario;
 use crate::sim::Outcome;
 use crate::tune::evaluate::{Candidate, EpisodeResult};
 use crate::tune::fields::{generate, Field};
@@ -37,7 +37,7 @@ pub const MAX_EPISODES: u64 = 1 << 22;
 /// Checks that `candidates x fields` episodes of `sc` fit [`MAX_EPISODES`] and the fields fit
 /// [`crate::tune::sweep::max_fields`], before anything is allocated.
 pub fn check_size(sc: &Scenario, candidates: usize, fields: usize) -> crate::Result<()> {
-    let spec = sc.random_field.clone().unwrap_or_else(FieldSpec::standard);
+    let spec = sc.field_spec();
     let most_fields = crate::tune::sweep::max_fields(&spec);
     let episodes = (candidates as u64).saturating_mul(fields as u64);
     if fields as u64 > most_fields || episodes > MAX_EPISODES {
@@ -51,7 +51,7 @@ pub fn check_size(sc: &Scenario, candidates: usize, fields: usize) -> crate::Res
 
 /// Fields 0..count of the scenario's random-field spec (docs/model.md 5 default if it has none).
 pub fn random_fields(sc: &Scenario, seed: u64, count: usize) -> crate::Result<Vec<Field>> {
-    let spec = sc.random_field.clone().unwrap_or_else(FieldSpec::standard);
+    let spec = sc.field_spec();
     let (s, t) = (sc.starts(), sc.targets());
     (0..count as u64)
         .map(|k| generate(&spec, seed, k, &s, &t).map_err(Into::into))
