@@ -101,6 +101,13 @@ impl From<crate::model::Weights> for WeightsDoc {
 /// (a `serde_json::Value` always sorts them), so the struct's declaration order is the order
 /// on disk.
 #[cfg(test)]
+pub(crate) fn keys_sorted<T: Serialize>(doc: &T) -> bool {
+    let direct = serde_json::to_string(doc).expect("json");
+    let sorted = serde_json::to_string(&serde_json::to_value(doc).expect("json")).expect("json");
+    direct == sorted
+}
+
+#[cfg(test)]
 mod tests {
     use super::sig;
 
@@ -118,11 +125,4 @@ mod tests {
         assert_eq!(sig(0.0), 0.0);
         assert_eq!(sig(123456789012.0), 123456789000.0);
     }
-}
-
-#[cfg(test)]
-pub(crate) fn keys_sorted<T: Serialize>(doc: &T) -> bool {
-    let direct = serde_json::to_string(doc).expect("json");
-    let sorted = serde_json::to_string(&serde_json::to_value(doc).expect("json")).expect("json");
-    direct == sorted
 }
