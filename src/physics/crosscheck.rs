@@ -297,7 +297,8 @@ pub struct FieldValidation {
     pub index: u64,
     pub obstacles: Vec<ObstacleSpec>,
     pub fast_outcome: Outcome,
-    /// How the co-simulated flight ended (its collision judge is rapier's first contact).
+    /// How the co-simulated flight ended: `Collided` when rapier recorded a contact (its
+    /// collision verdict), else the end of the flight.
     pub rapier_outcome: Outcome,
     pub fast_collided: bool,
     pub rapier_collided: bool,
@@ -422,7 +423,13 @@ pub fn validate_fields_each(
                         index: k,
                         obstacles,
                         fast_outcome: v.fast.outcome,
-                        rapier_outcome: v.cosim.outcome,
+                        // A contact is rapier's collision verdict, as the first collision
+                        // ends the fast simulator's run; the co-simulated bodies bounce on.
+                        rapier_outcome: if v.rapier_collided {
+                            Outcome::Collided
+                        } else {
+                            v.cosim.outcome
+                        },
                         fast_collided: v.fast_collided,
                         rapier_collided: v.rapier_collided,
                         first_contact: v.contacts.first().cloned(),
