@@ -3,7 +3,7 @@
 //! `backend`, `candidates`, `fields`, `episodes`, `wall_s`, `uav_steps_per_s`, `best`.
 
 use crate::model::Weights;
-use crate::output::{finite_or_null, sorted_keys};
+use crate::output::{finite_or_null, sig, sorted_keys};
 use crate::scenario::{FieldSpec, Scenario, SettingKey};
 use crate::tune::files::{scenario_hash, SweepSettings};
 use crate::tune::merge::MergeReport;
@@ -14,10 +14,14 @@ use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
 /// Format version of `sweep.json`.
-pub const SWEEP_VERSION: u32 = 1;
+///
+/// 2: `mean_tf_s`, `worst_tf_s` (were `mean_tf`, `worst_tf`); measured numbers rounded to
+/// [`crate::output::SIGNIFICANT_DIGITS`] (the settings are written exactly, `--resume` and
+/// `merge` compare them).
+pub const SWEEP_VERSION: u32 = 2;
 
 /// The `sweep.json` document.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct SweepDoc {
     /// The evaluator (`cpu (2 threads)`, the GPU adapter); the backends of merged shards, or of
     /// the parts of a sweep resumed with `--force-backend` in the order they wrote rows, joined
@@ -57,17 +61,20 @@ pub struct SweepDoc {
 }
 
 /// One candidate's scores; rates in 0..1, times in s, undefined means null.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct CandidateDoc {
     pub collision_rate: f64,
     pub id: u64,
     /// Paper-strict mean Reward (null for -inf: a failure on some field).
     #[serde(serialize_with = "finite_or_null")]
+    #[schemars(with = "Option<f64>")]
     pub mean_reward: f64,
     #[serde(serialize_with = "finite_or_null")]
+    #[schemars(with = "Option<f64>")]
     pub mean_reward_success: f64,
     #[serde(serialize_with = "finite_or_null")]
-    pub mean_tf: f64,
+    #[schemars(with = "Option<f64>")]
+    pub mean_tf_s: f64,
     /// The `--param` settings it varied, by scenario key; absent for the (wp, wv) search.
     #[serde(skip_serializing_if = "std::collections::BTreeMap::is_empty")]
     pub settings: std::collections::BTreeMap<String, f64>,
@@ -75,7 +82,8 @@ pub struct CandidateDoc {
     pub timeout_rate: f64,
     pub wc: f64,
     #[serde(serialize_with = "finite_or_null")]
-    pub worst_tf: f64,
+    #[schemars(with = "Option<f64>")]
+    pub worst_tf_s: f64,
     pub wp: f64,
     pub wv: f64,
 }
@@ -83,24 +91,24 @@ pub struct CandidateDoc {
 impl From<&CandidateStats> for CandidateDoc {
     fn from(s: &CandidateStats) -> Self {
         Self {
-            collision_rate: s.collision_rate(),
+            collision_rate: sig(s.collision_rate()),
             id: s.id,
-            mean_reward: s.mean_reward,
-            mean_reward_success: s.mean_reward_success,
-            mean_tf: s.mean_tf,
-            settings: s.settings.iter().map(|(k, x)| (k.name(), x)).collect(),
-            success_rate: s.success_rate(),
-            timeout_rate: s.timeout_rate(),
-            wc: s.weights.wc,
-            worst_tf: s.worst_tf,
-            wp: s.weights.wp,
-            wv: s.weights.wv,
+            mean_reward: sig(s.mean_reward),
+            mean_reward_success: sig(s.mean_reward_success),
+            mean_tf_s: sig(s.mean_tf),
+            settings: s.settings.iter().map(|(k, x)| (k.name(), sig(x))).collect(),
+            success_rate: sig(s.success_rate()),
+            timeout_rate: sig(s.timeout_rate()),
+            wc: sig(s.weights.wc),
+            worst_tf_s: sig(s.worst_tf),
+            wp: sig(s.weights.wp),
+            wv: sig(s.weights.wv),
         }
     }
 }
 
 /// What makes two runs the same sweep (compared by `--resume` and `merge`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct SettingsDoc {
     pub c1: f64,
     pub c2: f64,
@@ -116,7 +124,7 @@ pub struct SettingsDoc {
 }
 
 /// The candidate sampler.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct SamplerDoc {
     /// `--include` candidates as `[wp, wv, wc]`.
     pub include: Vec<[f64; 3]>,
@@ -132,10 +140,11 @@ pub struct SamplerDoc {
 }
 
 /// One `--param` range, `[lo, hi)`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct ParamDoc {
     pub hi: f64,
     /// The scenario key, e.g. `params.d0`.
+    #[schemars(with = "String")]
     pub key: SettingKey,
     pub lo: f64,
     /// Drawn uniformly in ln x.
@@ -218,7 +227,7 @@ impl SettingsDoc {
 }
 
 /// The candidate ids of one shard: `first..end`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct ShardDoc {
     pub count: u32,
     pub end: u64,
@@ -274,8 +283,8 @@ impl SweepDoc {
             candidates: r.stats.len(),
             complete: r.complete,
             episodes: k.episodes,
-            episodes_per_s: rate(k.episodes as f64, wall),
-            evaluations_per_s: rate(r.stats.len() as f64, wall),
+            episodes_per_s: sig(rate(k.episodes as f64, wall)),
+            evaluations_per_s: sig(rate(r.stats.len() as f64, wall)),
             fields: r.settings.fields,
             merged_from: None,
             numeric_faults: k.numeric_faults,
@@ -287,9 +296,9 @@ impl SweepDoc {
             top: k.top,
             total_candidates: r.settings.candidates,
             uav_steps: k.uav_steps,
-            uav_steps_per_s: rate(k.uav_steps as f64, wall),
+            uav_steps_per_s: sig(rate(k.uav_steps as f64, wall)),
             version: SWEEP_VERSION,
-            wall_s: wall,
+            wall_s: sig(wall),
         }
     }
 
@@ -309,8 +318,8 @@ impl SweepDoc {
             candidates: m.stats.len(),
             complete: true,
             episodes: k.episodes,
-            episodes_per_s: rate(k.episodes as f64, m.wall_s),
-            evaluations_per_s: rate(m.stats.len() as f64, m.wall_s),
+            episodes_per_s: sig(rate(k.episodes as f64, m.wall_s)),
+            evaluations_per_s: sig(rate(m.stats.len() as f64, m.wall_s)),
             fields: settings.fields,
             merged_from: Some(dirs.iter().map(|d| d.display().to_string()).collect()),
             numeric_faults: k.numeric_faults,
@@ -321,9 +330,9 @@ impl SweepDoc {
             top: k.top,
             total_candidates: settings.candidates,
             uav_steps: k.uav_steps,
-            uav_steps_per_s: rate(k.uav_steps as f64, m.wall_s),
+            uav_steps_per_s: sig(rate(k.uav_steps as f64, m.wall_s)),
             version: SWEEP_VERSION,
-            wall_s: m.wall_s,
+            wall_s: sig(m.wall_s),
             settings,
         }
     }

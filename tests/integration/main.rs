@@ -15,6 +15,7 @@ mod hardening_resume;
 mod hardening_sizes;
 mod lanes;
 mod obstacle_free;
+mod outputs;
 mod paper_claims;
 mod rapier_validation;
 mod reproduce;
