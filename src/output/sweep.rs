@@ -76,7 +76,7 @@ pub struct CandidateDoc {
     #[schemars(with = "Option<f64>")]
     pub mean_tf_s: f64,
     /// The `--param` settings it varied, by scenario key; absent for the (wp, wv) search.
-    #[serde(skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
     pub settings: std::collections::BTreeMap<String, f64>,
     pub success_rate: f64,
     pub timeout_rate: f64,
