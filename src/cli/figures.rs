@@ -18,11 +18,11 @@ pub struct FigureArgs {
     #[arg(long, value_name = "W,H", value_parser = parse_size)]
     pub size: Option<[f64; 2]>,
     /// Tick-label size in points at --size (titles and legends scale with it).
-    #[arg(long, value_name = "PT", default_value_t = 8.0, requires = "size")]
+    #[arg(long, value_name = "PT", default_value_t = 8.0, requires = "size", value_parser = parse_font_pt)]
     pub font_pt: f64,
     /// PNG resolution in pixels per inch (30 to 1200; default: one pixel per layout pixel, about
     /// 100 per inch without --size).
-    #[arg(long, value_name = "DPI")]
+    #[arg(long, value_name = "DPI", value_parser = parse_dpi)]
     pub dpi: Option<f64>,
     /// Also write every static figure as PDF (vector, text embedded) beside its SVG and PNG.
     #[arg(long)]
@@ -48,15 +48,37 @@ impl FigureArgs {
     }
 }
 
+/// A number in `[lo, hi]`, or the message naming the range.
+fn in_range(s: &str, lo: f64, hi: f64, unit: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(x) if (lo..=hi).contains(&x) => Ok(x),
+        _ => Err(format!("`{s}`: allowed a number in [{lo}, {hi}] {unit}")),
+    }
+}
+
+/// `--font-pt`: 4 to 30 points (as [`Page::check`]).
+fn parse_font_pt(s: &str) -> Result<f64, String> {
+    in_range(s, 4.0, 30.0, "pt")
+}
+
+/// `--dpi`: 30 to 1200 pixels per inch (as [`Page::check`]).
+fn parse_dpi(s: &str) -> Result<f64, String> {
+    in_range(s, 30.0, 1200.0, "pixels per inch")
+}
+
 /// `--size W,H` in inches.
 fn parse_size(s: &str) -> Result<[f64; 2], String> {
-    let bad = || format!("`{s}` is not a size; allowed: WIDTH,HEIGHT in inches, e.g. 3.5,2.8");
+    let bad = || {
+        format!(
+            "`{s}` is not a size; allowed: WIDTH,HEIGHT in inches, each in [1, 40], e.g. 3.5,2.8"
+        )
+    };
     let (w, h) = s.split_once(',').ok_or_else(bad)?;
     let (w, h): (f64, f64) = (
         w.trim().parse().map_err(|_| bad())?,
         h.trim().parse().map_err(|_| bad())?,
     );
-    if !(w.is_finite() && h.is_finite()) {
+    if !((1.0..=40.0).contains(&w) && (1.0..=40.0).contains(&h)) {
         return Err(bad());
     }
     Ok([w, h])

@@ -117,7 +117,7 @@ pub struct SweepArgs {
     #[arg(long, default_value_t = 0, value_parser = whole_usize)]
     pub population: usize,
     /// cmaes: initial step size in unit coordinates of the box.
-    #[arg(long, default_value_t = 0.3)]
+    #[arg(long, default_value_t = 0.3, value_parser = parse_sigma0)]
     pub sigma0: f64,
     /// Objectives for the Pareto set, e.g. success:max,tf:min,spacing_change:min (names:
     /// success, collision, timeout, reward, tf, worst_tf, formation_error, spacing_change; the
@@ -720,4 +720,12 @@ fn run_search(
         }
     }
     rep.finish()
+}
+
+/// `--sigma0`: a step in unit coordinates of the box, in (0, 1].
+fn parse_sigma0(s: &str) -> std::result::Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(x) if x > 0.0 && x <= 1.0 => Ok(x),
+        _ => Err(format!("`{s}`: allowed a number > 0 and <= 1")),
+    }
 }

@@ -200,6 +200,8 @@ fn run_bounded(args: &[&str], dir: &std::path::Path, limit: std::time::Duration)
     let err_path = dir.join("stderr.txt");
     let err = std::fs::File::create(&err_path).unwrap();
     let t0 = Instant::now();
+    // Reaped below by wait4 (which also gives its rusage), not by Child::wait.
+    #[allow(clippy::zombie_processes)]
     let child = crate::support::bin()
         .args(args)
         .current_dir(dir)
