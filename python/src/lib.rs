@@ -19,7 +19,8 @@ use swarmfield::output::metrics::MetricsDoc;
 use swarmfield::output::validation::ValidationDoc;
 use swarmfield::physics::{validate_episode_until, PhysicsSettings, ValidateOptions};
 use swarmfield::scenario::random_field::{random_field, RandomFieldBlock};
-use swarmfield::scenario::{FieldSpec, Preset, Scenario, ScenarioError};
+use swarmfield::scenario::setting::MAX_SETTINGS;
+use swarmfield::scenario::{FieldSpec, Preset, Scenario, ScenarioError, SettingKey};
 use swarmfield::sim::Outcome;
 use swarmfield::study::fly_traced_until;
 use swarmfield::tune::cpu::CpuEvaluator;
@@ -529,7 +530,7 @@ static GPU: Mutex<Option<CachedGpu>> = Mutex::new(None);
 /// with coefficients c1 (1/m), c2 (1/s)). Returns `(dict of (N, F) arrays, backend name, note)`,
 /// the note being the line of an `auto` backend that fell back to the CPU.
 #[pyfunction]
-#[pyo3(signature = (scenario, weights, fields, radius, backend="auto", c1=0.5, c2=0.1, adapter=None, threads=None))]
+#[pyo3(signature = (scenario, weights, fields, radius, backend="auto", c1=0.5, c2=0.1, adapter=None, threads=None, setting_keys=Vec::new(), setting_values=None))]
 #[allow(clippy::too_many_arguments)]
 fn evaluate<'py>(
     py: Python<'py>,
@@ -542,6 +543,8 @@ fn evaluate<'py>(
     c2: f64,
     adapter: Option<String>,
     threads: Option<usize>,
+    setting_keys: Vec<String>,
+    setting_values: Option<PyReadonlyArray2<'py, f64>>,
 ) -> PyResult<(Bound<'py, PyDict>, String, Option<String>)> {
     check_reward(c1, c2)?;
     let sc = &scenario.inner;
@@ -550,6 +553,17 @@ fn evaluate<'py>(
         return Err(value_error(format!(
             "weights: shape (N, 3) of wp, wv, wc expected, got {:?}",
             w.shape()
+        )));
+    }
+    let keys = setting_keys_of(&setting_keys)?;
+    let values = setting_values.as_ref().map(|v| v.as_array());
+    let n_values = values.as_ref().map_or(0, |v| v.shape()[1]);
+    let rows_ok = values.as_ref().is_none_or(|v| v.shape()[0] == w.shape()[0]);
+    if n_values != keys.len() || !rows_ok {
+        return Err(value_error(format!(
+            "settings: an (N, {}) array of values for {} keys expected",
+            keys.len(),
+            keys.len()
         )));
     }
     let mut candidates = Vec::with_capacity(w.shape()[0]);
@@ -562,10 +576,17 @@ fn evaluate<'py>(
         weights
             .validate()
             .map_err(|e| value_error(format!("weights[{i}]: controller.{}: {}", e.field, e.msg)))?;
-        candidates.push(Candidate {
-            id: i as u64,
-            weights,
-        });
+        let mut c = Candidate::new(i as u64, weights);
+        if let Some(v) = &values {
+            for (j, &k) in keys.iter().enumerate() {
+                c.settings.push(k, v[[i, j]]);
+            }
+            // Checked as the loader checks a file, so a value out of range names its key.
+            sc.clone()
+                .set_all(&c.settings)
+                .map_err(|e| value_error(format!("candidate {i}: {}: {}", e.field, e.msg)))?;
+        }
+        candidates.push(c);
     }
     let job_fields = check_fields(fields, radius)?;
     let choice = BackendChoice::parse(backend).ok_or_else(|| {
@@ -623,6 +644,28 @@ fn evaluate<'py>(
         PyArray1::from_vec(py, col(&|r| r.escape_mask)).reshape(shape)?,
     )?;
     Ok((out, name, note))
+}
+
+/// The non-weight setting keys of an `evaluate` call: numeric `[params]`/`[controller]` keys,
+/// each once, at most [`MAX_SETTINGS`].
+fn setting_keys_of(names: &[String]) -> PyResult<Vec<SettingKey>> {
+    if names.len() > MAX_SETTINGS {
+        return Err(value_error(format!(
+            "settings: at most {MAX_SETTINGS} parameters besides wp, wv, wc, got {}",
+            names.len()
+        )));
+    }
+    let mut keys = Vec::with_capacity(names.len());
+    for name in names {
+        let k = SettingKey::parse(name).map_err(|m| value_error(format!("settings: {m}")))?;
+        if k.weight() || keys.contains(&k) {
+            return Err(value_error(format!(
+                "settings: {name} given twice (wp, wv, wc are the weights)"
+            )));
+        }
+        keys.push(k);
+    }
+    Ok(keys)
 }
 
 /// The fields of an `evaluate` call, checked: centres finite and within the coordinate limit,

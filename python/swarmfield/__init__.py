@@ -18,7 +18,7 @@ import os
 import tempfile
 import warnings
 from dataclasses import dataclass
-from typing import Any, Dict, Mapping, Optional, Sequence, Tuple, Union
+from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -144,15 +144,14 @@ def random_fields(
 WeightsLike = Union[np.ndarray, Sequence[Sequence[float]], Mapping[str, Any]]
 
 
-def _weights_array(scenario: Scenario, weights: WeightsLike) -> np.ndarray:
+_WEIGHT_KEYS = {"wp": 0, "wv": 1, "wc": 2, "controller.wp": 0, "controller.wv": 1, "controller.wc": 2}
+
+
+def _candidates(
+    scenario: Scenario, weights: WeightsLike
+) -> Tuple[np.ndarray, List[str], Optional[np.ndarray]]:
+    """(weights (N, 3), setting keys, setting values (N, K) or None) of ``evaluate``'s input."""
     if isinstance(weights, Mapping):
-        allowed = ("wp", "wv", "wc")
-        unknown = [k for k in weights if k not in allowed]
-        if unknown:
-            raise ValueError(
-                f"weights: unknown parameter {unknown[0]!r}; allowed: wp, wv, wc "
-                "(the other settings are the scenario's: Scenario.with_params)"
-            )
         cols = {k: np.atleast_1d(np.asarray(v, dtype=np.float64)) for k, v in weights.items()}
         lengths = {len(c) for c in cols.values() if c.ndim == 1}
         if any(c.ndim != 1 for c in cols.values()) or len(lengths) > 1:
@@ -160,16 +159,24 @@ def _weights_array(scenario: Scenario, weights: WeightsLike) -> np.ndarray:
         n = lengths.pop() if lengths else 1
         base = scenario.weights
         out = np.empty((n, 3), dtype=np.float64)
-        for j, k in enumerate(allowed):
-            col = cols.get(k)
-            out[:, j] = base[j] if col is None else np.broadcast_to(col, (n,))
-        return out
+        for j in range(3):
+            out[:, j] = base[j]
+        keys: List[str] = []
+        values = []
+        for k, col in cols.items():
+            if k in _WEIGHT_KEYS:
+                out[:, _WEIGHT_KEYS[k]] = np.broadcast_to(col, (n,))
+            else:
+                keys.append(k)
+                values.append(np.broadcast_to(col, (n,)))
+        vals = np.ascontiguousarray(np.stack(values, axis=1)) if keys else None
+        return out, keys, vals
     arr = np.asarray(weights, dtype=np.float64)
     if arr.ndim == 1 and arr.shape == (3,):
         arr = arr[None, :]
     if arr.ndim != 2 or arr.shape[1] != 3:
         raise ValueError(f"weights: shape (N, 3) of wp, wv, wc expected, got {arr.shape}")
-    return np.ascontiguousarray(arr)
+    return np.ascontiguousarray(arr), [], None
 
 
 def evaluate(
@@ -190,7 +197,9 @@ def evaluate(
     Args:
         scenario: formation, parameters, controller switches, starts and targets.
         weights: candidates as an (N, 3) array of (wp, wv, wc), or a dict of parameter arrays
-            ``{"wp": (N,), "wv": (N,), "wc": (N,)}`` (a missing one takes the scenario's).
+            ``{"wp": (N,), "wv": (N,), "params.d0": (N,), ...}``: the weights (a missing one
+            takes the scenario's) and up to 8 numeric ``[params]``/``[controller]`` settings by
+            scenario key, each checked like a scenario file (the GPU varies only the weights).
         fields: obstacle centres (F, k, 2) (m), e.g. from ``random_fields``.
         backend: ``"auto"`` (a real GPU if wgpu finds one, else the CPU), ``"gpu"`` or ``"cpu"``.
         radius: obstacle radius (m); default ``fields.radius``, else the scenario's generator's.
@@ -205,7 +214,7 @@ def evaluate(
     ``escape_mask`` (uint32, bit i: UAV i entered ESCAPE). The GIL is released while it runs;
     Ctrl-C stops it within about a second and raises ``KeyboardInterrupt``.
     """
-    w = _weights_array(scenario, weights)
+    w, keys, values = _candidates(scenario, weights)
     if radius is None:
         radius = getattr(fields, "radius", None)
     if radius is None or radius != radius:
@@ -217,7 +226,7 @@ def evaluate(
         # Mesa's Vulkan drivers complain on every adapter probe without a runtime dir.
         os.environ.setdefault("XDG_RUNTIME_DIR", tempfile.gettempdir())
     out, _backend, note = _native.evaluate(
-        scenario, w, f, float(radius), backend, c1, c2, adapter, threads
+        scenario, w, f, float(radius), backend, c1, c2, adapter, threads, keys, values
     )
     if note:
         warnings.warn(note, RuntimeWarning, stacklevel=2)

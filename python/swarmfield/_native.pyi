@@ -96,5 +96,7 @@ def evaluate(
     c2: float,
     adapter: Optional[str],
     threads: Optional[int],
+    setting_keys: List[str] = ...,
+    setting_values: Optional[npt.NDArray[np.float64]] = ...,
 ) -> Tuple[Dict[str, npt.NDArray[Any]], str, Optional[str]]: ...
 def outcome_names() -> List[str]: ...

@@ -228,6 +228,25 @@ def test_evaluate_equals_the_sweep_candidates_csv(cli, tmp_path):
             assert same(num(csv_row[key]), float(value)), (c, key, csv_row[key], value)
 
 
+def test_evaluate_with_settings_equals_a_param_sweep(cli, tmp_path):
+    run_cli(cli, "sweep", "--candidates", 4, "--fields", 3, "--seed", 5, "--backend", "cpu",
+            "--param", "params.d0=3..8", "-q", "--out", tmp_path)
+    rows = read_candidates(tmp_path / "candidates.csv")
+    assert len(rows) == 4
+    sc = sf.Scenario.paper()
+    cols = {k: np.array([float(r[k]) for r in rows]) for k in ("wp", "wv", "wc", "params.d0")}
+    res = sf.evaluate(sc, cols, sf.random_fields(5, 3), backend="cpu")
+    for c, csv_row in enumerate(rows):
+        for key, value in sweep_row(res, c, sc.n).items():
+            assert same(num(csv_row[key]), float(value)), (c, key, csv_row[key], value)
+    # The same as flying each candidate's scenario.
+    one = sf.evaluate(sc.with_params({"params.d0": cols["params.d0"][0]}),
+                      np.array([[cols["wp"][0], cols["wv"][0], cols["wc"][0]]]),
+                      sf.random_fields(5, 3), backend="cpu")
+    for key, a in one.items():
+        assert np.array_equal(a[0], res[key][0]), key
+
+
 def test_evaluate_shapes_and_dtypes():
     sc = sf.Scenario.paper().with_params({"sim.t_max": 2.0})
     fields = sf.random_fields(1, 3)
@@ -249,8 +268,10 @@ def test_evaluate_shapes_and_dtypes():
     assert one["outcome"].shape == (1, 3)
     with pytest.raises(ValueError, match=r"weights\[1\]: controller\.wc"):
         sf.evaluate(sc, np.array([[2.0, 4.0, 0.5], [2.0, 4.0, 0.0]]), fields, "cpu")
-    with pytest.raises(ValueError, match="allowed: wp, wv, wc"):
+    with pytest.raises(ValueError, match="not a numeric scenario setting"):
         sf.evaluate(sc, {"d0": [1.0]}, fields, "cpu")
+    with pytest.raises(ValueError, match=r"candidate 1: params\.d0"):
+        sf.evaluate(sc, {"params.d0": [4.0, -1.0]}, fields, "cpu")
     with pytest.raises(ValueError, match="fields"):
         sf.evaluate(sc, np.ones((1, 3)), np.full((1, 2, 2), np.nan), "cpu")
     with pytest.raises(ValueError, match="backend"):
