@@ -447,7 +447,7 @@ fn validate<'py>(
 /// a variant name, or a dict of `[random_field]` keys, checked like a scenario file.
 fn field_spec(sc: &Scenario, spec: Option<&Bound<'_, PyAny>>) -> PyResult<FieldSpec> {
     let Some(spec) = spec else {
-        return Ok(sc.random_field.clone().unwrap_or_else(FieldSpec::standard));
+        return Ok(sc.field_spec());
     };
     let mut table = toml::Table::new();
     if let Ok(name) = spec.extract::<String>() {

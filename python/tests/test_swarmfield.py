@@ -208,6 +208,32 @@ def test_random_fields_equal_the_sweep_fields_json(cli, tmp_path):
         sf.random_fields(11, 2, {"count": 100})
 
 
+EAST_BOUND = """
+[[uav]]
+start = [0.0, 0.0]
+velocity = [1.0, 0.0]
+target = [40.0, 0.0]
+[[uav]]
+start = [0.0, 1.0]
+velocity = [1.0, 0.0]
+target = [40.0, 1.0]
+"""
+
+
+def test_random_fields_of_a_scenario_without_a_block_equal_the_cli_ones(cli, tmp_path):
+    # No [random_field] block: the region follows the mission, in the CLI and here alike.
+    path = tmp_path / "east.toml"
+    path.write_text(EAST_BOUND)
+    out = tmp_path / "sweep"
+    run_cli(cli, "sweep", path, "--candidates", 1, "--fields", 3, "--seed", 4,
+            "--backend", "cpu", "-q", "--out", out)
+    doc = json.loads((out / "fields.json").read_text())
+    fields = sf.random_fields(4, 3, scenario=sf.Scenario.from_toml(path))
+    assert np.array_equal(fields, np.array([f["centers"] for f in doc["fields"]]))
+    # East-bound: obstacles between the starts and the targets, not on the paper's diagonal.
+    assert np.all(np.abs(fields[..., 1]) < 10.0)
+
+
 def test_evaluate_equals_the_sweep_candidates_csv(cli, tmp_path):
     run_cli(cli, "sweep", "--candidates", 6, "--fields", 4, "--seed", 7, "--backend", "cpu",
             "--include", "2,4", "-q", "--out", tmp_path)
