@@ -3,15 +3,13 @@
 //! differ. [`validate_episode`] is the library entry point (also for the tuner's candidates);
 //! [`validate_fields`] runs it over random obstacle fields in parallel.
 
-use crate::control::law::Memory;
 use crate::error::{Error, Result};
-use crate::output::trace::Trace;
+use crate::output::trace::{Trace, TraceUntil};
 use crate::physics::contacts::{Body, Contact, ContactKind, NearMiss};
 use crate::physics::cosim::{cosimulate, fly_fast};
 use crate::physics::world::PhysicsSettings;
-use crate::real::V2;
 use crate::scenario::{FieldSpec, ObstacleSpec, Scenario};
-use crate::sim::{CollisionKind, EpisodeSummary, Observer, Outcome};
+use crate::sim::{CollisionKind, EpisodeSummary, Outcome};
 use crate::tune::fields::generate;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -111,29 +109,6 @@ impl Validation {
     }
 }
 
-/// A [`Trace`] whose episode ends when `stop` is raised (Ctrl-C during one long episode).
-struct StoppableTrace<'a> {
-    trace: Trace,
-    stop: &'a AtomicBool,
-}
-
-impl Observer<f64> for StoppableTrace<'_> {
-    fn state(
-        &mut self,
-        step: u32,
-        t: f64,
-        x: &[V2<f64>],
-        v: &[V2<f64>],
-        u: &[V2<f64>],
-        mem: &[Memory<f64>],
-    ) {
-        self.trace.state(step, t, x, v, u, mem);
-    }
-    fn stop_requested(&self) -> bool {
-        self.stop.load(Ordering::Relaxed)
-    }
-}
-
 /// Runs the fast simulator and the rapier co-simulation on `sc` among `obstacles` and compares
 /// them.
 pub fn validate_episode(
@@ -154,7 +129,7 @@ pub fn validate_episode_until(
 ) -> Result<Validation> {
     let n = sc.n();
     let interrupted = || Error::Interrupted("stopped during an episode".into());
-    let mut ft = StoppableTrace {
+    let mut ft = TraceUntil {
         trace: Trace::new(n),
         stop,
     };
@@ -162,7 +137,7 @@ pub fn validate_episode_until(
     if stop.load(Ordering::Relaxed) {
         return Err(interrupted());
     }
-    let mut ct = StoppableTrace {
+    let mut ct = TraceUntil {
         trace: Trace::new(n),
         stop,
     };
