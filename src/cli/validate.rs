@@ -95,7 +95,18 @@ pub fn run(a: ValidateArgs) -> Result<()> {
     match a.random_fields {
         None => single(&a, &sc, physics),
         Some(0) => Err(Error::Usage("--random-fields must be at least 1".into())),
-        Some(n) => many(&a, &sc, physics, n),
+        Some(n) => {
+            let spec = sc.field_spec();
+            let most = swarmfield::physics::max_validation_fields(&spec);
+            if n > most {
+                return Err(Error::Usage(format!(
+                    "--random-fields {n} is too large: at most {most} fields of {} obstacles fit the {} MiB their rows may take (the report lists every field)",
+                    spec.count,
+                    swarmfield::physics::FIELD_ROWS_MEMORY_BUDGET >> 20
+                )));
+            }
+            many(&a, &sc, physics, n)
+        }
     }
 }
 

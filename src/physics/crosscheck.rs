@@ -266,6 +266,23 @@ pub fn grazing_bound(travel: f64, reach: f64) -> f64 {
     (travel * travel / (2.0 * reach)).min(travel)
 }
 
+/// Memory the rows of one random-field validation may take while it runs (bytes): its report
+/// and `validation.json` list every field, so the rows are held until the end.
+pub const FIELD_ROWS_MEMORY_BUDGET: u64 = 1 << 30;
+
+/// Bytes one validated field of `spec` takes while held: the row, its obstacles and its share of
+/// the `validation.json` text (an upper estimate).
+fn field_row_bytes(spec: &FieldSpec) -> u64 {
+    let per_obstacle = std::mem::size_of::<ObstacleSpec>() as u64 + 128;
+    std::mem::size_of::<FieldValidation>() as u64 + 1024 + spec.count as u64 * per_obstacle
+}
+
+/// Most fields of `spec` one validation may have so that their rows fit
+/// [`FIELD_ROWS_MEMORY_BUDGET`] (at least 1).
+pub fn max_validation_fields(spec: &FieldSpec) -> u64 {
+    (FIELD_ROWS_MEMORY_BUDGET / field_row_bytes(spec)).max(1)
+}
+
 /// One random field's validation, condensed.
 #[derive(Debug, Clone)]
 pub struct FieldValidation {

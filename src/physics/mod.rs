@@ -14,7 +14,8 @@ pub mod world;
 pub use contacts::{Body, Contact, ContactKind, NearMiss};
 pub use cosim::{cosimulate, fly_fast, CoSim, PhysicsFault};
 pub use crosscheck::{
-    validate_episode, validate_episode_until, validate_fields, validate_fields_each, Agreement,
-    Disagreement, FieldValidation, ValidateOptions, Validation,
+    max_validation_fields, validate_episode, validate_episode_until, validate_fields,
+    validate_fields_each, Agreement, Disagreement, FieldValidation, ValidateOptions, Validation,
+    FIELD_ROWS_MEMORY_BUDGET,
 };
 pub use world::{PhysicsSettings, UavWorld};

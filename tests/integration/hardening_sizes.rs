@@ -59,6 +59,23 @@ fn a_thread_count_beyond_the_cores_is_refused() {
 }
 
 #[test]
+fn too_many_random_fields_to_validate_is_a_usage_error_naming_the_limit() {
+    use swarmfield::physics::max_validation_fields;
+    let most = max_validation_fields(&Scenario::default_paper().field_spec());
+    // Enough for any run that ends this year (a field takes about a tenth of a second).
+    assert!(most >= 100_000, "{most}");
+    let over = (most + 1).to_string();
+    let out = crate::support::swarmfield(&["validate", "--random-fields", &over], &[]);
+    let err = crate::support::text(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.contains("--random-fields") && err.contains(&format!("at most {most}")),
+        "{err}"
+    );
+}
+
+#[test]
 fn a_billion_random_fields_stream_rows_and_stop_on_request() {
     // validate --random-fields 1e9: rows arrive as fields finish; the consumer stops the run
     // after the first one, so nothing proportional to the field count is ever allocated.
