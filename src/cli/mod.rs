@@ -71,13 +71,40 @@ pub fn main() -> ExitCode {
     reset_sigpipe();
     quiet_mesa();
     let cli = Cli::parse();
-    match dispatch(cli.command) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
+    std::panic::set_hook(Box::new(report_panic));
+    // A panic is a bug, never an expected outcome: one line (from the hook) and exit 70
+    // (EX_SOFTWARE) instead of a backtrace and 101. Files already written stay written.
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| dispatch(cli.command))) {
+        Ok(Ok(())) => ExitCode::SUCCESS,
+        Ok(Err(e)) => {
             note!("error: {e}");
             ExitCode::from(e.exit_code())
         }
+        Err(_) => ExitCode::from(70),
     }
+}
+
+/// The panic hook: one line naming the place (the first panic only: worker threads may panic
+/// together), written without panicking again.
+fn report_panic(info: &std::panic::PanicHookInfo<'_>) {
+    static REPORTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+    if REPORTED.swap(true, std::sync::atomic::Ordering::SeqCst) {
+        return;
+    }
+    let p = info.payload();
+    let msg = p
+        .downcast_ref::<&str>()
+        .copied()
+        .or_else(|| p.downcast_ref::<String>().map(String::as_str))
+        .unwrap_or("(no message)");
+    let at = info
+        .location()
+        .map(|l| format!(" at {}:{}", l.file(), l.line()))
+        .unwrap_or_default();
+    let line =
+        format!("error: internal error{at}: {msg} (a bug; please report it with the command)")
+            .replace(['\n', '\r'], " ");
+    let _ = std::io::Write::write_all(&mut std::io::stderr(), format!("{line}\n").as_bytes());
 }
 
 /// Runs one subcommand.
