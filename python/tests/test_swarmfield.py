@@ -66,7 +66,7 @@ def test_flight_shapes_and_dtypes():
     assert np.allclose(np.diff(fl.t), sc.dt)
     for key in ("version", "outcome", "mission_time_s", "collisions", "min_clearance_m",
                 "max_spacing_m", "min_spacing_m", "max_spacing_change_m",
-                "formation_error_integral", "control_effort", "peak_speed_mps",
+                "formation_error_integral_m_s", "control_effort_m2_s3", "peak_speed_mps",
                 "escape_uavs", "reward"):
         assert key in fl.metrics, key
 
@@ -79,7 +79,7 @@ def test_validate_equals_the_cli_validation_json(cli):
     doc = sf.validate(sf.Scenario.paper(), controller="apf-optimal")
     assert doc == json.loads(out)
     c = doc["contacts"][0]
-    assert c["kind"] == "uav-obstacle" and c["max_impulse"] > 0
+    assert c["kind"] == "uav-obstacle" and c["max_impulse_ns"] > 0
 
 
 # --- scenarios and errors --------------------------------------------------------------------
@@ -212,11 +212,11 @@ EAST_BOUND = """
 [[uav]]
 start = [0.0, 0.0]
 velocity = [1.0, 0.0]
-target = [40.0, 0.0]
+target = [60.0, 0.0]
 [[uav]]
-start = [0.0, 1.0]
+start = [0.0, 8.0]
 velocity = [1.0, 0.0]
-target = [40.0, 1.0]
+target = [60.0, 8.0]
 """
 
 
@@ -231,7 +231,7 @@ def test_random_fields_of_a_scenario_without_a_block_equal_the_cli_ones(cli, tmp
     fields = sf.random_fields(4, 3, scenario=sf.Scenario.from_toml(path))
     assert np.array_equal(fields, np.array([f["centers"] for f in doc["fields"]]))
     # East-bound: obstacles between the starts and the targets, not on the paper's diagonal.
-    assert np.all(np.abs(fields[..., 1]) < 10.0)
+    assert np.all((fields[..., 1] > -5.0) & (fields[..., 1] < 13.0))
 
 
 def test_evaluate_equals_the_sweep_candidates_csv(cli, tmp_path):
