@@ -170,6 +170,22 @@ impl<W: Write + Seek> NpyTrace<W> {
     }
 }
 
+/// Every UAV's sample of one state through `row` (sample, UAV index), stopping at the first
+/// write error: the loop the streaming observers share.
+fn write_samples<T: Real>(
+    t: f64,
+    x: &[V2<T>],
+    v: &[V2<T>],
+    u: &[V2<T>],
+    mem: &[Memory<T>],
+    mut row: impl FnMut(&Sample, usize) -> std::io::Result<()>,
+) -> std::io::Result<()> {
+    for i in 0..x.len() {
+        row(&Sample::of(t, x, v, u, mem, i), i)?;
+    }
+    Ok(())
+}
+
 impl<T: Real, W: Write + Seek> Observer<T> for NpyTrace<W> {
     fn state(
         &mut self,
@@ -183,14 +199,10 @@ impl<T: Real, W: Write + Seek> Observer<T> for NpyTrace<W> {
         if self.error.is_some() || step % self.every != 0 {
             return;
         }
-        for i in 0..x.len() {
-            let s = Sample::of(t, x, v, u, mem, i);
-            if let Err(e) = self.row(&s) {
-                self.error = Some(e);
-                return;
-            }
+        self.error = write_samples(t, x, v, u, mem, |s, _| self.row(s)).err();
+        if self.error.is_none() {
+            self.states += 1;
         }
-        self.states += 1;
     }
 
     fn stop_requested(&self) -> bool {
@@ -287,13 +299,8 @@ impl<T: Real, W: Write> Observer<T> for CsvTrace<W> {
         if self.error.is_some() || step % self.every != 0 {
             return;
         }
-        for i in 0..x.len() {
-            let s = Sample::of(t, x, v, u, mem, i);
-            if let Err(e) = write_sample_row(&mut self.w, &s, i) {
-                self.error = Some(e);
-                return;
-            }
-        }
+        let w = &mut self.w;
+        self.error = write_samples(t, x, v, u, mem, |s, i| write_sample_row(&mut *w, s, i)).err();
     }
 
     fn stop_requested(&self) -> bool {
