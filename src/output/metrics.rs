@@ -82,7 +82,12 @@ pub struct CollisionDoc {
 #[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct UavDoc {
     pub arrival_time_s: Option<f64>,
+    /// How many times the UAV entered ESCAPE.
+    pub escape_entries: u32,
+    /// First ESCAPE entry (s).
     pub escape_entry_s: Option<f64>,
+    /// Latest ESCAPE entry (s).
+    pub escape_last_entry_s: Option<f64>,
     pub outcome: UavOutcome,
     pub path_length_m: f64,
     pub time_apf_s: f64,
@@ -166,7 +171,9 @@ impl MetricsDoc {
         let uavs = (0..sc.n())
             .map(|i| UavDoc {
                 arrival_time_s: sig_opt(s.arrival_time[i]),
+                escape_entries: s.escape_entries[i],
                 escape_entry_s: sig_opt(s.escape_entry[i]),
+                escape_last_entry_s: sig_opt(s.escape_last_entry[i]),
                 outcome: uav_outcome(s, i),
                 path_length_m: sig(s.path_length[i]),
                 time_apf_s: sig(s.mode_time[i][1]),

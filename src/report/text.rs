@@ -165,18 +165,26 @@ pub fn summary_text(sc: &Scenario, s: &EpisodeSummary, c1: f64, c2: f64) -> Stri
         "formation   error integral {:.3} m s, control effort {:.1} m^2/s^3, peak speed {:.2} m/s (axis {:.2})\n",
         s.formation_error_integral, s.control_effort, s.peak_speed, s.peak_axis_speed
     );
-    let esc: Vec<String> = s
-        .escape_entry
-        .iter()
-        .enumerate()
-        .filter_map(|(i, t)| t.map(|t| format!("UAV{} at {:.2} s", i + 1, t)))
+    let esc: Vec<String> = (0..s.escape_entry.len())
+        .filter_map(|i| {
+            let first = s.escape_entry[i]?;
+            let count = s.escape_entries.get(i).copied().unwrap_or(1);
+            let last = s.escape_last_entry.get(i).copied().flatten();
+            Some(match (count, last) {
+                (2.., Some(last)) => format!(
+                    "UAV{} {count} times (first at {first:.2} s, last at {last:.2} s)",
+                    i + 1
+                ),
+                _ => format!("UAV{} at {first:.2} s", i + 1),
+            })
+        })
         .collect();
     o += &format!(
         "escape      {}\n",
         if esc.is_empty() {
             "none".to_string()
         } else {
-            esc.join(", ")
+            esc.join("; ")
         }
     );
     o += &format!(

@@ -85,7 +85,7 @@ pub struct Scratch<T: Lane> {
     pub(crate) path: Vec<T>,
     pub(crate) mode_steps: Vec<[u32; 3]>,
     pub(crate) arrival: Vec<u32>,
-    pub(crate) escape: Vec<u32>,
+    pub(crate) escape: Vec<EscapeLog>,
     /// Distances of the current state, filled by the measurement and read by the law:
     /// `d_obs[i * obstacles + o] = ||x_i - Ob_o||`, `d_uav[i * n + j] = ||x_i - x_j||` (m).
     d_obs: Vec<T>,
@@ -114,6 +114,22 @@ impl<T: Lane> Distances<T> for Table<'_, T> {
 }
 
 pub(crate) const NEVER: u32 = u32::MAX;
+
+/// One UAV's ESCAPE entries: the steps of the first and the last, and how many.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct EscapeLog {
+    pub first: u32,
+    pub last: u32,
+    pub count: u32,
+}
+
+impl EscapeLog {
+    pub const NONE: EscapeLog = EscapeLog {
+        first: NEVER,
+        last: NEVER,
+        count: 0,
+    };
+}
 
 impl<T: Real> Scratch<T> {
     pub(crate) fn reset(&mut self, x0: &[V2<T>], v0: &[V2<T>], n_obs: usize) {
@@ -144,7 +160,7 @@ impl<T: Real> Scratch<T> {
         self.arrival.clear();
         self.arrival.resize(n, NEVER);
         self.escape.clear();
-        self.escape.resize(n, NEVER);
+        self.escape.resize(n, EscapeLog::NONE);
     }
 }
 
@@ -560,14 +576,18 @@ pub(crate) fn trap_check<T: Lane>(
     stuck
 }
 
-/// Records step `k` as the first ESCAPE entry of every UAV whose bit is set in `entered`
-/// (UAVs 0..63).
+/// Records step `k` as an ESCAPE entry of every UAV whose bit is set in `entered` (UAVs
+/// 0..63): the first, the latest and the count.
 #[inline(always)]
-fn record_escape_entries(k: u32, entered: u64, escape: &mut [u32]) {
+fn record_escape_entries(k: u32, entered: u64, escape: &mut [EscapeLog]) {
     if entered != 0 {
-        for (i, first) in escape.iter_mut().enumerate().take(64) {
-            if entered & (1u64 << i) != 0 && *first == NEVER {
-                *first = k;
+        for (i, log) in escape.iter_mut().enumerate().take(64) {
+            if entered & (1u64 << i) != 0 {
+                if log.first == NEVER {
+                    log.first = k;
+                }
+                log.last = k;
+                log.count = log.count.saturating_add(1);
             }
         }
     }
@@ -662,7 +682,9 @@ pub(crate) fn summarise<T: Real>(
             .map(|m| [m[0] as f64 * dt64, m[1] as f64 * dt64, m[2] as f64 * dt64])
             .collect(),
         arrival_time: s.arrival[..n].iter().map(|&k| at(k)).collect(),
-        escape_entry: s.escape[..n].iter().map(|&k| at(k)).collect(),
+        escape_entry: s.escape[..n].iter().map(|e| at(e.first)).collect(),
+        escape_last_entry: s.escape[..n].iter().map(|e| at(e.last)).collect(),
+        escape_entries: s.escape[..n].iter().map(|e| e.count).collect(),
         stuck,
         numeric_fault: fault,
     }

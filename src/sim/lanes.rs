@@ -18,7 +18,7 @@ use crate::real::lane::{F32s, Mask32, Tag32, Tags};
 use crate::real::{Mask, V2};
 use crate::sim::episode::{
     check_arrival, contact_of, first_contact, formation_error_share, integrate, lower, measure,
-    summarise, time, trap_check, trap_due, Episode, Running, Scratch, Table, NEVER,
+    summarise, time, trap_check, trap_due, Episode, EscapeLog, Running, Scratch, Table, NEVER,
 };
 use crate::sim::metrics::{Collision, EpisodeSummary, Outcome};
 
@@ -428,7 +428,15 @@ impl<'a, const W: usize> Group<'a, W> {
         for i in 0..self.n {
             s.x[i] = get_v2(&self.x[i], l);
             s.arrival[i] = self.arrival[i].lane(l);
-            s.escape[i] = if self.escaped[i].lane(l) { 0 } else { NEVER };
+            s.escape[i] = if self.escaped[i].lane(l) {
+                EscapeLog {
+                    first: 0,
+                    last: 0,
+                    count: 1,
+                }
+            } else {
+                EscapeLog::NONE
+            };
         }
         for q in 0..self.pair_min.len() {
             s.pair_min[q] = self.pair_min[q].0[l];

@@ -102,6 +102,11 @@ pub struct EpisodeSummary {
     pub arrival_time: Vec<Option<f64>>,
     /// First ESCAPE entry per UAV (s).
     pub escape_entry: Vec<Option<f64>>,
+    /// Latest ESCAPE entry per UAV (s); equals the first when it entered once.
+    pub escape_last_entry: Vec<Option<f64>>,
+    /// How many times each UAV entered ESCAPE. The lane runner, which serves sweeps, keeps only
+    /// whether it did (0 or 1) and the first entry at step 0.
+    pub escape_entries: Vec<u32>,
     /// Non-arrived UAVs at the end (0-based) when trapped or timed out.
     pub stuck: Vec<usize>,
     /// Set when the law produced a non-finite control.

@@ -658,6 +658,8 @@ mod tests {
             mode_time: vec![[0.0; 3]; 4],
             arrival_time: vec![None; 4],
             escape_entry: vec![None; 4],
+            escape_last_entry: vec![None; 4],
+            escape_entries: vec![0; 4],
             stuck: vec![],
             numeric_fault: None,
         }

@@ -230,3 +230,36 @@ fn runs_are_bit_identical() {
         assert_eq!(a.u[1].to_bits(), b.u[1].to_bits());
     }
 }
+
+#[test]
+fn the_summary_counts_every_escape_entry_the_trace_shows() {
+    let sc = load_scenario("paper_known.toml");
+    let (s, trace) = swarmfield::study::fly_traced(&sc).unwrap();
+    let mut several = false;
+    for i in 0..sc.n() {
+        // An entry is a state whose law left the UAV in ESCAPE after a state that did not.
+        let entries: Vec<f64> = (0..trace.steps())
+            .filter(|&k| {
+                trace.at(k, i).mode == Mode::Escape
+                    && (k == 0 || trace.at(k - 1, i).mode != Mode::Escape)
+            })
+            .map(|k| trace.at(k, i).t)
+            .collect();
+        assert_eq!(s.escape_entries[i] as usize, entries.len(), "UAV{}", i + 1);
+        assert_eq!(s.escape_entry[i], entries.first().copied(), "UAV{}", i + 1);
+        assert_eq!(
+            s.escape_last_entry[i],
+            entries.last().copied(),
+            "UAV{}",
+            i + 1
+        );
+        several |= entries.len() > 1;
+    }
+    assert!(
+        several,
+        "no UAV entered ESCAPE twice: the test shows nothing"
+    );
+    let text = swarmfield::report::text::summary_text(&sc, &s, 0.5, 0.1);
+    let line = text.lines().find(|l| l.starts_with("escape")).unwrap();
+    assert!(line.contains(" times (first at "), "{line}");
+}
