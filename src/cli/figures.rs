@@ -1,4 +1,5 @@
-//! The figure flags shared by `run --plot` and `validate --plot`.
+//! The figure flags: the page of every static figure ([`PageArgs`]: `run`, `validate`, `sweep`,
+//! `merge`, `reproduce`) and the flight figures' own ([`FigureArgs`]: `run --plot`, `validate --plot`).
 
 use clap::Args;
 use swarmfield::report::figures::{FigureOptions, Page, SnapshotTime, Snapshots, MAX_SNAPSHOTS};
@@ -13,6 +14,13 @@ pub struct FigureArgs {
     /// Do not write formation.gif.
     #[arg(long)]
     pub no_gif: bool,
+    #[command(flatten)]
+    pub page: PageArgs,
+}
+
+/// Size, font, resolution and PDF of every static figure a command draws.
+#[derive(Args, Debug, Clone)]
+pub struct PageArgs {
     /// Size of every static figure in inches, WIDTH,HEIGHT (e.g. 3.5,2.8 for a journal column);
     /// the layout is fitted so that text printed at this size has --font-pt points.
     #[arg(long, value_name = "W,H", value_parser = parse_size)]
@@ -29,9 +37,9 @@ pub struct FigureArgs {
     pub pdf: bool,
 }
 
-impl FigureArgs {
-    /// The figure options, or a usage error naming the flag and what is allowed.
-    pub fn options(&self) -> Result<FigureOptions, swarmfield::error::Error> {
+impl PageArgs {
+    /// The page, or a usage error naming the flag and what is allowed.
+    pub fn page(&self) -> Result<Page, swarmfield::error::Error> {
         let page = Page {
             size_in: self.size,
             font_pt: self.font_pt,
@@ -40,10 +48,17 @@ impl FigureArgs {
         };
         page.check()
             .map_err(|e| swarmfield::error::Error::Usage(format!("--size/--font-pt/--dpi: {e}")))?;
+        Ok(page)
+    }
+}
+
+impl FigureArgs {
+    /// The figure options, or a usage error naming the flag and what is allowed.
+    pub fn options(&self) -> Result<FigureOptions, swarmfield::error::Error> {
         Ok(FigureOptions {
             gif: !self.no_gif,
             snapshots: self.snapshots.clone(),
-            page,
+            page: self.page.page()?,
         })
     }
 }
@@ -92,7 +107,7 @@ pub fn wrote_line(dir: &std::path::Path, a: &FigureArgs) -> String {
     } else {
         "path_map,snapshots,velocity,spacing"
     };
-    let ext = if a.pdf { "svg,png,pdf" } else { "svg,png" };
+    let ext = if a.page.pdf { "svg,png,pdf" } else { "svg,png" };
     let mut s = format!("wrote {d}/{{{stems}}}.{{{ext}}}");
     if !a.no_gif {
         s += &format!(" and {d}/formation.gif");

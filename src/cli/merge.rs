@@ -1,5 +1,6 @@
 //! `swarmfield merge`: combine the shard directories of one sweep.
 
+use super::figures::PageArgs;
 use super::io::{out, outln};
 use clap::Args;
 use std::path::PathBuf;
@@ -25,9 +26,12 @@ pub struct MergeArgs {
     /// Also draw sweep_scatter.svg/.png into --out.
     #[arg(long)]
     pub plot: bool,
+    #[command(flatten)]
+    pub page: PageArgs,
 }
 
 pub fn run(a: MergeArgs) -> Result<()> {
+    let page = a.page.page()?;
     let r = merge(&a.dirs, &a.out, a.top, a.force)?;
     outln!(
         "merged {} directories: {} candidates x {} fields, seed {}, backend {}",
@@ -57,7 +61,7 @@ pub fn run(a: MergeArgs) -> Result<()> {
             "RSHO sweep (seed {}, {} fields, {} shards)",
             r.seed, r.fields, r.shards
         );
-        for f in sweep_scatter_of(&a.out, &r.stats, &title, ScatterColour::default())? {
+        for f in sweep_scatter_of(&a.out, &r.stats, &title, ScatterColour::default(), &page)? {
             outln!("wrote {}", f.display())?;
         }
     }

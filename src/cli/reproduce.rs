@@ -1,6 +1,7 @@
 //! `swarmfield reproduce`: the paper's experiments end to end, written as `report.md`.
 
 use super::common::{whole_u64, RewardArgs};
+use super::figures::PageArgs;
 use super::io::outln;
 use super::progress::Bar;
 use clap::Args;
@@ -21,6 +22,8 @@ pub struct ReproduceArgs {
     pub seed: u64,
     #[command(flatten)]
     pub reward: RewardArgs,
+    #[command(flatten)]
+    pub page: PageArgs,
     /// No progress bar.
     #[arg(long, short)]
     pub quiet: bool,
@@ -34,6 +37,7 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
         seed: a.seed,
         c1: a.reward.c1,
         c2: a.reward.c2,
+        page: a.page.page()?,
     };
     let bar = Bar::counting(!a.quiet, "flights");
     let report = reproduce(&opts, &bar)?;

@@ -1,6 +1,7 @@
 //! `swarmfield sweep`: RSHO random search of the consensus weights over random obstacle fields.
 
 use super::common::{load_scenario, whole_u32, whole_u64, whole_usize, RewardArgs};
+use super::figures::PageArgs;
 use super::io::{note, Report};
 use super::progress::{install_ctrlc, Bar};
 use clap::Args;
@@ -10,7 +11,7 @@ use std::sync::Arc;
 use swarmfield::error::{Error, Result};
 use swarmfield::model::Weights;
 use swarmfield::progress::{Progress, ProgressSink};
-use swarmfield::report::figures::{sweep_scatter_of, ScatterColour};
+use swarmfield::report::figures::{sweep_scatter_of, Page, ScatterColour};
 use swarmfield::report::text::{top_table, top_validation_line};
 use swarmfield::scenario::FieldSpec;
 use swarmfield::scenario::Scenario;
@@ -189,6 +190,8 @@ pub struct SweepArgs {
     /// `strict-reward` (the paper-strict mean Reward, only candidates that arrived everywhere).
     #[arg(long, value_enum, default_value_t = ColourBy::Reward, requires = "plot")]
     pub colour_by: ColourBy,
+    #[command(flatten)]
+    pub page: PageArgs,
     /// No progress bar.
     #[arg(long, short)]
     pub quiet: bool,
@@ -343,6 +346,7 @@ pub fn run(a: SweepArgs) -> Result<()> {
     let (sc, set) = a.settings()?;
     // Input errors first, before a GPU is probed.
     check_settings(&set)?;
+    let page = a.page.page()?;
     if let Some(t) = a.threads {
         swarmfield::tune::cpu::check_threads(t).map_err(Error::Usage)?;
     }
@@ -508,7 +512,7 @@ pub fn run(a: SweepArgs) -> Result<()> {
                     "RSHO sweep of {} (seed {}, {} fields)",
                     sc.name, set.seed, set.fields
                 );
-                for f in sweep_scatter_of(dir, &r.stats, &title, a.colour_by.scatter())? {
+                for f in sweep_scatter_of(dir, &r.stats, &title, a.colour_by.scatter(), &page)? {
                     rep.line(format_args!("wrote {}", f.display()))?;
                 }
             }
@@ -518,7 +522,15 @@ pub fn run(a: SweepArgs) -> Result<()> {
                     None => "all candidates".into(),
                 };
                 multi_objective(
-                    &mut rep, dir, &sc, &set, &r.stats, objs, picked, a.plot, &scope,
+                    &mut rep,
+                    dir,
+                    &sc,
+                    &set,
+                    &r.stats,
+                    objs,
+                    picked,
+                    a.plot.then_some(&page),
+                    &scope,
                 )?;
             }
         }
@@ -550,7 +562,7 @@ fn multi_objective(
     stats: &[CandidateStats],
     objs: &[Objective],
     picked: Option<Objective>,
-    plot: bool,
+    plot: Option<&Page>,
     scope: &str,
 ) -> Result<()> {
     let front = pareto_front(stats, objs);
@@ -583,9 +595,10 @@ fn multi_objective(
             ))?;
         }
     }
-    if plot {
+    if let Some(page) = plot {
         let title = format!("Pareto set of {} (seed {})", sc.name, set.seed);
-        for f in swarmfield::report::figures::pareto_figure(dir, stats, &front, objs, &title)? {
+        for f in swarmfield::report::figures::pareto_figure(dir, stats, &front, objs, &title, page)?
+        {
             rep.line(format_args!("wrote {}", f.display()))?;
         }
     }
@@ -605,6 +618,7 @@ fn run_search(
     picked: Option<Objective>,
     mut rep: Report,
 ) -> Result<()> {
+    let page = a.page.page()?;
     let budget = budget_episodes(set, &st);
     let how = match st {
         Strategy::Halving { eta, first_block } => {
@@ -701,7 +715,7 @@ fn run_search(
         ))?;
         if a.plot {
             let title = format!("{} search of {} (seed {})", st.name(), sc.name, set.seed);
-            for f in sweep_scatter_of(dir, &r.stats, &title, a.colour_by.scatter())? {
+            for f in sweep_scatter_of(dir, &r.stats, &title, a.colour_by.scatter(), &page)? {
                 rep.line(format_args!("wrote {}", f.display()))?;
             }
         }
@@ -714,7 +728,7 @@ fn run_search(
                 &r.stats,
                 objs,
                 picked,
-                a.plot,
+                a.plot.then_some(&page),
                 &format!("the {} search", st.name()),
             )?;
         }

@@ -530,7 +530,7 @@ fn sweep_scatter_marks_winner_collisions_and_failures() {
         title: "RSHO sweep",
         colour: ScatterColour::SuccessReward,
     };
-    let files = figures::sweep_scatter(dir.path(), &s).unwrap();
+    let files = figures::sweep_scatter(dir.path(), &s, &Page::default()).unwrap();
     assert_eq!(files.len(), 2);
     let svg = read(&dir.path().join("sweep_scatter.svg"));
     let els = elements(&svg);
@@ -590,6 +590,7 @@ fn sweep_scatter_marks_winner_collisions_and_failures() {
             colour: ScatterColour::StrictReward,
             ..s.clone()
         },
+        &Page::default(),
     )
     .unwrap();
     let els = elements(&read(&dir.path().join("sweep_scatter.svg")));
@@ -618,6 +619,7 @@ fn a_sweep_failing_somewhere_everywhere_still_has_a_colour_bar() {
                 title: "all partial",
                 colour,
             },
+            &Page::default(),
         )
         .unwrap();
         read(&dir.path().join("sweep_scatter.svg")).contains("(best)")
@@ -870,4 +872,57 @@ fn a_column_wide_page_writes_a_pdf_and_a_png_at_the_asked_resolution() {
     );
     // The text is embedded as text with the figure font, not as outlines only.
     assert!(text.contains("DejaVu"), "PDF lacks the embedded font");
+}
+
+#[test]
+fn sweep_and_pareto_figures_take_the_page_flags() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("s");
+    let st = crate::support::bin()
+        .args([
+            "sweep",
+            "--candidates",
+            "8",
+            "--fields",
+            "2",
+            "--seed",
+            "3",
+            "-q",
+        ])
+        .args(["--objectives", "reward,tf", "--plot", "--out"])
+        .arg(&out)
+        .args(["--size", "3.5,2.8", "--dpi", "200", "--pdf"])
+        .output()
+        .unwrap();
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
+    for stem in ["sweep_scatter", "pareto"] {
+        let (w, h, _, _) = decode_png(&out.join(format!("{stem}.png")));
+        assert_eq!((w, h), (700, 560), "{stem}: 3.5 x 2.8 in at 200 dpi");
+        let pdf = std::fs::read(out.join(format!("{stem}.pdf"))).unwrap();
+        let text = String::from_utf8_lossy(&pdf);
+        let media = text.split("/MediaBox [").nth(1).unwrap();
+        let pt: Vec<f64> = media
+            .split(']')
+            .next()
+            .unwrap()
+            .split(' ')
+            .map(|x| x.parse().unwrap())
+            .collect();
+        // 3.5 x 2.8 in is 252 x 201.6 pt, up to the canvas' whole pixels.
+        assert!(
+            (pt[2] - 252.0).abs() < 0.5 && (pt[3] - 201.6).abs() < 0.5,
+            "{stem}.pdf is {pt:?} pt, not 3.5 x 2.8 in"
+        );
+    }
+    // A page outside the allowed range is a usage error naming the flag.
+    let st = crate::support::bin()
+        .args(["sweep", "--candidates", "2", "--fields", "1", "--dpi", "5"])
+        .output()
+        .unwrap();
+    assert_eq!(st.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&st.stderr).contains("--dpi"));
 }

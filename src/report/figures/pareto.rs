@@ -24,13 +24,14 @@ struct Pareto<'a> {
     title: &'a str,
 }
 
-/// Writes `pareto.{svg,png}` into `dir`; `front` indexes `stats`. Returns the files written.
+/// Writes `pareto.{svg,png}` (and `.pdf` when `page` asks) into `dir`; `front` indexes `stats`. Returns the files written.
 pub fn pareto_figure(
     dir: &Path,
     stats: &[CandidateStats],
     front: &[usize],
     objs: &[Objective],
     title: &str,
+    page: &super::options::Page,
 ) -> Result<Vec<PathBuf>> {
     crate::output::ensure_dir(dir)?;
     save(
@@ -41,7 +42,7 @@ pub fn pareto_figure(
             title,
         },
         &dir.join(PARETO),
-        &super::options::Page::default(),
+        page,
     )
 }
 

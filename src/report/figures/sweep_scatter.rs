@@ -8,6 +8,7 @@ use super::frame::{
     LEGEND_W,
 };
 use super::inputs::{ScatterColour, Sweep, SweepPoint};
+use super::options::Page;
 use super::style::{self, size};
 use super::SWEEP;
 use crate::error::Result;
@@ -18,14 +19,10 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::path::{Path, PathBuf};
 
-/// Writes `sweep_scatter.{svg,png}` into `dir`.
-pub fn sweep_scatter(dir: &Path, s: &Sweep) -> Result<Vec<PathBuf>> {
+/// Writes `sweep_scatter.{svg,png}` (and `.pdf` when `page` asks) into `dir`.
+pub fn sweep_scatter(dir: &Path, s: &Sweep, page: &Page) -> Result<Vec<PathBuf>> {
     crate::output::ensure_dir(dir)?;
-    save(
-        &Scatter(s),
-        &dir.join(SWEEP),
-        &super::options::Page::default(),
-    )
+    save(&Scatter(s), &dir.join(SWEEP), page)
 }
 
 /// Draws `sweep_scatter.{svg,png}` into `dir` from a tuner's candidate statistics, coloured by
@@ -36,6 +33,7 @@ pub fn sweep_scatter_of(
     stats: &[CandidateStats],
     title: &str,
     colour: ScatterColour,
+    page: &Page,
 ) -> Result<Vec<PathBuf>> {
     let points: Vec<SweepPoint> = stats
         .iter()
@@ -64,6 +62,7 @@ pub fn sweep_scatter_of(
             title,
             colour,
         },
+        page,
     )
 }
 

@@ -30,7 +30,7 @@ pub(super) fn known_section(
         ));
         let animate = r.preset == Preset::IapfOptimal;
         marks.push(draw_flight(
-            &opts.out,
+            opts,
             &preset_dir(r.preset),
             &r.flight,
             animate,
@@ -91,7 +91,7 @@ pub(super) fn known_section(
 /// contact record (listed and drawn on the path map).
 pub(super) fn fig9a_section(opts: &Options, f: &Flown) -> Result<Section> {
     let rel = "fig9a";
-    let marks = draw_flight(&opts.out, rel, f, false)?;
+    let marks = draw_flight(opts, rel, f, false)?;
     let s = &f.summary;
     let mut b = String::new();
     b += &format!(

@@ -34,6 +34,8 @@ pub struct Options {
     /// Reward coefficients (docs/model.md section 5).
     pub c1: f64,
     pub c2: f64,
+    /// Page of every static figure (size, font, resolution, PDF).
+    pub page: figures::Page,
 }
 
 impl Options {
@@ -44,6 +46,7 @@ impl Options {
             seed: 1,
             c1: 0.5,
             c2: 0.1,
+            page: figures::Page::default(),
         }
     }
 }
@@ -86,14 +89,15 @@ pub fn reproduce(opts: &Options, pb: &dyn Progress) -> Result<PathBuf> {
 
 /// Draws the figures of flight `f` into `out/rel` (with the GIF when `animate`); returns rapier's
 /// contacts as marks, which the path map shows and the report lists.
-fn draw_flight(out: &Path, rel: &str, f: &Flown, animate: bool) -> Result<Vec<ContactMark>> {
+fn draw_flight(opts: &Options, rel: &str, f: &Flown, animate: bool) -> Result<Vec<ContactMark>> {
     let marks = figures::contact_marks(&f.scenario, &f.validation);
     let flight = Flight::new(&f.scenario, &f.trace, &f.summary).with_contacts(&marks);
-    let opts = figures::FigureOptions {
+    let fig = figures::FigureOptions {
         gif: animate,
+        page: opts.page,
         ..Default::default()
     };
-    figures::flight_figures(&out.join(rel), &flight, &opts)?;
+    figures::flight_figures(&opts.out.join(rel), &flight, &fig)?;
     Ok(marks)
 }
 

@@ -43,13 +43,14 @@ pub(super) fn unknown_section(
         &sweep.report.stats,
         &title,
         figures::ScatterColour::default(),
+        &opts.page,
     )?;
     let mut marks = Vec::new();
     for (e, dirs) in [&u.exp1, &u.exp2].into_iter().zip(FLIGHT_DIRS) {
         let mut m = Vec::new();
         for (f, rel) in [&e.rsho, &e.hjb].into_iter().zip(dirs) {
             pb.message(&format!("unknown environment: figures of {rel}"));
-            m.push(draw_flight(&opts.out, rel, f, false)?);
+            m.push(draw_flight(opts, rel, f, false)?);
         }
         marks.push(m);
     }
