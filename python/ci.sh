@@ -15,8 +15,13 @@ venv="$(mktemp -d)/venv"
 python3 -m venv "$venv"
 "$venv/bin/pip" install -q --disable-pip-version-check maturin numpy pytest
 
-cargo build -q --bin swarmfield
+# The CLI the tests compare against: the one `cargo test` just built when .ci/run says so
+# (SWARMFIELD_BIN), else a fresh dev build.
+if [ -z "${SWARMFIELD_BIN:-}" ]; then
+  cargo build -q --bin swarmfield
+  SWARMFIELD_BIN="$PWD/target/debug/swarmfield"
+fi
 # --no-build-isolation: maturin from the venv above, no second download.
 PATH="$venv/bin:$PATH" MATURIN_PEP517_ARGS="--profile dev" \
   "$venv/bin/pip" install -q --disable-pip-version-check --no-build-isolation ./python
-SWARMFIELD_BIN="$PWD/target/debug/swarmfield" "$venv/bin/python" -m pytest -q python/tests
+SWARMFIELD_BIN="$SWARMFIELD_BIN" "$venv/bin/python" -m pytest -q python/tests
