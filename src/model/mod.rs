@@ -1,9 +1,11 @@
 //! The model: communication graph and the numeric parameters of the controller and simulator.
 
+pub mod disturbance;
 pub mod formation;
 pub mod graph;
 pub mod params;
 
+pub use disturbance::{Disturbance, Disturbed};
 pub use formation::{Formation, Obstacle};
 pub use graph::{Graph, GraphError};
 pub use params::{

@@ -4,6 +4,7 @@
 //! precomputed form the per-step law reads, instantiated at `f64` for scenario runs and `f32`
 //! for sweeps.
 
+use super::disturbance::{Disturbance, Disturbed};
 use crate::real::Real;
 use serde::{Deserialize, Serialize};
 
@@ -648,9 +649,17 @@ pub struct Params<T> {
     pub stall_distance: T,
     pub stall_exit_distance: T,
     pub arrival_tolerance: T,
+    /// The disturbances (docs/model.md 9); off unless [`Params::disturbed`] set them.
+    pub disturbance: Disturbed<T>,
 }
 
 impl<T: Real> Params<T> {
+    /// These parameters under the disturbances `d` (for steps of `sim.dt`).
+    pub fn disturbed(mut self, sim: &SimSettings, d: &Disturbance) -> Self {
+        self.disturbance = Disturbed::new(d, sim.dt);
+        self
+    }
+
     pub fn new(sim: &SimSettings, p: &PhysParams, c: &ControllerConfig) -> Self {
         let w = c.weights;
         Self {
@@ -696,6 +705,7 @@ impl<T: Real> Params<T> {
             stall_distance: T::of(c.stall_distance),
             stall_exit_distance: T::of(c.stall_exit_distance),
             arrival_tolerance: T::of(sim.arrival_tolerance),
+            disturbance: Disturbed::off(),
         }
     }
 }

@@ -121,6 +121,9 @@ pub struct SettingsDoc {
     /// [`scenario_hash`] of the scenario swept.
     pub scenario_hash: String,
     pub seed: u64,
+    /// The scenario's `[disturbance]` block (docs/model.md 9); absent when all off.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub disturbance: Option<crate::model::Disturbance>,
 }
 
 /// The candidate sampler.
@@ -186,6 +189,7 @@ impl SettingsDoc {
             scenario: sc.name.clone(),
             scenario_hash: scenario_hash(sc),
             seed: s.seed,
+            disturbance: (!sc.disturbance.is_off()).then_some(sc.disturbance),
         }
     }
 

@@ -3,7 +3,7 @@
 //! (`SimSettings`, `PhysParams`, `ControllerConfig`, `FieldSpec`), whose doc comments give each
 //! key's unit, range and default; documented key by key in `scenarios/README.md`.
 
-use crate::model::{PhysParams, SimSettings};
+use crate::model::{Disturbance, PhysParams, SimSettings};
 use crate::scenario::controller::ControllerBlock;
 use crate::scenario::random_field::RandomFieldBlock;
 use serde::{Deserialize, Serialize};
@@ -49,6 +49,9 @@ pub struct ScenarioFile {
     #[serde(default)]
     pub obstacle: Vec<ObstacleFile>,
     pub random_field: Option<RandomFieldBlock>,
+    /// Sensing, communication, wind and actuation disturbances; default all off.
+    #[serde(default)]
+    pub disturbance: Disturbance,
 }
 
 /// The `[graph]` block: a named family or an explicit adjacency matrix, not both.

@@ -23,7 +23,8 @@ pub use random_field::FieldSpec;
 pub use setting::{SettingKey, Settings};
 
 use crate::model::{
-    ControllerConfig, Formation, Graph, Obstacle, Params, PhysParams, SimSettings, Weights,
+    ControllerConfig, Disturbance, Formation, Graph, Obstacle, Params, PhysParams, SimSettings,
+    Weights,
 };
 use crate::real::{Real, V2};
 use error::{one_based, toml_error, Checker};
@@ -68,6 +69,8 @@ pub struct Scenario {
     pub uavs: Vec<Uav>,
     pub obstacles: Vec<ObstacleSpec>,
     pub random_field: Option<FieldSpec>,
+    /// The `[disturbance]` block (docs/model.md 9); all off by default.
+    pub disturbance: Disturbance,
     /// Non-fatal findings of the loader (e.g. duplicate obstacles dropped).
     pub warnings: Vec<String>,
 }
@@ -165,6 +168,8 @@ impl Scenario {
                 )
             })
             .transpose()?;
+        let max_steps = (raw.sim.t_max / raw.sim.dt).round() as u32;
+        ck.check_block("disturbance", raw.disturbance.validate(max_steps))?;
         if let Some(spec) = &random_field {
             let starts: Vec<_> = uavs.iter().map(|u| u.start).collect();
             let targets: Vec<_> = uavs.iter().map(|u| u.target).collect();
@@ -184,6 +189,7 @@ impl Scenario {
             uavs,
             obstacles,
             random_field,
+            disturbance: raw.disturbance,
             warnings,
         })
     }
@@ -223,8 +229,9 @@ impl Scenario {
         self.uavs.iter().map(|u| u.target).collect()
     }
 
+    /// The law's parameters, with the scenario's disturbances.
     pub fn params<T: Real>(&self) -> Params<T> {
-        Params::new(&self.sim, &self.phys, &self.controller)
+        Params::new(&self.sim, &self.phys, &self.controller).disturbed(&self.sim, &self.disturbance)
     }
 
     pub fn formation<T: Real>(&self) -> Formation<T> {

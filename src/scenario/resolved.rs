@@ -3,7 +3,7 @@
 //! can be flown again exactly (`swarmfield run DIR/scenario.resolved.toml`).
 
 use super::{FieldSpec, Scenario};
-use crate::model::{PhysParams, SimSettings};
+use crate::model::{Disturbance, PhysParams, SimSettings};
 use serde::Serialize;
 
 /// The file written by [`resolved_toml`]; block order as in `scenarios/README.md`.
@@ -21,6 +21,9 @@ struct ResolvedFile<'a> {
     uav: Vec<ResolvedUav>,
     obstacle: Vec<ResolvedObstacle>,
     random_field: &'a FieldSpec,
+    /// Written only when some disturbance is on, so undisturbed outputs stay as they were.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    disturbance: Option<&'a Disturbance>,
 }
 
 #[derive(Serialize)]
@@ -112,6 +115,7 @@ pub fn resolved_toml(sc: &Scenario) -> String {
             })
             .collect(),
         random_field: &spec,
+        disturbance: (!sc.disturbance.is_off()).then_some(&sc.disturbance),
     };
     let body = toml::to_string(&file).expect("a checked scenario serializes to TOML");
     format!(
@@ -151,7 +155,9 @@ mod tests {
         let custom = "name = \"custom\"\n[controller]\nrepulsion = \"conventional\"\nkappa_t = 0.7\nwv = 3.3\n\
             [[uav]]\nstart = [0.0, 0.0]\ntarget = [20.0, 0.1]\n[[uav]]\nstart = [0.0, 2.0]\ntarget = [20.0, 2.0]\n\
             [[obstacle]]\ncenter = [10.0, 3.1]\nradius = 0.7\n\
-            [random_field]\nvariant = \"dense\"\ncount = 3\n";
+            [random_field]\nvariant = \"dense\"\ncount = 3\n\
+            [disturbance]\nseed = 7\n[disturbance.sensing]\nposition_sigma = 0.05\n\
+            [disturbance.comm]\nloss = 0.1\ndelay_steps = 3\n[disturbance.wind]\nmean = [0.1, -0.2]\n";
         cases.push(Scenario::from_toml(custom, "custom.toml").unwrap());
         for sc in &cases {
             let text = resolved_toml(sc);
@@ -165,6 +171,7 @@ mod tests {
             assert_eq!(back.uavs, sc.uavs, "{}", sc.source);
             assert_eq!(back.obstacles, sc.obstacles, "{}", sc.source);
             assert_eq!(back.field_spec(), sc.field_spec(), "{}", sc.source);
+            assert_eq!(back.disturbance, sc.disturbance, "{}", sc.source);
             // A preset with replaced weights comes back custom; everything else resolves to
             // itself.
             let preset_weights = sc.preset.map(|p| p.config().weights);

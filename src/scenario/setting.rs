@@ -4,17 +4,20 @@
 //! Two front ends share one check ([`Scenario::recheck`]):
 //! - [`SettingKey`], the numeric keys of `[params]` and `[controller]` as a typed value: what
 //!   `sweep --param` varies and what a candidate carries ([`Settings`], fixed-size and `Copy`,
-//!   applied per candidate without parsing). None of them is an integer, so no rounding is
-//!   involved. The consensus weights are settings like the others; the tuner keeps them in a
+//!   applied per candidate without parsing), and those of `[disturbance]`
+//!   ([`DisturbanceKey`], e.g. `sensing.position_sigma`, `comm.loss`, `disturbance.seed`).
+//!   Only `comm.delay_steps` and `disturbance.seed` are integers: set unchecked they take the
+//!   nearest whole number, set checked they must be one. The consensus weights are settings like the others; the tuner keeps them in a
 //!   candidate's [`Weights`] and the rest in its [`Settings`].
-//! - [`Scenario::with_setting`], any key of the `[sim]`, `[params]` and `[controller]` blocks
-//!   with a TOML value of any type, through the block's own deserializer (the Python package's
-//!   `with_params`); a bare key (`d0`) names the one block that has it.
+//! - [`Scenario::with_setting`], any key of the `[sim]`, `[params]`, `[controller]` and
+//!   `[disturbance]` blocks with a TOML value of any type, through the block's own deserializer
+//!   (the Python package's `with_params`); a bare key (`d0`) names the one block that has it.
 
 use super::error::{Checker, ScenarioError};
 use super::overlay::struct_fields;
 use super::{layout, Scenario};
-use crate::model::{ControllerConfig, PhysParams, SimSettings, Weights};
+use crate::model::disturbance::{Actuation, Comm, Sensing, Wind};
+use crate::model::{ControllerConfig, Disturbance, PhysParams, SimSettings, Weights};
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 
@@ -23,6 +26,87 @@ use serde::Serialize;
 pub enum SettingKey {
     Phys(PhysKey),
     Controller(ControllerKey),
+    Disturbance(DisturbanceKey),
+}
+
+/// The numeric keys of `[disturbance]` (docs/model.md 9), written `sensing.position_sigma` or
+/// `disturbance.sensing.position_sigma`; the seed is `disturbance.seed`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum DisturbanceKey {
+    PositionSigma,
+    VelocitySigma,
+    RangeSigma,
+    BearingSigma,
+    DetectionProbability,
+    Loss,
+    DelaySteps,
+    WindX,
+    WindY,
+    GustSigma,
+    GustTimeConstant,
+    ActuationNoise,
+    Seed,
+}
+
+impl DisturbanceKey {
+    /// Each key and its name within `[disturbance]`.
+    const ALL: &'static [(DisturbanceKey, &'static str)] = &[
+        (DisturbanceKey::PositionSigma, "sensing.position_sigma"),
+        (DisturbanceKey::VelocitySigma, "sensing.velocity_sigma"),
+        (DisturbanceKey::RangeSigma, "sensing.range_sigma"),
+        (DisturbanceKey::BearingSigma, "sensing.bearing_sigma"),
+        (
+            DisturbanceKey::DetectionProbability,
+            "sensing.detection_probability",
+        ),
+        (DisturbanceKey::Loss, "comm.loss"),
+        (DisturbanceKey::DelaySteps, "comm.delay_steps"),
+        (DisturbanceKey::WindX, "wind.mean_x"),
+        (DisturbanceKey::WindY, "wind.mean_y"),
+        (DisturbanceKey::GustSigma, "wind.gust_sigma"),
+        (DisturbanceKey::GustTimeConstant, "wind.gust_time_constant"),
+        (DisturbanceKey::ActuationNoise, "actuation.noise"),
+        (DisturbanceKey::Seed, "seed"),
+    ];
+
+    fn get(self, d: &Disturbance) -> f64 {
+        use DisturbanceKey::*;
+        match self {
+            PositionSigma => d.sensing.position_sigma,
+            VelocitySigma => d.sensing.velocity_sigma,
+            RangeSigma => d.sensing.range_sigma,
+            BearingSigma => d.sensing.bearing_sigma,
+            DetectionProbability => d.sensing.detection_probability,
+            Loss => d.comm.loss,
+            DelaySteps => d.comm.delay_steps as f64,
+            WindX => d.wind.mean[0],
+            WindY => d.wind.mean[1],
+            GustSigma => d.wind.gust_sigma,
+            GustTimeConstant => d.wind.gust_time_constant,
+            ActuationNoise => d.actuation.noise,
+            Seed => d.seed as f64,
+        }
+    }
+
+    /// Sets the raw value; the integer keys take the nearest whole number (saturating).
+    fn set(self, d: &mut Disturbance, x: f64) {
+        use DisturbanceKey::*;
+        match self {
+            PositionSigma => d.sensing.position_sigma = x,
+            VelocitySigma => d.sensing.velocity_sigma = x,
+            RangeSigma => d.sensing.range_sigma = x,
+            BearingSigma => d.sensing.bearing_sigma = x,
+            DetectionProbability => d.sensing.detection_probability = x,
+            Loss => d.comm.loss = x,
+            DelaySteps => d.comm.delay_steps = x.round() as u32,
+            WindX => d.wind.mean[0] = x,
+            WindY => d.wind.mean[1] = x,
+            GustSigma => d.wind.gust_sigma = x,
+            GustTimeConstant => d.wind.gust_time_constant = x,
+            ActuationNoise => d.actuation.noise = x,
+            Seed => d.seed = x.round() as u64,
+        }
+    }
 }
 
 macro_rules! keys {
@@ -78,19 +162,29 @@ impl SettingKey {
                     .iter()
                     .map(|&(k, _)| SettingKey::Controller(k)),
             )
+            .chain(
+                DisturbanceKey::ALL
+                    .iter()
+                    .map(|&(k, _)| SettingKey::Disturbance(k)),
+            )
             .collect()
     }
 
-    /// The key as a scenario writes it, e.g. `params.d0`.
+    /// The key as a scenario writes it, e.g. `params.d0`; a disturbance as its sub-table and
+    /// key (`sensing.position_sigma`), the seed as `disturbance.seed`.
     pub fn name(self) -> String {
-        format!("{}.{}", self.block(), self.field())
+        match self {
+            SettingKey::Disturbance(k) if k != DisturbanceKey::Seed => self.field().to_string(),
+            _ => format!("{}.{}", self.block(), self.field()),
+        }
     }
 
-    /// `params` or `controller`.
+    /// `params`, `controller` or `disturbance`.
     pub fn block(self) -> &'static str {
         match self {
             SettingKey::Phys(_) => "params",
             SettingKey::Controller(_) => "controller",
+            SettingKey::Disturbance(_) => "disturbance",
         }
     }
 
@@ -105,14 +199,22 @@ impl SettingKey {
                     .expect("listed")
                     .1
             }
+            SettingKey::Disturbance(k) => {
+                DisturbanceKey::ALL
+                    .iter()
+                    .find(|e| e.0 == k)
+                    .expect("listed")
+                    .1
+            }
         }
     }
 
-    /// Parses `block.key`; the error lists what is allowed.
+    /// Parses `block.key` (a disturbance also as `sensing.position_sigma`); the error lists
+    /// what is allowed.
     pub fn parse(s: &str) -> Result<SettingKey, String> {
         SettingKey::all()
             .into_iter()
-            .find(|k| k.name() == s)
+            .find(|k| k.name() == s || format!("{}.{}", k.block(), k.field()) == s)
             .ok_or_else(|| {
                 let names: Vec<String> = SettingKey::all().iter().map(|k| k.name()).collect();
                 format!(
@@ -130,23 +232,35 @@ impl SettingKey {
         )
     }
 
-    /// Whether the setting is a whole number (none of the settable keys is).
+    /// Whether the setting is a whole number: `comm.delay_steps` and `disturbance.seed` (set
+    /// unchecked, they take the nearest one).
     pub fn integer(self) -> bool {
-        false
+        matches!(
+            self,
+            SettingKey::Disturbance(DisturbanceKey::DelaySteps | DisturbanceKey::Seed)
+        )
     }
 
-    pub fn get(self, phys: &PhysParams, ctl: &ControllerConfig) -> f64 {
+    pub fn get(self, phys: &PhysParams, ctl: &ControllerConfig, dist: &Disturbance) -> f64 {
         match self {
             SettingKey::Phys(k) => k.get(phys),
             SettingKey::Controller(k) => k.get(ctl),
+            SettingKey::Disturbance(k) => k.get(dist),
         }
     }
 
     /// Sets the raw value, unchecked (see [`Scenario::set`] for the checked setter).
-    pub fn set(self, phys: &mut PhysParams, ctl: &mut ControllerConfig, x: f64) {
+    pub fn set(
+        self,
+        phys: &mut PhysParams,
+        ctl: &mut ControllerConfig,
+        dist: &mut Disturbance,
+        x: f64,
+    ) {
         match self {
             SettingKey::Phys(k) => k.set(phys, x),
             SettingKey::Controller(k) => k.set(ctl, x),
+            SettingKey::Disturbance(k) => k.set(dist, x),
         }
     }
 }
@@ -206,9 +320,9 @@ impl Settings {
     }
 
     /// Writes every pair into the blocks.
-    pub fn apply(&self, phys: &mut PhysParams, ctl: &mut ControllerConfig) {
+    pub fn apply(&self, phys: &mut PhysParams, ctl: &mut ControllerConfig, dist: &mut Disturbance) {
         for (k, x) in self.iter() {
-            k.set(phys, ctl, x);
+            k.set(phys, ctl, dist, x);
         }
     }
 }
@@ -238,13 +352,59 @@ fn keys(block: &str) -> Vec<&'static str> {
     }
 }
 
+/// The sub-tables of `[disturbance]`.
+const DISTURBANCE_TABLES: [&str; 4] = ["sensing", "comm", "wind", "actuation"];
+
+/// `(sub-table, key)` of a disturbance key: `sensing.position_sigma`,
+/// `disturbance.sensing.position_sigma` or `disturbance.seed` (sub-table empty); `None` when
+/// `key` does not address `[disturbance]`.
+fn resolve_disturbance(
+    key: &str,
+    ck: &Checker,
+) -> Option<Result<(&'static str, String), ScenarioError>> {
+    let rest = key.strip_prefix("disturbance.");
+    if rest == Some("seed") {
+        return Some(Ok(("", "seed".to_string())));
+    }
+    let (table, k) = rest.unwrap_or(key).split_once('.')?;
+    if rest.is_none() && !DISTURBANCE_TABLES.contains(&table) {
+        return None;
+    }
+    let Some(t) = DISTURBANCE_TABLES.iter().copied().find(|t| *t == table) else {
+        return Some(Err(ck.err(
+            key,
+            format!(
+                "unknown table `{table}` of [disturbance]; allowed: {}, seed",
+                DISTURBANCE_TABLES.join(", ")
+            ),
+        )));
+    };
+    let fields = match t {
+        "sensing" => struct_fields::<Sensing>(),
+        "comm" => struct_fields::<Comm>(),
+        "wind" => struct_fields::<Wind>(),
+        _ => struct_fields::<Actuation>(),
+    };
+    let wind_axis = t == "wind" && (k == "mean_x" || k == "mean_y");
+    if !fields.contains(&k) && !wind_axis {
+        return Some(Err(ck.err(
+            key,
+            format!(
+                "unknown key of [disturbance.{t}]; allowed: {}",
+                fields.join(", ")
+            ),
+        )));
+    }
+    Some(Ok((t, k.to_string())))
+}
+
 /// `(block, key)` of a dotted or bare key.
 fn resolve(key: &str, ck: &Checker) -> Result<(&'static str, String), ScenarioError> {
     if let Some((block, k)) = key.split_once('.') {
         let Some(b) = BLOCKS.iter().copied().find(|b| *b == block) else {
             return Err(ck.err(
                 key,
-                format!("unknown block `{block}`; settings address sim, params or controller"),
+                format!("unknown block `{block}`; settings address sim, params, controller or disturbance"),
             ));
         };
         if !keys(b).contains(&k) {
@@ -303,14 +463,21 @@ fn as_f64(value: &toml::Value, field: &str, ck: &Checker) -> Result<f64, Scenari
 impl Scenario {
     /// The current value of a setting.
     pub fn get(&self, key: SettingKey) -> f64 {
-        key.get(&self.phys, &self.controller)
+        key.get(&self.phys, &self.controller, &self.disturbance)
     }
 
-    /// Sets `key` to `x`, checked as [`Scenario::with_setting`] checks. On error the scenario
-    /// is unchanged.
+    /// Sets `key` to `x`, checked as [`Scenario::with_setting`] checks (an integer key takes
+    /// only a whole number >= 0). On error the scenario is unchanged.
     pub fn set(&mut self, key: SettingKey, x: f64) -> Result<(), ScenarioError> {
+        if key.integer() && !(x.is_finite() && x >= 0.0 && x.fract() == 0.0 && x <= 2f64.powi(53)) {
+            let ck = Checker { file: &self.source };
+            return Err(ck.err(
+                format!("disturbance.{}", key.field()),
+                format!("must be a whole number >= 0, got {x}"),
+            ));
+        }
         let mut sc = self.clone();
-        key.set(&mut sc.phys, &mut sc.controller, x);
+        key.set(&mut sc.phys, &mut sc.controller, &mut sc.disturbance, x);
         sc.recheck(key.block())?;
         *self = sc;
         Ok(())
@@ -328,7 +495,7 @@ impl Scenario {
     /// (unchecked: the sweep checks its box up front).
     pub fn with_candidate(mut self, w: Weights, s: &Settings) -> Self {
         self.controller.weights = w;
-        s.apply(&mut self.phys, &mut self.controller);
+        s.apply(&mut self.phys, &mut self.controller, &mut self.disturbance);
         self
     }
 
@@ -337,6 +504,27 @@ impl Scenario {
     /// name `block.key`.
     pub fn with_setting(&self, key: &str, value: toml::Value) -> Result<Scenario, ScenarioError> {
         let ck = Checker { file: &self.source };
+        if let Some(r) = resolve_disturbance(key, &ck) {
+            let (table, k) = r?;
+            let mut sc = self.clone();
+            let d = &mut sc.disturbance;
+            let field = if table.is_empty() {
+                format!("disturbance.{k}")
+            } else {
+                format!("disturbance.{table}.{k}")
+            };
+            match table {
+                "" => *d = set(d, &k, value, &field, &ck)?,
+                "sensing" => d.sensing = set(&d.sensing, &k, value, &field, &ck)?,
+                "comm" => d.comm = set(&d.comm, &k, value, &field, &ck)?,
+                "wind" if k == "mean_x" => d.wind.mean[0] = as_f64(&value, &field, &ck)?,
+                "wind" if k == "mean_y" => d.wind.mean[1] = as_f64(&value, &field, &ck)?,
+                "wind" => d.wind = set(&d.wind, &k, value, &field, &ck)?,
+                _ => d.actuation = set(&d.actuation, &k, value, &field, &ck)?,
+            }
+            sc.recheck("disturbance")?;
+            return Ok(sc);
+        }
         let (block, k) = resolve(key, &ck)?;
         let field = format!("{block}.{k}");
         let mut sc = self.clone();
@@ -373,6 +561,11 @@ impl Scenario {
             "sim" => {
                 ck.check_block("sim", self.sim.validate())?;
                 layout::mission(&self.uavs, &self.sim, &ck)?;
+                // The link delay must stay below the mission.
+                ck.check_block("disturbance", self.disturbance.validate(self.max_steps()))?;
+            }
+            "disturbance" => {
+                ck.check_block("disturbance", self.disturbance.validate(self.max_steps()))?;
             }
             "params" => {
                 ck.check_block("params", self.phys.validate())?;
@@ -474,5 +667,45 @@ mod tests {
         assert!(!off.controller.escape && off.preset.is_none());
         let e = sc.with_setting("wc", 0.0.into()).unwrap_err();
         assert_eq!(e.field, "controller.wc");
+    }
+
+    #[test]
+    fn disturbance_keys_are_settings_in_both_spellings_and_are_checked() {
+        let sc = Scenario::default_paper();
+        let k = SettingKey::parse("sensing.position_sigma").unwrap();
+        assert_eq!(
+            SettingKey::parse("disturbance.sensing.position_sigma"),
+            Ok(k)
+        );
+        assert_eq!(k.name(), "sensing.position_sigma");
+        let seed = SettingKey::parse("disturbance.seed").unwrap();
+        assert!(seed.integer() && !k.integer());
+        let loss = sc.with_setting("comm.loss", 0.25.into()).unwrap();
+        assert_eq!(loss.disturbance.comm.loss, 0.25);
+        assert!(!loss.disturbance.is_off());
+        let w = sc
+            .with_setting("disturbance.wind.mean_y", (-0.5).into())
+            .unwrap();
+        assert_eq!(w.disturbance.wind.mean, [0.0, -0.5]);
+        let s = sc.with_setting("disturbance.seed", 9.into()).unwrap();
+        assert_eq!(s.disturbance.seed, 9);
+        let e = sc.with_setting("comm.loss", 1.5.into()).unwrap_err();
+        assert_eq!(e.field, "disturbance.comm.loss");
+        assert!(e.msg.contains("[0, 1]"), "{e}");
+        let e = sc.with_setting("comm.delay_steps", 1e9.into()).unwrap_err();
+        assert!(e.field.contains("delay_steps"), "{e}");
+        let e = sc.with_setting("sensing.nope", 1.into()).unwrap_err();
+        assert!(e.msg.contains("position_sigma"), "{e}");
+        let mut sc2 = sc.clone();
+        let e = sc2.set(seed, 1.5).unwrap_err();
+        assert!(e.msg.contains("whole number"), "{e}");
+        sc2.set(seed, 4.0).unwrap();
+        assert_eq!(sc2.disturbance.seed, 4);
+        let e = sc2.set(k, -1.0).unwrap_err();
+        assert_eq!(e.field, "disturbance.sensing.position_sigma");
+        // A shorter mission refuses a delay that no longer fits below it.
+        let d = sc.with_setting("comm.delay_steps", 500.into()).unwrap();
+        let e = d.with_setting("sim.t_max", 4.0.into()).unwrap_err();
+        assert!(e.field.contains("delay_steps"), "{e}");
     }
 }

@@ -7,7 +7,8 @@ use super::file::{GraphFile, ObstacleFile, ScenarioFile, UavFile};
 use super::overlay::{struct_fields, Overlay};
 use super::random_field::{RandomFieldBlock, VariantKeys, DEFAULT_VARIANT};
 use super::{FieldSpec, Preset, Scenario};
-use crate::model::{ControllerConfig, PhysParams, Repulsion, SimSettings, Weights};
+use crate::model::disturbance::{Actuation, Comm, Sensing, Wind};
+use crate::model::{ControllerConfig, Disturbance, PhysParams, Repulsion, SimSettings, Weights};
 use std::collections::{BTreeMap, BTreeSet};
 use toml::{Table, Value};
 
@@ -28,6 +29,12 @@ fn block_keys(block: &str) -> Vec<&'static str> {
         "uav" => struct_fields::<UavFile>().to_vec(),
         "obstacle" => struct_fields::<ObstacleFile>().to_vec(),
         "random_field" => RandomFieldBlock::keys(),
+        // The sub-tables have sections of their own.
+        "disturbance" => vec!["seed"],
+        "disturbance.sensing" => struct_fields::<Sensing>().to_vec(),
+        "disturbance.comm" => struct_fields::<Comm>().to_vec(),
+        "disturbance.wind" => struct_fields::<Wind>().to_vec(),
+        "disturbance.actuation" => struct_fields::<Actuation>().to_vec(),
         other => panic!("README documents a block `{other}` that the file format lacks"),
     }
 }
@@ -63,6 +70,11 @@ fn block_defaults(block: &str) -> Option<Table> {
             t.insert("variant".into(), DEFAULT_VARIANT.into());
             Some(t)
         }
+        "disturbance" => Some(table(&Disturbance::default())),
+        "disturbance.sensing" => Some(table(&Sensing::default())),
+        "disturbance.comm" => Some(table(&Comm::default())),
+        "disturbance.wind" => Some(table(&Wind::default())),
+        "disturbance.actuation" => Some(table(&Actuation::default())),
         _ => None,
     }
 }
@@ -135,7 +147,7 @@ fn readme_documents_every_key_and_nothing_else() {
                 .collect()
         } else {
             assert!(
-                file_keys.contains(&section.as_str()),
+                file_keys.contains(&section.split('.').next().unwrap_or_default()),
                 "README documents a block [{section}] that a scenario file cannot have"
             );
             block_keys(section).into_iter().collect()

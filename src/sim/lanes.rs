@@ -13,7 +13,7 @@
 //! operations are plain per-lane loops that the compiler turns into that set's vector code.
 
 use crate::control::law::{control_law_lanes, stall_checkpoint, Memory, Mode};
-use crate::model::{Formation, Obstacle, Params};
+use crate::model::{Disturbed, Formation, Obstacle, Params};
 use crate::real::lane::{F32s, Mask32, Tag32, Tags};
 use crate::real::{Mask, V2};
 use crate::sim::episode::{
@@ -251,7 +251,10 @@ macro_rules! params_fields {
 fn splat_params<const W: usize>(p: &Params<f32>) -> Params<F32s<W>> {
     macro_rules! build {
         ([$($r:ident),*], [$($s:ident),*]) => {
-            Params { $($r: F32s::splat(p.$r),)* $($s: p.$s,)* }
+            Params {
+                $($r: F32s::splat(p.$r),)* $($s: p.$s,)*
+                disturbance: splat_disturbance(&p.disturbance),
+            }
         };
     }
     params_fields!(build)
@@ -264,9 +267,36 @@ fn set_params_lane<const W: usize>(lp: &mut Params<F32s<W>>, l: usize, p: &Param
         ([$($r:ident),*], [$($s:ident),*]) => {{
             $(lp.$r.0[l] = p.$r;)*
             assert!(true $(&& lp.$s == p.$s)*, "lane episodes must share the controller's switches");
+            assert!(!p.disturbance.on, "lane episodes fly without disturbances");
         }};
     }
     params_fields!(set)
+}
+
+/// `d` in every lane. The lane runner flies undisturbed episodes only (the CPU backend flies
+/// disturbed ones the scalar way), so only the switch matters.
+fn splat_disturbance<const W: usize>(d: &Disturbed<f32>) -> Disturbed<F32s<W>> {
+    let s = F32s::splat;
+    Disturbed {
+        on: d.on,
+        seed: d.seed,
+        field: d.field,
+        position_sigma: s(d.position_sigma),
+        velocity_sigma: s(d.velocity_sigma),
+        range_sigma: s(d.range_sigma),
+        bearing_sigma: s(d.bearing_sigma),
+        detection_probability: s(d.detection_probability),
+        misses: d.misses,
+        loss: s(d.loss),
+        lossy: d.lossy,
+        delay_steps: d.delay_steps,
+        wind_mean: [s(d.wind_mean[0]), s(d.wind_mean[1])],
+        gusty: d.gusty,
+        gust_decay: s(d.gust_decay),
+        gust_kick: s(d.gust_kick),
+        gust_sigma: s(d.gust_sigma),
+        actuation_noise: s(d.actuation_noise),
+    }
 }
 
 fn splat_v2<const W: usize>(v: V2<f32>) -> V2<F32s<W>> {

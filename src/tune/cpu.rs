@@ -29,6 +29,8 @@ pub struct PreparedJob {
     /// All fields' obstacles back to back; field `f` is `obstacles[offsets[f]..offsets[f + 1]]`.
     pub obstacles: Vec<Obstacle<f32>>,
     pub offsets: Vec<usize>,
+    /// Each field's noise key (its index, docs/model.md 9.1).
+    pub field_keys: Vec<u32>,
     pub formation: Formation<f32>,
     pub x0: Vec<V2<f32>>,
     pub v0: Vec<V2<f32>>,
@@ -50,6 +52,7 @@ impl PreparedJob {
             params,
             obstacles,
             offsets,
+            field_keys: job.fields.iter().map(|f| f.index as u32).collect(),
             formation: sc.formation(),
             x0: sc.x0(),
             v0: sc.v0(),
@@ -65,8 +68,10 @@ impl PreparedJob {
     /// Candidate `c` (job order) on field `f`.
     #[inline]
     pub fn episode(&self, c: usize, f: usize, scratch: &mut Scratch<f32>) -> EpisodeResult {
+        let mut params = self.params[c];
+        params.disturbance.field = self.field_keys[f];
         let ep = Episode {
-            params: &self.params[c],
+            params: &params,
             formation: &self.formation,
             obstacles: &self.obstacles[self.offsets[f]..self.offsets[f + 1]],
             x0: &self.x0,
@@ -80,7 +85,9 @@ impl PreparedJob {
     /// Whether every field has the same number of obstacles (what the lane runner needs).
     pub fn lanes_fit(&self) -> bool {
         let n0 = self.offsets[1] - self.offsets[0];
+        // The lane runner flies undisturbed episodes only.
         self.offsets.windows(2).all(|w| w[1] - w[0] == n0)
+            && self.params.iter().all(|p| !p.disturbance.on)
     }
 
     /// [`PreparedJob::fly_into`] in `isa`'s SIMD lanes: one lane group per rayon worker, each

@@ -34,10 +34,10 @@ impl Candidate {
     /// The `Params` it flies with on scenario `sc`: the weights and settings over the
     /// scenario's blocks. Every backend derives per-candidate parameters from this.
     pub fn params<T: crate::real::Real>(&self, sc: &Scenario) -> crate::model::Params<T> {
-        let (mut phys, mut ctl) = (sc.phys, sc.controller);
+        let (mut phys, mut ctl, mut dist) = (sc.phys, sc.controller, sc.disturbance);
         ctl.weights = self.weights;
-        self.settings.apply(&mut phys, &mut ctl);
-        crate::model::Params::new(&sc.sim, &phys, &ctl)
+        self.settings.apply(&mut phys, &mut ctl, &mut dist);
+        crate::model::Params::new(&sc.sim, &phys, &ctl).disturbed(&sc.sim, &dist)
     }
 }
 
@@ -138,7 +138,8 @@ pub fn episode_f32_observed<O: Observer<f32>>(
     scratch: &mut Scratch<f32>,
     obs: &mut O,
 ) -> EpisodeSummary {
-    let params = c.params::<f32>(sc);
+    let mut params = c.params::<f32>(sc);
+    params.disturbance.field = field.index as u32;
     let formation = sc.formation::<f32>();
     let obstacles: Vec<Obstacle<f32>> = field
         .centers

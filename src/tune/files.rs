@@ -79,7 +79,7 @@ pub struct SweepSettings {
 
 /// A 64-bit FNV-1a hash of everything in the scenario that changes an episode.
 pub fn scenario_hash(sc: &Scenario) -> String {
-    let text = format!(
+    let mut text = format!(
         "{:?}|{:?}|{:?}|{:?}|{:?}",
         sc.sim,
         sc.phys,
@@ -87,6 +87,10 @@ pub fn scenario_hash(sc: &Scenario) -> String {
         sc.graph.rows(),
         sc.uavs
     );
+    // Only a disturbed scenario hashes its disturbances: undisturbed hashes stay as they were.
+    if !sc.disturbance.is_off() {
+        text.push_str(&format!("|{:?}", sc.disturbance));
+    }
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
     for b in text.bytes() {
         h ^= b as u64;

@@ -14,7 +14,7 @@ const EXTREMES: [&str; 8] = [
 ];
 
 /// Numeric keys of each settings block, added to the base file one at a time.
-const KEYS: [(&str, &[&str]); 4] = [
+const KEYS: [(&str, &[&str]); 8] = [
     ("sim", &["dt", "t_max", "arrival_tolerance", "trap_window"]),
     (
         "params",
@@ -62,6 +62,19 @@ const KEYS: [(&str, &[&str]); 4] = [
             "max_tries",
         ],
     ),
+    (
+        "disturbance.sensing",
+        &[
+            "position_sigma",
+            "velocity_sigma",
+            "range_sigma",
+            "bearing_sigma",
+            "detection_probability",
+        ],
+    ),
+    ("disturbance.comm", &["loss", "delay_steps"]),
+    ("disturbance.wind", &["gust_sigma", "gust_time_constant"]),
+    ("disturbance.actuation", &["noise"]),
 ];
 
 /// Loads `text`; an accepted scenario flies a few hundred steps at both precisions without a

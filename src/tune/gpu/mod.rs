@@ -223,6 +223,12 @@ impl GpuEvaluator {
 
     fn plan(&self, job: &Job<'_>) -> Result<Plan> {
         let sc = job.scenario;
+        if !sc.disturbance.is_off() {
+            return Err(Error::Usage(format!(
+                "{}: [disturbance]: the GPU kernel does not fly disturbances; use --backend cpu",
+                sc.source
+            )));
+        }
         let n = sc.n();
         check_uavs(n)?;
         if job.fields.is_empty() || job.candidates.is_empty() {
