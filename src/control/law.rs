@@ -232,35 +232,19 @@ pub fn control_law_lanes<T: Lane, D: Distances<T>>(
     let far = far_field(p);
     let mut fault = T::Mask::splat(false);
     for i in 0..n {
-        let xi = x[i];
-        let target = f.targets[i];
-        let nbrs = f.neighbours(i);
-        let phi = consensus(p, i, nbrs, x, v, &f.offsets, target);
-        let ff = field_forces(p, far, xi, obstacles, dist.obstacles(i));
-        let att = attraction(p, xi, target);
-        // Formed only where ESCAPE reads it (entry and the tie-break).
-        let away = || tie_break_reference(p, xi, ff.grad, obstacles, dist.obstacles(i));
-
-        let m = &mut mem[i];
-        let was_escape = m.mode.is(Mode::Escape);
-        update_mode(p, m, xi, target, att, &ff, tick, away);
-        entered(i, m.mode.is(Mode::Escape) & !was_escape);
-
-        let fc = inter_uav_repulsion(p, i, x, dist.uavs(i));
-        let mut ui = V2::zero();
-        let free = m.mode.is(Mode::Free);
-        if free.any() {
-            ui = V2::select(free, free_control(p, phi, fc), ui);
-        }
-        let apf = m.mode.is(Mode::Apf);
-        if apf.any() {
-            ui = V2::select(apf, apf_control(phi, att, ff.f_rep, fc), ui);
-        }
-        let esc = m.mode.is(Mode::Escape);
-        if esc.any() {
-            let e = escape_control(p, i, nbrs, v, xi, target, phi, &ff, fc, m.sigma, away);
-            ui = V2::select(esc, e, ui);
-        }
+        let ui = uav_control(
+            p,
+            f,
+            obstacles,
+            x,
+            v,
+            &mut mem[i],
+            tick,
+            i,
+            far,
+            dist,
+            |m| entered(i, m),
+        );
         let bad = !ui.is_finite();
         if bad.any() {
             if T::LANES == 1 {
@@ -271,6 +255,56 @@ pub fn control_law_lanes<T: Lane, D: Distances<T>>(
         u[i] = ui;
     }
     Ok(fault)
+}
+
+/// The control of UAV `i` (m/s^2) as [`control_law_lanes`] computes it, from the states `x`
+/// (m) and `v` (m/s) as UAV `i` knows them, advancing its memory `m`; `entered` hears the
+/// lanes where it entered ESCAPE. `far` is [`far_field`]. The disturbed runner
+/// (`sim::disturb`) calls it per UAV with that UAV's view of the swarm and the obstacles.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub fn uav_control<T: Lane, D: Distances<T>>(
+    p: &Params<T>,
+    f: &Formation<T>,
+    obstacles: &[Obstacle<T>],
+    x: &[V2<T>],
+    v: &[V2<T>],
+    m: &mut Memory<T>,
+    tick: T::Mask,
+    i: usize,
+    far: T,
+    dist: &D,
+    entered: impl FnOnce(T::Mask),
+) -> V2<T> {
+    let xi = x[i];
+    let target = f.targets[i];
+    let nbrs = f.neighbours(i);
+    let phi = consensus(p, i, nbrs, x, v, &f.offsets, target);
+    let ff = field_forces(p, far, xi, obstacles, dist.obstacles(i));
+    let att = attraction(p, xi, target);
+    // Formed only where ESCAPE reads it (entry and the tie-break).
+    let away = || tie_break_reference(p, xi, ff.grad, obstacles, dist.obstacles(i));
+
+    let was_escape = m.mode.is(Mode::Escape);
+    update_mode(p, m, xi, target, att, &ff, tick, away);
+    entered(m.mode.is(Mode::Escape) & !was_escape);
+
+    let fc = inter_uav_repulsion(p, i, x, dist.uavs(i));
+    let mut ui = V2::zero();
+    let free = m.mode.is(Mode::Free);
+    if free.any() {
+        ui = V2::select(free, free_control(p, phi, fc), ui);
+    }
+    let apf = m.mode.is(Mode::Apf);
+    if apf.any() {
+        ui = V2::select(apf, apf_control(phi, att, ff.f_rep, fc), ui);
+    }
+    let esc = m.mode.is(Mode::Escape);
+    if esc.any() {
+        let e = escape_control(p, i, nbrs, v, xi, target, phi, &ff, fc, m.sigma, away);
+        ui = V2::select(esc, e, ui);
+    }
+    ui
 }
 
 /// Whether step `step` is a stall checkpoint: every `stall_steps` steps (one stall window)
@@ -284,7 +318,7 @@ pub fn stall_checkpoint<T: Lane>(p: &Params<T>, step: u32) -> bool {
 /// the barrier's range (R), with a margin that covers rounding (d > 1.0001 R implies
 /// s = ||x - Ob||^2 >= R^2 in either precision): such an obstacle contributes exactly nothing.
 #[inline(always)]
-fn far_field<T: Lane>(p: &Params<T>) -> T {
+pub fn far_field<T: Lane>(p: &Params<T>) -> T {
     p.d0.max(p.detection_radius) * T::of(1.0001)
 }
 

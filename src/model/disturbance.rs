@@ -330,8 +330,10 @@ mod tests {
         let mut d = Disturbance::default();
         d.actuation.noise = 11.0;
         assert!(err(d).starts_with("actuation.noise"));
-        let mut d = Disturbance::default();
-        d.seed = SEED_MAX + 1;
+        let d = Disturbance {
+            seed: SEED_MAX + 1,
+            ..Default::default()
+        };
         assert!(err(d).starts_with("seed"));
     }
 

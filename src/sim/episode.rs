@@ -9,6 +9,7 @@ use crate::control::law::{control_law_with, saturate, Distances, Memory};
 use crate::model::{Formation, Obstacle, Params};
 use crate::real::lane::Tags;
 use crate::real::{Lane, Mask, Real, V2};
+use crate::sim::disturb::{apply_actuation, disturbed_law, Perception};
 use crate::sim::metrics::{Collision, CollisionKind, EpisodeSummary, Outcome};
 
 /// Receives every simulated state (for traces). `u` is the control applied from that state
@@ -90,6 +91,8 @@ pub struct Scratch<T: Lane> {
     /// `d_obs[i * obstacles + o] = ||x_i - Ob_o||`, `d_uav[i * n + j] = ||x_i - x_j||` (m).
     d_obs: Vec<T>,
     d_uav: Vec<T>,
+    /// What the UAVs measure and hear under disturbances (docs/model.md 9); unused without.
+    perception: Perception<T>,
 }
 
 /// The distance table of [`Scratch`] as the law's [`Distances`] source.
@@ -237,6 +240,10 @@ pub fn run_episode_with<T: Real, O: Observer<T>, S: Stepper<T>>(
     let obstacles = ep.obstacles;
     let n_obs = obstacles.len();
     s.reset(ep.x0, ep.v0, n_obs);
+    let disturbed = p.disturbance.on;
+    if disturbed {
+        s.perception.reset(p, ep.x0, ep.v0, n_obs);
+    }
     // Local slices: the optimiser then knows the buffers do not alias each other.
     let Scratch {
         x,
@@ -252,6 +259,7 @@ pub fn run_episode_with<T: Real, O: Observer<T>, S: Stepper<T>>(
         escape,
         d_obs,
         d_uav,
+        perception,
     } = s;
     let (x, v, u, mem) = (&mut x[..n], &mut v[..n], &mut u[..n], &mut mem[..n]);
     let (pair_min, pair_max) = (&mut pair_min[..], &mut pair_max[..]);
@@ -312,7 +320,12 @@ pub fn run_episode_with<T: Real, O: Observer<T>, S: Stepper<T>>(
             n,
             n_obs,
         };
-        match control_law_with(p, f, obstacles, x, v, mem, k, u, &table) {
+        let law = if disturbed {
+            disturbed_law(p, f, obstacles, x, v, mem, k, u, perception)
+        } else {
+            control_law_with(p, f, obstacles, x, v, mem, k, u, &table)
+        };
+        match law {
             Ok(upd) => record_escape_entries(k, upd.escape_entered, escape),
             Err(nf) => {
                 fault = Some(nf.to_string());
@@ -322,6 +335,9 @@ pub fn run_episode_with<T: Real, O: Observer<T>, S: Stepper<T>>(
         }
         obs.state(k, time(p, k), x, v, u, mem);
         accumulate_metrics(p, &meas, u, mem, &mut run, mode_steps, O::DIAGNOSTICS);
+        if disturbed {
+            apply_actuation(p, k, u, perception);
+        }
         if let Err(msg) = stepper.advance(p, k, x, v, u) {
             fault = Some(msg);
             outcome = Outcome::NumericFault;

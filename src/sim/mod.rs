@@ -2,9 +2,11 @@
 //! collision judge, arrival/timeout/trap detection, and the episode metrics; one episode at a
 //! time ([`run_episode`]) or several in SIMD lanes ([`lanes`]).
 
+pub mod disturb;
 pub mod episode;
 pub mod lanes;
 pub mod metrics;
+pub mod noise;
 
 pub use episode::{
     integrate, run_episode, run_episode_with, Episode, EulerStepper, Lean, NoObserver, Observer,

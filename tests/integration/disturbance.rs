@@ -1,0 +1,291 @@
+//! Disturbances (docs/model.md 9): every switch at zero flies bit for bit as without the block;
+//! the noise is a function of (seed, field, step, UAV, stream), not of evaluation order, thread
+//! count or lanes; position noise does not raise the success rate; links that never deliver
+//! break the formation; the binary flies and sweeps a disturbed scenario.
+
+use crate::support::{read_text, swarmfield, text};
+use swarmfield::control::law::Memory;
+use swarmfield::model::Weights;
+use swarmfield::real::{Real, V2};
+use swarmfield::scenario::{Scenario, SettingKey, Settings};
+use swarmfield::sim::{Observer, Outcome};
+use swarmfield::study::fly;
+use swarmfield::tune::cpu::{CpuEvaluator, ISA_ENV};
+use swarmfield::tune::evaluate::{Candidate, EpisodeResult, Evaluator, Job};
+use swarmfield::tune::fields::{generate, Field};
+
+/// Every state, velocity and control of a flight, as bits.
+struct Bits(Vec<u64>);
+impl<T: Real> Observer<T> for Bits {
+    fn state(&mut self, k: u32, _: f64, x: &[V2<T>], v: &[V2<T>], u: &[V2<T>], _: &[Memory<T>]) {
+        self.0.push(k as u64);
+        for a in x.iter().chain(v).chain(u) {
+            self.0.push(a.x.f64().to_bits());
+            self.0.push(a.y.f64().to_bits());
+        }
+    }
+}
+
+fn set(sc: &Scenario, pairs: &[(&str, toml::Value)]) -> Scenario {
+    let mut sc = sc.clone();
+    for (k, v) in pairs {
+        sc = sc
+            .with_setting(k, v.clone())
+            .unwrap_or_else(|e| panic!("{k}: {e}"));
+    }
+    sc
+}
+
+/// Every disturbance on, moderately.
+fn all_on(sc: &Scenario) -> Scenario {
+    set(
+        sc,
+        &[
+            ("sensing.position_sigma", 0.05.into()),
+            ("sensing.velocity_sigma", 0.05.into()),
+            ("sensing.range_sigma", 0.1.into()),
+            ("sensing.bearing_sigma", 0.05.into()),
+            ("sensing.detection_probability", 0.9.into()),
+            ("comm.loss", 0.2.into()),
+            ("comm.delay_steps", 3.into()),
+            ("wind.mean_x", 0.05.into()),
+            ("wind.gust_sigma", 0.1.into()),
+            ("actuation.noise", 0.05.into()),
+            ("disturbance.seed", 17.into()),
+        ],
+    )
+}
+
+fn fields(sc: &Scenario, seed: u64, count: u64) -> Vec<Field> {
+    let spec = sc.field_spec();
+    (0..count)
+        .map(|i| generate(&spec, seed, i, &sc.starts(), &sc.targets()).expect("field"))
+        .collect()
+}
+
+fn evaluate(
+    ev: &mut CpuEvaluator,
+    sc: &Scenario,
+    c: &[Candidate],
+    f: &[Field],
+) -> Vec<EpisodeResult> {
+    let job = Job {
+        scenario: sc,
+        candidates: c,
+        fields: f,
+    };
+    ev.evaluate(&job, &|_| {}).expect("cpu evaluation")
+}
+
+fn weights() -> Vec<Candidate> {
+    [
+        Weights::OPTIMAL,
+        Weights::NON_OPTIMAL,
+        Weights {
+            wp: 3.0,
+            wv: 2.0,
+            wc: 0.5,
+        },
+    ]
+    .iter()
+    .enumerate()
+    .map(|(i, &w)| Candidate::new(i as u64, w))
+    .collect()
+}
+
+#[test]
+fn every_disturbance_at_zero_flies_bit_for_bit_as_without_the_block() {
+    for sc in [
+        Scenario::default_paper(),
+        crate::support::load_scenario("fig3_pair.toml"),
+    ] {
+        // A seed and a gust time constant alone switch nothing on.
+        let zero = set(
+            &sc,
+            &[
+                ("disturbance.seed", 99.into()),
+                ("wind.gust_time_constant", 3.0.into()),
+                ("sensing.position_sigma", 0.0.into()),
+                ("comm.loss", 0.0.into()),
+            ],
+        );
+        assert!(zero.disturbance.is_off());
+        let (mut a, mut b) = (Bits(Vec::new()), Bits(Vec::new()));
+        assert_eq!(fly::<f64, _>(&sc, &mut a), fly::<f64, _>(&zero, &mut b));
+        assert!(a.0 == b.0, "{}: f64 trajectory changed", sc.name);
+        let (mut a, mut b) = (Bits(Vec::new()), Bits(Vec::new()));
+        assert_eq!(fly::<f32, _>(&sc, &mut a), fly::<f32, _>(&zero, &mut b));
+        assert!(a.0 == b.0, "{}: f32 trajectory changed", sc.name);
+    }
+    // Candidates carrying zero disturbance settings score as those without.
+    let sc = Scenario::default_paper();
+    let f = fields(&sc, 3, 4);
+    let plain = weights();
+    let mut zeroed = plain.clone();
+    for c in &mut zeroed {
+        c.settings
+            .push(SettingKey::parse("sensing.position_sigma").unwrap(), 0.0);
+        c.settings
+            .push(SettingKey::parse("comm.loss").unwrap(), 0.0);
+    }
+    let mut ev = CpuEvaluator::new(Some(1)).unwrap();
+    assert_eq!(
+        evaluate(&mut ev, &sc, &plain, &f),
+        evaluate(&mut ev, &sc, &zeroed, &f)
+    );
+}
+
+#[test]
+fn the_noise_depends_on_seed_and_field_not_on_order_threads_or_lanes() {
+    let sc = all_on(&Scenario::default_paper());
+    let f = fields(&sc, 5, 6);
+    let c = weights();
+    let lanes = evaluate(&mut CpuEvaluator::new(Some(1)).unwrap(), &sc, &c, &f);
+    let scalar = evaluate(&mut CpuEvaluator::scalar(Some(2)).unwrap(), &sc, &c, &f);
+    assert_eq!(lanes, scalar);
+    // Candidates in reverse order and a subset of the fields: each episode as before.
+    let mut ev = CpuEvaluator::scalar(Some(1)).unwrap();
+    let rev: Vec<Candidate> = c.iter().rev().copied().collect();
+    let back = evaluate(&mut ev, &sc, &rev, &f[2..5]);
+    for (ci, cand) in rev.iter().enumerate() {
+        for fi in 0..3 {
+            let want = scalar[cand.id as usize * f.len() + fi + 2];
+            assert_eq!(
+                back[ci * 3 + fi],
+                want,
+                "candidate {} field {}",
+                cand.id,
+                fi + 2
+            );
+        }
+    }
+    // The disturbances act, and the seed changes them.
+    let plain = evaluate(&mut ev, &Scenario::default_paper(), &c, &f);
+    assert_ne!(plain, scalar);
+    let other = set(&sc, &[("disturbance.seed", 18.into())]);
+    assert_ne!(evaluate(&mut ev, &other, &c, &f), scalar);
+}
+
+/// The Wilson 95 % interval's upper end for `k` successes of `n`.
+fn wilson_upper(k: usize, n: usize) -> f64 {
+    let (n, p, z) = (n as f64, k as f64 / n as f64, 1.96f64);
+    let c = p + z * z / (2.0 * n);
+    let r = z * (p * (1.0 - p) / n + z * z / (4.0 * n * n)).sqrt();
+    (c + r) / (1.0 + z * z / n)
+}
+
+#[test]
+fn position_noise_does_not_raise_the_success_rate() {
+    let sc = Scenario::default_paper();
+    let f = fields(&sc, 21, 24);
+    let key = SettingKey::parse("sensing.position_sigma").unwrap();
+    let levels = [0.0, 0.1, 0.25, 0.5];
+    let c: Vec<Candidate> = levels
+        .iter()
+        .enumerate()
+        .map(|(i, &s)| {
+            let mut settings = Settings::default();
+            settings.push(key, s);
+            Candidate {
+                id: i as u64,
+                weights: Weights::OPTIMAL,
+                settings,
+            }
+        })
+        .collect();
+    let r = evaluate(&mut CpuEvaluator::new(None).unwrap(), &sc, &c, &f);
+    let n = f.len();
+    let arrived: Vec<usize> = (0..levels.len())
+        .map(|i| {
+            r[i * n..(i + 1) * n]
+                .iter()
+                .filter(|e| e.outcome() == Outcome::Arrived)
+                .count()
+        })
+        .collect();
+    for i in 1..levels.len() {
+        assert!(
+            arrived[i] as f64 / n as f64 <= wilson_upper(arrived[i - 1], n),
+            "success at sigma {} ({} of {n}) above the interval at {} ({})",
+            levels[i],
+            arrived[i],
+            levels[i - 1],
+            arrived[i - 1]
+        );
+    }
+    assert_ne!(
+        r[..n],
+        r[(levels.len() - 1) * n..],
+        "the noise changed nothing"
+    );
+}
+
+#[test]
+fn links_that_never_deliver_break_the_formation_of_a_line_graph() {
+    let text = "name = \"line\"\n[graph]\nfamily = \"path\"\n\
+        [[uav]]\nstart = [0.0, 0.0]\ntarget = [20.0, 20.0]\nvelocity = [0.0, 0.0]\n\
+        [[uav]]\nstart = [-1.0, 0.0]\ntarget = [19.0, 20.0]\nvelocity = [1.0, 0.0]\n\
+        [[uav]]\nstart = [-2.0, 0.0]\ntarget = [18.0, 20.0]\nvelocity = [0.0, 1.0]\n\
+        [[uav]]\nstart = [-3.0, 0.0]\ntarget = [17.0, 20.0]\nvelocity = [1.0, 1.0]\n";
+    let sc = Scenario::from_toml(text, "line.toml").unwrap();
+    let lost = set(&sc, &[("comm.loss", 1.0.into())]);
+    let a = fly::<f64, _>(&sc, &mut swarmfield::sim::NoObserver);
+    let b = fly::<f64, _>(&lost, &mut swarmfield::sim::NoObserver);
+    assert!(
+        b.formation_error_integral > 3.0 * a.formation_error_integral,
+        "formation error {} with every link lost vs {} with none",
+        b.formation_error_integral,
+        a.formation_error_integral
+    );
+}
+
+#[test]
+fn the_binary_flies_and_sweeps_a_disturbed_scenario() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = read_text(&crate::support::scenario_path("paper_known.toml"));
+    let path = dir.path().join("noisy.toml");
+    std::fs::write(
+        &path,
+        format!(
+            "{base}\n[disturbance]\nseed = 3\n[disturbance.sensing]\nposition_sigma = 0.05\n\
+             [disturbance.comm]\nloss = 0.2\ndelay_steps = 2\n[disturbance.wind]\nmean = [0.05, 0.0]\n"
+        ),
+    )
+    .unwrap();
+    let p = path.to_str().unwrap();
+    let run_dir = dir.path().join("run");
+    let o = swarmfield(&["run", p, "--out", run_dir.to_str().unwrap()], &[]);
+    assert!(o.status.success(), "run: {}", text(&o.stderr));
+    let resolved = read_text(&run_dir.join("scenario.resolved.toml"));
+    assert!(resolved.contains("[disturbance.comm]"), "{resolved}");
+    // Per-candidate noise levels: lanes and scalar give the same candidates.csv.
+    let sweep = |isa: &str, out: &str| {
+        let out = dir.path().join(out);
+        let o = swarmfield(
+            &[
+                "sweep",
+                p,
+                "--backend",
+                "cpu",
+                "-q",
+                "--candidates",
+                "6",
+                "--fields",
+                "3",
+                "--seed",
+                "4",
+                "--param",
+                "sensing.position_sigma=0..0.3",
+                "--out",
+                out.to_str().unwrap(),
+            ],
+            &[(ISA_ENV, isa)],
+        );
+        assert!(o.status.success(), "sweep: {}", text(&o.stderr));
+        read_text(&out.join("candidates.csv"))
+    };
+    let scalar = sweep("scalar", "s");
+    for isa in swarmfield::sim::lanes::LaneIsa::supported() {
+        assert_eq!(sweep(isa.name(), isa.name()), scalar, "{}", isa.name());
+    }
+}
