@@ -299,12 +299,17 @@ impl SweepArgs {
 fn evaluator(
     a: &SweepArgs,
     set: &SweepSettings,
+    disturbed: bool,
     stop: &Arc<AtomicBool>,
 ) -> Result<Box<dyn Evaluator>> {
     let mut choice = BackendChoice::resolve(a.backend)?;
     let keys = set.sampler.setting_keys();
     match choice {
         BackendChoice::Gpu => check_gpu_settings(&keys)?,
+        BackendChoice::Auto if disturbed => {
+            note!("backend auto: the CPU, since the GPU kernel does not fly the scenario's [disturbance]");
+            choice = BackendChoice::Cpu;
+        }
         BackendChoice::Auto if check_gpu_settings(&keys).is_err() => {
             note!("backend auto: the CPU, since the GPU kernel varies only the weights per candidate and --param varies {}", keys[0]);
             choice = BackendChoice::Cpu;
@@ -383,7 +388,7 @@ pub fn run(a: SweepArgs) -> Result<()> {
         swarmfield::output::files::write_resolved_scenario(dir, &flown)?;
     }
     let stop = Arc::new(AtomicBool::new(false));
-    let mut ev = evaluator(&a, &set, &stop)?;
+    let mut ev = evaluator(&a, &set, !sc.disturbance.is_off(), &stop)?;
     install_ctrlc(&stop, "chunk", "finished rows are on disk");
     if let Some(st) = strategy {
         return run_search(

@@ -237,6 +237,12 @@ fn links_that_never_deliver_break_the_formation_of_a_line_graph() {
         b.formation_error_integral,
         a.formation_error_integral
     );
+    assert!(
+        b.max_spacing_change > 5.0 * a.max_spacing_change,
+        "spacing change {} m with every link lost vs {} m with none",
+        b.max_spacing_change,
+        a.max_spacing_change
+    );
 }
 
 #[test]
@@ -284,6 +290,36 @@ fn the_binary_flies_and_sweeps_a_disturbed_scenario() {
         assert!(o.status.success(), "sweep: {}", text(&o.stderr));
         read_text(&out.join("candidates.csv"))
     };
+    // `auto` takes the CPU for a disturbed scenario; `gpu` refuses it in one line.
+    let args = |backend: &'static str| {
+        [
+            "sweep",
+            p,
+            "--backend",
+            backend,
+            "-q",
+            "--candidates",
+            "2",
+            "--fields",
+            "1",
+        ]
+    };
+    let o = swarmfield(&args("auto"), &[]);
+    let err = text(&o.stderr);
+    assert!(o.status.success(), "auto: {err}");
+    assert!(
+        err.contains("[disturbance]"),
+        "auto names why it took the CPU: {err}"
+    );
+    let o = swarmfield(&args("gpu"), &[]);
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "gpu: {err}");
+    let errors: Vec<&str> = err.lines().filter(|l| l.starts_with("error:")).collect();
+    assert_eq!(errors.len(), 1, "{err}");
+    assert!(
+        errors[0].contains("[disturbance]") || errors[0].contains("adapters seen"),
+        "{err}"
+    );
     let scalar = sweep("scalar", "s");
     for isa in swarmfield::sim::lanes::LaneIsa::supported() {
         assert_eq!(sweep(isa.name(), isa.name()), scalar, "{}", isa.name());
