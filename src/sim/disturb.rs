@@ -148,12 +148,17 @@ pub(crate) fn disturbed_law<T: Real>(
         for (o, ob) in obstacles.iter().enumerate() {
             let rel = ob.center - x[i];
             let r = rel.norm();
-            if !obstacle_noise || r > p.detection_radius {
+            if r > p.detection_radius {
                 // Outside the sensor's reach the obstacle is where the map says.
                 s.seen.push(*ob);
                 continue;
             }
-            let w = draw(d.seed, d.field, k, i as u32, Stream::Obstacle, o as u32);
+            // Within it the sensor measures the relative position, placed from x^_i.
+            let w = if obstacle_noise {
+                draw(d.seed, d.field, k, i as u32, Stream::Obstacle, o as u32)
+            } else {
+                [0; 4]
+            };
             if d.misses && uniform::<T>(w[0]) >= d.detection_probability {
                 continue;
             }
