@@ -457,14 +457,17 @@ pub fn run(a: SweepArgs) -> Result<()> {
         rep.text(format_args!("{}", top_table(&r.stats, a.top)))?;
     }
     rep.line(format_args!(
-        "throughput: {} episodes, {} UAV-steps in {:.2} s: {:.3e} UAV-steps/s, {:.1} episodes/s, {:.2} candidate-evaluations/s ({})",
+        "throughput: {} episodes, {} UAV-steps in {:.2} s: {:.3e} UAV-steps/s, {:.1} episodes/s, {:.2} candidate-evaluations/s ({}{})",
         r.episodes_run,
         r.uav_steps_run,
         r.wall_s,
         r.uav_steps_per_s(),
         r.episodes_per_s(),
         r.evaluations_per_s(),
-        r.backend
+        r.backend,
+        ev.lane_occupancy()
+            .map(|f| format!(", lane occupancy {:.1} %", 100.0 * f))
+            .unwrap_or_default()
     ))?;
     if r.complete {
         if let Some(&b) = swarmfield::tune::score::ranking(&r.stats).first() {

@@ -161,31 +161,112 @@ pub fn powf_f32(x: f32, y: f32) -> f32 {
     }
 }
 
+/// `table[j[l] & 31]` in every lane `l`: one packed gather per 8 lanes where the CPU has AVX2
+/// (the same loads, so the same values), else a load per lane.
+#[inline(always)]
+fn lookup<const W: usize>(table: &[f32; 32], j: &[u32; W]) -> [f32; W] {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if W % 8 == 0 && std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (checked above).
+            return unsafe { lookup_avx2(table, j) };
+        }
+    }
+    let mut out = [0.0f32; W];
+    for l in 0..W {
+        out[l] = table[(j[l] & 31) as usize];
+    }
+    out
+}
+
+/// [`lookup`] with `vgatherdps`, 8 lanes at a time (`W` a multiple of 8). Inlined into the
+/// AVX2 lane loop, where it becomes one gather per table and group of 8 lanes.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn lookup_avx2<const W: usize>(table: &[f32; 32], j: &[u32; W]) -> [f32; W] {
+    use std::arch::x86_64::{
+        __m256i, _mm256_and_si256, _mm256_i32gather_ps, _mm256_loadu_si256, _mm256_set1_epi32,
+        _mm256_storeu_ps,
+    };
+    let mut out = [0.0f32; W];
+    for c in 0..W / 8 {
+        // SAFETY: lanes 8c..8c+8 lie inside both arrays (W is a multiple of 8), and every
+        // index is masked to 0..32, inside `table`.
+        unsafe {
+            let idx = _mm256_loadu_si256(j.as_ptr().add(8 * c) as *const __m256i);
+            let idx = _mm256_and_si256(idx, _mm256_set1_epi32(31));
+            let v = _mm256_i32gather_ps::<4>(table.as_ptr(), idx);
+            _mm256_storeu_ps(out.as_mut_ptr().add(8 * c), v);
+        }
+    }
+    out
+}
+
 /// [`exp_f32`] of `W` lanes, bit for bit: the same operations in the same order, written
-/// without early returns (the range ends become selects) so that the compiler vectorizes it.
+/// without early returns (the range ends become selects) and in three passes (reduction,
+/// table lookups, reconstruction) so that the compiler vectorizes each. When every lane is in
+/// range (the usual case) the range selects and the saturating float-to-int conversion are
+/// skipped: a lane in range gives the same bits either way.
 #[inline(always)]
 pub fn exp_f32_lanes<const W: usize>(x: &[f32; W]) -> [f32; W] {
-    let mut out = [0.0f32; W];
+    // An or-reduction of the out-of-range lanes (NaN included): one vector test.
+    let mut outside = 0u32;
+    for &x in x {
+        outside |= (!(EXP_MIN_ARG..=EXP_MAX_ARG).contains(&x)) as u32;
+    }
+    if outside == 0 {
+        exp_lanes_body(x, false)
+    } else {
+        exp_lanes_body(x, true)
+    }
+}
+
+/// The body of [`exp_f32_lanes`]; `outside`: some lane may be out of range or NaN (a constant
+/// at both call sites, so each is compiled without the other's work).
+#[inline(always)]
+fn exp_lanes_body<const W: usize>(x: &[f32; W], outside: bool) -> [f32; W] {
+    let mut ks = [0i32; W];
+    let mut ps = [0.0f32; W];
+    let mut js = [0u32; W];
     for l in 0..W {
         let x = x[l];
         let kf = (x * INV_LN2_32).round_ties_even();
-        let k = kf as i32;
+        let k = if outside {
+            kf as i32
+        } else {
+            // SAFETY: every lane is in [EXP_MIN_ARG, EXP_MAX_ARG], so kf is an integer of
+            // magnitude at most 4097: representable in i32.
+            unsafe { kf.to_int_unchecked::<i32>() }
+        };
         let r = (x - kf * LN2_32_HI) - kf * LN2_32_LO;
-        let p = r + r * r * (0.5 + r * (EXP_C3 + r * EXP_C4));
-        let j = (k & 31) as usize;
-        let t = EXP2_HI[j];
-        let y = t + (t * p + EXP2_LO[j]);
+        ps[l] = r + r * r * (0.5 + r * (EXP_C3 + r * EXP_C4));
+        ks[l] = k;
+        js[l] = (k & 31) as u32;
+    }
+    let hi = lookup(&EXP2_HI, &js);
+    let lo = lookup(&EXP2_LO, &js);
+    let mut out = [0.0f32; W];
+    for l in 0..W {
+        let t = hi[l];
+        let y = t + (t * ps[l] + lo[l]);
         // scale_pow2 with wrapping integer steps: only out-of-range lanes wrap, and they are
         // replaced below.
-        let e = k >> 5;
+        let e = ks[l] >> 5;
         let a = e >> 1;
         let b = e.wrapping_sub(a);
         let pow2 = |n: i32| f32::from_bits((n.wrapping_add(127) as u32) << 23);
         let v = y * pow2(a) * pow2(b);
-        out[l] = if x > EXP_MAX_ARG {
-            f32::INFINITY
-        } else if x < EXP_MIN_ARG {
-            0.0
+        out[l] = if outside {
+            // Plain selects of values already formed (the two ends exclude each other), so
+            // the loop stays vector code.
+            let x = x[l];
+            let v = if x < EXP_MIN_ARG { 0.0 } else { v };
+            if x > EXP_MAX_ARG {
+                f32::INFINITY
+            } else {
+                v
+            }
         } else {
             v
         };
@@ -193,19 +274,43 @@ pub fn exp_f32_lanes<const W: usize>(x: &[f32; W]) -> [f32; W] {
     out
 }
 
-/// [`ln_f32`] of `W` lanes, bit for bit (see [`exp_f32_lanes`]).
+/// [`ln_f32`] of `W` lanes, bit for bit (see [`exp_f32_lanes`]). When every lane is a
+/// positive normal number (the usual case) the subnormal scaling and the special-value
+/// selects are skipped.
 #[inline(always)]
 pub fn ln_f32_lanes<const W: usize>(x: &[f32; W]) -> [f32; W] {
-    let mut out = [0.0f32; W];
+    // Lanes that are 0, subnormal, negative, infinite or NaN, as an or-reduction.
+    let mut special = 0u32;
+    for &x in x {
+        special |= (!(f32::MIN_POSITIVE..=f32::MAX).contains(&x)) as u32;
+    }
+    if special == 0 {
+        ln_lanes_body(x, false)
+    } else {
+        ln_lanes_body(x, true)
+    }
+}
+
+/// The body of [`ln_f32_lanes`]; `special`: some lane may be outside the positive normal
+/// numbers (a constant at both call sites).
+#[inline(always)]
+fn ln_lanes_body<const W: usize>(x: &[f32; W], special: bool) -> [f32; W] {
+    let mut ps = [0.0f32; W];
+    let mut efs = [0.0f32; W];
+    let mut js = [0u32; W];
     for l in 0..W {
         let x0 = x[l];
-        let sub = x0 < f32::MIN_POSITIVE;
-        let x = if sub {
-            x0 * f32::from_bits(0x4b000000)
+        let (x, bias) = if special {
+            let sub = x0 < f32::MIN_POSITIVE;
+            let x = if sub {
+                x0 * f32::from_bits(0x4b000000)
+            } else {
+                x0
+            };
+            (x, if sub { -23 } else { 0 })
         } else {
-            x0
+            (x0, 0)
         };
-        let bias = if sub { -23 } else { 0 };
         let b = x.to_bits();
         let e = (b >> 23) as i32 - 127 + bias;
         let j = (b >> 18) & 31;
@@ -216,20 +321,32 @@ pub fn ln_f32_lanes<const W: usize>(x: &[f32; W]) -> [f32; W] {
             f32::from_bits((b & 0x007f_ffff) | 0x3f80_0000)
         };
         let e = if near_one { 0 } else { e };
-        let j = if near_one { 0 } else { j as usize };
+        let j = if near_one { 0 } else { j };
         let c = 1.0 + j as f32 * 0.03125;
         let r = (m - c) / c;
-        let p = r - r * r * (0.5 - r * (LN_C3 - r * (0.25 - r * LN_C5)));
-        let ef = e as f32;
-        let h = ef * LN2_HI + LNC_HI[j];
-        let lo = (ef * LN2_LO + LNC_LO[j]) + p;
+        ps[l] = r - r * r * (0.5 - r * (LN_C3 - r * (0.25 - r * LN_C5)));
+        efs[l] = e as f32;
+        js[l] = j;
+    }
+    let hi = lookup(&LNC_HI, &js);
+    let lo = lookup(&LNC_LO, &js);
+    let mut out = [0.0f32; W];
+    for l in 0..W {
+        let ef = efs[l];
+        let h = ef * LN2_HI + hi[l];
+        let lo = (ef * LN2_LO + lo[l]) + ps[l];
         let v = h + lo;
-        out[l] = if x0 == 0.0 {
-            f32::NEG_INFINITY
-        } else if x0.is_nan() || x0 < 0.0 {
-            f32::NAN
-        } else if x0 == f32::INFINITY {
-            x0
+        out[l] = if special {
+            // ln_f32's early returns as plain selects of formed values, the first test
+            // applied last so that it wins: the loop stays vector code.
+            let x0 = x[l];
+            let v = if x0 == f32::INFINITY { x0 } else { v };
+            let v = if x0.is_nan() || x0 < 0.0 { f32::NAN } else { v };
+            if x0 == 0.0 {
+                f32::NEG_INFINITY
+            } else {
+                v
+            }
         } else {
             v
         };
@@ -241,10 +358,13 @@ pub fn ln_f32_lanes<const W: usize>(x: &[f32; W]) -> [f32; W] {
 #[inline(always)]
 pub fn powf_f32_lanes<const W: usize>(x: &[f32; W], y: &[f32; W]) -> [f32; W] {
     let mut sq = [0.0f32; W];
+    // Lanes whose exponent is not 2, as an or-reduction (one vector test, no lane branches).
+    let mut other = 0u32;
     for l in 0..W {
         sq[l] = x[l] * x[l];
+        other |= (y[l] != 2.0) as u32;
     }
-    if y.iter().all(|&y| y == 2.0) {
+    if other == 0 {
         return sq;
     }
     let mut arg = [0.0f32; W];
@@ -370,21 +490,35 @@ mod tests {
         }
     }
 
-    #[test]
-    fn lane_versions_equal_the_scalar_ones_bit_for_bit() {
-        // Every 4099th bit pattern of f32 (both signs, NaNs, infinities, subnormals), 8 at a time.
-        let xs: Vec<f32> = (0..=u32::MAX).step_by(4099).map(f32::from_bits).collect();
+    /// The lane versions of `W` lanes against the scalar ones on `xs`, `W` at a time.
+    fn lanes_equal_scalar<const W: usize>(xs: &[f32]) {
         let same = |a: f32, b: f32| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
-        for chunk in xs.chunks_exact(8) {
-            let x: [f32; 8] = chunk.try_into().unwrap();
+        let ys = [3.0, 2.0, 0.5, 2.0, 20.0, 2.0, 1.0, 2.0];
+        let y: [f32; W] = std::array::from_fn(|k| ys[k % 8]);
+        for chunk in xs.chunks_exact(W) {
+            let x: [f32; W] = chunk.try_into().unwrap();
             let (e, l) = (exp_f32_lanes(&x), ln_f32_lanes(&x));
-            let p = powf_f32_lanes(&x.map(f32::abs), &[3.0, 2.0, 0.5, 2.0, 20.0, 2.0, 1.0, 2.0]);
-            for k in 0..8 {
-                assert!(same(e[k], exp_f32(x[k])), "exp({:e})", x[k]);
-                assert!(same(l[k], ln_f32(x[k])), "ln({:e})", x[k]);
-                let y = [3.0, 2.0, 0.5, 2.0, 20.0, 2.0, 1.0, 2.0][k];
-                assert!(same(p[k], powf_f32(x[k].abs(), y)), "{:e}^{y}", x[k]);
+            let p = powf_f32_lanes(&x.map(f32::abs), &y);
+            for k in 0..W {
+                assert!(same(e[k], exp_f32(x[k])), "exp({:e}), {W} lanes", x[k]);
+                assert!(same(l[k], ln_f32(x[k])), "ln({:e}), {W} lanes", x[k]);
+                assert!(
+                    same(p[k], powf_f32(x[k].abs(), y[k])),
+                    "{:e}^{}",
+                    x[k],
+                    y[k]
+                );
             }
         }
+    }
+
+    #[test]
+    fn lane_versions_equal_the_scalar_ones_bit_for_bit() {
+        // Every 4099th bit pattern of f32 (both signs, NaNs, infinities, subnormals), at every
+        // lane count the lane runner uses (8 and 16 take the packed-gather lookups on AVX2).
+        let xs: Vec<f32> = (0..=u32::MAX).step_by(4099).map(f32::from_bits).collect();
+        lanes_equal_scalar::<4>(&xs);
+        lanes_equal_scalar::<8>(&xs);
+        lanes_equal_scalar::<16>(&xs);
     }
 }

@@ -245,7 +245,7 @@ impl<T: Real> Lane for T {
 /// `W` f32 lanes. Every operation is a plain loop over the lanes that the compiler turns into
 /// vector instructions of the target (the lane evaluator compiles its hot loop once per ISA).
 #[derive(Clone, Copy, Debug, PartialEq)]
-#[repr(C, align(64))]
+#[repr(C, align(32))]
 pub struct F32s<const W: usize>(pub [f32; W]);
 
 impl<const W: usize> Default for F32s<W> {
@@ -257,7 +257,7 @@ impl<const W: usize> Default for F32s<W> {
 
 /// One mask bit per lane, as all-ones / all-zeros `u32` so that selects are bitwise blends.
 #[derive(Clone, Copy, Debug, PartialEq)]
-#[repr(C, align(64))]
+#[repr(C, align(32))]
 pub struct Mask32<const W: usize>(pub [u32; W]);
 
 impl<const W: usize> Mask32<W> {
@@ -269,9 +269,26 @@ impl<const W: usize> Mask32<W> {
     pub fn from_fn(f: impl Fn(usize) -> bool) -> Self {
         let mut m = [0u32; W];
         for (k, slot) in m.iter_mut().enumerate() {
-            *slot = if f(k) { u32::MAX } else { 0 };
+            *slot = ones(f(k));
         }
         Self(m)
+    }
+}
+
+/// All ones for `true`, zero for `false`: a mask lane, as a vector compare writes it.
+#[inline(always)]
+fn ones(b: bool) -> u32 {
+    (b as u32).wrapping_neg()
+}
+
+/// `a` where the mask lane `m` is set, else `b`: decided on the sign bit alone (every mask
+/// lane is all ones or zero), which is what a blend instruction reads.
+#[inline(always)]
+fn blend(m: u32, a: u32, b: u32) -> u32 {
+    if (m as i32) < 0 {
+        a
+    } else {
+        b
     }
 }
 
@@ -314,6 +331,7 @@ impl<const W: usize> Mask for Mask32<W> {
     fn splat(b: bool) -> Self {
         Self([if b { u32::MAX } else { 0 }; W])
     }
+    /// An or-reduction compared with zero: one vector test (`ptest`) on x86-64.
     #[inline(always)]
     fn any(self) -> bool {
         let mut a = 0;
@@ -322,19 +340,20 @@ impl<const W: usize> Mask for Mask32<W> {
         }
         a != 0
     }
+    /// No lane clear: the same test on the complement.
     #[inline(always)]
     fn all(self) -> bool {
-        let mut a = u32::MAX;
+        let mut a = 0;
         for x in self.0 {
-            a &= x;
+            a |= !x;
         }
-        a != 0
+        a == 0
     }
 }
 
 /// `W` [`TagValue`]s.
 #[derive(Clone, Copy, Debug)]
-#[repr(C, align(64))]
+#[repr(C, align(32))]
 pub struct Tag32<const W: usize, E>(pub [u32; W], std::marker::PhantomData<E>);
 
 impl<const W: usize, E: TagValue> Tag32<W, E> {
@@ -361,20 +380,24 @@ impl<const W: usize, E: TagValue> Tags<E, Mask32<W>> for Tag32<W, E> {
     #[inline(always)]
     fn is(self, e: E) -> Mask32<W> {
         let c = e.code();
-        Mask32::from_fn(|k| self.0[k] == c)
+        let mut m = [0u32; W];
+        for k in 0..W {
+            m[k] = ones(self.0[k] == c);
+        }
+        Mask32(m)
     }
     #[inline(always)]
     fn set(&mut self, m: Mask32<W>, e: E) {
         let c = e.code();
         for k in 0..W {
-            self.0[k] = (c & m.0[k]) | (self.0[k] & !m.0[k]);
+            self.0[k] = blend(m.0[k], c, self.0[k]);
         }
     }
     #[inline(always)]
     fn select(m: Mask32<W>, a: Self, b: Self) -> Self {
         let mut r = b;
         for k in 0..W {
-            r.0[k] = (a.0[k] & m.0[k]) | (b.0[k] & !m.0[k]);
+            r.0[k] = blend(m.0[k], a.0[k], b.0[k]);
         }
         r
     }
@@ -401,9 +424,14 @@ impl<const W: usize> F32s<W> {
         }
         Self(r)
     }
+    /// A lane-wise comparison, written as a plain loop so it compiles to one vector compare.
     #[inline(always)]
     fn cmp(self, o: Self, f: impl Fn(f32, f32) -> bool) -> Mask32<W> {
-        Mask32::from_fn(|k| f(self.0[k], o.0[k]))
+        let mut m = [0u32; W];
+        for k in 0..W {
+            m[k] = ones(f(self.0[k], o.0[k]));
+        }
+        Mask32(m)
     }
 }
 
@@ -477,7 +505,7 @@ impl<const W: usize> Lane for F32s<W> {
     fn select(m: Mask32<W>, a: Self, b: Self) -> Self {
         let mut r = [0.0f32; W];
         for k in 0..W {
-            r[k] = f32::from_bits((a.0[k].to_bits() & m.0[k]) | (b.0[k].to_bits() & !m.0[k]));
+            r[k] = f32::from_bits(blend(m.0[k], a.0[k].to_bits(), b.0[k].to_bits()));
         }
         Self(r)
     }
@@ -499,7 +527,11 @@ impl<const W: usize> Lane for F32s<W> {
     }
     #[inline(always)]
     fn is_finite(self) -> Mask32<W> {
-        Mask32::from_fn(|k| self.0[k].is_finite())
+        let mut m = [0u32; W];
+        for k in 0..W {
+            m[k] = ones(self.0[k].is_finite());
+        }
+        Mask32(m)
     }
     #[inline(always)]
     fn exp_shared(self) -> Self {

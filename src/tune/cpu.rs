@@ -306,6 +306,10 @@ impl Evaluator for CpuEvaluator {
         self.occupancy.offered += o.offered;
         Ok(out)
     }
+
+    fn lane_occupancy(&self) -> Option<f64> {
+        (self.occupancy.offered > 0).then(|| self.occupancy.fraction())
+    }
 }
 
 #[cfg(test)]

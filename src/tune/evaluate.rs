@@ -116,6 +116,11 @@ pub trait Evaluator {
     fn chunk_episodes(&self) -> u64 {
         4096
     }
+    /// Fraction of SIMD lane-steps that advanced an episode over every `evaluate` so far;
+    /// `None` for a backend that flies no lanes (or has flown none yet).
+    fn lane_occupancy(&self) -> Option<f64> {
+        None
+    }
 }
 
 /// The reference f32 episode: candidate weights on a field's obstacles, the scenario's
