@@ -11,6 +11,7 @@ pub mod io;
 pub mod merge;
 pub mod progress;
 pub mod reproduce;
+pub mod robustness;
 pub mod run;
 pub mod sweep;
 pub mod validate;
@@ -57,6 +58,10 @@ pub enum Command {
     /// RSHO: random search of the consensus weights over random obstacle fields.
     #[command(allow_negative_numbers = true)]
     Sweep(Box<sweep::SweepArgs>),
+    /// Outcome rates of one or more controllers over a grid of settings (disturbance levels,
+    /// gains), on random fields times noise seeds, with Wilson 95 % intervals.
+    #[command(allow_negative_numbers = true)]
+    Robustness(Box<robustness::RobustnessArgs>),
     /// Combine the shard directories of one sweep into the output of a single run.
     #[command(allow_negative_numbers = true)]
     Merge(merge::MergeArgs),
@@ -118,6 +123,7 @@ fn dispatch(command: Command) -> swarmfield::error::Result<()> {
         Command::Consistency(a) => consistency::run(a),
         Command::Sweep(a) => sweep::run(*a),
         Command::Merge(a) => merge::run(a),
+        Command::Robustness(a) => robustness::run(*a),
         Command::Completions(a) => completions::completions(a),
         Command::Man(a) => completions::man(a),
     }

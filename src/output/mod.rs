@@ -11,6 +11,7 @@
 pub mod compare;
 pub mod files;
 pub mod metrics;
+pub mod robustness;
 pub mod schema;
 pub mod sweep;
 pub mod trace;

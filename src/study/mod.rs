@@ -7,6 +7,7 @@ pub mod checks;
 pub mod flight;
 pub mod oscillation;
 pub mod reproduce;
+pub mod robustness;
 pub mod top;
 
 pub use flight::{compare, fly, fly_summary, fly_traced, fly_traced_until};

@@ -16,6 +16,7 @@ mod options;
 mod pareto;
 mod path_map;
 mod publish;
+mod robustness;
 mod snapshots;
 mod spacing;
 pub mod style;
@@ -30,6 +31,7 @@ pub use inputs::{
 pub use options::{FigureOptions, Page, SnapshotTime, Snapshots, MAX_SNAPSHOTS};
 pub use pareto::{pareto_figure, PARETO};
 pub use path_map::path_map;
+pub use robustness::{robustness_figures, robustness_stem};
 pub use snapshots::snapshots;
 pub use spacing::spacing;
 pub use sweep_scatter::{sweep_scatter, sweep_scatter_of};

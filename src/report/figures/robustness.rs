@@ -1,0 +1,135 @@
+//! The robustness figures: per varied setting, the success rate against its levels with the
+//! Wilson 95 % interval as error bars, one curve per controller. The other varied settings are
+//! marginalised by pooling: a point's counts are summed over every cell at that level
+//! ([`crate::study::robustness::marginal`]), and its interval is the pooled one.
+
+use super::frame::{frame, legend, mesh, save, xy_chart, DrawResult, Glyph, StaticFigure};
+use super::style::{self, size};
+use crate::error::Result;
+use crate::study::robustness::{marginal, CellStats, MarginalPoint, Plan};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::{Path, PathBuf};
+
+/// File stem of the figure of setting `key`: `robustness_` and the key with `.` as `_`.
+pub fn robustness_stem(key: &str) -> String {
+    format!("robustness_{}", key.replace('.', "_"))
+}
+
+struct Curves<'a> {
+    key: String,
+    labels: Vec<&'a str>,
+    points: Vec<Vec<MarginalPoint>>,
+    title: &'a str,
+    pooled: bool,
+}
+
+/// Writes one figure per varied setting of `plan` into `dir` (SVG, PNG and with `page.pdf` a
+/// PDF); returns the files.
+pub fn robustness_figures(
+    dir: &Path,
+    plan: &Plan,
+    cells: &[CellStats],
+    title: &str,
+    page: &super::Page,
+) -> Result<Vec<PathBuf>> {
+    crate::output::ensure_dir(dir)?;
+    let mut out = Vec::new();
+    for (a, axis) in plan.grid.axes.iter().enumerate() {
+        let fig = Curves {
+            key: axis.key.name(),
+            labels: plan.controllers.iter().map(|c| c.label.as_str()).collect(),
+            points: marginal(plan, cells, a),
+            title,
+            pooled: plan.grid.axes.len() > 1,
+        };
+        out.extend(save(&fig, &dir.join(robustness_stem(&fig.key)), page)?);
+    }
+    Ok(out)
+}
+
+impl StaticFigure for Curves<'_> {
+    const SIZE: (u32, u32) = (1200, 900);
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, _raster: bool) -> DrawResult
+    where
+        DB::ErrorType: 'static,
+    {
+        let n = self
+            .points
+            .first()
+            .and_then(|p| p.first())
+            .map_or(0, |p| p.success.n);
+        let sub = format!(
+            "success rate vs {}, bars: Wilson 95 % interval, {n} episodes per point{}",
+            self.key,
+            if self.pooled {
+                " (pooled over the other varied settings)"
+            } else {
+                ""
+            }
+        );
+        let (plot, side) = frame(root, self.title, &sub, super::frame::LEGEND_W)?;
+        let (lo, hi) = self
+            .points
+            .iter()
+            .flatten()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), p| {
+                (l.min(p.level), h.max(p.level))
+            });
+        let pad = if hi > lo { (hi - lo) * 0.05 } else { 0.5 };
+        let (lo, hi) = if lo.is_finite() {
+            (lo - pad, hi + pad)
+        } else {
+            (0.0, 1.0)
+        };
+        let mut chart = xy_chart(&plot, lo..hi, 0.0..1.02)?;
+        mesh(&mut chart, size::TICK, size::AXIS)
+            .x_desc(self.key.as_str())
+            .y_desc("success rate")
+            .draw()?;
+        let span = hi - lo;
+        // Controllers side by side at each level, so that overlapping bars stay visible.
+        let k = self.points.len().max(1) as f64;
+        for (c, pts) in self.points.iter().enumerate() {
+            let color = style::pair_color(c);
+            let dx = span * 0.008 * (c as f64 - (k - 1.0) / 2.0);
+            let line: Vec<(f64, f64)> =
+                pts.iter().map(|p| (p.level + dx, p.success.rate)).collect();
+            chart.draw_series(LineSeries::new(line.iter().copied(), color.stroke_width(3)))?;
+            chart.draw_series(
+                line.iter()
+                    .map(|&(x, y)| Circle::new((x, y), 6, color.filled())),
+            )?;
+            for p in pts {
+                let x = p.level + dx;
+                chart.draw_series(std::iter::once(ErrorBar::new_vertical(
+                    x,
+                    p.success.lo,
+                    p.success.rate,
+                    p.success.hi,
+                    color.stroke_width(2),
+                    12,
+                )))?;
+            }
+        }
+        let rows: Vec<(Glyph, String)> = self
+            .labels
+            .iter()
+            .enumerate()
+            .map(|(c, l)| (Glyph::Line(style::pair_color(c)), l.to_string()))
+            .collect();
+        legend(&side, "controller", &rows)?;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_stem_names_the_setting() {
+        assert_eq!(robustness_stem("comm.loss"), "robustness_comm_loss");
+    }
+}
