@@ -27,6 +27,10 @@ pub fn schemas() -> Vec<(&'static str, Schema)> {
             "sweep.schema.json",
             schema_for!(crate::output::sweep::SweepDoc),
         ),
+        (
+            "robustness.schema.json",
+            schema_for!(crate::output::robustness::RobustnessDoc),
+        ),
     ]
 }
 

@@ -19,6 +19,7 @@ mod outputs;
 mod paper_claims;
 mod rapier_validation;
 mod reproduce;
+mod robustness;
 mod slurm;
 mod sweep_cli;
 mod sweep_library;
