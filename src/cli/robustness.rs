@@ -209,7 +209,7 @@ pub fn run(a: RobustnessArgs) -> Result<()> {
         swarmfield::tune::cpu::check_threads(t).map_err(Error::Usage)?;
     }
     let mut keys: Vec<SettingKey> = plan.grid.axes.iter().map(|x| x.key).collect();
-    keys.extend(Plan::seed_key());
+    keys.extend(plan.seed_key());
     let sc: &Scenario = &plan.controllers[0].scenario;
     swarmfield::output::ensure_dir(&a.out)?;
     let mut flown = sc.clone();

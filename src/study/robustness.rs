@@ -82,7 +82,7 @@ impl Axis {
             .split_once('=')
             .ok_or_else(|| format!("--vary `{s}`: give KEY=v1,v2,..., e.g. params.k_c=0.5,1,2"))?;
         let key = SettingKey::parse(k.trim()).map_err(|e| format!("--vary: {e}"))?;
-        if k.trim() == SEED_KEY {
+        if SettingKey::parse(SEED_KEY) == Ok(key) {
             return Err(format!(
                 "--vary {SEED_KEY}: the noise seeds are set by --seed and --repeats"
             ));
@@ -216,9 +216,17 @@ impl Plan {
         self.field_count().saturating_mul(self.repeats as u64)
     }
 
-    /// The key the repeats set, when the scenario has one.
-    pub fn seed_key() -> Option<SettingKey> {
-        SettingKey::parse(SEED_KEY).ok()
+    /// The key the repeats set: `disturbance.seed`, when this build has it and some
+    /// disturbance can be on (the scenario's, or a varied disturbance key). Without one the
+    /// seed changes nothing, and leaving it out keeps the cells flyable on every backend.
+    pub fn seed_key(&self) -> Option<SettingKey> {
+        let key = SettingKey::parse(SEED_KEY).ok()?;
+        let varied = self.grid.axes.iter().any(|a| a.key.block() == key.block());
+        let in_scenario = self
+            .controllers
+            .iter()
+            .any(|c| !c.scenario.disturbance.is_off());
+        (varied || in_scenario).then_some(key)
     }
 
     /// Every check that does not fly anything.
@@ -231,10 +239,10 @@ impl Plan {
         if self.repeats == 0 {
             return Err(Error::Usage("--repeats must be at least 1".into()));
         }
-        let seed_key = Self::seed_key();
+        let seed_key = self.seed_key();
         if self.repeats > 1 && seed_key.is_none() {
             return Err(Error::Usage(format!(
-                "--repeats {}: this build has no `{SEED_KEY}` setting (no disturbance engine), so every repeat would fly the same episode; use --repeats 1",
+                "--repeats {}: no disturbance is on (in the scenario or a varied disturbance key), so every repeat would fly the same episode; use --repeats 1",
                 self.repeats
             )));
         }
@@ -290,7 +298,7 @@ impl Plan {
         let c = (cell / g) as usize;
         let values = self.grid.values_of(cell % g);
         let weights = self.controllers[c].scenario.controller.weights;
-        let seed_key = Self::seed_key();
+        let seed_key = self.seed_key();
         let cands = (0..self.repeats as u64)
             .map(|r| {
                 let mut s = Settings::default();

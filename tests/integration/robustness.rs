@@ -4,7 +4,7 @@
 use crate::support::{bin, text, NO_ADAPTERS};
 use std::path::Path;
 use swarmfield::output::schema::schemas;
-use swarmfield::scenario::{Preset, Scenario, SettingKey};
+use swarmfield::scenario::{Preset, Scenario};
 use swarmfield::study::robustness::{self, Axis, Controller, Grid, Plan, RunOptions};
 use swarmfield::tune::cpu::CpuEvaluator;
 
@@ -184,10 +184,9 @@ fn bad_vary_input_is_one_line_and_exit_2() {
     check("params.k_c=1,inf", "not a finite number");
     check("params.d0=1,-1", "params.d0=-1");
     check("disturbance.seed=1,2", "disturbance.seed");
-    if SettingKey::parse("comm.loss").is_ok() {
-        check("comm.loss=0,1.5", "comm.loss=1.5");
-        check("sensing.position_sigma=-0.1", "sensing.position_sigma");
-    }
+    check("comm.loss=0,1.5", "comm.loss=1.5");
+    check("sensing.position_sigma=-0.1", "sensing.position_sigma");
+    check("comm.delay_steps=0.5", "comm.delay_steps");
     // clap's own message for a missing flag names it (usage lines follow).
     let (code, _, err) = run(&["robustness", "--out", o]);
     assert_eq!(code, 2, "{err}");
@@ -207,20 +206,19 @@ fn bad_vary_input_is_one_line_and_exit_2() {
         ],
         "twice",
     );
-    if SettingKey::parse("disturbance.seed").is_err() {
-        assert_usage(
-            &[
-                "robustness",
-                "--vary",
-                "params.k_c=1",
-                "--repeats",
-                "2",
-                "--out",
-                o,
-            ],
+    // Nothing disturbed: every repeat would fly the same episode.
+    assert_usage(
+        &[
+            "robustness",
+            "--vary",
+            "params.k_c=1",
             "--repeats",
-        );
-    }
+            "2",
+            "--out",
+            o,
+        ],
+        "--repeats",
+    );
     assert_usage(
         &[
             "robustness",
@@ -395,4 +393,36 @@ fn rows_do_not_depend_on_threads_chunking_or_the_cpu_path() {
     let row = read(&own.join("robustness.csv"));
     let row: Vec<&str> = row.lines().nth(1).unwrap().split(',').collect();
     assert_eq!((row[3], row[5]), ("1", "1"), "{row:?}");
+}
+
+#[test]
+fn repeats_fly_each_cell_with_noise_seeds_seed_plus_r() {
+    let t = tempfile::tempdir().unwrap();
+    let sc = Scenario::default_paper();
+    let p = Plan {
+        controllers: vec![Controller {
+            label: "iapf-optimal".into(),
+            scenario: sc.clone(),
+        }],
+        grid: Grid {
+            axes: vec![Axis::parse("sensing.position_sigma=0,0.1").unwrap()],
+        },
+        fields: 2,
+        field_spec: sc.field_spec(),
+        repeats: 3,
+        seed: 10,
+    };
+    let key = p.seed_key().expect("a disturbance is varied");
+    assert_eq!(key.name(), "disturbance.seed");
+    let (_, cands) = p.candidates(1);
+    let seeds: Vec<f64> = cands
+        .iter()
+        .map(|c| c.settings.iter().find(|(k, _)| *k == key).unwrap().1)
+        .collect();
+    assert_eq!(seeds, [10.0, 11.0, 12.0]);
+    let r = study(&p, &t.path().join("rep"), 2, RunOptions::default());
+    assert!(r.complete);
+    assert!(r.cells.iter().all(|c| c.episodes == 6));
+    // Undisturbed, the seed is left out, so the cells fly on any backend.
+    assert_eq!(plan(1).seed_key(), None);
 }
