@@ -61,10 +61,9 @@ impl StaticFigure for Curves<'_> {
             .and_then(|p| p.first())
             .map_or(0, |p| p.success.n);
         let sub = format!(
-            "success rate vs {}, bars: Wilson 95 % interval, {n} episodes per point{}",
-            self.key,
+            "Wilson 95 % bars, {n} episodes per point{}",
             if self.pooled {
-                " (pooled over the other varied settings)"
+                ", the other varied settings pooled"
             } else {
                 ""
             }
