@@ -3,6 +3,7 @@
 //! the rapier co-simulation, and the paper's experiments behind `reproduce`. Everything here
 //! returns data; rendering is [`crate::report`]'s.
 
+pub mod calibrate;
 pub mod checks;
 pub mod flight;
 pub mod oscillation;

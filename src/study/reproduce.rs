@@ -263,7 +263,12 @@ pub struct KnownEnvironment {
 /// Flies every preset on the paper scenario ([`Flown::fly`]) and judges each claim against the
 /// other presets' results. One unit of progress per preset.
 pub fn known_environment(pb: &dyn Progress) -> Result<KnownEnvironment> {
-    let sc = Scenario::default_paper();
+    known_environment_on(&Scenario::default_paper(), pb)
+}
+
+/// [`known_environment`] on `sc` (e.g. a calibrated paper scenario) instead of the built-in one.
+pub fn known_environment_on(sc: &Scenario, pb: &dyn Progress) -> Result<KnownEnvironment> {
+    let sc = sc.clone();
     pb.add_length(Preset::ALL.len() as u64);
     let mut flights = Vec::new();
     for p in Preset::ALL {
@@ -362,6 +367,8 @@ impl BoxEdge {
 /// The finished RSHO sweep and what the report needs of it.
 #[derive(Debug, Clone)]
 pub struct RshoSweep {
+    /// The scenario swept (the paper scenario, or a calibrated one), the base of both experiments.
+    pub scenario: Scenario,
     pub settings: SweepSettings,
     /// The tuner's report: every candidate's statistics (by id), episodes and UAV-steps flown.
     pub report: SweepReport,
@@ -379,7 +386,12 @@ pub struct RshoSweep {
 /// any thread count) and ranks it. Its throughput goes to `pb` as a note (machine-dependent, so
 /// it belongs to no result); one unit of progress.
 pub fn rsho_sweep(set: &SweepSettings, pb: &dyn Progress) -> Result<RshoSweep> {
-    let sc = Scenario::default_paper();
+    rsho_sweep_on(&Scenario::default_paper(), set, pb)
+}
+
+/// [`rsho_sweep`] on `sc` instead of the built-in paper scenario.
+pub fn rsho_sweep_on(sc: &Scenario, set: &SweepSettings, pb: &dyn Progress) -> Result<RshoSweep> {
+    let sc = sc.clone();
     pb.add_length(1);
     pb.message(&format!(
         "unknown environment: RSHO sweep, {} candidates x {} fields",
@@ -414,6 +426,7 @@ pub fn rsho_sweep(set: &SweepSettings, pb: &dyn Progress) -> Result<RshoSweep> {
     .flatten()
     .collect();
     Ok(RshoSweep {
+        scenario: sc,
         settings: set.clone(),
         report: r,
         fields,
@@ -466,7 +479,17 @@ pub struct UnknownEnvironment {
 /// Runs the RSHO sweep `set` ([`rsho_sweep`]) and flies its winner beside the HJB weights in
 /// both experiments ([`experiment_1`], [`experiment_2`]).
 pub fn unknown_environment(set: &SweepSettings, pb: &dyn Progress) -> Result<UnknownEnvironment> {
-    let sweep = rsho_sweep(set, pb)?;
+    unknown_environment_on(&Scenario::default_paper(), set, pb)
+}
+
+/// [`unknown_environment`] on `sc` (its settings, its random-field block, its obstacles as the
+/// Table 4 field of Experiment 2) instead of the built-in paper scenario.
+pub fn unknown_environment_on(
+    sc: &Scenario,
+    set: &SweepSettings,
+    pb: &dyn Progress,
+) -> Result<UnknownEnvironment> {
+    let sweep = rsho_sweep_on(sc, set, pb)?;
     let exp1 = experiment_1(&sweep, pb)?;
     let exp2 = experiment_2(&sweep, pb)?;
     Ok(UnknownEnvironment { sweep, exp1, exp2 })
@@ -475,7 +498,7 @@ pub fn unknown_environment(set: &SweepSettings, pb: &dyn Progress) -> Result<Unk
 /// The paper scenario among the obstacles of field [`EXP1_FIELD`] of the sweep.
 pub fn exp1_scenario(sweep: &RshoSweep) -> Scenario {
     let field = &sweep.fields[EXP1_FIELD as usize];
-    let mut sc = Scenario::default_paper();
+    let mut sc = sweep.scenario.clone();
     sc.name = format!("random field {EXP1_FIELD}");
     sc.description = format!(
         "field {EXP1_FIELD} of the sweep (seed {}): {} obstacles, r = {} m",
@@ -535,7 +558,7 @@ pub fn experiment_1(sweep: &RshoSweep, pb: &dyn Progress) -> Result<Experiment> 
 
 /// Experiment 2 (paper Figs. 14-15): both weight sets on the Table 4 field (the paper scenario).
 pub fn experiment_2(sweep: &RshoSweep, pb: &dyn Progress) -> Result<Experiment> {
-    let [rsho, hjb] = fly_both(sweep, &Scenario::default_paper(), "Experiment 2", pb)?;
+    let [rsho, hjb] = fly_both(sweep, &sweep.scenario, "Experiment 2", pb)?;
     let (verdict, reason) = judge_exp2(&rsho.summary, &hjb.summary);
     Ok(Experiment {
         rsho,
