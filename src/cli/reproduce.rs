@@ -1,12 +1,17 @@
-//! `swarmfield reproduce`: the paper's experiments end to end, written as `report.md`.
+//! `swarmfield reproduce`: the paper's experiments end to end, written as `report.md`; with
+//! `--calibrate`, the search over the paper's unstated settings, written as `calibration.md`.
 
 use super::common::{whole_u64, RewardArgs};
 use super::io::outln;
-use super::progress::Bar;
+use super::progress::{install_ctrlc, Bar};
 use clap::Args;
 use std::path::PathBuf;
-use swarmfield::error::Result;
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+use swarmfield::error::{Error, Result};
+use swarmfield::report::calibration::{self, DEFAULT_BUDGET};
 use swarmfield::report::reproduce::{reproduce, Options};
+use swarmfield::study::calibrate::{Space, MAX_BUDGET};
 
 #[derive(Args, Debug)]
 pub struct ReproduceArgs {
@@ -16,9 +21,18 @@ pub struct ReproduceArgs {
     /// Small RSHO sweep (under a minute) instead of the full-size one.
     #[arg(long)]
     pub quick: bool,
-    /// Seed of every random draw (random fields, RSHO candidates).
+    /// Seed of every random draw (random fields, RSHO candidates, the calibration's search).
     #[arg(long, default_value_t = 1, value_parser = whole_u64)]
     pub seed: u64,
+    /// Instead of report.md: search the paper's unstated settings (damping, inter-UAV gain,
+    /// obstacle radius, arrival tolerance, S1 angles, initial velocity, clamp form, Table 4
+    /// reading) for the values that reproduce its known-environment numbers; writes
+    /// calibration.md, calibration.json and paper_known_calibrated.toml.
+    #[arg(long)]
+    pub calibrate: bool,
+    /// Episodes the calibration search may fly (5 per setting tried; default 20000).
+    #[arg(long, value_name = "EPISODES", value_parser = whole_u64)]
+    pub budget: Option<u64>,
     #[command(flatten)]
     pub reward: RewardArgs,
     /// No progress bar.
@@ -28,6 +42,14 @@ pub struct ReproduceArgs {
 
 pub fn run(a: ReproduceArgs) -> Result<()> {
     a.reward.check()?;
+    if a.calibrate {
+        return run_calibrate(a);
+    }
+    if a.budget.is_some() {
+        return Err(Error::Usage(
+            "--budget applies to the calibration search; add --calibrate".into(),
+        ));
+    }
     let opts = Options {
         out: a.out,
         quick: a.quick,
@@ -38,5 +60,34 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
     let bar = Bar::counting(!a.quiet, "flights");
     let report = reproduce(&opts, &bar)?;
     outln!("wrote {}", report.display())?;
+    Ok(())
+}
+
+fn run_calibrate(a: ReproduceArgs) -> Result<()> {
+    let budget = a.budget.unwrap_or(DEFAULT_BUDGET);
+    let min = Space::paper().min_budget();
+    if !(min..=MAX_BUDGET).contains(&budget) {
+        return Err(Error::Usage(format!(
+            "--budget must be in {min}..={MAX_BUDGET} episodes (per clamp form and Table 4 reading the defaults and one CMA-ES generation), got {budget}"
+        )));
+    }
+    let stop = Arc::new(AtomicBool::new(false));
+    install_ctrlc(
+        &stop,
+        "generation",
+        "the calibration files are written only when it stops cleanly",
+    );
+    let opts = calibration::Options {
+        out: a.out,
+        budget,
+        seed: a.seed,
+        quick: a.quick,
+        c1: a.reward.c1,
+        c2: a.reward.c2,
+        stop,
+    };
+    let bar = Bar::counting(!a.quiet, "flights");
+    let md = calibration::calibrate(&opts, &bar)?;
+    outln!("wrote {}", md.display())?;
     Ok(())
 }

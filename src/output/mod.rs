@@ -8,6 +8,7 @@
 //! [`SIGNIFICANT_DIGITS`] ([`sig`]). Non-finite numbers (a `-inf` Reward) are written as `null`
 //! ([`finite_or_null`]); text and CSV spell minus infinity `-inf`.
 
+pub mod calibration;
 pub mod compare;
 pub mod files;
 pub mod metrics;

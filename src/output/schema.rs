@@ -24,6 +24,10 @@ pub fn schemas() -> Vec<(&'static str, Schema)> {
             schema_for!(crate::output::validation::FieldsValidationDoc),
         ),
         (
+            "calibration.schema.json",
+            schema_for!(crate::output::calibration::CalibrationDoc),
+        ),
+        (
             "sweep.schema.json",
             schema_for!(crate::output::sweep::SweepDoc),
         ),

@@ -1,6 +1,7 @@
 //! Reports: the plotters figures ([`figures`], with their shared look in [`figures::style`]) and
 //! the paper reproduction report ([`reproduce`]). Reads results of the other modules, changes none.
 
+pub mod calibration;
 pub mod figures;
 pub mod reproduce;
 pub mod text;

@@ -90,8 +90,8 @@ impl Knob {
             Knob::ObstacleRadius => "obstacle.radius",
             Knob::ArrivalTolerance => "sim.arrival_tolerance",
             Knob::ThetaIn => "controller.theta_in_deg",
-            Knob::ThetaHysteresis => "controller.theta_out_deg",
-            Knob::V0Scale => "uav.velocity",
+            Knob::ThetaHysteresis => "controller.theta_out_deg / theta_in_deg",
+            Knob::V0Scale => "uav.velocity / (1, 1) m/s",
         }
     }
 

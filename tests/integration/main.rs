@@ -5,6 +5,7 @@
 mod support;
 
 mod bad_input;
+mod calibrate;
 mod figures;
 mod gpu_backend_cli;
 mod gpu_shader;
