@@ -42,10 +42,23 @@ impl ScenarioArgs {
             sc = sc.with_preset(p);
         }
         if let Some(path) = &self.weights {
-            sc = sc.with_weights(weights::load(path)?);
+            sc = with_tuned(sc, path)?;
         }
         Ok(sc)
     }
+}
+
+/// `sc` with the weights and every other setting of the tuned-controller file at `path`
+/// (a sweep's best.toml), each through the scenario's own checks.
+pub fn with_tuned(sc: Scenario, path: &std::path::Path) -> Result<Scenario> {
+    let t = weights::load_tuned(path)?;
+    let mut sc = sc.with_weights(t.weights);
+    for (key, value) in t.settings {
+        sc = sc
+            .with_setting(&key, value)
+            .map_err(|e| Error::io(path, format!("{e}")))?;
+    }
+    Ok(sc)
 }
 
 #[derive(ValueEnum, Debug, Clone, Copy, PartialEq, Eq, Default)]

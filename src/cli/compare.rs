@@ -6,9 +6,9 @@ use clap::{Args, ValueEnum};
 use std::path::PathBuf;
 use swarmfield::error::Result;
 use swarmfield::output::compare::{compare_csv, compare_markdown, CompareRow};
+use swarmfield::output::ensure_dir;
 use swarmfield::output::files::{write_atomic, write_resolved_scenario, RESOLVED_SCENARIO};
 use swarmfield::output::metrics::MetricsDoc;
-use swarmfield::output::{ensure_dir, weights};
 use swarmfield::report::text::compare_table;
 use swarmfield::scenario::Preset;
 use swarmfield::study::{compare, fly_summary};
@@ -53,10 +53,7 @@ pub fn run(a: CompareArgs) -> Result<()> {
         .map(|(p, s)| CompareRow::new(p, sc.clone().with_preset(p), s))
         .collect::<Result<_>>()?;
     if let Some(path) = &a.weights {
-        let tuned = sc
-            .clone()
-            .with_preset(Preset::IapfOptimal)
-            .with_weights(weights::load(path)?);
+        let tuned = super::common::with_tuned(sc.clone().with_preset(Preset::IapfOptimal), path)?;
         let s = fly_summary(&tuned)?;
         rows.push(CompareRow::new(Preset::IapfOptimal, tuned, s)?);
     }

@@ -72,17 +72,17 @@ fn in_range(s: &str, lo: f64, hi: f64, unit: &str) -> Result<f64, String> {
 }
 
 /// `--font-pt`: 4 to 30 points (as [`Page::check`]).
-pub(super) fn parse_font_pt(s: &str) -> Result<f64, String> {
+fn parse_font_pt(s: &str) -> Result<f64, String> {
     in_range(s, 4.0, 30.0, "pt")
 }
 
 /// `--dpi`: 30 to 1200 pixels per inch (as [`Page::check`]).
-pub(super) fn parse_dpi(s: &str) -> Result<f64, String> {
+fn parse_dpi(s: &str) -> Result<f64, String> {
     in_range(s, 30.0, 1200.0, "pixels per inch")
 }
 
 /// `--size W,H` in inches.
-pub(super) fn parse_size(s: &str) -> Result<[f64; 2], String> {
+fn parse_size(s: &str) -> Result<[f64; 2], String> {
     let bad = || {
         format!(
             "`{s}` is not a size; allowed: WIDTH,HEIGHT in inches, each in [1, 40], e.g. 3.5,2.8"

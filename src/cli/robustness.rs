@@ -2,7 +2,7 @@
 //! settings (disturbance levels, gains), on random fields times noise seeds.
 
 use super::common::{load_scenario, whole_u32, whole_u64, whole_usize};
-use super::figures::{parse_dpi, parse_font_pt, parse_size};
+use super::figures::PageArgs;
 use super::io::{note, Report};
 use super::progress::{install_ctrlc, Bar};
 use clap::Args;
@@ -10,7 +10,6 @@ use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 use swarmfield::error::{Error, Result};
-use swarmfield::output::weights;
 use swarmfield::progress::ProgressSink;
 use swarmfield::report::figures::{robustness_figures, Page};
 use swarmfield::scenario::{Preset, Scenario, SettingKey};
@@ -73,18 +72,8 @@ pub struct RobustnessArgs {
     /// CPU worker threads (default: all cores, or RAYON_NUM_THREADS).
     #[arg(long, value_parser = whole_usize)]
     pub threads: Option<usize>,
-    /// Size of the figures in inches, WIDTH,HEIGHT (e.g. 3.5,2.8 for a journal column).
-    #[arg(long, value_name = "W,H", value_parser = parse_size)]
-    pub size: Option<[f64; 2]>,
-    /// Tick-label size in points at --size.
-    #[arg(long, value_name = "PT", default_value_t = 8.0, requires = "size", value_parser = parse_font_pt)]
-    pub font_pt: f64,
-    /// PNG resolution in pixels per inch (30 to 1200).
-    #[arg(long, value_name = "DPI", value_parser = parse_dpi)]
-    pub dpi: Option<f64>,
-    /// Also write every figure as PDF.
-    #[arg(long)]
-    pub pdf: bool,
+    #[command(flatten)]
+    pub page: PageArgs,
     /// No progress bar.
     #[arg(long, short)]
     pub quiet: bool,
@@ -114,14 +103,14 @@ impl RobustnessArgs {
             })
             .collect();
         if let Some(path) = &self.weights {
-            let w = weights::load(path)?;
+            let tuned = super::common::with_tuned(sc.clone(), path)?;
             let name = path.file_name().map_or_else(
                 || path.display().to_string(),
                 |n| n.to_string_lossy().into(),
             );
             controllers.push(Controller {
                 label: label(&format!("weights {name}")),
-                scenario: sc.clone().with_weights(w),
+                scenario: tuned,
             });
         }
         if controllers.is_empty() {
@@ -150,15 +139,7 @@ impl RobustnessArgs {
     }
 
     fn page(&self) -> Result<Page> {
-        let page = Page {
-            size_in: self.size,
-            font_pt: self.font_pt,
-            dpi: self.dpi,
-            pdf: self.pdf,
-        };
-        page.check()
-            .map_err(|e| Error::Usage(format!("--size/--font-pt/--dpi: {e}")))?;
-        Ok(page)
+        self.page.page()
     }
 }
 

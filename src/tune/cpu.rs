@@ -183,6 +183,8 @@ pub struct CpuEvaluator {
     pool: Option<rayon::ThreadPool>,
     isa: Option<LaneIsa>,
     occupancy: Occupancy,
+    /// Whether a job flew the scalar way on a lane evaluator (disturbed or uneven fields).
+    fell_back: bool,
 }
 
 /// Environment variable forcing the CPU evaluator's instruction set: one of
@@ -261,6 +263,7 @@ impl CpuEvaluator {
             pool,
             isa,
             occupancy: Occupancy::default(),
+            fell_back: false,
         })
     }
 
@@ -286,6 +289,11 @@ impl Evaluator for CpuEvaluator {
         let t = self.threads();
         let s = if t == 1 { "" } else { "s" };
         match self.isa {
+            Some(isa) if self.fell_back => format!(
+                "cpu ({t} thread{s}, {} x{}; scalar for disturbed or uneven jobs)",
+                isa.name(),
+                isa.lanes()
+            ),
             Some(isa) => format!("cpu ({t} thread{s}, {} x{})", isa.name(), isa.lanes()),
             None => format!("cpu-scalar ({t} thread{s})"),
         }
@@ -297,6 +305,7 @@ impl Evaluator for CpuEvaluator {
         progress: &(dyn Fn(u64) + Sync),
     ) -> Result<Vec<EpisodeResult>> {
         let prep = PreparedJob::new(job);
+        self.fell_back |= self.isa.is_some() && !prep.lanes_fit();
         let mut out = vec![EpisodeResult::default(); job.episodes() as usize];
         let fly = |out: &mut [EpisodeResult]| match self.isa {
             Some(isa) => prep.fly_lanes_into(isa, 0, out, progress),

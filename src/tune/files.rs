@@ -480,20 +480,8 @@ pub fn write_best(
         settings.c1,
         settings.c2
     );
-    let note = if s.settings.is_empty() {
-        note
-    } else {
-        let set: Vec<String> = s
-            .settings
-            .iter()
-            .map(|(k, x)| format!("{k} = {x}"))
-            .collect();
-        format!(
-            "{note}; it also sets {} (give those in the scenario: --weights applies wp, wv, wc only)",
-            set.join(", ")
-        )
-    };
-    crate::output::weights::save(&dir.join(BEST_TOML), &s.weights, Some(&note))
+    let set: Vec<(String, f64)> = s.settings.iter().map(|(k, x)| (k.name(), x)).collect();
+    crate::output::weights::save(&dir.join(BEST_TOML), &s.weights, &set, Some(&note))
 }
 
 pub const PARETO_CSV: &str = "pareto.csv";

@@ -490,3 +490,65 @@ fn cmaes_and_halving_are_deterministic_by_seed_and_resume_to_the_same_files() {
         );
     }
 }
+
+#[test]
+fn best_toml_carries_the_varied_settings_and_run_applies_them() {
+    let t = tempfile::tempdir().unwrap();
+    let sweep_dir = t.path().join("s");
+    let st = bin()
+        .args([
+            "sweep",
+            "--candidates",
+            "6",
+            "--fields",
+            "2",
+            "--seed",
+            "4",
+            "-q",
+        ])
+        .args([
+            "--param",
+            "params.k_c=0.5..2",
+            "--param",
+            "controller.kappa_t=0.2..0.8",
+        ])
+        .arg("--out")
+        .arg(&sweep_dir)
+        .env("SWARMFIELD_BACKEND", "cpu")
+        .output()
+        .unwrap();
+    assert!(st.status.success(), "{}", text(&st.stderr));
+    let best = std::fs::read_to_string(sweep_dir.join("best.toml")).unwrap();
+    let table: toml::Table = toml::from_str(&best).unwrap();
+    let k_c = table["params"]["k_c"].as_float().unwrap();
+    let kappa = table["controller"]["kappa_t"].as_float().unwrap();
+    assert!(
+        (0.5..2.0).contains(&k_c) && (0.2..0.8).contains(&kappa),
+        "{best}"
+    );
+
+    // `run --weights` flies with every setting of the file, as the resolved scenario shows.
+    let run_dir = t.path().join("r");
+    let st = bin()
+        .args(["run", "-q", "--weights"])
+        .arg(sweep_dir.join("best.toml"))
+        .arg("--out")
+        .arg(&run_dir)
+        .output()
+        .unwrap();
+    assert!(st.status.success(), "{}", text(&st.stderr));
+    let resolved: toml::Table =
+        toml::from_str(&std::fs::read_to_string(run_dir.join("scenario.resolved.toml")).unwrap())
+            .unwrap();
+    assert_eq!(resolved["params"]["k_c"].as_float(), Some(k_c));
+    assert_eq!(resolved["controller"]["kappa_t"].as_float(), Some(kappa));
+
+    // A setting the scenario refuses is one line naming the file, exit 2.
+    let bad = t.path().join("bad.toml");
+    std::fs::write(&bad, best.replace(&format!("k_c = {k_c}"), "k_c = -3.0")).unwrap();
+    let st = bin().args(["run", "--weights"]).arg(&bad).output().unwrap();
+    assert_eq!(st.status.code(), Some(2), "{}", text(&st.stderr));
+    let err = text(&st.stderr);
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(err.contains("bad.toml") && err.contains("k_c"), "{err}");
+}
