@@ -6,7 +6,7 @@
 //! cargo run --release --example episode_fingerprint > after.txt
 
 use swarmfield::model::Weights;
-use swarmfield::scenario::{FieldSpec, ObstacleSpec, Scenario};
+use swarmfield::scenario::{FieldSpec, Scenario};
 use swarmfield::sim::{NoObserver, Scratch};
 use swarmfield::study::fly;
 use swarmfield::tune::evaluate::{episode_f32, Candidate};
@@ -40,14 +40,7 @@ fn main() {
             generate(&FieldSpec::standard(), 11, k, &sc.starts(), &sc.targets()).expect("field");
         for &(wp, wv, wc) in &ws {
             let mut s2 = sc.clone().with_weights(Weights { wp, wv, wc });
-            s2.obstacles = f
-                .centers
-                .iter()
-                .map(|&c| ObstacleSpec {
-                    center: c,
-                    radius: f.radius,
-                })
-                .collect();
+            s2.obstacles = f.obstacle_specs();
             println!("{:?}", fly::<f64, _>(&s2, &mut NoObserver));
         }
     }

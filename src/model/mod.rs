@@ -2,10 +2,12 @@
 
 pub mod formation;
 pub mod graph;
+pub mod motion;
 pub mod params;
 
 pub use formation::{Formation, Obstacle};
 pub use graph::{Graph, GraphError};
+pub use motion::{Motion, MotionSpec, Movement};
 pub use params::{
     ControllerConfig, EscapeGv, ParamError, Params, PhysParams, Repulsion, SimSettings,
     TieBreakRef, VelocityClamp, Weights,

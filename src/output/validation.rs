@@ -523,10 +523,7 @@ mod tests {
         };
         let row = FieldValidation {
             index: 4,
-            obstacles: vec![crate::scenario::ObstacleSpec {
-                center: [5.0, 6.0],
-                radius: 0.5,
-            }],
+            obstacles: vec![crate::scenario::ObstacleSpec::still([5.0, 6.0], 0.5)],
             fast_outcome: crate::sim::Outcome::Arrived,
             rapier_outcome: crate::sim::Outcome::Collided,
             fast_collided: false,

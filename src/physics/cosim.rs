@@ -14,15 +14,16 @@
 
 use crate::control::law::saturate;
 use crate::error::{Error, Result};
-use crate::model::{Formation, Obstacle, Params};
+use crate::model::motion::motion_time;
+use crate::model::{Formation, Movement, Obstacle, Params};
 use crate::physics::contacts::{Body, Contact, ContactTracker, EventCollector, NearMiss};
 use crate::physics::world::{
-    from_rapier, origin, rounded, to_rapier, to_world, PhysicsSettings, UavWorld,
+    from_rapier, origin, rounded, to_local, to_rapier, to_world, PhysicsSettings, UavWorld,
 };
 use crate::real::V2;
 use crate::scenario::{ObstacleSpec, Scenario};
 use crate::sim::{
-    run_episode, run_episode_with, Episode, EpisodeSummary, Observer, Scratch, Stepper,
+    run_episode_moving, Episode, EpisodeSummary, EulerStepper, Observer, Scratch, Stepper,
 };
 
 /// A failure of the physics engine (never continued silently).
@@ -41,6 +42,9 @@ pub struct RapierStepper {
     pub tracker: ContactTracker,
     dt: f64,
     pub fault: Option<PhysicsFault>,
+    /// How the obstacles move and where they stand at t = 0 (m); empty when they stand still.
+    movement: Movement<f64>,
+    centers: Vec<V2<f64>>,
 }
 
 impl RapierStepper {
@@ -52,7 +56,17 @@ impl RapierStepper {
             tracker,
             dt,
             fault: None,
+            movement: Movement::default(),
+            centers: Vec::new(),
         }
+    }
+
+    /// Moves the world's obstacles by `movement` from `centers` (m, at t = 0), as kinematic
+    /// bodies (the world must have been built from obstacles with the same motion).
+    pub fn with_movement(mut self, movement: Movement<f64>, centers: Vec<V2<f64>>) -> Self {
+        self.movement = movement;
+        self.centers = centers;
+        self
     }
 
     fn fail(&mut self, f: PhysicsFault) -> Result<(), String> {
@@ -83,6 +97,14 @@ impl Stepper<f64> for RapierStepper {
             }
             let next = saturate(p, raw);
             w.world.bodies[h].set_linvel(to_rapier(next.to_f64()), true);
+        }
+        if self.movement.moves() {
+            // Where the fast simulator places them at step k + 1.
+            let t = motion_time(k + 1, p.dt);
+            for (o, &h) in w.obstacles.iter().enumerate() {
+                let c = self.movement.position(o, self.centers[o], t);
+                w.world.bodies[h].set_next_kinematic_translation(to_local(w.origin, c.to_f64()));
+            }
         }
         w.world.step_with_events(&(), &self.events);
         let q = w.world.quarantine();
@@ -145,6 +167,8 @@ pub struct Parts {
     pub params: Params<f64>,
     pub formation: Formation<f64>,
     pub obstacles: Vec<Obstacle<f64>>,
+    /// How the obstacles move (empty when they stand still).
+    pub movement: Movement<f64>,
     pub x0: Vec<V2<f64>>,
     pub v0: Vec<V2<f64>>,
 }
@@ -161,6 +185,7 @@ impl Parts {
                 .iter()
                 .map(|o| Obstacle::of(o.center, o.radius))
                 .collect(),
+            movement: Movement::new(obstacles.iter().map(|o| &o.motion)),
             x0: sc
                 .uavs
                 .iter()
@@ -195,7 +220,13 @@ pub fn fly_fast<O: Observer<f64>>(
     obs: &mut O,
 ) -> Result<EpisodeSummary> {
     let parts = Parts::new(sc, obstacles);
-    let s = run_episode(&parts.episode(sc), &mut Scratch::default(), obs);
+    let s = run_episode_moving(
+        &parts.episode(sc),
+        &parts.movement,
+        &mut Scratch::default(),
+        obs,
+        &mut EulerStepper,
+    );
     if let Some(f) = &s.numeric_fault {
         return Err(Error::Numeric(format!(
             "{}: fast simulator: {f}",
@@ -214,9 +245,12 @@ pub fn cosimulate<O: Observer<f64>>(
 ) -> Result<CoSim> {
     let parts = Parts::new(sc, obstacles);
     let world = UavWorld::build(sc, obstacles, set)?;
-    let mut stepper = RapierStepper::new(world, sc.sim.dt);
-    let summary = run_episode_with(
+    let centers = parts.obstacles.iter().map(|o| o.center).collect();
+    let mut stepper =
+        RapierStepper::new(world, sc.sim.dt).with_movement(parts.movement.clone(), centers);
+    let summary = run_episode_moving(
         &parts.episode(sc),
+        &parts.movement,
         &mut Scratch::default(),
         obs,
         &mut stepper,

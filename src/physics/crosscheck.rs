@@ -186,12 +186,21 @@ pub fn validate_episode_until(
     })
 }
 
-/// Centre distance minus the touching distance of two bodies at trace state `k` (m).
+/// Centre distance minus the touching distance of two bodies at trace state `k` (m), a moving
+/// obstacle where it stands at that step.
 fn gap(sc: &Scenario, obstacles: &[ObstacleSpec], tr: &Trace, k: usize, a: Body, b: Body) -> f64 {
     let rho = sc.phys.body_radius;
     let pos = |body: Body| match body {
         Body::Uav(i) => (tr.at(k, i).x, rho),
-        Body::Obstacle(o) => (obstacles[o].center, obstacles[o].radius),
+        Body::Obstacle(o) => {
+            let ob = &obstacles[o];
+            let m = crate::model::Movement::<f64>::new([&ob.motion]);
+            let t = crate::model::motion::motion_time(k as u32, sc.sim.dt);
+            (
+                m.position(0, crate::real::V2::of(ob.center), t).to_f64(),
+                ob.radius,
+            )
+        }
     };
     let ((pa, ra), (pb, rb)) = (pos(a), pos(b));
     ((pa[0] - pb[0]).powi(2) + (pa[1] - pb[1]).powi(2)).sqrt() - ra - rb
@@ -394,14 +403,7 @@ pub fn validate_fields_each(
                 }
                 let r = (|| {
                     let f = generate(spec, seed, k, &starts, &targets).map_err(Error::Field)?;
-                    let obstacles: Vec<ObstacleSpec> = f
-                        .centers
-                        .iter()
-                        .map(|&c| ObstacleSpec {
-                            center: c,
-                            radius: f.radius,
-                        })
-                        .collect();
+                    let obstacles: Vec<ObstacleSpec> = f.obstacle_specs();
                     let v = validate_episode_until(
                         sc,
                         &obstacles,

@@ -1,6 +1,6 @@
 //! The rapier2d world of a scenario: every UAV a dynamic ball (body radius rho, mass M, no
 //! gravity, no damping, rotation locked, never asleep, CCD on), every obstacle a fixed ball of its
-//! radius. rapier works in `f32`; positions and velocities cross the boundary here.
+//! radius (a kinematic one when it moves). rapier works in `f32`; positions and velocities cross the boundary here.
 
 use crate::error::{Error, Result};
 use crate::model::VelocityClamp;
@@ -206,7 +206,14 @@ impl UavWorld {
         }
         let mut obs = Vec::with_capacity(obstacles.len());
         for (o, ob) in obstacles.iter().enumerate() {
-            let rb = RigidBodyBuilder::fixed().translation(to_local(origin, ob.center));
+            // A moving obstacle is a kinematic body: the stepper sets its next position, p(t)
+            // of docs/model.md "Obstacle motion", and rapier derives its velocity for contacts.
+            let rb = if ob.motion.is_still() {
+                RigidBodyBuilder::fixed()
+            } else {
+                RigidBodyBuilder::kinematic_position_based()
+            }
+            .translation(to_local(origin, ob.center));
             let co = material(ColliderBuilder::ball(ob.radius as f32));
             let (h, c) = world.insert(rb, co);
             obs.push(h);
@@ -289,10 +296,7 @@ mod tests {
     #[test]
     fn bad_obstacle_is_rejected() {
         let sc = Scenario::default_paper();
-        let obs = [ObstacleSpec {
-            center: [1.0, f64::INFINITY],
-            radius: 0.5,
-        }];
+        let obs = [ObstacleSpec::still([1.0, f64::INFINITY], 0.5)];
         let e = UavWorld::build(&sc, &obs, &PhysicsSettings::default())
             .err()
             .unwrap();

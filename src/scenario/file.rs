@@ -81,8 +81,19 @@ pub struct UavFile {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ObstacleFile {
-    /// Centre (m).
-    pub center: Point,
+    /// Centre (m) at t = 0; required unless `waypoints` is given (the obstacle then starts at
+    /// the first waypoint, and a given `center` must equal it).
+    pub center: Option<Point>,
     /// Radius (m), > 0; default `params.obstacle_radius`.
     pub radius: Option<f64>,
+    /// Constant velocity (m/s), at most 50 m/s; default none (the obstacle stands still).
+    pub velocity: Option<Point>,
+    /// Closed polyline (m), 2 to 64 points, travelled at `speed` from the first point back to
+    /// it; not with `velocity`.
+    pub waypoints: Option<Vec<Point>>,
+    /// Speed along `waypoints` (m/s), in (0, 50].
+    pub speed: Option<f64>,
+    /// With `velocity`: the box `[[x_min, y_min], [x_max, y_max]]` (m) inside which the centre
+    /// bounces (specular reflection at each wall); it must hold `center`.
+    pub bounce: Option<[Point; 2]>,
 }

@@ -7,7 +7,7 @@ use super::{ObstacleSpec, ScenarioError, Uav};
 use crate::model::params::{
     limits, require_at_most, require_coordinate, require_positive, require_velocity,
 };
-use crate::model::{Graph, PhysParams, SimSettings};
+use crate::model::{Graph, MotionSpec, PhysParams, SimSettings};
 
 /// The most UAVs, and the most obstacles, a scenario may have.
 pub(crate) const MAX_BODIES: usize = 64;
@@ -122,7 +122,25 @@ pub(super) fn obstacles(
     let mut obstacles: Vec<ObstacleSpec> = Vec::with_capacity(raw.len());
     for (o, ob) in raw.iter().enumerate() {
         let f = |name: &str| format!("obstacle[{}].{name}", o + 1);
-        let center = ck.check(require_coordinate(&f("center"), ob.center.0))?;
+        let motion = motion(ob, o, ck)?;
+        let center = match (&motion, ob.center) {
+            (MotionSpec::Waypoints { points, .. }, c) => {
+                if c.is_some_and(|c| c.0 != points[0]) {
+                    return Err(ck.err(
+                        f("center"),
+                        "differs from the first waypoint, where the obstacle starts: leave center out or give the first waypoint",
+                    ));
+                }
+                points[0]
+            }
+            (_, Some(c)) => ck.check(require_coordinate(&f("center"), c.0))?,
+            (_, None) => {
+                return Err(ck.err(
+                    f("center"),
+                    "missing: give center = [x, y] (or waypoints, whose first point is the start)",
+                ))
+            }
+        };
         let radius = ck.check(require_positive(
             &f("radius"),
             ob.radius.unwrap_or(phys.obstacle_radius),
@@ -133,7 +151,11 @@ pub(super) fn obstacles(
             limits::LENGTH_MAX,
             "m",
         ))?;
-        let spec = ObstacleSpec { center, radius };
+        let spec = ObstacleSpec {
+            center,
+            radius,
+            motion,
+        };
         if let Some(k) = obstacles.iter().position(|q| *q == spec) {
             if !allow_duplicates {
                 warnings.push(format!(
@@ -163,6 +185,60 @@ pub(super) fn obstacles(
         ));
     }
     Ok(obstacles)
+}
+
+/// The motion of `[[obstacle]]` number `o` (from 0): `velocity`, or `waypoints` with `speed`,
+/// or none.
+fn motion(ob: &ObstacleFile, o: usize, ck: &Checker) -> Result<MotionSpec, ScenarioError> {
+    let field = format!("obstacle[{}]", o + 1);
+    if ob.bounce.is_some() && ob.velocity.is_none() {
+        return Err(ck.err(
+            format!("{field}.bounce"),
+            "a bounce box needs a velocity = [vx, vy] (m/s) to move with",
+        ));
+    }
+    let m = match (ob.velocity, &ob.waypoints, ob.speed) {
+        (Some(_), Some(_), _) => {
+            return Err(ck.err(
+                field,
+                "give either velocity or waypoints (with speed), not both",
+            ))
+        }
+        (Some(_), None, Some(_)) => {
+            return Err(ck.err(
+                format!("{field}.speed"),
+                "speed belongs to waypoints; with velocity the speed is |velocity|",
+            ))
+        }
+        (Some(v), None, None) => match ob.bounce {
+            Some([lo, hi]) => MotionSpec::Bounce {
+                velocity: v.0,
+                region_min: ck.check(require_coordinate(&format!("{field}.bounce"), lo.0))?,
+                region_max: ck.check(require_coordinate(&format!("{field}.bounce"), hi.0))?,
+            },
+            None => MotionSpec::Velocity(v.0),
+        },
+        (None, Some(_), None) => {
+            return Err(ck.err(
+                format!("{field}.speed"),
+                "missing: waypoints need a speed (m/s)",
+            ))
+        }
+        (None, Some(w), Some(speed)) => MotionSpec::Waypoints {
+            points: w.iter().map(|p| p.0).collect(),
+            speed,
+        },
+        (None, None, Some(_)) => {
+            return Err(ck.err(
+                format!("{field}.speed"),
+                "speed without waypoints: give waypoints = [[x, y], ...] too",
+            ))
+        }
+        (None, None, None) => MotionSpec::Still,
+    };
+    let center = ob.center.map_or([0.0, 0.0], |c| c.0);
+    ck.check(m.validate(&field, center))?;
+    Ok(m)
 }
 
 /// Starts and targets lie outside every obstacle (body included) and no two bodies touch at

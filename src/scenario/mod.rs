@@ -23,7 +23,8 @@ pub use random_field::FieldSpec;
 pub use setting::{SettingKey, Settings};
 
 use crate::model::{
-    ControllerConfig, Formation, Graph, Obstacle, Params, PhysParams, SimSettings, Weights,
+    ControllerConfig, Formation, Graph, MotionSpec, Movement, Obstacle, Params, PhysParams,
+    SimSettings, Weights,
 };
 use crate::real::{Real, V2};
 use error::{one_based, toml_error, Checker};
@@ -45,11 +46,23 @@ pub struct Uav {
     pub offset: [f64; 2],
 }
 
-/// An obstacle of a checked scenario (m).
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// An obstacle of a checked scenario (m): its centre at t = 0, radius and motion.
+#[derive(Debug, Clone, PartialEq)]
 pub struct ObstacleSpec {
     pub center: [f64; 2],
     pub radius: f64,
+    pub motion: MotionSpec,
+}
+
+impl ObstacleSpec {
+    /// An obstacle standing still at `center`.
+    pub fn still(center: [f64; 2], radius: f64) -> Self {
+        Self {
+            center,
+            radius,
+            motion: MotionSpec::Still,
+        }
+    }
 }
 
 /// A validated scenario: every number finite and in range, graph connected and symmetric.
@@ -237,6 +250,11 @@ impl Scenario {
             .iter()
             .map(|o| Obstacle::of(o.center, o.radius))
             .collect()
+    }
+
+    /// The obstacles' motion (empty when every obstacle stands still).
+    pub fn movement<T: Real>(&self) -> Movement<T> {
+        Movement::new(self.obstacles.iter().map(|o| &o.motion))
     }
 
     pub fn x0<T: Real>(&self) -> Vec<V2<T>> {

@@ -5,6 +5,7 @@
 use super::file::Point;
 use super::layout::MAX_BODIES;
 use super::overlay::{overlay, Overlaid};
+use crate::model::motion::require_obstacle_speed;
 use crate::model::params::{
     limits, require_at_most, require_coordinate, require_nonneg, require_positive,
 };
@@ -36,6 +37,16 @@ pub struct FieldSpec {
     pub on_path_distance: f64,
     /// Rejection-sampling budget per obstacle, 1 to 1e6 (0 counts as 1). Default 5000.
     pub max_tries: u32,
+    /// Speed range `[lo, hi]` (m/s) of moving obstacles, 0 <= lo <= hi <= 50: with hi > 0 each
+    /// obstacle drifts at a speed uniform in the range, in a uniform direction, and bounces
+    /// inside `[region_min, region_max]` (docs/model.md "Obstacle motion"). Default [0, 0]:
+    /// the obstacles stand still.
+    #[serde(skip_serializing_if = "is_still")]
+    pub obstacle_speed: [f64; 2],
+}
+
+fn is_still(s: &[f64; 2]) -> bool {
+    *s == [0.0, 0.0]
 }
 
 impl Default for FieldSpec {
@@ -60,6 +71,7 @@ impl FieldSpec {
             min_separation: 8.0,
             on_path_distance: 2.0,
             max_tries: 5000,
+            obstacle_speed: [0.0, 0.0],
         }
     }
 
@@ -106,6 +118,16 @@ impl FieldSpec {
         ] {
             require_at_most(key, x, limits::LENGTH_MAX, "m")?;
         }
+        let [lo, hi] = self.obstacle_speed;
+        require_nonneg("obstacle_speed", lo)?;
+        require_nonneg("obstacle_speed", hi)?;
+        if lo > hi {
+            return Err(ParamError::new(
+                "obstacle_speed",
+                format!("[{lo}, {hi}]: give [lo, hi] with lo <= hi"),
+            ));
+        }
+        require_obstacle_speed("obstacle_speed", hi)?;
         let touch = self.radius + body_radius;
         if self.min_clearance <= touch {
             return Err(ParamError::new(

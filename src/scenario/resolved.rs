@@ -2,8 +2,8 @@
 //! [`Scenario`] written back in the file format with every default filled in, so that a result
 //! can be flown again exactly (`swarmfield run DIR/scenario.resolved.toml`).
 
-use super::{FieldSpec, Scenario};
-use crate::model::{PhysParams, SimSettings};
+use super::{FieldSpec, ObstacleSpec, Scenario};
+use crate::model::{MotionSpec, PhysParams, SimSettings};
 use serde::Serialize;
 
 /// The file written by [`resolved_toml`]; block order as in `scenarios/README.md`.
@@ -40,6 +40,44 @@ struct ResolvedUav {
 struct ResolvedObstacle {
     center: [f64; 2],
     radius: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    velocity: Option<[f64; 2]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    bounce: Option<[[f64; 2]; 2]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    waypoints: Option<Vec<[f64; 2]>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    speed: Option<f64>,
+}
+
+impl ResolvedObstacle {
+    fn of(o: &ObstacleSpec) -> Self {
+        let mut r = ResolvedObstacle {
+            center: o.center,
+            radius: o.radius,
+            velocity: None,
+            bounce: None,
+            waypoints: None,
+            speed: None,
+        };
+        match &o.motion {
+            MotionSpec::Still => {}
+            MotionSpec::Velocity(v) => r.velocity = Some(*v),
+            MotionSpec::Bounce {
+                velocity,
+                region_min,
+                region_max,
+            } => {
+                r.velocity = Some(*velocity);
+                r.bounce = Some([*region_min, *region_max]);
+            }
+            MotionSpec::Waypoints { points, speed } => {
+                r.waypoints = Some(points.clone());
+                r.speed = Some(*speed);
+            }
+        }
+        r
+    }
 }
 
 /// The keys of `[controller]` that a preset sets; written only when the controller is custom.
@@ -103,14 +141,7 @@ pub fn resolved_toml(sc: &Scenario) -> String {
                 offset: u.offset,
             })
             .collect(),
-        obstacle: sc
-            .obstacles
-            .iter()
-            .map(|o| ResolvedObstacle {
-                center: o.center,
-                radius: o.radius,
-            })
-            .collect(),
+        obstacle: sc.obstacles.iter().map(ResolvedObstacle::of).collect(),
         random_field: &spec,
     };
     let body = toml::to_string(&file).expect("a checked scenario serializes to TOML");

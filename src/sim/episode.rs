@@ -6,7 +6,8 @@
 //! episodes side by side through the same code.
 
 use crate::control::law::{control_law_with, saturate, Distances, Memory};
-use crate::model::{Formation, Obstacle, Params};
+use crate::model::motion::motion_time;
+use crate::model::{Formation, Movement, Obstacle, Params};
 use crate::real::lane::Tags;
 use crate::real::{Lane, Mask, Real, V2};
 use crate::sim::metrics::{Collision, CollisionKind, EpisodeSummary, Outcome};
@@ -90,6 +91,8 @@ pub struct Scratch<T: Lane> {
     /// `d_obs[i * obstacles + o] = ||x_i - Ob_o||`, `d_uav[i * n + j] = ||x_i - x_j||` (m).
     d_obs: Vec<T>,
     d_uav: Vec<T>,
+    /// The obstacles where they stand at the current step, when they move.
+    pub(crate) obstacles_now: Vec<Obstacle<T>>,
 }
 
 /// The distance table of [`Scratch`] as the law's [`Distances`] source.
@@ -220,13 +223,41 @@ pub fn run_episode<T: Real, O: Observer<T>>(
 }
 
 /// [`run_episode`] with another integrator (see [`Stepper`]).
+pub fn run_episode_with<T: Real, O: Observer<T>, S: Stepper<T>>(
+    ep: &Episode<'_, T>,
+    s: &mut Scratch<T>,
+    obs: &mut O,
+    stepper: &mut S,
+) -> EpisodeSummary {
+    run_episode_moving(ep, &Movement::default(), s, obs, stepper)
+}
+
+/// Where the obstacles stand at time `t` (s): `now[o]` is `at0[o]` moved by `movement`
+/// (docs/model.md "Obstacle motion").
+#[inline]
+pub fn place_obstacles<T: Real>(
+    movement: &Movement<T>,
+    at0: &[Obstacle<T>],
+    t: T,
+    now: &mut [Obstacle<T>],
+) {
+    for (o, (a, b)) in at0.iter().zip(now.iter_mut()).enumerate() {
+        b.center = movement.position(o, a.center, t);
+    }
+}
+
+/// [`run_episode_with`] among obstacles that move by `movement` (empty: they stand still, and
+/// the run is [`run_episode_with`]'s exactly). At each step k the obstacles' positions at
+/// `t = k dt` ([`place_obstacles`]) are what the measurement, the collision judge and the law
+/// see; the law knows positions only, never the obstacles' velocities.
 ///
-/// Each step k: [`measure`] the state (and [`measure_diagnostics`]), the collision judge
+/// Each step k: the obstacles' positions when they move, [`measure`] the state (and [`measure_diagnostics`]), the collision judge
 /// ([`first_contact`]), [`check_arrival`], the timeout, [`trap_check`], the control law and
 /// [`record_escape_entries`], [`accumulate_metrics`], the integrator, [`accumulate_path`];
 /// at the end [`summarise`].
-pub fn run_episode_with<T: Real, O: Observer<T>, S: Stepper<T>>(
+pub fn run_episode_moving<T: Real, O: Observer<T>, S: Stepper<T>>(
     ep: &Episode<'_, T>,
+    movement: &Movement<T>,
     s: &mut Scratch<T>,
     obs: &mut O,
     stepper: &mut S,
@@ -234,9 +265,13 @@ pub fn run_episode_with<T: Real, O: Observer<T>, S: Stepper<T>>(
     let p = ep.params;
     let f = ep.formation;
     let n = ep.x0.len();
-    let obstacles = ep.obstacles;
-    let n_obs = obstacles.len();
+    let n_obs = ep.obstacles.len();
+    let moving = movement.moves();
     s.reset(ep.x0, ep.v0, n_obs);
+    s.obstacles_now.clear();
+    if moving {
+        s.obstacles_now.extend_from_slice(ep.obstacles);
+    }
     // Local slices: the optimiser then knows the buffers do not alias each other.
     let Scratch {
         x,
@@ -252,6 +287,7 @@ pub fn run_episode_with<T: Real, O: Observer<T>, S: Stepper<T>>(
         escape,
         d_obs,
         d_uav,
+        obstacles_now,
     } = s;
     let (x, v, u, mem) = (&mut x[..n], &mut v[..n], &mut u[..n], &mut mem[..n]);
     let (pair_min, pair_max) = (&mut pair_min[..], &mut pair_max[..]);
@@ -267,6 +303,12 @@ pub fn run_episode_with<T: Real, O: Observer<T>, S: Stepper<T>>(
     let mut k: u32 = 0;
 
     loop {
+        let obstacles: &[Obstacle<T>] = if moving {
+            place_obstacles(movement, ep.obstacles, motion_time(k, p.dt), obstacles_now);
+            &obstacles_now[..]
+        } else {
+            ep.obstacles
+        };
         let meas = measure(p, x, obstacles, desired, pair_min, pair_max, d_uav, d_obs);
         run.min_clear = lower(run.min_clear, meas.smallest_gap);
         if O::DIAGNOSTICS {

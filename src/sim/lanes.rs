@@ -13,7 +13,8 @@
 //! operations are plain per-lane loops that the compiler turns into that set's vector code.
 
 use crate::control::law::{control_law_lanes, stall_checkpoint, Memory, Mode};
-use crate::model::{Formation, Obstacle, Params};
+use crate::model::motion::motion_time;
+use crate::model::{Formation, Movement, Obstacle, Params};
 use crate::real::lane::{F32s, Mask32, Tag32, Tags};
 use crate::real::{Mask, V2};
 use crate::sim::episode::{
@@ -42,7 +43,10 @@ pub struct LaneJob<'a> {
 pub struct LaneEpisode<'a> {
     pub slot: usize,
     pub params: &'a Params<f32>,
+    /// Where the obstacles stand at t = 0.
     pub obstacles: &'a [Obstacle<f32>],
+    /// How they move (empty when they stand still).
+    pub movement: &'a Movement<f32>,
 }
 
 /// Lane-steps flown: `used` of them advanced an episode, `offered` = lanes x steps.
@@ -454,6 +458,22 @@ impl<'a, const W: usize> Group<'a, W> {
     fn active(&self) -> Mask32<W> {
         Mask32::from_fn(|l| self.lane[l].is_some())
     }
+
+    /// Moves each lane's obstacles to where they stand at that lane's step: the scalar
+    /// [`place_obstacles`](crate::sim::place_obstacles) lane by lane, so every lane sees the
+    /// positions of the scalar run bit for bit.
+    fn place_obstacles(&mut self) {
+        for l in 0..W {
+            let Some(e) = self.lane[l] else { continue };
+            if !e.movement.moves() {
+                continue;
+            }
+            let t = motion_time(self.k[l], e.params.dt);
+            for (o, (lo, at0)) in self.obstacles.iter_mut().zip(e.obstacles).enumerate() {
+                set_v2(&mut lo.center, l, e.movement.position(o, at0.center, t));
+            }
+        }
+    }
 }
 
 /// The lane runner for `W` lanes (see [`fly`]).
@@ -493,6 +513,7 @@ fn run<'a, const W: usize>(
         }
         let mut first_pass = true;
         let meas = loop {
+            g.place_obstacles();
             let meas = measure(
                 &g.params,
                 &g.x,

@@ -7,7 +7,7 @@ pub mod lanes;
 pub mod metrics;
 
 pub use episode::{
-    integrate, run_episode, run_episode_with, Episode, EulerStepper, Lean, NoObserver, Observer,
-    Scratch, Stepper, STOP_CHECK_STEPS,
+    integrate, place_obstacles, run_episode, run_episode_moving, run_episode_with, Episode,
+    EulerStepper, Lean, NoObserver, Observer, Scratch, Stepper, STOP_CHECK_STEPS,
 };
 pub use metrics::{reward, Collision, CollisionKind, EpisodeSummary, Outcome};

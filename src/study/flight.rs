@@ -4,7 +4,9 @@ use crate::error::{Error, Result};
 use crate::output::trace::{Trace, TraceUntil};
 use crate::real::Real;
 use crate::scenario::{Preset, Scenario};
-use crate::sim::{run_episode, Episode, EpisodeSummary, NoObserver, Observer, Scratch};
+use crate::sim::{
+    run_episode_moving, Episode, EpisodeSummary, EulerStepper, NoObserver, Observer, Scratch,
+};
 use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Flies `sc` at precision `T` (f64 for scenario runs, f32 as the sweeps do), reporting every
@@ -23,7 +25,14 @@ pub fn fly<T: Real, O: Observer<T>>(sc: &Scenario, obs: &mut O) -> EpisodeSummar
         max_steps: sc.max_steps(),
         trap_steps: sc.trap_steps(),
     };
-    run_episode(&ep, &mut Scratch::default(), obs)
+    let movement = sc.movement::<T>();
+    run_episode_moving(
+        &ep,
+        &movement,
+        &mut Scratch::default(),
+        obs,
+        &mut EulerStepper,
+    )
 }
 
 /// Flies `sc` at f64 with a full trace; a numeric fault is an error, never a silent NaN.

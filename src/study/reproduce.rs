@@ -14,7 +14,7 @@ use crate::model::Weights;
 use crate::output::trace::Trace;
 use crate::physics::{validate_episode, ValidateOptions, Validation};
 use crate::progress::Progress;
-use crate::scenario::{ObstacleSpec, Preset, Scenario};
+use crate::scenario::{Preset, Scenario};
 use crate::sim::{CollisionKind, EpisodeSummary, Outcome};
 use crate::study::fly_traced;
 use crate::tune::cpu::CpuEvaluator;
@@ -483,14 +483,7 @@ pub fn exp1_scenario(sweep: &RshoSweep) -> Scenario {
         field.centers.len(),
         field.radius
     );
-    sc.obstacles = field
-        .centers
-        .iter()
-        .map(|&c| ObstacleSpec {
-            center: c,
-            radius: field.radius,
-        })
-        .collect();
+    sc.obstacles = field.obstacle_specs();
     sc.random_field = None;
     sc
 }

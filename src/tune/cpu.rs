@@ -13,10 +13,10 @@
 //! [`episode_f32`]: crate::tune::evaluate::episode_f32
 
 use crate::error::{Error, Result};
-use crate::model::{Formation, Obstacle, Params};
+use crate::model::{Formation, Movement, Obstacle, Params};
 use crate::real::V2;
 use crate::sim::lanes::{self, LaneEpisode, LaneIsa, LaneJob, Occupancy};
-use crate::sim::{run_episode, Episode, Lean, Scratch};
+use crate::sim::{run_episode_moving, Episode, EulerStepper, Lean, Scratch};
 use crate::tune::evaluate::{summary_to_result, EpisodeResult, Evaluator, Job};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -29,6 +29,8 @@ pub struct PreparedJob {
     /// All fields' obstacles back to back; field `f` is `obstacles[offsets[f]..offsets[f + 1]]`.
     pub obstacles: Vec<Obstacle<f32>>,
     pub offsets: Vec<usize>,
+    /// Per field, how its obstacles move (empty when they stand still).
+    pub movements: Vec<Movement<f32>>,
     pub formation: Formation<f32>,
     pub x0: Vec<V2<f32>>,
     pub v0: Vec<V2<f32>>,
@@ -42,14 +44,17 @@ impl PreparedJob {
         let params = job.candidates.iter().map(|c| c.params(sc)).collect();
         let mut obstacles = Vec::new();
         let mut offsets = vec![0];
+        let mut movements = Vec::with_capacity(job.fields.len());
         for f in job.fields {
             obstacles.extend(f.centers.iter().map(|&p| Obstacle::of(p, f.radius)));
             offsets.push(obstacles.len());
+            movements.push(f.movement());
         }
         Self {
             params,
             obstacles,
             offsets,
+            movements,
             formation: sc.formation(),
             x0: sc.x0(),
             v0: sc.v0(),
@@ -74,7 +79,13 @@ impl PreparedJob {
             max_steps: self.max_steps,
             trap_steps: self.trap_steps,
         };
-        summary_to_result(&run_episode(&ep, scratch, &mut Lean))
+        summary_to_result(&run_episode_moving(
+            &ep,
+            &self.movements[f],
+            scratch,
+            &mut Lean,
+            &mut EulerStepper,
+        ))
     }
 
     /// Whether every field has the same number of obstacles (what the lane runner needs).
@@ -127,6 +138,7 @@ impl PreparedJob {
                                 slot: q,
                                 params: &self.params[c],
                                 obstacles: &self.obstacles[self.offsets[f]..self.offsets[f + 1]],
+                                movement: &self.movements[f],
                             }
                         })
                     };

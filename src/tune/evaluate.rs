@@ -7,7 +7,9 @@ use crate::error::Result;
 use crate::model::{Obstacle, Weights};
 use crate::real::V2;
 use crate::scenario::{Scenario, Settings};
-use crate::sim::{run_episode, Episode, EpisodeSummary, Lean, Observer, Outcome, Scratch};
+use crate::sim::{
+    run_episode_moving, Episode, EpisodeSummary, EulerStepper, Lean, Observer, Outcome, Scratch,
+};
 use crate::tune::fields::Field;
 
 /// One candidate of a sweep: a point of the search box.
@@ -156,7 +158,7 @@ pub fn episode_f32_observed<O: Observer<f32>>(
         max_steps: sc.max_steps(),
         trap_steps: sc.trap_steps(),
     };
-    run_episode(&ep, scratch, obs)
+    run_episode_moving(&ep, &field.movement(), scratch, obs, &mut EulerStepper)
 }
 
 /// Packs an episode summary into the shared record.

@@ -2,7 +2,9 @@
 //! of a sweep depends only on `(seed, k)`: the generator is a ChaCha stream selected by `k`, so
 //! results never depend on thread count, shard split or evaluation order.
 
-use crate::scenario::FieldSpec;
+use crate::model::{MotionSpec, Movement};
+use crate::real::Real;
+use crate::scenario::{FieldSpec, ObstacleSpec};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -21,12 +23,70 @@ pub enum FieldError {
     EmptyRegion,
 }
 
-/// One generated field: obstacle centres (m) and radius (m).
+/// One generated field: obstacle centres (m) at t = 0 and radius (m), and how they move.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Field {
     pub index: u64,
     pub centers: Vec<[f64; 2]>,
     pub radius: f64,
+    /// Velocity of each obstacle (m/s) when they move ([`FieldSpec::obstacle_speed`]), each
+    /// bouncing inside `bounce`; empty when they stand still.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub velocities: Vec<[f64; 2]>,
+    /// The box `[min, max]` (m) the moving centres bounce in (the generator's region).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bounce: Option<[[f64; 2]; 2]>,
+}
+
+impl Field {
+    /// Obstacles standing still at `centers`.
+    pub fn still(index: u64, centers: Vec<[f64; 2]>, radius: f64) -> Self {
+        Self {
+            index,
+            centers,
+            radius,
+            velocities: Vec::new(),
+            bounce: None,
+        }
+    }
+
+    /// Each obstacle's motion, in list order.
+    pub fn motions(&self) -> Vec<MotionSpec> {
+        (0..self.centers.len())
+            .map(|o| match (self.velocities.get(o), self.bounce) {
+                (Some(&v), Some([lo, hi])) => MotionSpec::Bounce {
+                    velocity: v,
+                    region_min: lo,
+                    region_max: hi,
+                },
+                (Some(&v), None) => MotionSpec::Velocity(v),
+                _ => MotionSpec::Still,
+            })
+            .collect()
+    }
+
+    /// The obstacles' motion in float type `T` (empty when they stand still).
+    pub fn movement<T: Real>(&self) -> Movement<T> {
+        Movement::new(&self.motions())
+    }
+
+    /// Whether the obstacles move.
+    pub fn moves(&self) -> bool {
+        self.velocities.iter().any(|v| *v != [0.0, 0.0])
+    }
+
+    /// The field's obstacles as scenario obstacles.
+    pub fn obstacle_specs(&self) -> Vec<ObstacleSpec> {
+        self.centers
+            .iter()
+            .zip(self.motions())
+            .map(|(&center, motion)| ObstacleSpec {
+                center,
+                radius: self.radius,
+                motion,
+            })
+            .collect()
+    }
 }
 
 fn dist_to_segment(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
@@ -126,10 +186,27 @@ pub fn generate(
             });
         }
     }
+    // Velocities are drawn after every centre, so a still field's centres are those of a
+    // moving one.
+    let [lo, hi] = spec.obstacle_speed;
+    let (velocities, bounce) = if hi > 0.0 {
+        let v = (0..centers.len())
+            .map(|_| {
+                let speed = rng.random_range(lo..=hi);
+                let heading = rng.random_range(0.0..std::f64::consts::TAU);
+                [speed * heading.cos(), speed * heading.sin()]
+            })
+            .collect();
+        (v, Some([spec.region_min, spec.region_max]))
+    } else {
+        (Vec::new(), None)
+    };
     Ok(Field {
         index,
         centers,
         radius: spec.radius,
+        velocities,
+        bounce,
     })
 }
 

@@ -40,11 +40,11 @@ impl Observer<f32> for Rec {
 }
 
 fn paper_field(sc: &Scenario) -> Field {
-    Field {
-        index: 0,
-        centers: sc.obstacles.iter().map(|o| o.center).collect(),
-        radius: sc.obstacles[0].radius,
-    }
+    Field::still(
+        0,
+        sc.obstacles.iter().map(|o| o.center).collect(),
+        sc.obstacles[0].radius,
+    )
 }
 
 /// The CPU f32 trajectory exactly as `episode_f32` flies it.
@@ -338,11 +338,11 @@ pub fn too_many_uavs_or_obstacles_is_a_clear_usage_error() {
     };
     let sc = Scenario::default_paper();
     let c = [Candidate::new(0, Weights::OPTIMAL)];
-    let crowded = Field {
-        index: 7,
-        centers: (0..33).map(|k| [100.0 + 3.0 * k as f64, -50.0]).collect(),
-        radius: 0.5,
-    };
+    let crowded = Field::still(
+        7,
+        (0..33).map(|k| [100.0 + 3.0 * k as f64, -50.0]).collect(),
+        0.5,
+    );
     let job = Job {
         scenario: &sc,
         candidates: &c,
@@ -364,11 +364,7 @@ pub fn too_many_uavs_or_obstacles_is_a_clear_usage_error() {
         );
     }
     let big = Scenario::from_toml(&text, "big.toml").unwrap();
-    let f = [Field {
-        index: 0,
-        centers: vec![],
-        radius: 0.5,
-    }];
+    let f = [Field::still(0, vec![], 0.5)];
     let job = Job {
         scenario: &big,
         candidates: &c,
@@ -589,11 +585,11 @@ pub fn thirty_two_uavs_and_thirty_two_obstacles_match_cpu() {
         );
     }
     let sc = Scenario::from_toml(&text, "max.toml").unwrap();
-    let field = Field {
-        index: 0,
-        centers: (0..32).map(|k| [-20.0 + 1.7 * k as f64, 14.0]).collect(),
-        radius: 0.5,
-    };
+    let field = Field::still(
+        0,
+        (0..32).map(|k| [-20.0 + 1.7 * k as f64, 14.0]).collect(),
+        0.5,
+    );
     let cands = [
         Candidate::new(0, Weights::OPTIMAL),
         Candidate::new(1, Weights::NON_OPTIMAL),

@@ -14,6 +14,7 @@ mod hardening_io;
 mod hardening_resume;
 mod hardening_sizes;
 mod lanes;
+mod moving_obstacles;
 mod obstacle_free;
 mod outputs;
 mod paper_claims;

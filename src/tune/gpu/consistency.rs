@@ -261,11 +261,7 @@ mod tests {
         use Outcome::*;
         let cands = random_candidates(3, 3);
         let fields: Vec<Field> = (0..2)
-            .map(|index| Field {
-                index,
-                centers: vec![],
-                radius: 0.5,
-            })
+            .map(|index| Field::still(index, vec![], 0.5))
             .collect();
         // CPU: c2 arrives faster than c1 on both fields, c0 once; the GPU loses c2's second
         // arrival, so its best is c1.
@@ -288,18 +284,7 @@ mod tests {
     fn compare_counts_flips_and_ignores_them_in_diffs() {
         use Outcome::*;
         let cands = random_candidates(3, 2);
-        let fields = vec![
-            Field {
-                index: 0,
-                centers: vec![],
-                radius: 0.5,
-            },
-            Field {
-                index: 1,
-                centers: vec![],
-                radius: 0.5,
-            },
-        ];
+        let fields = vec![Field::still(0, vec![], 0.5), Field::still(1, vec![], 0.5)];
         let cpu = vec![
             rec(Arrived, 20.0, 1.0),
             rec(Arrived, 21.0, 1.0),

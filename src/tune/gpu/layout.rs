@@ -413,6 +413,12 @@ impl GpuField {
                 f.centers.len()
             )));
         }
+        if f.moves() {
+            return Err(Error::Usage(format!(
+                "random field {}: moving obstacles (random_field.obstacle_speed) are not supported by the GPU backend yet; use --backend cpu",
+                f.index
+            )));
+        }
         let mut g = GpuField::zeroed();
         g.count = f.centers.len() as u32;
         for (o, &c) in f.centers.iter().enumerate() {
