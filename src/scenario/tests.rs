@@ -61,6 +61,12 @@ fn block_defaults(block: &str) -> Option<Table> {
         "random_field" => {
             let mut t = table(&FieldSpec::default());
             t.insert("variant".into(), DEFAULT_VARIANT.into());
+            // Left out of the written block while the obstacles stand still.
+            let still = FieldSpec::default().obstacle_speed;
+            t.insert(
+                "obstacle_speed".into(),
+                Value::try_from(still).expect("speed range"),
+            );
             Some(t)
         }
         _ => None,

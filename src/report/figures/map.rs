@@ -30,6 +30,11 @@ fn map_bounds(f: &Flight) -> ([f64; 2], [f64; 2]) {
     for o in &f.scenario.obstacles {
         add(o.center, f.scenario.phys.d0.max(o.radius));
     }
+    for k in 0..f.scenario.obstacles.len() {
+        for p in obstacle_track(f, k) {
+            add([p.0, p.1], f.scenario.obstacles[k].radius);
+        }
+    }
     if !lo[0].is_finite() {
         return ([0.0, 0.0], [1.0, 1.0]);
     }
@@ -86,7 +91,28 @@ where
     Ok((chart, px_per_m))
 }
 
+/// Points of a moving obstacle's track over the flight (m), from t = 0 to the end of the run;
+/// empty for one standing still.
+pub(super) fn obstacle_track(f: &Flight, k: usize) -> Vec<(f64, f64)> {
+    let o = &f.scenario.obstacles[k];
+    if o.motion.is_still() {
+        return Vec::new();
+    }
+    let m = crate::model::Movement::<f64>::new([&o.motion]);
+    let c0 = crate::real::V2::of(o.center);
+    const POINTS: usize = 400;
+    let t_end = f.summary.t_end.max(0.0);
+    (0..=POINTS)
+        .map(|i| {
+            let p = m.position(0, c0, t_end * i as f64 / POINTS as f64);
+            (p.x, p.y)
+        })
+        .collect()
+}
+
 /// Obstacles: light field disc of radius d0 with its ring, the body, and (with `names`) a name.
+/// A moving obstacle is drawn where it starts, with its track over the flight dashed and its
+/// body's outline where it is at the end.
 pub(super) fn draw_obstacles<DB: DrawingBackend>(
     chart: &mut Chart<'_, DB>,
     f: &Flight,
@@ -113,6 +139,20 @@ where
     }
     for (k, o) in f.scenario.obstacles.iter().enumerate() {
         let c = (o.center[0], o.center[1]);
+        let track = obstacle_track(f, k);
+        if let Some(&end) = track.last() {
+            chart.draw_series(DashedLineSeries::new(
+                track,
+                10,
+                6,
+                style::OBSTACLE.stroke_width(2),
+            ))?;
+            chart.draw_series(std::iter::once(Circle::new(
+                end,
+                px(o.radius),
+                style::OBSTACLE.stroke_width(2),
+            )))?;
+        }
         chart.draw_series(std::iter::once(Circle::new(
             c,
             px(o.radius),
