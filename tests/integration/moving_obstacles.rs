@@ -261,9 +261,7 @@ fn the_gpu_backend_refuses_moving_fields_in_one_line() {
         &Scenario::default_paper().targets(),
     )
     .unwrap();
-    let e = swarmfield::tune::gpu::layout::GpuField::new(&f)
-        .err()
-        .expect("refused");
+    let e = swarmfield::tune::gpu::layout::GpuField::new(&f).expect_err("refused");
     assert_eq!(e.exit_code(), 2);
     assert!(e.to_string().contains("--backend cpu"), "{e}");
 }
