@@ -58,6 +58,11 @@ const STATUS_FRESH: u32 = 0u;
 const STATUS_RUNNING: u32 = 1u;
 const STATUS_DONE: u32 = 2u;
 
+// Obstacle motion of a field (Field.motion).
+const MOTION_STILL: u32 = 0u;
+const MOTION_DRIFT: u32 = 1u;
+const MOTION_BOUNCE: u32 = 2u;
+
 struct Params {
     dt: f32,
     vmax: f32,
@@ -127,13 +132,17 @@ struct Candidate {
 
 struct Obstacle {
     center: vec2<f32>,
+    velocity: vec2<f32>,
     radius: f32,
     _pad: f32,
 }
 
 struct Field {
     count: u32,
-    _pad: array<u32, 3>,
+    motion: u32,
+    _pad: array<u32, 2>,
+    lo: vec2<f32>,
+    hi: vec2<f32>,
     obstacles: array<Obstacle, MAX_OBSTACLES>,
 }
 
@@ -210,6 +219,8 @@ var<private> field_idx: u32;
 var<private> ubase: u32;
 var<private> pbase: u32;
 var<private> escape_entered: u32;
+// Time (s) of the step being flown, as the obstacle motion reads it (motion_time).
+var<private> motion_t: f32;
 
 fn has(flag: u32) -> bool {
     return (params.flags & flag) != 0u;
@@ -461,6 +472,39 @@ fn stall_checkpoint(step: u32) -> bool {
     return has(FLAG_STALL_FALLBACK) && step > 0u && step % params.stall_steps == 0u;
 }
 
+// Twin of model::motion::motion_time: f32(k) * dt.
+fn motion_time(k: u32) -> f32 {
+    return f32(k) * params.dt;
+}
+
+// Twin of model::motion::fold: s folded into [0, span] by reflection at both ends.
+fn fold(s: f32, span: f32) -> f32 {
+    let period = span + span;
+    let m = s - period * floor(s / period);
+    if m > span {
+        return period - m;
+    }
+    return m;
+}
+
+// Obstacle o of the episode's field where it stands at motion_t: the twin of
+// model::motion::obstacle_position for the motions a random field has (still, drift, bounce).
+fn obstacle(o: u32) -> Obstacle {
+    var ob = fields[field_idx].obstacles[o];
+    let kind = fields[field_idx].motion;
+    if kind == MOTION_DRIFT {
+        ob.center = vec2<f32>(ob.center.x + ob.velocity.x * motion_t, ob.center.y + ob.velocity.y * motion_t);
+    } else if kind == MOTION_BOUNCE {
+        let lo = fields[field_idx].lo;
+        let hi = fields[field_idx].hi;
+        ob.center = vec2<f32>(
+            lo.x + fold(ob.center.x - lo.x + ob.velocity.x * motion_t, hi.x - lo.x),
+            lo.y + fold(ob.center.y - lo.y + ob.velocity.y * motion_t, hi.y - lo.y),
+        );
+    }
+    return ob;
+}
+
 // Centre distance (m) beyond which an obstacle contributes exactly nothing.
 fn far_field() -> f32 {
     return max(params.d0, params.detection_radius) * 1.0001;
@@ -486,7 +530,7 @@ fn field_forces(far: f32, xi: vec2<f32>) -> FieldForces {
     var ff = FieldForces(vec2<f32>(0.0, 0.0), vec2<f32>(0.0, 0.0), 0.0, false);
     let n_obs = fields[field_idx].count;
     for (var o = 0u; o < n_obs; o++) {
-        let ob = fields[field_idx].obstacles[o];
+        let ob = obstacle(o);
         let d_raw = norm(xi - ob.center);
         if d_raw > far {
             continue;
@@ -517,7 +561,7 @@ fn tie_break_reference(xi: vec2<f32>, grad: vec2<f32>) -> vec2<f32> {
     var nearest_set = false;
     var nearest = 0u;
     for (var o = 0u; o < n_obs; o++) {
-        let d = norm(xi - fields[field_idx].obstacles[o].center);
+        let d = norm(xi - obstacle(o).center);
         // Rust starts from +inf, so the first obstacle always becomes the nearest.
         if !nearest_set || d < nearest_d {
             nearest_set = true;
@@ -528,7 +572,7 @@ fn tie_break_reference(xi: vec2<f32>, grad: vec2<f32>) -> vec2<f32> {
     if !nearest_set {
         return vec2<f32>(1.0, 0.0);
     }
-    return unit(xi - fields[field_idx].obstacles[nearest].center, nearest_d);
+    return unit(xi - obstacle(nearest).center, nearest_d);
 }
 
 // The S1 detector and the mode switch of UAV i, then the stall checkpoint.
@@ -737,7 +781,7 @@ fn measure() -> Measurement {
     let n_obs = fields[field_idx].count;
     for (var i = 0u; i < n; i++) {
         for (var o = 0u; o < n_obs; o++) {
-            let ob = fields[field_idx].obstacles[o];
+            let ob = obstacle(o);
             let d = norm(xs[i] - ob.center);
             smallest_gap = min(smallest_gap, d - ob.radius - params.body_radius);
         }
@@ -759,7 +803,7 @@ fn first_contact(meas: Measurement) -> Contact {
     if meas.smallest_gap <= 0.0 {
         for (var i = 0u; i < n; i++) {
             for (var o = 0u; o < n_obs; o++) {
-                let ob = fields[field_idx].obstacles[o];
+                let ob = obstacle(o);
                 if norm(xs[i] - ob.center) - ob.radius - params.body_radius <= 0.0 {
                     return Contact(true, (i & 0xffu) | ((o & 0xffu) << 8u));
                 }
@@ -926,6 +970,7 @@ fn step_chunk(@builtin(global_invocation_id) gid: vec3<u32>) {
         if step >= dispatch.chunk_steps {
             break;
         }
+        motion_t = motion_time(st.k);
         let meas = measure();
         st.min_clear = min(st.min_clear, meas.smallest_gap);
         let contact = first_contact(meas);

@@ -613,3 +613,50 @@ pub fn thirty_two_uavs_and_thirty_two_obstacles_match_cpu() {
         assert!(rel < 1e-3, "formation error integral {rel}");
     }
 }
+
+/// Moving random fields (docs/model.md, Obstacle motion): the kernel's twin of the bouncing
+/// obstacle's p(t) gives the CPU's verdicts, and the motion really changes them.
+pub fn moving_fields_agree_with_cpu() {
+    let Some(mut g) = gpu(GpuOptions::default()) else {
+        return;
+    };
+    let sc = Scenario::default_paper();
+    let (nc, nf, seed) = (64, 12, 77);
+    let cands = random_candidates(seed, nc);
+    let spec = swarmfield::scenario::FieldSpec {
+        obstacle_speed: [0.5, 2.5],
+        ..sc.field_spec()
+    };
+    let fields: Vec<Field> = (0..nf as u64)
+        .map(|k| generate(&spec, seed, k, &sc.starts(), &sc.targets()).unwrap())
+        .collect();
+    assert!(fields.iter().all(|f| f.moves()));
+    let job = Job {
+        scenario: &sc,
+        candidates: &cands,
+        fields: &fields,
+    };
+    let rg = g.evaluate(&job, &|_| {}).expect("gpu sweep");
+    let rc = CpuEvaluator::new(None)
+        .unwrap()
+        .evaluate(&job, &|_| {})
+        .unwrap();
+    let rep = compare(&cands, &fields, &rc, &rg, 0.5, 0.1, &g.name(), "cpu");
+    eprintln!(
+        "moving fields: verdicts {:.4} ({} flipped), arrived on both {}",
+        rep.verdict_agreement, rep.verdict_flips, rep.arrived_both
+    );
+    assert!(rep.verdict_agreement >= 0.99, "{}", rep.verdict_agreement);
+    // The same fields standing still fly differently on the GPU too.
+    let still: Vec<Field> = fields
+        .iter()
+        .map(|f| Field::still(f.index, f.centers.clone(), f.radius))
+        .collect();
+    let job = Job {
+        scenario: &sc,
+        candidates: &cands,
+        fields: &still,
+    };
+    let rs = g.evaluate(&job, &|_| {}).expect("gpu sweep");
+    assert_ne!(rs, rg, "the motion changed nothing on the GPU");
+}

@@ -29,6 +29,7 @@ const TESTS: &[(&str, fn())] = tests![
     gpu_consistency::kernel_exp_and_ln_round_like_rust,
     gpu_consistency::other_law_variants_agree_and_conventional_apf_is_bit_identical_on_llvmpipe,
     gpu_consistency::thirty_two_uavs_and_thirty_two_obstacles_match_cpu,
+    gpu_consistency::moving_fields_agree_with_cpu,
 ];
 
 // Without libtest, `#[test]` functions are dropped without a warning; refuse them so that a test

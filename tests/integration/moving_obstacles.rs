@@ -249,19 +249,23 @@ fn bad_motion_input_is_one_line_and_exit_2() {
 }
 
 #[test]
-fn the_gpu_backend_refuses_moving_fields_in_one_line() {
-    let f = generate(
-        &FieldSpec {
-            obstacle_speed: [1.0, 1.0],
-            ..FieldSpec::standard()
-        },
-        1,
-        0,
-        &Scenario::default_paper().starts(),
-        &Scenario::default_paper().targets(),
-    )
-    .unwrap();
-    let e = swarmfield::tune::gpu::layout::GpuField::new(&f).expect_err("refused");
-    assert_eq!(e.exit_code(), 2);
-    assert!(e.to_string().contains("--backend cpu"), "{e}");
+fn the_gpu_field_record_carries_the_motion_the_cpu_flies() {
+    use swarmfield::tune::gpu::layout::{motion, GpuField};
+    let sc = Scenario::default_paper();
+    let spec = FieldSpec {
+        obstacle_speed: [1.0, 2.0],
+        ..FieldSpec::standard()
+    };
+    let f = generate(&spec, 1, 0, &sc.starts(), &sc.targets()).unwrap();
+    let g = GpuField::new(&f).unwrap();
+    assert_eq!(g.motion, motion::BOUNCE);
+    assert_eq!(g.lo, [spec.region_min[0] as f32, spec.region_min[1] as f32]);
+    assert_eq!(g.hi, [spec.region_max[0] as f32, spec.region_max[1] as f32]);
+    for (o, v) in f.velocities.iter().enumerate() {
+        assert_eq!(g.obstacles[o].velocity, [v[0] as f32, v[1] as f32]);
+    }
+    let still = generate(&FieldSpec::standard(), 1, 0, &sc.starts(), &sc.targets()).unwrap();
+    let g = GpuField::new(&still).unwrap();
+    assert_eq!(g.motion, motion::STILL);
+    assert!(g.obstacles.iter().all(|o| o.velocity == [0.0, 0.0]));
 }

@@ -7,7 +7,7 @@
 
 use crate::control::law::{EscapeCause, Mode};
 use crate::error::{Error, Result};
-use crate::model::{Formation, Params};
+use crate::model::{Formation, Motion, Params};
 use crate::real::V2;
 use crate::sim::Outcome;
 use crate::tune::evaluate::Candidate;
@@ -140,6 +140,9 @@ pub fn shared_constants() -> Vec<(&'static str, SharedValue)> {
         ("STATUS_FRESH", U32(status::FRESH)),
         ("STATUS_RUNNING", U32(status::RUNNING)),
         ("STATUS_DONE", U32(status::DONE)),
+        ("MOTION_STILL", U32(motion::STILL)),
+        ("MOTION_DRIFT", U32(motion::DRIFT)),
+        ("MOTION_BOUNCE", U32(motion::BOUNCE)),
     ];
     v.extend(FLAGS.iter().map(|&(name, bit, _)| (name, U32(bit))));
     {
@@ -382,25 +385,40 @@ impl GpuCandidate {
     }
 }
 
-/// One obstacle: centre (m) and physical radius (m).
+/// One obstacle: centre at t = 0 (m), velocity (m/s, zero when still) and physical radius (m).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq, Default)]
 pub struct GpuObstacle {
     pub center: [f32; 2],
+    pub velocity: [f32; 2],
     pub radius: f32,
     pub _pad: f32,
 }
-const _: () = assert!(size_of::<GpuObstacle>() == 16);
+const _: () = assert!(size_of::<GpuObstacle>() == 24);
+
+/// [`GpuField::motion`]: how the field's obstacles move (docs/model.md, Obstacle motion).
+pub mod motion {
+    pub const STILL: u32 = 0;
+    /// `c + v t`.
+    pub const DRIFT: u32 = 1;
+    /// `c + v t` folded into `[lo, hi]`.
+    pub const BOUNCE: u32 = 2;
+}
 
 /// One random field, storage binding 4.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 pub struct GpuField {
     pub count: u32,
-    pub _pad: [u32; 3],
+    /// One of [`motion`].
+    pub motion: u32,
+    pub _pad: [u32; 2],
+    /// The bounce box (m) with [`motion::BOUNCE`].
+    pub lo: [f32; 2],
+    pub hi: [f32; 2],
     pub obstacles: [GpuObstacle; MAX_OBSTACLES],
 }
-const _: () = assert!(size_of::<GpuField>() == 528);
+const _: () = assert!(size_of::<GpuField>() == 800);
 
 impl GpuField {
     /// Packs a field (obstacle values rounded to f32 exactly as `Obstacle::<f32>::of`);
@@ -413,18 +431,28 @@ impl GpuField {
                 f.centers.len()
             )));
         }
-        if f.moves() {
-            return Err(Error::Usage(format!(
-                "random field {}: moving obstacles (random_field.obstacle_speed) are not supported by the GPU backend yet; use --backend cpu",
-                f.index
-            )));
-        }
         let mut g = GpuField::zeroed();
         g.count = f.centers.len() as u32;
+        // The f32 values of `Field::movement::<f32>()`, which the CPU flies.
+        let movement = f.movement::<f32>();
         for (o, &c) in f.centers.iter().enumerate() {
             let ob = crate::model::Obstacle::<f32>::of(c, f.radius);
+            let velocity = match movement.motions.get(o) {
+                Some(Motion::Drift { velocity }) => {
+                    g.motion = motion::DRIFT;
+                    *velocity
+                }
+                Some(Motion::Bounce { velocity, lo, hi }) => {
+                    g.motion = motion::BOUNCE;
+                    g.lo = [lo.x, lo.y];
+                    g.hi = [hi.x, hi.y];
+                    *velocity
+                }
+                _ => crate::real::V2::zero(),
+            };
             g.obstacles[o] = GpuObstacle {
                 center: [ob.center.x, ob.center.y],
+                velocity: [velocity.x, velocity.y],
                 radius: ob.radius,
                 _pad: 0.0,
             };
@@ -524,8 +552,8 @@ pub fn member_offsets() -> Vec<(&'static str, &'static str, usize)> {
     v.extend(offs!(GpuDispatch, "Dispatch": episode_base, batch_len, n_fields, cand_base, chunk_steps, _pad0, _pad1, _pad2));
     v.extend(offs!(GpuScene, "Scene": nbr_start, nbr_idx, offsets, targets, x0, v0, desired));
     v.extend(offs!(GpuCandidate, "Candidate": kp, kv, inv_2wc2, _pad));
-    v.extend(offs!(GpuObstacle, "Obstacle": center, radius, _pad));
-    v.extend(offs!(GpuField, "Field": count, _pad, obstacles));
+    v.extend(offs!(GpuObstacle, "Obstacle": center, velocity, radius, _pad));
+    v.extend(offs!(GpuField, "Field": count, motion, _pad, lo, hi, obstacles));
     v.extend(offs!(GpuEpisodeState, "EpisodeState": k, status, outcome, collision, has_collision, escape_mask, err_int, min_clear));
     v.extend(
         offs!(GpuUavState, "UavState": x, v, entry, checkpoint, trap_ref, sigma, mode, cause, _pad),
