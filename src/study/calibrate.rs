@@ -279,8 +279,8 @@ impl Calibration {
                     sc.obstacles.len()
                 )));
             }
-            let second = sc.obstacles[1];
-            sc.obstacles.extend([second; 3]);
+            let second = sc.obstacles[1].clone();
+            sc.obstacles.extend(std::iter::repeat_n(second, 3));
         }
         // Re-runs the placement check of [params]: starts and targets clear of the new radius.
         let sc = sc.with_setting(

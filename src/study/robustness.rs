@@ -331,11 +331,21 @@ pub fn own_field(sc: &Scenario) -> Result<Field> {
             sc.source
         )));
     }
-    Ok(Field {
-        index: 0,
-        centers: sc.obstacles.iter().map(|o| o.center).collect(),
+    if sc
+        .obstacles
+        .iter()
+        .any(|o| o.motion != crate::model::MotionSpec::Still)
+    {
+        return Err(Error::Usage(format!(
+            "--fields 0 flies the scenario's own obstacles, but {} moves some of them; the evaluators move random-field obstacles only: give --fields N (with [random_field] obstacle_speed for moving ones)",
+            sc.source
+        )));
+    }
+    Ok(Field::still(
+        0,
+        sc.obstacles.iter().map(|o| o.center).collect(),
         radius,
-    })
+    ))
 }
 
 /// The statistics of one cell. Times in s, lengths in m; `mean_tf_s` and `worst_tf_s` are over
