@@ -16,6 +16,9 @@ use swarmfield::study::calibrate::{Space, MAX_BUDGET};
 
 #[derive(Args, Debug)]
 pub struct ReproduceArgs {
+    /// Scenario of every experiment (e.g. scenarios/paper_known_calibrated.toml). Default: the
+    /// built-in paper scenario. The calibration always starts from the built-in one.
+    pub scenario: Option<PathBuf>,
     /// Directory for report.md and its figures (created if missing).
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
@@ -46,6 +49,12 @@ pub struct ReproduceArgs {
 pub fn run(a: ReproduceArgs) -> Result<()> {
     a.reward.check()?;
     if a.calibrate {
+        if a.scenario.is_some() {
+            return Err(Error::Usage(
+                "--calibrate searches from the built-in paper scenario; leave out the scenario file"
+                    .into(),
+            ));
+        }
         return run_calibrate(a);
     }
     if a.budget.is_some() {
@@ -60,6 +69,8 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
         c1: a.reward.c1,
         c2: a.reward.c2,
         page: a.page.page()?,
+        scenario: super::common::load_scenario(a.scenario.as_deref())?,
+        scenario_path: a.scenario.clone(),
     };
     let bar = Bar::counting(!a.quiet, "flights");
     let report = reproduce(&opts, &bar)?;

@@ -1,7 +1,7 @@
 //! `swarmfield reproduce --calibrate`: runs the calibration study
 //! ([`crate::study::calibrate::calibrate`]) and writes `calibration.md`, `calibration.json`
 //! ([`crate::output::calibration`]) and `paper_known_calibrated.toml` (the paper scenario under
-//! the calibrated setting, which `run`, `compare` and `validate` read).
+//! the calibrated setting, which `run`, `compare`, `validate` and `reproduce` read).
 //!
 //! Sections of `calibration.md`: what was searched (ranges and reasons, the objective), the
 //! calibrated setting, the paper's numbers and outcomes under it beside the defaults, which

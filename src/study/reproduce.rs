@@ -300,9 +300,14 @@ pub fn known_environment_on(sc: &Scenario, pb: &dyn Progress) -> Result<KnownEnv
 
 /// Fig. 9a: optimal IAPF without the inter-UAV field on the paper scenario. One unit of progress.
 pub fn fig9a(pb: &dyn Progress) -> Result<Flown> {
+    fig9a_on(&Scenario::default_paper(), pb)
+}
+
+/// [`fig9a`] on `sc` instead of the built-in paper scenario.
+pub fn fig9a_on(sc: &Scenario, pb: &dyn Progress) -> Result<Flown> {
     pb.add_length(1);
     pb.message("Fig. 9a: no inter-UAV field");
-    let f = Flown::fly(Scenario::default_paper().with_preset(Preset::IapfOptimalNoInteruav))?;
+    let f = Flown::fly(sc.clone().with_preset(Preset::IapfOptimalNoInteruav))?;
     pb.inc(1);
     Ok(f)
 }

@@ -231,3 +231,38 @@ fn reproduce_cli_writes_the_report() {
         .unwrap();
     assert_eq!(bad.status.code(), Some(2), "--out is required");
 }
+
+#[test]
+fn reproduce_flies_a_given_scenario_such_as_the_calibrated_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = crate::support::scenario_path("paper_known_calibrated.toml");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_swarmfield"))
+        .args(["reproduce", "--quick", "-q"])
+        .arg(&file)
+        .arg("--out")
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let md = std::fs::read_to_string(dir.path().join("report.md")).unwrap();
+    let sc = swarmfield::Scenario::load(&file).unwrap();
+    assert!(
+        md.contains(&format!("Scenario `{}`", sc.name)),
+        "the report flew another scenario"
+    );
+    assert!(
+        md.contains("paper_known_calibrated.toml --out"),
+        "the command line names the file"
+    );
+    let bad = std::process::Command::new(env!("CARGO_BIN_EXE_swarmfield"))
+        .args(["reproduce", "--calibrate", "--out"])
+        .arg(dir.path())
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+}

@@ -530,7 +530,7 @@ fn best_toml_carries_the_varied_settings_and_run_applies_them() {
     // `run --weights` flies with every setting of the file, as the resolved scenario shows.
     let run_dir = t.path().join("r");
     let st = bin()
-        .args(["run", "-q", "--weights"])
+        .args(["run", "--weights"])
         .arg(sweep_dir.join("best.toml"))
         .arg("--out")
         .arg(&run_dir)

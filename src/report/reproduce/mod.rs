@@ -19,6 +19,7 @@ mod unknown;
 use super::figures::{self, ContactMark, Flight};
 use crate::error::{Error, Result};
 use crate::progress::Progress;
+use crate::scenario::Scenario;
 use crate::study::reproduce::{self as study, Flown};
 use std::path::{Path, PathBuf};
 
@@ -36,6 +37,11 @@ pub struct Options {
     pub c2: f64,
     /// Page of every static figure (size, font, resolution, PDF).
     pub page: figures::Page,
+    /// The scenario of every experiment (default: the built-in paper scenario); e.g.
+    /// `scenarios/paper_known_calibrated.toml`.
+    pub scenario: Scenario,
+    /// Where the scenario came from, for the report's command line (`None`: built in).
+    pub scenario_path: Option<PathBuf>,
 }
 
 impl Options {
@@ -47,6 +53,8 @@ impl Options {
             c1: 0.5,
             c2: 0.1,
             page: figures::Page::default(),
+            scenario: Scenario::default_paper(),
+            scenario_path: None,
         }
     }
 }
@@ -68,17 +76,17 @@ pub fn reproduce(opts: &Options, pb: &dyn Progress) -> Result<PathBuf> {
         write_atomic(&report, &render(opts, sections, pending))
     };
 
-    let known = study::known_environment(pb)?;
+    let known = study::known_environment_on(&opts.scenario, pb)?;
     sections.push(known::known_section(opts, &known, pb)?);
     save(
         &sections,
         &["Figure 9a", "unknown environment", "closing section"],
     )?;
-    let fig9a = study::fig9a(pb)?;
+    let fig9a = study::fig9a_on(&opts.scenario, pb)?;
     sections.push(known::fig9a_section(opts, &fig9a)?);
     save(&sections, &["unknown environment", "closing section"])?;
     let set = study::rsho_settings(opts.seed, opts.quick, opts.c1, opts.c2);
-    let unknown = study::unknown_environment(&set, pb)?;
+    let unknown = study::unknown_environment_on(&opts.scenario, &set, pb)?;
     sections.push(unknown::unknown_section(opts, &unknown, pb)?);
     save(&sections, &["closing section"])?;
     sections.push(closing::closing_section(&known, &unknown));
@@ -108,8 +116,11 @@ fn render(opts: &Options, sections: &[Section], pending: &[&str]) -> String {
     s += "Li et al., \"Multi-UAV Obstacle Avoidance and Formation Control in Unknown Environments\", Drones 2024, 8, 714, \
           reproduced with the specification in docs/model.md.\n\n";
     s += &format!(
-        "swarmfield {}; command `swarmfield reproduce --out <DIR> --seed {}{}`; Reward coefficients c1 = {}, c2 = {}.\n\n",
+        "swarmfield {}; command `swarmfield reproduce {}--out <DIR> --seed {}{}`; Reward coefficients c1 = {}, c2 = {}.\n\n",
         env!("CARGO_PKG_VERSION"),
+        opts.scenario_path
+            .as_ref()
+            .map_or(String::new(), |p| format!("{} ", p.display())),
         opts.seed,
         if opts.quick { " --quick" } else { "" },
         opts.c1,
