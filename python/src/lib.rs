@@ -700,11 +700,7 @@ fn check_fields(fields: PyReadonlyArray3<'_, f64>, radius: f64) -> PyResult<Vec<
                 .map_err(field_err)?;
             centers.push(p);
         }
-        out.push(Field {
-            index: k as u64,
-            centers,
-            radius,
-        });
+        out.push(Field::still(k as u64, centers, radius));
     }
     Ok(out)
 }
