@@ -152,7 +152,7 @@ pub fn judge(p: Preset, rows: &[(Preset, EpisodeSummary)], vmax: f64) -> (Verdic
             (Outcome::Collided, Some((u, 0, t))) => (
                 Verdict::Holds,
                 format!(
-                    "holds: the mission fails at obstacle 1; where the paper's UAV1 and UAV4 stop in front of it, here UAV{} reaches the disc at {t:.2} s (with r = 0.5 m the conventional trap lies inside the disc, docs/model.md 8.8)",
+                    "holds: the mission fails at obstacle 1; where the paper's UAV1 and UAV4 stop in front of it, here UAV{} reaches the disc at {t:.2} s (with this obstacle radius the conventional trap lies inside the disc, docs/model.md 8.8)",
                     u + 1
                 ),
             ),

@@ -18,7 +18,7 @@ use crate::output::robustness as files;
 use crate::progress::ProgressSink;
 use crate::scenario::{FieldSpec, Scenario, SettingKey, Settings};
 use crate::sim::Outcome;
-use crate::tune::evaluate::{Candidate, EpisodeResult, Evaluator, Job};
+use crate::tune::evaluate::{evaluate_all, Candidate, EpisodeResult, Evaluator, Job};
 use crate::tune::fields::{generate, Field};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -622,19 +622,11 @@ pub fn run(plan: &Plan, opts: &RunOptions, ev: &mut dyn Evaluator) -> Result<Rep
             fields: &fields,
         };
         let inc = |n: u64| bar.inc(n);
-        let results = match ev.evaluate(&job, &inc) {
+        let results = match evaluate_all(ev, &job, &inc) {
             Ok(r) => r,
             Err(Error::Interrupted(_)) if opts.stop.load(Ordering::SeqCst) => break,
             Err(e) => return Err(e),
         };
-        if results.len() as u64 != job.episodes() {
-            return Err(Error::Backend(format!(
-                "{} returned {} results for {} episodes",
-                ev.name(),
-                results.len(),
-                job.episodes()
-            )));
-        }
         for (q, cell) in (next..end).enumerate() {
             let q = q * per_cell as usize;
             let s = CellStats::from_results(

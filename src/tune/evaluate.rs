@@ -3,7 +3,7 @@
 //! [`EpisodeResult`] per (candidate, field). The CPU backend and the GPU backend both implement
 //! it; [`episode_f32`] is the reference the GPU kernel mirrors.
 
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::model::{Obstacle, Weights};
 use crate::real::V2;
 use crate::scenario::{Scenario, Settings};
@@ -123,6 +123,25 @@ pub trait Evaluator {
     fn lane_occupancy(&self) -> Option<f64> {
         None
     }
+}
+
+/// [`Evaluator::evaluate`] with the count checked: one result per episode of `job`, or a
+/// backend error naming the evaluator.
+pub fn evaluate_all(
+    ev: &mut dyn Evaluator,
+    job: &Job<'_>,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<Vec<EpisodeResult>> {
+    let results = ev.evaluate(job, progress)?;
+    if results.len() as u64 != job.episodes() {
+        return Err(Error::Backend(format!(
+            "{} returned {} results for {} episodes",
+            ev.name(),
+            results.len(),
+            job.episodes()
+        )));
+    }
+    Ok(results)
 }
 
 /// The reference f32 episode: candidate weights on a field's obstacles, the scenario's

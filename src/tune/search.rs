@@ -23,7 +23,7 @@ use crate::error::{Error, Result};
 use crate::progress::ProgressSink;
 use crate::scenario::Scenario;
 use crate::tune::cmaes::{default_lambda, Cmaes};
-use crate::tune::evaluate::{Candidate, EpisodeResult, Evaluator, Job};
+use crate::tune::evaluate::{evaluate_all, Candidate, EpisodeResult, Evaluator, Job};
 use crate::tune::fields::Field;
 use crate::tune::files::{self, SweepSettings, CANDIDATES_CSV, FIELDS_JSON};
 use crate::tune::sampler::ParamRange;
@@ -259,15 +259,7 @@ impl Runner<'_> {
                 fields: &self.fields[block.start as usize..block.end as usize],
             };
             let bar = &self.opts.progress;
-            let results = self.ev.evaluate(&job, &|n| bar.inc(n))?;
-            if results.len() as u64 != job.episodes() {
-                return Err(Error::Backend(format!(
-                    "{} returned {} results for {} episodes",
-                    self.ev.name(),
-                    results.len(),
-                    job.episodes()
-                )));
-            }
+            let results = evaluate_all(self.ev, &job, &|n| bar.inc(n))?;
             self.calls += 1;
             self.flown += job.episodes();
             if let Some((w, path)) = self.log.as_mut() {

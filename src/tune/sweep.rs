@@ -10,7 +10,7 @@ use crate::output::sweep::{ShardDoc, SweepDoc};
 use crate::progress::ProgressSink;
 use crate::scenario::FieldSpec;
 use crate::scenario::Scenario;
-use crate::tune::evaluate::{Evaluator, Job};
+use crate::tune::evaluate::{evaluate_all, Evaluator, Job};
 use crate::tune::fields::{generate, Field};
 pub use crate::tune::files::SweepSettings;
 use crate::tune::files::{self, CANDIDATES_CSV, FIELDS_JSON, SWEEP_JSON};
@@ -506,21 +506,13 @@ pub fn sweep(
             fields: &fields,
         };
         let inc = |n: u64| bar.inc(n);
-        let results = match ev.evaluate(&job, &inc) {
+        let results = match evaluate_all(ev, &job, &inc) {
             Ok(r) => r,
             // A backend that honours the stop flag itself (the GPU) ends the chunk early: the
             // chunk's candidates stay unfinished, as if stopped before it.
             Err(Error::Interrupted(_)) if opts.stop.load(Ordering::SeqCst) => break,
             Err(e) => return Err(e),
         };
-        if results.len() as u64 != job.episodes() {
-            return Err(Error::Backend(format!(
-                "{} returned {} results for {} episodes",
-                ev.name(),
-                results.len(),
-                job.episodes()
-            )));
-        }
         for (c, cand) in cands.iter().enumerate() {
             let s = CandidateStats::from_results(
                 cand,

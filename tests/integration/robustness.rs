@@ -8,29 +8,35 @@ use swarmfield::scenario::{Preset, Scenario};
 use swarmfield::study::robustness::{self, Axis, Controller, Grid, Plan, RunOptions};
 use swarmfield::tune::cpu::CpuEvaluator;
 
-/// The columns docs/robustness.md documents, after the varied settings.
-const DOCUMENTED: [&str; 20] = [
-    "episodes",
-    "arrived",
-    "collided",
-    "timeout",
-    "trapped",
-    "numeric_fault",
-    "success_rate",
-    "success_lo",
-    "success_hi",
-    "collision_rate",
-    "collision_lo",
-    "collision_hi",
-    "timeout_rate",
-    "timeout_lo",
-    "timeout_hi",
-    "mean_tf_s",
-    "worst_tf_s",
-    "mean_formation_error_m",
-    "min_spacing_m",
-    "uav_steps",
-];
+/// The columns docs/robustness.md documents in its `robustness.csv` table, after the varied
+/// settings: every backticked column name in the table's first column, in order.
+fn documented_columns() -> Vec<String> {
+    let doc = read(&Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/robustness.md"));
+    let table = doc
+        .split("| column | meaning |")
+        .nth(1)
+        .expect("docs/robustness.md has the column table");
+    let mut cols = Vec::new();
+    for line in table.lines().skip(2).take_while(|l| l.starts_with('|')) {
+        let first = line.split('|').nth(1).unwrap_or_default();
+        // The varied settings' row names a flag (`--vary`), not a column.
+        cols.extend(
+            first
+                .split('`')
+                .skip(1)
+                .step_by(2)
+                .filter(|c| !c.starts_with("--"))
+                .map(str::to_string),
+        );
+    }
+    let lead: Vec<&str> = cols.iter().take(2).map(String::as_str).collect();
+    assert_eq!(
+        lead,
+        ["cell", "controller"],
+        "the table starts with the lead columns"
+    );
+    cols.split_off(2)
+}
 
 fn run(args: &[&str]) -> (i32, String, String) {
     let out = bin()
@@ -90,7 +96,8 @@ fn a_small_grid_writes_every_file_with_the_documented_columns() {
     let mut lines = csv.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
     let mut want = vec!["cell", "controller", "params.k_c", "controller.kappa_t"];
-    want.extend(DOCUMENTED);
+    let documented = documented_columns();
+    want.extend(documented.iter().map(String::as_str));
     assert_eq!(header, want);
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
     // 2 controllers x 2 x 1 levels, controller-major, the first --vary slowest.

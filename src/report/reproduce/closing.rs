@@ -42,12 +42,20 @@ pub(super) fn closing_section(known: &KnownEnvironment, unknown: &UnknownEnviron
     }
     b += "\nEvery flight above was also flown in the rapier2d co-simulation; its contact record is given beside each \
           flight (\"0 contacts\" or the list).\n";
-    b += "\nWhy results differ from the paper (choices of docs/model.md section 8): Table 4 is de-duplicated to two \
-          obstacles (8.9); a deterministic tie-break breaks the mirror-symmetric deadlock of the paper's own start \
-          (8.2); the common mode is damped with alpha_v = 0.663 s^-1 so the formation stops at the goal (8.3); the \
-          inter-UAV field acts as an acceleration with k_c = 50 (8.6); obstacles have radius r = 0.5 m, which the \
-          paper does not report (8.8). Arrival means every UAV within 0.5 m of its target, so mission times are not \
-          comparable to the digit.\n";
+    let sc = &known.scenario;
+    b += &format!(
+        "\nWhy results differ from the paper (choices of docs/model.md section 8): Table 4 is flown as {} \
+         obstacles (8.9); a deterministic tie-break breaks the mirror-symmetric deadlock of the paper's own start \
+         (8.2); the common mode is damped with alpha_v = {} s^-1 so the formation stops at the goal (8.3); the \
+         inter-UAV field acts as an acceleration with k_c = {} (8.6); obstacles have radius r = {} m, which the \
+         paper does not report (8.8). Arrival means every UAV within {} m of its target, so mission times are not \
+         comparable to the digit.\n",
+        sc.obstacles.len(),
+        sc.phys.alpha_v,
+        sc.phys.k_c,
+        sc.phys.obstacle_radius,
+        sc.sim.arrival_tolerance
+    );
     b += "\nUnknown environment: the paper does not publish its random fields, its sweep size or its chosen \
           weights, so Experiment 1 flies a field of this run's own generator (docs/model.md section 5) and the chosen \
           weights are this sweep's winner; what can be compared is the kind of result (success without collision, \
