@@ -1,6 +1,7 @@
 //! Command-line interface: one file per subcommand. Typed errors become one line on stderr and
 //! exit code 2 for bad input.
 
+pub mod backend;
 pub mod common;
 pub mod compare;
 pub mod completions;

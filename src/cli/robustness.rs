@@ -1,7 +1,8 @@
 //! `swarmfield robustness`: outcome rates of one or more controllers over a grid of scenario
 //! settings (disturbance levels, gains), on random fields times noise seeds.
 
-use super::common::{load_scenario, whole_u32, whole_u64, whole_usize};
+use super::backend::BackendArgs;
+use super::common::{load_scenario, whole_u32, whole_u64};
 use super::figures::PageArgs;
 use super::io::{note, Report};
 use super::progress::{install_ctrlc, Bar};
@@ -14,11 +15,6 @@ use swarmfield::progress::ProgressSink;
 use swarmfield::report::figures::{robustness_figures, Page};
 use swarmfield::scenario::{Preset, Scenario, SettingKey};
 use swarmfield::study::robustness::{self, Axis, Controller, Grid, Plan, RunOptions};
-use swarmfield::tune::cpu::CpuEvaluator;
-use swarmfield::tune::evaluate::Evaluator;
-use swarmfield::tune::gpu::backend::{select, BackendChoice, Selected};
-use swarmfield::tune::gpu::layout::check_gpu_settings;
-use swarmfield::tune::gpu::{GpuOptions, DEFAULT_STEPS_PER_CHUNK};
 
 #[derive(Args, Debug)]
 pub struct RobustnessArgs {
@@ -60,18 +56,8 @@ pub struct RobustnessArgs {
     /// Overwrite a study already in --out.
     #[arg(long, conflicts_with = "resume")]
     pub force: bool,
-    /// Compute backend (default: SWARMFIELD_BACKEND, else auto; see `sweep --help`).
-    #[arg(long, value_enum)]
-    pub backend: Option<BackendChoice>,
-    /// GPU adapter: case-insensitive substring of its name or backend.
-    #[arg(long, value_name = "SUBSTRING")]
-    pub adapter: Option<String>,
-    /// GPU: steps every episode advances per dispatch.
-    #[arg(long, default_value_t = DEFAULT_STEPS_PER_CHUNK, value_parser = whole_u32)]
-    pub steps_per_chunk: u32,
-    /// CPU worker threads (default: all cores, or RAYON_NUM_THREADS).
-    #[arg(long, value_parser = whole_usize)]
-    pub threads: Option<usize>,
+    #[command(flatten)]
+    pub compute: BackendArgs,
     #[command(flatten)]
     pub page: PageArgs,
     /// No progress bar.
@@ -143,52 +129,12 @@ impl RobustnessArgs {
     }
 }
 
-/// The evaluator for `--backend` (as `sweep`'s): `auto` takes the CPU when the GPU kernel does
-/// not carry a varied setting.
-fn evaluator(
-    a: &RobustnessArgs,
-    keys: &[SettingKey],
-    stop: &Arc<AtomicBool>,
-) -> Result<Box<dyn Evaluator>> {
-    let mut choice = BackendChoice::resolve(a.backend)?;
-    match choice {
-        BackendChoice::Gpu => check_gpu_settings(keys)?,
-        BackendChoice::Auto if check_gpu_settings(keys).is_err() => {
-            choice = BackendChoice::Cpu;
-        }
-        _ => {}
-    }
-    if a.steps_per_chunk == 0 {
-        return Err(Error::Usage("--steps-per-chunk must be at least 1".into()));
-    }
-    let opts = GpuOptions {
-        adapter: a.adapter.clone(),
-        steps_per_chunk: a.steps_per_chunk,
-        ..Default::default()
-    };
-    match select(choice, &opts)? {
-        Selected::Gpu(g) => Ok(Box::new(g.with_cancel(stop.clone()))),
-        Selected::Cpu { fallback } => {
-            if let Some(line) = fallback {
-                note!("{line}");
-            }
-            Ok(Box::new(if choice == BackendChoice::CpuScalar {
-                CpuEvaluator::scalar(a.threads)?
-            } else {
-                CpuEvaluator::new(a.threads)?
-            }))
-        }
-    }
-}
-
 pub fn run(a: RobustnessArgs) -> Result<()> {
     let mut rep = Report::new(true);
     let plan = a.plan()?;
     let page = a.page()?;
     plan.check()?;
-    if let Some(t) = a.threads {
-        swarmfield::tune::cpu::check_threads(t).map_err(Error::Usage)?;
-    }
+    a.compute.check()?;
     let mut keys: Vec<SettingKey> = plan.grid.axes.iter().map(|x| x.key).collect();
     keys.extend(plan.seed_key());
     let sc: &Scenario = &plan.controllers[0].scenario;
@@ -197,7 +143,11 @@ pub fn run(a: RobustnessArgs) -> Result<()> {
     flown.random_field = Some(plan.field_spec.clone());
     swarmfield::output::files::write_resolved_scenario(&a.out, &flown)?;
     let stop = Arc::new(AtomicBool::new(false));
-    let mut ev = evaluator(&a, &keys, &stop)?;
+    let disturbed = plan
+        .controllers
+        .iter()
+        .any(|c| !c.scenario.disturbance.is_off());
+    let mut ev = a.compute.evaluator(&keys, disturbed, &stop)?;
     install_ctrlc(&stop, "chunk", "finished cells are on disk");
     let axes: Vec<String> = plan
         .grid

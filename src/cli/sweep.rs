@@ -1,5 +1,6 @@
 //! `swarmfield sweep`: RSHO random search of the consensus weights over random obstacle fields.
 
+use super::backend::BackendArgs;
 use super::common::{load_scenario, whole_u32, whole_u64, whole_usize, RewardArgs};
 use super::figures::PageArgs;
 use super::io::{note, Report};
@@ -16,13 +17,9 @@ use swarmfield::report::text::{top_table, top_validation_line};
 use swarmfield::scenario::FieldSpec;
 use swarmfield::scenario::Scenario;
 use swarmfield::study::validate_top;
-use swarmfield::tune::cpu::CpuEvaluator;
 use swarmfield::tune::evaluate::Evaluator;
 use swarmfield::tune::files::SweepSettings;
 use swarmfield::tune::files::{write_best, write_pareto};
-use swarmfield::tune::gpu::backend::{select, BackendChoice, Selected};
-use swarmfield::tune::gpu::layout::check_gpu_settings;
-use swarmfield::tune::gpu::{GpuOptions, DEFAULT_STEPS_PER_CHUNK};
 use swarmfield::tune::pareto::{pareto_front, parse_objectives, pick, Objective};
 use swarmfield::tune::sampler::{parse_include, ParamRange, SamplerKind, SamplerSpec};
 use swarmfield::tune::score::CandidateStats;
@@ -163,21 +160,8 @@ pub struct SweepArgs {
     /// combine the shard directories with `swarmfield merge`.
     #[arg(long, value_name = "I/N", value_parser = parse_shard)]
     pub shard: Option<Shard>,
-    /// Compute backend (default: SWARMFIELD_BACKEND, else auto). `auto` takes a real GPU when
-    /// wgpu finds one and the CPU otherwise (a CPU-emulated adapter such as llvmpipe only with
-    /// `--backend gpu`).
-    #[arg(long, value_enum)]
-    pub backend: Option<BackendChoice>,
-    /// GPU adapter: case-insensitive substring of its name or backend.
-    #[arg(long, value_name = "SUBSTRING")]
-    pub adapter: Option<String>,
-    /// GPU: steps every episode advances per dispatch.
-    #[arg(long, default_value_t = DEFAULT_STEPS_PER_CHUNK, value_parser = whole_u32)]
-    pub steps_per_chunk: u32,
-    /// CPU worker threads, 1 to 4 per core (at most 256) (default: all cores, or
-    /// RAYON_NUM_THREADS).
-    #[arg(long, value_parser = whole_usize)]
-    pub threads: Option<usize>,
+    #[command(flatten)]
+    pub compute: BackendArgs,
     /// Re-fly the K best candidates on every field through the rapier2d co-simulation and report
     /// contacts and verdict agreement.
     #[arg(long, value_name = "K", default_value_t = 0, value_parser = whole_usize)]
@@ -297,54 +281,6 @@ impl SweepArgs {
     }
 }
 
-/// The evaluator for `--backend`: a GPU when one is chosen and usable, else the CPU; one note
-/// line on stderr when `auto` falls back.
-fn evaluator(
-    a: &SweepArgs,
-    set: &SweepSettings,
-    disturbed: bool,
-    stop: &Arc<AtomicBool>,
-) -> Result<Box<dyn Evaluator>> {
-    let mut choice = BackendChoice::resolve(a.backend)?;
-    let keys = set.sampler.setting_keys();
-    match choice {
-        BackendChoice::Gpu => check_gpu_settings(&keys)?,
-        BackendChoice::Auto if disturbed => {
-            note!("backend auto: the CPU, since the GPU kernel does not fly the scenario's [disturbance]");
-            choice = BackendChoice::Cpu;
-        }
-        BackendChoice::Auto if check_gpu_settings(&keys).is_err() => {
-            note!("backend auto: the CPU, since the GPU kernel varies only the weights per candidate and --param varies {}", keys[0]);
-            choice = BackendChoice::Cpu;
-        }
-        _ => {}
-    }
-    let cpu = || -> Result<Box<dyn Evaluator>> {
-        Ok(Box::new(if choice == BackendChoice::CpuScalar {
-            CpuEvaluator::scalar(a.threads)?
-        } else {
-            CpuEvaluator::new(a.threads)?
-        }))
-    };
-    let opts = GpuOptions {
-        adapter: a.adapter.clone(),
-        steps_per_chunk: a.steps_per_chunk,
-        ..Default::default()
-    };
-    if a.steps_per_chunk == 0 {
-        return Err(Error::Usage("--steps-per-chunk must be at least 1".into()));
-    }
-    match select(choice, &opts)? {
-        Selected::Gpu(g) => Ok(Box::new(g.with_cancel(stop.clone()))),
-        Selected::Cpu { fallback } => {
-            if let Some(line) = fallback {
-                note!("{line}");
-            }
-            cpu()
-        }
-    }
-}
-
 pub fn run(a: SweepArgs) -> Result<()> {
     // With --out the files are the result: a broken terminal does not stop the sweep.
     let mut rep = Report::new(a.out.is_some());
@@ -352,9 +288,7 @@ pub fn run(a: SweepArgs) -> Result<()> {
     // Input errors first, before a GPU is probed.
     check_settings(&set)?;
     let page = a.page.page()?;
-    if let Some(t) = a.threads {
-        swarmfield::tune::cpu::check_threads(t).map_err(Error::Usage)?;
-    }
+    a.compute.check()?;
     set.sampler
         .candidates(set.seed, set.candidates)
         .map_err(|e| Error::Usage(e.to_string()))?;
@@ -392,7 +326,9 @@ pub fn run(a: SweepArgs) -> Result<()> {
         swarmfield::output::files::write_resolved_scenario(dir, &flown)?;
     }
     let stop = Arc::new(AtomicBool::new(false));
-    let mut ev = evaluator(&a, &set, !sc.disturbance.is_off(), &stop)?;
+    let mut ev =
+        a.compute
+            .evaluator(&set.sampler.setting_keys(), !sc.disturbance.is_off(), &stop)?;
     install_ctrlc(&stop, "chunk", "finished rows are on disk");
     if let Some(st) = strategy {
         return run_search(
