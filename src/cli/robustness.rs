@@ -219,13 +219,14 @@ pub fn run(a: RobustnessArgs) -> Result<()> {
         ))?;
     }
     rep.line(format_args!(
-        "throughput: {} episodes, {} UAV-steps in {:.2} s: {:.3e} UAV-steps/s, {:.1} episodes/s ({})",
+        "throughput: {} episodes, {} UAV-steps in {:.2} s: {:.3e} UAV-steps/s, {:.1} episodes/s ({}{})",
         r.episodes_run,
         r.uav_steps_run,
         r.wall_s,
         r.uav_steps_per_s(),
         r.episodes_per_s(),
-        r.backend
+        r.backend,
+        ev.lane_note().map(|s| format!(", {s}")).unwrap_or_default()
     ))?;
     let faults: u64 = r.cells.iter().map(|s| s.numeric_fault).sum();
     if faults > 0 {

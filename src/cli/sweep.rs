@@ -410,9 +410,7 @@ pub fn run(a: SweepArgs) -> Result<()> {
         r.episodes_per_s(),
         r.evaluations_per_s(),
         r.backend,
-        ev.lane_occupancy()
-            .map(|f| format!(", lane occupancy {:.1} %", 100.0 * f))
-            .unwrap_or_default()
+        ev.lane_note().map(|s| format!(", {s}")).unwrap_or_default()
     ))?;
     if r.complete {
         if let Some(&b) = swarmfield::tune::score::ranking(&r.stats).first() {

@@ -195,8 +195,8 @@ pub struct CpuEvaluator {
     pool: Option<rayon::ThreadPool>,
     isa: Option<LaneIsa>,
     occupancy: Occupancy,
-    /// Whether a job flew the scalar way on a lane evaluator (disturbed or uneven fields).
-    fell_back: bool,
+    /// Episodes a lane evaluator flew one at a time (disturbed jobs, fields of unequal size).
+    scalar_episodes: u64,
 }
 
 /// Environment variable forcing the CPU evaluator's instruction set: one of
@@ -275,7 +275,7 @@ impl CpuEvaluator {
             pool,
             isa,
             occupancy: Occupancy::default(),
-            fell_back: false,
+            scalar_episodes: 0,
         })
     }
 
@@ -301,11 +301,6 @@ impl Evaluator for CpuEvaluator {
         let t = self.threads();
         let s = if t == 1 { "" } else { "s" };
         match self.isa {
-            Some(isa) if self.fell_back => format!(
-                "cpu ({t} thread{s}, {} x{}; scalar for disturbed or uneven jobs)",
-                isa.name(),
-                isa.lanes()
-            ),
             Some(isa) => format!("cpu ({t} thread{s}, {} x{})", isa.name(), isa.lanes()),
             None => format!("cpu-scalar ({t} thread{s})"),
         }
@@ -317,7 +312,9 @@ impl Evaluator for CpuEvaluator {
         progress: &(dyn Fn(u64) + Sync),
     ) -> Result<Vec<EpisodeResult>> {
         let prep = PreparedJob::new(job);
-        self.fell_back |= self.isa.is_some() && !prep.lanes_fit();
+        if self.isa.is_some() && !prep.lanes_fit() {
+            self.scalar_episodes += job.episodes();
+        }
         let mut out = vec![EpisodeResult::default(); job.episodes() as usize];
         let fly = |out: &mut [EpisodeResult]| match self.isa {
             Some(isa) => prep.fly_lanes_into(isa, 0, out, progress),
@@ -337,6 +334,21 @@ impl Evaluator for CpuEvaluator {
 
     fn lane_occupancy(&self) -> Option<f64> {
         (self.occupancy.offered > 0).then(|| self.occupancy.fraction())
+    }
+
+    fn lane_note(&self) -> Option<String> {
+        self.isa?;
+        let mut parts = Vec::new();
+        if let Some(f) = self.lane_occupancy() {
+            parts.push(format!("lane occupancy {:.1} %", 100.0 * f));
+        }
+        if self.scalar_episodes > 0 {
+            parts.push(format!(
+                "{} disturbed or uneven-field episodes flown one at a time",
+                self.scalar_episodes
+            ));
+        }
+        (!parts.is_empty()).then(|| parts.join(", "))
     }
 }
 

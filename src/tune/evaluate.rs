@@ -123,6 +123,11 @@ pub trait Evaluator {
     fn lane_occupancy(&self) -> Option<f64> {
         None
     }
+    /// How the SIMD lanes were used, as one clause for a throughput line (`None`: no lanes).
+    fn lane_note(&self) -> Option<String> {
+        self.lane_occupancy()
+            .map(|f| format!("lane occupancy {:.1} %", 100.0 * f))
+    }
 }
 
 /// [`Evaluator::evaluate`] with the count checked: one result per episode of `job`, or a
