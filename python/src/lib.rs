@@ -436,6 +436,7 @@ fn validate<'py>(
     let opts = ValidateOptions {
         physics,
         keep_traces: false,
+        noise_key: 0,
     };
     let v = interruptible(py, |stop| {
         validate_episode_until(&sc, &sc.obstacles, &opts, stop)

@@ -119,6 +119,7 @@ fn single(
     let opts = ValidateOptions {
         physics,
         keep_traces: a.out.is_some(),
+        noise_key: 0,
     };
     let v = validate_episode(sc, &sc.obstacles, &opts)?;
     let doc = ValidationDoc::new(sc, &v, &physics);
@@ -167,6 +168,7 @@ fn many(
     let opts = ValidateOptions {
         physics,
         keep_traces: false,
+        noise_key: 0,
     };
     let stop = Arc::new(AtomicBool::new(false));
     install_ctrlc(&stop, "field", "the fields validated so far are reported");

@@ -497,6 +497,7 @@ mod tests {
         let opts = ValidateOptions {
             physics: set,
             keep_traces: false,
+            noise_key: 0,
         };
         let v = validate_episode(&sc, &sc.obstacles, &opts).unwrap();
         let doc = ValidationDoc::new(&sc, &v, &set);

@@ -219,7 +219,19 @@ pub fn fly_fast<O: Observer<f64>>(
     obstacles: &[ObstacleSpec],
     obs: &mut O,
 ) -> Result<EpisodeSummary> {
-    let parts = Parts::new(sc, obstacles);
+    fly_fast_keyed(sc, obstacles, 0, obs)
+}
+
+/// [`fly_fast`] with the episode's noise key (docs/model.md 9.1; a random field's index), so
+/// that a disturbed field flies with the noise a sweep gives it.
+pub fn fly_fast_keyed<O: Observer<f64>>(
+    sc: &Scenario,
+    obstacles: &[ObstacleSpec],
+    noise_key: u32,
+    obs: &mut O,
+) -> Result<EpisodeSummary> {
+    let mut parts = Parts::new(sc, obstacles);
+    parts.params.disturbance.field = noise_key;
     let s = run_episode_moving(
         &parts.episode(sc),
         &parts.movement,
@@ -243,7 +255,19 @@ pub fn cosimulate<O: Observer<f64>>(
     set: &PhysicsSettings,
     obs: &mut O,
 ) -> Result<CoSim> {
-    let parts = Parts::new(sc, obstacles);
+    cosimulate_keyed(sc, obstacles, set, 0, obs)
+}
+
+/// [`cosimulate`] with the episode's noise key (see [`fly_fast_keyed`]).
+pub fn cosimulate_keyed<O: Observer<f64>>(
+    sc: &Scenario,
+    obstacles: &[ObstacleSpec],
+    set: &PhysicsSettings,
+    noise_key: u32,
+    obs: &mut O,
+) -> Result<CoSim> {
+    let mut parts = Parts::new(sc, obstacles);
+    parts.params.disturbance.field = noise_key;
     let world = UavWorld::build(sc, obstacles, set)?;
     let centers = parts.obstacles.iter().map(|o| o.center).collect();
     let mut stepper =

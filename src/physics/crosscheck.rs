@@ -6,7 +6,7 @@
 use crate::error::{Error, Result};
 use crate::output::trace::{Trace, TraceUntil};
 use crate::physics::contacts::{Body, Contact, ContactKind, NearMiss};
-use crate::physics::cosim::{cosimulate, fly_fast};
+use crate::physics::cosim::{cosimulate_keyed, fly_fast_keyed};
 use crate::physics::world::PhysicsSettings;
 use crate::scenario::{FieldSpec, ObstacleSpec, Scenario};
 use crate::sim::{CollisionKind, EpisodeSummary, Outcome};
@@ -24,6 +24,9 @@ pub struct ValidateOptions {
     pub physics: PhysicsSettings,
     /// Keep both trajectories in the result (for `--out`).
     pub keep_traces: bool,
+    /// The episode's noise key (docs/model.md 9.1): the random field's index, as a sweep
+    /// flies it; 0 for the scenario's own obstacles.
+    pub noise_key: u32,
 }
 
 /// Why the two verdicts differ.
@@ -133,7 +136,7 @@ pub fn validate_episode_until(
         trace: Trace::new(n),
         stop,
     };
-    let fast = fly_fast(sc, obstacles, &mut ft)?;
+    let fast = fly_fast_keyed(sc, obstacles, opts.noise_key, &mut ft)?;
     if stop.load(Ordering::Relaxed) {
         return Err(interrupted());
     }
@@ -141,7 +144,7 @@ pub fn validate_episode_until(
         trace: Trace::new(n),
         stop,
     };
-    let co = cosimulate(sc, obstacles, &opts.physics, &mut ct)?;
+    let co = cosimulate_keyed(sc, obstacles, &opts.physics, opts.noise_key, &mut ct)?;
     if stop.load(Ordering::Relaxed) {
         return Err(interrupted());
     }
@@ -409,6 +412,7 @@ pub fn validate_fields_each(
                         &obstacles,
                         &ValidateOptions {
                             keep_traces: false,
+                            noise_key: k as u32,
                             ..*opts
                         },
                         stop,

@@ -12,7 +12,7 @@ pub mod crosscheck;
 pub mod world;
 
 pub use contacts::{Body, Contact, ContactKind, NearMiss};
-pub use cosim::{cosimulate, fly_fast, CoSim, PhysicsFault};
+pub use cosim::{cosimulate, cosimulate_keyed, fly_fast, fly_fast_keyed, CoSim, PhysicsFault};
 pub use crosscheck::{
     max_validation_fields, validate_episode, validate_episode_until, validate_fields,
     validate_fields_each, Agreement, Disagreement, FieldValidation, ValidateOptions, Validation,

@@ -325,3 +325,35 @@ fn the_binary_flies_and_sweeps_a_disturbed_scenario() {
         assert_eq!(sweep(isa.name(), isa.name()), scalar, "{}", isa.name());
     }
 }
+
+#[test]
+fn validate_flies_each_random_field_with_that_fields_noise() {
+    use swarmfield::physics::{fly_fast_keyed, validate_episode, validate_fields, ValidateOptions};
+    use swarmfield::sim::NoObserver;
+    let sc = all_on(&Scenario::default_paper());
+    let opts = ValidateOptions::default();
+    let stop = std::sync::atomic::AtomicBool::new(false);
+    let rows = validate_fields(&sc, &sc.field_spec(), 3, 2, &opts, &|| {}, &stop).unwrap();
+    for r in &rows {
+        let keyed = ValidateOptions {
+            noise_key: r.index as u32,
+            ..opts
+        };
+        let v = validate_episode(&sc, &r.obstacles, &keyed).unwrap();
+        assert_eq!(v.fast.outcome, r.fast_outcome, "field {}", r.index);
+        assert_eq!(
+            v.max_position_diff_before_contact.to_bits(),
+            r.max_position_diff_before_contact.to_bits(),
+            "field {}",
+            r.index
+        );
+    }
+    // The key matters: field 1's obstacles flown with field 0's noise fly otherwise.
+    let obstacles = &rows[1].obstacles;
+    let a = fly_fast_keyed(&sc, obstacles, 1, &mut NoObserver).unwrap();
+    let b = fly_fast_keyed(&sc, obstacles, 0, &mut NoObserver).unwrap();
+    assert_ne!(
+        a.formation_error_integral.to_bits(),
+        b.formation_error_integral.to_bits()
+    );
+}
