@@ -686,6 +686,7 @@ mod tests {
             offsets: vec![V2::zero()],
             targets: vec![V2::of(TARGET)],
             desired: vec![],
+            link_loss: vec![],
         }
     }
 

@@ -4,6 +4,7 @@
 //! bit for bit as a scenario without it. [`Disturbed`] is the per-candidate numeric form the
 //! episode steps read (inside [`crate::model::Params`]).
 
+use super::graph::Graph;
 use super::params::{limits, num, require_at_most, require_finite, require_nonneg, ParamError};
 use crate::real::Real;
 use serde::{Deserialize, Serialize};
@@ -54,7 +55,7 @@ impl Default for Sensing {
 }
 
 /// `[disturbance.comm]`: the links of the communication graph (docs/model.md 9.3).
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct Comm {
     /// Probability that a message on a directed edge is lost at a step (-), in [0, 1]; 1
@@ -63,6 +64,20 @@ pub struct Comm {
     /// Every delivered message carries the sender's state from this many steps ago (steps),
     /// an integer >= 0, below the mission's steps and at most 10000. Default 0.
     pub delay_steps: u32,
+    /// `[[disturbance.comm.link]]`: edges whose loss differs from `loss`. Default none.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub link: Vec<LinkLoss>,
+}
+
+/// One `[[disturbance.comm.link]]`: the loss of one edge of the graph, in both directions.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct LinkLoss {
+    /// The edge's two UAVs, numbered from 1 as in the scenario's `[[uav]]` list.
+    pub uavs: [u32; 2],
+    /// Probability that a message on this edge (either direction) is lost at a step (-), in
+    /// [0, 1]; it replaces `comm.loss` on this edge. 1 removes the edge.
+    pub loss: f64,
 }
 
 /// `[disturbance.wind]`: an acceleration on every UAV (docs/model.md 9.4).
@@ -98,7 +113,7 @@ pub struct Actuation {
 }
 
 /// The `[disturbance]` block: all off by default.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, schemars::JsonSchema)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct Disturbance {
     pub sensing: Sensing,
@@ -136,6 +151,7 @@ impl Disturbance {
             && s.bearing_sigma == 0.0
             && s.detection_probability == 1.0
             && self.comm.loss == 0.0
+            && self.comm.link.iter().all(|l| l.loss == 0.0)
             && self.comm.delay_steps == 0
             && self.wind.mean == [0.0, 0.0]
             && self.wind.gust_sigma == 0.0
@@ -162,6 +178,9 @@ impl Disturbance {
         }
         require_unit("sensing.detection_probability", s.detection_probability)?;
         require_unit("comm.loss", self.comm.loss)?;
+        for (k, l) in self.comm.link.iter().enumerate() {
+            require_unit(&format!("comm.link[{}].loss", k + 1), l.loss)?;
+        }
         let k = self.comm.delay_steps;
         let bound = DELAY_STEPS_MAX.min(max_steps.saturating_sub(1));
         if k > bound {
@@ -216,6 +235,79 @@ impl Disturbance {
     }
 }
 
+impl Disturbance {
+    /// Checks that every `[[disturbance.comm.link]]` names an edge of `graph` once; the error
+    /// names the entry as `comm.link[2].uavs` (1-based).
+    pub fn check_links(&self, graph: &Graph) -> Result<(), ParamError> {
+        let n = graph.n();
+        let mut seen = Vec::with_capacity(self.comm.link.len());
+        for (k, l) in self.comm.link.iter().enumerate() {
+            let field = format!("comm.link[{}].uavs", k + 1);
+            let [a, b] = l.uavs;
+            for u in [a, b] {
+                if u == 0 || u as usize > n {
+                    return Err(ParamError::new(
+                        &field,
+                        format!("UAV {u} does not exist: UAVs are numbered 1 to {n}"),
+                    ));
+                }
+            }
+            if a == b {
+                return Err(ParamError::new(
+                    &field,
+                    format!("names UAV {a} twice: a link joins two different UAVs"),
+                ));
+            }
+            if graph.a(a as usize - 1, b as usize - 1) == 0 {
+                return Err(ParamError::new(
+                    &field,
+                    format!("UAVs {a} and {b} are not neighbours in the graph: only its edges carry messages"),
+                ));
+            }
+            let key = (a.min(b), a.max(b));
+            if let Some(first) = seen.iter().position(|&s| s == key) {
+                return Err(ParamError::new(
+                    &field,
+                    format!(
+                        "the link {}-{} is already given by comm.link[{}]",
+                        key.0,
+                        key.1,
+                        first + 1
+                    ),
+                ));
+            }
+            seen.push(key);
+        }
+        Ok(())
+    }
+
+    /// The warning when the links that never deliver (`loss = 1`, given or by `comm.loss`)
+    /// leave a graph that is not connected: the consensus then cannot hold the formation.
+    pub fn broken_graph_warning(&self, graph: &Graph) -> Option<String> {
+        let n = graph.n();
+        let loss = |i: usize, j: usize| {
+            self.comm
+                .link
+                .iter()
+                .find(|l| {
+                    let [a, b] = l.uavs;
+                    (a as usize, b as usize) == (i + 1, j + 1)
+                        || (a as usize, b as usize) == (j + 1, i + 1)
+                })
+                .map_or(self.comm.loss, |l| l.loss)
+        };
+        let kept = graph.without_edges(|i, j| loss(i, j) >= 1.0);
+        let lost = kept.n_edges() < graph.n_edges();
+        (lost && !kept.is_connected()).then(|| {
+            format!(
+                "disturbance.comm: the links with loss 1 leave a disconnected graph ({} of {} edges remain for {n} UAVs): the consensus cannot hold the formation together",
+                kept.n_edges(),
+                graph.n_edges()
+            )
+        })
+    }
+}
+
 /// The disturbances as the episode steps read them, converted to `T` and precomputed (docs/
 /// model.md 9). Part of a candidate's [`crate::model::Params`], so that per-candidate settings
 /// reach every backend the same way. `field` is the episode's noise key (the field index):
@@ -235,8 +327,10 @@ pub struct Disturbed<T> {
     pub detection_probability: T,
     /// Whether detections may be missed (`detection_probability < 1`).
     pub misses: bool,
+    /// Loss probability of every link without its own `[[disturbance.comm.link]]` (those are
+    /// in [`crate::model::Formation::link_loss`]).
     pub loss: T,
-    /// Whether messages may be lost (`loss > 0`).
+    /// Whether messages may be lost (`loss > 0` on some link).
     pub lossy: bool,
     pub delay_steps: u32,
     pub wind_mean: [T; 2],
@@ -273,7 +367,7 @@ impl<T: Real> Disturbed<T> {
             detection_probability: T::of(s.detection_probability),
             misses: s.detection_probability < 1.0,
             loss: T::of(d.comm.loss),
-            lossy: d.comm.loss > 0.0,
+            lossy: d.comm.loss > 0.0 || d.comm.link.iter().any(|l| l.loss > 0.0),
             delay_steps: d.comm.delay_steps,
             wind_mean: [T::of(w.mean[0]), T::of(w.mean[1])],
             gusty: w.gust_sigma > 0.0,
@@ -320,7 +414,7 @@ mod tests {
         assert!(err(d).starts_with("comm.loss"));
         let mut d = Disturbance::default();
         d.comm.delay_steps = 6000;
-        assert!(err(d).contains("at most 5999"), "{}", err(d));
+        assert!(err(d.clone()).contains("at most 5999"), "{}", err(d));
         let mut d = Disturbance::default();
         d.wind.mean = [0.0, 1e4];
         assert!(err(d).starts_with("wind.mean"));

@@ -1,6 +1,7 @@
 //! The formation as the law sees it: neighbour lists (from the graph), offsets delta_i and
 //! per-UAV targets x_g,i, converted to the float type of the run; and point obstacles.
 
+use crate::model::disturbance::LinkLoss;
 use crate::model::Graph;
 use crate::real::{Real, V2};
 
@@ -32,6 +33,9 @@ pub struct Formation<T> {
     pub targets: Vec<V2<T>>,
     /// Desired pair distances ||delta_i - delta_j|| for i < j in row order (m).
     pub desired: Vec<T>,
+    /// Per directed edge, aligned with `nbr_idx`: the loss probability of its
+    /// `[[disturbance.comm.link]]`, `None` for `comm.loss`. Empty when no link has its own.
+    pub link_loss: Vec<Option<T>>,
 }
 
 impl<T: Real> Formation<T> {
@@ -52,7 +56,40 @@ impl<T: Real> Formation<T> {
             offsets: offsets.iter().map(|&o| V2::of(o)).collect(),
             targets: targets.iter().map(|&t| V2::of(t)).collect(),
             desired,
+            link_loss: Vec::new(),
         }
+    }
+}
+
+impl<T: Real> Formation<T> {
+    /// This formation with the per-edge losses of `links` (1-based UAV pairs, both
+    /// directions; checked against the graph by the scenario).
+    pub fn with_link_loss(mut self, links: &[LinkLoss]) -> Self {
+        if links.is_empty() {
+            return self;
+        }
+        self.link_loss = vec![None; self.nbr_idx.len()];
+        for i in 0..self.nbr_start.len() - 1 {
+            for e in self.nbr_start[i] as usize..self.nbr_start[i + 1] as usize {
+                let j = self.nbr_idx[e] as usize;
+                let own = links.iter().find(|l| {
+                    let [a, b] = l.uavs.map(|u| u as usize);
+                    (a, b) == (i + 1, j + 1) || (a, b) == (j + 1, i + 1)
+                });
+                self.link_loss[e] = own.map(|l| T::of(l.loss));
+            }
+        }
+        self
+    }
+
+    /// Loss probability of the message to UAV `i` from its `slot`-th neighbour (`None`: the
+    /// common `comm.loss`).
+    #[inline]
+    pub fn link_loss(&self, i: usize, slot: usize) -> Option<T> {
+        self.link_loss
+            .get(self.nbr_start[i] as usize + slot)
+            .copied()
+            .flatten()
     }
 }
 

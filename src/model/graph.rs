@@ -132,6 +132,31 @@ impl Graph {
         Ok(g)
     }
 
+    /// Whether every UAV is reachable from every other.
+    pub fn is_connected(&self) -> bool {
+        self.check_connected().is_ok()
+    }
+
+    /// Number of undirected edges.
+    pub fn n_edges(&self) -> usize {
+        self.adj.iter().filter(|&&a| a != 0).count() / 2
+    }
+
+    /// This graph without the edges `{i, j}` (0-based) for which `drop(i, j)` holds (asked
+    /// once per edge, `i < j`); the result may be disconnected.
+    pub fn without_edges(&self, mut drop: impl FnMut(usize, usize) -> bool) -> Self {
+        let mut adj = self.adj.clone();
+        for i in 0..self.n {
+            for j in (i + 1)..self.n {
+                if adj[i * self.n + j] != 0 && drop(i, j) {
+                    adj[i * self.n + j] = 0;
+                    adj[j * self.n + i] = 0;
+                }
+            }
+        }
+        Self { n: self.n, adj }
+    }
+
     fn check_connected(&self) -> Result<(), GraphError> {
         let mut seen = vec![false; self.n];
         let mut stack = vec![0usize];

@@ -189,7 +189,7 @@ impl SettingsDoc {
             scenario: sc.name.clone(),
             scenario_hash: scenario_hash(sc),
             seed: s.seed,
-            disturbance: (!sc.disturbance.is_off()).then_some(sc.disturbance),
+            disturbance: (!sc.disturbance.is_off()).then(|| sc.disturbance.clone()),
         }
     }
 

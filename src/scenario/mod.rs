@@ -182,6 +182,10 @@ impl Scenario {
             .transpose()?;
         let max_steps = (raw.sim.t_max / raw.sim.dt).round() as u32;
         ck.check_block("disturbance", raw.disturbance.validate(max_steps))?;
+        ck.check_block("disturbance", raw.disturbance.check_links(&graph))?;
+        if let Some(w) = raw.disturbance.broken_graph_warning(&graph) {
+            warnings.push(w);
+        }
         if let Some(spec) = &random_field {
             let starts: Vec<_> = uavs.iter().map(|u| u.start).collect();
             let targets: Vec<_> = uavs.iter().map(|u| u.target).collect();
@@ -249,6 +253,7 @@ impl Scenario {
     pub fn formation<T: Real>(&self) -> Formation<T> {
         let offsets: Vec<_> = self.uavs.iter().map(|u| u.offset).collect();
         Formation::new(&self.graph, &offsets, &self.targets())
+            .with_link_loss(&self.disturbance.comm.link)
     }
 
     pub fn obstacles<T: Real>(&self) -> Vec<Obstacle<T>> {

@@ -113,11 +113,12 @@ pub(crate) fn disturbed_law<T: Real>(
     // A message sent now carries the state of `delay` steps ago (the first state before then).
     let sent = (k.saturating_sub(d.delay_steps) % slots) as usize * n;
     for i in 0..n {
-        for &j in f.neighbours(i) {
+        for (slot, &j) in f.neighbours(i).iter().enumerate() {
             let j = j as usize;
-            let delivered = !d.lossy || {
+            let loss = f.link_loss(i, slot).unwrap_or(d.loss);
+            let delivered = !d.lossy || loss == T::zero() || {
                 let w = draw(d.seed, d.field, k, i as u32, Stream::Link, j as u32);
-                uniform::<T>(w[0]) >= d.loss
+                uniform::<T>(w[0]) >= loss
             };
             let e = i * n + j;
             if delivered {

@@ -360,6 +360,7 @@ impl<'a, const W: usize> Group<'a, W> {
             offsets: f.offsets.iter().map(|&o| splat_v2(o)).collect(),
             targets: f.targets.iter().map(|&t| splat_v2(t)).collect(),
             desired: f.desired.iter().map(|&d| F32s::splat(d)).collect(),
+            link_loss: Vec::new(),
         };
         let obstacles = first
             .obstacles

@@ -36,7 +36,7 @@ impl Candidate {
     /// The `Params` it flies with on scenario `sc`: the weights and settings over the
     /// scenario's blocks. Every backend derives per-candidate parameters from this.
     pub fn params<T: crate::real::Real>(&self, sc: &Scenario) -> crate::model::Params<T> {
-        let (mut phys, mut ctl, mut dist) = (sc.phys, sc.controller, sc.disturbance);
+        let (mut phys, mut ctl, mut dist) = (sc.phys, sc.controller, sc.disturbance.clone());
         ctl.weights = self.weights;
         self.settings.apply(&mut phys, &mut ctl, &mut dist);
         crate::model::Params::new(&sc.sim, &phys, &ctl).disturbed(&sc.sim, &dist)

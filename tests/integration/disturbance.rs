@@ -26,6 +26,20 @@ impl<T: Real> Observer<T> for Bits {
     }
 }
 
+/// Largest `| ||x_i - x_j|| - desired |` over a flight (m), per listed pair.
+struct PairError {
+    pairs: Vec<(usize, usize, f64)>,
+    max: Vec<f64>,
+}
+impl<T: Real> Observer<T> for PairError {
+    fn state(&mut self, _: u32, _: f64, x: &[V2<T>], _: &[V2<T>], _: &[V2<T>], _: &[Memory<T>]) {
+        for (m, &(i, j, d)) in self.max.iter_mut().zip(&self.pairs) {
+            let (dx, dy) = (x[i].x.f64() - x[j].x.f64(), x[i].y.f64() - x[j].y.f64());
+            *m = m.max(((dx * dx + dy * dy).sqrt() - d).abs());
+        }
+    }
+}
+
 fn set(sc: &Scenario, pairs: &[(&str, toml::Value)]) -> Scenario {
     let mut sc = sc.clone();
     for (k, v) in pairs {
@@ -243,6 +257,78 @@ fn links_that_never_deliver_break_the_formation_of_a_line_graph() {
         b.max_spacing_change,
         a.max_spacing_change
     );
+}
+
+#[test]
+fn a_bridge_link_that_never_delivers_breaks_the_formation_and_is_named() {
+    let line = "name = \"line\"\n[graph]\nfamily = \"path\"\n\
+        [[uav]]\nstart = [0.0, 0.0]\ntarget = [20.0, 20.0]\nvelocity = [0.0, 0.0]\n\
+        [[uav]]\nstart = [-1.0, 0.0]\ntarget = [19.0, 20.0]\nvelocity = [1.0, 0.0]\n\
+        [[uav]]\nstart = [-2.0, 0.0]\ntarget = [18.0, 20.0]\nvelocity = [0.0, 1.0]\n\
+        [[uav]]\nstart = [-3.0, 0.0]\ntarget = [17.0, 20.0]\nvelocity = [1.0, 1.0]\n";
+    let with_link = |a: u32, b: u32, loss: f64| {
+        format!("{line}[[disturbance.comm.link]]\nuavs = [{a}, {b}]\nloss = {loss}\n")
+    };
+    let clean = Scenario::from_toml(line, "line.toml").unwrap();
+    // The middle edge 2-3 is a bridge of the path 1-2-3-4; 1-2 is one too, 3-4 as well, and
+    // losing 2-3 is the case that splits the formation in halves.
+    let cut = Scenario::from_toml(&with_link(3, 2, 1.0), "cut.toml").unwrap();
+    assert!(
+        cut.warnings.iter().any(|w| w.contains("disconnected")),
+        "{:?}",
+        cut.warnings
+    );
+    // The same link at loss 0 is the clean flight, bit for bit.
+    let kept = Scenario::from_toml(&with_link(2, 3, 0.0), "kept.toml").unwrap();
+    assert!(kept.warnings.iter().all(|w| !w.contains("disconnected")));
+    let mut a = Bits(Vec::new());
+    let mut b = Bits(Vec::new());
+    fly::<f64, _>(&clean, &mut a);
+    fly::<f64, _>(&kept, &mut b);
+    assert!(a.0 == b.0, "a link at loss 0 changed the flight");
+    let a = fly::<f64, _>(&clean, &mut swarmfield::sim::NoObserver);
+    let b = fly::<f64, _>(&cut, &mut swarmfield::sim::NoObserver);
+    assert!(
+        b.formation_error_integral > 3.0 * a.formation_error_integral,
+        "formation error {} with the bridge lost vs {} with none",
+        b.formation_error_integral,
+        a.formation_error_integral
+    );
+    // Only the bridge: the halves' own edges still deliver, so the pairs 1-2 and 3-4 keep
+    // closer to their spacing than the pair across the cut.
+    let desired = cut.formation::<f64>().desired;
+    let mut worst = PairError {
+        pairs: vec![(0, 1, desired[0]), (1, 2, desired[3])],
+        max: vec![0.0; 2],
+    };
+    fly::<f64, _>(&cut, &mut worst);
+    let [m_a, m_b] = [worst.max[0], worst.max[1]];
+    assert!(
+        m_a < m_b,
+        "pair 1-2 {m_a} m off its spacing vs pair 2-3 {m_b} m"
+    );
+    // Bad links: one line naming the entry.
+    for (toml, expect) in [
+        (
+            with_link(1, 3, 1.0),
+            "comm.link[1].uavs: UAVs 1 and 3 are not neighbours",
+        ),
+        (with_link(2, 2, 1.0), "names UAV 2 twice"),
+        (with_link(2, 5, 1.0), "UAV 5 does not exist"),
+        (with_link(2, 3, 1.5), "comm.link[1].loss: is a probability"),
+        (
+            format!(
+                "{}[[disturbance.comm.link]]\nuavs = [2, 3]\nloss = 0.5\n",
+                with_link(3, 2, 1.0)
+            ),
+            "comm.link[2].uavs: the link 2-3 is already given by comm.link[1]",
+        ),
+    ] {
+        let e = Scenario::from_toml(&toml, "bad.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(expect), "{e}");
+    }
 }
 
 #[test]
