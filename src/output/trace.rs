@@ -15,6 +15,9 @@ pub struct Sample {
     pub v: [f64; 2],
     pub u: [f64; 2],
     pub mode: Mode,
+    /// What the UAV measured of itself at this state and flew on, `[x, y, vx, vy]` (m, m/s):
+    /// only on runs with a disturbance on, and not for the final state.
+    pub measured: Option<[f64; 4]>,
 }
 
 impl Sample {
@@ -33,8 +36,18 @@ impl Sample {
             v: v[i].to_f64(),
             u: u[i].to_f64(),
             mode: mem[i].mode,
+            measured: None,
         }
     }
+}
+
+/// The measurements of one step as the trace keeps them, `[x, y, vx, vy]` per UAV.
+fn measured_rows<T: Real>(x: &[V2<T>], v: &[V2<T>], out: &mut Vec<[f64; 4]>) {
+    out.clear();
+    out.extend(x.iter().zip(v).map(|(x, v)| {
+        let (x, v) = (x.to_f64(), v.to_f64());
+        [x[0], x[1], v[0], v[1]]
+    }));
 }
 
 /// Every state of a run, `samples[k * n + i]`.
@@ -42,6 +55,8 @@ impl Sample {
 pub struct Trace {
     pub n: usize,
     pub samples: Vec<Sample>,
+    /// The measurements reported for the state not yet recorded.
+    pending: Vec<[f64; 4]>,
 }
 
 impl Trace {
@@ -49,7 +64,12 @@ impl Trace {
         Self {
             n,
             samples: Vec::new(),
+            pending: Vec::new(),
         }
+    }
+    /// Whether the run recorded measurements (a disturbance was on).
+    pub fn has_measurements(&self) -> bool {
+        self.samples.iter().any(|s| s.measured.is_some())
     }
     pub fn steps(&self) -> usize {
         self.samples.len().checked_div(self.n).unwrap_or(0)
@@ -58,7 +78,8 @@ impl Trace {
         &self.samples[k * self.n + i]
     }
 
-    /// `t,uav,x,y,vx,vy,ux,uy,mode` with 1-based UAV numbers.
+    /// `t,uav,x,y,vx,vy,ux,uy,mode` with 1-based UAV numbers, and
+    /// `x_meas,y_meas,vx_meas,vy_meas` after them when the run recorded measurements.
     pub fn write_csv<W: Write>(&self, w: W) -> std::io::Result<()> {
         self.write_csv_every(w, 1)
     }
@@ -66,10 +87,11 @@ impl Trace {
     /// [`Trace::write_csv`] of every `every`-th state (steps 0, K, 2K, ...; `every` >= 1), the
     /// rows [`CsvTrace`] writes with the same `every`.
     pub fn write_csv_every<W: Write>(&self, mut w: W, every: u32) -> std::io::Result<()> {
-        writeln!(w, "{TRAJECTORY_CSV_HEADER}")?;
+        let measured = self.has_measurements();
+        write_header(&mut w, measured)?;
         for k in (0..self.steps()).step_by(every.max(1) as usize) {
             for i in 0..self.n {
-                write_sample_row(&mut w, self.at(k, i), i)?;
+                write_sample_row(&mut w, self.at(k, i), i, measured)?;
             }
         }
         Ok(())
@@ -227,6 +249,11 @@ impl<T: Real, A: Observer<T>, B: Observer<T>> Observer<T> for Both<'_, A, B> {
         self.1.state(step, t, x, v, u, mem);
     }
 
+    fn measured(&mut self, step: u32, x: &[V2<T>], v: &[V2<T>]) {
+        self.0.measured(step, x, v);
+        self.1.measured(step, x, v);
+    }
+
     fn stop_requested(&self) -> bool {
         self.0.stop_requested() || self.1.stop_requested()
     }
@@ -234,10 +261,26 @@ impl<T: Real, A: Observer<T>, B: Observer<T>> Observer<T> for Both<'_, A, B> {
 
 /// Header line of `trajectory.csv` (no newline).
 pub const TRAJECTORY_CSV_HEADER: &str = "t,uav,x,y,vx,vy,ux,uy,mode";
+/// The columns a disturbed run adds after [`TRAJECTORY_CSV_HEADER`]: the measured own state.
+pub const TRAJECTORY_CSV_MEASURED: &str = "x_meas,y_meas,vx_meas,vy_meas";
 
-/// One `trajectory.csv` row of UAV `uav` (0-based; written 1-based) with its newline.
-fn write_sample_row<W: Write>(mut w: W, s: &Sample, uav: usize) -> std::io::Result<()> {
-    writeln!(
+fn write_header<W: Write>(mut w: W, measured: bool) -> std::io::Result<()> {
+    if measured {
+        writeln!(w, "{TRAJECTORY_CSV_HEADER},{TRAJECTORY_CSV_MEASURED}")
+    } else {
+        writeln!(w, "{TRAJECTORY_CSV_HEADER}")
+    }
+}
+
+/// One `trajectory.csv` row of UAV `uav` (0-based; written 1-based) with its newline; with
+/// `measured`, the measurement columns (empty where the state has none).
+fn write_sample_row<W: Write>(
+    mut w: W,
+    s: &Sample,
+    uav: usize,
+    measured: bool,
+) -> std::io::Result<()> {
+    write!(
         w,
         "{:.4},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{}",
         s.t,
@@ -249,7 +292,12 @@ fn write_sample_row<W: Write>(mut w: W, s: &Sample, uav: usize) -> std::io::Resu
         s.u[0],
         s.u[1],
         s.mode.name()
-    )
+    )?;
+    match (measured, s.measured) {
+        (false, _) => writeln!(w),
+        (true, None) => writeln!(w, ",,,,"),
+        (true, Some(m)) => writeln!(w, ",{:.6},{:.6},{:.6},{:.6}", m[0], m[1], m[2], m[3]),
+    }
 }
 
 /// Writes `trajectory.csv` while the episode flies, so its memory does not grow with the run;
@@ -259,21 +307,27 @@ pub struct CsvTrace<W: Write> {
     w: W,
     every: u32,
     error: Option<std::io::Error>,
+    /// `None` until the first state; then whether the rows carry measurements (a disturbed
+    /// run measures before its first state).
+    measured: Option<bool>,
+    pending: Vec<[f64; 4]>,
 }
 
 impl<W: Write> CsvTrace<W> {
-    /// Writes the header at once; rows of every state.
+    /// Rows of every state.
     pub fn new(w: W) -> Self {
         Self::every(w, 1)
     }
 
-    /// Writes the header at once; rows of steps 0, `every`, 2 `every`, ... (`every` >= 1).
-    pub fn every(mut w: W, every: u32) -> Self {
-        let error = writeln!(w, "{TRAJECTORY_CSV_HEADER}").err();
+    /// Rows of steps 0, `every`, 2 `every`, ... (`every` >= 1). The header is written with
+    /// the first state, when it is known whether the run measures.
+    pub fn every(w: W, every: u32) -> Self {
         Self {
             w,
             every: every.max(1),
-            error,
+            error: None,
+            measured: None,
+            pending: Vec::new(),
         }
     }
 
@@ -296,11 +350,28 @@ impl<T: Real, W: Write> Observer<T> for CsvTrace<W> {
         u: &[V2<T>],
         mem: &[Memory<T>],
     ) {
+        let first = self.measured.is_none();
+        let measured = *self.measured.get_or_insert(!self.pending.is_empty());
+        if first {
+            self.error = write_header(&mut self.w, measured).err();
+        }
+        let pending = std::mem::take(&mut self.pending);
         if self.error.is_some() || step % self.every != 0 {
             return;
         }
         let w = &mut self.w;
-        self.error = write_samples(t, x, v, u, mem, |s, i| write_sample_row(&mut *w, s, i)).err();
+        self.error = write_samples(t, x, v, u, mem, |s, i| {
+            let s = Sample {
+                measured: pending.get(i).copied(),
+                ..*s
+            };
+            write_sample_row(&mut *w, &s, i, measured)
+        })
+        .err();
+    }
+
+    fn measured(&mut self, _step: u32, x: &[V2<T>], v: &[V2<T>]) {
+        measured_rows(x, v, &mut self.pending);
     }
 
     fn stop_requested(&self) -> bool {
@@ -319,8 +390,17 @@ impl<T: Real> Observer<T> for Trace {
         mem: &[Memory<T>],
     ) {
         for i in 0..x.len() {
-            self.samples.push(Sample::of(t, x, v, u, mem, i));
+            let measured = self.pending.get(i).copied();
+            self.samples.push(Sample {
+                measured,
+                ..Sample::of(t, x, v, u, mem, i)
+            });
         }
+        self.pending.clear();
+    }
+
+    fn measured(&mut self, _step: u32, x: &[V2<T>], v: &[V2<T>]) {
+        measured_rows(x, v, &mut self.pending);
     }
 }
 
@@ -341,6 +421,10 @@ impl<T: Real> Observer<T> for TraceUntil<'_> {
         mem: &[Memory<T>],
     ) {
         self.trace.state(step, t, x, v, u, mem);
+    }
+
+    fn measured(&mut self, step: u32, x: &[V2<T>], v: &[V2<T>]) {
+        self.trace.measured(step, x, v);
     }
 
     fn stop_requested(&self) -> bool {
@@ -393,6 +477,48 @@ mod tests {
             assert_eq!(rows, states * sc.n());
             npy.finish().unwrap();
         }
+    }
+
+    #[test]
+    fn a_disturbed_flight_records_what_each_uav_measured_beside_its_true_state() {
+        let sc = crate::scenario::Scenario::default_paper()
+            .with_setting("sensing.position_sigma", 0.2.into())
+            .unwrap();
+        let mut trace = Trace::new(sc.n());
+        fly::<f64, _>(&sc, &mut trace);
+        let last = trace.steps() - 1;
+        assert!(
+            trace.at(last, 0).measured.is_none(),
+            "the final state flies no law"
+        );
+        // Every other state has a measurement, off the true position by the noise and with
+        // the true velocity (no velocity noise).
+        let mut off = 0.0f64;
+        for k in 0..last {
+            for i in 0..sc.n() {
+                let s = trace.at(k, i);
+                let m = s.measured.expect("measured");
+                assert_eq!([m[2], m[3]], s.v);
+                off = off.max((m[0] - s.x[0]).abs());
+            }
+        }
+        assert!(off > 0.2 && off < 2.0, "largest position error {off} m");
+        // The streamed CSV has the same rows and the measurement columns.
+        let mut streamed = CsvTrace::every(Vec::new(), 5);
+        fly::<f64, _>(&sc, &mut streamed);
+        let mut recorded = Vec::new();
+        trace.write_csv_every(&mut recorded, 5).unwrap();
+        assert_eq!(streamed.w, recorded);
+        let text = String::from_utf8(recorded).unwrap();
+        assert!(text.starts_with(&format!(
+            "{TRAJECTORY_CSV_HEADER},{TRAJECTORY_CSV_MEASURED}\n"
+        )));
+        // An undisturbed flight keeps the plain header.
+        let mut plain = CsvTrace::new(Vec::new());
+        fly::<f64, _>(&crate::scenario::Scenario::default_paper(), &mut plain);
+        assert!(String::from_utf8(plain.w)
+            .unwrap()
+            .starts_with(&format!("{TRAJECTORY_CSV_HEADER}\n")));
     }
 
     #[test]

@@ -71,6 +71,13 @@ impl<T: Real> Perception<T> {
     }
 }
 
+impl<T> Perception<T> {
+    /// The own positions (m) and velocities (m/s) the UAVs measured at the last step.
+    pub(crate) fn measured(&self) -> (&[V2<T>], &[V2<T>]) {
+        (&self.xm, &self.vm)
+    }
+}
+
 /// Gaussian noise of sigma `s` on both axes of `x` from words `a`, `b` (nothing when `s == 0`,
 /// so an unused switch changes no bit).
 #[inline(always)]

@@ -31,6 +31,11 @@ pub trait Observer<T: Lane> {
         u: &[V2<T>],
         mem: &[Memory<T>],
     );
+    /// The own state every UAV measured at `step` (position m, velocity m/s) and flew its law
+    /// on: reported before that step's [`Observer::state`] on a run with a disturbance on
+    /// (docs/model.md 9.2), never otherwise. Default: ignored.
+    #[inline(always)]
+    fn measured(&mut self, _step: u32, _x: &[V2<T>], _v: &[V2<T>]) {}
     /// Whether the caller asks the run to end now (Ctrl-C), polled every [`STOP_CHECK_STEPS`]
     /// steps. A stopped run ends at that step with outcome Timeout; the caller that asked for
     /// the stop reports an interruption instead of the summary. Default: never.
@@ -383,6 +388,10 @@ pub fn run_episode_moving<T: Real, O: Observer<T>, S: Stepper<T>>(
         } else {
             control_law_with(p, f, obstacles, x, v, mem, k, u, &table)
         };
+        if disturbed {
+            let (xm, vm) = perception.measured();
+            obs.measured(k, xm, vm);
+        }
         match law {
             Ok(upd) => record_escape_entries(k, upd.escape_entered, escape),
             Err(nf) => {

@@ -346,10 +346,35 @@ fn the_binary_flies_and_sweeps_a_disturbed_scenario() {
     .unwrap();
     let p = path.to_str().unwrap();
     let run_dir = dir.path().join("run");
-    let o = swarmfield(&["run", p, "--out", run_dir.to_str().unwrap()], &[]);
+    let o = swarmfield(
+        &[
+            "run",
+            p,
+            "--out",
+            run_dir.to_str().unwrap(),
+            "--plot",
+            "--no-gif",
+        ],
+        &[],
+    );
     assert!(o.status.success(), "run: {}", text(&o.stderr));
     let resolved = read_text(&run_dir.join("scenario.resolved.toml"));
     assert!(resolved.contains("[disturbance.comm]"), "{resolved}");
+    // The flight's noisy estimates: columns of trajectory.csv and dots on the path map.
+    let csv = read_text(&run_dir.join("trajectory.csv"));
+    assert!(
+        csv.lines()
+            .next()
+            .unwrap()
+            .ends_with(",x_meas,y_meas,vx_meas,vy_meas"),
+        "{}",
+        csv.lines().next().unwrap()
+    );
+    let map = read_text(&run_dir.join("path_map.svg"));
+    assert!(
+        map.contains("measured position"),
+        "no measured positions drawn"
+    );
     // Per-candidate noise levels: lanes and scalar give the same candidates.csv.
     let sweep = |isa: &str, out: &str| {
         let out = dir.path().join(out);

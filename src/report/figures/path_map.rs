@@ -54,11 +54,40 @@ impl StaticFigure for PathMap<'_> {
                 raster,
             )?;
         }
+        if f.trace.has_measurements() {
+            draw_measured(&mut chart, f)?;
+        }
         let contacts = f.all_contacts();
         draw_markers(&mut chart, f, ppm, &contacts)?;
         legend(&leg, "Legend", &legend_rows(f, &contacts))?;
         Ok(())
     }
+}
+
+/// Time between two drawn measurements of a disturbed run (s): dense enough to show the noise,
+/// sparse enough not to hide the path.
+const MEASURED_EVERY_S: f64 = 0.25;
+
+/// The own positions each UAV measured (and flew on), as small pale dots in its colour.
+fn draw_measured<DB: DrawingBackend>(chart: &mut Chart<'_, DB>, f: &Flight) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    let stride = measured_stride(f);
+    for i in 0..f.scenario.n() {
+        let c = style::uav_color(i).mix(0.45);
+        let dots = (0..f.trace.steps())
+            .step_by(stride)
+            .filter_map(|k| f.trace.at(k, i).measured)
+            .map(|m| Circle::new((m[0], m[1]), 2, c.filled()));
+        chart.draw_series(dots)?;
+    }
+    Ok(())
+}
+
+/// States between two drawn measurements.
+fn measured_stride(f: &Flight) -> usize {
+    ((MEASURED_EVERY_S / f.scenario.sim.dt).round() as usize).max(1)
 }
 
 /// Start squares, target rings, end discs (where each UAV stopped: a trapped run is read from
@@ -136,6 +165,12 @@ fn legend_rows(f: &Flight, contacts: &[ContactMark]) -> Vec<(Glyph, String)> {
         ),
     ));
     rows.push((Glyph::End(grey), "end of the run".into()));
+    if f.trace.has_measurements() {
+        rows.push((
+            Glyph::Disc(grey),
+            format!("measured position (every {MEASURED_EVERY_S} s)"),
+        ));
+    }
     let entries: Vec<Vec<usize>> = (0..n).map(|i| f.escape_entries(i)).collect();
     let total: usize = entries.iter().map(Vec::len).sum();
     rows.push((
