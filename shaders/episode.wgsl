@@ -3,7 +3,8 @@
 //
 // This is the WGSL twin of the f32 instantiation of
 //   src/control/fields.rs, consensus.rs, avoidance.rs, law.rs (control_law and its steps),
-//   src/sim/episode.rs (run_episode_with's step loop and its steps)
+//   src/sim/noise.rs, disturb.rs (the disturbances' draws, disturbed_law, apply_actuation),
+//   src/sim/episode.rs (run_episode_moving's step loop and its steps)
 // with the same function names, written in the same order of operations (same loops, same
 // association of every sum and product). Change one, change the other. Buffer structs and
 // shared constants: keep in sync with src/tune/gpu/layout.rs (tests/gpu_shader.rs compares
@@ -58,6 +59,19 @@ const STATUS_FRESH: u32 = 0u;
 const STATUS_RUNNING: u32 = 1u;
 const STATUS_DONE: u32 = 2u;
 
+// Candidate.dist_flags (layout.rs: DIST_*): Disturbed::on, misses, lossy, gusty.
+const DIST_ON: u32 = 1u;
+const DIST_MISSES: u32 = 2u;
+const DIST_LOSSY: u32 = 4u;
+const DIST_GUSTY: u32 = 8u;
+
+// Words of an episode's disturbance state in `noise` (layout.rs: noise_words): the gust, then
+// per neighbour-list entry q the last delivered x, v and its age, then the ring of measured
+// states, delay_steps + 1 slots of n UAVs (x, v).
+const GUST_WORDS: u32 = 2u;
+const LINK_WORDS: u32 = 5u;
+const RING_WORDS: u32 = 4u;
+
 // Obstacle motion of a field (Field.motion).
 const MOTION_STILL: u32 = 0u;
 const MOTION_DRIFT: u32 = 1u;
@@ -108,7 +122,7 @@ struct Dispatch {
     n_fields: u32,
     cand_base: u32,
     chunk_steps: u32,
-    _pad0: u32,
+    noise_stride: u32,
     _pad1: u32,
     _pad2: u32,
 }
@@ -123,11 +137,27 @@ struct Scene {
     desired: array<f32, MAX_PAIRS>,
 }
 
+// The weights' law coefficients and the candidate's disturbances (Disturbed<f32>).
 struct Candidate {
     kp: f32,
     kv: f32,
     inv_2wc2: f32,
-    _pad: f32,
+    dist_flags: u32,
+    seed_lo: u32,
+    seed_hi: u32,
+    delay_steps: u32,
+    position_sigma: f32,
+    velocity_sigma: f32,
+    range_sigma: f32,
+    bearing_sigma: f32,
+    detection_probability: f32,
+    loss: f32,
+    actuation_noise: f32,
+    wind_mean: vec2<f32>,
+    gust_decay: f32,
+    gust_kick: f32,
+    gust_sigma: f32,
+    _pad: u32,
 }
 
 struct Obstacle {
@@ -140,7 +170,9 @@ struct Obstacle {
 struct Field {
     count: u32,
     motion: u32,
-    _pad: array<u32, 2>,
+    // The episode's noise key (the field's index, Disturbed::field).
+    key: u32,
+    _pad: u32,
     lo: vec2<f32>,
     hi: vec2<f32>,
     obstacles: array<Obstacle, MAX_OBSTACLES>,
@@ -205,6 +237,9 @@ struct EpisodeResult {
 @group(0) @binding(6) var<storage, read_write> uavs: array<UavState>;
 @group(0) @binding(7) var<storage, read_write> pairs: array<PairState>;
 @group(0) @binding(8) var<storage, read_write> results: array<EpisodeResult>;
+// Disturbance state kept between dispatches, dispatch.noise_stride words per episode (f32 as
+// their bits); unused without disturbances.
+@group(0) @binding(9) var<storage, read_write> noise: array<u32>;
 
 // Per-invocation copies of the hot state (Scratch::x, v, u and the modes of Memory).
 var<private> xs: array<vec2<f32>, MAX_UAVS>;
@@ -221,9 +256,34 @@ var<private> pbase: u32;
 var<private> escape_entered: u32;
 // Time (s) of the step being flown, as the obstacle motion reads it (motion_time).
 var<private> motion_t: f32;
+// Under disturbances (Perception): the episode's base in `noise`, the gust, the measured own
+// states, the swarm and the obstacles as the UAV being computed knows them.
+var<private> viewing: bool;
+var<private> nbase: u32;
+var<private> gust: vec2<f32>;
+var<private> xm: array<vec2<f32>, MAX_UAVS>;
+var<private> vm: array<vec2<f32>, MAX_UAVS>;
+var<private> view_x: array<vec2<f32>, MAX_UAVS>;
+var<private> view_v: array<vec2<f32>, MAX_UAVS>;
+var<private> seen: array<Obstacle, MAX_OBSTACLES>;
+var<private> seen_count: u32;
 
 fn has(flag: u32) -> bool {
     return (params.flags & flag) != 0u;
+}
+
+fn dist(flag: u32) -> bool {
+    return (cand.dist_flags & flag) != 0u;
+}
+
+// Rust's u32::saturating_sub / saturating_add.
+fn saturating_sub(a: u32, b: u32) -> u32 {
+    return select(a - b, 0u, b > a);
+}
+
+fn saturating_add(a: u32, b: u32) -> u32 {
+    let s = a + b;
+    return select(s, 0xFFFFFFFFu, s < a);
 }
 
 // V2::norm2 / norm / dot / perp, spelled out so no builtin reassociates them.
@@ -332,6 +392,179 @@ fn powf_f32(x: f32, y: f32) -> f32 {
     return exp_f32(y * ln_f32(x));
 }
 
+// ---- noise.rs ------------------------------------------------------------------------
+// Twin of src/sim/noise.rs (docs/model.md 9.1), same names and order of operations:
+// Philox4x32-10, the uniform of a word, Acklam's inverse normal (with ln_f32, the twin of
+// Real::ln_shared), and the polynomial cos / sin of the bearing noise. Straight-line code (the
+// Rust loops unrolled), since llvmpipe counts every loop iteration against its limit; the
+// constants are checked against Rust by tests/gpu_shader.rs.
+
+const PHILOX_M0: u32 = 0xD2511F53u;
+const PHILOX_M1: u32 = 0xCD9E8D57u;
+const PHILOX_W0: u32 = 0x9E3779B9u;
+const PHILOX_W1: u32 = 0xBB67AE85u;
+
+// Stream (the third counter word's high half) and the UAV word of the common gust.
+const STREAM_SENSING: u32 = 1u;
+const STREAM_ACTUATION: u32 = 2u;
+const STREAM_LINK: u32 = 3u;
+const STREAM_OBSTACLE: u32 = 4u;
+const STREAM_GUST: u32 = 5u;
+const COMMON: u32 = 0xFFFFFFFFu;
+
+// 2^-24: a uniform is an odd multiple of it.
+const UNIFORM_SCALE: f32 = 1.0 / 16777216.0;
+
+// Acklam's coefficients, each the f32 rounding of the f64 value as Rust's T::of rounds it.
+const ACKLAM_A0: f32 = -3.969683028665376e1;
+const ACKLAM_A1: f32 = 2.209460984245205e2;
+const ACKLAM_A2: f32 = -2.759285104469687e2;
+const ACKLAM_A3: f32 = 1.38357751867269e2;
+const ACKLAM_A4: f32 = -3.066479806614716e1;
+const ACKLAM_A5: f32 = 2.506628277459239;
+const ACKLAM_B0: f32 = -5.447609879822406e1;
+const ACKLAM_B1: f32 = 1.615858368580409e2;
+const ACKLAM_B2: f32 = -1.556989798598866e2;
+const ACKLAM_B3: f32 = 6.680131188771972e1;
+const ACKLAM_B4: f32 = -1.328068155288572e1;
+const ACKLAM_C0: f32 = -7.784894002430293e-3;
+const ACKLAM_C1: f32 = -3.223964580411365e-1;
+const ACKLAM_C2: f32 = -2.400758277161838;
+const ACKLAM_C3: f32 = -2.549732539343734;
+const ACKLAM_C4: f32 = 4.374664141464968;
+const ACKLAM_C5: f32 = 2.938163982698783;
+const ACKLAM_D0: f32 = 7.784695709041462e-3;
+const ACKLAM_D1: f32 = 3.224671290700398e-1;
+const ACKLAM_D2: f32 = 2.445134137142996;
+const ACKLAM_D3: f32 = 3.754408661907416;
+const ACKLAM_P_LOW: f32 = 0.02425;
+
+// 1 / k of the Taylor terms of sin (k = 210, 156, 110, 72, 42, 20, 6) and cos (k = 240, 182,
+// 132, 90, 56, 30, 12, 2), innermost first.
+const SIN_C0: f32 = 1.0 / 210.0;
+const SIN_C1: f32 = 1.0 / 156.0;
+const SIN_C2: f32 = 1.0 / 110.0;
+const SIN_C3: f32 = 1.0 / 72.0;
+const SIN_C4: f32 = 1.0 / 42.0;
+const SIN_C5: f32 = 1.0 / 20.0;
+const SIN_C6: f32 = 1.0 / 6.0;
+const COS_C0: f32 = 1.0 / 240.0;
+const COS_C1: f32 = 1.0 / 182.0;
+const COS_C2: f32 = 1.0 / 132.0;
+const COS_C3: f32 = 1.0 / 90.0;
+const COS_C4: f32 = 1.0 / 56.0;
+const COS_C5: f32 = 1.0 / 30.0;
+const COS_C6: f32 = 1.0 / 12.0;
+const COS_C7: f32 = 1.0 / 2.0;
+
+// (hi, lo) words of the 64-bit product a b. WGSL has no 64-bit integers: the product is
+// assembled from 16-bit halves, and every partial sum below stays under 2^32.
+fn mulhilo(a: u32, b: u32) -> vec2<u32> {
+    let a0 = a & 0xFFFFu;
+    let a1 = a >> 16u;
+    let b0 = b & 0xFFFFu;
+    let b1 = b >> 16u;
+    let t = a0 * b0;
+    let m1 = a1 * b0 + (t >> 16u);
+    let m2 = a0 * b1 + (m1 & 0xFFFFu);
+    return vec2<u32>(a1 * b1 + (m1 >> 16u) + (m2 >> 16u), a * b);
+}
+
+// One Philox round under key k.
+fn philox_round(c: vec4<u32>, k: vec2<u32>) -> vec4<u32> {
+    let p0 = mulhilo(PHILOX_M0, c.x);
+    let p1 = mulhilo(PHILOX_M1, c.z);
+    return vec4<u32>(p1.x ^ c.y ^ k.x, p1.y, p0.x ^ c.w ^ k.y, p0.y);
+}
+
+// Philox4x32 with 10 rounds: four random words for counter ctr under key key.
+fn philox4x32_10(ctr: vec4<u32>, key: vec2<u32>) -> vec4<u32> {
+    let w = vec2<u32>(PHILOX_W0, PHILOX_W1);
+    var k = key;
+    var c = philox_round(ctr, k);
+    k += w;
+    c = philox_round(c, k);
+    k += w;
+    c = philox_round(c, k);
+    k += w;
+    c = philox_round(c, k);
+    k += w;
+    c = philox_round(c, k);
+    k += w;
+    c = philox_round(c, k);
+    k += w;
+    c = philox_round(c, k);
+    k += w;
+    c = philox_round(c, k);
+    k += w;
+    c = philox_round(c, k);
+    k += w;
+    c = philox_round(c, k);
+    return c;
+}
+
+// The four words of draw (step, uav, stream, index) of the episode with noise key `field`
+// under `seed` (low, high word).
+fn draw(seed: vec2<u32>, field: u32, step: u32, uav: u32, stream: u32, index: u32) -> vec4<u32> {
+    return philox4x32_10(vec4<u32>(step, uav, (stream << 16u) | (index & 0xFFFFu), field), seed);
+}
+
+// w as a uniform number in (0, 1): (2 (w >> 9) + 1) 2^-24, exact. Rust's `uniform`: in WGSL that
+// name is the address space of `var<uniform>`.
+fn uniform01(w: u32) -> f32 {
+    return f32((w >> 9u) * 2u + 1u) * UNIFORM_SCALE;
+}
+
+// The lower-tail formula at p in (0, P_LOW): q = sqrt(-2 ln p), C(q) / D(q).
+fn tail(p: f32) -> f32 {
+    let q = sqrt(-2.0 * ln_f32(p));
+    let num = ((((ACKLAM_C0 * q + ACKLAM_C1) * q + ACKLAM_C2) * q + ACKLAM_C3) * q + ACKLAM_C4) * q + ACKLAM_C5;
+    let den = (((ACKLAM_D0 * q + ACKLAM_D1) * q + ACKLAM_D2) * q + ACKLAM_D3) * q + 1.0;
+    return num / den;
+}
+
+// The standard normal quantile of p in (0, 1) (Acklam), odd about 1/2.
+fn inverse_normal(p: f32) -> f32 {
+    if p < ACKLAM_P_LOW {
+        return tail(p);
+    } else if p > 1.0 - ACKLAM_P_LOW {
+        return -tail(1.0 - p);
+    }
+    let q = p - 0.5;
+    let r = q * q;
+    let num = (((((ACKLAM_A0 * r + ACKLAM_A1) * r + ACKLAM_A2) * r + ACKLAM_A3) * r + ACKLAM_A4) * r + ACKLAM_A5) * q;
+    let den = ((((ACKLAM_B0 * r + ACKLAM_B1) * r + ACKLAM_B2) * r + ACKLAM_B3) * r + ACKLAM_B4) * r + 1.0;
+    return num / den;
+}
+
+// w as a standard normal number.
+fn normal(w: u32) -> f32 {
+    return inverse_normal(uniform01(w));
+}
+
+// (cos a, sin a) by their Taylor series to a^16 and a^15 in Horner form (add and mul only).
+fn cos_sin(a: f32) -> vec2<f32> {
+    let a2 = a * a;
+    var s = 1.0;
+    s = 1.0 - a2 * SIN_C0 * s;
+    s = 1.0 - a2 * SIN_C1 * s;
+    s = 1.0 - a2 * SIN_C2 * s;
+    s = 1.0 - a2 * SIN_C3 * s;
+    s = 1.0 - a2 * SIN_C4 * s;
+    s = 1.0 - a2 * SIN_C5 * s;
+    s = 1.0 - a2 * SIN_C6 * s;
+    var c = 1.0;
+    c = 1.0 - a2 * COS_C0 * c;
+    c = 1.0 - a2 * COS_C1 * c;
+    c = 1.0 - a2 * COS_C2 * c;
+    c = 1.0 - a2 * COS_C3 * c;
+    c = 1.0 - a2 * COS_C4 * c;
+    c = 1.0 - a2 * COS_C5 * c;
+    c = 1.0 - a2 * COS_C6 * c;
+    c = 1.0 - a2 * COS_C7 * c;
+    return vec2<f32>(c, a * s);
+}
+
 // ---- fields.rs -------------------------------------------------------------------------
 
 fn attraction(x: vec2<f32>, goal: vec2<f32>) -> vec2<f32> {
@@ -409,26 +642,57 @@ fn barrier_gradient(r: f32, big_r: f32, rel: vec2<f32>) -> vec2<f32> {
 // ---- consensus.rs ----------------------------------------------------------------------
 
 fn consensus(i: u32, goal: vec2<f32>) -> vec2<f32> {
-    let ei = xs[i] - scene.offsets[i];
+    let ei = law_x(i) - scene.offsets[i];
     var dp = vec2<f32>(0.0, 0.0);
     var dv = vec2<f32>(0.0, 0.0);
     for (var q = scene.nbr_start[i]; q < scene.nbr_start[i + 1u]; q++) {
         let j = scene.nbr_idx[q];
-        dp += ei - (xs[j] - scene.offsets[j]);
-        dv += vs[i] - vs[j];
+        dp += ei - (law_x(j) - scene.offsets[j]);
+        dv += law_v(i) - law_v(j);
     }
-    return -(dp * cand.kp) - dv * cand.kv - (xs[i] - goal) * params.alpha - vs[i] * params.alpha_v;
+    return -(dp * cand.kp) - dv * cand.kv - (law_x(i) - goal) * params.alpha - law_v(i) * params.alpha_v;
 }
 
 fn velocity_disagreement(i: u32) -> vec2<f32> {
     var dv = vec2<f32>(0.0, 0.0);
     for (var q = scene.nbr_start[i]; q < scene.nbr_start[i + 1u]; q++) {
-        dv += vs[i] - vs[scene.nbr_idx[q]];
+        dv += law_v(i) - law_v(scene.nbr_idx[q]);
     }
     return dv;
 }
 
 // ---- law.rs: control_law ---------------------------------------------------------------
+// The swarm and the obstacles as the law of the UAV being computed knows them (the `x`, `v`
+// and `obstacles` of uav_control): the true state for control_law, that UAV's view
+// (view_x, view_v, seen) for disturbed_law.
+fn law_x(j: u32) -> vec2<f32> {
+    if viewing {
+        return view_x[j];
+    }
+    return xs[j];
+}
+
+fn law_v(j: u32) -> vec2<f32> {
+    if viewing {
+        return view_v[j];
+    }
+    return vs[j];
+}
+
+fn law_obstacle_count() -> u32 {
+    if viewing {
+        return seen_count;
+    }
+    return fields[field_idx].count;
+}
+
+fn law_obstacle(o: u32) -> Obstacle {
+    if viewing {
+        return seen[o];
+    }
+    return obstacle(o);
+}
+
 // Fills us[] from the state at `step` (Jacobi) and advances the modes; sets escape_entered.
 // Returns false on a non-finite control (Outcome::NumericFault). Distances are computed where
 // they are used, as by the Rust `Direct` source (equal to the episode's tables).
@@ -438,33 +702,40 @@ fn control_law(step: u32) -> bool {
     let tick = stall_checkpoint(step);
     let far = far_field();
     for (var i = 0u; i < n; i++) {
-        let xi = xs[i];
-        let goal = scene.targets[i];
-        let phi = consensus(i, goal);
-        let ff = field_forces(far, xi);
-        let att = attraction(xi, goal);
-
-        let prev = modes[i];
-        update_mode(i, xi, goal, att, ff, tick);
-        if modes[i] == MODE_ESCAPE && prev != MODE_ESCAPE {
-            escape_entered |= 1u << (i & 31u);
-        }
-
-        let fc = inter_uav_repulsion(i);
-        var ui: vec2<f32>;
-        if modes[i] == MODE_FREE {
-            ui = free_control(phi, fc);
-        } else if modes[i] == MODE_APF {
-            ui = apf_control(phi, att, ff.f_rep, fc);
-        } else {
-            ui = escape_control(i, xi, goal, phi, ff, fc);
-        }
+        let ui = uav_control(i, tick, far);
         if !(finite(ui.x) && finite(ui.y)) {
             return false;
         }
         us[i] = ui;
     }
     return true;
+}
+
+// The control of UAV i from the swarm and obstacles as it knows them (law_x, law_obstacle),
+// advancing its modes; its ESCAPE entry sets its bit of escape_entered.
+fn uav_control(i: u32, tick: bool, far: f32) -> vec2<f32> {
+    let xi = law_x(i);
+    let goal = scene.targets[i];
+    let phi = consensus(i, goal);
+    let ff = field_forces(far, xi);
+    let att = attraction(xi, goal);
+
+    let prev = modes[i];
+    update_mode(i, xi, goal, att, ff, tick);
+    if modes[i] == MODE_ESCAPE && prev != MODE_ESCAPE {
+        escape_entered |= 1u << (i & 31u);
+    }
+
+    let fc = inter_uav_repulsion(i);
+    var ui: vec2<f32>;
+    if modes[i] == MODE_FREE {
+        ui = free_control(phi, fc);
+    } else if modes[i] == MODE_APF {
+        ui = apf_control(phi, att, ff.f_rep, fc);
+    } else {
+        ui = escape_control(i, xi, goal, phi, ff, fc);
+    }
+    return ui;
 }
 
 // Every stall_steps steps after the start, with the stall fallback on.
@@ -528,9 +799,9 @@ struct FieldForces {
 
 fn field_forces(far: f32, xi: vec2<f32>) -> FieldForces {
     var ff = FieldForces(vec2<f32>(0.0, 0.0), vec2<f32>(0.0, 0.0), 0.0, false);
-    let n_obs = fields[field_idx].count;
+    let n_obs = law_obstacle_count();
     for (var o = 0u; o < n_obs; o++) {
-        let ob = obstacle(o);
+        let ob = law_obstacle(o);
         let d_raw = norm(xi - ob.center);
         if d_raw > far {
             continue;
@@ -556,12 +827,12 @@ fn tie_break_reference(xi: vec2<f32>, grad: vec2<f32>) -> vec2<f32> {
     if has(FLAG_TIE_BREAK_GRADIENT) && gn > 0.0 {
         return -(grad * (1.0 / gn));
     }
-    let n_obs = fields[field_idx].count;
+    let n_obs = law_obstacle_count();
     var nearest_d = F32_MAX;
     var nearest_set = false;
     var nearest = 0u;
     for (var o = 0u; o < n_obs; o++) {
-        let d = norm(xi - obstacle(o).center);
+        let d = norm(xi - law_obstacle(o).center);
         // Rust starts from +inf, so the first obstacle always becomes the nearest.
         if !nearest_set || d < nearest_d {
             nearest_set = true;
@@ -572,7 +843,7 @@ fn tie_break_reference(xi: vec2<f32>, grad: vec2<f32>) -> vec2<f32> {
     if !nearest_set {
         return vec2<f32>(1.0, 0.0);
     }
-    return unit(xi - obstacle(nearest).center, nearest_d);
+    return unit(xi - law_obstacle(nearest).center, nearest_d);
 }
 
 // The S1 detector and the mode switch of UAV i, then the stall checkpoint.
@@ -668,15 +939,15 @@ fn enter_escape(i: u32, cause: u32, xi: vec2<f32>, sigma: f32) {
 fn inter_uav_repulsion(i: u32) -> vec2<f32> {
     var fc = vec2<f32>(0.0, 0.0);
     if has(FLAG_INTER_UAV) {
-        let xi = xs[i];
+        let xi = law_x(i);
         for (var j = 0u; j < params.n; j++) {
             if j == i {
                 continue;
             }
-            let r = norm(xi - xs[j]);
+            let r = norm(xi - law_x(j));
             let a = inter_uav(r);
             if a > 0.0 {
-                fc += unit(xi - xs[j], r) * a;
+                fc += unit(xi - law_x(j), r) * a;
             }
         }
     }
@@ -738,6 +1009,187 @@ fn saturate(v: vec2<f32>) -> vec2<f32> {
         return v;
     }
     return vec2<f32>(min(max(v.x, -params.vmax), params.vmax), min(max(v.y, -params.vmax), params.vmax));
+}
+
+// ---- disturb.rs: disturbed_law, apply_actuation ------------------------------------------
+// What each UAV measures and hears, and the control it applies (docs/model.md 9). The ring,
+// the last delivered states and the gust live in `noise` between dispatches; the collision
+// judge, arrival, the trap test and the metrics keep reading the true state (xs, vs).
+
+fn noise_load2(at: u32) -> vec2<f32> {
+    return vec2<f32>(bitcast<f32>(noise[at]), bitcast<f32>(noise[at + 1u]));
+}
+
+fn noise_store2(at: u32, v: vec2<f32>) {
+    noise[at] = bitcast<u32>(v.x);
+    noise[at + 1u] = bitcast<u32>(v.y);
+}
+
+// Word of neighbour-list entry q's last delivered state (x, v, age).
+fn link_at(q: u32) -> u32 {
+    return nbase + GUST_WORDS + q * LINK_WORDS;
+}
+
+// Word of ring slot `slot` of UAV j (x, v).
+fn ring_at(slot: u32, j: u32) -> u32 {
+    return nbase + GUST_WORDS + scene.nbr_start[params.n] * LINK_WORDS + (slot * params.n + j) * RING_WORDS;
+}
+
+fn noise_seed() -> vec2<u32> {
+    return vec2<u32>(cand.seed_lo, cand.seed_hi);
+}
+
+// Perception::reset: before the first delivery a receiver knows each neighbour's initial
+// state; the gust starts from its stationary law.
+fn reset_perception() {
+    for (var i = 0u; i < params.n; i++) {
+        for (var q = scene.nbr_start[i]; q < scene.nbr_start[i + 1u]; q++) {
+            let j = scene.nbr_idx[q];
+            let at = link_at(q);
+            noise_store2(at, scene.x0[j]);
+            noise_store2(at + 2u, scene.v0[j]);
+            noise[at + 4u] = 0u;
+        }
+    }
+    if dist(DIST_GUSTY) {
+        let w = draw(noise_seed(), fields[field_idx].key, 0u, COMMON, STREAM_GUST, 0u);
+        gust = vec2<f32>(normal(w.x), normal(w.y)) * cand.gust_sigma;
+    } else {
+        gust = vec2<f32>(0.0, 0.0);
+    }
+}
+
+// Gaussian noise of sigma s on both axes of x from words a, b (nothing when s == 0).
+fn noisy(x: vec2<f32>, s: f32, a: u32, b: u32) -> vec2<f32> {
+    if s == 0.0 {
+        return x;
+    }
+    return x + vec2<f32>(normal(a), normal(b)) * s;
+}
+
+// The control of every UAV at step k under sensing and link disturbances, into us[]; false on
+// a non-finite control. Summation orders are the plain law's.
+fn disturbed_law(k: u32) -> bool {
+    let n = params.n;
+    let seed = noise_seed();
+    let key = fields[field_idx].key;
+    // Own measurement, and the ring of what each UAV would send.
+    for (var j = 0u; j < n; j++) {
+        let w = draw(seed, key, k, j, STREAM_SENSING, 0u);
+        xm[j] = noisy(xs[j], cand.position_sigma, w.x, w.y);
+        vm[j] = noisy(vs[j], cand.velocity_sigma, w.z, w.w);
+    }
+    let slots = cand.delay_steps + 1u;
+    let now = k % slots;
+    for (var j = 0u; j < n; j++) {
+        let at = ring_at(now, j);
+        noise_store2(at, xm[j]);
+        noise_store2(at + 2u, vm[j]);
+    }
+    // A message sent now carries the state of `delay` steps ago (the first state before then).
+    let sent = saturating_sub(k, cand.delay_steps) % slots;
+    for (var i = 0u; i < n; i++) {
+        for (var q = scene.nbr_start[i]; q < scene.nbr_start[i + 1u]; q++) {
+            let j = scene.nbr_idx[q];
+            var delivered = true;
+            if dist(DIST_LOSSY) {
+                let w = draw(seed, key, k, i, STREAM_LINK, j);
+                delivered = uniform01(w.x) >= cand.loss;
+            }
+            let e = link_at(q);
+            if delivered {
+                let r = ring_at(sent, j);
+                noise[e] = noise[r];
+                noise[e + 1u] = noise[r + 1u];
+                noise[e + 2u] = noise[r + 2u];
+                noise[e + 3u] = noise[r + 3u];
+                noise[e + 4u] = 0u;
+            } else {
+                noise[e + 4u] = saturating_add(noise[e + 4u], 1u);
+            }
+        }
+    }
+    let tick = stall_checkpoint(k);
+    let far = far_field();
+    let obstacle_noise = dist(DIST_MISSES) || cand.range_sigma > 0.0 || cand.bearing_sigma > 0.0;
+    escape_entered = 0u;
+    let n_obs = fields[field_idx].count;
+    for (var i = 0u; i < n; i++) {
+        // The swarm as UAV i knows it: itself measured, neighbours as last heard, the others
+        // (only the inter-UAV field reads them) as they measure themselves.
+        for (var j = 0u; j < n; j++) {
+            view_x[j] = xm[j];
+            view_v[j] = vm[j];
+        }
+        for (var q = scene.nbr_start[i]; q < scene.nbr_start[i + 1u]; q++) {
+            let j = scene.nbr_idx[q];
+            let e = link_at(q);
+            view_x[j] = noise_load2(e);
+            view_v[j] = noise_load2(e + 2u);
+        }
+        let xi = xm[i];
+        seen_count = 0u;
+        for (var o = 0u; o < n_obs; o++) {
+            let ob = obstacle(o);
+            let rel = ob.center - xs[i];
+            let r = norm(rel);
+            if r > params.detection_radius {
+                // Outside the sensor's reach the obstacle is where the map says.
+                seen[seen_count] = ob;
+                seen_count++;
+                continue;
+            }
+            // Within it the sensor measures the relative position, placed from xm[i].
+            var w = vec4<u32>(0u, 0u, 0u, 0u);
+            if obstacle_noise {
+                w = draw(seed, key, k, i, STREAM_OBSTACLE, o);
+            }
+            if dist(DIST_MISSES) && uniform01(w.x) >= cand.detection_probability {
+                continue;
+            }
+            var m = rel;
+            if cand.bearing_sigma > 0.0 {
+                let cs = cos_sin(normal(w.z) * cand.bearing_sigma);
+                m = vec2<f32>(cs.x * m.x - cs.y * m.y, cs.y * m.x + cs.x * m.y);
+            }
+            if cand.range_sigma > 0.0 && r > 0.0 {
+                let range = max(r + normal(w.y) * cand.range_sigma, 0.0);
+                m = m * (range / r);
+            }
+            seen[seen_count] = Obstacle(xi + m, ob.velocity, ob.radius, 0.0);
+            seen_count++;
+        }
+        let ui = uav_control(i, tick, far);
+        if !(finite(ui.x) && finite(ui.y)) {
+            return false;
+        }
+        us[i] = ui;
+    }
+    return true;
+}
+
+// The control applied at step k: u (1 + noise N(0, 1)) per axis, plus the wind mean + gust;
+// then the gust's exact Ornstein-Uhlenbeck step to k + 1.
+fn apply_actuation(k: u32) {
+    let seed = noise_seed();
+    let key = fields[field_idx].key;
+    let wind = cand.wind_mean + gust;
+    let windy = wind.x != 0.0 || wind.y != 0.0;
+    for (var i = 0u; i < params.n; i++) {
+        if cand.actuation_noise > 0.0 {
+            let w = draw(seed, key, k, i, STREAM_ACTUATION, 0u);
+            us[i].x = us[i].x * (1.0 + cand.actuation_noise * normal(w.x));
+            us[i].y = us[i].y * (1.0 + cand.actuation_noise * normal(w.y));
+        }
+        if windy {
+            us[i] += wind;
+        }
+    }
+    if dist(DIST_GUSTY) {
+        let w = draw(seed, key, k + 1u, COMMON, STREAM_GUST, 0u);
+        let z = vec2<f32>(normal(w.x), normal(w.y));
+        gust = gust * cand.gust_decay + z * cand.gust_kick;
+    }
 }
 
 // ---- episode.rs: run_episode_with --------------------------------------------------------
@@ -917,6 +1369,9 @@ fn reset(st: ptr<function, EpisodeState>) {
     (*st).escape_mask = 0u;
     (*st).err_int = 0.0;
     (*st).min_clear = F32_MAX;
+    if viewing {
+        reset_perception();
+    }
 }
 
 // The hot state between the storage buffers (kept between dispatches) and private copies.
@@ -959,9 +1414,13 @@ fn step_chunk(@builtin(global_invocation_id) gid: vec3<u32>) {
     field_idx = episode % dispatch.n_fields;
     ubase = local * params.n;
     pbase = local * params.n_pairs;
+    viewing = dist(DIST_ON);
+    nbase = local * dispatch.noise_stride;
 
     if st.status == STATUS_FRESH {
         reset(&st);
+    } else if viewing {
+        gust = noise_load2(nbase);
     }
     load_uavs();
 
@@ -993,12 +1452,21 @@ fn step_chunk(@builtin(global_invocation_id) gid: vec3<u32>) {
             break;
         }
 
-        if !control_law(st.k) {
+        var law_ok: bool;
+        if viewing {
+            law_ok = disturbed_law(st.k);
+        } else {
+            law_ok = control_law(st.k);
+        }
+        if !law_ok {
             summarise(local, &st, OUT_NUMERIC_FAULT);
             break;
         }
         record_escape_entries(&st);
         accumulate_metrics(&st, meas);
+        if viewing {
+            apply_actuation(st.k);
+        }
         integrate();
         st.k += 1u;
         step++;
@@ -1012,5 +1480,8 @@ fn step_chunk(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
 
     store_uavs();
+    if viewing {
+        noise_store2(nbase, gust);
+    }
     states.items[local] = st;
 }

@@ -9,10 +9,10 @@
 
 use crate::real::Real;
 
-const PHILOX_M0: u32 = 0xD251_1F53;
-const PHILOX_M1: u32 = 0xCD9E_8D57;
-const PHILOX_W0: u32 = 0x9E37_79B9;
-const PHILOX_W1: u32 = 0xBB67_AE85;
+pub const PHILOX_M0: u32 = 0xD251_1F53;
+pub const PHILOX_M1: u32 = 0xCD9E_8D57;
+pub const PHILOX_W0: u32 = 0x9E37_79B9;
+pub const PHILOX_W1: u32 = 0xBB67_AE85;
 
 /// `(hi, lo)` words of the 64-bit product `a b`.
 #[inline(always)]
@@ -74,16 +74,19 @@ pub fn draw(
     )
 }
 
+/// `2^-24`: a uniform of [`uniform`] is an odd multiple of it.
+pub const UNIFORM_SCALE: f64 = 1.0 / 16_777_216.0;
+
 /// `w` as a uniform number in (0, 1): `(2 (w >> 9) + 1) 2^-24`, exact in f32 and f64 (the
 /// top 23 bits; never 0 or 1).
 #[inline(always)]
 pub fn uniform<T: Real>(w: u32) -> T {
-    T::of(((w >> 9) * 2 + 1) as f64) * T::of(1.0 / 16_777_216.0)
+    T::of(((w >> 9) * 2 + 1) as f64) * T::of(UNIFORM_SCALE)
 }
 
 /// Acklam's inverse normal CDF coefficients: central region numerator `A` and denominator `B`,
 /// tails `C` and `D`.
-const A: [f64; 6] = [
+pub const A: [f64; 6] = [
     -3.969_683_028_665_376e1,
     2.209_460_984_245_205e2,
     -2.759_285_104_469_687e2,
@@ -91,14 +94,14 @@ const A: [f64; 6] = [
     -3.066_479_806_614_716e1,
     2.506_628_277_459_239,
 ];
-const B: [f64; 5] = [
+pub const B: [f64; 5] = [
     -5.447_609_879_822_406e1,
     1.615_858_368_580_409e2,
     -1.556_989_798_598_866e2,
     6.680_131_188_771_972e1,
     -1.328_068_155_288_572e1,
 ];
-const C: [f64; 6] = [
+pub const C: [f64; 6] = [
     -7.784_894_002_430_293e-3,
     -3.223_964_580_411_365e-1,
     -2.400_758_277_161_838,
@@ -106,14 +109,14 @@ const C: [f64; 6] = [
     4.374_664_141_464_968,
     2.938_163_982_698_783,
 ];
-const D: [f64; 4] = [
+pub const D: [f64; 4] = [
     7.784_695_709_041_462e-3,
     3.224_671_290_700_398e-1,
     2.445_134_137_142_996,
     3.754_408_661_907_416,
 ];
 /// Below this probability (and above one minus it) the tail formula applies.
-const P_LOW: f64 = 0.02425;
+pub const P_LOW: f64 = 0.02425;
 
 /// The lower-tail formula at `p` in (0, P_LOW): `q = sqrt(-2 ln p)`, C(q) / D(q).
 #[inline(always)]
@@ -168,15 +171,20 @@ pub fn cos_sin<T: Real>(a: T) -> (T, T) {
     let a2 = a * a;
     let term = |inner: T, k: f64| T::one() - a2 * T::of(1.0 / k) * inner;
     let mut s = T::one();
-    for k in [210.0, 156.0, 110.0, 72.0, 42.0, 20.0, 6.0] {
+    for k in SIN_K {
         s = term(s, k);
     }
     let mut c = T::one();
-    for k in [240.0, 182.0, 132.0, 90.0, 56.0, 30.0, 12.0, 2.0] {
+    for k in COS_K {
         c = term(c, k);
     }
     (c, a * s)
 }
+
+/// The divisors of the Horner steps of [`cos_sin`], innermost first: `(2j)(2j + 1)` for sin,
+/// `(2j - 1)(2j)` for cos.
+pub const SIN_K: [f64; 7] = [210.0, 156.0, 110.0, 72.0, 42.0, 20.0, 6.0];
+pub const COS_K: [f64; 8] = [240.0, 182.0, 132.0, 90.0, 56.0, 30.0, 12.0, 2.0];
 
 #[cfg(test)]
 mod tests {

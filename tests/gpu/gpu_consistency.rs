@@ -660,3 +660,368 @@ pub fn moving_fields_agree_with_cpu() {
     let rs = g.evaluate(&job, &|_| {}).expect("gpu sweep");
     assert_ne!(rs, rg, "the motion changed nothing on the GPU");
 }
+
+/// Runs `main` (a WGSL entry point `main` reading `inp` and writing `outp`, both
+/// `array<u32>`, `out_len` words) on the adapter, with the kernel's exp/ln and noise sections
+/// in scope.
+fn run_wgsl_words(main: &str, inp: &[u32], out_len: usize) -> Option<Vec<u32>> {
+    use wgpu::util::DeviceExt;
+    let src = swarmfield::tune::gpu::SHADER_SOURCE;
+    let a = src
+        .find("// ---- exp and ln")
+        .expect("exp/ln section start");
+    let b = src.find("// ---- fields.rs").expect("noise section end");
+    let shader = format!(
+        "{}\n@group(0) @binding(0) var<storage, read> inp: array<u32>;\n@group(0) @binding(1) var<storage, read_write> outp: array<u32>;\n{main}\n",
+        &src[a..b]
+    );
+    let ctx = match swarmfield::tune::gpu::context::GpuContext::open(None) {
+        Ok(c) => c,
+        Err(e) => {
+            gpu(GpuOptions::default())?;
+            panic!("{e}")
+        }
+    };
+    let d = &ctx.device;
+    let module = d.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: None,
+        source: wgpu::ShaderSource::Wgsl(shader.into()),
+    });
+    let pipe = d.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: None,
+        layout: None,
+        module: &module,
+        entry_point: Some("main"),
+        compilation_options: Default::default(),
+        cache: None,
+    });
+    let size = (out_len * 4) as u64;
+    let ib = d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: None,
+        contents: bytemuck::cast_slice(inp),
+        usage: wgpu::BufferUsages::STORAGE,
+    });
+    let ob = d.create_buffer(&wgpu::BufferDescriptor {
+        label: None,
+        size,
+        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+        mapped_at_creation: false,
+    });
+    let rb = d.create_buffer(&wgpu::BufferDescriptor {
+        label: None,
+        size,
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let bg = d.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: None,
+        layout: &pipe.get_bind_group_layout(0),
+        entries: &[
+            wgpu::BindGroupEntry {
+                binding: 0,
+                resource: ib.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 1,
+                resource: ob.as_entire_binding(),
+            },
+        ],
+    });
+    let mut e = d.create_command_encoder(&Default::default());
+    {
+        let mut p = e.begin_compute_pass(&Default::default());
+        p.set_pipeline(&pipe);
+        p.set_bind_group(0, &bg, &[]);
+        p.dispatch_workgroups((out_len as u32).div_ceil(64), 1, 1);
+    }
+    e.copy_buffer_to_buffer(&ob, 0, &rb, 0, None);
+    ctx.queue.submit([e.finish()]);
+    rb.slice(..)
+        .map_async(wgpu::MapMode::Read, |r| r.expect("map"));
+    d.poll(wgpu::PollType::wait_indefinitely()).expect("poll");
+    let v = bytemuck::cast_slice::<u8, u32>(&rb.get_mapped_range(..).expect("mapped")).to_vec();
+    Some(v)
+}
+
+/// The kernel's draws (Philox, uniform, Acklam normal, polynomial cos / sin) against
+/// `sim::noise` on a grid of counters, seeds and words, bit for bit.
+pub fn kernel_draws_match_rust_bit_for_bit() {
+    use swarmfield::sim::noise::{cos_sin, draw, normal, uniform, Stream};
+    const ITEMS: usize = 1 << 14;
+    const IN: usize = 9;
+    const OUT: usize = 12;
+    let mut s = 0x2545_f491_4f6c_dd1du64;
+    let mut next = move || {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        s
+    };
+    let mut inp = Vec::with_capacity(ITEMS * IN);
+    for i in 0..ITEMS as u32 {
+        let r = next();
+        // Seeds, fields, steps and UAVs from small to full-width words (the gust's COMMON too);
+        // the raw word sweeps both tails of the normal densely and the middle coarsely.
+        let seed = [r as u32, if i % 3 == 0 { 0 } else { (r >> 32) as u32 }];
+        let field = if i % 4 == 0 { i / 4 } else { next() as u32 };
+        let step = if i % 2 == 0 { i } else { next() as u32 };
+        let uav = if i % 5 == 0 { u32::MAX } else { i % 33 };
+        let stream = 1 + i % 5;
+        let index = next() as u32;
+        let raw = match i % 3 {
+            0 => i << 9,
+            1 => u32::MAX - (i << 9),
+            _ => next() as u32,
+        };
+        let angle = (i as f32 / ITEMS as f32 - 0.5) * 5.4;
+        inp.extend([
+            seed[0],
+            seed[1],
+            field,
+            step,
+            uav,
+            stream,
+            index,
+            raw,
+            angle.to_bits(),
+        ]);
+    }
+    let main = format!(
+        "@compute @workgroup_size(64) fn main(@builtin(global_invocation_id) g: vec3<u32>) {{
+            let i = g.x;
+            if i >= {ITEMS}u {{ return; }}
+            let b = i * {IN}u;
+            let w = draw(vec2<u32>(inp[b], inp[b + 1u]), inp[b + 2u], inp[b + 3u], inp[b + 4u], inp[b + 5u], inp[b + 6u]);
+            let cs = cos_sin(bitcast<f32>(inp[b + 8u]));
+            let o = i * {OUT}u;
+            outp[o] = w.x; outp[o + 1u] = w.y; outp[o + 2u] = w.z; outp[o + 3u] = w.w;
+            outp[o + 4u] = bitcast<u32>(uniform01(w.x));
+            outp[o + 5u] = bitcast<u32>(normal(w.x));
+            outp[o + 6u] = bitcast<u32>(normal(w.y));
+            outp[o + 7u] = bitcast<u32>(normal(w.z));
+            outp[o + 8u] = bitcast<u32>(normal(w.w));
+            outp[o + 9u] = bitcast<u32>(normal(inp[b + 7u]));
+            outp[o + 10u] = bitcast<u32>(cs.x);
+            outp[o + 11u] = bitcast<u32>(cs.y);
+        }}"
+    );
+    let Some(got) = run_wgsl_words(&main, &inp, ITEMS * OUT) else {
+        return;
+    };
+    let stream_of = |s: u32| match s {
+        1 => Stream::Sensing,
+        2 => Stream::Actuation,
+        3 => Stream::Link,
+        4 => Stream::Obstacle,
+        _ => Stream::Gust,
+    };
+    // What differs, by output column.
+    let names = [
+        "w0",
+        "w1",
+        "w2",
+        "w3",
+        "uniform",
+        "normal(w0)",
+        "normal(w1)",
+        "normal(w2)",
+        "normal(w3)",
+        "normal(raw)",
+        "cos",
+        "sin",
+    ];
+    let mut differ = [0usize; OUT];
+    let mut first = Vec::new();
+    for i in 0..ITEMS {
+        let x = &inp[i * IN..(i + 1) * IN];
+        let w = draw([x[0], x[1]], x[2], x[3], x[4], stream_of(x[5]), x[6]);
+        let (c, sn) = cos_sin(f32::from_bits(x[8]));
+        let want = [
+            w[0],
+            w[1],
+            w[2],
+            w[3],
+            uniform::<f32>(w[0]).to_bits(),
+            normal::<f32>(w[0]).to_bits(),
+            normal::<f32>(w[1]).to_bits(),
+            normal::<f32>(w[2]).to_bits(),
+            normal::<f32>(w[3]).to_bits(),
+            normal::<f32>(x[7]).to_bits(),
+            c.to_bits(),
+            sn.to_bits(),
+        ];
+        for (col, (&g, &r)) in got[i * OUT..(i + 1) * OUT].iter().zip(&want).enumerate() {
+            if g != r {
+                differ[col] += 1;
+                if first.len() < 8 {
+                    first.push(format!("item {i} {}: gpu {g:#x}, rust {r:#x}", names[col]));
+                }
+            }
+        }
+    }
+    for (name, d) in names.iter().zip(differ) {
+        eprintln!("{name}: {d} of {ITEMS} differ");
+    }
+    assert!(
+        differ.iter().all(|&d| d == 0),
+        "draws differ from Rust:\n{}",
+        first.join("\n")
+    );
+}
+
+/// Every disturbance on (docs/model.md 9): sensing noise on the own state, range and bearing
+/// noise, missed detections, lossy and delayed links, wind mean and gust, actuator noise.
+const EVERY_DISTURBANCE: &str = "
+[disturbance]
+seed = 4242
+[disturbance.sensing]
+position_sigma = 0.05
+velocity_sigma = 0.05
+range_sigma = 0.1
+bearing_sigma = 0.05
+detection_probability = 0.9
+[disturbance.comm]
+loss = 0.2
+delay_steps = 7
+[disturbance.wind]
+mean = [0.05, -0.03]
+gust_sigma = 0.2
+gust_time_constant = 0.5
+[disturbance.actuation]
+noise = 0.1
+";
+
+/// `preset` with every disturbance on, as a scenario.
+fn disturbed(preset: &str) -> Scenario {
+    let text = swarmfield::scenario::DEFAULT_SCENARIO.replace(
+        "preset = \"iapf-optimal\"",
+        &format!("preset = \"{preset}\""),
+    ) + EVERY_DISTURBANCE;
+    let sc = Scenario::from_toml(&text, "disturbed.toml").unwrap();
+    let d = &sc.disturbance;
+    assert!(d.comm.delay_steps > 0 && d.comm.loss > 0.0 && d.sensing.detection_probability < 1.0);
+    sc
+}
+
+/// With every disturbance on, the GPU's records equal the CPU's f32 records bit for bit on
+/// llvmpipe for the conventional APF law (only +, -, *, /, sqrt and the shared ln, which
+/// lavapipe rounds like Rust), and the verdicts agree for the improved law; the noise changes
+/// the flights; dispatch chunks and batches (the ring, the links and the gust kept in between)
+/// are invisible.
+pub fn every_disturbance_on_matches_cpu_records() {
+    let Some(mut g) = gpu(GpuOptions::default()) else {
+        return;
+    };
+    let llvmpipe = g.adapter().name.contains("llvmpipe");
+    for (preset, exact) in [("apf-optimal", true), ("iapf-optimal", false)] {
+        let sc = disturbed(preset);
+        let cands = random_candidates(31, 6);
+        let fields = random_fields(&sc, 31, 4).unwrap();
+        let job = Job {
+            scenario: &sc,
+            candidates: &cands,
+            fields: &fields,
+        };
+        let rg = g.evaluate(&job, &|_| {}).expect("gpu flies disturbances");
+        let rc = CpuEvaluator::new(None)
+            .unwrap()
+            .evaluate(&job, &|_| {})
+            .unwrap();
+        let rep = compare(&cands, &fields, &rc, &rg, 0.5, 0.1, &g.name(), "cpu");
+        eprintln!(
+            "{preset} disturbed: {} of {} records identical, verdicts {:.4}",
+            rep.identical_records, rep.episodes, rep.verdict_agreement
+        );
+        for (e, (a, b)) in rc.iter().zip(&rg).enumerate() {
+            if a != b {
+                eprintln!("  episode {e}: cpu {a:?}\n             gpu {b:?}");
+            }
+        }
+        assert!(rep.verdict_agreement >= 0.99, "{rep:?}");
+        if exact && llvmpipe {
+            assert_eq!(
+                rep.identical_records, rep.episodes,
+                "bit-identical on llvmpipe"
+            );
+        }
+        // The same job undisturbed flies differently.
+        let mut calm = sc.clone();
+        calm.disturbance = Default::default();
+        let job_calm = Job {
+            scenario: &calm,
+            ..job
+        };
+        let rq = g.evaluate(&job_calm, &|_| {}).unwrap();
+        assert_ne!(rq, rg, "{preset}: the disturbances changed nothing");
+        if exact {
+            for (steps, batch) in [(5, Some(7)), (1, Some(24))] {
+                let mut h = gpu(GpuOptions {
+                    steps_per_chunk: steps,
+                    max_batch_episodes: batch,
+                    ..Default::default()
+                })
+                .unwrap();
+                let r = h.evaluate(&job, &|_| {}).unwrap();
+                assert_eq!(
+                    r, rg,
+                    "steps_per_chunk {steps}, max_batch_episodes {batch:?}"
+                );
+            }
+        }
+    }
+}
+
+/// Per-candidate disturbance settings (`--param disturbance.seed`, `comm.delay_steps`, ...)
+/// reach the kernel as the CPU applies them, and undisturbed candidates beside disturbed ones
+/// fly the plain law.
+pub fn per_candidate_disturbances_match_cpu() {
+    use swarmfield::scenario::{SettingKey, Settings};
+    let Some(mut g) = gpu(GpuOptions::default()) else {
+        return;
+    };
+    let sc = Scenario::default_paper().with_preset(swarmfield::Preset::ApfOptimal);
+    let key = |k: &str| SettingKey::parse(k).unwrap();
+    let mut cands = Vec::new();
+    let rows: [&[(&str, f64)]; 5] = [
+        &[],
+        &[("disturbance.seed", 3.0), ("sensing.position_sigma", 0.1)],
+        &[("disturbance.seed", 4.0), ("sensing.position_sigma", 0.1)],
+        &[("comm.delay_steps", 25.0), ("comm.loss", 0.5)],
+        &[
+            ("wind.gust_sigma", 0.3),
+            ("actuation.noise", 0.2),
+            ("sensing.bearing_sigma", 0.2),
+        ],
+    ];
+    for (i, row) in rows.iter().enumerate() {
+        let mut c = Candidate::new(i as u64, Weights::OPTIMAL);
+        let mut s = Settings::default();
+        for &(k, x) in row.iter() {
+            s.push(key(k), x);
+        }
+        c.settings = s;
+        cands.push(c);
+    }
+    let fields = random_fields(&sc, 8, 3).unwrap();
+    let job = Job {
+        scenario: &sc,
+        candidates: &cands,
+        fields: &fields,
+    };
+    let rg = g.evaluate(&job, &|_| {}).expect("gpu");
+    let rc = CpuEvaluator::new(None)
+        .unwrap()
+        .evaluate(&job, &|_| {})
+        .unwrap();
+    let rep = compare(&cands, &fields, &rc, &rg, 0.5, 0.1, &g.name(), "cpu");
+    eprintln!(
+        "per-candidate disturbances: {} of {} records identical",
+        rep.identical_records, rep.episodes
+    );
+    assert!(rep.verdict_agreement >= 0.99, "{rep:?}");
+    if g.adapter().name.contains("llvmpipe") {
+        assert_eq!(rc, rg, "bit-identical on llvmpipe");
+    }
+    // Two seeds, two flights.
+    assert_ne!(rg[3..6], rg[6..9]);
+}

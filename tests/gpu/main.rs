@@ -30,6 +30,9 @@ const TESTS: &[(&str, fn())] = tests![
     gpu_consistency::other_law_variants_agree_and_conventional_apf_is_bit_identical_on_llvmpipe,
     gpu_consistency::thirty_two_uavs_and_thirty_two_obstacles_match_cpu,
     gpu_consistency::moving_fields_agree_with_cpu,
+    gpu_consistency::kernel_draws_match_rust_bit_for_bit,
+    gpu_consistency::every_disturbance_on_matches_cpu_records,
+    gpu_consistency::per_candidate_disturbances_match_cpu,
 ];
 
 // Without libtest, `#[test]` functions are dropped without a warning; refuse them so that a test

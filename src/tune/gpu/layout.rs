@@ -43,6 +43,40 @@ pub mod flags {
     pub const ESCAPE_TARGET_TERM: u32 = 1024;
 }
 
+/// Bits of [`GpuCandidate::dist_flags`] (the kernel's `DIST_*`): the switches of
+/// [`crate::model::Disturbed`].
+pub mod dist {
+    /// `on`: any disturbance, the kernel flies `disturbed_law` and `apply_actuation`.
+    pub const ON: u32 = 1;
+    /// `misses`: detection_probability < 1.
+    pub const MISSES: u32 = 2;
+    /// `lossy`: loss > 0.
+    pub const LOSSY: u32 = 4;
+    /// `gusty`: gust_sigma > 0.
+    pub const GUSTY: u32 = 8;
+}
+
+/// Words (u32) of one episode's disturbance state in the kernel's `noise` buffer, in this
+/// order: the gust (x, y), then per neighbour-list entry (CSR order) the last delivered x, v
+/// and its age, then the ring of measured states, `delay + 1` slots of `n` UAVs (x, v). f32
+/// values are stored as their bits.
+pub const GUST_WORDS: u32 = 2;
+pub const LINK_WORDS: u32 = 5;
+pub const RING_WORDS: u32 = 4;
+
+/// [`GUST_WORDS`] + [`LINK_WORDS`] per neighbour-list entry + the ring for a delay of at most
+/// `max_delay` steps: the words per episode of a disturbed job (0 for an undisturbed one).
+pub fn noise_words(n: usize, sum_deg: usize, max_delay: Option<u32>) -> u64 {
+    match max_delay {
+        None => 0,
+        Some(d) => {
+            GUST_WORDS as u64
+                + LINK_WORDS as u64 * sum_deg as u64
+                + RING_WORDS as u64 * (d as u64 + 1) * n as u64
+        }
+    }
+}
+
 /// A switch of [`Params`] as [`GpuParams::new`] packs it: the kernel constant's name, its
 /// [`flags`] bit, and the switch.
 pub type FlagSwitch = (&'static str, u32, fn(&Params<f32>) -> bool);
@@ -143,6 +177,13 @@ pub fn shared_constants() -> Vec<(&'static str, SharedValue)> {
         ("MOTION_STILL", U32(motion::STILL)),
         ("MOTION_DRIFT", U32(motion::DRIFT)),
         ("MOTION_BOUNCE", U32(motion::BOUNCE)),
+        ("DIST_ON", U32(dist::ON)),
+        ("DIST_MISSES", U32(dist::MISSES)),
+        ("DIST_LOSSY", U32(dist::LOSSY)),
+        ("DIST_GUSTY", U32(dist::GUSTY)),
+        ("GUST_WORDS", U32(GUST_WORDS)),
+        ("LINK_WORDS", U32(LINK_WORDS)),
+        ("RING_WORDS", U32(RING_WORDS)),
     ];
     v.extend(FLAGS.iter().map(|&(name, bit, _)| (name, U32(bit))));
     {
@@ -160,6 +201,70 @@ pub fn shared_constants() -> Vec<(&'static str, SharedValue)> {
             ("EXP_MAX_ARG", F32(EXP_MAX_ARG)),
             ("EXP_MIN_ARG", F32(EXP_MIN_ARG)),
         ]);
+    }
+    {
+        use crate::sim::noise::*;
+        v.extend([
+            ("PHILOX_M0", U32(PHILOX_M0)),
+            ("PHILOX_M1", U32(PHILOX_M1)),
+            ("PHILOX_W0", U32(PHILOX_W0)),
+            ("PHILOX_W1", U32(PHILOX_W1)),
+            ("STREAM_SENSING", U32(Stream::Sensing as u32)),
+            ("STREAM_ACTUATION", U32(Stream::Actuation as u32)),
+            ("STREAM_LINK", U32(Stream::Link as u32)),
+            ("STREAM_OBSTACLE", U32(Stream::Obstacle as u32)),
+            ("STREAM_GUST", U32(Stream::Gust as u32)),
+            ("COMMON", U32(COMMON)),
+            ("UNIFORM_SCALE", F32(UNIFORM_SCALE as f32)),
+            ("ACKLAM_P_LOW", F32(P_LOW as f32)),
+        ]);
+        // The coefficients exactly as `T::of` rounds them for f32.
+        const NAMES: [[&str; 6]; 4] = [
+            [
+                "ACKLAM_A0",
+                "ACKLAM_A1",
+                "ACKLAM_A2",
+                "ACKLAM_A3",
+                "ACKLAM_A4",
+                "ACKLAM_A5",
+            ],
+            [
+                "ACKLAM_B0",
+                "ACKLAM_B1",
+                "ACKLAM_B2",
+                "ACKLAM_B3",
+                "ACKLAM_B4",
+                "",
+            ],
+            [
+                "ACKLAM_C0",
+                "ACKLAM_C1",
+                "ACKLAM_C2",
+                "ACKLAM_C3",
+                "ACKLAM_C4",
+                "ACKLAM_C5",
+            ],
+            ["ACKLAM_D0", "ACKLAM_D1", "ACKLAM_D2", "ACKLAM_D3", "", ""],
+        ];
+        for (names, coef) in NAMES.iter().zip([&A[..], &B[..], &C[..], &D[..]]) {
+            v.extend(names.iter().zip(coef).map(|(&n, &c)| (n, F32(c as f32))));
+        }
+        const SIN: [&str; 7] = [
+            "SIN_C0", "SIN_C1", "SIN_C2", "SIN_C3", "SIN_C4", "SIN_C5", "SIN_C6",
+        ];
+        const COS: [&str; 8] = [
+            "COS_C0", "COS_C1", "COS_C2", "COS_C3", "COS_C4", "COS_C5", "COS_C6", "COS_C7",
+        ];
+        v.extend(
+            SIN.iter()
+                .zip(SIN_K)
+                .map(|(&n, k)| (n, F32((1.0 / k) as f32))),
+        );
+        v.extend(
+            COS.iter()
+                .zip(COS_K)
+                .map(|(&n, k)| (n, F32((1.0 / k) as f32))),
+        );
     }
     v
 }
@@ -288,7 +393,8 @@ pub struct GpuDispatch {
     pub cand_base: u32,
     /// Steps each episode advances per dispatch.
     pub chunk_steps: u32,
-    pub _pad0: u32,
+    /// Words of disturbance state per episode in the `noise` buffer ([`noise_words`]).
+    pub noise_stride: u32,
     pub _pad1: u32,
     pub _pad2: u32,
 }
@@ -345,7 +451,8 @@ pub fn check_uavs(n: usize) -> Result<()> {
 }
 
 /// Per-candidate part of the law: the weight ratios exactly as `Params::<f32>::new` rounds
-/// them. Storage binding 3.
+/// them, and the candidate's disturbances as [`crate::model::Disturbed<f32>`] holds them
+/// (the field key is the field's, [`GpuField::key`]). Storage binding 3.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq, Default)]
 pub struct GpuCandidate {
@@ -355,32 +462,79 @@ pub struct GpuCandidate {
     pub kv: f32,
     /// 1 / (2 wc^2).
     pub inv_2wc2: f32,
-    pub _pad: f32,
+    /// [`dist`] bits.
+    pub dist_flags: u32,
+    /// Noise seed, low and high words.
+    pub seed_lo: u32,
+    pub seed_hi: u32,
+    pub delay_steps: u32,
+    pub position_sigma: f32,
+    pub velocity_sigma: f32,
+    pub range_sigma: f32,
+    pub bearing_sigma: f32,
+    pub detection_probability: f32,
+    pub loss: f32,
+    pub actuation_noise: f32,
+    pub wind_mean: [f32; 2],
+    pub gust_decay: f32,
+    pub gust_kick: f32,
+    pub gust_sigma: f32,
+    pub _pad: u32,
 }
-const _: () = assert!(size_of::<GpuCandidate>() == 16);
+const _: () = assert!(size_of::<GpuCandidate>() == 80);
 
-/// The settings the kernel takes per candidate: the consensus weights. Any other `--param`
-/// setting is a scenario-wide uniform there, so a job that varies one is refused.
+/// The settings the kernel takes per candidate: the consensus weights and the disturbances.
+/// Any other `--param` setting is a scenario-wide uniform there, so a job that varies one is
+/// refused.
 pub fn check_gpu_settings(keys: &[crate::scenario::SettingKey]) -> crate::error::Result<()> {
-    match keys.iter().find(|k| !k.weight()) {
+    use crate::scenario::SettingKey;
+    match keys
+        .iter()
+        .find(|k| !k.weight() && !matches!(k, SettingKey::Disturbance(_)))
+    {
         None => Ok(()),
         Some(k) => Err(crate::error::Error::Usage(format!(
-            "--backend gpu cannot vary {k} per candidate: the kernel takes only controller.wp, controller.wv and controller.wc per candidate; use --backend cpu for --param {k}"
+            "--backend gpu cannot vary {k} per candidate: the kernel takes only controller.wp, controller.wv, controller.wc and the [disturbance] keys per candidate; use --backend cpu for --param {k}"
         ))),
     }
 }
 
 impl GpuCandidate {
-    /// `base` is the scenario's `Params<f32>` builder input; only the weights change.
+    /// Candidate `c` on scenario `sc`: its weights and its disturbances ([`Candidate::params`]).
     pub fn new(sc: &crate::scenario::Scenario, c: &Candidate) -> Self {
-        let mut ctl = sc.controller;
-        ctl.weights = c.weights;
-        let p = Params::<f32>::new(&sc.sim, &sc.phys, &ctl);
+        let p = c.params::<f32>(sc);
+        let d = &p.disturbance;
+        let mut fl = 0;
+        for (bit, on) in [
+            (dist::ON, d.on),
+            (dist::MISSES, d.misses),
+            (dist::LOSSY, d.lossy),
+            (dist::GUSTY, d.gusty),
+        ] {
+            if on {
+                fl |= bit;
+            }
+        }
         Self {
             kp: p.kp,
             kv: p.kv,
             inv_2wc2: p.inv_2wc2,
-            _pad: 0.0,
+            dist_flags: fl,
+            seed_lo: d.seed[0],
+            seed_hi: d.seed[1],
+            delay_steps: d.delay_steps,
+            position_sigma: d.position_sigma,
+            velocity_sigma: d.velocity_sigma,
+            range_sigma: d.range_sigma,
+            bearing_sigma: d.bearing_sigma,
+            detection_probability: d.detection_probability,
+            loss: d.loss,
+            actuation_noise: d.actuation_noise,
+            wind_mean: d.wind_mean,
+            gust_decay: d.gust_decay,
+            gust_kick: d.gust_kick,
+            gust_sigma: d.gust_sigma,
+            _pad: 0,
         }
     }
 }
@@ -412,7 +566,9 @@ pub struct GpuField {
     pub count: u32,
     /// One of [`motion`].
     pub motion: u32,
-    pub _pad: [u32; 2],
+    /// The episode's noise key: the field's index (`Disturbed::field`).
+    pub key: u32,
+    pub _pad: u32,
     /// The bounce box (m) with [`motion::BOUNCE`].
     pub lo: [f32; 2],
     pub hi: [f32; 2],
@@ -433,6 +589,8 @@ impl GpuField {
         }
         let mut g = GpuField::zeroed();
         g.count = f.centers.len() as u32;
+        // As the CPU keys the field's draws (`episode_f32`, `PreparedJob`).
+        g.key = f.index as u32;
         // The f32 values of `Field::movement::<f32>()`, which the CPU flies.
         let movement = f.movement::<f32>();
         for (o, &c) in f.centers.iter().enumerate() {
@@ -549,11 +707,11 @@ pub fn member_offsets() -> Vec<(&'static str, &'static str, usize)> {
     }
     let mut v = Vec::new();
     v.extend(offs!(GpuParams, "Params": dt, vmax, k, m, ln_m, d0, inv_d0, ln_d0, beta, p0, mu, k_c, alpha, alpha_v, inv_mass, ln_mass, body_radius, detection_radius, d_eps, a_cap, ln_a_cap, kappa_t, cos_in, cos_out, stall_distance, stall_exit_distance, arrival_tolerance, flags, stall_steps, n, n_pairs, max_steps, trap_steps, _pad0, _pad1, _pad2));
-    v.extend(offs!(GpuDispatch, "Dispatch": episode_base, batch_len, n_fields, cand_base, chunk_steps, _pad0, _pad1, _pad2));
+    v.extend(offs!(GpuDispatch, "Dispatch": episode_base, batch_len, n_fields, cand_base, chunk_steps, noise_stride, _pad1, _pad2));
     v.extend(offs!(GpuScene, "Scene": nbr_start, nbr_idx, offsets, targets, x0, v0, desired));
-    v.extend(offs!(GpuCandidate, "Candidate": kp, kv, inv_2wc2, _pad));
+    v.extend(offs!(GpuCandidate, "Candidate": kp, kv, inv_2wc2, dist_flags, seed_lo, seed_hi, delay_steps, position_sigma, velocity_sigma, range_sigma, bearing_sigma, detection_probability, loss, actuation_noise, wind_mean, gust_decay, gust_kick, gust_sigma, _pad));
     v.extend(offs!(GpuObstacle, "Obstacle": center, velocity, radius, _pad));
-    v.extend(offs!(GpuField, "Field": count, motion, _pad, lo, hi, obstacles));
+    v.extend(offs!(GpuField, "Field": count, motion, key, _pad, lo, hi, obstacles));
     v.extend(offs!(GpuEpisodeState, "EpisodeState": k, status, outcome, collision, has_collision, escape_mask, err_int, min_clear));
     v.extend(
         offs!(GpuUavState, "UavState": x, v, entry, checkpoint, trap_ref, sigma, mode, cause, _pad),
@@ -608,4 +766,16 @@ pub fn loop_iterations_per_step(n: usize, m: usize, sum_deg: usize) -> u64 {
     let law = (n + 1) + (s + n) * 2 + n * (m + 1) + n * (n + 1);
     let integrate = n + 1;
     2 * (1 + measure + law + integrate)
+}
+
+/// What `disturbed_law` and `apply_actuation` add to [`loop_iterations_per_step`] (same
+/// counting and margin): the measurement and ring loops, the links, each receiver's view and
+/// obstacles, the actuation. The draws themselves are straight-line code.
+pub fn disturbed_loop_iterations_per_step(n: usize, m: usize, sum_deg: usize) -> u64 {
+    let (n, m, s) = (n as u64, m as u64, sum_deg as u64);
+    let own = 2 * (n + 1);
+    let links = (n + 1) + (s + n);
+    let views = (n + 1) + n * (n + 1) + (s + n) + n * (m + 1);
+    let actuation = n + 1;
+    2 * (own + links + views + actuation)
 }

@@ -104,6 +104,9 @@ struct Buffers {
     results: wgpu::Buffer,
     results_read: wgpu::Buffer,
     counters: [wgpu::Buffer; 2],
+    /// The disturbance state (`noise_stride` words per episode; 16 bytes when undisturbed).
+    #[allow(dead_code)]
+    noise: wgpu::Buffer,
     /// Only for traces: readback of the state and UAV buffers.
     trace_read: Option<(wgpu::Buffer, wgpu::Buffer)>,
     bind_group: wgpu::BindGroup,
@@ -121,7 +124,13 @@ struct Plan {
     /// Steps per dispatch actually used (see [`GpuEvaluator::chunk_steps`]).
     chunk_steps: u32,
     chunks: u32,
+    /// Words of disturbance state per episode ([`layout::noise_words`]; 0 when undisturbed).
+    noise_stride: u32,
 }
+
+/// Most bytes of disturbance state (mostly the delay ring) one episode may need on the GPU;
+/// beyond it (or beyond the adapter's storage binding) a job is refused.
+pub const NOISE_BYTES_PER_EPISODE_MAX: u64 = 64 << 20;
 
 /// llvmpipe (lavapipe, and llvmpipe under GL) stops every loop of an invocation group once
 /// 65535 loop iterations have run in total; a dispatch is kept below this many.
@@ -223,12 +232,6 @@ impl GpuEvaluator {
 
     fn plan(&self, job: &Job<'_>) -> Result<Plan> {
         let sc = job.scenario;
-        if !sc.disturbance.is_off() {
-            return Err(Error::Usage(format!(
-                "{}: [disturbance]: the GPU kernel does not fly disturbances; use --backend cpu",
-                sc.source
-            )));
-        }
         let n = sc.n();
         check_uavs(n)?;
         if job.fields.is_empty() || job.candidates.is_empty() {
@@ -250,12 +253,31 @@ impl GpuEvaluator {
             let e = (elem * count_per_episode.max(1)) as u64;
             bind / e
         };
+        let sum_deg = sc.graph.csr().1.len();
+        // The longest delay among the disturbed candidates sizes every episode's ring.
+        let max_delay = job
+            .candidates
+            .iter()
+            .map(|c| c.params::<f32>(sc).disturbance)
+            .filter(|d| d.on)
+            .map(|d| d.delay_steps)
+            .max();
+        let noise_bytes = 4 * layout::noise_words(n, sum_deg, max_delay);
+        let noise_cap = NOISE_BYTES_PER_EPISODE_MAX.min(bind);
+        if noise_bytes > noise_cap {
+            return Err(Error::Usage(format!(
+                "disturbance.comm.delay_steps = {}: the GPU keeps {} bytes of delay ring and link state per episode for {n} UAVs, above its bound of {noise_cap} bytes; use a shorter delay or --backend cpu",
+                max_delay.unwrap_or(0),
+                noise_bytes
+            )));
+        }
         let mut batch = per(size_of::<GpuUavState>(), n)
             .min(per(size_of::<GpuPairState>(), n_pairs))
             .min((bind - size_of::<GpuStatesHeader>() as u64) / size_of::<GpuEpisodeState>() as u64)
             .min(per(size_of::<EpisodeResult>(), 1))
+            .min(bind / noise_bytes.max(1))
             .min(l.max_compute_workgroups_per_dimension as u64 * WORKGROUP_SIZE as u64)
-            .min((BATCH_BYTES_BUDGET / bytes_per_episode(n)).max(1))
+            .min((BATCH_BYTES_BUDGET / (bytes_per_episode(n) + noise_bytes)).max(1))
             // Candidate slice of a batch: at most batch / fields + 2 candidates.
             .min(bind / size_of::<GpuCandidate>() as u64)
             // Episode indices within a batch are u32 in the kernel.
@@ -274,7 +296,7 @@ impl GpuEvaluator {
             .map(|f| f.centers.len())
             .max()
             .unwrap_or(0);
-        let chunk_steps = self.chunk_steps(n, max_obs, sc.graph.csr().1.len());
+        let chunk_steps = self.chunk_steps(n, max_obs, sum_deg, max_delay.is_some());
         // The loop runs max_steps + 1 times: k = max_steps is measured, then times out.
         let chunks = ((sc.max_steps() as u64 + 1).div_ceil(chunk_steps as u64)).max(1) as u32;
         Ok(Plan {
@@ -285,13 +307,21 @@ impl GpuEvaluator {
             batch,
             chunk_steps,
             chunks,
+            noise_stride: (noise_bytes / 4) as u32,
         })
     }
 
     /// Steps per dispatch: `steps_per_chunk`, lowered on llvmpipe so that one dispatch stays
     /// inside its loop-iteration limit (any other driver that truncates loops is caught by the
-    /// kernel's `cut_count` and reported as an error).
-    pub fn chunk_steps(&self, n: usize, max_obstacles: usize, sum_deg: usize) -> u32 {
+    /// kernel's `cut_count` and reported as an error). `disturbed`: some episode flies the
+    /// disturbed law.
+    pub fn chunk_steps(
+        &self,
+        n: usize,
+        max_obstacles: usize,
+        sum_deg: usize,
+        disturbed: bool,
+    ) -> u32 {
         let want = self.opts.steps_per_chunk.max(1);
         let a = &self.ctx.summary;
         let llvmpipe = [&a.name, &a.driver].iter().any(|s| {
@@ -302,8 +332,13 @@ impl GpuEvaluator {
             return want;
         }
         // Initialisation and load/store loops run once per dispatch.
-        let fixed = 4 * (n as u64 + 1) + (n * n.saturating_sub(1) / 2) as u64 + 8;
-        let per = layout::loop_iterations_per_step(n, max_obstacles, sum_deg);
+        let mut fixed = 4 * (n as u64 + 1) + (n * n.saturating_sub(1) / 2) as u64 + 8;
+        let mut per = layout::loop_iterations_per_step(n, max_obstacles, sum_deg);
+        if disturbed {
+            // reset_perception's pass over the links.
+            fixed += (n + 1 + sum_deg + n) as u64;
+            per += layout::disturbed_loop_iterations_per_step(n, max_obstacles, sum_deg);
+        }
         let fit = (LLVMPIPE_LOOP_BUDGET.saturating_sub(fixed) / per).max(1);
         want.min(fit.min(u32::MAX as u64) as u32)
     }
@@ -370,6 +405,8 @@ impl GpuEvaluator {
             b * (plan.n_pairs.max(1) * size_of::<GpuPairState>()) as u64,
             U::STORAGE,
         );
+        // Every word is written before it is read (links at reset, a ring slot at its step).
+        let noise = mk("noise", b * plan.noise_stride as u64 * 4, U::STORAGE);
         let res_size = b * size_of::<EpisodeResult>() as u64;
         let results = mk("results", res_size, U::STORAGE | U::COPY_SRC);
         let results_read = mk("results readback", res_size, U::MAP_READ | U::COPY_DST);
@@ -394,6 +431,7 @@ impl GpuEvaluator {
             &uavs,
             &pairs,
             &results,
+            &noise,
         ]
         .iter()
         .enumerate()
@@ -416,6 +454,7 @@ impl GpuEvaluator {
             results,
             results_read,
             counters,
+            noise,
             trace_read,
             bind_group,
         })
@@ -522,6 +561,7 @@ impl GpuEvaluator {
                 n_fields: plan.n_fields as u32,
                 cand_base: c0 as u32,
                 chunk_steps: plan.chunk_steps,
+                noise_stride: plan.noise_stride,
                 ..Default::default()
             };
             q.write_buffer(&bufs.dispatch, 0, bytemuck::bytes_of(&disp));
