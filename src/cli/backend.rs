@@ -44,25 +44,24 @@ impl BackendArgs {
         Ok(())
     }
 
-    /// The evaluator for a job whose candidates vary `keys` and whose scenario is `disturbed`:
-    /// a GPU when one is chosen and usable, else the CPU; one note line on stderr when `auto`
-    /// takes the CPU for a reason other than having no GPU.
+    /// The evaluator for a job whose candidates vary `keys`: a GPU when one is chosen and
+    /// usable, else the CPU; one note line on stderr when `auto` takes the CPU for a reason
+    /// other than having no GPU.
     pub fn evaluator(
         &self,
         keys: &[SettingKey],
-        disturbed: bool,
         stop: &Arc<AtomicBool>,
     ) -> Result<Box<dyn Evaluator>> {
         self.check()?;
         let mut choice = BackendChoice::resolve(self.backend)?;
         match choice {
             BackendChoice::Gpu => check_gpu_settings(keys)?,
-            BackendChoice::Auto if disturbed => {
-                note!("backend auto: the CPU, since the GPU kernel does not fly the scenario's [disturbance]");
-                choice = BackendChoice::Cpu;
-            }
             BackendChoice::Auto if check_gpu_settings(keys).is_err() => {
-                note!("backend auto: the CPU, since the GPU kernel varies only the weights per candidate and the job varies {}", keys[0]);
+                let k = keys
+                    .iter()
+                    .find(|k| check_gpu_settings(std::slice::from_ref(k)).is_err())
+                    .unwrap_or(&keys[0]);
+                note!("backend auto: the CPU, since the GPU kernel varies only the weights and the disturbances per candidate and the job varies {k}");
                 choice = BackendChoice::Cpu;
             }
             _ => {}

@@ -143,11 +143,7 @@ pub fn run(a: RobustnessArgs) -> Result<()> {
     flown.random_field = Some(plan.field_spec.clone());
     swarmfield::output::files::write_resolved_scenario(&a.out, &flown)?;
     let stop = Arc::new(AtomicBool::new(false));
-    let disturbed = plan
-        .controllers
-        .iter()
-        .any(|c| !c.scenario.disturbance.is_off());
-    let mut ev = a.compute.evaluator(&keys, disturbed, &stop)?;
+    let mut ev = a.compute.evaluator(&keys, &stop)?;
     install_ctrlc(&stop, "chunk", "finished cells are on disk");
     let axes: Vec<String> = plan
         .grid

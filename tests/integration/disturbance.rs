@@ -290,7 +290,8 @@ fn the_binary_flies_and_sweeps_a_disturbed_scenario() {
         assert!(o.status.success(), "sweep: {}", text(&o.stderr));
         read_text(&out.join("candidates.csv"))
     };
-    // `auto` takes the CPU for a disturbed scenario; `gpu` refuses it in one line.
+    // `auto` and `gpu` fly a disturbed scenario (the kernel has the disturbances' twin); `gpu`
+    // fails only where no adapter is usable, in one line.
     let args = |backend: &'static str| {
         [
             "sweep",
@@ -308,18 +309,17 @@ fn the_binary_flies_and_sweeps_a_disturbed_scenario() {
     let err = text(&o.stderr);
     assert!(o.status.success(), "auto: {err}");
     assert!(
-        err.contains("[disturbance]"),
-        "auto names why it took the CPU: {err}"
+        !err.contains("[disturbance]"),
+        "auto does not avoid the GPU for disturbances: {err}"
     );
     let o = swarmfield(&args("gpu"), &[]);
     let err = text(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "gpu: {err}");
-    let errors: Vec<&str> = err.lines().filter(|l| l.starts_with("error:")).collect();
-    assert_eq!(errors.len(), 1, "{err}");
-    assert!(
-        errors[0].contains("[disturbance]") || errors[0].contains("adapters seen"),
-        "{err}"
-    );
+    if !o.status.success() {
+        assert_eq!(o.status.code(), Some(2), "gpu: {err}");
+        let errors: Vec<&str> = err.lines().filter(|l| l.starts_with("error:")).collect();
+        assert_eq!(errors.len(), 1, "{err}");
+        assert!(errors[0].contains("adapters seen"), "{err}");
+    }
     let scalar = sweep("scalar", "s");
     for isa in swarmfield::sim::lanes::LaneIsa::supported() {
         assert_eq!(sweep(isa.name(), isa.name()), scalar, "{}", isa.name());
