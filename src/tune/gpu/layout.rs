@@ -779,3 +779,22 @@ pub fn disturbed_loop_iterations_per_step(n: usize, m: usize, sum_deg: usize) ->
     let actuation = n + 1;
     2 * (own + links + views + actuation)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every valid scenario fits the GPU's per-episode bound on the disturbance state, so the
+    /// refusal only guards adapters with a tiny storage binding.
+    #[test]
+    fn the_longest_delay_with_the_most_uavs_fits_the_noise_bound() {
+        use crate::model::disturbance::DELAY_STEPS_MAX;
+        let words = noise_words(MAX_UAVS, MAX_NBR_IDX, Some(DELAY_STEPS_MAX));
+        assert_eq!(
+            words,
+            2 + 5 * MAX_NBR_IDX as u64 + 4 * (DELAY_STEPS_MAX as u64 + 1) * MAX_UAVS as u64
+        );
+        assert!(4 * words <= crate::tune::gpu::NOISE_BYTES_PER_EPISODE_MAX);
+        assert_eq!(noise_words(4, 6, None), 0);
+    }
+}
