@@ -135,6 +135,8 @@ struct Scene {
     x0: array<vec2<f32>, MAX_UAVS>,
     v0: array<vec2<f32>, MAX_UAVS>,
     desired: array<f32, MAX_PAIRS>,
+    // Per nbr_idx slot: that link's own loss probability, or -1 for the candidate's loss.
+    link_loss: array<f32, MAX_NBR_IDX>,
 }
 
 // The weights' law coefficients and the candidate's disturbances (Disturbed<f32>).
@@ -1091,10 +1093,14 @@ fn disturbed_law(k: u32) -> bool {
     for (var i = 0u; i < n; i++) {
         for (var q = scene.nbr_start[i]; q < scene.nbr_start[i + 1u]; q++) {
             let j = scene.nbr_idx[q];
+            var loss = cand.loss;
+            if scene.link_loss[q] >= 0.0 {
+                loss = scene.link_loss[q];
+            }
             var delivered = true;
-            if dist(DIST_LOSSY) {
+            if dist(DIST_LOSSY) && loss != 0.0 {
                 let w = draw(seed, key, k, i, STREAM_LINK, j);
-                delivered = uniform01(w.x) >= cand.loss;
+                delivered = uniform01(w.x) >= loss;
             }
             let e = link_at(q);
             if delivered {

@@ -883,6 +883,12 @@ detection_probability = 0.9
 [disturbance.comm]
 loss = 0.2
 delay_steps = 7
+[[disturbance.comm.link]]
+uavs = [1, 4]
+loss = 0.6
+[[disturbance.comm.link]]
+uavs = [2, 4]
+loss = 0.0
 [disturbance.wind]
 mean = [0.05, -0.03]
 gust_sigma = 0.2
@@ -900,6 +906,7 @@ fn disturbed(preset: &str) -> Scenario {
     let sc = Scenario::from_toml(&text, "disturbed.toml").unwrap();
     let d = &sc.disturbance;
     assert!(d.comm.delay_steps > 0 && d.comm.loss > 0.0 && d.sensing.detection_probability < 1.0);
+    assert_eq!(d.comm.link.len(), 2, "per-link losses");
     sc
 }
 

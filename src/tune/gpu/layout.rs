@@ -418,8 +418,11 @@ pub struct GpuScene {
     pub v0: [[f32; 2]; MAX_UAVS],
     /// `||delta_i - delta_j||` for i < j in row order (m).
     pub desired: [f32; MAX_PAIRS],
+    /// Per `nbr_idx` slot: the loss probability of that link's `[[disturbance.comm.link]]`,
+    /// or -1 where the candidate's `comm.loss` applies ([`Formation::link_loss`]).
+    pub link_loss: [f32; MAX_NBR_IDX],
 }
-const _: () = assert!(size_of::<GpuScene>() == 7120);
+const _: () = assert!(size_of::<GpuScene>() == 7120 + 4 * MAX_NBR_IDX);
 
 impl GpuScene {
     /// Packs a formation; `Error::Usage` beyond [`MAX_UAVS`].
@@ -429,6 +432,9 @@ impl GpuScene {
         let mut s = Box::new(Self::zeroed());
         s.nbr_start[..n + 1].copy_from_slice(&f.nbr_start[..n + 1]);
         s.nbr_idx[..f.nbr_idx.len()].copy_from_slice(&f.nbr_idx);
+        for (q, l) in s.link_loss[..f.nbr_idx.len()].iter_mut().enumerate() {
+            *l = f.link_loss.get(q).copied().flatten().unwrap_or(-1.0);
+        }
         for i in 0..n {
             s.offsets[i] = [f.offsets[i].x, f.offsets[i].y];
             s.targets[i] = [f.targets[i].x, f.targets[i].y];
@@ -708,7 +714,9 @@ pub fn member_offsets() -> Vec<(&'static str, &'static str, usize)> {
     let mut v = Vec::new();
     v.extend(offs!(GpuParams, "Params": dt, vmax, k, m, ln_m, d0, inv_d0, ln_d0, beta, p0, mu, k_c, alpha, alpha_v, inv_mass, ln_mass, body_radius, detection_radius, d_eps, a_cap, ln_a_cap, kappa_t, cos_in, cos_out, stall_distance, stall_exit_distance, arrival_tolerance, flags, stall_steps, n, n_pairs, max_steps, trap_steps, _pad0, _pad1, _pad2));
     v.extend(offs!(GpuDispatch, "Dispatch": episode_base, batch_len, n_fields, cand_base, chunk_steps, noise_stride, _pad1, _pad2));
-    v.extend(offs!(GpuScene, "Scene": nbr_start, nbr_idx, offsets, targets, x0, v0, desired));
+    v.extend(
+        offs!(GpuScene, "Scene": nbr_start, nbr_idx, offsets, targets, x0, v0, desired, link_loss),
+    );
     v.extend(offs!(GpuCandidate, "Candidate": kp, kv, inv_2wc2, dist_flags, seed_lo, seed_hi, delay_steps, position_sigma, velocity_sigma, range_sigma, bearing_sigma, detection_probability, loss, actuation_noise, wind_mean, gust_decay, gust_kick, gust_sigma, _pad));
     v.extend(offs!(GpuObstacle, "Obstacle": center, velocity, radius, _pad));
     v.extend(offs!(GpuField, "Field": count, motion, key, _pad, lo, hi, obstacles));
