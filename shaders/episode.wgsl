@@ -155,6 +155,7 @@ struct EpisodeState {
     escape_mask: u32,
     err_int: f32,
     min_clear: f32,
+    effort: f32,
 }
 
 struct States {
@@ -193,7 +194,8 @@ struct EpisodeResult {
     max_spacing: f32,
     max_spacing_change: f32,
     min_clearance: f32,
-    _pad: array<u32, 2>,
+    control_effort: f32,
+    _pad: u32,
 }
 
 @group(0) @binding(0) var<uniform> params: Params;
@@ -854,8 +856,12 @@ fn record_escape_entries(st: ptr<function, EpisodeState>) {
     (*st).escape_mask |= escape_entered;
 }
 
+// The formation-error integral and accumulate_effort (the commanded u, UAVs in order).
 fn accumulate_metrics(st: ptr<function, EpisodeState>, meas: Measurement) {
     (*st).err_int += meas.formation_error * params.dt;
+    for (var i = 0u; i < params.n; i++) {
+        (*st).effort += norm2(us[i]) * params.dt;
+    }
 }
 
 // Spacing extremes and the shared result record. t_end is rewritten on the host from `steps`
@@ -886,7 +892,8 @@ fn summarise(local: u32, st: ptr<function, EpisodeState>, outcome: u32) {
     r.max_spacing = max_sp;
     r.max_spacing_change = max_change;
     r.min_clearance = (*st).min_clear;
-    r._pad = array<u32, 2>(0u, 0u);
+    r.control_effort = (*st).effort;
+    r._pad = 0u;
     results[local] = r;
     atomicAdd(&states.done_count, 1u);
 }
@@ -917,6 +924,7 @@ fn reset(st: ptr<function, EpisodeState>) {
     (*st).escape_mask = 0u;
     (*st).err_int = 0.0;
     (*st).min_clear = F32_MAX;
+    (*st).effort = 0.0;
 }
 
 // The hot state between the storage buffers (kept between dispatches) and private copies.

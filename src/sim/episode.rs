@@ -16,11 +16,11 @@ use crate::sim::metrics::{Collision, CollisionKind, EpisodeSummary, Outcome};
 /// Receives every simulated state (for traces). `u` is the control applied from that state
 /// (zero for the final state).
 pub trait Observer<T: Lane> {
-    /// Whether the runner accumulates the diagnostics that only reports read: control effort,
-    /// path length, peak speeds, time per mode and the closest obstacle-centre distance.
-    /// Sweeps set it to `false`; those fields of the summary then keep their initial values (0,
-    /// or +inf for the distance). Nothing else (trajectory, outcome, spacing, clearance, Reward)
-    /// depends on it.
+    /// Whether the runner accumulates the diagnostics that only reports read: path length,
+    /// peak speeds, time per mode and the closest obstacle-centre distance. Sweeps set it to
+    /// `false`; those fields of the summary then keep their initial values (0, or +inf for the
+    /// distance). Nothing else (trajectory, outcome, spacing, clearance, control effort,
+    /// Reward) depends on it.
     const DIAGNOSTICS: bool = true;
     fn state(
         &mut self,
@@ -427,8 +427,8 @@ pub(crate) struct Running<T> {
     pub err_int: T,
     /// Smallest UAV-body-to-obstacle-surface gap so far (m); +inf without obstacles.
     pub min_clear: T,
-    /// Diagnostics ([`Observer::DIAGNOSTICS`]): control effort `sum_i |u_i|^2 dt` (m^2/s^3).
-    effort: T,
+    /// Control effort `sum_k sum_i |u_i|^2 dt` of the commanded u (m^2/s^3).
+    pub effort: T,
     /// Diagnostics: closest obstacle-centre distance so far (m); +inf without obstacles.
     min_dist: T,
     /// Diagnostics: peak speed `max |v_i|` (m/s).
@@ -651,8 +651,8 @@ fn record_escape_entries(k: u32, entered: u64, escape: &mut [EscapeLog]) {
     }
 }
 
-/// Adds step k's share to the integrals: the formation error times dt (m s) and, with
-/// `diagnostics`, the control effort `|u_i|^2 dt` and one step of time in each UAV's mode.
+/// Adds step k's share to the integrals: the formation error times dt (m s), the control
+/// effort ([`accumulate_effort`]) and, with `diagnostics`, one step of time in each UAV's mode.
 #[inline(always)]
 fn accumulate_metrics<T: Real>(
     p: &Params<T>,
@@ -663,13 +663,21 @@ fn accumulate_metrics<T: Real>(
     mode_steps: &mut [[u32; 3]],
     diagnostics: bool,
 ) {
-    let dt = p.dt;
     run.err_int += formation_error_share(p, meas);
+    accumulate_effort(p, u, &mut run.effort);
     if diagnostics {
         for i in 0..u.len() {
-            run.effort += u[i].norm2() * dt;
             mode_steps[i][mem[i].mode as usize] += 1;
         }
+    }
+}
+
+/// Adds step k's control effort to `effort`: `|u_i|^2 dt` (m^2/s^3) of the commanded `u`,
+/// UAVs in order, one addition each (the lane runner and the kernel sum in this order too).
+#[inline(always)]
+pub(crate) fn accumulate_effort<T: Lane>(p: &Params<T>, u: &[V2<T>], effort: &mut T) {
+    for ui in u {
+        *effort += ui.norm2() * p.dt;
     }
 }
 

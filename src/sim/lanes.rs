@@ -18,8 +18,9 @@ use crate::model::{Disturbed, Formation, Movement, Obstacle, Params};
 use crate::real::lane::{F32s, Mask32, Tag32, Tags};
 use crate::real::{Mask, V2};
 use crate::sim::episode::{
-    check_arrival, contact_of, first_contact, formation_error_share, integrate, lower, measure,
-    summarise, time, trap_check, trap_due, Episode, EscapeLog, Running, Scratch, Table, NEVER,
+    accumulate_effort, check_arrival, contact_of, first_contact, formation_error_share, integrate,
+    lower, measure, summarise, time, trap_check, trap_due, Episode, EscapeLog, Running, Scratch,
+    Table, NEVER,
 };
 use crate::sim::metrics::{Collision, EpisodeSummary, Outcome};
 
@@ -151,8 +152,8 @@ impl LaneIsa {
 
 /// Flies episodes from `next` until it has none, `isa`'s lane count at a time, handing each
 /// finished episode's summary to `done` with its slot. The summary's outcome, steps, end time,
-/// collision, formation-error integral, clearance, spacing extremes and ESCAPE entries (as a
-/// set: the entry time reads 0) are those of [`run_episode`](super::run_episode) with the
+/// collision, formation-error integral, control effort, clearance, spacing extremes and ESCAPE
+/// entries (as a set: the entry time reads 0) are those of [`run_episode`](super::run_episode) with the
 /// [`Lean`](super::Lean) observer; the report-only diagnostics keep their initial values.
 /// `isa` must be one of [`LaneIsa::supported`] (else the portable 4-lane code runs).
 pub fn fly<'a>(
@@ -341,6 +342,7 @@ struct Group<'a, const W: usize> {
     d_obs: Vec<F32s<W>>,
     d_uav: Vec<F32s<W>>,
     err_int: F32s<W>,
+    effort: F32s<W>,
     min_clear: F32s<W>,
     k: [u32; W],
     lane: [Option<LaneEpisode<'a>>; W],
@@ -391,6 +393,7 @@ impl<'a, const W: usize> Group<'a, W> {
             d_obs: vec![F32s::splat(0.0); n * n_obs],
             d_uav: vec![F32s::splat(0.0); n * n],
             err_int: F32s::splat(0.0),
+            effort: F32s::splat(0.0),
             min_clear: F32s::splat(f32::INFINITY),
             k: [0; W],
             lane: [None; W],
@@ -431,6 +434,7 @@ impl<'a, const W: usize> Group<'a, W> {
             self.pair_max[q].0[l] = 0.0;
         }
         self.err_int.0[l] = 0.0;
+        self.effort.0[l] = 0.0;
         self.min_clear.0[l] = f32::INFINITY;
         self.k[l] = 0;
         self.lane[l] = Some(e);
@@ -478,6 +482,7 @@ impl<'a, const W: usize> Group<'a, W> {
         }
         let mut run = Running::new();
         run.err_int = self.err_int.0[l];
+        run.effort = self.effort.0[l];
         run.min_clear = self.min_clear.0[l];
         run.collision = contact.map(|code| {
             let (kind, uav, other) = contact_of(code, self.n, self.n_obs);
@@ -640,6 +645,7 @@ fn run<'a, const W: usize>(
             }
         }
         g.err_int += formation_error_share(&g.params, &meas);
+        accumulate_effort(&g.params, &g.u, &mut g.effort);
         integrate(&g.params, &mut g.x, &mut g.v, &g.u);
         for k in g.k.iter_mut() {
             *k += 1;

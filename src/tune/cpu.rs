@@ -459,6 +459,10 @@ mod tests {
             outcomes.len() >= 2,
             "the job should end in several ways: {outcomes:?}"
         );
+        // Word 10, the control effort, is compared too: every episode that flew has some.
+        assert!(want
+            .chunks(12)
+            .all(|r| r[1] == 0 || f32::from_bits(r[10]) > 0.0));
         for isa in crate::sim::lanes::LaneIsa::supported() {
             for threads in [1, 2] {
                 let mut ev = CpuEvaluator::with_isa(Some(threads), Some(isa)).unwrap();
@@ -471,6 +475,48 @@ mod tests {
                 );
                 let occ = ev.occupancy();
                 assert!(occ.used > 0 && occ.used <= occ.offered);
+            }
+        }
+    }
+
+    /// Sums `|u_i|^2 dt` of the commanded controls the runner reports, in step then UAV order.
+    struct EffortSum(f32, f32);
+    impl crate::sim::Observer<f32> for EffortSum {
+        fn state(
+            &mut self,
+            _: u32,
+            _: f64,
+            _: &[V2<f32>],
+            _: &[V2<f32>],
+            u: &[V2<f32>],
+            _: &[crate::control::law::Memory<f32>],
+        ) {
+            for ui in u {
+                self.0 += ui.norm2() * self.1;
+            }
+        }
+    }
+
+    #[test]
+    fn the_sweep_record_carries_the_effort_of_the_commanded_controls() {
+        use crate::tune::evaluate::episode_f32_observed;
+        let sc = Scenario::default_paper();
+        let dt = Candidate::new(0, Weights::OPTIMAL).params::<f32>(&sc).dt;
+        let mut s = Scratch::default();
+        let cands = [
+            Candidate::new(0, Weights::OPTIMAL),
+            Candidate::new(1, Weights::NON_OPTIMAL),
+        ];
+        for k in 0..3 {
+            let field = generate(&FieldSpec::dense(), 4, k, &sc.starts(), &sc.targets()).unwrap();
+            for c in &cands {
+                let lean = episode_f32(&sc, c, &field, &mut s);
+                let mut sum = EffortSum(0.0, dt);
+                let full = episode_f32_observed(&sc, c, &field, &mut s, &mut sum);
+                assert!(lean.control_effort > 0.0);
+                assert_eq!(lean.control_effort, sum.0, "field {k}: the definition");
+                assert_eq!(lean.control_effort as f64, full.control_effort, "field {k}");
+                assert_eq!(lean, crate::tune::evaluate::summary_to_result(&full));
             }
         }
     }

@@ -65,7 +65,9 @@ pub struct EpisodeResult {
     pub max_spacing_change: f32,
     /// Min gap UAV body to obstacle surface (m).
     pub min_clearance: f32,
-    pub _pad: [u32; 2],
+    /// Control effort `sum_k sum_i |u_i|^2 dt` of the commanded u (m^2/s^3).
+    pub control_effort: f32,
+    pub _pad: u32,
 }
 const _: () = assert!(std::mem::size_of::<EpisodeResult>() == 48);
 
@@ -220,6 +222,7 @@ pub fn summary_to_result(s: &crate::sim::EpisodeSummary) -> EpisodeResult {
         max_spacing: s.max_spacing as f32,
         max_spacing_change: s.max_spacing_change as f32,
         min_clearance: s.min_clearance.min(f32::MAX as f64) as f32,
-        _pad: [0; 2],
+        control_effort: s.control_effort as f32,
+        _pad: 0,
     }
 }

@@ -43,6 +43,11 @@ use std::time::Instant;
 const CMAES_STREAM: u64 = (1 << 33) + 2;
 
 pub const EPISODES_LOG: &str = "episodes.bin";
+
+/// Format version of `search.json`, and so of the `episodes.bin` beside it.
+///
+/// 2: the records carry the control effort (version 1's hold 0 in that word).
+pub const SEARCH_VERSION: u32 = 2;
 pub const SEARCH_JSON: &str = "search.json";
 pub const ROUNDS_CSV: &str = "rounds.csv";
 pub const GENERATIONS_CSV: &str = "generations.csv";
@@ -320,6 +325,12 @@ fn prepare(
         })?;
         let have: Value = serde_json::from_str(&text)
             .map_err(|e| Error::io(&doc_path, format!("not a search.json: {e}")))?;
+        if have["version"] != json!(SEARCH_VERSION) {
+            return Err(Error::Usage(format!(
+                "--resume {}: the search there was written by an older swarmfield (its {EPISODES_LOG} records hold no control effort); start again with --force or a new --out",
+                dir.display()
+            )));
+        }
         let have = json!({"settings": have["settings"], "strategy": have["strategy"]});
         if files::normalise(&have) != want {
             return Err(Error::Usage(format!(
@@ -353,7 +364,7 @@ fn prepare(
     files::write_file(&dir.join(FIELDS_JSON), fields_text)?;
     let mut doc = want;
     doc["complete"] = json!(false);
-    doc["version"] = json!(1);
+    doc["version"] = json!(SEARCH_VERSION);
     files::write_file(
         &doc_path,
         &(serde_json::to_string_pretty(&doc).expect("json") + "\n"),
@@ -706,7 +717,7 @@ fn write_files(dir: &Path, sc: &Scenario, set: &SweepSettings, r: &SearchReport)
     doc["budget_episodes"] = json!(r.budget_episodes);
     doc["candidates_evaluated"] = json!(r.stats.len());
     doc["complete"] = json!(true);
-    doc["version"] = json!(1);
+    doc["version"] = json!(SEARCH_VERSION);
     files::write_file(
         &dir.join(SEARCH_JSON),
         &(serde_json::to_string_pretty(&doc).expect("json") + "\n"),

@@ -490,8 +490,10 @@ pub struct GpuEpisodeState {
     pub err_int: f32,
     /// Smallest UAV-obstacle gap so far (m).
     pub min_clear: f32,
+    /// Control effort so far (m^2/s^3).
+    pub effort: f32,
 }
-const _: () = assert!(size_of::<GpuEpisodeState>() == 32);
+const _: () = assert!(size_of::<GpuEpisodeState>() == 36);
 
 /// Head of the episode-state buffer: a counter of finished episodes the kernel bumps
 /// atomically, read back after each chunk for progress and early exit.
@@ -554,7 +556,7 @@ pub fn member_offsets() -> Vec<(&'static str, &'static str, usize)> {
     v.extend(offs!(GpuCandidate, "Candidate": kp, kv, inv_2wc2, _pad));
     v.extend(offs!(GpuObstacle, "Obstacle": center, velocity, radius, _pad));
     v.extend(offs!(GpuField, "Field": count, motion, _pad, lo, hi, obstacles));
-    v.extend(offs!(GpuEpisodeState, "EpisodeState": k, status, outcome, collision, has_collision, escape_mask, err_int, min_clear));
+    v.extend(offs!(GpuEpisodeState, "EpisodeState": k, status, outcome, collision, has_collision, escape_mask, err_int, min_clear, effort));
     v.extend(
         offs!(GpuUavState, "UavState": x, v, entry, checkpoint, trap_ref, sigma, mode, cause, _pad),
     );
@@ -562,7 +564,7 @@ pub fn member_offsets() -> Vec<(&'static str, &'static str, usize)> {
     v.extend(offs!(GpuStatesHeader, "States": done_count, cut_count, _pad));
     v.push(("States", "items", size_of::<GpuStatesHeader>()));
     use crate::tune::evaluate::EpisodeResult;
-    v.extend(offs!(EpisodeResult, "EpisodeResult": outcome, steps, escape_mask, collision, t_end, formation_error_integral, min_spacing, max_spacing, max_spacing_change, min_clearance, _pad));
+    v.extend(offs!(EpisodeResult, "EpisodeResult": outcome, steps, escape_mask, collision, t_end, formation_error_integral, min_spacing, max_spacing, max_spacing_change, min_clearance, control_effort, _pad));
     v
 }
 
@@ -606,6 +608,7 @@ pub fn loop_iterations_per_step(n: usize, m: usize, sum_deg: usize) -> u64 {
     let (n, m, s) = (n as u64, m as u64, sum_deg as u64);
     let measure = (n + 1) + (n * (n - 1) / 2 + n) + (n + 1) + n * (m + 1) + (n + 1) + (n + 1);
     let law = (n + 1) + (s + n) * 2 + n * (m + 1) + n * (n + 1);
+    let metrics = n + 1;
     let integrate = n + 1;
-    2 * (1 + measure + law + integrate)
+    2 * (1 + measure + law + metrics + integrate)
 }
