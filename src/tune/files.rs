@@ -30,7 +30,7 @@ pub const BEST_TOML: &str = "best.toml";
 pub const FIELDS_VERSION: u32 = 1;
 
 /// Header of `candidates.csv` of the paper's (wp, wv) search.
-pub const CSV_HEADER: &str = "id,wp,wv,wc,episodes,arrived,collided,timeout,trapped,numeric_fault,success_rate,collision_rate,timeout_rate,mean_reward,mean_reward_success,mean_tf,worst_tf,mean_formation_error,mean_max_spacing_change,uav_steps";
+pub const CSV_HEADER: &str = "id,wp,wv,wc,episodes,arrived,collided,timeout,trapped,numeric_fault,success_rate,collision_rate,timeout_rate,mean_reward,mean_reward_success,mean_tf,worst_tf,mean_formation_error,mean_max_spacing_change,uav_steps,mean_control_effort";
 
 /// Columns before the `--param` settings (id, wp, wv, wc).
 const LEAD_COLUMNS: usize = 4;
@@ -157,6 +157,7 @@ pub fn csv_row(s: &CandidateStats) -> String {
         fmt_f(s.mean_formation_error),
         fmt_f(s.mean_max_spacing_change),
         s.uav_steps.to_string(),
+        fmt_f(s.mean_control_effort),
     ]);
     cols.join(",")
 }
@@ -218,6 +219,7 @@ pub fn parse_csv_row(
         mean_formation_error: f(17)?,
         mean_max_spacing_change: f(18)?,
         uav_steps: u(19)?,
+        mean_control_effort: f(20)?,
     })
 }
 
@@ -297,14 +299,18 @@ pub fn check_row(
         ("worst_tf", row.worst_tf),
         ("mean_formation_error", row.mean_formation_error),
         ("mean_max_spacing_change", row.mean_max_spacing_change),
+        ("mean_control_effort", row.mean_control_effort),
     ];
     for (name, x) in means {
-        // An arrival at t = 0 gives a Reward of -inf, so the Reward mean may be -inf; every
-        // other mean of arrived episodes is a finite number >= 0.
+        // An arrival at t = 0 gives a Reward of -inf, so the Reward mean may be -inf; an f32
+        // effort sum may overflow to +inf; every other mean of arrived episodes is a finite
+        // number >= 0.
         let ok = if row.arrived == 0 {
             x.is_nan()
         } else if name == "mean_reward_success" {
             !x.is_nan() && x != f64::INFINITY
+        } else if name == "mean_control_effort" {
+            x >= 0.0
         } else {
             x.is_finite() && x >= 0.0
         };
@@ -364,7 +370,11 @@ pub fn read_csv(path: &Path) -> Result<CsvContents> {
         let line = &piece[..piece.len() - 1];
         if first {
             keys = header_keys(line).ok_or_else(|| {
-                Error::io(path, "not a swarmfield candidates.csv (header differs)")
+                if header_keys(&format!("{line},mean_control_effort")).is_some() {
+                    Error::io(path, "written by an older swarmfield (no mean_control_effort column): rerun that sweep to resume or merge it")
+                } else {
+                    Error::io(path, "not a swarmfield candidates.csv (header differs)")
+                }
             })?;
             first = false;
         } else {
@@ -542,6 +552,7 @@ mod tests {
             mean_formation_error: 0.1 + 0.2,
             mean_max_spacing_change: f64::NAN,
             uav_steps: 123456,
+            mean_control_effort: 98.765,
         };
         let line = csv_row(&s);
         let back = parse_csv_row(&line, &[]).unwrap();
@@ -549,6 +560,20 @@ mod tests {
         assert_eq!(back.weights.wp.to_bits(), s.weights.wp.to_bits());
         assert_eq!(back.mean_reward, f64::NEG_INFINITY);
         assert!(back.mean_max_spacing_change.is_nan());
+        assert_eq!(back.mean_control_effort, 98.765);
         assert_eq!(line.split(',').count(), CSV_HEADER.split(',').count());
+    }
+
+    #[test]
+    fn a_file_without_the_effort_column_is_named_as_older() {
+        let t = tempfile::tempdir().unwrap();
+        let p = t.path().join(CANDIDATES_CSV);
+        let old = CSV_HEADER.strip_suffix(",mean_control_effort").unwrap();
+        write_file(&p, &format!("{old}\n")).unwrap();
+        let e = read_csv(&p).err().unwrap().to_string();
+        assert!(e.contains("older swarmfield") && !e.contains('\n'), "{e}");
+        write_file(&p, "id,nope\n").unwrap();
+        let e = read_csv(&p).err().unwrap().to_string();
+        assert!(e.contains("header differs"), "{e}");
     }
 }

@@ -40,6 +40,8 @@ pub struct CandidateStats {
     pub mean_formation_error: f64,
     /// Mean of the max spacing change `max_pairs (max_t d_ij - min_t d_ij)` (m).
     pub mean_max_spacing_change: f64,
+    /// Mean control effort `sum_k sum_i |u_i|^2 dt` (m^2/s^3).
+    pub mean_control_effort: f64,
     /// UAV-steps flown over all episodes (throughput bookkeeping).
     pub uav_steps: u64,
 }
@@ -69,10 +71,11 @@ impl CandidateStats {
             worst_tf: f64::NAN,
             mean_formation_error: f64::NAN,
             mean_max_spacing_change: f64::NAN,
+            mean_control_effort: f64::NAN,
             uav_steps: 0,
         };
-        let (mut r_sum, mut tf_sum, mut tf_max, mut fe_sum, mut chg_sum) =
-            (0.0, 0.0, f64::NEG_INFINITY, 0.0, 0.0);
+        let (mut r_sum, mut tf_sum, mut tf_max, mut fe_sum, mut chg_sum, mut eff_sum) =
+            (0.0, 0.0, f64::NEG_INFINITY, 0.0, 0.0, 0.0);
         for r in results {
             s.uav_steps += r.steps as u64 * n_uavs as u64;
             match r.outcome() {
@@ -94,6 +97,7 @@ impl CandidateStats {
                     0.0
                 };
                 chg_sum += r.max_spacing_change as f64;
+                eff_sum += r.control_effort as f64;
             }
         }
         let ok = s.arrived as f64;
@@ -103,6 +107,7 @@ impl CandidateStats {
             s.worst_tf = tf_max;
             s.mean_formation_error = fe_sum / ok;
             s.mean_max_spacing_change = chg_sum / ok;
+            s.mean_control_effort = eff_sum / ok;
         }
         s.mean_reward = if s.episodes > 0 && s.arrived == s.episodes {
             s.mean_reward_success
@@ -166,6 +171,7 @@ mod tests {
             steps: (t * 100.0) as u32,
             t_end: t,
             formation_error_integral: err,
+            control_effort: 2.0 * t,
             ..Default::default()
         }
     }
@@ -188,6 +194,7 @@ mod tests {
         assert_eq!(s.mean_reward, s.mean_reward_success);
         assert_eq!((s.mean_tf, s.worst_tf), (22.5, 25.0));
         assert!((s.mean_formation_error - 0.35).abs() < 1e-12);
+        assert_eq!(s.mean_control_effort, 45.0);
         assert_eq!(s.uav_steps, 4 * (2000 + 2500));
         assert_eq!(s.success_rate(), 1.0);
     }
@@ -207,6 +214,9 @@ mod tests {
         assert_eq!((s.arrived, s.collided), (2, 1));
         let none = stats(1, &[ep(Outcome::Timeout, 60.0, 1.0)]);
         assert!(none.mean_reward_success.is_nan() && none.mean_tf.is_nan());
+        assert!(none.mean_control_effort.is_nan());
+        // Only the arrivals count: (40 + 42) / 2.
+        assert_eq!(s.mean_control_effort, 41.0);
         assert_eq!(none.rank_score(), f64::NEG_INFINITY);
         assert_eq!(none.timeout_rate(), 1.0);
     }
