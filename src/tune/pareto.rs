@@ -3,9 +3,7 @@
 //! `--pick`, the objective that chooses the winner among that set.
 //!
 //! The objectives are the per-candidate statistics the sweep computes (the columns of
-//! `candidates.csv`). Control effort is not one of them: the f32 sweep path flies with the
-//! `Lean` observer, which records no effort, so `effort` is refused with a one-line error.
-//! A statistic that is undefined for a candidate (a mean over its successful episodes when it
+//! `candidates.csv`). A statistic that is undefined for a candidate (a mean over its successful episodes when it
 //! never arrived) counts as the worst possible value of that objective.
 
 use crate::tune::score::{rank_cmp, CandidateStats};
@@ -30,6 +28,8 @@ pub enum Stat {
     FormationError,
     /// Mean max spacing change (m), `mean_max_spacing_change`.
     SpacingChange,
+    /// Mean control effort over the successful episodes (m^2/s^3), `mean_control_effort`.
+    Effort,
 }
 
 /// The names `--objectives` accepts, with their statistic and natural direction.
@@ -42,6 +42,7 @@ const STATS: &[(&str, Stat, Sense)] = &[
     ("worst_tf", Stat::WorstTf, Sense::Min),
     ("formation_error", Stat::FormationError, Sense::Min),
     ("spacing_change", Stat::SpacingChange, Sense::Min),
+    ("effort", Stat::Effort, Sense::Min),
 ];
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -73,6 +74,7 @@ impl Stat {
             Stat::WorstTf => s.worst_tf,
             Stat::FormationError => s.mean_formation_error,
             Stat::SpacingChange => s.mean_max_spacing_change,
+            Stat::Effort => s.mean_control_effort,
         }
     }
 }
@@ -90,9 +92,6 @@ impl Objective {
             }
             None => (s.trim(), None),
         };
-        if name == "effort" {
-            return Err("objective `effort`: the sweep does not compute control effort (its f32 path records no per-episode effort); allowed: ".to_string() + &names());
-        }
         let &(_, stat, natural) = STATS
             .iter()
             .find(|e| e.0 == name)
@@ -208,17 +207,30 @@ mod tests {
 
     #[test]
     fn names_directions_and_bad_input() {
-        let o = parse_objectives("success,tf:min,spacing_change:max").unwrap();
+        let o = parse_objectives("success,tf:min,spacing_change:max,effort").unwrap();
         assert_eq!(o[0].sense, Sense::Max);
         assert_eq!(o[1].sense, Sense::Min);
         assert_eq!(o[2].sense, Sense::Max);
-        for bad in ["", "nope", "tf:up", "tf,tf", "effort"] {
+        assert_eq!((o[3].stat, o[3].sense), (Stat::Effort, Sense::Min));
+        assert_eq!(o[3].label(), "effort:min");
+        for bad in [
+            "",
+            "nope",
+            "tf:up",
+            "tf,tf",
+            "effort:up",
+            "effort,effort:max",
+        ] {
             let e = parse_objectives(bad).unwrap_err();
             assert!(e.starts_with("--objectives") && !e.contains('\n'), "{e}");
         }
     }
 
     fn stats(id: u64, arrived: u32, tf: f64, chg: f64) -> CandidateStats {
+        stats_with_effort(id, arrived, tf, chg, 0.0)
+    }
+
+    fn stats_with_effort(id: u64, arrived: u32, tf: f64, chg: f64, eff: f64) -> CandidateStats {
         CandidateStats {
             id,
             weights: crate::model::Weights::OPTIMAL,
@@ -235,6 +247,7 @@ mod tests {
             worst_tf: tf,
             mean_formation_error: 0.0,
             mean_max_spacing_change: if arrived > 0 { chg } else { f64::NAN },
+            mean_control_effort: if arrived > 0 { eff } else { f64::NAN },
             uav_steps: 0,
         }
     }
@@ -277,5 +290,53 @@ mod tests {
         ];
         assert_eq!(pareto_front(&three, &objs), vec![2]);
         assert_eq!(pick(&three, &[0, 1], &p), Some(1));
+    }
+
+    #[test]
+    fn effort_fronts_hold_no_dominated_candidate_and_pick_the_least_effort() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        let objs = parse_objectives("success,tf,effort").unwrap();
+        let pick_effort = Objective::parse("effort").unwrap();
+        for _ in 0..30 {
+            let n = rng.random_range(1..60);
+            let all: Vec<CandidateStats> = (0..n)
+                .map(|i| {
+                    stats_with_effort(
+                        i,
+                        rng.random_range(0..5),
+                        rng.random_range(0..6) as f64,
+                        0.0,
+                        rng.random_range(0..6) as f64 * 10.0,
+                    )
+                })
+                .collect();
+            let v: Vec<Vec<f64>> = all
+                .iter()
+                .map(|s| objs.iter().map(|o| o.score(s)).collect())
+                .collect();
+            let front = pareto_front(&all, &objs);
+            for &i in &front {
+                assert!(!(0..n as usize).any(|j| dominates(&v[j], &v[i])));
+            }
+            for i in 0..n as usize {
+                if !front.contains(&i) {
+                    assert!(front.iter().any(|&f| dominates(&v[f], &v[i])));
+                }
+            }
+            // --pick effort: no front member has less effort (undefined counts as worst).
+            let w = pick(&all, &front, &pick_effort).unwrap();
+            let e = |i: usize| pick_effort.score(&all[i]);
+            assert!(front.iter().all(|&f| e(f) <= e(w)));
+        }
+        // Less effort alone puts a slower candidate on the front; no success makes it worst.
+        let two = [
+            stats_with_effort(0, 4, 3.0, 0.0, 50.0),
+            stats_with_effort(1, 4, 5.0, 0.0, 20.0),
+            stats_with_effort(2, 0, 1.0, 0.0, 1.0),
+        ];
+        let o = parse_objectives("tf,effort").unwrap();
+        assert_eq!(pareto_front(&two, &o), vec![0, 1]);
+        assert_eq!(pick(&two, &[0, 1], &pick_effort), Some(1));
     }
 }

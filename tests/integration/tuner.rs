@@ -63,7 +63,7 @@ fn bad_param_strategy_and_objective_flags_are_one_line_exit_2() {
             "--candidates",
         ),
         (&["--strategy", "halving", "--shard", "1/2"], "--shard"),
-        (&["--objectives", "effort"], "effort"),
+        (&["--objectives", "effort:up"], "effort:up"),
         (&["--objectives", "tf:up"], "tf:up"),
     ];
     for (extra, mentions) in cases {
@@ -170,57 +170,84 @@ fn col(header: &str, line: &str, name: &str) -> f64 {
 
 #[test]
 fn the_pareto_csv_holds_exactly_the_non_dominated_candidates() {
+    pareto_case(
+        "success:max,tf:min,spacing_change:min",
+        &[
+            ("success_rate", 1.0),
+            ("mean_tf", -1.0),
+            ("mean_max_spacing_change", -1.0),
+        ],
+        "spacing_change:min",
+        "mean_max_spacing_change",
+        true,
+    );
+}
+
+#[test]
+fn an_effort_objective_gives_a_consistent_front_and_picks_the_least_effort() {
+    pareto_case(
+        "success,tf,effort",
+        &[
+            ("success_rate", 1.0),
+            ("mean_tf", -1.0),
+            ("mean_control_effort", -1.0),
+        ],
+        "effort",
+        "mean_control_effort",
+        false,
+    );
+}
+
+/// Sweeps 40 candidates x 3 fields with `--objectives objectives --pick pick` and checks,
+/// from the files alone (`cols`: each objective's candidates.csv column and sign, +1 to
+/// maximise), that `pareto.csv` holds exactly the non-dominated rows and that `best.toml` is
+/// the front's smallest `pick_col`.
+fn pareto_case(objectives: &str, cols: &[(&str, f64)], pick: &str, pick_col: &str, plot: bool) {
     let t = tempfile::tempdir().unwrap();
     let out = t.path().join("p");
-    let run = bin()
-        .args([
-            "sweep",
-            "--candidates",
-            "40",
-            "--fields",
-            "3",
-            "--seed",
-            "5",
-            "-q",
-            "--threads",
-            "2",
-            "--backend",
-            "cpu",
-            "--objectives",
-            "success:max,tf:min,spacing_change:min",
-            "--pick",
-            "spacing_change:min",
-            "--plot",
-            "--out",
-        ])
-        .arg(&out)
-        .output()
-        .unwrap();
+    let mut cmd = bin();
+    cmd.args([
+        "sweep",
+        "--candidates",
+        "40",
+        "--fields",
+        "3",
+        "--seed",
+        "5",
+        "-q",
+        "--threads",
+        "2",
+        "--backend",
+        "cpu",
+        "--objectives",
+        objectives,
+        "--pick",
+        pick,
+    ]);
+    if plot {
+        cmd.arg("--plot");
+    }
+    let run = cmd.arg("--out").arg(&out).output().unwrap();
     assert!(run.status.success(), "{}", text(&run.stderr));
     let all = std::fs::read_to_string(out.join("candidates.csv")).unwrap();
     let front = std::fs::read_to_string(out.join("pareto.csv")).unwrap();
     let header = all.lines().next().unwrap();
     assert_eq!(front.lines().next(), Some(header));
-    let objs = parse_objectives("success:max,tf:min,spacing_change:min").unwrap();
+    let objs = parse_objectives(objectives).unwrap();
+    assert_eq!(objs.len(), cols.len());
     // Oriented values (larger is better, undefined worst), from the files alone.
     let score = |line: &str| -> Vec<f64> {
-        [
-            ("success_rate", 1.0),
-            ("mean_tf", -1.0),
-            ("mean_max_spacing_change", -1.0),
-        ]
-        .iter()
-        .map(|&(c, sign)| {
-            let x = col(header, line, c);
-            if x.is_nan() {
-                f64::NEG_INFINITY
-            } else {
-                sign * x
-            }
-        })
-        .collect()
+        cols.iter()
+            .map(|&(c, sign)| {
+                let x = col(header, line, c);
+                if x.is_nan() {
+                    f64::NEG_INFINITY
+                } else {
+                    sign * x
+                }
+            })
+            .collect()
     };
-    assert_eq!(objs.len(), 3);
     let rows: Vec<&str> = all.lines().skip(1).collect();
     let in_front: Vec<&str> = front.lines().skip(1).collect();
     assert!(!in_front.is_empty());
@@ -236,13 +263,13 @@ fn the_pareto_csv_holds_exactly_the_non_dominated_candidates() {
             assert!(in_front.contains(r), "non-dominated but missing: {r}");
         }
     }
-    // --pick: best.toml is the front's smallest spacing change.
+    // --pick: best.toml is the front's smallest `pick_col`.
     let best = std::fs::read_to_string(out.join("best.toml")).unwrap();
     let chosen = in_front
         .iter()
         .min_by(|a, b| {
             let f = |l: &str| {
-                let x = col(header, l, "mean_max_spacing_change");
+                let x = col(header, l, pick_col);
                 if x.is_nan() {
                     f64::INFINITY
                 } else {
@@ -254,7 +281,9 @@ fn the_pareto_csv_holds_exactly_the_non_dominated_candidates() {
         .unwrap();
     let wp = chosen.split(',').nth(1).unwrap();
     assert!(best.contains(&format!("wp = {wp}")), "{best}\n{chosen}");
-    assert!(out.join("pareto.svg").exists() && out.join("pareto.png").exists());
+    if plot {
+        assert!(out.join("pareto.svg").exists() && out.join("pareto.png").exists());
+    }
 }
 
 fn run_search(
@@ -476,6 +505,19 @@ fn cmaes_and_halving_are_deterministic_by_seed_and_resume_to_the_same_files() {
                 "{name}: {f}"
             );
         }
+        // A search whose log predates the effort in the records is not resumed.
+        let doc = parts.join("search.json");
+        let text = std::fs::read_to_string(&doc).unwrap();
+        let old = text.replace("\"version\": 2", "\"version\": 1");
+        assert_ne!(old, text);
+        std::fs::write(&doc, old).unwrap();
+        let e = search(&sc, &set, &st, &opts, &mut two)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("older swarmfield") && !e.contains('\n'),
+            "{name}: {e}"
+        );
         // Another seed, another search.
         let other = SweepSettings {
             seed: 10,
