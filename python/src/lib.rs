@@ -641,6 +641,10 @@ fn evaluate<'py>(
         PyArray1::from_vec(py, colf(&|r| r.max_spacing)).reshape(shape)?,
     )?;
     out.set_item(
+        "control_effort",
+        PyArray1::from_vec(py, colf(&|r| r.control_effort)).reshape(shape)?,
+    )?;
+    out.set_item(
         "escape_mask",
         PyArray1::from_vec(py, col(&|r| r.escape_mask)).reshape(shape)?,
     )?;

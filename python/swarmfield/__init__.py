@@ -211,6 +211,7 @@ def evaluate(
     arrived, else the time the run ended), ``reward`` (float64, -inf unless arrived),
     ``formation_error_integral`` (float32, m s), ``max_spacing_change``, ``min_spacing``,
     ``max_spacing`` (float32, m), ``min_clearance`` (float32, m: UAV body to obstacle surface),
+    ``control_effort`` (float32, m^2/s^3: sum over steps and UAVs of ``|u|^2 dt``),
     ``escape_mask`` (uint32, bit i: UAV i entered ESCAPE). The GIL is released while it runs;
     Ctrl-C stops it within about a second and raises ``KeyboardInterrupt``.
     """

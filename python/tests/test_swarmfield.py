@@ -172,7 +172,7 @@ def sweep_row(res, c, n_uavs):
         "numeric_fault": names.count("numeric_fault"),
         "uav_steps": int(sum(int(s) for s in res["steps"][c])) * n_uavs,
     }
-    r_sum = tf_sum = fe_sum = chg_sum = 0.0
+    r_sum = tf_sum = fe_sum = chg_sum = eff_sum = 0.0
     tf_max = -math.inf
     for f in ok:
         tf = float(res["t_f"][c, f])
@@ -181,6 +181,7 @@ def sweep_row(res, c, n_uavs):
         tf_max = max(tf_max, tf)
         fe_sum += float(res["formation_error_integral"][c, f]) / tf if tf > 0 else 0.0
         chg_sum += float(res["max_spacing_change"][c, f])
+        eff_sum += float(res["control_effort"][c, f])
     k = len(ok)
     nan = float("nan")
     row["mean_reward_success"] = r_sum / k if k else nan
@@ -188,6 +189,7 @@ def sweep_row(res, c, n_uavs):
     row["worst_tf"] = tf_max if k else nan
     row["mean_formation_error"] = fe_sum / k if k else nan
     row["mean_max_spacing_change"] = chg_sum / k if k else nan
+    row["mean_control_effort"] = eff_sum / k if k else nan
     row["mean_reward"] = row["mean_reward_success"] if k == len(names) else -math.inf
     return row
 
@@ -281,7 +283,7 @@ def test_evaluate_shapes_and_dtypes():
         "outcome": np.uint32, "steps": np.uint32, "t_f": np.float32, "reward": np.float64,
         "formation_error_integral": np.float32, "max_spacing_change": np.float32,
         "min_clearance": np.float32, "min_spacing": np.float32, "max_spacing": np.float32,
-        "escape_mask": np.uint32,
+        "control_effort": np.float32, "escape_mask": np.uint32,
     }
     assert set(res) == set(dtypes)
     for key, dt in dtypes.items():
