@@ -7,6 +7,7 @@
 #
 #   scripts/budget_table.sh                          # budgets 16384 65536, seeds 1 2 3
 #   BUDGETS="16384 65536 262144" SEEDS="$(seq 1 10)" scripts/budget_table.sh
+#   WORK=runs/budget scripts/budget_table.sh        # keep the runs; a rerun reuses finished ones
 #
 # Random and CMA-ES fly C candidates on F=16 fields (C = budget / 16); halving races
 # N = budget / 16.25 candidates over 64 fields (eta 2, first block 4: rounds N x 4, N/2 x 8,
@@ -36,17 +37,21 @@ for B in $BUDGETS; do
     succ=0; rew=0; n=0; flown=0
     for seed in $SEEDS; do
       out="$WORK/$B-$S-$seed"
+      # A finished run (its best.toml is written last) is reused; an unfinished one is redone.
+      if [ ! -f "$out/best.toml" ]; then
+        rm -rf "$out"
+        case $S in
+          random) "$BIN" sweep --candidates $((B / 16)) --fields 16 --seed "$seed" \
+                    --backend cpu --threads "$THREADS" -q --out "$out" >/dev/null ;;
+          halving) "$BIN" sweep --strategy halving --eta 2 --first-block 4 --candidates $((B * 4 / 65)) \
+                     --fields 64 --seed "$seed" --backend cpu --threads "$THREADS" -q --out "$out" >/dev/null ;;
+          cmaes) "$BIN" sweep --strategy cmaes --candidates $((B / 16)) --fields 16 --seed "$seed" \
+                   --backend cpu --threads "$THREADS" -q --out "$out" >/dev/null ;;
+        esac
+      fi
       case $S in
-        random) "$BIN" sweep --candidates $((B / 16)) --fields 16 --seed "$seed" \
-                  --backend cpu --threads "$THREADS" -q --out "$out" >/dev/null
-                e=$B ;;
-        halving) n_h=$(( B * 4 / 65 ))
-                 "$BIN" sweep --strategy halving --eta 2 --first-block 4 --candidates "$n_h" \
-                   --fields 64 --seed "$seed" --backend cpu --threads "$THREADS" -q --out "$out" >/dev/null
-                 e=$(awk -F': ' '/"budget_episodes"/{gsub(",","",$2); print $2}' "$out/search.json") ;;
-        cmaes) "$BIN" sweep --strategy cmaes --candidates $((B / 16)) --fields 16 --seed "$seed" \
-                 --backend cpu --threads "$THREADS" -q --out "$out" >/dev/null
-               e=$(awk -F': ' '/"budget_episodes"/{gsub(",","",$2); print $2}' "$out/search.json") ;;
+        random) e=$B ;;
+        *) e=$(awk -F': ' '/"budget_episodes"/{gsub(",","",$2); print $2}' "$out/search.json") ;;
       esac
       read -r s r < <(heldout "$(best_weights "$out/best.toml")" "$seed")
       succ=$(awk -v a="$succ" -v b="$s" 'BEGIN{print a + b}')
