@@ -481,7 +481,8 @@ fn philox_round(c: vec4<u32>, k: vec2<u32>) -> vec4<u32> {
     return vec4<u32>(p1.x ^ c.y ^ k.x, p1.y, p0.x ^ c.w ^ k.y, p0.y);
 }
 
-// Philox4x32 with 10 rounds: four random words for counter ctr under key key.
+// Philox4x32 with 10 rounds: four random words for counter ctr under key key. The rounds are
+// written out (Rust loops over them) so that draws spend none of llvmpipe's loop budget.
 fn philox4x32_10(ctr: vec4<u32>, key: vec2<u32>) -> vec4<u32> {
     let w = vec2<u32>(PHILOX_W0, PHILOX_W1);
     var k = key;

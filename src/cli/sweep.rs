@@ -411,7 +411,12 @@ pub fn run(a: SweepArgs) -> Result<()> {
         ev.lane_note().map(|s| format!(", {s}")).unwrap_or_default()
     ))?;
     if r.complete {
-        if let Some(&b) = swarmfield::tune::score::ranking(&r.stats).first() {
+        // The checks are of the candidate best.toml will hold: `--pick`'s, else the ranking's.
+        let written = match (&objectives, &picked) {
+            (Some(objs), Some(p)) => pick(&r.stats, &pareto_front(&r.stats, objs), p),
+            _ => swarmfield::tune::score::ranking(&r.stats).first().copied(),
+        };
+        if let Some(b) = written {
             match swarmfield::study::checks::winner_warnings(&sc, &set, r.stats[b].weights) {
                 Ok(lines) => lines.iter().for_each(|w| note!("warning: {w}")),
                 Err(e) => note!("warning: the winner could not be checked: {e}"),

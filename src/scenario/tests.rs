@@ -7,7 +7,7 @@ use super::file::{GraphFile, ObstacleFile, ScenarioFile, UavFile};
 use super::overlay::{struct_fields, Overlay};
 use super::random_field::{RandomFieldBlock, VariantKeys, DEFAULT_VARIANT};
 use super::{FieldSpec, Preset, Scenario};
-use crate::model::disturbance::{Actuation, Comm, Sensing, Wind};
+use crate::model::disturbance::{Actuation, Comm, LinkLoss, Sensing, Wind};
 use crate::model::{ControllerConfig, Disturbance, PhysParams, Repulsion, SimSettings, Weights};
 use std::collections::{BTreeMap, BTreeSet};
 use toml::{Table, Value};
@@ -33,6 +33,7 @@ fn block_keys(block: &str) -> Vec<&'static str> {
         "disturbance" => vec!["seed"],
         "disturbance.sensing" => struct_fields::<Sensing>().to_vec(),
         "disturbance.comm" => struct_fields::<Comm>().to_vec(),
+        "disturbance.comm.link" => struct_fields::<LinkLoss>().to_vec(),
         "disturbance.wind" => struct_fields::<Wind>().to_vec(),
         "disturbance.actuation" => struct_fields::<Actuation>().to_vec(),
         other => panic!("README documents a block `{other}` that the file format lacks"),
@@ -201,6 +202,15 @@ fn readme_defaults_are_the_codes() {
                 assert!(
                     from_preset && cell == FROM_PRESET,
                     "README [{section}] `{}`: says `{cell}`; the keys a preset sets say `{FROM_PRESET}`",
+                    r.key
+                );
+                continue;
+            }
+            if cell == "none" {
+                // An empty list of tables, which the file leaves out.
+                assert!(
+                    !defaults.contains_key(&r.key),
+                    "README [{section}] `{}`: says none, but the code writes a default",
                     r.key
                 );
                 continue;

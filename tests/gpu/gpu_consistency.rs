@@ -379,84 +379,14 @@ pub fn too_many_uavs_or_obstacles_is_a_clear_usage_error() {
 }
 
 /// Runs `f(x)` (a WGSL expression in `x`) over `xs` on the adapter, with the kernel's exp/ln
-/// section in scope.
+/// section in scope (the values travel as their bits, so nothing is rounded on the way).
 fn run_wgsl_fn(expr: &str, xs: &[f32]) -> Option<Vec<f32>> {
-    use wgpu::util::DeviceExt;
-    let src = swarmfield::tune::gpu::SHADER_SOURCE;
-    let a = src
-        .find("// ---- exp and ln")
-        .expect("exp/ln section start");
-    let b = src.find("// ---- fields.rs").expect("exp/ln section end");
-    let shader = format!(
-        "{}\n@group(0) @binding(0) var<storage, read> inp: array<f32>;\n@group(0) @binding(1) var<storage, read_write> outp: array<f32>;\n@compute @workgroup_size(64) fn main(@builtin(global_invocation_id) g: vec3<u32>) {{ if g.x < arrayLength(&inp) {{ let x = inp[g.x]; outp[g.x] = {expr}; }} }}\n",
-        &src[a..b]
+    let main = format!(
+        "@compute @workgroup_size(64) fn main(@builtin(global_invocation_id) g: vec3<u32>) {{ if g.x < arrayLength(&inp) {{ let x = bitcast<f32>(inp[g.x]); outp[g.x] = bitcast<u32>({expr}); }} }}"
     );
-    let ctx = match swarmfield::tune::gpu::context::GpuContext::open(None) {
-        Ok(c) => c,
-        Err(e) => {
-            gpu(GpuOptions::default())?;
-            panic!("{e}")
-        }
-    };
-    let d = &ctx.device;
-    let module = d.create_shader_module(wgpu::ShaderModuleDescriptor {
-        label: None,
-        source: wgpu::ShaderSource::Wgsl(shader.into()),
-    });
-    let pipe = d.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-        label: None,
-        layout: None,
-        module: &module,
-        entry_point: Some("main"),
-        compilation_options: Default::default(),
-        cache: None,
-    });
-    let size = (xs.len() * 4) as u64;
-    let ib = d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-        label: None,
-        contents: bytemuck::cast_slice(xs),
-        usage: wgpu::BufferUsages::STORAGE,
-    });
-    let ob = d.create_buffer(&wgpu::BufferDescriptor {
-        label: None,
-        size,
-        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
-        mapped_at_creation: false,
-    });
-    let rb = d.create_buffer(&wgpu::BufferDescriptor {
-        label: None,
-        size,
-        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-        mapped_at_creation: false,
-    });
-    let bg = d.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: None,
-        layout: &pipe.get_bind_group_layout(0),
-        entries: &[
-            wgpu::BindGroupEntry {
-                binding: 0,
-                resource: ib.as_entire_binding(),
-            },
-            wgpu::BindGroupEntry {
-                binding: 1,
-                resource: ob.as_entire_binding(),
-            },
-        ],
-    });
-    let mut e = d.create_command_encoder(&Default::default());
-    {
-        let mut p = e.begin_compute_pass(&Default::default());
-        p.set_pipeline(&pipe);
-        p.set_bind_group(0, &bg, &[]);
-        p.dispatch_workgroups((xs.len() as u32).div_ceil(64), 1, 1);
-    }
-    e.copy_buffer_to_buffer(&ob, 0, &rb, 0, None);
-    ctx.queue.submit([e.finish()]);
-    rb.slice(..)
-        .map_async(wgpu::MapMode::Read, |r| r.expect("map"));
-    d.poll(wgpu::PollType::wait_indefinitely()).expect("poll");
-    let v = bytemuck::cast_slice::<u8, f32>(&rb.get_mapped_range(..).expect("mapped")).to_vec();
-    Some(v)
+    let bits: Vec<u32> = xs.iter().map(|x| x.to_bits()).collect();
+    let out = run_wgsl_words(&main, &bits, xs.len())?;
+    Some(out.into_iter().map(f32::from_bits).collect())
 }
 
 pub fn kernel_exp_and_ln_round_like_rust() {
