@@ -234,14 +234,16 @@ fn position_noise_does_not_raise_the_success_rate() {
     );
 }
 
+/// Four UAVs on a path graph 1-2-3-4, flying north-east in a row.
+const LINE: &str = "name = \"line\"\n[graph]\nfamily = \"path\"\n\
+    [[uav]]\nstart = [0.0, 0.0]\ntarget = [20.0, 20.0]\nvelocity = [0.0, 0.0]\n\
+    [[uav]]\nstart = [-1.0, 0.0]\ntarget = [19.0, 20.0]\nvelocity = [1.0, 0.0]\n\
+    [[uav]]\nstart = [-2.0, 0.0]\ntarget = [18.0, 20.0]\nvelocity = [0.0, 1.0]\n\
+    [[uav]]\nstart = [-3.0, 0.0]\ntarget = [17.0, 20.0]\nvelocity = [1.0, 1.0]\n";
+
 #[test]
 fn links_that_never_deliver_break_the_formation_of_a_line_graph() {
-    let text = "name = \"line\"\n[graph]\nfamily = \"path\"\n\
-        [[uav]]\nstart = [0.0, 0.0]\ntarget = [20.0, 20.0]\nvelocity = [0.0, 0.0]\n\
-        [[uav]]\nstart = [-1.0, 0.0]\ntarget = [19.0, 20.0]\nvelocity = [1.0, 0.0]\n\
-        [[uav]]\nstart = [-2.0, 0.0]\ntarget = [18.0, 20.0]\nvelocity = [0.0, 1.0]\n\
-        [[uav]]\nstart = [-3.0, 0.0]\ntarget = [17.0, 20.0]\nvelocity = [1.0, 1.0]\n";
-    let sc = Scenario::from_toml(text, "line.toml").unwrap();
+    let sc = Scenario::from_toml(LINE, "line.toml").unwrap();
     let lost = set(&sc, &[("comm.loss", 1.0.into())]);
     let a = fly::<f64, _>(&sc, &mut swarmfield::sim::NoObserver);
     let b = fly::<f64, _>(&lost, &mut swarmfield::sim::NoObserver);
@@ -261,11 +263,7 @@ fn links_that_never_deliver_break_the_formation_of_a_line_graph() {
 
 #[test]
 fn a_bridge_link_that_never_delivers_breaks_the_formation_and_is_named() {
-    let line = "name = \"line\"\n[graph]\nfamily = \"path\"\n\
-        [[uav]]\nstart = [0.0, 0.0]\ntarget = [20.0, 20.0]\nvelocity = [0.0, 0.0]\n\
-        [[uav]]\nstart = [-1.0, 0.0]\ntarget = [19.0, 20.0]\nvelocity = [1.0, 0.0]\n\
-        [[uav]]\nstart = [-2.0, 0.0]\ntarget = [18.0, 20.0]\nvelocity = [0.0, 1.0]\n\
-        [[uav]]\nstart = [-3.0, 0.0]\ntarget = [17.0, 20.0]\nvelocity = [1.0, 1.0]\n";
+    let line = LINE;
     let with_link = |a: u32, b: u32, loss: f64| {
         format!("{line}[[disturbance.comm.link]]\nuavs = [{a}, {b}]\nloss = {loss}\n")
     };
