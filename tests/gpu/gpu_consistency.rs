@@ -9,7 +9,7 @@ use swarmfield::real::V2;
 use swarmfield::scenario::{FieldSpec, Scenario};
 use swarmfield::sim::{Observer, Scratch};
 use swarmfield::tune::cpu::CpuEvaluator;
-use swarmfield::tune::evaluate::{episode_f32_observed, Candidate, Evaluator, Job};
+use swarmfield::tune::evaluate::{episode_f32_observed, Candidate, EpisodeResult, Evaluator, Job};
 use swarmfield::tune::fields::{generate, Field};
 use swarmfield::tune::gpu::consistency::{compare, random_candidates, random_fields};
 use swarmfield::tune::gpu::{GpuEvaluator, GpuOptions};
@@ -452,12 +452,34 @@ fn both(
         candidates: &cands,
         fields: &fields,
     };
-    let rg = g.evaluate(&job, &|_| {}).expect("gpu");
+    on_both(g, &job).2
+}
+
+/// `job` on the GPU and on the CPU: both records and their comparison.
+fn on_both(
+    g: &mut GpuEvaluator,
+    job: &Job,
+) -> (
+    Vec<EpisodeResult>,
+    Vec<EpisodeResult>,
+    swarmfield::tune::gpu::consistency::Report,
+) {
+    let rg = g.evaluate(job, &|_| {}).expect("gpu");
     let rc = CpuEvaluator::new(None)
         .unwrap()
-        .evaluate(&job, &|_| {})
+        .evaluate(job, &|_| {})
         .unwrap();
-    compare(&cands, &fields, &rc, &rg, 0.5, 0.1, &g.name(), "cpu")
+    let rep = compare(
+        job.candidates,
+        job.fields,
+        &rc,
+        &rg,
+        0.5,
+        0.1,
+        &g.name(),
+        "cpu",
+    );
+    (rc, rg, rep)
 }
 
 pub fn other_law_variants_agree_and_conventional_apf_is_bit_identical_on_llvmpipe() {
@@ -566,12 +588,7 @@ pub fn moving_fields_agree_with_cpu() {
         candidates: &cands,
         fields: &fields,
     };
-    let rg = g.evaluate(&job, &|_| {}).expect("gpu sweep");
-    let rc = CpuEvaluator::new(None)
-        .unwrap()
-        .evaluate(&job, &|_| {})
-        .unwrap();
-    let rep = compare(&cands, &fields, &rc, &rg, 0.5, 0.1, &g.name(), "cpu");
+    let (_, rg, rep) = on_both(&mut g, &job);
     eprintln!(
         "moving fields: verdicts {:.4} ({} flipped), arrived on both {}",
         rep.verdict_agreement, rep.verdict_flips, rep.arrived_both
@@ -859,12 +876,7 @@ pub fn every_disturbance_on_matches_cpu_records() {
             candidates: &cands,
             fields: &fields,
         };
-        let rg = g.evaluate(&job, &|_| {}).expect("gpu flies disturbances");
-        let rc = CpuEvaluator::new(None)
-            .unwrap()
-            .evaluate(&job, &|_| {})
-            .unwrap();
-        let rep = compare(&cands, &fields, &rc, &rg, 0.5, 0.1, &g.name(), "cpu");
+        let (rc, rg, rep) = on_both(&mut g, &job);
         eprintln!(
             "{preset} disturbed: {} of {} records identical, verdicts {:.4}",
             rep.identical_records, rep.episodes, rep.verdict_agreement
@@ -945,12 +957,7 @@ pub fn per_candidate_disturbances_match_cpu() {
         candidates: &cands,
         fields: &fields,
     };
-    let rg = g.evaluate(&job, &|_| {}).expect("gpu");
-    let rc = CpuEvaluator::new(None)
-        .unwrap()
-        .evaluate(&job, &|_| {})
-        .unwrap();
-    let rep = compare(&cands, &fields, &rc, &rg, 0.5, 0.1, &g.name(), "cpu");
+    let (rc, rg, rep) = on_both(&mut g, &job);
     eprintln!(
         "per-candidate disturbances: {} of {} records identical",
         rep.identical_records, rep.episodes
