@@ -402,11 +402,7 @@ pub fn prepare(
     let want = files::normalise(&serde_json::to_value(PlanDoc::new(plan)).expect("json"));
     let have = files::normalise(&doc["plan"]);
     if have != want {
-        let diff: Vec<String> = want
-            .as_object()
-            .into_iter()
-            .flatten()
-            .filter(|(k, v)| have.get(k.as_str()) != Some(v))
+        let diff: Vec<String> = files::differing_keys(&want, &have)
             .map(|(k, _)| k.clone())
             .collect();
         return Err(Error::Usage(format!(

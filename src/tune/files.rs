@@ -122,6 +122,18 @@ impl SweepSettings {
     }
 }
 
+/// The top-level keys of `want` whose value `have` lacks or differs in, with `want`'s value
+/// (what a `--resume` refusal names).
+pub fn differing_keys<'a>(
+    want: &'a Value,
+    have: &'a Value,
+) -> impl Iterator<Item = (&'a String, &'a Value)> + 'a {
+    want.as_object()
+        .into_iter()
+        .flatten()
+        .filter(move |(k, v)| have.get(k.as_str()) != Some(*v))
+}
+
 /// Print and parse once (see [`SweepSettings::to_json`]).
 pub fn normalise(v: &Value) -> Value {
     serde_json::from_str(&v.to_string()).expect("json round trip")

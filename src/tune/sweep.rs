@@ -295,11 +295,7 @@ fn prepare_out(
         let want = set.to_json(sc);
         let have = files::normalise(&doc["settings"]);
         if have != want {
-            let diff: Vec<String> = want
-                .as_object()
-                .into_iter()
-                .flatten()
-                .filter(|(k, v)| have.get(k.as_str()) != Some(v))
+            let diff: Vec<String> = files::differing_keys(&want, &have)
                 .map(|(k, v)| {
                     format!(
                         "{k} = {} there, {v} now",
