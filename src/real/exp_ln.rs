@@ -161,46 +161,11 @@ pub fn powf_f32(x: f32, y: f32) -> f32 {
     }
 }
 
-/// `table[j[l] & 31]` in every lane `l`: one packed gather per 8 lanes where the CPU has AVX2
-/// (the same loads, so the same values), else a load per lane.
+/// `table[j[l] & 31]` in every lane `l` ([`super::lane::pick`]: in-register permutes where
+/// the CPU has AVX2).
 #[inline(always)]
 fn lookup<const W: usize>(table: &[f32; 32], j: &[u32; W]) -> [f32; W] {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if W % 8 == 0 && std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU has AVX2 (checked above).
-            return unsafe { lookup_avx2(table, j) };
-        }
-    }
-    let mut out = [0.0f32; W];
-    for l in 0..W {
-        out[l] = table[(j[l] & 31) as usize];
-    }
-    out
-}
-
-/// [`lookup`] with `vgatherdps`, 8 lanes at a time (`W` a multiple of 8). Inlined into the
-/// AVX2 lane loop, where it becomes one gather per table and group of 8 lanes.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-#[inline]
-unsafe fn lookup_avx2<const W: usize>(table: &[f32; 32], j: &[u32; W]) -> [f32; W] {
-    use std::arch::x86_64::{
-        __m256i, _mm256_and_si256, _mm256_i32gather_ps, _mm256_loadu_si256, _mm256_set1_epi32,
-        _mm256_storeu_ps,
-    };
-    let mut out = [0.0f32; W];
-    for c in 0..W / 8 {
-        // SAFETY: lanes 8c..8c+8 lie inside both arrays (W is a multiple of 8), and every
-        // index is masked to 0..32, inside `table`.
-        unsafe {
-            let idx = _mm256_loadu_si256(j.as_ptr().add(8 * c) as *const __m256i);
-            let idx = _mm256_and_si256(idx, _mm256_set1_epi32(31));
-            let v = _mm256_i32gather_ps::<4>(table.as_ptr(), idx);
-            _mm256_storeu_ps(out.as_mut_ptr().add(8 * c), v);
-        }
-    }
-    out
+    super::lane::pick(table, j)
 }
 
 /// [`exp_f32`] of `W` lanes, bit for bit: the same operations in the same order, written
@@ -515,7 +480,7 @@ mod tests {
     #[test]
     fn lane_versions_equal_the_scalar_ones_bit_for_bit() {
         // Every 4099th bit pattern of f32 (both signs, NaNs, infinities, subnormals), at every
-        // lane count the lane runner uses (8 and 16 take the packed-gather lookups on AVX2).
+        // lane count the lane runner uses (8 and 16 take the permute lookups on AVX2).
         let xs: Vec<f32> = (0..=u32::MAX).step_by(4099).map(f32::from_bits).collect();
         lanes_equal_scalar::<4>(&xs);
         lanes_equal_scalar::<8>(&xs);

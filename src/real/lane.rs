@@ -265,6 +265,16 @@ impl<const W: usize> Mask32<W> {
     pub fn lane(self, k: usize) -> bool {
         self.0[k] != 0
     }
+    /// Bit `k` set where lane `k` is (`W` at most 32): one `movmsk` on x86-64.
+    #[inline(always)]
+    pub fn bits(self) -> u32 {
+        const { assert!(W <= 32) };
+        let mut b = 0u32;
+        for k in 0..W {
+            b |= (self.0[k] >> 31) << k;
+        }
+        b
+    }
     #[inline(always)]
     pub fn from_fn(f: impl Fn(usize) -> bool) -> Self {
         let mut m = [0u32; W];
@@ -285,11 +295,7 @@ fn ones(b: bool) -> u32 {
 /// lane is all ones or zero), which is what a blend instruction reads.
 #[inline(always)]
 fn blend(m: u32, a: u32, b: u32) -> u32 {
-    if (m as i32) < 0 {
-        a
-    } else {
-        b
-    }
+    b ^ ((a ^ b) & m)
 }
 
 impl<const W: usize> BitAnd for Mask32<W> {
@@ -545,4 +551,71 @@ impl<const W: usize> Lane for F32s<W> {
     fn powf_shared(self, y: Self) -> Self {
         Self(super::exp_ln::powf_f32_lanes(&self.0, &y.0))
     }
+}
+
+/// `table[j[l] mod N]` in every lane `l`, for `N` a power of two: with AVX2 (`W` a multiple of
+/// 8, `N` 8, 16 or 32) the table sits in `N / 8` registers, `vpermps` picks within each by
+/// the index's low three bits and blends on bits 3 and 4 choose the register; else a load per
+/// lane. The same entries either way, so the same values. A packed gather would do the same
+/// loads but costs several times as much on current cores (Zen 3: about 8 cycles each).
+#[inline(always)]
+pub fn pick<const N: usize, const W: usize>(table: &[f32; N], j: &[u32; W]) -> [f32; W] {
+    const { assert!(N.is_power_of_two()) };
+    #[cfg(target_arch = "x86_64")]
+    {
+        if W % 8 == 0
+            && (N == 8 || N == 16 || N == 32)
+            && std::arch::is_x86_feature_detected!("avx2")
+        {
+            // SAFETY: the CPU has AVX2 (checked above).
+            return unsafe { pick_avx2(table, j) };
+        }
+    }
+    let mut out = [0.0f32; W];
+    for l in 0..W {
+        out[l] = table[j[l] as usize & (N - 1)];
+    }
+    out
+}
+
+/// [`pick`] with AVX2 permutes, 8 lanes at a time (`W` a multiple of 8, `N` 8, 16 or 32).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn pick_avx2<const N: usize, const W: usize>(table: &[f32; N], j: &[u32; W]) -> [f32; W] {
+    use std::arch::x86_64::{
+        __m256i, _mm256_blendv_ps, _mm256_castsi256_ps, _mm256_loadu_ps, _mm256_loadu_si256,
+        _mm256_permutevar8x32_ps, _mm256_slli_epi32, _mm256_storeu_ps,
+    };
+    let mut out = [0.0f32; W];
+    // SAFETY: the table has N entries (N / 8 loads of 8); lanes 8c..8c+8 lie inside both
+    // arrays (W is a multiple of 8); the permutes read only the low three index bits and the
+    // blends only the sign bit, so every index selects within the table.
+    unsafe {
+        let t = table.as_ptr();
+        let t0 = _mm256_loadu_ps(t);
+        for c in 0..W / 8 {
+            let idx = _mm256_loadu_si256(j.as_ptr().add(8 * c) as *const __m256i);
+            let mut v = _mm256_permutevar8x32_ps(t0, idx);
+            if N >= 16 {
+                let bit3 = _mm256_castsi256_ps(_mm256_slli_epi32::<28>(idx));
+                v = _mm256_blendv_ps(
+                    v,
+                    _mm256_permutevar8x32_ps(_mm256_loadu_ps(t.add(8)), idx),
+                    bit3,
+                );
+                if N == 32 {
+                    let high = _mm256_blendv_ps(
+                        _mm256_permutevar8x32_ps(_mm256_loadu_ps(t.add(16)), idx),
+                        _mm256_permutevar8x32_ps(_mm256_loadu_ps(t.add(24)), idx),
+                        bit3,
+                    );
+                    let bit4 = _mm256_castsi256_ps(_mm256_slli_epi32::<27>(idx));
+                    v = _mm256_blendv_ps(v, high, bit4);
+                }
+            }
+            _mm256_storeu_ps(out.as_mut_ptr().add(8 * c), v);
+        }
+    }
+    out
 }
