@@ -39,6 +39,9 @@ pub fn repulsion_improved<T: Lane>(p: &Params<T>, d: T) -> T {
     if none.all() {
         return T::zero();
     }
+    // Lanes outside the field take `gap = 1` into the logarithm (their result is discarded):
+    // a non-positive input would send every lane through the lane `ln`'s special-value path.
+    let gap = T::select(none, T::one(), gap);
     let ln_a = p.ln_m + gap.ln_shared() + p.beta * (p.ln_d0 - d.ln_shared()) - p.ln_mass;
     // exp(ln a_cap) rounds above a_cap in f32: clamp once more so the cap is exact.
     let a = ln_a.min(p.ln_a_cap).exp_shared().min(p.a_cap);
