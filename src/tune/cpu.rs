@@ -130,6 +130,10 @@ impl PreparedJob {
         };
         let next_q = AtomicUsize::new(0);
         let total = out.len();
+        // Field-major: the lanes of a group mostly fly one field (different candidates), so
+        // their UAVs meet the same obstacles and the lanes' branches agree.
+        let mut order: Vec<usize> = (0..total).collect();
+        order.sort_by_key(|&q| ((first + q) % k, (first + q) / k));
         let results = Mutex::new(out);
         let occ = Mutex::new(Occupancy::default());
         let groups = rayon::current_num_threads().max(1);
@@ -139,6 +143,7 @@ impl PreparedJob {
                     let mut next = || {
                         let q = next_q.fetch_add(1, Ordering::Relaxed);
                         (q < total).then(|| {
+                            let q = order[q];
                             let e = first + q;
                             let (c, f) = (e / k, e % k);
                             LaneEpisode {
