@@ -132,6 +132,19 @@ pub trait Distances<T> {
     fn obstacles(&self, i: usize) -> impl Iterator<Item = T>;
     /// `||x_i - x_j||` (m) for every UAV `j` in index order (0 for `j == i`).
     fn uavs(&self, i: usize) -> impl Iterator<Item = T>;
+    /// The obstacle repulsion magnitude [`repulsion`] (m/s^2) of UAV `i` at the distance `d`
+    /// (m) from obstacle `o`; the law reads it only where `d < d0`. Formed here by default; a
+    /// source may hand out values it formed ahead, which must equal `repulsion(p, d)` bit for
+    /// bit (the lane runner packs the lanes inside a field so that its exp and ln run on full
+    /// vectors).
+    #[inline(always)]
+    fn repulsion(&self, p: &Params<T>, i: usize, o: usize, d: T) -> T
+    where
+        T: Lane,
+    {
+        let _ = (i, o);
+        repulsion(p, d)
+    }
 }
 
 /// Distances computed on the fly from the state.
@@ -280,7 +293,9 @@ pub fn uav_control<T: Lane, D: Distances<T>>(
     let target = f.targets[i];
     let nbrs = f.neighbours(i);
     let phi = consensus(p, i, nbrs, x, v, &f.offsets, target);
-    let ff = field_forces(p, far, xi, obstacles, dist.obstacles(i));
+    let ff = field_forces(p, far, xi, obstacles, dist.obstacles(i), |o, d| {
+        dist.repulsion(p, i, o, d)
+    });
     let att = attraction(p, xi, target);
     // Formed only where ESCAPE reads it (entry and the tie-break).
     let away = || tie_break_reference(p, xi, ff.grad, obstacles, dist.obstacles(i));
@@ -335,8 +350,9 @@ struct FieldForces<T: Lane> {
     in_field: T::Mask,
 }
 
-/// [`FieldForces`] of a UAV at `xi` (m); `d` yields `||xi - Ob_o||` (m) in list order.
-/// Obstacles beyond `far` (m, [`far_field`]) are skipped. The net repulsion is formed in every
+/// [`FieldForces`] of a UAV at `xi` (m); `d` yields `||xi - Ob_o||` (m) in list order and
+/// `rep(o, d)` the repulsion magnitude ([`Distances::repulsion`]). Obstacles beyond `far` (m,
+/// [`far_field`]) are skipped. The net repulsion is formed in every
 /// mode: it drives the S1 detector even in ESCAPE.
 #[inline(always)]
 fn field_forces<T: Lane>(
@@ -345,6 +361,7 @@ fn field_forces<T: Lane>(
     xi: V2<T>,
     obstacles: &[Obstacle<T>],
     d: impl Iterator<Item = T>,
+    rep: impl Fn(usize, T) -> T,
 ) -> FieldForces<T> {
     let mut ff = FieldForces {
         f_rep: V2::zero(),
@@ -352,21 +369,23 @@ fn field_forces<T: Lane>(
         g_sum: T::zero(),
         in_field: T::Mask::splat(false),
     };
-    for (ob, d_raw) in obstacles.iter().zip(d) {
+    for (o, (ob, d_raw)) in obstacles.iter().zip(d).enumerate() {
         let near = !d_raw.greater(far);
         if !near.any() {
             continue;
         }
         let rel = xi - ob.center;
         let inside = near & d_raw.less(p.d0);
+        // The sums start at +0 and so never hold -0: adding +0 in a lane that takes no term
+        // leaves it bit for bit, as not adding would (and keeps lane sums out of memory).
         if inside.any() {
             ff.in_field = ff.in_field | inside;
-            let f = ff.f_rep + unit(rel, d_raw).scale(repulsion(p, d_raw));
-            ff.f_rep = V2::select(inside, f, ff.f_rep);
+            let f = unit(rel, d_raw).scale(rep(o, d_raw));
+            ff.f_rep += V2::select(inside, f, V2::zero());
         }
         let r_cs = ob.radius + p.body_radius;
-        let g = ff.grad + barrier_gradient(r_cs, p.detection_radius, rel);
-        ff.grad = V2::select(near, g, ff.grad);
+        let g = barrier_gradient(r_cs, p.detection_radius, rel);
+        ff.grad += V2::select(near, g, V2::zero());
         if p.gv_literal {
             let gs = ff.g_sum + barrier(r_cs, p.detection_radius, rel.norm2());
             ff.g_sum = T::select(near, gs, ff.g_sum);

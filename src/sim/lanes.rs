@@ -12,15 +12,16 @@
 //! AVX-512 (16 lanes), AVX2 (8), SSE2 (4, every x86-64) and NEON (4, every aarch64); the lane
 //! operations are plain per-lane loops that the compiler turns into that set's vector code.
 
-use crate::control::law::{control_law_lanes, stall_checkpoint, Memory, Mode};
+use crate::control::fields::repulsion;
+use crate::control::law::{control_law_lanes, Distances, Memory, Mode};
 use crate::model::motion::motion_time;
 use crate::model::{Disturbed, Formation, Movement, Obstacle, Params};
-use crate::real::lane::{F32s, Mask32, Tag32, Tags};
-use crate::real::{Mask, V2};
+use crate::real::lane::{pick, F32s, Mask32, Tag32, Tags};
+use crate::real::{Lane, Mask, V2};
 use crate::sim::episode::{
     accumulate_effort, check_arrival, contact_of, first_contact, formation_error_share, integrate,
-    lower, measure, summarise, time, trap_check, trap_due, Episode, EscapeLog, Running, Scratch,
-    Table, NEVER,
+    lower, measure, summarise, time, trap_check, Episode, EscapeLog, Running, Scratch, Table,
+    NEVER,
 };
 use crate::sim::metrics::{Collision, EpisodeSummary, Outcome};
 
@@ -183,7 +184,7 @@ fn fly_avx512<'a>(
     next: &mut dyn FnMut() -> Option<LaneEpisode<'a>>,
     done: &mut dyn FnMut(usize, EpisodeSummary),
 ) -> Occupancy {
-    run::<16>(job, next, done)
+    run::<8>(job, next, done)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -250,6 +251,42 @@ macro_rules! params_fields {
             ]
         )
     };
+}
+
+/// Lane `k` of the result holds lane `lanes[k]` of `lp` (switches as in `lp`).
+#[inline(always)]
+fn pack_params<const W: usize>(lp: &Params<F32s<W>>, lanes: &[u32; W]) -> Params<F32s<W>> {
+    macro_rules! build {
+        ([$($r:ident),*], [$($s:ident),*]) => {
+            Params {
+                $($r: F32s(pick(&lp.$r.0, lanes)),)* $($s: lp.$s,)*
+                disturbance: lp.disturbance,
+            }
+        };
+    }
+    params_fields!(build)
+}
+
+/// The lane runner's source for the law: the distance table and the repulsions formed ahead
+/// ([`Group::form_repulsions`]).
+struct Packed<'a, const W: usize> {
+    table: Table<'a, F32s<W>>,
+    rep: &'a [F32s<W>],
+}
+
+impl<const W: usize> Distances<F32s<W>> for Packed<'_, W> {
+    #[inline(always)]
+    fn obstacles(&self, i: usize) -> impl Iterator<Item = F32s<W>> {
+        self.table.obstacles(i)
+    }
+    #[inline(always)]
+    fn uavs(&self, i: usize) -> impl Iterator<Item = F32s<W>> {
+        self.table.uavs(i)
+    }
+    #[inline(always)]
+    fn repulsion(&self, _: &Params<F32s<W>>, i: usize, o: usize, _: F32s<W>) -> F32s<W> {
+        self.rep[i * self.table.n_obs + o]
+    }
 }
 
 /// `p` in every lane.
@@ -341,11 +378,22 @@ struct Group<'a, const W: usize> {
     entered: Vec<Mask32<W>>,
     d_obs: Vec<F32s<W>>,
     d_uav: Vec<F32s<W>>,
+    /// The repulsion magnitude of every (UAV, obstacle) pair inside the field (d < d0) of the
+    /// current state, 0 elsewhere, laid out as `d_obs` ([`Group::form_repulsions`]).
+    rep: Vec<F32s<W>>,
     err_int: F32s<W>,
     effort: F32s<W>,
     min_clear: F32s<W>,
     k: [u32; W],
+    /// `k mod trap_steps` and `k mod stall_steps` per lane, kept by counting (an integer
+    /// division per lane and step costs more than the rest of the bookkeeping).
+    trap_phase: [u32; W],
+    stall_phase: [u32; W],
     lane: [Option<LaneEpisode<'a>>; W],
+    /// The lanes holding an episode.
+    active: Mask32<W>,
+    /// Some lane's obstacles move.
+    moving: bool,
     /// Scalar buffers for the summary of a finished lane.
     scratch: Scratch<f32>,
 }
@@ -393,11 +441,16 @@ impl<'a, const W: usize> Group<'a, W> {
             entered: vec![Mask32::splat(false); n],
             d_obs: vec![F32s::splat(0.0); n * n_obs],
             d_uav: vec![F32s::splat(0.0); n * n],
+            rep: vec![F32s::splat(0.0); n * n_obs],
             err_int: F32s::splat(0.0),
             effort: F32s::splat(0.0),
             min_clear: F32s::splat(f32::INFINITY),
             k: [0; W],
+            trap_phase: [0; W],
+            stall_phase: [0; W],
             lane: [None; W],
+            active: Mask32::splat(false),
+            moving: false,
             scratch: Scratch::default(),
         }
     }
@@ -438,7 +491,10 @@ impl<'a, const W: usize> Group<'a, W> {
         self.effort.0[l] = 0.0;
         self.min_clear.0[l] = f32::INFINITY;
         self.k[l] = 0;
+        self.trap_phase[l] = 0;
+        self.stall_phase[l] = 0;
         self.lane[l] = Some(e);
+        self.lanes_changed();
     }
 
     /// The summary of lane `l`'s episode, ended at its step by `outcome` (`contact`: the
@@ -452,6 +508,7 @@ impl<'a, const W: usize> Group<'a, W> {
         let e = self.lane[l]
             .take()
             .expect("a finished lane holds an episode");
+        self.lanes_changed();
         let k = self.k[l];
         let ep = Episode {
             params: e.params,
@@ -499,14 +556,92 @@ impl<'a, const W: usize> Group<'a, W> {
         (e.slot, summarise(&ep, s, k, outcome, run, fault))
     }
 
-    fn active(&self) -> Mask32<W> {
-        Mask32::from_fn(|l| self.lane[l].is_some())
+    /// Fills `rep` for the state `d_obs` measured: the (lane, UAV, obstacle) triples inside a
+    /// field are packed `W` to a vector, with each lane's parameters moved along, so that the
+    /// exp and ln of [`repulsion`] run on full vectors (on the standard fields about two of the
+    /// eight lanes are inside a field where one is). Each value is `repulsion` of its own
+    /// lane's parameters and distance, as the law would form it there, bit for bit.
+    fn form_repulsions(&mut self) {
+        let mut d = [0.0f32; W];
+        let mut lanes = [0u32; W];
+        let mut slots = [0u32; W];
+        let mut m = 0;
+        for s in 0..self.rep.len() {
+            self.rep[s] = F32s::splat(0.0);
+            let ds = self.d_obs[s];
+            let mut inside = (self.active & Lane::less(ds, self.params.d0)).bits();
+            while inside != 0 {
+                let l = inside.trailing_zeros() as usize;
+                inside &= inside - 1;
+                d[m] = ds.0[l];
+                lanes[m] = l as u32;
+                slots[m] = s as u32;
+                m += 1;
+                if m == W {
+                    self.packed_repulsions(&d, &lanes, &slots, W);
+                    m = 0;
+                }
+            }
+        }
+        if m > 0 {
+            // The free places repeat the first entry: ordinary inputs, results dropped.
+            for k in m..W {
+                d[k] = d[0];
+                lanes[k] = lanes[0];
+                slots[k] = slots[0];
+            }
+            self.packed_repulsions(&d, &lanes, &slots, m);
+        }
+    }
+
+    /// [`repulsion`] of the packed distances `d`, entry `k` with the parameters of lane
+    /// `lanes[k]`, stored at `rep[slots[k]]` in that lane for the first `m` entries.
+    #[inline(always)]
+    fn packed_repulsions(&mut self, d: &[f32; W], lanes: &[u32; W], slots: &[u32; W], m: usize) {
+        let packed = pack_params(&self.params, lanes);
+        let r = repulsion(&packed, F32s(*d));
+        for k in 0..m {
+            self.rep[slots[k] as usize].0[lanes[k] as usize] = r.0[k];
+        }
+    }
+
+    /// Refreshes what depends on which lanes hold which episode.
+    fn lanes_changed(&mut self) {
+        self.active = Mask32::from_fn(|l| self.lane[l].is_some());
+        self.moving = self.lane.iter().flatten().any(|e| e.movement.moves());
+    }
+
+    /// The step counters of every lane advance by one.
+    fn advance_clock(&mut self) {
+        let stall_steps = self.first.stall_steps;
+        for l in 0..W {
+            self.k[l] += 1;
+            self.trap_phase[l] = next_phase(self.trap_phase[l], self.job.trap_steps);
+            self.stall_phase[l] = next_phase(self.stall_phase[l], stall_steps);
+        }
+    }
+
+    /// [`trap_due`](crate::sim::episode::trap_due) per lane, from the phase counters.
+    fn trap_due(&self) -> Mask32<W> {
+        let period = self.job.trap_steps;
+        Mask32::from_fn(|l| self.k[l] != 0 && period != 0 && self.trap_phase[l] == 0)
+    }
+
+    /// [`stall_checkpoint`](crate::control::law::stall_checkpoint) per lane, from the phase counters.
+    fn stall_tick(&self) -> Mask32<W> {
+        let p = &self.first;
+        Mask32::from_fn(|l| {
+            p.stall_fallback && self.k[l] > 0 && p.stall_steps != 0 && self.stall_phase[l] == 0
+        })
     }
 
     /// Moves each lane's obstacles to where they stand at that lane's step: the scalar
     /// [`place_obstacles`](crate::sim::place_obstacles) lane by lane, so every lane sees the
     /// positions of the scalar run bit for bit.
     fn place_obstacles(&mut self) {
+        if !self.moving {
+            return;
+        }
         for l in 0..W {
             let Some(e) = self.lane[l] else { continue };
             if !e.movement.moves() {
@@ -574,13 +709,13 @@ fn run<'a, const W: usize>(
             let arrived = check_arrival(&g.params, k, &g.x, &g.formation.targets, &mut g.arrival);
             let timeout = Mask32::<W>::from_fn(|l| g.k[l] >= job.max_steps);
             let trapped = if first_pass {
-                let due = Mask32::<W>::from_fn(|l| trap_due(g.k[l], job.trap_steps));
+                let due = g.trap_due();
                 trap_check(&g.params, due, &g.x, &g.formation.targets, &mut g.trap_ref)
             } else {
                 Mask32::splat(false)
             };
             first_pass = false;
-            let ended = g.active() & (hit | arrived | timeout | trapped);
+            let ended = g.active & (hit | arrived | timeout | trapped);
             if !ended.any() {
                 break meas;
             }
@@ -604,19 +739,23 @@ fn run<'a, const W: usize>(
                 }
             }
         };
-        let active = g.active();
+        let active = g.active;
         if !active.any() {
             return occ;
         }
         occ.offered += W as u64;
         occ.used += (0..W).filter(|&l| active.lane(l)).count() as u64;
 
-        let tick = Mask32::<W>::from_fn(|l| stall_checkpoint(&g.first, g.k[l]));
-        let table = Table {
-            d_obs: &g.d_obs,
-            d_uav: &g.d_uav,
-            n,
-            n_obs: g.n_obs,
+        let tick = g.stall_tick();
+        g.form_repulsions();
+        let table = Packed {
+            table: Table {
+                d_obs: &g.d_obs,
+                d_uav: &g.d_uav,
+                n,
+                n_obs: g.n_obs,
+            },
+            rep: &g.rep,
         };
         let entered = &mut g.entered;
         let fault = control_law_lanes(
@@ -648,8 +787,18 @@ fn run<'a, const W: usize>(
         g.err_int += formation_error_share(&g.params, &meas);
         accumulate_effort(&g.params, &g.u, &mut g.effort);
         integrate(&g.params, &mut g.x, &mut g.v, &g.u);
-        for k in g.k.iter_mut() {
-            *k += 1;
-        }
+        g.advance_clock();
+    }
+}
+
+/// The phase after `phase` in a cycle of `period` steps (`k mod period` one step on); 0
+/// throughout for `period` 0.
+#[inline(always)]
+fn next_phase(phase: u32, period: u32) -> u32 {
+    let p = phase + 1;
+    if p >= period {
+        0
+    } else {
+        p
     }
 }
