@@ -619,3 +619,39 @@ unsafe fn pick_avx2<const N: usize, const W: usize>(table: &[f32; N], j: &[u32; 
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `pick` against plain indexing for every table size the exp/ln and the lane permutes
+    /// use, at the lane widths that take the AVX2 path (8, 16) and one that does not (4).
+    fn pick_indexes<const N: usize, const W: usize>() {
+        let table: [f32; N] = std::array::from_fn(|k| (k as f32 + 0.25) * -1.5);
+        for start in 0..(3 * N as u32) {
+            let j: [u32; W] = std::array::from_fn(|l| start.wrapping_mul(7) + 5 * l as u32);
+            let got = pick(&table, &j);
+            for l in 0..W {
+                assert_eq!(got[l], table[j[l] as usize % N], "N={N} W={W} j={}", j[l]);
+            }
+        }
+    }
+
+    #[test]
+    fn pick_equals_indexing() {
+        pick_indexes::<8, 8>();
+        pick_indexes::<16, 16>();
+        pick_indexes::<32, 8>();
+        pick_indexes::<32, 16>();
+        pick_indexes::<4, 4>();
+        pick_indexes::<32, 4>();
+    }
+
+    #[test]
+    fn mask_bits_name_the_set_lanes() {
+        let m = Mask32::<8>::from_fn(|k| k % 3 == 0);
+        assert_eq!(m.bits(), 0b0100_1001);
+        assert_eq!(Mask32::<16>::splat(true).bits(), 0xffff);
+        assert_eq!(Mask32::<4>::splat(false).bits(), 0);
+    }
+}

@@ -802,3 +802,21 @@ fn next_phase(phase: u32, period: u32) -> u32 {
         p
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::next_phase;
+
+    #[test]
+    fn counted_phases_are_the_step_modulo_the_period() {
+        for period in [1u32, 2, 7, 500] {
+            let mut phase = 0;
+            for k in 0..3 * period + 5 {
+                assert_eq!(phase, k % period, "period {period}, step {k}");
+                phase = next_phase(phase, period);
+            }
+        }
+        // Period 0 (no trap test): the phase stays 0 and the callers check the period.
+        assert_eq!(next_phase(0, 0), 0);
+    }
+}
