@@ -94,8 +94,8 @@ impl LaneIsa {
             LaneIsa::Portable => "portable",
         }
     }
-    /// Episodes flown side by side.
-    pub fn lanes(self) -> usize {
+    /// Episodes flown side by side (the width each set's runner is compiled for).
+    pub const fn lanes(self) -> usize {
         match self {
             LaneIsa::Avx512 => 16,
             LaneIsa::Avx2 => 8,
@@ -174,7 +174,7 @@ pub fn fly<'a>(
             return unsafe { fly_avx2(job, next, done) };
         }
     }
-    run::<4>(job, next, done)
+    run::<{ LaneIsa::Portable.lanes() }>(job, next, done)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -184,7 +184,7 @@ fn fly_avx512<'a>(
     next: &mut dyn FnMut() -> Option<LaneEpisode<'a>>,
     done: &mut dyn FnMut(usize, EpisodeSummary),
 ) -> Occupancy {
-    run::<8>(job, next, done)
+    run::<{ LaneIsa::Avx512.lanes() }>(job, next, done)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -194,7 +194,7 @@ fn fly_avx2<'a>(
     next: &mut dyn FnMut() -> Option<LaneEpisode<'a>>,
     done: &mut dyn FnMut(usize, EpisodeSummary),
 ) -> Occupancy {
-    run::<8>(job, next, done)
+    run::<{ LaneIsa::Avx2.lanes() }>(job, next, done)
 }
 
 /// `Params` fields that hold a real value (one per lane) and the switches every lane shares.
