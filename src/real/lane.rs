@@ -557,7 +557,8 @@ impl<const W: usize> Lane for F32s<W> {
 /// 8, `N` 8, 16 or 32) the table sits in `N / 8` registers, `vpermps` picks within each by
 /// the index's low three bits and blends on bits 3 and 4 choose the register; else a load per
 /// lane. The same entries either way, so the same values. A packed gather would do the same
-/// loads but costs several times as much on current cores (Zen 3: about 8 cycles each).
+/// loads but costs several times as much (on the Zen 3 machine measured, the gathers took about
+/// a tenth of the lane loop's time).
 #[inline(always)]
 pub fn pick<const N: usize, const W: usize>(table: &[f32; N], j: &[u32; W]) -> [f32; W] {
     const { assert!(N.is_power_of_two()) };
