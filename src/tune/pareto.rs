@@ -226,6 +226,39 @@ mod tests {
         }
     }
 
+    /// `n` candidates with coarse random values (so ties, duplicates and undefined means
+    /// occur; effort only with `effort`) and their scores under `objs`.
+    fn random_candidates(
+        rng: &mut rand_chacha::ChaCha8Rng,
+        n: u64,
+        effort: bool,
+        objs: &[Objective],
+    ) -> (Vec<CandidateStats>, Vec<Vec<f64>>) {
+        use rand::Rng;
+        let all: Vec<CandidateStats> = (0..n)
+            .map(|i| {
+                let arrived = rng.random_range(0..5);
+                let tf = rng.random_range(0..6) as f64;
+                let chg = if effort {
+                    0.0
+                } else {
+                    rng.random_range(0..6) as f64
+                };
+                let eff = if effort {
+                    rng.random_range(0..6) as f64 * 10.0
+                } else {
+                    0.0
+                };
+                stats_with_effort(i, arrived, tf, chg, eff)
+            })
+            .collect();
+        let v = all
+            .iter()
+            .map(|s| objs.iter().map(|o| o.score(s)).collect())
+            .collect();
+        (all, v)
+    }
+
     fn stats(id: u64, arrived: u32, tf: f64, chg: f64) -> CandidateStats {
         stats_with_effort(id, arrived, tf, chg, 0.0)
     }
@@ -259,21 +292,7 @@ mod tests {
         let objs = parse_objectives("success:max,tf:min,spacing_change:min").unwrap();
         for _ in 0..30 {
             let n = rng.random_range(1..80);
-            // Coarse values, so ties, duplicates and undefined means occur.
-            let all: Vec<CandidateStats> = (0..n)
-                .map(|i| {
-                    stats(
-                        i,
-                        rng.random_range(0..5),
-                        rng.random_range(0..6) as f64,
-                        rng.random_range(0..6) as f64,
-                    )
-                })
-                .collect();
-            let v: Vec<Vec<f64>> = all
-                .iter()
-                .map(|s| objs.iter().map(|o| o.score(s)).collect())
-                .collect();
+            let (all, v) = random_candidates(&mut rng, n, false, &objs);
             let brute: Vec<usize> = (0..n as usize)
                 .filter(|&i| !(0..n as usize).any(|j| dominates(&v[j], &v[i])))
                 .collect();
@@ -300,21 +319,7 @@ mod tests {
         let pick_effort = Objective::parse("effort").unwrap();
         for _ in 0..30 {
             let n = rng.random_range(1..60);
-            let all: Vec<CandidateStats> = (0..n)
-                .map(|i| {
-                    stats_with_effort(
-                        i,
-                        rng.random_range(0..5),
-                        rng.random_range(0..6) as f64,
-                        0.0,
-                        rng.random_range(0..6) as f64 * 10.0,
-                    )
-                })
-                .collect();
-            let v: Vec<Vec<f64>> = all
-                .iter()
-                .map(|s| objs.iter().map(|o| o.score(s)).collect())
-                .collect();
+            let (all, v) = random_candidates(&mut rng, n, true, &objs);
             let front = pareto_front(&all, &objs);
             for &i in &front {
                 assert!(!(0..n as usize).any(|j| dominates(&v[j], &v[i])));
