@@ -67,6 +67,8 @@ pub trait Tags<E: TagValue, M: Mask>: Copy + Debug + Send + Sync {
     fn set(&mut self, m: M, e: E);
     /// `a` where `m`, else `b`.
     fn select(m: M, a: Self, b: Self) -> Self;
+    /// Per lane, the value with the smaller code (`self` on a tie).
+    fn min_code(self, o: Self) -> Self;
 }
 
 impl<E: TagValue> Tags<E, bool> for E {
@@ -90,6 +92,14 @@ impl<E: TagValue> Tags<E, bool> for E {
             a
         } else {
             b
+        }
+    }
+    #[inline(always)]
+    fn min_code(self, o: Self) -> Self {
+        if o.code() < self.code() {
+            o
+        } else {
+            self
         }
     }
 }
@@ -132,6 +142,11 @@ pub trait Lane:
     fn min(self, o: Self) -> Self;
     /// `Float::max`: the larger, the other one when one is NaN, `self` on a tie.
     fn max(self, o: Self) -> Self;
+    /// `o` where `o < self`, else `self`: `min` for values known not to be NaN, in one compare
+    /// (x86's `minps` with `o` first).
+    fn lower(self, o: Self) -> Self;
+    /// `o` where `o > self`, else `self` (see [`Lane::lower`]).
+    fn upper(self, o: Self) -> Self;
     fn is_finite(self) -> Self::Mask;
     /// [`Real::exp_shared`] per lane.
     fn exp_shared(self) -> Self;
@@ -223,6 +238,22 @@ impl<T: Real> Lane for T {
     #[inline(always)]
     fn max(self, o: Self) -> Self {
         max_of(self, o)
+    }
+    #[inline(always)]
+    fn lower(self, o: Self) -> Self {
+        if o < self {
+            o
+        } else {
+            self
+        }
+    }
+    #[inline(always)]
+    fn upper(self, o: Self) -> Self {
+        if o > self {
+            o
+        } else {
+            self
+        }
     }
     #[inline(always)]
     fn is_finite(self) -> bool {
@@ -407,6 +438,15 @@ impl<const W: usize, E: TagValue> Tags<E, Mask32<W>> for Tag32<W, E> {
         }
         r
     }
+    /// One unsigned `min` per lane (`vpminud`).
+    #[inline(always)]
+    fn min_code(self, o: Self) -> Self {
+        let mut r = self;
+        for k in 0..W {
+            r.0[k] = self.0[k].min(o.0[k]);
+        }
+        r
+    }
 }
 
 impl<const W: usize> F32s<W> {
@@ -531,6 +571,32 @@ impl<const W: usize> Lane for F32s<W> {
     fn max(self, o: Self) -> Self {
         self.zip(o, max_of)
     }
+    /// With AVX, `vminps` itself: written as a compare and a pick, a running minimum kept in
+    /// memory (`m = lower(m, d)`) compiles to a masked store, which costs about ten times a
+    /// plain one on AMD cores.
+    #[inline(always)]
+    fn lower(self, o: Self) -> Self {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if W % 8 == 0 && has_avx2() {
+                // SAFETY: the CPU has AVX2 (checked above).
+                return Self(unsafe { pick_ordered_avx::<W, false>(&self.0, &o.0) });
+            }
+        }
+        self.zip(o, |a, b| if b < a { b } else { a })
+    }
+    /// As [`Lane::lower`] (`vmaxps`).
+    #[inline(always)]
+    fn upper(self, o: Self) -> Self {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if W % 8 == 0 && has_avx2() {
+                // SAFETY: the CPU has AVX2 (checked above).
+                return Self(unsafe { pick_ordered_avx::<W, true>(&self.0, &o.0) });
+            }
+        }
+        self.zip(o, |a, b| if b > a { b } else { a })
+    }
     #[inline(always)]
     fn is_finite(self) -> Mask32<W> {
         let mut m = [0u32; W];
@@ -553,6 +619,35 @@ impl<const W: usize> Lane for F32s<W> {
     }
 }
 
+/// Whether [`detect_kernels`] found AVX2 on this CPU.
+#[cfg(target_arch = "x86_64")]
+static AVX2: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Looks up once whether this CPU has the vector extensions of the lane kernels below
+/// ([`pick`], and `lower` / `upper` of [`F32s`]). Until it is called, and on a CPU without
+/// them, the lanes run the portable code, which gives the same values. Reading the answer is a
+/// plain load: the standard detection macro's first-call path is a function call, which in a
+/// hot loop makes the compiler move every vector register to the stack around it.
+pub fn detect_kernels() {
+    #[cfg(target_arch = "x86_64")]
+    AVX2.store(
+        std::arch::is_x86_feature_detected!("avx2"),
+        std::sync::atomic::Ordering::Relaxed,
+    );
+}
+
+#[inline(always)]
+fn has_avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        AVX2.load(std::sync::atomic::Ordering::Relaxed)
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
 /// `table[j[l] mod N]` in every lane `l`, for `N` a power of two: with AVX2 (`W` a multiple of
 /// 8, `N` 8, 16 or 32) the table sits in `N / 8` registers, `vpermps` picks within each by
 /// the index's low three bits and blends on bits 3 and 4 choose the register; else a load per
@@ -564,10 +659,7 @@ pub fn pick<const N: usize, const W: usize>(table: &[f32; N], j: &[u32; W]) -> [
     const { assert!(N.is_power_of_two()) };
     #[cfg(target_arch = "x86_64")]
     {
-        if W % 8 == 0
-            && (N == 8 || N == 16 || N == 32)
-            && std::arch::is_x86_feature_detected!("avx2")
-        {
+        if W % 8 == 0 && (N == 8 || N == 16 || N == 32) && has_avx2() {
             // SAFETY: the CPU has AVX2 (checked above).
             return unsafe { pick_avx2(table, j) };
         }
@@ -621,6 +713,33 @@ unsafe fn pick_avx2<const N: usize, const W: usize>(table: &[f32; N], j: &[u32; 
     out
 }
 
+/// `o` where `o < a` (`o > a` for `UPPER`), else `a`, 8 lanes at a time (`W` a multiple of 8):
+/// `vminps` / `vmaxps` with `o` first return exactly that, NaN and signed zeros included.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn pick_ordered_avx<const W: usize, const UPPER: bool>(
+    a: &[f32; W],
+    o: &[f32; W],
+) -> [f32; W] {
+    use std::arch::x86_64::{_mm256_loadu_ps, _mm256_max_ps, _mm256_min_ps, _mm256_storeu_ps};
+    let mut out = [0.0f32; W];
+    // SAFETY: lanes 8c..8c+8 lie inside all three arrays (W is a multiple of 8).
+    unsafe {
+        for c in 0..W / 8 {
+            let va = _mm256_loadu_ps(a.as_ptr().add(8 * c));
+            let vo = _mm256_loadu_ps(o.as_ptr().add(8 * c));
+            let r = if UPPER {
+                _mm256_max_ps(vo, va)
+            } else {
+                _mm256_min_ps(vo, va)
+            };
+            _mm256_storeu_ps(out.as_mut_ptr().add(8 * c), r);
+        }
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -640,6 +759,7 @@ mod tests {
 
     #[test]
     fn pick_equals_indexing() {
+        detect_kernels();
         pick_indexes::<8, 8>();
         pick_indexes::<16, 16>();
         pick_indexes::<32, 8>();

@@ -188,13 +188,13 @@ pub fn integrate<T: Lane>(p: &Params<T>, x: &mut [V2<T>], v: &mut [V2<T>], u: &[
 /// instead of the NaN-aware `Float::min`, with the same result.
 #[inline(always)]
 pub(crate) fn lower<T: Lane>(a: T, b: T) -> T {
-    T::select(b.less(a), b, a)
+    a.lower(b)
 }
 
 /// `max` for values known not to be NaN (see [`lower`]).
 #[inline(always)]
 pub(crate) fn upper<T: Lane>(a: T, b: T) -> T {
-    T::select(b.greater(a), b, a)
+    a.upper(b)
 }
 
 /// Advances the state by one step from the control computed at that state: the fast
@@ -607,7 +607,10 @@ pub(crate) fn check_arrival<T: Lane>(
     let mut all_arrived = T::Mask::splat(true);
     for i in 0..x.len() {
         let near = (x[i] - targets[i]).norm().less(p.arrival_tolerance);
-        arrival[i] = Tags::select(near & arrival[i].is(NEVER), k, arrival[i]);
+        // The first arrival step: `arrival` is NEVER or an earlier step, so the smaller of it
+        // and this step where near (a min, where a select of the stored value would compile
+        // to a masked store in lanes).
+        arrival[i] = arrival[i].min_code(Tags::select(near, k, Tags::splat(NEVER)));
         all_arrived = all_arrived & near;
     }
     all_arrived

@@ -163,6 +163,7 @@ pub fn fly<'a>(
     next: &mut dyn FnMut() -> Option<LaneEpisode<'a>>,
     done: &mut dyn FnMut(usize, EpisodeSummary),
 ) -> Occupancy {
+    crate::real::lane::detect_kernels();
     #[cfg(target_arch = "x86_64")]
     {
         if isa == LaneIsa::Avx512 && std::arch::is_x86_feature_detected!("avx512f") {
@@ -253,18 +254,55 @@ macro_rules! params_fields {
     };
 }
 
-/// Lane `k` of the result holds lane `lanes[k]` of `lp` (switches as in `lp`).
+/// Lane `k` of the result holds lane `lanes[k]` of `lp` (switches as in `lp`). Bit `b` of
+/// `uniform` set says that the `b`-th real field (in [`params_fields`] order) holds one value
+/// in every lane ([`uniform_fields`]), which then needs no permute: a sweep over the weights
+/// leaves every other field the same in all lanes.
 #[inline(always)]
-fn pack_params<const W: usize>(lp: &Params<F32s<W>>, lanes: &[u32; W]) -> Params<F32s<W>> {
+fn pack_params<const W: usize>(
+    lp: &Params<F32s<W>>,
+    lanes: &[u32; W],
+    uniform: u64,
+) -> Params<F32s<W>> {
     macro_rules! build {
-        ([$($r:ident),*], [$($s:ident),*]) => {
-            Params {
-                $($r: F32s(pick(&lp.$r.0, lanes)),)* $($s: lp.$s,)*
+        ([$($r:ident),*], [$($s:ident),*]) => {{
+            let mut bit = 0;
+            let packed = Params {
+                $($r: {
+                    let same = uniform >> bit & 1 != 0;
+                    bit += 1;
+                    if same { lp.$r } else { F32s(pick(&lp.$r.0, lanes)) }
+                },)*
+                $($s: lp.$s,)*
                 disturbance: lp.disturbance,
-            }
-        };
+            };
+            let _ = bit;
+            packed
+        }};
     }
     params_fields!(build)
+}
+
+/// Bit `b` set where the `b`-th real field of `lp` (in [`params_fields`] order) holds the same
+/// bits in every lane (see [`pack_params`]).
+fn uniform_fields<const W: usize>(lp: &Params<F32s<W>>) -> u64 {
+    macro_rules! scan {
+        ([$($r:ident),*], [$($s:ident),*]) => {{
+            let mut bits = 0u64;
+            let mut bit = 0;
+            $(
+                let v = lp.$r.0;
+                if v.iter().all(|x| x.to_bits() == v[0].to_bits()) {
+                    bits |= 1 << bit;
+                }
+                bit += 1;
+            )*
+            const { assert!([$(stringify!($r)),*].len() <= 64) };
+            let _ = bit;
+            bits
+        }};
+    }
+    params_fields!(scan)
 }
 
 /// The lane runner's source for the law: the distance table and the repulsions formed ahead
@@ -379,8 +417,11 @@ struct Group<'a, const W: usize> {
     d_obs: Vec<F32s<W>>,
     d_uav: Vec<F32s<W>>,
     /// The repulsion magnitude of every (UAV, obstacle) pair inside the field (d < d0) of the
-    /// current state, 0 elsewhere, laid out as `d_obs` ([`Group::form_repulsions`]).
+    /// current state, laid out as `d_obs` ([`Group::form_repulsions`]). Lanes outside the field
+    /// keep an earlier value: the law reads a lane only where it is inside.
     rep: Vec<F32s<W>>,
+    /// [`uniform_fields`] of `params`.
+    uniform: u64,
     err_int: F32s<W>,
     effort: F32s<W>,
     min_clear: F32s<W>,
@@ -442,6 +483,7 @@ impl<'a, const W: usize> Group<'a, W> {
             d_obs: vec![F32s::splat(0.0); n * n_obs],
             d_uav: vec![F32s::splat(0.0); n * n],
             rep: vec![F32s::splat(0.0); n * n_obs],
+            uniform: 0,
             err_int: F32s::splat(0.0),
             effort: F32s::splat(0.0),
             min_clear: F32s::splat(f32::INFINITY),
@@ -560,14 +602,15 @@ impl<'a, const W: usize> Group<'a, W> {
     /// field are packed `W` to a vector, with each lane's parameters moved along, so that the
     /// exp and ln of [`repulsion`] run on full vectors (on the standard fields about two of the
     /// eight lanes are inside a field where one is). Each value is `repulsion` of its own
-    /// lane's parameters and distance, as the law would form it there, bit for bit.
+    /// lane's parameters and distance, as the law would form it there, bit for bit. Inlined
+    /// so that it compiles with the runner's instruction set.
+    #[inline(always)]
     fn form_repulsions(&mut self) {
         let mut d = [0.0f32; W];
         let mut lanes = [0u32; W];
         let mut slots = [0u32; W];
         let mut m = 0;
         for s in 0..self.rep.len() {
-            self.rep[s] = F32s::splat(0.0);
             let ds = self.d_obs[s];
             let mut inside = (self.active & Lane::less(ds, self.params.d0)).bits();
             while inside != 0 {
@@ -584,12 +627,8 @@ impl<'a, const W: usize> Group<'a, W> {
             }
         }
         if m > 0 {
-            // The free places repeat the first entry: ordinary inputs, results dropped.
-            for k in m..W {
-                d[k] = d[0];
-                lanes[k] = lanes[0];
-                slots[k] = slots[0];
-            }
+            // The free places hold entries of an earlier batch (or zeros): ordinary inputs,
+            // results dropped.
             self.packed_repulsions(&d, &lanes, &slots, m);
         }
     }
@@ -598,7 +637,7 @@ impl<'a, const W: usize> Group<'a, W> {
     /// `lanes[k]`, stored at `rep[slots[k]]` in that lane for the first `m` entries.
     #[inline(always)]
     fn packed_repulsions(&mut self, d: &[f32; W], lanes: &[u32; W], slots: &[u32; W], m: usize) {
-        let packed = pack_params(&self.params, lanes);
+        let packed = pack_params(&self.params, lanes, self.uniform);
         let r = repulsion(&packed, F32s(*d));
         for k in 0..m {
             self.rep[slots[k] as usize].0[lanes[k] as usize] = r.0[k];
@@ -608,6 +647,7 @@ impl<'a, const W: usize> Group<'a, W> {
     /// Refreshes what depends on which lanes hold which episode.
     fn lanes_changed(&mut self) {
         self.active = Mask32::from_fn(|l| self.lane[l].is_some());
+        self.uniform = uniform_fields(&self.params);
         self.moving = self.lane.iter().flatten().any(|e| e.movement.moves());
     }
 
