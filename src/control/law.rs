@@ -298,7 +298,14 @@ pub fn uav_control<T: Lane, D: Distances<T>>(
     });
     let att = attraction(p, xi, target);
     // Formed only where ESCAPE reads it (entry and the tie-break).
-    let away = || tie_break_reference(p, xi, ff.grad, obstacles, dist.obstacles(i));
+    let away = Away {
+        p,
+        xi,
+        grad: ff.grad,
+        obstacles,
+        dist,
+        i,
+    };
 
     let was_escape = m.mode.is(Mode::Escape);
     update_mode(p, m, xi, target, att, &ff, tick, away);
@@ -394,6 +401,43 @@ fn field_forces<T: Lane>(
     ff
 }
 
+/// A value formed only where it is read. A trait with an inlined method rather than a closure:
+/// a closure called from two places is compiled once, out of line, and so without the
+/// instruction set of the lane runner that calls it.
+trait Lazy<V>: Copy {
+    fn get(self) -> V;
+}
+
+/// The arguments of [`tie_break_reference`] for UAV `i`, formed on [`Lazy::get`].
+struct Away<'a, T: Lane, D> {
+    p: &'a Params<T>,
+    xi: V2<T>,
+    grad: V2<T>,
+    obstacles: &'a [Obstacle<T>],
+    dist: &'a D,
+    i: usize,
+}
+
+impl<T: Lane, D> Clone for Away<'_, T, D> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+impl<T: Lane, D> Copy for Away<'_, T, D> {}
+
+impl<T: Lane, D: Distances<T>> Lazy<V2<T>> for Away<'_, T, D> {
+    #[inline(always)]
+    fn get(self) -> V2<T> {
+        tie_break_reference(
+            self.p,
+            self.xi,
+            self.grad,
+            self.obstacles,
+            self.dist.obstacles(self.i),
+        )
+    }
+}
+
 /// Unit reference direction the tie-break's tangent turns about: against the net barrier
 /// gradient `grad` (1/m) with `tie_break_gradient` (treats a cluster of obstacles as one;
 /// identical for one), else, or where the gradient vanishes, away from the nearest obstacle
@@ -447,7 +491,7 @@ fn update_mode<T: Lane>(
     att: V2<T>,
     ff: &FieldForces<T>,
     tick: T::Mask,
-    away: impl FnOnce() -> V2<T>,
+    away: impl Lazy<V2<T>>,
 ) {
     let inside = ff.in_field;
     m.mode.set(!inside, Mode::Free);
@@ -526,11 +570,11 @@ fn escape_cause<T: Lane>(p: &Params<T>, c: T, stalled: T::Mask) -> (T::Mask, T::
 /// direction `away()` ([`tie_break_reference`]) on which the goal lies (`to_goal`, m); +1 when
 /// the goal is (nearly) straight along it or the UAV is on the goal.
 #[inline(always)]
-fn tie_break_sign<T: Lane>(to_goal: V2<T>, away: impl FnOnce() -> V2<T>) -> T {
+fn tie_break_sign<T: Lane>(to_goal: V2<T>, away: impl Lazy<V2<T>>) -> T {
     let dg = to_goal.norm();
     let s = T::select(
         dg.greater(T::zero()),
-        away().perp().dot(to_goal) / dg,
+        away.get().perp().dot(to_goal) / dg,
         T::zero(),
     );
     T::select(
@@ -610,7 +654,7 @@ fn escape_control<T: Lane>(
     ff: &FieldForces<T>,
     fc: V2<T>,
     sigma: T,
-    away: impl FnOnce() -> V2<T>,
+    away: impl Lazy<V2<T>>,
 ) -> V2<T> {
     let gv = if p.gv_literal {
         velocity_disagreement(i, nbrs, v).scale(ff.g_sum)
@@ -622,7 +666,7 @@ fn escape_control<T: Lane>(
         out += (xi - target).scale(p.alpha);
     }
     if p.tie_break {
-        out += tie_break(p, ff.grad, away(), sigma);
+        out += tie_break(p, ff.grad, away.get(), sigma);
     }
     if p.fc_everywhere {
         out += fc;

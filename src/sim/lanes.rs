@@ -652,6 +652,7 @@ impl<'a, const W: usize> Group<'a, W> {
     }
 
     /// The step counters of every lane advance by one.
+    #[inline(always)]
     fn advance_clock(&mut self) {
         let stall_steps = self.first.stall_steps;
         for l in 0..W {
@@ -662,12 +663,14 @@ impl<'a, const W: usize> Group<'a, W> {
     }
 
     /// [`trap_due`](crate::sim::episode::trap_due) per lane, from the phase counters.
+    #[inline(always)]
     fn trap_due(&self) -> Mask32<W> {
         let period = self.job.trap_steps;
         Mask32::from_fn(|l| self.k[l] != 0 && period != 0 && self.trap_phase[l] == 0)
     }
 
     /// [`stall_checkpoint`](crate::control::law::stall_checkpoint) per lane, from the phase counters.
+    #[inline(always)]
     fn stall_tick(&self) -> Mask32<W> {
         let p = &self.first;
         Mask32::from_fn(|l| {
