@@ -768,6 +768,48 @@ mod tests {
         pick_indexes::<32, 4>();
     }
 
+    /// `lower`, `upper` and `min_code` of lanes give each lane the scalar answer, on the
+    /// inputs where the order of the operands shows: ties of +0 and -0, NaN on either side.
+    fn extremes_per_lane<const W: usize>() {
+        let vals = [1.5f32, -2.0, 0.0, -0.0, f32::NAN, f32::INFINITY, 7.25, -0.0];
+        let a: [f32; W] = std::array::from_fn(|l| vals[l % vals.len()]);
+        for shift in 0..vals.len() {
+            let o: [f32; W] = std::array::from_fn(|l| vals[(l * 3 + shift) % vals.len()]);
+            let lo = Lane::lower(F32s(a), F32s(o)).0;
+            let hi = Lane::upper(F32s(a), F32s(o)).0;
+            for l in 0..W {
+                assert_eq!(
+                    lo[l].to_bits(),
+                    Lane::lower(a[l], o[l]).to_bits(),
+                    "{} {}",
+                    a[l],
+                    o[l]
+                );
+                assert_eq!(
+                    hi[l].to_bits(),
+                    Lane::upper(a[l], o[l]).to_bits(),
+                    "{} {}",
+                    a[l],
+                    o[l]
+                );
+            }
+        }
+        let codes: [u32; W] = std::array::from_fn(|l| (l as u32 * 7) % 5);
+        let other: [u32; W] = std::array::from_fn(|l| if l % 2 == 0 { u32::MAX } else { 2 });
+        let m = Tag32::<W, u32>::from_codes(codes).min_code(Tag32::from_codes(other));
+        for l in 0..W {
+            assert_eq!(m.lane(l), codes[l].min_code(other[l]));
+        }
+    }
+
+    #[test]
+    fn lane_extremes_equal_the_scalar_ones() {
+        detect_kernels();
+        extremes_per_lane::<4>();
+        extremes_per_lane::<8>();
+        extremes_per_lane::<16>();
+    }
+
     #[test]
     fn mask_bits_name_the_set_lanes() {
         let m = Mask32::<8>::from_fn(|k| k % 3 == 0);
