@@ -254,33 +254,31 @@ macro_rules! params_fields {
     };
 }
 
-/// Lane `k` of the result holds lane `lanes[k]` of `lp` (switches as in `lp`). Bit `b` of
-/// `uniform` set says that the `b`-th real field (in [`params_fields`] order) holds one value
-/// in every lane ([`uniform_fields`]), which then needs no permute: a sweep over the weights
-/// leaves every other field the same in all lanes.
+/// Sets lane `k` of every real field of `packed` that differs across the lanes of `lp` to
+/// lane `lanes[k]` of `lp`. Bit `b` of `uniform` set says that the `b`-th real field (in
+/// [`params_fields`] order) holds one value in every lane ([`uniform_fields`]): `packed` holds
+/// it already (a copy of `lp`), and it needs no permute. A sweep over the weights leaves all but
+/// three fields the same in every lane, none of them read by the repulsion.
 #[inline(always)]
 fn pack_params<const W: usize>(
+    packed: &mut Params<F32s<W>>,
     lp: &Params<F32s<W>>,
     lanes: &[u32; W],
     uniform: u64,
-) -> Params<F32s<W>> {
-    macro_rules! build {
+) {
+    macro_rules! repack {
         ([$($r:ident),*], [$($s:ident),*]) => {{
             let mut bit = 0;
-            let packed = Params {
-                $($r: {
-                    let same = uniform >> bit & 1 != 0;
-                    bit += 1;
-                    if same { lp.$r } else { F32s(pick(&lp.$r.0, lanes)) }
-                },)*
-                $($s: lp.$s,)*
-                disturbance: lp.disturbance,
-            };
+            $(
+                if uniform >> bit & 1 == 0 {
+                    packed.$r = F32s(pick(&lp.$r.0, lanes));
+                }
+                bit += 1;
+            )*
             let _ = bit;
-            packed
         }};
     }
-    params_fields!(build)
+    params_fields!(repack)
 }
 
 /// Bit `b` set where the `b`-th real field of `lp` (in [`params_fields`] order) holds the same
@@ -422,6 +420,9 @@ struct Group<'a, const W: usize> {
     rep: Vec<F32s<W>>,
     /// [`uniform_fields`] of `params`.
     uniform: u64,
+    /// `params` with the lanes of its non-uniform fields moved to the entries of a packed
+    /// batch ([`pack_params`]).
+    packed: Params<F32s<W>>,
     err_int: F32s<W>,
     effort: F32s<W>,
     min_clear: F32s<W>,
@@ -484,6 +485,7 @@ impl<'a, const W: usize> Group<'a, W> {
             d_uav: vec![F32s::splat(0.0); n * n],
             rep: vec![F32s::splat(0.0); n * n_obs],
             uniform: 0,
+            packed: splat_params(first.params),
             err_int: F32s::splat(0.0),
             effort: F32s::splat(0.0),
             min_clear: F32s::splat(f32::INFINITY),
@@ -637,8 +639,8 @@ impl<'a, const W: usize> Group<'a, W> {
     /// `lanes[k]`, stored at `rep[slots[k]]` in that lane for the first `m` entries.
     #[inline(always)]
     fn packed_repulsions(&mut self, d: &[f32; W], lanes: &[u32; W], slots: &[u32; W], m: usize) {
-        let packed = pack_params(&self.params, lanes, self.uniform);
-        let r = repulsion(&packed, F32s(*d));
+        pack_params(&mut self.packed, &self.params, lanes, self.uniform);
+        let r = repulsion(&self.packed, F32s(*d));
         for k in 0..m {
             self.rep[slots[k] as usize].0[lanes[k] as usize] = r.0[k];
         }
@@ -648,6 +650,7 @@ impl<'a, const W: usize> Group<'a, W> {
     fn lanes_changed(&mut self) {
         self.active = Mask32::from_fn(|l| self.lane[l].is_some());
         self.uniform = uniform_fields(&self.params);
+        self.packed = self.params;
         self.moving = self.lane.iter().flatten().any(|e| e.movement.moves());
     }
 
