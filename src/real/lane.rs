@@ -274,7 +274,9 @@ impl<T: Real> Lane for T {
 }
 
 /// `W` f32 lanes. Every operation is a plain loop over the lanes that the compiler turns into
-/// vector instructions of the target (the lane evaluator compiles its hot loop once per ISA).
+/// vector instructions of the target (the lane evaluator compiles its hot loop once per ISA),
+/// except where the compiler's own choice is slow: `lower` / `upper` (and [`pick`]) use AVX2
+/// instructions directly once [`detect_kernels`] has found them.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[repr(C, align(32))]
 pub struct F32s<const W: usize>(pub [f32; W]);

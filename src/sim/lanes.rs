@@ -11,6 +11,8 @@
 //! The hot loop is compiled once per instruction set and chosen at run time ([`LaneIsa`]):
 //! AVX-512 (16 lanes), AVX2 (8), SSE2 (4, every x86-64) and NEON (4, every aarch64); the lane
 //! operations are plain per-lane loops that the compiler turns into that set's vector code.
+//! Whatever the runner calls per step is inlined into it: code left out of line is compiled
+//! for baseline x86-64, not for the runner's instruction set.
 
 use crate::control::fields::repulsion;
 use crate::control::law::{control_law_lanes, Distances, Memory, Mode};
