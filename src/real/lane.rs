@@ -780,17 +780,11 @@ mod tests {
             let lo = Lane::lower(F32s(a), F32s(o)).0;
             let hi = Lane::upper(F32s(a), F32s(o)).0;
             for l in 0..W {
+                let want = (Lane::lower(a[l], o[l]), Lane::upper(a[l], o[l]));
                 assert_eq!(
-                    lo[l].to_bits(),
-                    Lane::lower(a[l], o[l]).to_bits(),
-                    "{} {}",
-                    a[l],
-                    o[l]
-                );
-                assert_eq!(
-                    hi[l].to_bits(),
-                    Lane::upper(a[l], o[l]).to_bits(),
-                    "{} {}",
+                    (lo[l].to_bits(), hi[l].to_bits()),
+                    (want.0.to_bits(), want.1.to_bits()),
+                    "lower and upper of {} and {}",
                     a[l],
                     o[l]
                 );
