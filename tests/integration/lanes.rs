@@ -81,20 +81,9 @@ fn lanes_equal_scalar_on_the_dense_fields() {
 fn lanes_equal_scalar_when_candidates_vary_the_repulsive_field() {
     // Lanes then hold different field parameters, so the packed repulsions move each lane's
     // own parameters along (on a weight-only sweep they are the same in every lane).
-    lanes_equal_scalar(&[
-        "--candidates",
-        "24",
-        "--fields",
-        "6",
-        "--seed",
-        "7",
-        "--param",
-        "params.d0=3..7",
-        "--param",
-        "params.beta=0.5..3",
-        "--param",
-        "params.m=1..50,log",
-    ]);
+    let args = "--candidates 24 --fields 6 --seed 7 --param params.d0=3..7 \
+                --param params.beta=0.5..3 --param params.m=1..50,log";
+    lanes_equal_scalar(&args.split_whitespace().collect::<Vec<_>>());
 }
 
 #[test]
