@@ -67,8 +67,6 @@ pub trait Tags<E: TagValue, M: Mask>: Copy + Debug + Send + Sync {
     fn set(&mut self, m: M, e: E);
     /// `a` where `m`, else `b`.
     fn select(m: M, a: Self, b: Self) -> Self;
-    /// Per lane, the value with the smaller code (`self` on a tie).
-    fn min_code(self, o: Self) -> Self;
 }
 
 impl<E: TagValue> Tags<E, bool> for E {
@@ -92,14 +90,6 @@ impl<E: TagValue> Tags<E, bool> for E {
             a
         } else {
             b
-        }
-    }
-    #[inline(always)]
-    fn min_code(self, o: Self) -> Self {
-        if o.code() < self.code() {
-            o
-        } else {
-            self
         }
     }
 }
@@ -440,15 +430,6 @@ impl<const W: usize, E: TagValue> Tags<E, Mask32<W>> for Tag32<W, E> {
         }
         r
     }
-    /// One unsigned `min` per lane (`vpminud`).
-    #[inline(always)]
-    fn min_code(self, o: Self) -> Self {
-        let mut r = self;
-        for k in 0..W {
-            r.0[k] = self.0[k].min(o.0[k]);
-        }
-        r
-    }
 }
 
 impl<const W: usize> F32s<W> {
@@ -770,7 +751,7 @@ mod tests {
         pick_indexes::<32, 4>();
     }
 
-    /// `lower`, `upper` and `min_code` of lanes give each lane the scalar answer, on the
+    /// `lower` and `upper` of lanes give each lane the scalar answer, on the
     /// inputs where the order of the operands shows: ties of +0 and -0, NaN on either side.
     fn extremes_per_lane<const W: usize>() {
         let vals = [1.5f32, -2.0, 0.0, -0.0, f32::NAN, f32::INFINITY, 7.25, -0.0];
@@ -789,12 +770,6 @@ mod tests {
                     o[l]
                 );
             }
-        }
-        let codes: [u32; W] = std::array::from_fn(|l| (l as u32 * 7) % 5);
-        let other: [u32; W] = std::array::from_fn(|l| if l % 2 == 0 { u32::MAX } else { 2 });
-        let m = Tag32::<W, u32>::from_codes(codes).min_code(Tag32::from_codes(other));
-        for l in 0..W {
-            assert_eq!(m.lane(l), codes[l].min_code(other[l]));
         }
     }
 

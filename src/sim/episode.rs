@@ -607,10 +607,12 @@ pub(crate) fn check_arrival<T: Lane>(
     let mut all_arrived = T::Mask::splat(true);
     for i in 0..x.len() {
         let near = (x[i] - targets[i]).norm().less(p.arrival_tolerance);
-        // The first arrival step: `arrival` is NEVER or an earlier step, so the smaller of it
-        // and this step where near (a min, where a select of the stored value would compile
-        // to a masked store in lanes).
-        arrival[i] = arrival[i].min_code(Tags::select(near, k, Tags::splat(NEVER)));
+        // Written only at a first arrival: a select of the stored value on every step compiles
+        // to a masked store in lanes, which costs about ten times a plain one on AMD cores.
+        let first = near & arrival[i].is(NEVER);
+        if first.any() {
+            arrival[i] = Tags::select(first, k, arrival[i]);
+        }
         all_arrived = all_arrived & near;
     }
     all_arrived
