@@ -554,7 +554,7 @@ impl<const W: usize> Lane for F32s<W> {
     fn max(self, o: Self) -> Self {
         self.zip(o, max_of)
     }
-    /// With AVX, `vminps` itself: written as a compare and a pick, a running minimum kept in
+    /// With AVX2, `vminps` itself: written as a compare and a pick, a running minimum kept in
     /// memory (`m = lower(m, d)`) compiles to a masked store, which costs about ten times a
     /// plain one on AMD cores.
     #[inline(always)]
@@ -563,7 +563,7 @@ impl<const W: usize> Lane for F32s<W> {
         {
             if W % 8 == 0 && has_avx2() {
                 // SAFETY: the CPU has AVX2 (checked above).
-                return Self(unsafe { pick_ordered_avx::<W, false>(&self.0, &o.0) });
+                return Self(unsafe { pick_ordered_avx2::<W, false>(&self.0, &o.0) });
             }
         }
         self.zip(o, |a, b| if b < a { b } else { a })
@@ -575,7 +575,7 @@ impl<const W: usize> Lane for F32s<W> {
         {
             if W % 8 == 0 && has_avx2() {
                 // SAFETY: the CPU has AVX2 (checked above).
-                return Self(unsafe { pick_ordered_avx::<W, true>(&self.0, &o.0) });
+                return Self(unsafe { pick_ordered_avx2::<W, true>(&self.0, &o.0) });
             }
         }
         self.zip(o, |a, b| if b > a { b } else { a })
@@ -701,7 +701,7 @@ unsafe fn pick_avx2<const N: usize, const W: usize>(table: &[f32; N], j: &[u32; 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[inline]
-unsafe fn pick_ordered_avx<const W: usize, const UPPER: bool>(
+unsafe fn pick_ordered_avx2<const W: usize, const UPPER: bool>(
     a: &[f32; W],
     o: &[f32; W],
 ) -> [f32; W] {
