@@ -541,6 +541,7 @@ impl<'a, const W: usize> Group<'a, W> {
         self.stall_phase[l] = 0;
         self.lane[l] = Some(e);
         self.lanes_changed();
+        self.params_changed();
     }
 
     /// The summary of lane `l`'s episode, ended at its step by `outcome` (`contact`: the
@@ -651,9 +652,13 @@ impl<'a, const W: usize> Group<'a, W> {
     /// Refreshes what depends on which lanes hold which episode.
     fn lanes_changed(&mut self) {
         self.active = Mask32::from_fn(|l| self.lane[l].is_some());
+        self.moving = self.lane.iter().flatten().any(|e| e.movement.moves());
+    }
+
+    /// Refreshes what depends on the lanes' parameters (a lane took a new episode).
+    fn params_changed(&mut self) {
         self.uniform = uniform_fields(&self.params);
         self.packed = self.params;
-        self.moving = self.lane.iter().flatten().any(|e| e.movement.moves());
     }
 
     /// The step counters of every lane advance by one.
