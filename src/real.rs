@@ -3,6 +3,8 @@
 //! [`Real`] so that there is one source of truth per formula. The model's `exp`, `ln` and `powf`
 //! go through [`Real::exp_shared`] and its siblings, so f32 uses one software pair everywhere.
 
+#[cfg(target_arch = "x86_64")]
+mod avx2;
 pub mod exp_ln;
 pub mod lane;
 

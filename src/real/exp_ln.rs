@@ -15,6 +15,8 @@
 //! f32, or within 0.003 of overflow); `ln_f32` returns -inf at 0 and NaN below 0 or for NaN.
 //! The kernel's copy covers the ranges only (its inputs are positive normal numbers there).
 
+use super::lane::Kernels;
+
 /// Table entries as their f32 bit patterns (exact; Rust has no hex float literals).
 const fn table(bits: [u32; 32]) -> [f32; 32] {
     let mut t = [0.0f32; 32];
@@ -161,11 +163,11 @@ pub fn powf_f32(x: f32, y: f32) -> f32 {
     }
 }
 
-/// `table[j[l] & 31]` in every lane `l` ([`super::lane::pick`]: in-register permutes where
-/// the CPU has AVX2).
+/// `table[j[l] & 31]` in every lane `l` ([`super::lane::pick`]: in-register permutes with
+/// the AVX2 kernels `K`).
 #[inline(always)]
-fn lookup<const W: usize>(table: &[f32; 32], j: &[u32; W]) -> [f32; W] {
-    super::lane::pick(table, j)
+fn lookup<K: Kernels, const W: usize>(table: &[f32; 32], j: &[u32; W]) -> [f32; W] {
+    super::lane::pick::<K, 32, W>(table, j)
 }
 
 /// [`exp_f32`] of `W` lanes, bit for bit: the same operations in the same order, written
@@ -174,23 +176,23 @@ fn lookup<const W: usize>(table: &[f32; 32], j: &[u32; W]) -> [f32; W] {
 /// range (the usual case) the range selects and the saturating float-to-int conversion are
 /// skipped: a lane in range gives the same bits either way.
 #[inline(always)]
-pub fn exp_f32_lanes<const W: usize>(x: &[f32; W]) -> [f32; W] {
+pub fn exp_f32_lanes<K: Kernels, const W: usize>(x: &[f32; W]) -> [f32; W] {
     // An or-reduction of the out-of-range lanes (NaN included): one vector test.
     let mut outside = 0u32;
     for &x in x {
         outside |= (!(EXP_MIN_ARG..=EXP_MAX_ARG).contains(&x)) as u32;
     }
     if outside == 0 {
-        exp_lanes_body(x, false)
+        exp_lanes_body::<K, W>(x, false)
     } else {
-        exp_lanes_body(x, true)
+        exp_lanes_body::<K, W>(x, true)
     }
 }
 
 /// The body of [`exp_f32_lanes`]; `outside`: some lane may be out of range or NaN (a constant
 /// at both call sites, so each is compiled without the other's work).
 #[inline(always)]
-fn exp_lanes_body<const W: usize>(x: &[f32; W], outside: bool) -> [f32; W] {
+fn exp_lanes_body<K: Kernels, const W: usize>(x: &[f32; W], outside: bool) -> [f32; W] {
     let mut ks = [0i32; W];
     let mut ps = [0.0f32; W];
     let mut js = [0u32; W];
@@ -209,8 +211,8 @@ fn exp_lanes_body<const W: usize>(x: &[f32; W], outside: bool) -> [f32; W] {
         ks[l] = k;
         js[l] = (k & 31) as u32;
     }
-    let hi = lookup(&EXP2_HI, &js);
-    let lo = lookup(&EXP2_LO, &js);
+    let hi = lookup::<K, W>(&EXP2_HI, &js);
+    let lo = lookup::<K, W>(&EXP2_LO, &js);
     let mut out = [0.0f32; W];
     for l in 0..W {
         let t = hi[l];
@@ -243,23 +245,23 @@ fn exp_lanes_body<const W: usize>(x: &[f32; W], outside: bool) -> [f32; W] {
 /// positive normal number (the usual case) the subnormal scaling and the special-value
 /// selects are skipped.
 #[inline(always)]
-pub fn ln_f32_lanes<const W: usize>(x: &[f32; W]) -> [f32; W] {
+pub fn ln_f32_lanes<K: Kernels, const W: usize>(x: &[f32; W]) -> [f32; W] {
     // Lanes that are 0, subnormal, negative, infinite or NaN, as an or-reduction.
     let mut special = 0u32;
     for &x in x {
         special |= (!(f32::MIN_POSITIVE..=f32::MAX).contains(&x)) as u32;
     }
     if special == 0 {
-        ln_lanes_body(x, false)
+        ln_lanes_body::<K, W>(x, false)
     } else {
-        ln_lanes_body(x, true)
+        ln_lanes_body::<K, W>(x, true)
     }
 }
 
 /// The body of [`ln_f32_lanes`]; `special`: some lane may be outside the positive normal
 /// numbers (a constant at both call sites).
 #[inline(always)]
-fn ln_lanes_body<const W: usize>(x: &[f32; W], special: bool) -> [f32; W] {
+fn ln_lanes_body<K: Kernels, const W: usize>(x: &[f32; W], special: bool) -> [f32; W] {
     let mut ps = [0.0f32; W];
     let mut efs = [0.0f32; W];
     let mut js = [0u32; W];
@@ -293,8 +295,8 @@ fn ln_lanes_body<const W: usize>(x: &[f32; W], special: bool) -> [f32; W] {
         efs[l] = e as f32;
         js[l] = j;
     }
-    let hi = lookup(&LNC_HI, &js);
-    let lo = lookup(&LNC_LO, &js);
+    let hi = lookup::<K, W>(&LNC_HI, &js);
+    let lo = lookup::<K, W>(&LNC_LO, &js);
     let mut out = [0.0f32; W];
     for l in 0..W {
         let ef = efs[l];
@@ -321,7 +323,7 @@ fn ln_lanes_body<const W: usize>(x: &[f32; W], special: bool) -> [f32; W] {
 
 /// [`powf_f32`] of `W` lanes, bit for bit.
 #[inline(always)]
-pub fn powf_f32_lanes<const W: usize>(x: &[f32; W], y: &[f32; W]) -> [f32; W] {
+pub fn powf_f32_lanes<K: Kernels, const W: usize>(x: &[f32; W], y: &[f32; W]) -> [f32; W] {
     let mut sq = [0.0f32; W];
     // Lanes whose exponent is not 2, as an or-reduction (one vector test, no lane branches).
     let mut other = 0u32;
@@ -333,11 +335,11 @@ pub fn powf_f32_lanes<const W: usize>(x: &[f32; W], y: &[f32; W]) -> [f32; W] {
         return sq;
     }
     let mut arg = [0.0f32; W];
-    let ln = ln_f32_lanes(x);
+    let ln = ln_f32_lanes::<K, W>(x);
     for l in 0..W {
         arg[l] = y[l] * ln[l];
     }
-    let e = exp_f32_lanes(&arg);
+    let e = exp_f32_lanes::<K, W>(&arg);
     let mut out = [0.0f32; W];
     for l in 0..W {
         out[l] = if y[l] == 2.0 { sq[l] } else { e[l] };
@@ -456,14 +458,14 @@ mod tests {
     }
 
     /// The lane versions of `W` lanes against the scalar ones on `xs`, `W` at a time.
-    fn lanes_equal_scalar<const W: usize>(xs: &[f32]) {
+    fn lanes_equal_scalar<K: Kernels, const W: usize>(xs: &[f32]) {
         let same = |a: f32, b: f32| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
         let ys = [3.0, 2.0, 0.5, 2.0, 20.0, 2.0, 1.0, 2.0];
         let y: [f32; W] = std::array::from_fn(|k| ys[k % 8]);
         for chunk in xs.chunks_exact(W) {
             let x: [f32; W] = chunk.try_into().unwrap();
-            let (e, l) = (exp_f32_lanes(&x), ln_f32_lanes(&x));
-            let p = powf_f32_lanes(&x.map(f32::abs), &y);
+            let (e, l) = (exp_f32_lanes::<K, W>(&x), ln_f32_lanes::<K, W>(&x));
+            let p = powf_f32_lanes::<K, W>(&x.map(f32::abs), &y);
             for k in 0..W {
                 assert!(same(e[k], exp_f32(x[k])), "exp({:e}), {W} lanes", x[k]);
                 assert!(same(l[k], ln_f32(x[k])), "ln({:e}), {W} lanes", x[k]);
@@ -480,10 +482,18 @@ mod tests {
     #[test]
     fn lane_versions_equal_the_scalar_ones_bit_for_bit() {
         // Every 4099th bit pattern of f32 (both signs, NaNs, infinities, subnormals), at every
-        // lane count the lane runner uses (8 and 16 take the permute lookups on AVX2).
+        // lane count the lane runner uses, with the portable loops and, where the CPU has
+        // AVX2, the AVX2 kernels (8 and 16 lanes take the permute lookups).
+        use crate::real::lane::Portable;
         let xs: Vec<f32> = (0..=u32::MAX).step_by(4099).map(f32::from_bits).collect();
-        lanes_equal_scalar::<4>(&xs);
-        lanes_equal_scalar::<8>(&xs);
-        lanes_equal_scalar::<16>(&xs);
+        lanes_equal_scalar::<Portable, 4>(&xs);
+        lanes_equal_scalar::<Portable, 8>(&xs);
+        lanes_equal_scalar::<Portable, 16>(&xs);
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            use crate::real::lane::Avx2;
+            lanes_equal_scalar::<Avx2, 8>(&xs);
+            lanes_equal_scalar::<Avx2, 16>(&xs);
+        }
     }
 }

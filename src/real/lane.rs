@@ -9,7 +9,26 @@
 //! bit for bit.
 
 use super::Real;
+
+/// `$avx` (an expression of the [`super::avx2`] kernels) where the kernels `$k` are AVX2's and
+/// the width `$w` a multiple of 8, returned from the enclosing function; else `$port`.
+macro_rules! kernel {
+    ($k:ty, $w:expr, $avx:expr, $port:expr) => {{
+        #[cfg(target_arch = "x86_64")]
+        {
+            if <$k as Kernels>::AVX2 && $w % 8 == 0 {
+                // SAFETY: lanes with the AVX2 kernels exist only on a CPU with AVX2 (see `Avx2`).
+                #[allow(unused_unsafe)]
+                return unsafe { $avx };
+            }
+        }
+        #[allow(unreachable_code)]
+        $port
+    }};
+}
+
 use std::fmt::Debug;
+use std::marker::PhantomData;
 use std::ops::{
     Add, AddAssign, BitAnd, BitOr, Div, DivAssign, Mul, MulAssign, Neg, Not, Sub, SubAssign,
 };
@@ -263,27 +282,68 @@ impl<T: Real> Lane for T {
     }
 }
 
-/// `W` f32 lanes. Every operation is a plain loop over the lanes that the compiler turns into
-/// vector instructions of the target (the lane evaluator compiles its hot loop once per ISA),
-/// except where the compiler's own choice is slow: `lower` / `upper` (and [`pick`]) use AVX2
-/// instructions directly once [`detect_kernels`] has found them.
+/// Which instructions the operations of [`F32s`], [`Mask32`] and [`Tag32`] compile to; the
+/// values are the same either way.
+pub trait Kernels: Copy + Debug + Default + PartialEq + Send + Sync + 'static {
+    /// The AVX2 kernels of [`super::avx2`], for widths that are a multiple of 8.
+    const AVX2: bool;
+}
+
+/// Plain per-lane loops that the compiler vectorizes for the instruction set of the code
+/// they are inlined into: any CPU.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Portable;
+
+impl Kernels for Portable {
+    const AVX2: bool = false;
+}
+
+/// The AVX2 kernels: one 256-bit instruction per 8 lanes and operation. Their operations
+/// execute AVX2 instructions wherever they run, so only code reached after the CPU was found
+/// to have AVX2 may name this type (the lane runner's AVX2 loop).
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(crate) struct Avx2;
+
+#[cfg(target_arch = "x86_64")]
+impl Kernels for Avx2 {
+    const AVX2: bool = true;
+}
+
+/// `W` f32 lanes, operated on by the kernels `K`: plain per-lane loops that the compiler turns
+/// into vector instructions of the code they are inlined into ([`Portable`]; the lane runner
+/// compiles its hot loop once per instruction set), or AVX2 instructions written out
+/// ([`Avx2`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[repr(C, align(32))]
-pub struct F32s<const W: usize>(pub [f32; W]);
+pub struct F32s<const W: usize, K: Kernels = Portable>(pub [f32; W], pub PhantomData<K>);
 
-impl<const W: usize> Default for F32s<W> {
+impl<const W: usize, K: Kernels> F32s<W, K> {
+    /// The lanes `a`.
+    #[inline(always)]
+    pub fn new(a: [f32; W]) -> Self {
+        Self(a, PhantomData)
+    }
+}
+
+impl<const W: usize, K: Kernels> Default for F32s<W, K> {
     #[inline(always)]
     fn default() -> Self {
-        Self([0.0; W])
+        Self::new([0.0; W])
     }
 }
 
 /// One mask bit per lane, as all-ones / all-zeros `u32` so that selects are bitwise blends.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[repr(C, align(32))]
-pub struct Mask32<const W: usize>(pub [u32; W]);
+pub struct Mask32<const W: usize, K: Kernels = Portable>(pub [u32; W], pub PhantomData<K>);
 
-impl<const W: usize> Mask32<W> {
+impl<const W: usize, K: Kernels> Mask32<W, K> {
+    /// The mask lanes `m` (each all ones or zero).
+    #[inline(always)]
+    pub fn new(m: [u32; W]) -> Self {
+        Self(m, PhantomData)
+    }
     #[inline(always)]
     pub fn lane(self, k: usize) -> bool {
         self.0[k] != 0
@@ -293,10 +353,12 @@ impl<const W: usize> Mask32<W> {
     pub fn bits(self) -> u32 {
         const { assert!(W <= 32) };
         let mut b = 0u32;
-        for k in 0..W {
-            b |= (self.0[k] >> 31) << k;
-        }
-        b
+        kernel!(K, W, super::avx2::bits(&self.0), {
+            for k in 0..W {
+                b |= (self.0[k] >> 31) << k;
+            }
+            b
+        })
     }
     #[inline(always)]
     pub fn from_fn(f: impl Fn(usize) -> bool) -> Self {
@@ -304,7 +366,7 @@ impl<const W: usize> Mask32<W> {
         for (k, slot) in m.iter_mut().enumerate() {
             *slot = ones(f(k));
         }
-        Self(m)
+        Self::new(m)
     }
 }
 
@@ -321,48 +383,52 @@ fn blend(m: u32, a: u32, b: u32) -> u32 {
     b ^ ((a ^ b) & m)
 }
 
-impl<const W: usize> BitAnd for Mask32<W> {
+impl<const W: usize, K: Kernels> BitAnd for Mask32<W, K> {
     type Output = Self;
     #[inline(always)]
     fn bitand(self, o: Self) -> Self {
+        kernel!(K, W, Self::new(super::avx2::and(&self.0, &o.0)), ());
         let mut m = self.0;
         for k in 0..W {
             m[k] &= o.0[k];
         }
-        Self(m)
+        Self::new(m)
     }
 }
-impl<const W: usize> BitOr for Mask32<W> {
+impl<const W: usize, K: Kernels> BitOr for Mask32<W, K> {
     type Output = Self;
     #[inline(always)]
     fn bitor(self, o: Self) -> Self {
+        kernel!(K, W, Self::new(super::avx2::or(&self.0, &o.0)), ());
         let mut m = self.0;
         for k in 0..W {
             m[k] |= o.0[k];
         }
-        Self(m)
+        Self::new(m)
     }
 }
-impl<const W: usize> Not for Mask32<W> {
+impl<const W: usize, K: Kernels> Not for Mask32<W, K> {
     type Output = Self;
     #[inline(always)]
     fn not(self) -> Self {
+        kernel!(K, W, Self::new(super::avx2::not(&self.0)), ());
         let mut m = self.0;
         for x in m.iter_mut() {
             *x = !*x;
         }
-        Self(m)
+        Self::new(m)
     }
 }
 
-impl<const W: usize> Mask for Mask32<W> {
+impl<const W: usize, K: Kernels> Mask for Mask32<W, K> {
     #[inline(always)]
     fn splat(b: bool) -> Self {
-        Self([if b { u32::MAX } else { 0 }; W])
+        Self::new([if b { u32::MAX } else { 0 }; W])
     }
     /// An or-reduction compared with zero: one vector test (`ptest`) on x86-64.
     #[inline(always)]
     fn any(self) -> bool {
+        kernel!(K, W, super::avx2::any(&self.0), ());
         let mut a = 0;
         for x in self.0 {
             a |= x;
@@ -372,6 +438,7 @@ impl<const W: usize> Mask for Mask32<W> {
     /// No lane clear: the same test on the complement.
     #[inline(always)]
     fn all(self) -> bool {
+        kernel!(K, W, super::avx2::all(&self.0), ());
         let mut a = 0;
         for x in self.0 {
             a |= !x;
@@ -383,13 +450,13 @@ impl<const W: usize> Mask for Mask32<W> {
 /// `W` [`TagValue`]s.
 #[derive(Clone, Copy, Debug)]
 #[repr(C, align(32))]
-pub struct Tag32<const W: usize, E>(pub [u32; W], std::marker::PhantomData<E>);
+pub struct Tag32<const W: usize, E, K: Kernels = Portable>(pub [u32; W], PhantomData<(E, K)>);
 
-impl<const W: usize, E: TagValue> Tag32<W, E> {
+impl<const W: usize, E: TagValue, K: Kernels> Tag32<W, E, K> {
     /// Lane `l` holds `codes[l]`.
     #[inline(always)]
     pub fn from_codes(codes: [u32; W]) -> Self {
-        Self(codes, std::marker::PhantomData)
+        Self(codes, PhantomData)
     }
     #[inline(always)]
     pub fn lane(self, k: usize) -> E {
@@ -401,29 +468,44 @@ impl<const W: usize, E: TagValue> Tag32<W, E> {
     }
 }
 
-impl<const W: usize, E: TagValue> Tags<E, Mask32<W>> for Tag32<W, E> {
+impl<const W: usize, E: TagValue, K: Kernels> Tags<E, Mask32<W, K>> for Tag32<W, E, K> {
     #[inline(always)]
     fn splat(e: E) -> Self {
-        Self([e.code(); W], std::marker::PhantomData)
+        Self([e.code(); W], PhantomData)
     }
     #[inline(always)]
-    fn is(self, e: E) -> Mask32<W> {
+    fn is(self, e: E) -> Mask32<W, K> {
         let c = e.code();
+        kernel!(K, W, Mask32::new(super::avx2::equals(&self.0, c)), ());
         let mut m = [0u32; W];
         for k in 0..W {
             m[k] = ones(self.0[k] == c);
         }
-        Mask32(m)
+        Mask32::new(m)
     }
     #[inline(always)]
-    fn set(&mut self, m: Mask32<W>, e: E) {
+    fn set(&mut self, m: Mask32<W, K>, e: E) {
         let c = e.code();
+        kernel!(
+            K,
+            W,
+            {
+                self.0 = super::avx2::blend(&m.0, &[c; W], &self.0);
+            },
+            ()
+        );
         for k in 0..W {
             self.0[k] = blend(m.0[k], c, self.0[k]);
         }
     }
     #[inline(always)]
-    fn select(m: Mask32<W>, a: Self, b: Self) -> Self {
+    fn select(m: Mask32<W, K>, a: Self, b: Self) -> Self {
+        kernel!(
+            K,
+            W,
+            Self(super::avx2::blend(&m.0, &a.0, &b.0), PhantomData),
+            ()
+        );
         let mut r = b;
         for k in 0..W {
             r.0[k] = blend(m.0[k], a.0[k], b.0[k]);
@@ -432,10 +514,10 @@ impl<const W: usize, E: TagValue> Tags<E, Mask32<W>> for Tag32<W, E> {
     }
 }
 
-impl<const W: usize> F32s<W> {
+impl<const W: usize, K: Kernels> F32s<W, K> {
     #[inline(always)]
     pub fn splat(x: f32) -> Self {
-        Self([x; W])
+        Self::new([x; W])
     }
     #[inline(always)]
     fn map(self, f: impl Fn(f32) -> f32) -> Self {
@@ -443,7 +525,7 @@ impl<const W: usize> F32s<W> {
         for x in r.iter_mut() {
             *x = f(*x);
         }
-        Self(r)
+        Self::new(r)
     }
     #[inline(always)]
     fn zip(self, o: Self, f: impl Fn(f32, f32) -> f32) -> Self {
@@ -451,31 +533,33 @@ impl<const W: usize> F32s<W> {
         for k in 0..W {
             r[k] = f(r[k], o.0[k]);
         }
-        Self(r)
+        Self::new(r)
     }
     /// A lane-wise comparison, written as a plain loop so it compiles to one vector compare.
     #[inline(always)]
-    fn cmp(self, o: Self, f: impl Fn(f32, f32) -> bool) -> Mask32<W> {
+    fn cmp(self, o: Self, f: impl Fn(f32, f32) -> bool) -> Mask32<W, K> {
         let mut m = [0u32; W];
         for k in 0..W {
             m[k] = ones(f(self.0[k], o.0[k]));
         }
-        Mask32(m)
+        Mask32::new(m)
     }
 }
 
 macro_rules! lane_op {
     ($tr:ident, $f:ident, $op:tt, $tra:ident, $fa:ident) => {
-        impl<const W: usize> $tr for F32s<W> {
+        impl<const W: usize, K: Kernels> $tr for F32s<W, K> {
             type Output = Self;
             #[inline(always)]
             fn $f(self, o: Self) -> Self {
+                kernel!(K, W, Self::new(super::avx2::$f(&self.0, &o.0)), ());
                 self.zip(o, |a, b| a $op b)
             }
         }
-        impl<const W: usize> $tra for F32s<W> {
+        impl<const W: usize, K: Kernels> $tra for F32s<W, K> {
             #[inline(always)]
             fn $fa(&mut self, o: Self) {
+                kernel!(K, W, { self.0 = super::avx2::$f(&self.0, &o.0); }, ());
                 *self = self.zip(o, |a, b| a $op b);
             }
         }
@@ -486,17 +570,18 @@ lane_op!(Sub, sub, -, SubAssign, sub_assign);
 lane_op!(Mul, mul, *, MulAssign, mul_assign);
 lane_op!(Div, div, /, DivAssign, div_assign);
 
-impl<const W: usize> Neg for F32s<W> {
+impl<const W: usize, K: Kernels> Neg for F32s<W, K> {
     type Output = Self;
     #[inline(always)]
     fn neg(self) -> Self {
+        kernel!(K, W, Self::new(super::avx2::neg(&self.0)), ());
         self.map(|a| -a)
     }
 }
 
-impl<const W: usize> Lane for F32s<W> {
-    type Mask = Mask32<W>;
-    type Tag<E: TagValue> = Tag32<W, E>;
+impl<const W: usize, K: Kernels> Lane for F32s<W, K> {
+    type Mask = Mask32<W, K>;
+    type Tag<E: TagValue> = Tag32<W, E, K>;
     const LANES: usize = W;
     #[inline(always)]
     fn of(x: f64) -> Self {
@@ -515,43 +600,57 @@ impl<const W: usize> Lane for F32s<W> {
         Self::splat(f32::INFINITY)
     }
     #[inline(always)]
-    fn less(self, o: Self) -> Mask32<W> {
+    fn less(self, o: Self) -> Mask32<W, K> {
+        kernel!(K, W, Mask32::new(super::avx2::less(&self.0, &o.0)), ());
         self.cmp(o, |a, b| a < b)
     }
     #[inline(always)]
-    fn less_eq(self, o: Self) -> Mask32<W> {
+    fn less_eq(self, o: Self) -> Mask32<W, K> {
+        kernel!(K, W, Mask32::new(super::avx2::less_eq(&self.0, &o.0)), ());
         self.cmp(o, |a, b| a <= b)
     }
     #[inline(always)]
-    fn greater(self, o: Self) -> Mask32<W> {
+    fn greater(self, o: Self) -> Mask32<W, K> {
+        kernel!(K, W, Mask32::new(super::avx2::greater(&self.0, &o.0)), ());
         self.cmp(o, |a, b| a > b)
     }
     #[inline(always)]
-    fn greater_eq(self, o: Self) -> Mask32<W> {
+    fn greater_eq(self, o: Self) -> Mask32<W, K> {
+        kernel!(
+            K,
+            W,
+            Mask32::new(super::avx2::greater_eq(&self.0, &o.0)),
+            ()
+        );
         self.cmp(o, |a, b| a >= b)
     }
     #[inline(always)]
-    fn select(m: Mask32<W>, a: Self, b: Self) -> Self {
+    fn select(m: Mask32<W, K>, a: Self, b: Self) -> Self {
+        kernel!(K, W, Self::new(super::avx2::select(&m.0, &a.0, &b.0)), ());
         let mut r = [0.0f32; W];
         for k in 0..W {
             r[k] = f32::from_bits(blend(m.0[k], a.0[k].to_bits(), b.0[k].to_bits()));
         }
-        Self(r)
+        Self::new(r)
     }
     #[inline(always)]
     fn sqrt(self) -> Self {
+        kernel!(K, W, Self::new(super::avx2::sqrt(&self.0)), ());
         self.map(f32::sqrt)
     }
     #[inline(always)]
     fn abs(self) -> Self {
+        kernel!(K, W, Self::new(super::avx2::abs(&self.0)), ());
         self.map(f32::abs)
     }
     #[inline(always)]
     fn min(self, o: Self) -> Self {
+        kernel!(K, W, Self::new(super::avx2::min(&self.0, &o.0)), ());
         self.zip(o, min_of)
     }
     #[inline(always)]
     fn max(self, o: Self) -> Self {
+        kernel!(K, W, Self::new(super::avx2::max(&self.0, &o.0)), ());
         self.zip(o, max_of)
     }
     /// With AVX2, `vminps` itself: written as a compare and a pick, a running minimum kept in
@@ -559,91 +658,54 @@ impl<const W: usize> Lane for F32s<W> {
     /// plain one on AMD cores.
     #[inline(always)]
     fn lower(self, o: Self) -> Self {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if W % 8 == 0 && has_avx2() {
-                // SAFETY: the CPU has AVX2 (checked above).
-                return Self(unsafe { pick_ordered_avx2::<W, false>(&self.0, &o.0) });
-            }
-        }
+        kernel!(K, W, Self::new(super::avx2::lower(&self.0, &o.0)), ());
         self.zip(o, |a, b| if b < a { b } else { a })
     }
     /// As [`Lane::lower`] (`vmaxps`).
     #[inline(always)]
     fn upper(self, o: Self) -> Self {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if W % 8 == 0 && has_avx2() {
-                // SAFETY: the CPU has AVX2 (checked above).
-                return Self(unsafe { pick_ordered_avx2::<W, true>(&self.0, &o.0) });
-            }
-        }
+        kernel!(K, W, Self::new(super::avx2::upper(&self.0, &o.0)), ());
         self.zip(o, |a, b| if b > a { b } else { a })
     }
     #[inline(always)]
-    fn is_finite(self) -> Mask32<W> {
+    fn is_finite(self) -> Mask32<W, K> {
+        kernel!(K, W, Mask32::new(super::avx2::is_finite(&self.0)), ());
         let mut m = [0u32; W];
         for k in 0..W {
             m[k] = ones(self.0[k].is_finite());
         }
-        Mask32(m)
+        Mask32::new(m)
     }
     #[inline(always)]
     fn exp_shared(self) -> Self {
-        Self(super::exp_ln::exp_f32_lanes(&self.0))
+        Self::new(super::exp_ln::exp_f32_lanes::<K, W>(&self.0))
     }
     #[inline(always)]
     fn ln_shared(self) -> Self {
-        Self(super::exp_ln::ln_f32_lanes(&self.0))
+        Self::new(super::exp_ln::ln_f32_lanes::<K, W>(&self.0))
     }
     #[inline(always)]
     fn powf_shared(self, y: Self) -> Self {
-        Self(super::exp_ln::powf_f32_lanes(&self.0, &y.0))
+        Self::new(super::exp_ln::powf_f32_lanes::<K, W>(&self.0, &y.0))
     }
 }
 
-/// Whether [`detect_kernels`] found AVX2 on this CPU.
-#[cfg(target_arch = "x86_64")]
-static AVX2: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
-
-/// Looks up once whether this CPU has the vector extensions of the lane kernels below
-/// ([`pick`], and `lower` / `upper` of [`F32s`]). Until it is called, and on a CPU without
-/// them, the lanes run the portable code, which gives the same values. Reading the answer is a
-/// plain load: the standard detection macro's first-call path is a function call, which in a
-/// hot loop makes the compiler move every vector register to the stack around it.
-pub fn detect_kernels() {
-    #[cfg(target_arch = "x86_64")]
-    AVX2.store(
-        std::arch::is_x86_feature_detected!("avx2"),
-        std::sync::atomic::Ordering::Relaxed,
-    );
-}
-
-#[inline(always)]
-fn has_avx2() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        AVX2.load(std::sync::atomic::Ordering::Relaxed)
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
-}
-
-/// `table[j[l] mod N]` in every lane `l`, for `N` a power of two: with AVX2 (`W` a multiple of
-/// 8, `N` 8, 16 or 32) the table sits in `N / 8` registers, `vpermps` picks within each by
+/// `table[j[l] mod N]` in every lane `l`, for `N` a power of two: with the AVX2 kernels `K`
+/// (`W` a multiple of 8, `N` 8, 16 or 32) the table sits in `N / 8` registers, `vpermps` picks within each by
 /// the index's low three bits and blends on bits 3 and 4 choose the register; else a load per
 /// lane. The same entries either way, so the same values. A packed gather would do the same
 /// loads but costs several times as much (on the Zen 3 machine measured, the gathers took about
 /// a tenth of the lane loop's time).
 #[inline(always)]
-pub fn pick<const N: usize, const W: usize>(table: &[f32; N], j: &[u32; W]) -> [f32; W] {
+pub fn pick<K: Kernels, const N: usize, const W: usize>(
+    table: &[f32; N],
+    j: &[u32; W],
+) -> [f32; W] {
     const { assert!(N.is_power_of_two()) };
     #[cfg(target_arch = "x86_64")]
     {
-        if W % 8 == 0 && (N == 8 || N == 16 || N == 32) && has_avx2() {
-            // SAFETY: the CPU has AVX2 (checked above).
+        if K::AVX2 && W % 8 == 0 && (N == 8 || N == 16 || N == 32) {
+            // SAFETY: lanes with the AVX2 kernels exist only on a CPU with AVX2 (see `Avx2`).
             return unsafe { pick_avx2(table, j) };
         }
     }
@@ -696,89 +758,150 @@ unsafe fn pick_avx2<const N: usize, const W: usize>(table: &[f32; N], j: &[u32; 
     out
 }
 
-/// `o` where `o < a` (`o > a` for `UPPER`), else `a`, 8 lanes at a time (`W` a multiple of 8):
-/// `vminps` / `vmaxps` with `o` first return exactly that, NaN and signed zeros included.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-#[inline]
-unsafe fn pick_ordered_avx2<const W: usize, const UPPER: bool>(
-    a: &[f32; W],
-    o: &[f32; W],
-) -> [f32; W] {
-    use std::arch::x86_64::{_mm256_loadu_ps, _mm256_max_ps, _mm256_min_ps, _mm256_storeu_ps};
-    let mut out = [0.0f32; W];
-    // SAFETY: lanes 8c..8c+8 lie inside all three arrays (W is a multiple of 8).
-    unsafe {
-        for c in 0..W / 8 {
-            let va = _mm256_loadu_ps(a.as_ptr().add(8 * c));
-            let vo = _mm256_loadu_ps(o.as_ptr().add(8 * c));
-            let r = if UPPER {
-                _mm256_max_ps(vo, va)
-            } else {
-                _mm256_min_ps(vo, va)
-            };
-            _mm256_storeu_ps(out.as_mut_ptr().add(8 * c), r);
-        }
-    }
-    out
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
 
     /// `pick` against plain indexing for every table size the exp/ln and the lane permutes
     /// use, at the lane widths that take the AVX2 path (8, 16) and one that does not (4).
-    fn pick_indexes<const N: usize, const W: usize>() {
+    fn pick_indexes<K: Kernels, const N: usize, const W: usize>() {
         let table: [f32; N] = std::array::from_fn(|k| (k as f32 + 0.25) * -1.5);
         for start in 0..(3 * N as u32) {
             let j: [u32; W] = std::array::from_fn(|l| start.wrapping_mul(7) + 5 * l as u32);
-            let got = pick(&table, &j);
+            let got = pick::<K, N, W>(&table, &j);
             for l in 0..W {
                 assert_eq!(got[l], table[j[l] as usize % N], "N={N} W={W} j={}", j[l]);
             }
         }
     }
 
-    #[test]
-    fn pick_equals_indexing() {
-        detect_kernels();
-        pick_indexes::<8, 8>();
-        pick_indexes::<16, 16>();
-        pick_indexes::<32, 8>();
-        pick_indexes::<32, 16>();
-        pick_indexes::<4, 4>();
-        pick_indexes::<32, 4>();
+    fn picks<K: Kernels>() {
+        pick_indexes::<K, 8, 8>();
+        pick_indexes::<K, 16, 16>();
+        pick_indexes::<K, 32, 8>();
+        pick_indexes::<K, 32, 16>();
+        pick_indexes::<K, 4, 4>();
+        pick_indexes::<K, 32, 4>();
     }
 
-    /// `lower` and `upper` of lanes give each lane the scalar answer, on the
-    /// inputs where the order of the operands shows: ties of +0 and -0, NaN on either side.
-    fn extremes_per_lane<const W: usize>() {
-        let vals = [1.5f32, -2.0, 0.0, -0.0, f32::NAN, f32::INFINITY, 7.25, -0.0];
-        let a: [f32; W] = std::array::from_fn(|l| vals[l % vals.len()]);
-        for shift in 0..vals.len() {
-            let o: [f32; W] = std::array::from_fn(|l| vals[(l * 3 + shift) % vals.len()]);
-            let lo = Lane::lower(F32s(a), F32s(o)).0;
-            let hi = Lane::upper(F32s(a), F32s(o)).0;
+    #[test]
+    fn pick_equals_indexing() {
+        picks::<Portable>();
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            picks::<Avx2>();
+        }
+    }
+
+    /// Inputs where the kernels could differ from the scalar code: signed zeros, NaN,
+    /// infinities, subnormals, the extremes of the finite range.
+    const EDGES: [f32; 12] = [
+        1.5,
+        -2.0,
+        0.0,
+        -0.0,
+        f32::NAN,
+        f32::INFINITY,
+        f32::NEG_INFINITY,
+        7.25,
+        1e-40,
+        -f32::MIN_POSITIVE,
+        f32::MAX,
+        0.1,
+    ];
+
+    /// An operation's name, its lanes and the scalar operation each lane should equal.
+    type FloatCase<const W: usize> = (&'static str, [f32; W], fn(f32, f32) -> f32);
+    type MaskCase<const W: usize, K> = (&'static str, Mask32<W, K>, fn(f32, f32) -> bool);
+
+    fn same(a: f32, b: f32) -> bool {
+        a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())
+    }
+
+    /// Every operation of `F32s<W, K>` against the scalar `f32` one in each lane, on every
+    /// pairing of [`EDGES`] (the lanes hold different pairs), masks and tags included.
+    fn lanes_give_the_scalar_answers<K: Kernels, const W: usize>() {
+        let n = EDGES.len();
+        for shift in 0..n * n {
+            let a: [f32; W] = std::array::from_fn(|l| EDGES[(l + shift) % n]);
+            let b: [f32; W] = std::array::from_fn(|l| EDGES[(l * 5 + shift / n) % n]);
+            let (x, y) = (F32s::<W, K>::new(a), F32s::<W, K>::new(b));
+            let m = Lane::less(x, y);
+            let floats: [FloatCase<W>; 10] = [
+                ("+", (x + y).0, |p, q| p + q),
+                ("-", (x - y).0, |p, q| p - q),
+                ("*", (x * y).0, |p, q| p * q),
+                ("/", (x / y).0, |p, q| p / q),
+                ("min", Lane::min(x, y).0, Lane::min),
+                ("max", Lane::max(x, y).0, Lane::max),
+                ("lower", Lane::lower(x, y).0, Lane::lower),
+                ("upper", Lane::upper(x, y).0, Lane::upper),
+                (
+                    "select",
+                    Lane::select(m, x, y).0,
+                    |p, q| if p < q { p } else { q },
+                ),
+                ("neg sqrt abs", (-x).sqrt().abs().0, |p, _| {
+                    (-p).sqrt().abs()
+                }),
+            ];
+            for (name, got, want) in floats {
+                for l in 0..W {
+                    let w = want(a[l], b[l]);
+                    assert!(
+                        same(got[l], w),
+                        "{name} of {} and {}: {} vs {w}",
+                        a[l],
+                        b[l],
+                        got[l]
+                    );
+                }
+            }
+            let masks: [MaskCase<W, K>; 7] = [
+                ("<", m, |p, q| p < q),
+                ("<=", Lane::less_eq(x, y), |p, q| p <= q),
+                (">", Lane::greater(x, y), |p, q| p > q),
+                (">=", Lane::greater_eq(x, y), |p, q| p >= q),
+                ("finite", Lane::is_finite(x), |p, _| p.is_finite()),
+                ("and not", m & !Lane::is_finite(y), |p, q| {
+                    p < q && !q.is_finite()
+                }),
+                ("or", m | Lane::is_finite(y), |p, q| p < q || q.is_finite()),
+            ];
+            for (name, got, want) in masks {
+                let bits = got.bits();
+                for l in 0..W {
+                    let w = want(a[l], b[l]);
+                    assert_eq!(got.lane(l), w, "{name} of {} and {}", a[l], b[l]);
+                    assert_eq!(bits >> l & 1 == 1, w, "bit {l} of {name}");
+                }
+                assert_eq!(got.any(), (0..W).any(|l| got.lane(l)), "any of {name}");
+                assert_eq!(got.all(), (0..W).all(|l| got.lane(l)), "all of {name}");
+            }
+            let codes: [u32; W] = std::array::from_fn(|l| ((l + shift) % 3) as u32);
+            let mut t = Tag32::<W, u32, K>::from_codes(codes);
+            let is1 = t.is(1);
+            t.set(m, 7);
+            let picked = Tags::select(is1, t, Tags::splat(9));
             for l in 0..W {
-                let want = (Lane::lower(a[l], o[l]), Lane::upper(a[l], o[l]));
-                assert_eq!(
-                    (lo[l].to_bits(), hi[l].to_bits()),
-                    (want.0.to_bits(), want.1.to_bits()),
-                    "lower and upper of {} and {}",
-                    a[l],
-                    o[l]
-                );
+                assert_eq!(is1.lane(l), codes[l] == 1);
+                let after = if m.lane(l) { 7 } else { codes[l] };
+                assert_eq!(t.lane(l), after);
+                assert_eq!(picked.lane(l), if codes[l] == 1 { after } else { 9 });
             }
         }
     }
 
     #[test]
-    fn lane_extremes_equal_the_scalar_ones() {
-        detect_kernels();
-        extremes_per_lane::<4>();
-        extremes_per_lane::<8>();
-        extremes_per_lane::<16>();
+    fn lane_operations_give_each_lane_the_scalar_answer() {
+        lanes_give_the_scalar_answers::<Portable, 4>();
+        lanes_give_the_scalar_answers::<Portable, 8>();
+        lanes_give_the_scalar_answers::<Portable, 16>();
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            lanes_give_the_scalar_answers::<Avx2, 8>();
+            lanes_give_the_scalar_answers::<Avx2, 16>();
+        }
     }
 
     #[test]

@@ -1,6 +1,6 @@
 //! The episode runner in SIMD lanes: `W` f32 episodes side by side, one per lane, through the
 //! same step functions as [`run_episode`](super::run_episode) (the law and the steps of
-//! `sim::episode` instantiated for [`F32s<W>`]), so that every lane's result equals the scalar
+//! `sim::episode` instantiated for [`F32s<W, K>`]), so that every lane's result equals the scalar
 //! f32 run of that episode bit for bit.
 //!
 //! Episodes differ ~30x in length, so a lane whose episode ends takes the next episode of the
@@ -9,16 +9,20 @@
 //! (lanes never mix), so the results do not depend on which lane or group flew it.
 //!
 //! The hot loop is compiled once per instruction set and chosen at run time ([`LaneIsa`]):
-//! AVX-512 (16 lanes), AVX2 (8), SSE2 (4, every x86-64) and NEON (4, every aarch64); the lane
-//! operations are plain per-lane loops that the compiler turns into that set's vector code.
-//! Whatever the runner calls per step is inlined into it: code left out of line is compiled
-//! for baseline x86-64, not for the runner's instruction set.
+//! AVX-512 (16 lanes), AVX2 (16), SSE2 (4, every x86-64) and NEON (4, every aarch64). With AVX2
+//! the lane operations are the AVX2 kernels ([`Avx2`]: each value two 256-bit registers, so
+//! the per-step bookkeeping of loops and indices is shared by twice the lanes); elsewhere they
+//! are plain per-lane loops that the compiler turns into that set's vector code. Whatever the
+//! runner calls per step is inlined into it: code left out of line is compiled for baseline
+//! x86-64, not for the runner's instruction set.
 
 use crate::control::fields::repulsion;
 use crate::control::law::{control_law_lanes, Distances, Memory, Mode};
 use crate::model::motion::motion_time;
 use crate::model::{Disturbed, Formation, Movement, Obstacle, Params};
-use crate::real::lane::{pick, F32s, Mask32, Tag32, Tags};
+#[cfg(target_arch = "x86_64")]
+use crate::real::lane::Avx2;
+use crate::real::lane::{pick, F32s, Kernels, Mask32, Portable, Tag32, Tags};
 use crate::real::{Lane, Mask, V2};
 use crate::sim::episode::{
     accumulate_effort, check_arrival, contact_of, first_contact, formation_error_share, integrate,
@@ -76,7 +80,7 @@ impl Occupancy {
 pub enum LaneIsa {
     /// x86-64 AVX-512F, 16 lanes.
     Avx512,
-    /// x86-64 AVX2, 8 lanes.
+    /// x86-64 AVX2, 16 lanes (two 256-bit registers per value).
     Avx2,
     /// x86-64 baseline SSE2, 4 lanes.
     Sse2,
@@ -100,7 +104,7 @@ impl LaneIsa {
     pub const fn lanes(self) -> usize {
         match self {
             LaneIsa::Avx512 => 16,
-            LaneIsa::Avx2 => 8,
+            LaneIsa::Avx2 => 16,
             _ => 4,
         }
     }
@@ -165,7 +169,6 @@ pub fn fly<'a>(
     next: &mut dyn FnMut() -> Option<LaneEpisode<'a>>,
     done: &mut dyn FnMut(usize, EpisodeSummary),
 ) -> Occupancy {
-    crate::real::lane::detect_kernels();
     #[cfg(target_arch = "x86_64")]
     {
         if isa == LaneIsa::Avx512 && std::arch::is_x86_feature_detected!("avx512f") {
@@ -177,7 +180,7 @@ pub fn fly<'a>(
             return unsafe { fly_avx2(job, next, done) };
         }
     }
-    run::<{ LaneIsa::Portable.lanes() }>(job, next, done)
+    run::<Portable, { LaneIsa::Portable.lanes() }>(job, next, done)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -187,7 +190,7 @@ fn fly_avx512<'a>(
     next: &mut dyn FnMut() -> Option<LaneEpisode<'a>>,
     done: &mut dyn FnMut(usize, EpisodeSummary),
 ) -> Occupancy {
-    run::<{ LaneIsa::Avx512.lanes() }>(job, next, done)
+    run::<Portable, { LaneIsa::Avx512.lanes() }>(job, next, done)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -197,7 +200,7 @@ fn fly_avx2<'a>(
     next: &mut dyn FnMut() -> Option<LaneEpisode<'a>>,
     done: &mut dyn FnMut(usize, EpisodeSummary),
 ) -> Occupancy {
-    run::<{ LaneIsa::Avx2.lanes() }>(job, next, done)
+    run::<Avx2, { LaneIsa::Avx2.lanes() }>(job, next, done)
 }
 
 /// `Params` fields that hold a real value (one per lane) and the switches every lane shares.
@@ -262,9 +265,9 @@ macro_rules! params_fields {
 /// it already (a copy of `lp`), and it needs no permute. A sweep over the weights leaves all but
 /// three fields the same in every lane, none of them read by the repulsion.
 #[inline(always)]
-fn pack_params<const W: usize>(
-    packed: &mut Params<F32s<W>>,
-    lp: &Params<F32s<W>>,
+fn pack_params<K: Kernels, const W: usize>(
+    packed: &mut Params<F32s<W, K>>,
+    lp: &Params<F32s<W, K>>,
     lanes: &[u32; W],
     uniform: u64,
 ) {
@@ -273,7 +276,7 @@ fn pack_params<const W: usize>(
             let mut bit = 0;
             $(
                 if uniform >> bit & 1 == 0 {
-                    packed.$r = F32s(pick(&lp.$r.0, lanes));
+                    packed.$r = F32s::new(pick::<K, _, W>(&lp.$r.0, lanes));
                 }
                 bit += 1;
             )*
@@ -285,7 +288,7 @@ fn pack_params<const W: usize>(
 
 /// Bit `b` set where the `b`-th real field of `lp` (in [`params_fields`] order) holds the same
 /// bits in every lane (see [`pack_params`]).
-fn uniform_fields<const W: usize>(lp: &Params<F32s<W>>) -> u64 {
+fn uniform_fields<K: Kernels, const W: usize>(lp: &Params<F32s<W, K>>) -> u64 {
     macro_rules! scan {
         ([$($r:ident),*], [$($s:ident),*]) => {{
             let mut bits = 0u64;
@@ -307,28 +310,28 @@ fn uniform_fields<const W: usize>(lp: &Params<F32s<W>>) -> u64 {
 
 /// The lane runner's source for the law: the distance table and the repulsions formed ahead
 /// ([`Group::form_repulsions`]).
-struct Packed<'a, const W: usize> {
-    table: Table<'a, F32s<W>>,
-    rep: &'a [F32s<W>],
+struct Packed<'a, K: Kernels, const W: usize> {
+    table: Table<'a, F32s<W, K>>,
+    rep: &'a [F32s<W, K>],
 }
 
-impl<const W: usize> Distances<F32s<W>> for Packed<'_, W> {
+impl<K: Kernels, const W: usize> Distances<F32s<W, K>> for Packed<'_, K, W> {
     #[inline(always)]
-    fn obstacles(&self, i: usize) -> impl Iterator<Item = F32s<W>> {
+    fn obstacles(&self, i: usize) -> impl Iterator<Item = F32s<W, K>> {
         self.table.obstacles(i)
     }
     #[inline(always)]
-    fn uavs(&self, i: usize) -> impl Iterator<Item = F32s<W>> {
+    fn uavs(&self, i: usize) -> impl Iterator<Item = F32s<W, K>> {
         self.table.uavs(i)
     }
     #[inline(always)]
-    fn repulsion(&self, _: &Params<F32s<W>>, i: usize, o: usize, _: F32s<W>) -> F32s<W> {
+    fn repulsion(&self, _: &Params<F32s<W, K>>, i: usize, o: usize, _: F32s<W, K>) -> F32s<W, K> {
         self.rep[i * self.table.n_obs + o]
     }
 }
 
 /// `p` in every lane.
-fn splat_params<const W: usize>(p: &Params<f32>) -> Params<F32s<W>> {
+fn splat_params<K: Kernels, const W: usize>(p: &Params<f32>) -> Params<F32s<W, K>> {
     macro_rules! build {
         ([$($r:ident),*], [$($s:ident),*]) => {
             Params {
@@ -342,7 +345,11 @@ fn splat_params<const W: usize>(p: &Params<f32>) -> Params<F32s<W>> {
 
 /// Puts `p` into lane `l` of `lp`. `p`'s switches must be `lp`'s.
 #[inline]
-fn set_params_lane<const W: usize>(lp: &mut Params<F32s<W>>, l: usize, p: &Params<f32>) {
+fn set_params_lane<K: Kernels, const W: usize>(
+    lp: &mut Params<F32s<W, K>>,
+    l: usize,
+    p: &Params<f32>,
+) {
     macro_rules! set {
         ([$($r:ident),*], [$($s:ident),*]) => {{
             $(lp.$r.0[l] = p.$r;)*
@@ -355,7 +362,7 @@ fn set_params_lane<const W: usize>(lp: &mut Params<F32s<W>>, l: usize, p: &Param
 
 /// `d` in every lane. The lane runner flies undisturbed episodes only (the CPU backend flies
 /// disturbed ones the scalar way), so only the switch matters.
-fn splat_disturbance<const W: usize>(d: &Disturbed<f32>) -> Disturbed<F32s<W>> {
+fn splat_disturbance<K: Kernels, const W: usize>(d: &Disturbed<f32>) -> Disturbed<F32s<W, K>> {
     let s = F32s::splat;
     Disturbed {
         on: d.on,
@@ -379,55 +386,55 @@ fn splat_disturbance<const W: usize>(d: &Disturbed<f32>) -> Disturbed<F32s<W>> {
     }
 }
 
-fn splat_v2<const W: usize>(v: V2<f32>) -> V2<F32s<W>> {
+fn splat_v2<K: Kernels, const W: usize>(v: V2<f32>) -> V2<F32s<W, K>> {
     V2::new(F32s::splat(v.x), F32s::splat(v.y))
 }
 
 #[inline(always)]
-fn set_v2<const W: usize>(v: &mut V2<F32s<W>>, l: usize, to: V2<f32>) {
+fn set_v2<K: Kernels, const W: usize>(v: &mut V2<F32s<W, K>>, l: usize, to: V2<f32>) {
     v.x.0[l] = to.x;
     v.y.0[l] = to.y;
 }
 
 #[inline(always)]
-fn get_v2<const W: usize>(v: &V2<F32s<W>>, l: usize) -> V2<f32> {
+fn get_v2<K: Kernels, const W: usize>(v: &V2<F32s<W, K>>, l: usize) -> V2<f32> {
     V2::new(v.x.0[l], v.y.0[l])
 }
 
 /// The state of `W` lanes.
-struct Group<'a, const W: usize> {
+struct Group<'a, K: Kernels, const W: usize> {
     job: LaneJob<'a>,
     n: usize,
     n_obs: usize,
     /// The scalar parameters of the first episode: the switches every lane shares.
     first: Params<f32>,
-    params: Params<F32s<W>>,
-    formation: Formation<F32s<W>>,
-    obstacles: Vec<Obstacle<F32s<W>>>,
-    x: Vec<V2<F32s<W>>>,
-    v: Vec<V2<F32s<W>>>,
-    u: Vec<V2<F32s<W>>>,
-    mem: Vec<Memory<F32s<W>>>,
-    pair_min: Vec<F32s<W>>,
-    pair_max: Vec<F32s<W>>,
-    trap_ref: Vec<V2<F32s<W>>>,
-    arrival: Vec<Tag32<W, u32>>,
-    escaped: Vec<Mask32<W>>,
-    entered: Vec<Mask32<W>>,
-    d_obs: Vec<F32s<W>>,
-    d_uav: Vec<F32s<W>>,
+    params: Params<F32s<W, K>>,
+    formation: Formation<F32s<W, K>>,
+    obstacles: Vec<Obstacle<F32s<W, K>>>,
+    x: Vec<V2<F32s<W, K>>>,
+    v: Vec<V2<F32s<W, K>>>,
+    u: Vec<V2<F32s<W, K>>>,
+    mem: Vec<Memory<F32s<W, K>>>,
+    pair_min: Vec<F32s<W, K>>,
+    pair_max: Vec<F32s<W, K>>,
+    trap_ref: Vec<V2<F32s<W, K>>>,
+    arrival: Vec<Tag32<W, u32, K>>,
+    escaped: Vec<Mask32<W, K>>,
+    entered: Vec<Mask32<W, K>>,
+    d_obs: Vec<F32s<W, K>>,
+    d_uav: Vec<F32s<W, K>>,
     /// The repulsion magnitude of every (UAV, obstacle) pair inside the field (d < d0) of the
     /// current state, laid out as `d_obs` ([`Group::form_repulsions`]). Lanes outside the field
     /// keep an earlier value: the law reads a lane only where it is inside.
-    rep: Vec<F32s<W>>,
+    rep: Vec<F32s<W, K>>,
     /// [`uniform_fields`] of `params`.
     uniform: u64,
     /// `params` with the lanes of its non-uniform fields moved to the entries of a packed
     /// batch ([`pack_params`]).
-    packed: Params<F32s<W>>,
-    err_int: F32s<W>,
-    effort: F32s<W>,
-    min_clear: F32s<W>,
+    packed: Params<F32s<W, K>>,
+    err_int: F32s<W, K>,
+    effort: F32s<W, K>,
+    min_clear: F32s<W, K>,
     k: [u32; W],
     /// `k mod trap_steps` and `k mod stall_steps` per lane, kept by counting (an integer
     /// division per lane and step costs more than the rest of the bookkeeping).
@@ -435,14 +442,14 @@ struct Group<'a, const W: usize> {
     stall_phase: [u32; W],
     lane: [Option<LaneEpisode<'a>>; W],
     /// The lanes holding an episode.
-    active: Mask32<W>,
+    active: Mask32<W, K>,
     /// Some lane's obstacles move.
     moving: bool,
     /// Scalar buffers for the summary of a finished lane.
     scratch: Scratch<f32>,
 }
 
-impl<'a, const W: usize> Group<'a, W> {
+impl<'a, K: Kernels, const W: usize> Group<'a, K, W> {
     fn new(job: &LaneJob<'a>, first: &LaneEpisode<'a>) -> Self {
         let n = job.x0.len();
         let n_obs = first.obstacles.len();
@@ -643,7 +650,7 @@ impl<'a, const W: usize> Group<'a, W> {
     #[inline(always)]
     fn packed_repulsions(&mut self, d: &[f32; W], lanes: &[u32; W], slots: &[u32; W], m: usize) {
         pack_params(&mut self.packed, &self.params, lanes, self.uniform);
-        let r = repulsion(&self.packed, F32s(*d));
+        let r = repulsion(&self.packed, F32s::new(*d));
         for k in 0..m {
             self.rep[slots[k] as usize].0[lanes[k] as usize] = r.0[k];
         }
@@ -674,14 +681,14 @@ impl<'a, const W: usize> Group<'a, W> {
 
     /// [`trap_due`](crate::sim::episode::trap_due) per lane, from the phase counters.
     #[inline(always)]
-    fn trap_due(&self) -> Mask32<W> {
+    fn trap_due(&self) -> Mask32<W, K> {
         let period = self.job.trap_steps;
         Mask32::from_fn(|l| self.k[l] != 0 && period != 0 && self.trap_phase[l] == 0)
     }
 
     /// [`stall_checkpoint`](crate::control::law::stall_checkpoint) per lane, from the phase counters.
     #[inline(always)]
-    fn stall_tick(&self) -> Mask32<W> {
+    fn stall_tick(&self) -> Mask32<W, K> {
         let p = &self.first;
         Mask32::from_fn(|l| {
             p.stall_fallback && self.k[l] > 0 && p.stall_steps != 0 && self.stall_phase[l] == 0
@@ -710,7 +717,7 @@ impl<'a, const W: usize> Group<'a, W> {
 
 /// The lane runner for `W` lanes (see [`fly`]).
 #[inline(always)]
-fn run<'a, const W: usize>(
+fn run<'a, K: Kernels, const W: usize>(
     job: &LaneJob<'a>,
     next: &mut dyn FnMut() -> Option<LaneEpisode<'a>>,
     done: &mut dyn FnMut(usize, EpisodeSummary),
@@ -719,7 +726,7 @@ fn run<'a, const W: usize>(
     let Some(first) = next() else {
         return occ;
     };
-    let mut g = Group::<W>::new(job, &first);
+    let mut g = Group::<K, W>::new(job, &first);
     g.start(0, first);
     for l in 1..W {
         if let Some(e) = next() {
@@ -758,9 +765,9 @@ fn run<'a, const W: usize>(
             );
             g.min_clear = lower(g.min_clear, meas.smallest_gap);
             let (hit, code) = first_contact(&g.params, n, &g.obstacles, &g.d_obs, &g.d_uav, &meas);
-            let k = Tag32::from_codes(g.k);
+            let k = Tag32::<W, u32, K>::from_codes(g.k);
             let arrived = check_arrival(&g.params, k, &g.x, &g.formation.targets, &mut g.arrival);
-            let timeout = Mask32::<W>::from_fn(|l| g.k[l] >= job.max_steps);
+            let timeout = Mask32::<W, K>::from_fn(|l| g.k[l] >= job.max_steps);
             let trapped = if first_pass {
                 let due = g.trap_due();
                 trap_check(&g.params, due, &g.x, &g.formation.targets, &mut g.trap_ref)
