@@ -517,7 +517,9 @@ fn update_mode<T: Lane>(
             }
         }
     }
-    m.checkpoint = V2::select(tick, xi, m.checkpoint);
+    if tick.any() {
+        m.checkpoint = V2::select(tick, xi, m.checkpoint);
+    }
 }
 
 /// `cos` of the angle between the attraction `att` and the reversed net repulsion `-f_rep`
@@ -554,6 +556,9 @@ fn stalled<T: Lane>(
     checkpoint: V2<T>,
     to_goal: V2<T>,
 ) -> T::Mask {
+    if !tick.any() {
+        return tick;
+    }
     tick & (xi - checkpoint).norm().less(p.stall_distance)
         & to_goal.norm().greater(p.arrival_tolerance)
 }
