@@ -281,7 +281,7 @@ pub struct CellDoc {
 /// The `robustness.json` document.
 #[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
 pub struct RobustnessDoc {
-    /// The evaluator, e.g. `cpu (2 threads, avx2 x8)`.
+    /// The evaluator, e.g. `cpu (2 threads, avx2 x16)`.
     pub backend: String,
     /// Finished cells in cell order.
     pub cells: Vec<CellDoc>,
