@@ -10,10 +10,17 @@
 
 use super::Real;
 
-/// `$avx` (an expression of the [`super::avx2`] kernels) where the kernels `$k` are AVX2's and
-/// the width `$w` a multiple of 8, returned from the enclosing function; else `$port`.
-macro_rules! kernel {
-    ($k:ty, $w:expr, $avx:expr, $port:expr) => {{
+use std::fmt::Debug;
+use std::marker::PhantomData;
+use std::ops::{
+    Add, AddAssign, BitAnd, BitOr, Div, DivAssign, Mul, MulAssign, Neg, Not, Sub, SubAssign,
+};
+
+/// Returns `$avx` (an expression of the [`super::avx2`] kernels) from the enclosing function
+/// where the kernels `$k` are AVX2's and the width `$w` a multiple of 8; else the portable
+/// code after it runs.
+macro_rules! avx2_kernel {
+    ($k:ty, $w:expr, $avx:expr) => {
         #[cfg(target_arch = "x86_64")]
         {
             if <$k as Kernels>::AVX2 && $w % 8 == 0 {
@@ -22,16 +29,8 @@ macro_rules! kernel {
                 return unsafe { $avx };
             }
         }
-        #[allow(unreachable_code)]
-        $port
-    }};
+    };
 }
-
-use std::fmt::Debug;
-use std::marker::PhantomData;
-use std::ops::{
-    Add, AddAssign, BitAnd, BitOr, Div, DivAssign, Mul, MulAssign, Neg, Not, Sub, SubAssign,
-};
 
 /// A comparison result: one `bool` or one per lane.
 pub trait Mask:
@@ -352,13 +351,12 @@ impl<const W: usize, K: Kernels> Mask32<W, K> {
     #[inline(always)]
     pub fn bits(self) -> u32 {
         const { assert!(W <= 32) };
+        avx2_kernel!(K, W, super::avx2::bits(&self.0));
         let mut b = 0u32;
-        kernel!(K, W, super::avx2::bits(&self.0), {
-            for k in 0..W {
-                b |= (self.0[k] >> 31) << k;
-            }
-            b
-        })
+        for k in 0..W {
+            b |= (self.0[k] >> 31) << k;
+        }
+        b
     }
     #[inline(always)]
     pub fn from_fn(f: impl Fn(usize) -> bool) -> Self {
@@ -387,7 +385,7 @@ impl<const W: usize, K: Kernels> BitAnd for Mask32<W, K> {
     type Output = Self;
     #[inline(always)]
     fn bitand(self, o: Self) -> Self {
-        kernel!(K, W, Self::new(super::avx2::and(&self.0, &o.0)), ());
+        avx2_kernel!(K, W, Self::new(super::avx2::and(&self.0, &o.0)));
         let mut m = self.0;
         for k in 0..W {
             m[k] &= o.0[k];
@@ -399,7 +397,7 @@ impl<const W: usize, K: Kernels> BitOr for Mask32<W, K> {
     type Output = Self;
     #[inline(always)]
     fn bitor(self, o: Self) -> Self {
-        kernel!(K, W, Self::new(super::avx2::or(&self.0, &o.0)), ());
+        avx2_kernel!(K, W, Self::new(super::avx2::or(&self.0, &o.0)));
         let mut m = self.0;
         for k in 0..W {
             m[k] |= o.0[k];
@@ -411,7 +409,7 @@ impl<const W: usize, K: Kernels> Not for Mask32<W, K> {
     type Output = Self;
     #[inline(always)]
     fn not(self) -> Self {
-        kernel!(K, W, Self::new(super::avx2::not(&self.0)), ());
+        avx2_kernel!(K, W, Self::new(super::avx2::not(&self.0)));
         let mut m = self.0;
         for x in m.iter_mut() {
             *x = !*x;
@@ -428,7 +426,7 @@ impl<const W: usize, K: Kernels> Mask for Mask32<W, K> {
     /// An or-reduction compared with zero: one vector test (`ptest`) on x86-64.
     #[inline(always)]
     fn any(self) -> bool {
-        kernel!(K, W, super::avx2::any(&self.0), ());
+        avx2_kernel!(K, W, super::avx2::any(&self.0));
         let mut a = 0;
         for x in self.0 {
             a |= x;
@@ -438,7 +436,7 @@ impl<const W: usize, K: Kernels> Mask for Mask32<W, K> {
     /// No lane clear: the same test on the complement.
     #[inline(always)]
     fn all(self) -> bool {
-        kernel!(K, W, super::avx2::all(&self.0), ());
+        avx2_kernel!(K, W, super::avx2::all(&self.0));
         let mut a = 0;
         for x in self.0 {
             a |= !x;
@@ -476,7 +474,7 @@ impl<const W: usize, E: TagValue, K: Kernels> Tags<E, Mask32<W, K>> for Tag32<W,
     #[inline(always)]
     fn is(self, e: E) -> Mask32<W, K> {
         let c = e.code();
-        kernel!(K, W, Mask32::new(super::avx2::equals(&self.0, c)), ());
+        avx2_kernel!(K, W, Mask32::new(super::avx2::equals(&self.0, c)));
         let mut m = [0u32; W];
         for k in 0..W {
             m[k] = ones(self.0[k] == c);
@@ -486,25 +484,19 @@ impl<const W: usize, E: TagValue, K: Kernels> Tags<E, Mask32<W, K>> for Tag32<W,
     #[inline(always)]
     fn set(&mut self, m: Mask32<W, K>, e: E) {
         let c = e.code();
-        kernel!(
-            K,
-            W,
-            {
-                self.0 = super::avx2::blend(&m.0, &[c; W], &self.0);
-            },
-            ()
-        );
+        avx2_kernel!(K, W, {
+            self.0 = super::avx2::blend(&m.0, &[c; W], &self.0);
+        });
         for k in 0..W {
             self.0[k] = blend(m.0[k], c, self.0[k]);
         }
     }
     #[inline(always)]
     fn select(m: Mask32<W, K>, a: Self, b: Self) -> Self {
-        kernel!(
+        avx2_kernel!(
             K,
             W,
-            Self(super::avx2::blend(&m.0, &a.0, &b.0), PhantomData),
-            ()
+            Self(super::avx2::blend(&m.0, &a.0, &b.0), PhantomData)
         );
         let mut r = b;
         for k in 0..W {
@@ -552,14 +544,14 @@ macro_rules! lane_op {
             type Output = Self;
             #[inline(always)]
             fn $f(self, o: Self) -> Self {
-                kernel!(K, W, Self::new(super::avx2::$f(&self.0, &o.0)), ());
+                avx2_kernel!(K, W, Self::new(super::avx2::$f(&self.0, &o.0)));
                 self.zip(o, |a, b| a $op b)
             }
         }
         impl<const W: usize, K: Kernels> $tra for F32s<W, K> {
             #[inline(always)]
             fn $fa(&mut self, o: Self) {
-                kernel!(K, W, { self.0 = super::avx2::$f(&self.0, &o.0); }, ());
+                avx2_kernel!(K, W, { self.0 = super::avx2::$f(&self.0, &o.0); });
                 *self = self.zip(o, |a, b| a $op b);
             }
         }
@@ -574,7 +566,7 @@ impl<const W: usize, K: Kernels> Neg for F32s<W, K> {
     type Output = Self;
     #[inline(always)]
     fn neg(self) -> Self {
-        kernel!(K, W, Self::new(super::avx2::neg(&self.0)), ());
+        avx2_kernel!(K, W, Self::new(super::avx2::neg(&self.0)));
         self.map(|a| -a)
     }
 }
@@ -601,32 +593,27 @@ impl<const W: usize, K: Kernels> Lane for F32s<W, K> {
     }
     #[inline(always)]
     fn less(self, o: Self) -> Mask32<W, K> {
-        kernel!(K, W, Mask32::new(super::avx2::less(&self.0, &o.0)), ());
+        avx2_kernel!(K, W, Mask32::new(super::avx2::less(&self.0, &o.0)));
         self.cmp(o, |a, b| a < b)
     }
     #[inline(always)]
     fn less_eq(self, o: Self) -> Mask32<W, K> {
-        kernel!(K, W, Mask32::new(super::avx2::less_eq(&self.0, &o.0)), ());
+        avx2_kernel!(K, W, Mask32::new(super::avx2::less_eq(&self.0, &o.0)));
         self.cmp(o, |a, b| a <= b)
     }
     #[inline(always)]
     fn greater(self, o: Self) -> Mask32<W, K> {
-        kernel!(K, W, Mask32::new(super::avx2::greater(&self.0, &o.0)), ());
+        avx2_kernel!(K, W, Mask32::new(super::avx2::greater(&self.0, &o.0)));
         self.cmp(o, |a, b| a > b)
     }
     #[inline(always)]
     fn greater_eq(self, o: Self) -> Mask32<W, K> {
-        kernel!(
-            K,
-            W,
-            Mask32::new(super::avx2::greater_eq(&self.0, &o.0)),
-            ()
-        );
+        avx2_kernel!(K, W, Mask32::new(super::avx2::greater_eq(&self.0, &o.0)));
         self.cmp(o, |a, b| a >= b)
     }
     #[inline(always)]
     fn select(m: Mask32<W, K>, a: Self, b: Self) -> Self {
-        kernel!(K, W, Self::new(super::avx2::select(&m.0, &a.0, &b.0)), ());
+        avx2_kernel!(K, W, Self::new(super::avx2::blend(&m.0, &a.0, &b.0)));
         let mut r = [0.0f32; W];
         for k in 0..W {
             r[k] = f32::from_bits(blend(m.0[k], a.0[k].to_bits(), b.0[k].to_bits()));
@@ -635,22 +622,22 @@ impl<const W: usize, K: Kernels> Lane for F32s<W, K> {
     }
     #[inline(always)]
     fn sqrt(self) -> Self {
-        kernel!(K, W, Self::new(super::avx2::sqrt(&self.0)), ());
+        avx2_kernel!(K, W, Self::new(super::avx2::sqrt(&self.0)));
         self.map(f32::sqrt)
     }
     #[inline(always)]
     fn abs(self) -> Self {
-        kernel!(K, W, Self::new(super::avx2::abs(&self.0)), ());
+        avx2_kernel!(K, W, Self::new(super::avx2::abs(&self.0)));
         self.map(f32::abs)
     }
     #[inline(always)]
     fn min(self, o: Self) -> Self {
-        kernel!(K, W, Self::new(super::avx2::min(&self.0, &o.0)), ());
+        avx2_kernel!(K, W, Self::new(super::avx2::min(&self.0, &o.0)));
         self.zip(o, min_of)
     }
     #[inline(always)]
     fn max(self, o: Self) -> Self {
-        kernel!(K, W, Self::new(super::avx2::max(&self.0, &o.0)), ());
+        avx2_kernel!(K, W, Self::new(super::avx2::max(&self.0, &o.0)));
         self.zip(o, max_of)
     }
     /// With AVX2, `vminps` itself: written as a compare and a pick, a running minimum kept in
@@ -658,18 +645,18 @@ impl<const W: usize, K: Kernels> Lane for F32s<W, K> {
     /// plain one on AMD cores.
     #[inline(always)]
     fn lower(self, o: Self) -> Self {
-        kernel!(K, W, Self::new(super::avx2::lower(&self.0, &o.0)), ());
+        avx2_kernel!(K, W, Self::new(super::avx2::lower(&self.0, &o.0)));
         self.zip(o, |a, b| if b < a { b } else { a })
     }
     /// As [`Lane::lower`] (`vmaxps`).
     #[inline(always)]
     fn upper(self, o: Self) -> Self {
-        kernel!(K, W, Self::new(super::avx2::upper(&self.0, &o.0)), ());
+        avx2_kernel!(K, W, Self::new(super::avx2::upper(&self.0, &o.0)));
         self.zip(o, |a, b| if b > a { b } else { a })
     }
     #[inline(always)]
     fn is_finite(self) -> Mask32<W, K> {
-        kernel!(K, W, Mask32::new(super::avx2::is_finite(&self.0)), ());
+        avx2_kernel!(K, W, Mask32::new(super::avx2::is_finite(&self.0)));
         let mut m = [0u32; W];
         for k in 0..W {
             m[k] = ones(self.0[k].is_finite());
