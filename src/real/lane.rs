@@ -9,7 +9,6 @@
 //! bit for bit.
 
 use super::Real;
-
 use std::fmt::Debug;
 use std::marker::PhantomData;
 use std::ops::{
