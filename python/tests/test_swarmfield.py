@@ -330,7 +330,10 @@ def test_evaluate_releases_the_gil():
 def test_ctrl_c_stops_evaluate_with_keyboard_interrupt(tmp_path):
     script = textwrap.dedent(
         """
-        import sys, numpy as np, swarmfield as sf
+        import signal, sys, numpy as np, swarmfield as sf
+        # A parent that runs in the background (a non-interactive shell's `cmd &`) leaves
+        # SIGINT ignored, and Python then installs no handler: put back the one a terminal gets.
+        signal.signal(signal.SIGINT, signal.default_int_handler)
         sc = sf.Scenario.paper()
         fields = sf.random_fields(5, 64)
         print("started", flush=True)
