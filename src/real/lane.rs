@@ -16,13 +16,16 @@ use std::ops::{
 };
 
 /// Returns `$avx` (an expression of the [`super::avx2`] kernels) from the enclosing function
-/// where the kernels `$k` are AVX2's and the width `$w` a multiple of 8; else the portable
-/// code after it runs.
+/// where the kernels `$k` say so (`$flag`: [`Kernels::AVX2`] unless named) and the width `$w`
+/// is a multiple of 8; else the portable code after it runs.
 macro_rules! avx2_kernel {
     ($k:ty, $w:expr, $avx:expr) => {
+        avx2_kernel!($k, AVX2, $w, $avx)
+    };
+    ($k:ty, $flag:ident, $w:expr, $avx:expr) => {
         #[cfg(target_arch = "x86_64")]
         {
-            if <$k as Kernels>::AVX2 && $w % 8 == 0 {
+            if <$k as Kernels>::$flag && $w % 8 == 0 {
                 // SAFETY: lanes with the AVX2 kernels exist only on a CPU with AVX2 (see `Avx2`).
                 #[allow(unused_unsafe)]
                 return unsafe { $avx };
@@ -285,6 +288,9 @@ impl<T: Real> Lane for T {
 pub trait Kernels: Copy + Debug + Default + PartialEq + Send + Sync + 'static {
     /// The AVX2 kernels of [`super::avx2`], for widths that are a multiple of 8.
     const AVX2: bool;
+    /// Only [`pick`] and `lower` / `upper` with AVX2 instructions (table permutes, `vminps`
+    /// and `vmaxps`: what the compiler does not find by itself), the rest per-lane loops.
+    const AVX2_PICKS: bool = Self::AVX2;
 }
 
 /// Plain per-lane loops that the compiler vectorizes for the instruction set of the code
@@ -306,6 +312,19 @@ pub(crate) struct Avx2;
 #[cfg(target_arch = "x86_64")]
 impl Kernels for Avx2 {
     const AVX2: bool = true;
+}
+
+/// Per-lane loops, which the compiler vectorizes for AVX-512, with [`pick`], `lower` and
+/// `upper` from the AVX2 kernels (AVX-512F CPUs have AVX2). As [`Avx2`], only code reached
+/// after the CPU was found to have both may name it (the lane runner's AVX-512 loop).
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(crate) struct Avx512;
+
+#[cfg(target_arch = "x86_64")]
+impl Kernels for Avx512 {
+    const AVX2: bool = false;
+    const AVX2_PICKS: bool = true;
 }
 
 /// `W` f32 lanes, operated on by the kernels `K`: plain per-lane loops that the compiler turns
@@ -644,13 +663,23 @@ impl<const W: usize, K: Kernels> Lane for F32s<W, K> {
     /// plain one on AMD cores.
     #[inline(always)]
     fn lower(self, o: Self) -> Self {
-        avx2_kernel!(K, W, Self::new(super::avx2::lower(&self.0, &o.0)));
+        avx2_kernel!(
+            K,
+            AVX2_PICKS,
+            W,
+            Self::new(super::avx2::lower(&self.0, &o.0))
+        );
         self.zip(o, |a, b| if b < a { b } else { a })
     }
     /// As [`Lane::lower`] (`vmaxps`).
     #[inline(always)]
     fn upper(self, o: Self) -> Self {
-        avx2_kernel!(K, W, Self::new(super::avx2::upper(&self.0, &o.0)));
+        avx2_kernel!(
+            K,
+            AVX2_PICKS,
+            W,
+            Self::new(super::avx2::upper(&self.0, &o.0))
+        );
         self.zip(o, |a, b| if b > a { b } else { a })
     }
     #[inline(always)]
@@ -676,7 +705,8 @@ impl<const W: usize, K: Kernels> Lane for F32s<W, K> {
     }
 }
 
-/// `table[j[l] mod N]` in every lane `l`, for `N` a power of two: with the AVX2 kernels `K`
+/// `table[j[l] mod N]` in every lane `l`, for `N` a power of two: with kernels `K` that take
+/// the AVX2 picks
 /// (`W` a multiple of 8, `N` 8, 16 or 32) the table sits in `N / 8` registers, `vpermps` picks within each by
 /// the index's low three bits and blends on bits 3 and 4 choose the register; else a load per
 /// lane. The same entries either way, so the same values. A packed gather would do the same
@@ -690,7 +720,7 @@ pub fn pick<K: Kernels, const N: usize, const W: usize>(
     const { assert!(N.is_power_of_two()) };
     #[cfg(target_arch = "x86_64")]
     {
-        if K::AVX2 && W % 8 == 0 && (N == 8 || N == 16 || N == 32) {
+        if K::AVX2_PICKS && W % 8 == 0 && (N == 8 || N == 16 || N == 32) {
             // SAFETY: lanes with the AVX2 kernels exist only on a CPU with AVX2 (see `Avx2`).
             return unsafe { pick_avx2(table, j) };
         }
@@ -776,6 +806,7 @@ mod tests {
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") {
             picks::<Avx2>();
+            picks::<Avx512>();
         }
     }
 
@@ -887,6 +918,8 @@ mod tests {
         if std::arch::is_x86_feature_detected!("avx2") {
             lanes_give_the_scalar_answers::<Avx2, 8>();
             lanes_give_the_scalar_answers::<Avx2, 16>();
+            // Its AVX2 picks are all the AVX-512 kernels run beyond the compiler's own code.
+            lanes_give_the_scalar_answers::<Avx512, 16>();
         }
     }
 

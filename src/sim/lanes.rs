@@ -12,7 +12,8 @@
 //! AVX-512 (16 lanes), AVX2 (16), SSE2 (4, every x86-64) and NEON (4, every aarch64). With AVX2
 //! the lane operations are the AVX2 kernels ([`Avx2`]: each value two 256-bit registers, so
 //! the per-step bookkeeping of loops and indices is shared by twice the lanes); elsewhere they
-//! are plain per-lane loops that the compiler turns into that set's vector code. Whatever the
+//! are plain per-lane loops that the compiler turns into that set's vector code (with AVX-512,
+//! [`Avx512`], the table permutes and running extremes still the AVX2 ones). Whatever the
 //! runner calls per step is inlined into it: code left out of line is compiled for baseline
 //! x86-64, not for the runner's instruction set.
 
@@ -20,9 +21,9 @@ use crate::control::fields::repulsion;
 use crate::control::law::{control_law_lanes, Distances, Memory, Mode};
 use crate::model::motion::motion_time;
 use crate::model::{Disturbed, Formation, Movement, Obstacle, Params};
-#[cfg(target_arch = "x86_64")]
-use crate::real::lane::Avx2;
 use crate::real::lane::{pick, F32s, Kernels, Mask32, Portable, Tag32, Tags};
+#[cfg(target_arch = "x86_64")]
+use crate::real::lane::{Avx2, Avx512};
 use crate::real::{Lane, Mask, V2};
 use crate::sim::episode::{
     accumulate_effort, check_arrival, contact_of, first_contact, formation_error_share, integrate,
@@ -112,7 +113,9 @@ impl LaneIsa {
     pub fn detect() -> Self {
         #[cfg(target_arch = "x86_64")]
         {
-            if std::arch::is_x86_feature_detected!("avx512f") {
+            if std::arch::is_x86_feature_detected!("avx512f")
+                && std::arch::is_x86_feature_detected!("avx2")
+            {
                 return LaneIsa::Avx512;
             }
             if std::arch::is_x86_feature_detected!("avx2") {
@@ -171,8 +174,11 @@ pub fn fly<'a>(
 ) -> Occupancy {
     #[cfg(target_arch = "x86_64")]
     {
-        if isa == LaneIsa::Avx512 && std::arch::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the CPU has AVX-512F (checked above).
+        if isa == LaneIsa::Avx512
+            && std::arch::is_x86_feature_detected!("avx512f")
+            && std::arch::is_x86_feature_detected!("avx2")
+        {
+            // SAFETY: the CPU has AVX-512F and AVX2 (checked above).
             return unsafe { fly_avx512(job, next, done) };
         }
         if isa == LaneIsa::Avx2 && std::arch::is_x86_feature_detected!("avx2") {
@@ -190,7 +196,7 @@ fn fly_avx512<'a>(
     next: &mut dyn FnMut() -> Option<LaneEpisode<'a>>,
     done: &mut dyn FnMut(usize, EpisodeSummary),
 ) -> Occupancy {
-    run::<Portable, { LaneIsa::Avx512.lanes() }>(job, next, done)
+    run::<Avx512, { LaneIsa::Avx512.lanes() }>(job, next, done)
 }
 
 #[cfg(target_arch = "x86_64")]
