@@ -726,7 +726,7 @@ fn uav_control(i: u32, tick: bool, far: f32) -> vec2<f32> {
     let att = attraction(xi, goal);
 
     let prev = modes[i];
-    update_mode(i, xi, goal, att, ff, tick);
+    update_mode(i, xi, goal, att, ff, tick, far);
     if modes[i] == MODE_ESCAPE && prev != MODE_ESCAPE {
         escape_entered |= 1u << (i & 31u);
     }
@@ -738,7 +738,7 @@ fn uav_control(i: u32, tick: bool, far: f32) -> vec2<f32> {
     } else if modes[i] == MODE_APF {
         ui = apf_control(phi, att, ff.f_rep, fc);
     } else {
-        ui = escape_control(i, xi, goal, phi, ff, fc);
+        ui = escape_control(i, xi, goal, phi, barrier_terms(far, xi), fc);
     }
     return ui;
 }
@@ -794,16 +794,35 @@ fn unit(rel: vec2<f32>, d: f32) -> vec2<f32> {
     return vec2<f32>(1.0, 0.0);
 }
 
-// The obstacle terms of one UAV's law (m/s^2, 1/m, -), from one pass over the obstacles.
+// The repulsive-field terms of one UAV's law (m/s^2, -), from one pass over the obstacles.
 struct FieldForces {
     f_rep: vec2<f32>,
-    grad: vec2<f32>,
-    g_sum: f32,
     in_field: bool,
 }
 
 fn field_forces(far: f32, xi: vec2<f32>) -> FieldForces {
-    var ff = FieldForces(vec2<f32>(0.0, 0.0), vec2<f32>(0.0, 0.0), 0.0, false);
+    var ff = FieldForces(vec2<f32>(0.0, 0.0), false);
+    let n_obs = law_obstacle_count();
+    for (var o = 0u; o < n_obs; o++) {
+        let ob = law_obstacle(o);
+        let d_raw = norm(xi - ob.center);
+        if !(d_raw > far) && d_raw < params.d0 {
+            ff.in_field = true;
+            ff.f_rep += unit(xi - ob.center, d_raw) * repulsion(d_raw);
+        }
+    }
+    return ff;
+}
+
+// The avoidance barrier's terms of one UAV's law (1/m, -), from one pass over the obstacles;
+// formed only where ESCAPE reads them (at entry and in ESCAPE).
+struct BarrierTerms {
+    grad: vec2<f32>,
+    g_sum: f32,
+}
+
+fn barrier_terms(far: f32, xi: vec2<f32>) -> BarrierTerms {
+    var bt = BarrierTerms(vec2<f32>(0.0, 0.0), 0.0);
     let n_obs = law_obstacle_count();
     for (var o = 0u; o < n_obs; o++) {
         let ob = law_obstacle(o);
@@ -812,17 +831,13 @@ fn field_forces(far: f32, xi: vec2<f32>) -> FieldForces {
             continue;
         }
         let rel = xi - ob.center;
-        if d_raw < params.d0 {
-            ff.in_field = true;
-            ff.f_rep += unit(rel, d_raw) * repulsion(d_raw);
-        }
         let r_cs = ob.radius + params.body_radius;
-        ff.grad += barrier_gradient(r_cs, params.detection_radius, rel);
+        bt.grad += barrier_gradient(r_cs, params.detection_radius, rel);
         if has(FLAG_GV_LITERAL) {
-            ff.g_sum += barrier(r_cs, params.detection_radius, norm2(rel));
+            bt.g_sum += barrier(r_cs, params.detection_radius, norm2(rel));
         }
     }
-    return ff;
+    return bt;
 }
 
 // Unit direction the tie-break's tangent turns about: against the net barrier gradient, or
@@ -852,7 +867,7 @@ fn tie_break_reference(xi: vec2<f32>, grad: vec2<f32>) -> vec2<f32> {
 }
 
 // The S1 detector and the mode switch of UAV i, then the stall checkpoint.
-fn update_mode(i: u32, xi: vec2<f32>, goal: vec2<f32>, att: vec2<f32>, ff: FieldForces, tick: bool) {
+fn update_mode(i: u32, xi: vec2<f32>, goal: vec2<f32>, att: vec2<f32>, ff: FieldForces, tick: bool, far: f32) {
     if !ff.in_field {
         modes[i] = MODE_FREE;
         causes[i] = CAUSE_NONE;
@@ -871,7 +886,7 @@ fn update_mode(i: u32, xi: vec2<f32>, goal: vec2<f32>, att: vec2<f32>, ff: Field
             if cause == CAUSE_NONE {
                 modes[i] = MODE_APF;
             } else {
-                enter_escape(i, cause, xi, tie_break_sign(to_goal, xi, ff.grad));
+                enter_escape(i, cause, xi, tie_break_sign(to_goal, xi, far));
             }
         }
     }
@@ -919,13 +934,13 @@ fn escape_cause(c: f32, is_stalled: bool) -> u32 {
 }
 
 // Tie-break sign latched at ESCAPE entry: the side of tie_break_reference(xi, grad) on which
-// the goal lies (+1 when straight along it or on the goal). The reference is formed only when
-// needed (Rust passes it as a closure).
-fn tie_break_sign(to_goal: vec2<f32>, xi: vec2<f32>, grad: vec2<f32>) -> f32 {
+// the goal lies (+1 when straight along it or on the goal). The reference, with the barrier
+// gradient it turns about, is formed only when needed (Rust passes it as a lazy value).
+fn tie_break_sign(to_goal: vec2<f32>, xi: vec2<f32>, far: f32) -> f32 {
     let dg = norm(to_goal);
     var s = 0.0;
     if dg > 0.0 {
-        s = dot2(perp(tie_break_reference(xi, grad)), to_goal) / dg;
+        s = dot2(perp(tie_break_reference(xi, barrier_terms(far, xi).grad)), to_goal) / dg;
     }
     if abs(s) < 1e-6 || s > 0.0 {
         return 1.0;
@@ -970,17 +985,17 @@ fn apf_control(phi: vec2<f32>, att: vec2<f32>, f_rep: vec2<f32>, fc: vec2<f32>) 
     return phi + att + f_rep + fc;
 }
 
-fn escape_control(i: u32, xi: vec2<f32>, goal: vec2<f32>, phi: vec2<f32>, ff: FieldForces, fc: vec2<f32>) -> vec2<f32> {
-    var gv = ff.grad;
+fn escape_control(i: u32, xi: vec2<f32>, goal: vec2<f32>, phi: vec2<f32>, bar: BarrierTerms, fc: vec2<f32>) -> vec2<f32> {
+    var gv = bar.grad;
     if has(FLAG_GV_LITERAL) {
-        gv = velocity_disagreement(i) * ff.g_sum;
+        gv = velocity_disagreement(i) * bar.g_sum;
     }
     var out = phi + avoidance_acceleration(gv);
     if !has(FLAG_ESCAPE_TARGET_TERM) {
         out += (xi - goal) * params.alpha;
     }
     if has(FLAG_TIE_BREAK) {
-        out += tie_break(ff.grad, tie_break_reference(xi, ff.grad), sigmas[i]);
+        out += tie_break(bar.grad, tie_break_reference(xi, bar.grad), sigmas[i]);
     }
     if has(FLAG_FC_EVERYWHERE) {
         out += fc;

@@ -297,11 +297,12 @@ pub fn uav_control<T: Lane, D: Distances<T>>(
         dist.repulsion(p, i, o, d)
     });
     let att = attraction(p, xi, target);
-    // Formed only where ESCAPE reads it (entry and the tie-break).
+    // The barrier terms and the tie-break reference are formed only where ESCAPE reads them
+    // (at entry and in ESCAPE).
     let away = Away {
         p,
+        far,
         xi,
-        grad: ff.grad,
         obstacles,
         dist,
         i,
@@ -323,7 +324,12 @@ pub fn uav_control<T: Lane, D: Distances<T>>(
     }
     let esc = m.mode.is(Mode::Escape);
     if esc.any() {
-        let e = escape_control(p, i, nbrs, v, xi, target, phi, &ff, fc, m.sigma, away);
+        let bar = away.barrier();
+        let about = About {
+            away,
+            grad: bar.grad,
+        };
+        let e = escape_control(p, i, nbrs, v, xi, target, phi, &bar, fc, m.sigma, about);
         ui = V2::select(esc, e, ui);
     }
     ui
@@ -344,23 +350,19 @@ pub fn far_field<T: Lane>(p: &Params<T>) -> T {
     p.d0.max(p.detection_radius) * T::of(1.0001)
 }
 
-/// The obstacle terms of one UAV's law, from one pass over the obstacles.
+/// The repulsive-field terms of one UAV's law, from one pass over the obstacles.
 #[derive(Debug, Clone, Copy)]
 struct FieldForces<T: Lane> {
     /// Net obstacle repulsion `sum_o F_rep,o / M` (m/s^2).
     f_rep: V2<T>,
-    /// Net barrier gradient `sum_o grad g_o` (1/m); points toward the obstacles.
-    grad: V2<T>,
-    /// `sum_o g_o` (-), summed only for the literal `g_v`.
-    g_sum: T,
     /// Inside at least one repulsive field (`d < d0`).
     in_field: T::Mask,
 }
 
 /// [`FieldForces`] of a UAV at `xi` (m); `d` yields `||xi - Ob_o||` (m) in list order and
 /// `rep(o, d)` the repulsion magnitude ([`Distances::repulsion`]). Obstacles beyond `far` (m,
-/// [`far_field`]) are skipped. The net repulsion is formed in every
-/// mode: it drives the S1 detector even in ESCAPE.
+/// [`far_field`]) are skipped. The net repulsion is formed in every mode: it drives the S1
+/// detector even in ESCAPE.
 #[inline(always)]
 fn field_forces<T: Lane>(
     p: &Params<T>,
@@ -372,33 +374,60 @@ fn field_forces<T: Lane>(
 ) -> FieldForces<T> {
     let mut ff = FieldForces {
         f_rep: V2::zero(),
-        grad: V2::zero(),
-        g_sum: T::zero(),
         in_field: T::Mask::splat(false),
     };
     for (o, (ob, d_raw)) in obstacles.iter().zip(d).enumerate() {
+        let inside = !d_raw.greater(far) & d_raw.less(p.d0);
+        // The sum starts at +0 and so never holds -0: adding +0 in a lane that takes no term
+        // leaves it bit for bit, as not adding would (and keeps lane sums out of memory).
+        if inside.any() {
+            ff.in_field = ff.in_field | inside;
+            let f = unit(xi - ob.center, d_raw).scale(rep(o, d_raw));
+            ff.f_rep += V2::select(inside, f, V2::zero());
+        }
+    }
+    ff
+}
+
+/// The avoidance barrier's terms of one UAV's law (docs/model.md 3.7), from one pass over the
+/// obstacles; ESCAPE reads them, so they are formed only there.
+#[derive(Debug, Clone, Copy)]
+struct BarrierTerms<T: Lane> {
+    /// Net barrier gradient `sum_o grad g_o` (1/m); points toward the obstacles.
+    grad: V2<T>,
+    /// `sum_o g_o` (-), summed only for the literal `g_v`.
+    g_sum: T,
+}
+
+/// [`BarrierTerms`] of a UAV at `xi` (m); `d` yields `||xi - Ob_o||` (m) in list order.
+/// Obstacles beyond `far` (m, [`far_field`]) are skipped.
+#[inline(always)]
+fn barrier_terms<T: Lane>(
+    p: &Params<T>,
+    far: T,
+    xi: V2<T>,
+    obstacles: &[Obstacle<T>],
+    d: impl Iterator<Item = T>,
+) -> BarrierTerms<T> {
+    let mut bt = BarrierTerms {
+        grad: V2::zero(),
+        g_sum: T::zero(),
+    };
+    for (ob, d_raw) in obstacles.iter().zip(d) {
         let near = !d_raw.greater(far);
         if !near.any() {
             continue;
         }
         let rel = xi - ob.center;
-        let inside = near & d_raw.less(p.d0);
-        // The sums start at +0 and so never hold -0: adding +0 in a lane that takes no term
-        // leaves it bit for bit, as not adding would (and keeps lane sums out of memory).
-        if inside.any() {
-            ff.in_field = ff.in_field | inside;
-            let f = unit(rel, d_raw).scale(rep(o, d_raw));
-            ff.f_rep += V2::select(inside, f, V2::zero());
-        }
         let r_cs = ob.radius + p.body_radius;
         let g = barrier_gradient(r_cs, p.detection_radius, rel);
-        ff.grad += V2::select(near, g, V2::zero());
+        bt.grad += V2::select(near, g, V2::zero());
         if p.gv_literal {
-            let gs = ff.g_sum + barrier(r_cs, p.detection_radius, rel.norm2());
-            ff.g_sum = T::select(near, gs, ff.g_sum);
+            let gs = bt.g_sum + barrier(r_cs, p.detection_radius, rel.norm2());
+            bt.g_sum = T::select(near, gs, bt.g_sum);
         }
     }
-    ff
+    bt
 }
 
 /// A value formed only where it is read. A trait with an inlined method rather than a closure:
@@ -408,14 +437,40 @@ trait Lazy<V>: Copy {
     fn get(self) -> V;
 }
 
-/// The arguments of [`tie_break_reference`] for UAV `i`, formed on [`Lazy::get`].
+/// What UAV `i` at `xi` needs to form its [`BarrierTerms`] and [`tie_break_reference`]
+/// (`far`: [`far_field`]); [`Lazy::get`] gives the reference.
 struct Away<'a, T: Lane, D> {
     p: &'a Params<T>,
+    far: T,
     xi: V2<T>,
-    grad: V2<T>,
     obstacles: &'a [Obstacle<T>],
     dist: &'a D,
     i: usize,
+}
+
+impl<T: Lane, D: Distances<T>> Away<'_, T, D> {
+    #[inline(always)]
+    fn barrier(self) -> BarrierTerms<T> {
+        barrier_terms(
+            self.p,
+            self.far,
+            self.xi,
+            self.obstacles,
+            self.dist.obstacles(self.i),
+        )
+    }
+
+    /// [`tie_break_reference`] about the net barrier gradient `grad` (1/m).
+    #[inline(always)]
+    fn reference(self, grad: V2<T>) -> V2<T> {
+        tie_break_reference(
+            self.p,
+            self.xi,
+            grad,
+            self.obstacles,
+            self.dist.obstacles(self.i),
+        )
+    }
 }
 
 impl<T: Lane, D> Clone for Away<'_, T, D> {
@@ -428,13 +483,27 @@ impl<T: Lane, D> Copy for Away<'_, T, D> {}
 impl<T: Lane, D: Distances<T>> Lazy<V2<T>> for Away<'_, T, D> {
     #[inline(always)]
     fn get(self) -> V2<T> {
-        tie_break_reference(
-            self.p,
-            self.xi,
-            self.grad,
-            self.obstacles,
-            self.dist.obstacles(self.i),
-        )
+        self.reference(self.barrier().grad)
+    }
+}
+
+/// [`Away`]'s tie-break reference about a net barrier gradient already formed, `grad` (1/m).
+struct About<'a, T: Lane, D> {
+    away: Away<'a, T, D>,
+    grad: V2<T>,
+}
+
+impl<T: Lane, D> Clone for About<'_, T, D> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+impl<T: Lane, D> Copy for About<'_, T, D> {}
+
+impl<T: Lane, D: Distances<T>> Lazy<V2<T>> for About<'_, T, D> {
+    #[inline(always)]
+    fn get(self) -> V2<T> {
+        self.away.reference(self.grad)
     }
 }
 
@@ -539,10 +608,15 @@ fn anti_parallel_cosine<T: Lane>(att: V2<T>, f_rep: V2<T>) -> T {
 #[inline(always)]
 fn stays_in_escape<T: Lane>(p: &Params<T>, m: &Memory<T>, xi: V2<T>, c: T) -> T::Mask {
     let esc = m.mode.is(Mode::Escape);
+    if !esc.any() {
+        return esc;
+    }
     let angle = esc & m.cause.is(EscapeCause::Angle) & c.greater_eq(p.cos_out);
-    let stall =
-        esc & m.cause.is(EscapeCause::Stall) & (xi - m.entry).norm().less(p.stall_exit_distance);
-    angle | stall
+    let by_stall = esc & m.cause.is(EscapeCause::Stall);
+    if !by_stall.any() {
+        return angle;
+    }
+    angle | (by_stall & (xi - m.entry).norm().less(p.stall_exit_distance))
 }
 
 /// The stall fallback's test at a checkpoint (`tick`): the UAV at `xi` (m) moved less than
@@ -656,22 +730,22 @@ fn escape_control<T: Lane>(
     xi: V2<T>,
     target: V2<T>,
     phi: V2<T>,
-    ff: &FieldForces<T>,
+    bar: &BarrierTerms<T>,
     fc: V2<T>,
     sigma: T,
     away: impl Lazy<V2<T>>,
 ) -> V2<T> {
     let gv = if p.gv_literal {
-        velocity_disagreement(i, nbrs, v).scale(ff.g_sum)
+        velocity_disagreement(i, nbrs, v).scale(bar.g_sum)
     } else {
-        ff.grad
+        bar.grad
     };
     let mut out = phi + avoidance_acceleration(p, gv);
     if !p.escape_target_term {
         out += (xi - target).scale(p.alpha);
     }
     if p.tie_break {
-        out += tie_break(p, ff.grad, away.get(), sigma);
+        out += tie_break(p, bar.grad, away.get(), sigma);
     }
     if p.fc_everywhere {
         out += fc;
