@@ -733,9 +733,11 @@ pub fn pick<K: Kernels, const N: usize, const W: usize>(
 }
 
 /// [`pick`] with AVX2 permutes, 8 lanes at a time (`W` a multiple of 8, `N` 8, 16 or 32).
+/// Requires a CPU with AVX2. Always inlined, as the kernels of [`super::avx2`] are, so that it
+/// compiles into the AVX2 runner's code: left out of line, each call spills the runner's
+/// live vector registers.
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-#[inline]
+#[inline(always)]
 unsafe fn pick_avx2<const N: usize, const W: usize>(table: &[f32; N], j: &[u32; W]) -> [f32; W] {
     use std::arch::x86_64::{
         __m256i, _mm256_blendv_ps, _mm256_castsi256_ps, _mm256_loadu_ps, _mm256_loadu_si256,
