@@ -722,7 +722,7 @@ fn uav_control(i: u32, tick: bool, far: f32) -> vec2<f32> {
     let xi = law_x(i);
     let goal = scene.targets[i];
     let phi = consensus(i, goal);
-    let ff = field_forces(far, xi);
+    let ff = field_forces(xi);
     let att = attraction(xi, goal);
 
     let prev = modes[i];
@@ -800,13 +800,13 @@ struct FieldForces {
     in_field: bool,
 }
 
-fn field_forces(far: f32, xi: vec2<f32>) -> FieldForces {
+fn field_forces(xi: vec2<f32>) -> FieldForces {
     var ff = FieldForces(vec2<f32>(0.0, 0.0), false);
     let n_obs = law_obstacle_count();
     for (var o = 0u; o < n_obs; o++) {
         let ob = law_obstacle(o);
         let d_raw = norm(xi - ob.center);
-        if !(d_raw > far) && d_raw < params.d0 {
+        if d_raw < params.d0 {
             ff.in_field = true;
             ff.f_rep += unit(xi - ob.center, d_raw) * repulsion(d_raw);
         }

@@ -293,7 +293,7 @@ pub fn uav_control<T: Lane, D: Distances<T>>(
     let target = f.targets[i];
     let nbrs = f.neighbours(i);
     let phi = consensus(p, i, nbrs, x, v, &f.offsets, target);
-    let ff = field_forces(p, far, xi, obstacles, dist.obstacles(i), |o, d| {
+    let ff = field_forces(p, xi, obstacles, dist.obstacles(i), |o, d| {
         dist.repulsion(p, i, o, d)
     });
     let att = attraction(p, xi, target);
@@ -360,13 +360,12 @@ struct FieldForces<T: Lane> {
 }
 
 /// [`FieldForces`] of a UAV at `xi` (m); `d` yields `||xi - Ob_o||` (m) in list order and
-/// `rep(o, d)` the repulsion magnitude ([`Distances::repulsion`]). Obstacles beyond `far` (m,
-/// [`far_field`]) are skipped. The net repulsion is formed in every mode: it drives the S1
-/// detector even in ESCAPE.
+/// `rep(o, d)` the repulsion magnitude ([`Distances::repulsion`]). Only obstacles within d0
+/// contribute (d0 is within [`far_field`]). The net repulsion is formed in every mode: it
+/// drives the S1 detector even in ESCAPE.
 #[inline(always)]
 fn field_forces<T: Lane>(
     p: &Params<T>,
-    far: T,
     xi: V2<T>,
     obstacles: &[Obstacle<T>],
     d: impl Iterator<Item = T>,
@@ -377,7 +376,7 @@ fn field_forces<T: Lane>(
         in_field: T::Mask::splat(false),
     };
     for (o, (ob, d_raw)) in obstacles.iter().zip(d).enumerate() {
-        let inside = !d_raw.greater(far) & d_raw.less(p.d0);
+        let inside = d_raw.less(p.d0);
         // The sum starts at +0 and so never holds -0: adding +0 in a lane that takes no term
         // leaves it bit for bit, as not adding would (and keeps lane sums out of memory).
         if inside.any() {
