@@ -10,6 +10,21 @@ pub mod lane;
 
 pub use lane::{Lane, Mask};
 
+/// Marks the branch it is called in as rarely taken, so that the compiler lays the common path
+/// out straight and puts spill code in the rare one (`std::hint::cold_path`, Rust 1.95; no hint
+/// with an older compiler).
+#[rustversion::since(1.95)]
+#[inline(always)]
+#[allow(clippy::incompatible_msrv)]
+pub(crate) fn cold_path() {
+    std::hint::cold_path()
+}
+
+/// See the Rust 1.95 version.
+#[rustversion::before(1.95)]
+#[inline(always)]
+pub(crate) fn cold_path() {}
+
 use num_traits::Float;
 use std::fmt::Debug;
 use std::ops::{Add, AddAssign, Mul, Neg, Sub, SubAssign};

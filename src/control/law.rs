@@ -324,7 +324,7 @@ pub fn uav_control<T: Lane, D: Distances<T>>(
     }
     let esc = m.mode.is(Mode::Escape);
     if esc.any() {
-        std::hint::cold_path();
+        crate::real::cold_path();
         let bar = away.barrier();
         let about = About {
             away,
@@ -582,7 +582,7 @@ fn update_mode<T: Lane>(
             let enter = test & (angle | stall);
             m.mode.set(test & !enter, Mode::Apf);
             if enter.any() {
-                std::hint::cold_path();
+                crate::real::cold_path();
                 enter_escape(m, enter, angle, xi, tie_break_sign(to_goal, away));
             }
         }
@@ -612,7 +612,7 @@ fn stays_in_escape<T: Lane>(p: &Params<T>, m: &Memory<T>, xi: V2<T>, c: T) -> T:
     if !esc.any() {
         return esc;
     }
-    std::hint::cold_path();
+    crate::real::cold_path();
     let angle = esc & m.cause.is(EscapeCause::Angle) & c.greater_eq(p.cos_out);
     let by_stall = esc & m.cause.is(EscapeCause::Stall);
     if !by_stall.any() {
@@ -784,7 +784,7 @@ fn unit<T: Lane>(rel: V2<T>, d: T) -> V2<T> {
     if pos.all() {
         return rel.scale(T::one() / d);
     }
-    std::hint::cold_path();
+    crate::real::cold_path();
     V2::select(pos, rel.scale(T::one() / d), V2::new(T::one(), T::zero()))
 }
 

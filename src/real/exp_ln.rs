@@ -185,7 +185,7 @@ pub fn exp_f32_lanes<K: Kernels, const W: usize>(x: &[f32; W]) -> [f32; W] {
     if outside == 0 {
         exp_lanes_body::<K, W>(x, false)
     } else {
-        std::hint::cold_path();
+        crate::real::cold_path();
         exp_lanes_body::<K, W>(x, true)
     }
 }
@@ -255,7 +255,7 @@ pub fn ln_f32_lanes<K: Kernels, const W: usize>(x: &[f32; W]) -> [f32; W] {
     if special == 0 {
         ln_lanes_body::<K, W>(x, false)
     } else {
-        std::hint::cold_path();
+        crate::real::cold_path();
         ln_lanes_body::<K, W>(x, true)
     }
 }

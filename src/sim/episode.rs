@@ -554,7 +554,7 @@ pub(crate) fn first_contact<T: Lane>(
     let mut found = T::Mask::splat(false);
     let mut code = T::Tag::<u32>::splat(0);
     if meas.smallest_gap.less_eq(T::zero()).any() {
-        std::hint::cold_path();
+        crate::real::cold_path();
         'obstacles: for i in 0..n {
             for (o, ob) in obstacles.iter().enumerate() {
                 let hit =
@@ -569,7 +569,7 @@ pub(crate) fn first_contact<T: Lane>(
     }
     let two_rho = p.body_radius + p.body_radius;
     if (!found & meas.closest_pair.less_eq(two_rho)).any() {
-        std::hint::cold_path();
+        crate::real::cold_path();
         'pairs: for i in 0..n {
             for j in (i + 1)..n {
                 let hit = !found & d_uav[i * n + j].less_eq(two_rho);
@@ -613,7 +613,7 @@ pub(crate) fn check_arrival<T: Lane>(
         // to a masked store in lanes, which costs about ten times a plain one on AMD cores.
         let first = near & arrival[i].is(NEVER);
         if first.any() {
-            std::hint::cold_path();
+            crate::real::cold_path();
             arrival[i] = Tags::select(first, k, arrival[i]);
         }
         all_arrived = all_arrived & near;
@@ -641,7 +641,7 @@ pub(crate) fn trap_check<T: Lane>(
     if !due.any() {
         return due;
     }
-    std::hint::cold_path();
+    crate::real::cold_path();
     let mut stuck = due;
     for i in 0..x.len() {
         let away = (x[i] - targets[i]).norm().greater_eq(p.arrival_tolerance);

@@ -750,7 +750,7 @@ fn run<'a, K: Kernels, const W: usize>(
         // never due at step 0, runs once).
         for l in 0..W {
             if refill[l] {
-                std::hint::cold_path();
+                crate::real::cold_path();
                 refill[l] = false;
                 if let Some(e) = next() {
                     g.start(l, e);
@@ -786,7 +786,7 @@ fn run<'a, K: Kernels, const W: usize>(
             if !ended.any() {
                 break meas;
             }
-            std::hint::cold_path();
+            crate::real::cold_path();
             for l in 0..W {
                 if !ended.lane(l) {
                     continue;
@@ -844,7 +844,7 @@ fn run<'a, K: Kernels, const W: usize>(
             g.escaped[i] = g.escaped[i] | (g.entered[i] & !fault);
         }
         if fault.any() {
-            std::hint::cold_path();
+            crate::real::cold_path();
             for (l, r) in refill.iter_mut().enumerate() {
                 if fault.lane(l) {
                     let (slot, summary) = g.finish(l, Outcome::NumericFault, None);
