@@ -326,11 +326,7 @@ pub fn uav_control<T: Lane, D: Distances<T>>(
     if esc.any() {
         crate::real::cold_path();
         let bar = away.barrier();
-        let about = About {
-            away,
-            grad: bar.grad,
-        };
-        let e = escape_control(p, i, nbrs, v, xi, target, phi, &bar, fc, m.sigma, about);
+        let e = escape_control(p, i, nbrs, v, xi, target, phi, &bar, fc, m.sigma, away);
         ui = V2::select(esc, e, ui);
     }
     ui
@@ -484,26 +480,6 @@ impl<T: Lane, D: Distances<T>> Lazy<V2<T>> for Away<'_, T, D> {
     #[inline(always)]
     fn get(self) -> V2<T> {
         self.reference(self.barrier().grad)
-    }
-}
-
-/// [`Away`]'s tie-break reference about a net barrier gradient already formed, `grad` (1/m).
-struct About<'a, T: Lane, D> {
-    away: Away<'a, T, D>,
-    grad: V2<T>,
-}
-
-impl<T: Lane, D> Clone for About<'_, T, D> {
-    fn clone(&self) -> Self {
-        *self
-    }
-}
-impl<T: Lane, D> Copy for About<'_, T, D> {}
-
-impl<T: Lane, D: Distances<T>> Lazy<V2<T>> for About<'_, T, D> {
-    #[inline(always)]
-    fn get(self) -> V2<T> {
-        self.away.reference(self.grad)
     }
 }
 
@@ -724,7 +700,7 @@ fn apf_control<T: Lane>(phi: V2<T>, att: V2<T>, f_rep: V2<T>, fc: V2<T>) -> V2<T
 /// the tie-break ([`tie_break`]) and, with `fc_everywhere`, the inter-UAV repulsion (m/s^2).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn escape_control<T: Lane>(
+fn escape_control<T: Lane, D: Distances<T>>(
     p: &Params<T>,
     i: usize,
     nbrs: &[u32],
@@ -735,7 +711,7 @@ fn escape_control<T: Lane>(
     bar: &BarrierTerms<T>,
     fc: V2<T>,
     sigma: T,
-    away: impl Lazy<V2<T>>,
+    away: Away<'_, T, D>,
 ) -> V2<T> {
     let gv = if p.gv_literal {
         velocity_disagreement(i, nbrs, v).scale(bar.g_sum)
@@ -747,7 +723,7 @@ fn escape_control<T: Lane>(
         out += (xi - target).scale(p.alpha);
     }
     if p.tie_break {
-        out += tie_break(p, bar.grad, away.get(), sigma);
+        out += tie_break(p, bar.grad, away.reference(bar.grad), sigma);
     }
     if p.fc_everywhere {
         out += fc;
