@@ -385,7 +385,7 @@ fn field_forces<T: Lane>(
     ff
 }
 
-/// The avoidance barrier's terms of one UAV's law (docs/model.md 3.7), from one pass over the
+/// The avoidance barrier's terms of one UAV's law (docs/model.md 3.8), from one pass over the
 /// obstacles; ESCAPE reads them, so they are formed only there.
 #[derive(Debug, Clone, Copy)]
 struct BarrierTerms<T: Lane> {
