@@ -10,6 +10,10 @@ pub mod lane;
 
 pub use lane::{Lane, Mask};
 
+use num_traits::Float;
+use std::fmt::Debug;
+use std::ops::{Add, AddAssign, Mul, Neg, Sub, SubAssign};
+
 /// Marks the branch it is called in as rarely taken, so that the compiler lays the common path
 /// out straight and puts spill code in the rare one (`std::hint::cold_path`, Rust 1.95; no hint
 /// with an older compiler).
@@ -24,10 +28,6 @@ pub(crate) fn cold_path() {
 #[rustversion::before(1.95)]
 #[inline(always)]
 pub(crate) fn cold_path() {}
-
-use num_traits::Float;
-use std::fmt::Debug;
-use std::ops::{Add, AddAssign, Mul, Neg, Sub, SubAssign};
 
 /// A float usable by the controller and simulator (`f32` or `f64`).
 pub trait Real: Float + Debug + Default + Send + Sync + AddAssign + SubAssign + 'static {

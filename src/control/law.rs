@@ -298,7 +298,8 @@ pub fn uav_control<T: Lane, D: Distances<T>>(
     });
     let att = attraction(p, xi, target);
     // The barrier terms and the tie-break reference are formed only where ESCAPE reads them
-    // (at entry and in ESCAPE).
+    // (at entry and in ESCAPE; a step with an entry forms the terms twice, for the latch and
+    // for the control: rare, and cheaper than carrying them through the mode update).
     let away = Away {
         p,
         far,

@@ -706,10 +706,9 @@ impl<const W: usize, K: Kernels> Lane for F32s<W, K> {
 }
 
 /// `table[j[l] mod N]` in every lane `l`, for `N` a power of two: with kernels `K` that take
-/// the AVX2 picks
-/// (`W` a multiple of 8, `N` 8, 16 or 32) the table sits in `N / 8` registers, `vpermps` picks within each by
-/// the index's low three bits and blends on bits 3 and 4 choose the register; else a load per
-/// lane. The same entries either way, so the same values. A packed gather would do the same
+/// the AVX2 picks (`W` a multiple of 8, `N` 8, 16 or 32) the table sits in `N / 8` registers,
+/// `vpermps` picks within each by the index's low three bits and blends on bits 3 and 4 choose
+/// the register; else a load per lane. The same entries either way, so the same values. A packed gather would do the same
 /// loads but costs several times as much (on the Zen 3 machine measured, the gathers took about
 /// a tenth of the lane loop's time).
 #[inline(always)]
@@ -721,7 +720,8 @@ pub fn pick<K: Kernels, const N: usize, const W: usize>(
     #[cfg(target_arch = "x86_64")]
     {
         if K::AVX2_PICKS && W % 8 == 0 && (N == 8 || N == 16 || N == 32) {
-            // SAFETY: lanes with the AVX2 kernels exist only on a CPU with AVX2 (see `Avx2`).
+            // SAFETY: kernels that take the AVX2 picks exist only on a CPU with AVX2 (see
+            // `Avx2`, `Avx512`).
             return unsafe { pick_avx2(table, j) };
         }
     }
