@@ -25,6 +25,8 @@ const NBR_START_LEN: u32 = 36u;
 const WORKGROUP_SIZE: u32 = 64u;
 // Stands in for +inf as the start of running minima (f32::MAX; the CPU record clamps +inf to it).
 const F32_MAX: f32 = 3.40282347e38;
+// Largest ln (d0/d)^beta the improved repulsion forms directly (control/fields.rs).
+const POWER_LN_MAX: f32 = 88.0;
 
 // layout.rs: FLAGS, the bits GpuParams::new packs
 const FLAG_CLAMP_NORM: u32 = 1u;
@@ -585,7 +587,8 @@ fn repulsion_conventional(d_in: f32) -> f32 {
     return min(a, params.a_cap);
 }
 
-// Log space so that (d0/d)^beta cannot overflow; capped at a_cap (docs/model.md 3.10).
+// The power as exp(beta (ln d0 - ln d)); in log space where that would overflow; capped at
+// a_cap (docs/model.md 3.10).
 fn repulsion_improved(d_in: f32) -> f32 {
     if d_in >= params.d0 {
         return 0.0;
@@ -595,9 +598,18 @@ fn repulsion_improved(d_in: f32) -> f32 {
     if gap <= 0.0 {
         return 0.0;
     }
-    let ln_a = params.ln_m + ln_f32(gap) + params.beta * (params.ln_d0 - ln_f32(d)) - params.ln_mass;
-    // exp(ln a_cap) rounds above a_cap in f32: clamp once more so the cap is exact.
-    return min(exp_f32(min(ln_a, params.ln_a_cap)), params.a_cap);
+    let ln_power = params.beta * (params.ln_d0 - ln_f32(d));
+    if ln_power > POWER_LN_MAX {
+        let ln_a = params.ln_m + ln_f32(gap) + ln_power - params.ln_mass;
+        // exp(ln a_cap) rounds above a_cap in f32: clamp once more so the cap is exact.
+        return min(exp_f32(min(ln_a, params.ln_a_cap)), params.a_cap);
+    }
+    return direct_repulsion(gap, ln_power);
+}
+
+// m gap e^ln_power / M for ln_power <= POWER_LN_MAX: finite or +inf (then capped), never NaN.
+fn direct_repulsion(gap: f32, ln_power: f32) -> f32 {
+    return min(params.m * gap * exp_f32(ln_power) * params.inv_mass, params.a_cap);
 }
 
 fn repulsion(d: f32) -> f32 {

@@ -25,8 +25,14 @@ pub fn repulsion_conventional<T: Lane>(p: &Params<T>, d: T) -> T {
     T::select(out, T::zero(), a.min(p.a_cap))
 }
 
+/// Largest `ln (d0/d)^beta` (-) the improved repulsion forms directly: `e^88` is finite in f32
+/// with a margin (the largest finite f32 is `e^88.72`).
+pub const POWER_LN_MAX: f64 = 88.0;
+
 /// Improved (power-function) repulsion magnitude `m (1/d - 1/d0) (d0/d)^beta / M` (m/s^2) for
-/// `d < d0`, else 0, evaluated in log space so that `(d0/d)^beta` cannot overflow. docs/model.md 3.3.
+/// `d < d0`, else 0, capped at `a_cap`. The power is `exp(beta (ln d0 - ln d))`; where that
+/// would overflow (its logarithm above [`POWER_LN_MAX`]) the whole magnitude is formed in log
+/// space instead, so nothing overflows. docs/model.md 3.3, 3.10.
 #[inline(always)]
 pub fn repulsion_improved<T: Lane>(p: &Params<T>, d: T) -> T {
     let out = d.greater_eq(p.d0);
@@ -39,13 +45,31 @@ pub fn repulsion_improved<T: Lane>(p: &Params<T>, d: T) -> T {
     if none.all() {
         return T::zero();
     }
-    // Lanes outside the field take `gap = 1` into the logarithm (their result is discarded):
-    // a non-positive input would send every lane through the lane `ln`'s special-value path.
-    let gap = T::select(none, T::one(), gap);
-    let ln_a = p.ln_m + gap.ln_shared() + p.beta * (p.ln_d0 - d.ln_shared()) - p.ln_mass;
-    // exp(ln a_cap) rounds above a_cap in f32: clamp once more so the cap is exact.
-    let a = ln_a.min(p.ln_a_cap).exp_shared().min(p.a_cap);
+    let ln_power = p.beta * (p.ln_d0 - d.ln_shared());
+    let huge = ln_power.greater(T::of(POWER_LN_MAX));
+    let a = if !huge.any() {
+        direct_repulsion(p, gap, ln_power)
+    } else {
+        crate::real::cold_path();
+        // Lanes outside the field take `gap = 1` into the logarithm (their result is
+        // discarded): a non-positive input would send every lane through `ln`'s special-value
+        // path.
+        let ln_gap = T::select(none, T::one(), gap).ln_shared();
+        let ln_a = p.ln_m + ln_gap + ln_power - p.ln_mass;
+        // exp(ln a_cap) rounds above a_cap in f32: clamp once more so the cap is exact.
+        let logged = ln_a.min(p.ln_a_cap).exp_shared().min(p.a_cap);
+        let direct = direct_repulsion(p, gap, ln_power.min(T::of(POWER_LN_MAX)));
+        T::select(huge, logged, direct)
+    };
     T::select(none, T::zero(), a)
+}
+
+/// `min(m gap e^ln_power / M, a_cap)` (m/s^2) for `ln_power <= POWER_LN_MAX`: `m gap` is at
+/// most `m / d_eps` and the power at most `e^88`, so the product is finite or +inf, never NaN,
+/// and +inf is capped.
+#[inline(always)]
+fn direct_repulsion<T: Lane>(p: &Params<T>, gap: T, ln_power: T) -> T {
+    (p.m * gap * ln_power.exp_shared() * p.inv_mass).min(p.a_cap)
 }
 
 /// Obstacle repulsion magnitude of the configured law (m/s^2).
@@ -142,6 +166,32 @@ mod tests {
         for d in [0.0f32, 1e-6, 0.01, 0.05, 0.5] {
             let a = repulsion_improved(&p, d);
             assert!(a.is_finite() && a <= 1e6, "d={d}: {a}");
+        }
+    }
+
+    #[test]
+    fn improved_repulsion_log_form_takes_over_where_the_power_would_overflow() {
+        // beta = 100, d0 = 5: the power's log reaches POWER_LN_MAX at d = 5 e^-0.88 = 2.07 m.
+        // A tiny gain keeps the magnitude below the cap there, so capping the power instead
+        // of switching to the log form would be visibly wrong.
+        let phys = PhysParams {
+            beta: 100.0,
+            m: 1e-35,
+            ..PhysParams::default()
+        };
+        let exact = |d: f64| 1e-35 * (1.0 / d - 0.2) * (5.0 / d).powf(100.0) / 50.0;
+        let p64: Params<f64> =
+            Params::new(&SimSettings::default(), &phys, &ControllerConfig::default());
+        let p32: Params<f32> =
+            Params::new(&SimSettings::default(), &phys, &ControllerConfig::default());
+        let switch = 5.0 * (-POWER_LN_MAX / 100.0).exp();
+        for d in [2.3, switch * (1.0 + 1e-9), switch * (1.0 - 1e-9), 2.0, 1.9] {
+            let want = exact(d).min(1e6);
+            assert!(want < 1e6, "d={d}: the case needs an uncapped magnitude");
+            let a64 = repulsion_improved(&p64, d);
+            assert!((a64 / want - 1.0).abs() < 1e-12, "f64 d={d}: {a64} vs {want}");
+            let a32 = repulsion_improved(&p32, d as f32) as f64;
+            assert!((a32 / want - 1.0).abs() < 1e-3, "f32 d={d}: {a32} vs {want}");
         }
     }
 

@@ -607,7 +607,7 @@ pub struct Params<T> {
     pub clamp_norm: bool,
     pub k: T,
     pub m: T,
-    /// ln m, for the improved repulsion in log space.
+    /// ln m, for the improved repulsion in log space (where its power would overflow).
     pub ln_m: T,
     pub d0: T,
     pub inv_d0: T,

@@ -402,16 +402,18 @@ pub fn kernel_exp_and_ln_round_like_rust() {
             .map(|_| (lo + uni() * (hi - lo)) as f32)
             .collect()
     };
-    // What the improved repulsion feeds them (d in [1.5, 5), gap = 1/d - 1/5 in (0, 0.47],
-    // ln a in [-30, ln a_cap]), plus ln near 1 (only reached deep inside the capped wall).
+    // What the improved repulsion feeds them (d in [1.5, 5); its power's log beta ln(5/d) in
+    // [0, 24] for beta = 20; where that passes 88, gap = 1/d - 1/5 in (0, 0.47] and ln a in
+    // [-30, ln a_cap]), plus ln near 1 (only reached deep inside the capped wall).
     /// (name, WGSL expression, inputs, Rust reference, required share of equal results)
     type Case = (&'static str, &'static str, Vec<f32>, fn(f32) -> f32, f64);
     // The reference is the CPU's own f32 pair (its twin), so any difference is the driver's
     // rounding of division or an FMA contraction.
     use swarmfield::real::exp_ln::{exp_f32, ln_f32};
-    let sets: [Case; 4] = [
+    let sets: [Case; 5] = [
         ("ln(d)", "ln_f32(x)", draw(1.5, 5.0), ln_f32, 0.99),
         ("ln(gap)", "ln_f32(x)", draw(1e-7, 0.47), ln_f32, 0.99),
+        ("exp(ln power)", "exp_f32(x)", draw(0.0, 88.0), exp_f32, 0.99),
         ("exp(ln a)", "exp_f32(x)", draw(-30.0, 13.9), exp_f32, 0.99),
         ("ln near 1", "ln_f32(x)", draw(0.7, 1.42), ln_f32, 0.9),
     ];

@@ -146,7 +146,8 @@ pub enum SharedValue {
 }
 
 /// Every constant the kernel shares with the host, under its WGSL name: the size limits, the
-/// workgroup size, the stand-in for +inf, the flag bits ([`FLAGS`]), the outcome, mode, cause
+/// workgroup size, the stand-in for +inf, the improved repulsion's direct-power limit
+/// ([`crate::control::fields::POWER_LN_MAX`]), the flag bits ([`FLAGS`]), the outcome, mode, cause
 /// and [`status`] codes, the coefficients and range of `exp_f32` / `ln_f32`
 /// ([`crate::real::exp_ln`]). `tests/gpu_shader.rs` compares each with the kernel's.
 pub fn shared_constants() -> Vec<(&'static str, SharedValue)> {
@@ -160,6 +161,10 @@ pub fn shared_constants() -> Vec<(&'static str, SharedValue)> {
         ("WORKGROUP_SIZE", U32(WORKGROUP_SIZE)),
         // Running minima start here; the CPU record clamps +inf to it.
         ("F32_MAX", F32(f32::MAX)),
+        (
+            "POWER_LN_MAX",
+            F32(crate::control::fields::POWER_LN_MAX as f32),
+        ),
         ("OUT_ARRIVED", U32(OUT_ARRIVED)),
         ("OUT_TRAPPED", U32(OUT_TRAPPED)),
         ("OUT_COLLIDED", U32(OUT_COLLIDED)),
