@@ -42,6 +42,37 @@ pub trait Real: Float + Debug + Default + Send + Sync + AddAssign + SubAssign + 
     fn ln_shared(self) -> Self;
     /// `x^y` for `x > 0`: [`exp_ln::powf_f32`] for `f32`, `std` for `f64`.
     fn powf_shared(self, y: Self) -> Self;
+    /// The bound `b` with `s < b` exactly when `s.sqrt() < self`, for every `s >= 0` and NaN
+    /// ([`sqrt_bound`]): a distance compared only against `self` can be compared squared.
+    fn sqrt_bound(self) -> Self;
+}
+
+/// [`Real::sqrt_bound`] for one float type, on its bit pattern: the smallest `s >= 0` whose
+/// rounded square root is at least `t` (the rounded root is monotone in `s`, so below that
+/// bound every root is below `t` and from it on none is); 0 for `t <= 0` or NaN (no root is
+/// below), +inf where no finite `s` reaches `t`.
+macro_rules! sqrt_bound {
+    ($t:ident, $f:ty) => {{
+        let t: $f = $t;
+        if t.is_nan() || t <= 0.0 {
+            return 0.0;
+        }
+        let up = |s: $f| <$f>::from_bits(s.to_bits() + 1);
+        let down = |s: $f| <$f>::from_bits(s.to_bits() - 1);
+        // t * t is within an ulp or two of the bound, so each walk takes a few steps (below
+        // the smallest positive float, that float is the bound).
+        let mut s = t * t;
+        if s == 0.0 {
+            s = <$f>::from_bits(1);
+        }
+        while s > 0.0 && down(s).sqrt() >= t {
+            s = down(s);
+        }
+        while s < <$f>::INFINITY && s.sqrt() < t {
+            s = up(s);
+        }
+        s
+    }};
 }
 
 impl Real for f32 {
@@ -65,6 +96,9 @@ impl Real for f32 {
     fn powf_shared(self, y: Self) -> Self {
         exp_ln::powf_f32(self, y)
     }
+    fn sqrt_bound(self) -> Self {
+        sqrt_bound!(self, f32)
+    }
 }
 
 impl Real for f64 {
@@ -87,6 +121,9 @@ impl Real for f64 {
     #[inline(always)]
     fn powf_shared(self, y: Self) -> Self {
         self.powf(y)
+    }
+    fn sqrt_bound(self) -> Self {
+        sqrt_bound!(self, f64)
     }
 }
 
@@ -191,5 +228,75 @@ impl<T: Lane> SubAssign for V2<T> {
     fn sub_assign(&mut self, o: Self) {
         self.x -= o.x;
         self.y -= o.y;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Real;
+
+    /// `s < t.sqrt_bound()` agrees with `s.sqrt() < t` at the bound, a few floats either side
+    /// of it, and at random `s` of every magnitude.
+    fn check_bound<F: Real>(t: F, around: impl Fn(F) -> Vec<F>, random: &[F]) {
+        let b = t.sqrt_bound();
+        for s in around(b).into_iter().chain(random.iter().copied()) {
+            if s >= F::zero() || s.is_nan() {
+                assert_eq!(s < b, s.sqrt() < t, "t = {t:?}, bound {b:?}, s = {s:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn sqrt_bound_splits_the_squares_exactly_where_the_root_reaches_the_bound() {
+        let mut state = 0x2545f4914f6cdd1du64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let near32 = |b: f32| {
+            let k = b.to_bits();
+            (k.saturating_sub(3)..=k.saturating_add(3).min(f32::INFINITY.to_bits()))
+                .map(f32::from_bits)
+                .collect()
+        };
+        let near64 = |b: f64| {
+            let k = b.to_bits();
+            (k.saturating_sub(3)..=k.saturating_add(3).min(f64::INFINITY.to_bits()))
+                .map(f64::from_bits)
+                .collect()
+        };
+        // Positive floats of every exponent (finite, subnormals included), and the odd ends.
+        let s32: Vec<f32> = (0..4000)
+            .map(|_| f32::from_bits((next() as u32) & 0x7f7f_ffff))
+            .collect();
+        let s64: Vec<f64> = (0..4000)
+            .map(|_| f64::from_bits(next() & 0x7fef_ffff_ffff_ffff))
+            .collect();
+        let special = [
+            0.0,
+            -1.0,
+            f64::NAN,
+            f64::INFINITY,
+            1e-300,
+            1e300,
+            5.0,
+            0.8,
+            1e-6,
+            1e6,
+        ];
+        for &t in &special {
+            check_bound(t as f32, near32, &s32);
+            check_bound(t, near64, &s64);
+        }
+        for &t in &s32 {
+            check_bound(t, near32, &s32[..50]);
+        }
+        for &t in &s64 {
+            check_bound(t, near64, &s64[..50]);
+        }
+        assert_eq!(5.0f32.sqrt_bound().sqrt(), 5.0);
+        assert!(f32::from_bits(5.0f32.sqrt_bound().to_bits() - 1).sqrt() < 5.0);
     }
 }

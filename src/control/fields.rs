@@ -189,9 +189,15 @@ mod tests {
             let want = exact(d).min(1e6);
             assert!(want < 1e6, "d={d}: the case needs an uncapped magnitude");
             let a64 = repulsion_improved(&p64, d);
-            assert!((a64 / want - 1.0).abs() < 1e-12, "f64 d={d}: {a64} vs {want}");
+            assert!(
+                (a64 / want - 1.0).abs() < 1e-12,
+                "f64 d={d}: {a64} vs {want}"
+            );
             let a32 = repulsion_improved(&p32, d as f32) as f64;
-            assert!((a32 / want - 1.0).abs() < 1e-3, "f32 d={d}: {a32} vs {want}");
+            assert!(
+                (a32 / want - 1.0).abs() < 1e-3,
+                "f32 d={d}: {a32} vs {want}"
+            );
         }
     }
 

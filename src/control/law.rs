@@ -125,15 +125,29 @@ pub struct ModeUpdate {
 
 /// Where the law takes the centre distances of the current state from. [`Direct`] computes them;
 /// the episode runner passes the table it already filled while measuring the state, so every
-/// distance is computed once per step. Both must return exactly `(x_i - Ob_o).norm()` and
-/// `(x_i - x_j).norm()`, so the law's result does not depend on the source.
+/// distance is computed once per step. Both must return exactly `(x_i - Ob_o).norm2()` and
+/// `(x_i - x_j).norm()`, so the law's result does not depend on the source. Obstacle distances
+/// come squared: the law takes the root only where a UAV is inside a field (or in ESCAPE),
+/// and the root of the same square is the same distance.
 pub trait Distances<T> {
-    /// `||x_i - Ob_o||` (m) for every obstacle `o`, in list order.
-    fn obstacles(&self, i: usize) -> impl Iterator<Item = T>;
+    /// `||x_i - Ob_o||^2` (m^2) for every obstacle `o`, in list order.
+    fn obstacles_sq(&self, i: usize) -> impl Iterator<Item = T>;
     /// `||x_i - x_j||` (m) for every UAV `j` in index order (0 for `j == i`).
     fn uavs(&self, i: usize) -> impl Iterator<Item = T>;
+    /// `||x_i - Ob_o||` (m), the root of the square `s` that [`Distances::obstacles_sq`] gave;
+    /// the law asks only where `d < d0`. A source may hand out roots it formed ahead, which
+    /// must equal `s.sqrt()` bit for bit.
+    #[inline(always)]
+    fn obstacle_distance(&self, i: usize, o: usize, s: T) -> T
+    where
+        T: Lane,
+    {
+        let _ = (i, o);
+        s.sqrt()
+    }
     /// The obstacle repulsion magnitude [`repulsion`] (m/s^2) of UAV `i` at the distance `d`
-    /// (m) from obstacle `o`; the law reads it only where `d < d0`. Formed here by default; a
+    /// (m, the root of [`Distances::obstacles_sq`]) from obstacle `o`; the law reads it only
+    /// where `d < d0`. Formed here by default; a
     /// source may hand out values it formed ahead, which must equal `repulsion(p, d)` bit for
     /// bit (the lane runner packs the lanes inside a field so that its exp and ln run on full
     /// vectors).
@@ -155,9 +169,11 @@ pub struct Direct<'a, T> {
 
 impl<T: Lane> Distances<T> for Direct<'_, T> {
     #[inline(always)]
-    fn obstacles(&self, i: usize) -> impl Iterator<Item = T> {
+    fn obstacles_sq(&self, i: usize) -> impl Iterator<Item = T> {
         let xi = self.x[i];
-        self.obstacles.iter().map(move |ob| (xi - ob.center).norm())
+        self.obstacles
+            .iter()
+            .map(move |ob| (xi - ob.center).norm2())
     }
     #[inline(always)]
     fn uavs(&self, i: usize) -> impl Iterator<Item = T> {
@@ -293,9 +309,14 @@ pub fn uav_control<T: Lane, D: Distances<T>>(
     let target = f.targets[i];
     let nbrs = f.neighbours(i);
     let phi = consensus(p, i, nbrs, x, v, &f.offsets, target);
-    let ff = field_forces(p, xi, obstacles, dist.obstacles(i), |o, d| {
-        dist.repulsion(p, i, o, d)
-    });
+    let ff = field_forces(
+        p,
+        xi,
+        obstacles,
+        dist.obstacles_sq(i),
+        |o, s| dist.obstacle_distance(i, o, s),
+        |o, d| dist.repulsion(p, i, o, d),
+    );
     let att = attraction(p, xi, target);
     // The barrier terms and the tie-break reference are formed only where ESCAPE reads them
     // (at entry and in ESCAPE; a step with an entry forms the terms twice, for the latch and
@@ -357,27 +378,30 @@ struct FieldForces<T: Lane> {
     in_field: T::Mask,
 }
 
-/// [`FieldForces`] of a UAV at `xi` (m); `d` yields `||xi - Ob_o||` (m) in list order and
-/// `rep(o, d)` the repulsion magnitude ([`Distances::repulsion`]). Only obstacles within d0
-/// contribute (d0 is within [`far_field`]). The net repulsion is formed in every mode: it
-/// drives the S1 detector even in ESCAPE.
+/// [`FieldForces`] of a UAV at `xi` (m); `s` yields `||xi - Ob_o||^2` (m^2) in list order,
+/// `dist(o, s)` its root ([`Distances::obstacle_distance`]) and `rep(o, d)` the repulsion
+/// magnitude ([`Distances::repulsion`]). Only obstacles within d0
+/// contribute (d0 is within [`far_field`]); `s < d0_sq` is that test on the square, exactly.
+/// The net repulsion is formed in every mode: it drives the S1 detector even in ESCAPE.
 #[inline(always)]
 fn field_forces<T: Lane>(
     p: &Params<T>,
     xi: V2<T>,
     obstacles: &[Obstacle<T>],
-    d: impl Iterator<Item = T>,
+    s: impl Iterator<Item = T>,
+    dist: impl Fn(usize, T) -> T,
     rep: impl Fn(usize, T) -> T,
 ) -> FieldForces<T> {
     let mut ff = FieldForces {
         f_rep: V2::zero(),
         in_field: T::Mask::splat(false),
     };
-    for (o, (ob, d_raw)) in obstacles.iter().zip(d).enumerate() {
-        let inside = d_raw.less(p.d0);
+    for (o, (ob, s)) in obstacles.iter().zip(s).enumerate() {
+        let inside = s.less(p.d0_sq);
         // The sum starts at +0 and so never holds -0: adding +0 in a lane that takes no term
         // leaves it bit for bit, as not adding would (and keeps lane sums out of memory).
         if inside.any() {
+            let d_raw = dist(o, s);
             ff.in_field = ff.in_field | inside;
             let f = unit(xi - ob.center, d_raw).scale(rep(o, d_raw));
             ff.f_rep += V2::select(inside, f, V2::zero());
@@ -396,7 +420,7 @@ struct BarrierTerms<T: Lane> {
     g_sum: T,
 }
 
-/// [`BarrierTerms`] of a UAV at `xi` (m); `d` yields `||xi - Ob_o||` (m) in list order.
+/// [`BarrierTerms`] of a UAV at `xi` (m); `s` yields `||xi - Ob_o||^2` (m^2) in list order.
 /// Obstacles beyond `far` (m, [`far_field`]) are skipped.
 #[inline(always)]
 fn barrier_terms<T: Lane>(
@@ -404,14 +428,14 @@ fn barrier_terms<T: Lane>(
     far: T,
     xi: V2<T>,
     obstacles: &[Obstacle<T>],
-    d: impl Iterator<Item = T>,
+    s: impl Iterator<Item = T>,
 ) -> BarrierTerms<T> {
     let mut bt = BarrierTerms {
         grad: V2::zero(),
         g_sum: T::zero(),
     };
-    for (ob, d_raw) in obstacles.iter().zip(d) {
-        let near = !d_raw.greater(far);
+    for (ob, s) in obstacles.iter().zip(s) {
+        let near = !s.sqrt().greater(far);
         if !near.any() {
             continue;
         }
@@ -453,7 +477,7 @@ impl<T: Lane, D: Distances<T>> Away<'_, T, D> {
             self.far,
             self.xi,
             self.obstacles,
-            self.dist.obstacles(self.i),
+            self.dist.obstacles_sq(self.i),
         )
     }
 
@@ -465,7 +489,7 @@ impl<T: Lane, D: Distances<T>> Away<'_, T, D> {
             self.xi,
             grad,
             self.obstacles,
-            self.dist.obstacles(self.i),
+            self.dist.obstacles_sq(self.i),
         )
     }
 }
@@ -487,14 +511,15 @@ impl<T: Lane, D: Distances<T>> Lazy<V2<T>> for Away<'_, T, D> {
 /// Unit reference direction the tie-break's tangent turns about: against the net barrier
 /// gradient `grad` (1/m) with `tie_break_gradient` (treats a cluster of obstacles as one;
 /// identical for one), else, or where the gradient vanishes, away from the nearest obstacle
-/// (the first at the smallest of the distances `d`, m), and `(1, 0)` without obstacles.
+/// (the first at the smallest of the distances, m, the roots of the squares `s`), and `(1, 0)`
+/// without obstacles.
 #[inline(always)]
 fn tie_break_reference<T: Lane>(
     p: &Params<T>,
     xi: V2<T>,
     grad: V2<T>,
     obstacles: &[Obstacle<T>],
-    d: impl Iterator<Item = T>,
+    s: impl Iterator<Item = T>,
 ) -> V2<T> {
     let gn = grad.norm();
     let use_grad = T::Mask::splat(p.tie_break_gradient) & gn.greater(T::zero());
@@ -505,7 +530,8 @@ fn tie_break_reference<T: Lane>(
     let mut nearest_d = T::infinity();
     let mut nearest = V2::zero();
     let mut found = T::Mask::splat(false);
-    for (ob, d) in obstacles.iter().zip(d) {
+    for (ob, s) in obstacles.iter().zip(s) {
+        let d = s.sqrt();
         let closer = d.less(nearest_d);
         nearest_d = T::select(closer, d, nearest_d);
         nearest = V2::select(closer, ob.center, nearest);

@@ -610,6 +610,10 @@ pub struct Params<T> {
     /// ln m, for the improved repulsion in log space (where its power would overflow).
     pub ln_m: T,
     pub d0: T,
+    /// `d0.sqrt_bound()` (m^2): a squared distance `s` is below it exactly when `sqrt(s)` is
+    /// below d0 in `T`, so the field's entry test reads the squared distance
+    /// ([`Real::sqrt_bound`]).
+    pub d0_sq: T,
     pub inv_d0: T,
     pub ln_d0: T,
     pub beta: T,
@@ -670,6 +674,7 @@ impl<T: Real> Params<T> {
             m: T::of(p.m),
             ln_m: T::of(p.m.ln()),
             d0: T::of(p.d0),
+            d0_sq: T::of(p.d0).sqrt_bound(),
             inv_d0: T::of(1.0 / p.d0),
             ln_d0: T::of(p.d0.ln()),
             beta: T::of(p.beta),

@@ -94,8 +94,9 @@ pub struct Scratch<T: Lane> {
     pub(crate) arrival: Vec<u32>,
     pub(crate) escape: Vec<EscapeLog>,
     /// Distances of the current state, filled by the measurement and read by the law:
-    /// `d_obs[i * obstacles + o] = ||x_i - Ob_o||`, `d_uav[i * n + j] = ||x_i - x_j||` (m).
-    d_obs: Vec<T>,
+    /// `s_obs[i * obstacles + o] = ||x_i - Ob_o||^2` (m^2), `d_uav[i * n + j] = ||x_i - x_j||`
+    /// (m).
+    s_obs: Vec<T>,
     d_uav: Vec<T>,
     /// What the UAVs measure and hear under disturbances (docs/model.md 9); unused without.
     perception: Perception<T>,
@@ -105,7 +106,7 @@ pub struct Scratch<T: Lane> {
 
 /// The distance table of [`Scratch`] as the law's [`Distances`] source.
 pub(crate) struct Table<'a, T> {
-    pub d_obs: &'a [T],
+    pub s_obs: &'a [T],
     pub d_uav: &'a [T],
     pub n: usize,
     pub n_obs: usize,
@@ -113,8 +114,8 @@ pub(crate) struct Table<'a, T> {
 
 impl<T: Lane> Distances<T> for Table<'_, T> {
     #[inline(always)]
-    fn obstacles(&self, i: usize) -> impl Iterator<Item = T> {
-        self.d_obs[i * self.n_obs..(i + 1) * self.n_obs]
+    fn obstacles_sq(&self, i: usize) -> impl Iterator<Item = T> {
+        self.s_obs[i * self.n_obs..(i + 1) * self.n_obs]
             .iter()
             .copied()
     }
@@ -145,8 +146,8 @@ impl EscapeLog {
 impl<T: Real> Scratch<T> {
     pub(crate) fn reset(&mut self, x0: &[V2<T>], v0: &[V2<T>], n_obs: usize) {
         let n = x0.len();
-        self.d_obs.clear();
-        self.d_obs.resize(n * n_obs, T::zero());
+        self.s_obs.clear();
+        self.s_obs.resize(n * n_obs, T::zero());
         self.d_uav.clear();
         self.d_uav.resize(n * n, T::zero());
         let pairs = n * n.saturating_sub(1) / 2;
@@ -313,7 +314,7 @@ pub fn run_episode_moving<T: Real, O: Observer<T>, S: Stepper<T>>(
         mode_steps,
         arrival,
         escape,
-        d_obs,
+        s_obs,
         d_uav,
         perception,
         obstacles_now,
@@ -322,7 +323,8 @@ pub fn run_episode_moving<T: Real, O: Observer<T>, S: Stepper<T>>(
     let (pair_min, pair_max) = (&mut pair_min[..], &mut pair_max[..]);
     let (trap_ref, path, mode_steps) = (&mut trap_ref[..n], &mut path[..n], &mut mode_steps[..n]);
     let (arrival, escape) = (&mut arrival[..n], &mut escape[..n]);
-    let (d_obs, d_uav) = (&mut d_obs[..n * n_obs], &mut d_uav[..n * n]);
+    let (s_obs, d_uav) = (&mut s_obs[..n * n_obs], &mut d_uav[..n * n]);
+    let radius = shared_radius(ep.obstacles);
     let desired = &f.desired[..pair_min.len()];
     let targets = &f.targets[..n];
 
@@ -338,14 +340,16 @@ pub fn run_episode_moving<T: Real, O: Observer<T>, S: Stepper<T>>(
         } else {
             ep.obstacles
         };
-        let meas = measure(p, x, obstacles, desired, pair_min, pair_max, d_uav, d_obs);
+        let meas = measure(
+            p, x, obstacles, radius, desired, pair_min, pair_max, d_uav, s_obs,
+        );
         run.min_clear = lower(run.min_clear, meas.smallest_gap);
         if O::DIAGNOSTICS {
-            measure_diagnostics(d_obs, v, &mut run);
+            measure_diagnostics(s_obs, v, &mut run);
         }
         // Only the first contact of a run is recorded (a stepper may fly on through contacts).
         if run.collision.is_none() {
-            let (hit, code) = first_contact(p, n, obstacles, d_obs, d_uav, &meas);
+            let (hit, code) = first_contact(p, n, obstacles, s_obs, d_uav, &meas);
             run.collision = hit.then(|| {
                 let (kind, uav, other) = contact_of(code, n, n_obs);
                 Collision {
@@ -378,7 +382,7 @@ pub fn run_episode_moving<T: Real, O: Observer<T>, S: Stepper<T>>(
         }
 
         let table = Table {
-            d_obs,
+            s_obs,
             d_uav,
             n,
             n_obs,
@@ -470,22 +474,26 @@ pub(crate) struct Measurement<T> {
     pub smallest_gap: T,
 }
 
-/// Measures state `x` (m): fills the distance tables `d_uav[i n + j] = ||x_i - x_j||` and
-/// `d_obs[i n_obs + o] = ||x_i - Ob_o||` (m), widens each pair's running extremes
+/// Measures state `x` (m): fills the distance tables `d_uav[i n + j] = ||x_i - x_j||` (m) and
+/// `s_obs[i n_obs + o] = ||x_i - Ob_o||^2` (m^2), widens each pair's running extremes
 /// `pair_min` / `pair_max` (m, pairs in row order), and returns the formation error against
 /// `desired` (m), the closest pair and the smallest obstacle gap. Minima are exact, so whether
-/// anything touched is decided here and [`first_contact`] only runs on contact.
+/// anything touched is decided here and [`first_contact`] only runs on contact. `radius` is
+/// [`shared_radius`] of the obstacles: with one radius the smallest gap is the nearest
+/// obstacle's, and since rounding is monotone the root of the smallest square gives it bit for
+/// bit, so one root per UAV replaces one per obstacle.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub(crate) fn measure<T: Lane>(
     p: &Params<T>,
     x: &[V2<T>],
     obstacles: &[Obstacle<T>],
+    radius: Option<T>,
     desired: &[T],
     pair_min: &mut [T],
     pair_max: &mut [T],
     d_uav: &mut [T],
-    d_obs: &mut [T],
+    s_obs: &mut [T],
 ) -> Measurement<T> {
     let n = x.len();
     let n_obs = obstacles.len();
@@ -506,13 +514,27 @@ pub(crate) fn measure<T: Lane>(
         }
     }
     let mut smallest_gap = T::infinity();
-    for i in 0..n {
-        let xi = x[i];
-        let row = &mut d_obs[i * n_obs..(i + 1) * n_obs];
-        for (ob, slot) in obstacles.iter().zip(row.iter_mut()) {
-            let d = (xi - ob.center).norm();
-            *slot = d;
-            smallest_gap = lower(smallest_gap, d - ob.radius - p.body_radius);
+    if let Some(r) = radius {
+        let mut nearest = T::infinity();
+        for i in 0..n {
+            let xi = x[i];
+            let row = &mut s_obs[i * n_obs..(i + 1) * n_obs];
+            for (ob, slot) in obstacles.iter().zip(row.iter_mut()) {
+                let s = (xi - ob.center).norm2();
+                *slot = s;
+                nearest = lower(nearest, s);
+            }
+        }
+        smallest_gap = nearest.sqrt() - r - p.body_radius;
+    } else {
+        for i in 0..n {
+            let xi = x[i];
+            let row = &mut s_obs[i * n_obs..(i + 1) * n_obs];
+            for (ob, slot) in obstacles.iter().zip(row.iter_mut()) {
+                let s = (xi - ob.center).norm2();
+                *slot = s;
+                smallest_gap = lower(smallest_gap, s.sqrt() - ob.radius - p.body_radius);
+            }
         }
     }
     Measurement {
@@ -522,13 +544,26 @@ pub(crate) fn measure<T: Lane>(
     }
 }
 
+/// The radius every obstacle has (in every lane), if they share one: the random fields' case.
+/// `None` without obstacles or when radii differ.
+pub(crate) fn shared_radius<T: Lane>(obstacles: &[Obstacle<T>]) -> Option<T> {
+    let r = obstacles.first()?.radius;
+    let same = obstacles
+        .iter()
+        .all(|ob| !(ob.radius.less(r) | ob.radius.greater(r)).any());
+    same.then_some(r)
+}
+
 /// The report-only part of measuring a state: the closest obstacle-centre distance (m, from
-/// the table `d_obs` of [`measure`]) and the peak speeds of `v` (m/s).
+/// the squares `s_obs` of [`measure`]: the root of the smallest, which is the smallest root)
+/// and the peak speeds of `v` (m/s).
 #[inline(always)]
-fn measure_diagnostics<T: Real>(d_obs: &[T], v: &[V2<T>], run: &mut Running<T>) {
-    for &d in d_obs {
-        run.min_dist = lower(run.min_dist, d);
+fn measure_diagnostics<T: Real>(s_obs: &[T], v: &[V2<T>], run: &mut Running<T>) {
+    let mut nearest = T::infinity();
+    for &s in s_obs {
+        nearest = lower(nearest, s);
     }
+    run.min_dist = lower(run.min_dist, nearest.sqrt());
     for vi in v {
         run.peak = run.peak.max(vi.norm());
         run.peak_axis = run.peak_axis.max(vi.x.abs().max(vi.y.abs()));
@@ -546,7 +581,7 @@ pub(crate) fn first_contact<T: Lane>(
     p: &Params<T>,
     n: usize,
     obstacles: &[Obstacle<T>],
-    d_obs: &[T],
+    s_obs: &[T],
     d_uav: &[T],
     meas: &Measurement<T>,
 ) -> (T::Mask, T::Tag<u32>) {
@@ -557,8 +592,8 @@ pub(crate) fn first_contact<T: Lane>(
         crate::real::cold_path();
         'obstacles: for i in 0..n {
             for (o, ob) in obstacles.iter().enumerate() {
-                let hit =
-                    !found & (d_obs[i * n_obs + o] - ob.radius - p.body_radius).less_eq(T::zero());
+                let d = s_obs[i * n_obs + o].sqrt();
+                let hit = !found & (d - ob.radius - p.body_radius).less_eq(T::zero());
                 code.set(hit, (i * n_obs + o) as u32);
                 found = found | hit;
                 if found.all() {
@@ -771,5 +806,69 @@ pub(crate) fn summarise<T: Real>(
         escape_entries: s.escape[..n].iter().map(|e| e.count).collect(),
         stuck,
         numeric_fault: fault,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::{ControllerConfig, PhysParams, SimSettings};
+
+    /// [`measure`] with the shared radius against the per-obstacle path, on random states.
+    fn gaps_agree<T: Real>() {
+        let p: Params<T> = Params::new(
+            &SimSettings::default(),
+            &PhysParams::default(),
+            &ControllerConfig::default(),
+        );
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut uni = move |lo: f64, hi: f64| {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            lo + (state >> 11) as f64 / (1u64 << 53) as f64 * (hi - lo)
+        };
+        for _ in 0..2000 {
+            let r = uni(0.1, 2.0);
+            let x: Vec<V2<T>> = (0..4)
+                .map(|_| V2::of([uni(-5.0, 25.0), uni(-5.0, 25.0)]))
+                .collect();
+            let obstacles: Vec<Obstacle<T>> = (0..7)
+                .map(|_| Obstacle::of([uni(-5.0, 25.0), uni(-5.0, 25.0)], r))
+                .collect();
+            let radius = shared_radius(&obstacles);
+            assert!(radius.is_some());
+            let desired = vec![T::one(); 6];
+            let run = |radius: Option<T>| {
+                let (mut lo, mut hi) = (vec![T::infinity(); 6], vec![T::zero(); 6]);
+                let (mut d_uav, mut s_obs) = (vec![T::zero(); 16], vec![T::zero(); 28]);
+                let m = measure(
+                    &p, &x, &obstacles, radius, &desired, &mut lo, &mut hi, &mut d_uav, &mut s_obs,
+                );
+                (m.smallest_gap, s_obs)
+            };
+            let (shared, s1) = run(radius);
+            let (each, s2) = run(None);
+            assert_eq!(s1, s2);
+            assert_eq!(
+                shared.f64().to_bits(),
+                each.f64().to_bits(),
+                "{shared:?} vs {each:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn one_shared_radius_gives_the_per_obstacle_smallest_gap_bit_for_bit() {
+        gaps_agree::<f32>();
+        gaps_agree::<f64>();
+    }
+
+    #[test]
+    fn shared_radius_needs_one_radius_and_an_obstacle() {
+        let ob = |r: f64| Obstacle::<f32>::of([0.0, 0.0], r);
+        assert_eq!(shared_radius(&[ob(0.5), ob(0.5)]), Some(0.5));
+        assert_eq!(shared_radius(&[ob(0.5), ob(0.6)]), None);
+        assert_eq!(shared_radius::<f32>(&[]), None);
     }
 }

@@ -27,8 +27,8 @@ use crate::real::lane::{Avx2, Avx512};
 use crate::real::{Lane, Mask, V2};
 use crate::sim::episode::{
     accumulate_effort, check_arrival, contact_of, first_contact, formation_error_share, integrate,
-    lower, measure, summarise, time, trap_check, Episode, EscapeLog, Running, Scratch, Table,
-    NEVER,
+    lower, measure, shared_radius, summarise, time, trap_check, Episode, EscapeLog, Running,
+    Scratch, Table, NEVER,
 };
 use crate::sim::metrics::{Collision, EpisodeSummary, Outcome};
 
@@ -222,6 +222,7 @@ macro_rules! params_fields {
                 m,
                 ln_m,
                 d0,
+                d0_sq,
                 inv_d0,
                 ln_d0,
                 beta,
@@ -318,17 +319,22 @@ fn uniform_fields<K: Kernels, const W: usize>(lp: &Params<F32s<W, K>>) -> u64 {
 /// ([`Group::form_repulsions`]).
 struct Packed<'a, K: Kernels, const W: usize> {
     table: Table<'a, F32s<W, K>>,
+    near: &'a [F32s<W, K>],
     rep: &'a [F32s<W, K>],
 }
 
 impl<K: Kernels, const W: usize> Distances<F32s<W, K>> for Packed<'_, K, W> {
     #[inline(always)]
-    fn obstacles(&self, i: usize) -> impl Iterator<Item = F32s<W, K>> {
-        self.table.obstacles(i)
+    fn obstacles_sq(&self, i: usize) -> impl Iterator<Item = F32s<W, K>> {
+        self.table.obstacles_sq(i)
     }
     #[inline(always)]
     fn uavs(&self, i: usize) -> impl Iterator<Item = F32s<W, K>> {
         self.table.uavs(i)
+    }
+    #[inline(always)]
+    fn obstacle_distance(&self, i: usize, o: usize, _: F32s<W, K>) -> F32s<W, K> {
+        self.near[i * self.table.n_obs + o]
     }
     #[inline(always)]
     fn repulsion(&self, _: &Params<F32s<W, K>>, i: usize, o: usize, _: F32s<W, K>) -> F32s<W, K> {
@@ -427,11 +433,14 @@ struct Group<'a, K: Kernels, const W: usize> {
     arrival: Vec<Tag32<W, u32, K>>,
     escaped: Vec<Mask32<W, K>>,
     entered: Vec<Mask32<W, K>>,
-    d_obs: Vec<F32s<W, K>>,
+    s_obs: Vec<F32s<W, K>>,
     d_uav: Vec<F32s<W, K>>,
-    /// The repulsion magnitude of every (UAV, obstacle) pair inside the field (d < d0) of the
-    /// current state, laid out as `d_obs` ([`Group::form_repulsions`]). Lanes outside the field
-    /// keep an earlier value: the law reads a lane only where it is inside.
+    /// [`shared_radius`] of `obstacles` (lanes without an episode included).
+    radius: Option<F32s<W, K>>,
+    /// The distance and the repulsion magnitude of every (UAV, obstacle) pair inside the field
+    /// (d < d0) of the current state, laid out as `s_obs` ([`Group::form_repulsions`]). Lanes
+    /// outside the field keep an earlier value: the law reads a lane only where it is inside.
+    near: Vec<F32s<W, K>>,
     rep: Vec<F32s<W, K>>,
     /// [`uniform_fields`] of `params`.
     uniform: u64,
@@ -496,8 +505,10 @@ impl<'a, K: Kernels, const W: usize> Group<'a, K, W> {
             arrival: vec![Tags::splat(NEVER); n],
             escaped: vec![Mask32::splat(false); n],
             entered: vec![Mask32::splat(false); n],
-            d_obs: vec![F32s::splat(0.0); n * n_obs],
+            s_obs: vec![F32s::splat(0.0); n * n_obs],
             d_uav: vec![F32s::splat(0.0); n * n],
+            radius: None,
+            near: vec![F32s::splat(1.0); n * n_obs],
             rep: vec![F32s::splat(0.0); n * n_obs],
             uniform: 0,
             packed: splat_params(first.params),
@@ -616,7 +627,7 @@ impl<'a, K: Kernels, const W: usize> Group<'a, K, W> {
         (e.slot, summarise(&ep, s, k, outcome, run, fault))
     }
 
-    /// Fills `rep` for the state `d_obs` measured: the (lane, UAV, obstacle) triples inside a
+    /// Fills `rep` for the state `s_obs` measured: the (lane, UAV, obstacle) triples inside a
     /// field are packed `W` to a vector, with each lane's parameters moved along, so that the
     /// exp and ln of [`repulsion`] run on full vectors (on the standard fields about two of the
     /// eight lanes are inside a field where one is). Each value is `repulsion` of its own
@@ -629,8 +640,13 @@ impl<'a, K: Kernels, const W: usize> Group<'a, K, W> {
         let mut slots = [0u32; W];
         let mut m = 0;
         for s in 0..self.rep.len() {
-            let ds = self.d_obs[s];
-            let mut inside = (self.active & Lane::less(ds, self.params.d0)).bits();
+            let ss = self.s_obs[s];
+            let mut inside = (self.active & Lane::less(ss, self.params.d0_sq)).bits();
+            if inside == 0 {
+                continue;
+            }
+            let ds = Lane::sqrt(ss);
+            self.near[s] = ds;
             while inside != 0 {
                 let l = inside.trailing_zeros() as usize;
                 inside &= inside - 1;
@@ -665,6 +681,7 @@ impl<'a, K: Kernels, const W: usize> Group<'a, K, W> {
     /// Refreshes what depends on which lanes hold which episode.
     fn lanes_changed(&mut self) {
         self.active = Mask32::from_fn(|l| self.lane[l].is_some());
+        self.radius = shared_radius(&self.obstacles);
         self.moving = self.lane.iter().flatten().any(|e| e.movement.moves());
     }
 
@@ -764,14 +781,15 @@ fn run<'a, K: Kernels, const W: usize>(
                 &g.params,
                 &g.x,
                 &g.obstacles,
+                g.radius,
                 &g.formation.desired[..pairs],
                 &mut g.pair_min,
                 &mut g.pair_max,
                 &mut g.d_uav,
-                &mut g.d_obs,
+                &mut g.s_obs,
             );
             g.min_clear = lower(g.min_clear, meas.smallest_gap);
-            let (hit, code) = first_contact(&g.params, n, &g.obstacles, &g.d_obs, &g.d_uav, &meas);
+            let (hit, code) = first_contact(&g.params, n, &g.obstacles, &g.s_obs, &g.d_uav, &meas);
             let k = Tag32::<W, u32, K>::from_codes(g.k);
             let arrived = check_arrival(&g.params, k, &g.x, &g.formation.targets, &mut g.arrival);
             let timeout = Mask32::<W, K>::from_fn(|l| g.k[l] >= job.max_steps);
@@ -818,11 +836,12 @@ fn run<'a, K: Kernels, const W: usize>(
         g.form_repulsions();
         let table = Packed {
             table: Table {
-                d_obs: &g.d_obs,
+                s_obs: &g.s_obs,
                 d_uav: &g.d_uav,
                 n,
                 n_obs: g.n_obs,
             },
+            near: &g.near,
             rep: &g.rep,
         };
         let entered = &mut g.entered;

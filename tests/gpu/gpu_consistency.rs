@@ -413,7 +413,13 @@ pub fn kernel_exp_and_ln_round_like_rust() {
     let sets: [Case; 5] = [
         ("ln(d)", "ln_f32(x)", draw(1.5, 5.0), ln_f32, 0.99),
         ("ln(gap)", "ln_f32(x)", draw(1e-7, 0.47), ln_f32, 0.99),
-        ("exp(ln power)", "exp_f32(x)", draw(0.0, 88.0), exp_f32, 0.99),
+        (
+            "exp(ln power)",
+            "exp_f32(x)",
+            draw(0.0, 88.0),
+            exp_f32,
+            0.99,
+        ),
         ("exp(ln a)", "exp_f32(x)", draw(-30.0, 13.9), exp_f32, 0.99),
         ("ln near 1", "ln_f32(x)", draw(0.7, 1.42), ln_f32, 0.9),
     ];
