@@ -661,8 +661,13 @@ impl<'a, K: Kernels, const W: usize> Group<'a, K, W> {
             }
         }
         if m > 0 {
-            // The free places hold entries of an earlier batch (or zeros): ordinary inputs,
-            // results dropped.
+            // The free places repeat the first entry, so that every entry is a distance inside
+            // some lane's field (zeros would take the repulsion's overflow branch); their
+            // results are dropped.
+            for k in m..W {
+                d[k] = d[0];
+                lanes[k] = lanes[0];
+            }
             self.packed_repulsions(&d, &lanes, &slots, m);
         }
     }
