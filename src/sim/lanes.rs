@@ -435,8 +435,10 @@ struct Group<'a, K: Kernels, const W: usize> {
     entered: Vec<Mask32<W, K>>,
     s_obs: Vec<F32s<W, K>>,
     d_uav: Vec<F32s<W, K>>,
-    /// [`shared_radius`] of `obstacles` (lanes without an episode included).
+    /// [`shared_radius`] of `obstacles` (lanes without an episode included), from
+    /// `one_radius`: whether each lane's obstacles share one radius.
     radius: Option<F32s<W, K>>,
+    one_radius: [bool; W],
     /// The distance and the repulsion magnitude of every (UAV, obstacle) pair inside the field
     /// (d < d0) of the current state, laid out as `s_obs` ([`Group::form_repulsions`]). Lanes
     /// outside the field keep an earlier value: the law reads a lane only where it is inside.
@@ -508,6 +510,7 @@ impl<'a, K: Kernels, const W: usize> Group<'a, K, W> {
             s_obs: vec![F32s::splat(0.0); n * n_obs],
             d_uav: vec![F32s::splat(0.0); n * n],
             radius: None,
+            one_radius: [shared_radius(first.obstacles).is_some(); W],
             near: vec![F32s::splat(1.0); n * n_obs],
             rep: vec![F32s::splat(0.0); n * n_obs],
             uniform: 0,
@@ -538,6 +541,12 @@ impl<'a, K: Kernels, const W: usize> Group<'a, K, W> {
             set_v2(&mut lo.center, l, o.center);
             lo.radius.0[l] = o.radius;
         }
+        // Scalar, and here rather than with the lanes' other flags: out of line, the lane
+        // type's kernels would not be inlined.
+        self.one_radius[l] = shared_radius(e.obstacles).is_some();
+        self.radius = (self.one_radius.iter().all(|&b| b))
+            .then(|| self.obstacles.first().map(|o| o.radius))
+            .flatten();
         for i in 0..self.n {
             let x0 = self.job.x0[i];
             set_v2(&mut self.x[i], l, x0);
@@ -686,7 +695,6 @@ impl<'a, K: Kernels, const W: usize> Group<'a, K, W> {
     /// Refreshes what depends on which lanes hold which episode.
     fn lanes_changed(&mut self) {
         self.active = Mask32::from_fn(|l| self.lane[l].is_some());
-        self.radius = shared_radius(&self.obstacles);
         self.moving = self.lane.iter().flatten().any(|e| e.movement.moves());
     }
 

@@ -430,8 +430,14 @@ mod tests {
             count: 9,
             ..FieldSpec::dense()
         };
+        // A radius per field, so that the radius the lanes' obstacles share differs across the
+        // lanes of a group.
         let fields: Vec<_> = (0..5)
-            .map(|k| generate(&spec, 9, k, &sc.starts(), &sc.targets()).unwrap())
+            .map(|k| {
+                let mut f = generate(&spec, 9, k, &sc.starts(), &sc.targets()).unwrap();
+                f.radius = 0.3 + 0.1 * k as f64;
+                f
+            })
             .collect();
         // Damped and undamped, slow and fast gains: arrivals, collisions and traps of many
         // lengths, so lanes are refilled at different steps.
