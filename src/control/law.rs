@@ -147,10 +147,9 @@ pub trait Distances<T> {
     }
     /// The obstacle repulsion magnitude [`repulsion`] (m/s^2) of UAV `i` at the distance `d`
     /// (m, the root of [`Distances::obstacles_sq`]) from obstacle `o`; the law reads it only
-    /// where `d < d0`. Formed here by default; a
-    /// source may hand out values it formed ahead, which must equal `repulsion(p, d)` bit for
-    /// bit (the lane runner packs the lanes inside a field so that its exp and ln run on full
-    /// vectors).
+    /// where `d < d0`. Formed here by default; a source may hand out values it formed ahead,
+    /// which must equal `repulsion(p, d)` bit for bit (the lane runner packs the lanes inside a
+    /// field so that its exp and ln run on full vectors).
     #[inline(always)]
     fn repulsion(&self, p: &Params<T>, i: usize, o: usize, d: T) -> T
     where
@@ -380,9 +379,9 @@ struct FieldForces<T: Lane> {
 
 /// [`FieldForces`] of a UAV at `xi` (m); `s` yields `||xi - Ob_o||^2` (m^2) in list order,
 /// `dist(o, s)` its root ([`Distances::obstacle_distance`]) and `rep(o, d)` the repulsion
-/// magnitude ([`Distances::repulsion`]). Only obstacles within d0
-/// contribute (d0 is within [`far_field`]); `s < d0_sq` is that test on the square, exactly.
-/// The net repulsion is formed in every mode: it drives the S1 detector even in ESCAPE.
+/// magnitude ([`Distances::repulsion`]). Only obstacles within d0 contribute (d0 is within
+/// [`far_field`]); `s < d0_sq` is that test on the square, exactly. The net repulsion is
+/// formed in every mode: it drives the S1 detector even in ESCAPE.
 #[inline(always)]
 fn field_forces<T: Lane>(
     p: &Params<T>,

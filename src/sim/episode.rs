@@ -481,7 +481,7 @@ pub(crate) struct Measurement<T> {
 /// anything touched is decided here and [`first_contact`] only runs on contact. `radius` is
 /// [`shared_radius`] of the obstacles: with one radius the smallest gap is the nearest
 /// obstacle's, and since rounding is monotone the root of the smallest square gives it bit for
-/// bit, so one root per UAV replaces one per obstacle.
+/// bit, so one root replaces one per (UAV, obstacle).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub(crate) fn measure<T: Lane>(
