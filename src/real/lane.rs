@@ -776,6 +776,93 @@ unsafe fn pick_avx2<const N: usize, const W: usize>(table: &[f32; N], j: &[u32; 
     out
 }
 
+/// Left-packs the lanes of `v` that `bits` marks (bit `l` for lane `l`): writes them in lane
+/// order to `out[at..]` and their lane numbers to `lanes[at..]`, and returns how many. Entries
+/// up to `at + W` of both may be overwritten (`at + W <= N`). With kernels that take the AVX2
+/// picks (`W` a multiple of 8) one permute per 8 lanes from a table of the 256 packings; else a
+/// loop over the set bits. The same entries either way.
+#[inline(always)]
+pub fn compress<K: Kernels, const W: usize, const N: usize>(
+    v: &[f32; W],
+    bits: u32,
+    out: &mut [f32; N],
+    lanes: &mut [u32; N],
+    at: usize,
+) -> usize {
+    assert!(at + W <= N, "compress: {at} + {W} entries exceed {N}");
+    #[cfg(target_arch = "x86_64")]
+    {
+        if K::AVX2_PICKS && W % 8 == 0 {
+            // SAFETY: kernels that take the AVX2 picks exist only on a CPU with AVX2; `at + W`
+            // is within both arrays (asserted above).
+            return unsafe { compress_avx2(v, bits, out, lanes, at) };
+        }
+    }
+    let mut k = at;
+    let mut b = bits & (u32::MAX >> (32 - W));
+    while b != 0 {
+        let l = b.trailing_zeros() as usize;
+        b &= b - 1;
+        out[k] = v[l];
+        lanes[k] = l as u32;
+        k += 1;
+    }
+    k - at
+}
+
+/// For each 8-bit mask: the positions of its set bits in ascending order, one per byte from the
+/// lowest (unused bytes 0), and how many.
+#[cfg(target_arch = "x86_64")]
+static LEFT_PACK: [(u64, u32); 256] = {
+    let mut t = [(0u64, 0u32); 256];
+    let mut m = 0;
+    while m < 256 {
+        let (mut packed, mut n, mut l) = (0u64, 0u32, 0);
+        while l < 8 {
+            if m >> l & 1 == 1 {
+                packed |= (l as u64) << (8 * n);
+                n += 1;
+            }
+            l += 1;
+        }
+        t[m] = (packed, n);
+        m += 1;
+    }
+    t
+};
+
+/// [`compress`] with AVX2 permutes. Requires a CPU with AVX2 and `at + W <= N`; inlined, as
+/// [`pick_avx2`].
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+unsafe fn compress_avx2<const W: usize, const N: usize>(
+    v: &[f32; W],
+    bits: u32,
+    out: &mut [f32; N],
+    lanes: &mut [u32; N],
+    at: usize,
+) -> usize {
+    use std::arch::x86_64::{
+        __m256i, _mm256_add_epi32, _mm256_cvtepu8_epi32, _mm256_loadu_ps, _mm256_permutevar8x32_ps,
+        _mm256_set1_epi32, _mm256_storeu_ps, _mm256_storeu_si256, _mm_cvtsi64_si128,
+    };
+    let mut k = at;
+    // SAFETY: each register's 8 entries are written at `k <= at + 8 c`, so within
+    // `at + W <= N`; the permute indices are lane numbers 0..8.
+    unsafe {
+        for c in 0..W / 8 {
+            let (packed, n) = LEFT_PACK[(bits >> (8 * c) & 0xff) as usize];
+            let idx = _mm256_cvtepu8_epi32(_mm_cvtsi64_si128(packed as i64));
+            let x = _mm256_loadu_ps(v.as_ptr().add(8 * c));
+            _mm256_storeu_ps(out.as_mut_ptr().add(k), _mm256_permutevar8x32_ps(x, idx));
+            let l = _mm256_add_epi32(idx, _mm256_set1_epi32(8 * c as i32));
+            _mm256_storeu_si256(lanes.as_mut_ptr().add(k) as *mut __m256i, l);
+            k += n as usize;
+        }
+    }
+    k - at
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -800,6 +887,49 @@ mod tests {
         pick_indexes::<K, 32, 16>();
         pick_indexes::<K, 4, 4>();
         pick_indexes::<K, 32, 4>();
+    }
+
+    /// `compress` against the set bits in order, for every mask of 8 lanes and random masks
+    /// of 16, at both ends of the output.
+    fn compresses<K: Kernels, const W: usize>() {
+        let v: [f32; W] = std::array::from_fn(|l| l as f32 * 1.5 - 3.0);
+        let mut rng = 0x9e37_79b9u32;
+        for t in 0..600u32 {
+            let bits = if t < 256 {
+                t | t << 8
+            } else {
+                rng ^= rng << 13;
+                rng ^= rng >> 17;
+                rng ^= rng << 5;
+                rng
+            } & (u32::MAX >> (32 - W));
+            for at in [0, 3, 32 - W] {
+                let mut out = [f32::NAN; 32];
+                let mut lanes = [u32::MAX; 32];
+                let n = compress::<K, W, 32>(&v, bits, &mut out, &mut lanes, at);
+                let want: Vec<usize> = (0..W).filter(|&l| bits >> l & 1 == 1).collect();
+                assert_eq!(n, want.len(), "bits {bits:#x}");
+                for (k, &l) in want.iter().enumerate() {
+                    assert_eq!(
+                        (out[at + k], lanes[at + k]),
+                        (v[l], l as u32),
+                        "bits {bits:#x}"
+                    );
+                }
+                assert!(out[..at].iter().all(|x| x.is_nan()), "wrote before {at}");
+            }
+        }
+    }
+
+    #[test]
+    fn compress_packs_the_marked_lanes_in_order() {
+        compresses::<Portable, 4>();
+        compresses::<Portable, 16>();
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            compresses::<Avx2, 8>();
+            compresses::<Avx2, 16>();
+        }
     }
 
     #[test]

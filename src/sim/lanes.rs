@@ -21,7 +21,7 @@ use crate::control::fields::repulsion;
 use crate::control::law::{control_law_lanes, Distances, Memory, Mode};
 use crate::model::motion::motion_time;
 use crate::model::{Disturbed, Formation, Movement, Obstacle, Params};
-use crate::real::lane::{pick, F32s, Kernels, Mask32, Portable, Tag32, Tags};
+use crate::real::lane::{compress, pick, F32s, Kernels, Mask32, Portable, Tag32, Tags};
 #[cfg(target_arch = "x86_64")]
 use crate::real::lane::{Avx2, Avx512};
 use crate::real::{Lane, Mask, V2};
@@ -342,6 +342,15 @@ impl<K: Kernels, const W: usize> Distances<F32s<W, K>> for Packed<'_, K, W> {
     }
 }
 
+/// The widest lane group (AVX-512 and AVX2: 16).
+const MAX_LANES: usize = 16;
+
+/// The first `W` entries of `a`.
+#[inline(always)]
+fn first<T, const W: usize, const N: usize>(a: &[T; N]) -> &[T; W] {
+    a[..W].try_into().expect("W <= N")
+}
+
 /// `p` in every lane.
 fn splat_params<K: Kernels, const W: usize>(p: &Params<f32>) -> Params<F32s<W, K>> {
     macro_rules! build {
@@ -644,40 +653,41 @@ impl<'a, K: Kernels, const W: usize> Group<'a, K, W> {
     /// so that it compiles with the runner's instruction set.
     #[inline(always)]
     fn form_repulsions(&mut self) {
-        let mut d = [0.0f32; W];
-        let mut lanes = [0u32; W];
-        let mut slots = [0u32; W];
+        // The entries of one slot are appended whole (up to W at once), so the buffers hold
+        // two batches; a full batch leaves from the front and the rest moves down.
+        const { assert!(W <= MAX_LANES) };
+        let mut d = [0.0f32; 2 * MAX_LANES];
+        let mut lanes = [0u32; 2 * MAX_LANES];
+        let mut slots = [0u32; 2 * MAX_LANES];
         let mut m = 0;
         for s in 0..self.rep.len() {
             let ss = self.s_obs[s];
-            let mut inside = (self.active & Lane::less(ss, self.params.d0_sq)).bits();
+            let inside = (self.active & Lane::less(ss, self.params.d0_sq)).bits();
             if inside == 0 {
                 continue;
             }
             let ds = Lane::sqrt(ss);
             self.near[s] = ds;
-            while inside != 0 {
-                let l = inside.trailing_zeros() as usize;
-                inside &= inside - 1;
-                d[m] = ds.0[l];
-                lanes[m] = l as u32;
-                slots[m] = s as u32;
-                m += 1;
-                if m == W {
-                    self.packed_repulsions(&d, &lanes, &slots, W);
-                    m = 0;
-                }
+            let k = compress::<K, W, { 2 * MAX_LANES }>(&ds.0, inside, &mut d, &mut lanes, m);
+            slots[m..m + W].copy_from_slice(&[s as u32; W]);
+            m += k;
+            if m >= W {
+                self.packed_repulsions(first(&d), first(&lanes), first(&slots), W);
+                d.copy_within(W..2 * W, 0);
+                lanes.copy_within(W..2 * W, 0);
+                slots.copy_within(W..2 * W, 0);
+                m -= W;
             }
         }
         if m > 0 {
             // The free places repeat the first entry, so that every entry is a distance inside
-            // some lane's field (zeros would take the repulsion's overflow branch); their
+            // some lane's field (others could take the repulsion's overflow branch); their
             // results are dropped.
             for k in m..W {
                 d[k] = d[0];
                 lanes[k] = lanes[0];
             }
-            self.packed_repulsions(&d, &lanes, &slots, m);
+            self.packed_repulsions(first(&d), first(&lanes), first(&slots), m);
         }
     }
 
