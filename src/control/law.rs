@@ -691,7 +691,8 @@ fn inter_uav_repulsion<T: Lane>(
     if p.inter_uav {
         let xi = x[i];
         for (j, (r, &xj)) in r.zip(x).enumerate() {
-            if j == i {
+            // Beyond p0 in every lane the pair adds exactly nothing ([`inter_uav`]'s own test).
+            if j == i || r.greater_eq(p.p0).all() {
                 continue;
             }
             let a = inter_uav(p, r);
