@@ -266,11 +266,28 @@ macro_rules! params_fields {
     };
 }
 
-/// Sets lane `k` of every real field of `packed` that differs across the lanes of `lp` to
-/// lane `lanes[k]` of `lp`. Bit `b` of `uniform` set says that the `b`-th real field (in
-/// [`params_fields`] order) holds one value in every lane ([`uniform_fields`]): `packed` holds
-/// it already (a copy of `lp`), and it needs no permute. A sweep over the weights leaves all but
-/// three fields the same in every lane, none of them read by the repulsion.
+/// The real fields of `Params` that [`repulsion`] reads, the only ones a packed batch needs
+/// (`packing_moves_every_field_the_repulsion_reads` fails if one is missing).
+macro_rules! repulsion_fields {
+    ($m:ident) => {
+        $m!(
+            [d0, d_eps, inv_d0, ln_d0, beta, m, ln_m, inv_mass, ln_mass, a_cap, ln_a_cap],
+            []
+        )
+    };
+}
+
+/// Bits `0..n` set for the `n` fields of a field list.
+macro_rules! all_bits {
+    ([$($r:ident),*], [$($s:ident),*]) => {
+        u64::MAX >> (64 - [$(stringify!($r)),*].len())
+    };
+}
+
+/// Sets lane `k` of every [`repulsion_fields`] field of `packed` that differs across the lanes
+/// of `lp` to lane `lanes[k]` of `lp`. Bit `b` of `uniform` set says that the `b`-th of those
+/// fields holds one value in every lane ([`uniform_fields`]): `packed` holds it already (a copy
+/// of `lp`), and it needs no permute. A sweep over the weights varies none of them.
 #[inline(always)]
 fn pack_params<K: Kernels, const W: usize>(
     packed: &mut Params<F32s<W, K>>,
@@ -290,11 +307,14 @@ fn pack_params<K: Kernels, const W: usize>(
             let _ = bit;
         }};
     }
-    params_fields!(repack)
+    if uniform == repulsion_fields!(all_bits) {
+        return;
+    }
+    repulsion_fields!(repack)
 }
 
-/// Bit `b` set where the `b`-th real field of `lp` (in [`params_fields`] order) holds the same
-/// bits in every lane (see [`pack_params`]).
+/// Bit `b` set where the `b`-th [`repulsion_fields`] field of `lp` holds the same bits in every
+/// lane (see [`pack_params`]).
 fn uniform_fields<K: Kernels, const W: usize>(lp: &Params<F32s<W, K>>) -> u64 {
     macro_rules! scan {
         ([$($r:ident),*], [$($s:ident),*]) => {{
@@ -312,7 +332,7 @@ fn uniform_fields<K: Kernels, const W: usize>(lp: &Params<F32s<W, K>>) -> u64 {
             bits
         }};
     }
-    params_fields!(scan)
+    repulsion_fields!(scan)
 }
 
 /// The lane runner's source for the law: the distance table and the repulsions formed ahead
@@ -916,7 +936,75 @@ fn next_phase(phase: u32, period: u32) -> u32 {
 
 #[cfg(test)]
 mod tests {
-    use super::next_phase;
+    use super::*;
+    use crate::model::{ControllerConfig, PhysParams, Repulsion, SimSettings};
+
+    /// Each real field of `Params` varied across four lanes alone, the entries of a packed
+    /// batch taking other lanes' parameters, at distances that reach the clamp at d_eps, the
+    /// log-space branch (capped and not), the cap, an uncapped value and the field's edge: every packed
+    /// repulsion equals that lane's own; a field outside [`repulsion_fields`] changes no
+    /// repulsion (so the list misses none the repulsion reads), and each listed field changes
+    /// some (so these inputs would show a missing one).
+    #[test]
+    fn packing_moves_every_field_the_repulsion_reads() {
+        type L = F32s<4, Portable>;
+        macro_rules! names {
+            ([$($r:ident),*], [$($s:ident),*]) => {
+                [$(stringify!($r)),*]
+            };
+        }
+        let listed = repulsion_fields!(names);
+        let mut shown = std::collections::BTreeSet::new();
+        for law in [Repulsion::Improved, Repulsion::Conventional] {
+            let c = ControllerConfig {
+                repulsion: law,
+                ..ControllerConfig::default()
+            };
+            let usual = Params::<f32>::new(&SimSettings::default(), &PhysParams::default(), &c);
+            // A tiny gain under a far cap: the clamp at d_eps and the log-space branch then
+            // give uncapped values, where the gain and the mass show.
+            let mut uncapped = usual;
+            (uncapped.m, uncapped.ln_m) = (1e-20, 1e-20f32.ln());
+            (uncapped.a_cap, uncapped.ln_a_cap) = (1e30, 1e30f32.ln());
+            for base in [usual, uncapped] {
+                let dists = [base.d_eps * 0.5, 0.05, 0.3, 2.5, 0.98 * base.d0];
+                let lanes = [3u32, 0, 2, 1];
+                macro_rules! each_field {
+                    ([$($r:ident),*], [$($s:ident),*]) => {$({
+                        let name = stringify!($r);
+                        let mut lp: Params<L> = splat_params(&base);
+                        for l in 0..4 {
+                            lp.$r.0[l] = base.$r * (1.0 - 0.01 * l as f32);
+                        }
+                        let mut packed = lp;
+                        pack_params(&mut packed, &lp, &lanes, uniform_fields(&lp));
+                        for turn in 0..dists.len() {
+                            let d: [f32; 4] =
+                                std::array::from_fn(|k| dists[(k + turn) % dists.len()]);
+                            let got = repulsion(&packed, F32s::new(d));
+                            for k in 0..4 {
+                                let mut own = base;
+                                own.$r = lp.$r.0[lanes[k] as usize];
+                                let want = repulsion(&own, d[k]);
+                                let at = format!("{law:?}: field {name} at d = {}", d[k]);
+                                assert_eq!(got.0[k].to_bits(), want.to_bits(), "{at}");
+                                if want.to_bits() != repulsion(&base, d[k]).to_bits() {
+                                    assert!(listed.contains(&name), "{at}: read, not listed");
+                                    shown.insert(name);
+                                }
+                            }
+                        }
+                    })*};
+                }
+                params_fields!(each_field);
+            }
+        }
+        let unseen: Vec<_> = listed.iter().filter(|n| !shown.contains(*n)).collect();
+        assert!(
+            unseen.is_empty(),
+            "listed fields these inputs never show: {unseen:?}"
+        );
+    }
 
     #[test]
     fn counted_phases_are_the_step_modulo_the_period() {
