@@ -667,8 +667,9 @@ impl<'a, K: Kernels, const W: usize> Group<'a, K, W> {
 
     /// Fills `rep` for the state `s_obs` measured: the (lane, UAV, obstacle) triples inside a
     /// field are packed `W` to a vector, with each lane's parameters moved along, so that the
-    /// exp and ln of [`repulsion`] run on full vectors (on the standard fields about two of the
-    /// eight lanes are inside a field where one is). Each value is `repulsion` of its own
+    /// exp and ln of [`repulsion`] run on full vectors (on the standard fields about 3.6 of the
+    /// 16 lanes are inside a field where one is; a slot's are appended at once, [`compress`]).
+    /// Each value is `repulsion` of its own
     /// lane's parameters and distance, as the law would form it there, bit for bit. Inlined
     /// so that it compiles with the runner's instruction set.
     #[inline(always)]
