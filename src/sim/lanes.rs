@@ -669,9 +669,9 @@ impl<'a, K: Kernels, const W: usize> Group<'a, K, W> {
     /// field are packed `W` to a vector, with each lane's parameters moved along, so that the
     /// exp and ln of [`repulsion`] run on full vectors (on the standard fields about 3.6 of the
     /// 16 lanes are inside a field where one is; a slot's are appended at once, [`compress`]).
-    /// Each value is `repulsion` of its own
-    /// lane's parameters and distance, as the law would form it there, bit for bit. Inlined
-    /// so that it compiles with the runner's instruction set.
+    /// Each value is `repulsion` of its own lane's parameters and distance, as the law would
+    /// form it there, bit for bit. Inlined so that it compiles with the runner's instruction
+    /// set.
     #[inline(always)]
     fn form_repulsions(&mut self) {
         // The entries of one slot are appended whole (up to W at once), so the buffers hold
