@@ -186,7 +186,7 @@ pub fn fly<'a>(
             return unsafe { fly_avx2(job, next, done) };
         }
     }
-    run::<Portable, { LaneIsa::Portable.lanes() }>(job, next, done)
+    sized::<Portable, { LaneIsa::Portable.lanes() }>(job, next, done)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -196,7 +196,7 @@ fn fly_avx512<'a>(
     next: &mut dyn FnMut() -> Option<LaneEpisode<'a>>,
     done: &mut dyn FnMut(usize, EpisodeSummary),
 ) -> Occupancy {
-    run::<Avx512, { LaneIsa::Avx512.lanes() }>(job, next, done)
+    sized::<Avx512, { LaneIsa::Avx512.lanes() }>(job, next, done)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -206,7 +206,7 @@ fn fly_avx2<'a>(
     next: &mut dyn FnMut() -> Option<LaneEpisode<'a>>,
     done: &mut dyn FnMut(usize, EpisodeSummary),
 ) -> Occupancy {
-    run::<Avx2, { LaneIsa::Avx2.lanes() }>(job, next, done)
+    sized::<Avx2, { LaneIsa::Avx2.lanes() }>(job, next, done)
 }
 
 /// `Params` fields that hold a real value (one per lane) and the switches every lane shares.
@@ -673,7 +673,7 @@ impl<'a, K: Kernels, const W: usize> Group<'a, K, W> {
     /// form it there, bit for bit. Inlined so that it compiles with the runner's instruction
     /// set.
     #[inline(always)]
-    fn form_repulsions(&mut self) {
+    fn form_repulsions(&mut self, n_slots: usize) {
         // The entries of one slot are appended whole (up to W at once), so the buffers hold
         // two batches; a full batch leaves from the front and the rest moves down.
         const { assert!(W <= MAX_LANES) };
@@ -681,7 +681,7 @@ impl<'a, K: Kernels, const W: usize> Group<'a, K, W> {
         let mut lanes = [0u32; 2 * MAX_LANES];
         let mut slots = [0u32; 2 * MAX_LANES];
         let mut m = 0;
-        for s in 0..self.rep.len() {
+        for s in 0..n_slots {
             let ss = self.s_obs[s];
             let inside = (self.active & Lane::less(ss, self.params.d0_sq)).bits();
             if inside == 0 {
@@ -782,17 +782,39 @@ impl<'a, K: Kernels, const W: usize> Group<'a, K, W> {
     }
 }
 
-/// The lane runner for `W` lanes (see [`fly`]).
+/// The swarm and field sizes the runner is also compiled for with every length fixed: the
+/// paper's four UAVs among the five obstacles of the built-in random fields (standard and
+/// dense). Other sizes fly the same code with the lengths read at run time.
+const FIXED_SIZES: (usize, usize) = (4, 5);
+
+/// The lane runner for `W` lanes (see [`fly`]), compiled for [`FIXED_SIZES`] and for any
+/// size.
 #[inline(always)]
-fn run<'a, K: Kernels, const W: usize>(
+fn sized<'a, K: Kernels, const W: usize>(
     job: &LaneJob<'a>,
     next: &mut dyn FnMut() -> Option<LaneEpisode<'a>>,
     done: &mut dyn FnMut(usize, EpisodeSummary),
 ) -> Occupancy {
-    let mut occ = Occupancy::default();
     let Some(first) = next() else {
-        return occ;
+        return Occupancy::default();
     };
+    if (job.x0.len(), first.obstacles.len()) == FIXED_SIZES {
+        run::<K, W, { FIXED_SIZES.0 }, { FIXED_SIZES.1 }>(job, first, next, done)
+    } else {
+        run::<K, W, 0, 0>(job, first, next, done)
+    }
+}
+
+/// The lane runner for `W` lanes with `N` UAVs among `O` obstacles (`N` = 0: the job's sizes;
+/// see [`fly`]).
+#[inline(always)]
+fn run<'a, K: Kernels, const W: usize, const N: usize, const O: usize>(
+    job: &LaneJob<'a>,
+    first: LaneEpisode<'a>,
+    next: &mut dyn FnMut() -> Option<LaneEpisode<'a>>,
+    done: &mut dyn FnMut(usize, EpisodeSummary),
+) -> Occupancy {
+    let mut occ = Occupancy::default();
     let mut g = Group::<K, W>::new(job, &first);
     g.start(0, first);
     for l in 1..W {
@@ -800,8 +822,16 @@ fn run<'a, K: Kernels, const W: usize>(
             g.start(l, e);
         }
     }
-    let n = g.n;
-    let pairs = g.pair_min.len();
+    // With the sizes fixed (N UAVs, O obstacles, 0: as the job has them) every slice below
+    // has a length the compiler knows, so the short loops over UAVs and obstacles are laid
+    // out flat and their bounds checks go.
+    let n = if N > 0 { N } else { g.n };
+    let n_obs = if N > 0 { O } else { g.n_obs };
+    let pairs = n * n.saturating_sub(1) / 2;
+    assert!(
+        n == g.n && n_obs == g.n_obs,
+        "the runner's sizes are the job's"
+    );
     // Lanes whose episode ended in the law (numeric fault): refilled before the next checks.
     let mut refill = [false; W];
     loop {
@@ -823,23 +853,42 @@ fn run<'a, K: Kernels, const W: usize>(
             g.place_obstacles();
             let meas = measure(
                 &g.params,
-                &g.x,
-                &g.obstacles,
+                &g.x[..n],
+                &g.obstacles[..n_obs],
                 g.radius,
                 &g.formation.desired[..pairs],
-                &mut g.pair_min,
-                &mut g.pair_max,
-                &mut g.d_uav,
-                &mut g.s_obs,
+                &mut g.pair_min[..pairs],
+                &mut g.pair_max[..pairs],
+                &mut g.d_uav[..n * n],
+                &mut g.s_obs[..n * n_obs],
             );
             g.min_clear = lower(g.min_clear, meas.smallest_gap);
-            let (hit, code) = first_contact(&g.params, n, &g.obstacles, &g.s_obs, &g.d_uav, &meas);
+            let (hit, code) = first_contact(
+                &g.params,
+                n,
+                &g.obstacles[..n_obs],
+                &g.s_obs[..n * n_obs],
+                &g.d_uav[..n * n],
+                &meas,
+            );
             let k = Tag32::<W, u32, K>::from_codes(g.k);
-            let arrived = check_arrival(&g.params, k, &g.x, &g.formation.targets, &mut g.arrival);
+            let arrived = check_arrival(
+                &g.params,
+                k,
+                &g.x[..n],
+                &g.formation.targets[..n],
+                &mut g.arrival[..n],
+            );
             let timeout = Mask32::<W, K>::from_fn(|l| g.k[l] >= job.max_steps);
             let trapped = if first_pass {
                 let due = g.trap_due();
-                trap_check(&g.params, due, &g.x, &g.formation.targets, &mut g.trap_ref)
+                trap_check(
+                    &g.params,
+                    due,
+                    &g.x[..n],
+                    &g.formation.targets[..n],
+                    &mut g.trap_ref[..n],
+                )
             } else {
                 Mask32::splat(false)
             };
@@ -877,27 +926,27 @@ fn run<'a, K: Kernels, const W: usize>(
         occ.used += (0..W).filter(|&l| active.lane(l)).count() as u64;
 
         let tick = g.stall_tick();
-        g.form_repulsions();
+        g.form_repulsions(n * n_obs);
         let table = Packed {
             table: Table {
-                s_obs: &g.s_obs,
-                d_uav: &g.d_uav,
+                s_obs: &g.s_obs[..n * n_obs],
+                d_uav: &g.d_uav[..n * n],
                 n,
-                n_obs: g.n_obs,
+                n_obs,
             },
-            near: &g.near,
-            rep: &g.rep,
+            near: &g.near[..n * n_obs],
+            rep: &g.rep[..n * n_obs],
         };
         let entered = &mut g.entered;
         let fault = control_law_lanes(
             &g.params,
             &g.formation,
-            &g.obstacles,
-            &g.x,
-            &g.v,
-            &mut g.mem,
+            &g.obstacles[..n_obs],
+            &g.x[..n],
+            &g.v[..n],
+            &mut g.mem[..n],
             tick,
-            &mut g.u,
+            &mut g.u[..n],
             &table,
             |i, m| entered[i] = m,
         )
@@ -917,8 +966,8 @@ fn run<'a, K: Kernels, const W: usize>(
             }
         }
         g.err_int += formation_error_share(&g.params, &meas);
-        accumulate_effort(&g.params, &g.u, &mut g.effort);
-        integrate(&g.params, &mut g.x, &mut g.v, &g.u);
+        accumulate_effort(&g.params, &g.u[..n], &mut g.effort);
+        integrate(&g.params, &mut g.x[..n], &mut g.v[..n], &g.u[..n]);
         g.advance_clock();
     }
 }
