@@ -43,7 +43,7 @@ pub trait Real: Float + Debug + Default + Send + Sync + AddAssign + SubAssign + 
     /// `x^y` for `x > 0`: [`exp_ln::powf_f32`] for `f32`, `std` for `f64`.
     fn powf_shared(self, y: Self) -> Self;
     /// The bound `b` with `s < b` exactly when `s.sqrt() < self`, for every `s >= 0` and NaN
-    /// ([`sqrt_bound`]): a distance compared only against `self` can be compared squared.
+    /// (the `sqrt_bound!` macro): a distance compared only against `self` can be compared squared.
     fn sqrt_bound(self) -> Self;
 }
 

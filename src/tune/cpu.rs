@@ -1,8 +1,8 @@
 //! The CPU backend: every episode of a [`Job`] on a rayon pool, each by the core f32 step
-//! ([`run_episode`] with the [`Lean`] observer, i.e. exactly [`episode_f32`]), either one
-//! episode at a time (scalar) or in SIMD lanes ([`crate::sim::lanes`], the default: the widest
-//! instruction set the CPU runs, or the one `SWARMFIELD_CPU_ISA` names), with the same results
-//! bit for bit.
+//! ([`run_episode`](crate::sim::run_episode) with the [`Lean`] observer, i.e. exactly
+//! [`episode_f32`]), either one episode at a time (scalar) or in SIMD lanes
+//! ([`crate::sim::lanes`], the default: the widest instruction set the CPU runs, or the one
+//! `SWARMFIELD_CPU_ISA` names), with the same results bit for bit.
 //!
 //! Fast the plain way: per-candidate `Params` and per-field obstacles are converted once per job,
 //! each rayon task reuses one [`Scratch`] (no allocation in the step loop), episodes stop at
