@@ -749,17 +749,20 @@ impl<'a, K: Kernels, const W: usize> Group<'a, K, W> {
     /// [`trap_due`](crate::sim::episode::trap_due) per lane, from the phase counters.
     #[inline(always)]
     fn trap_due(&self) -> Mask32<W, K> {
-        let period = self.job.trap_steps;
-        Mask32::from_fn(|l| self.k[l] != 0 && period != 0 && self.trap_phase[l] == 0)
+        if self.job.trap_steps == 0 {
+            return Mask32::splat(false);
+        }
+        at_cycle_start(&self.k, &self.trap_phase)
     }
 
     /// [`stall_checkpoint`](crate::control::law::stall_checkpoint) per lane, from the phase counters.
     #[inline(always)]
     fn stall_tick(&self) -> Mask32<W, K> {
         let p = &self.first;
-        Mask32::from_fn(|l| {
-            p.stall_fallback && self.k[l] > 0 && p.stall_steps != 0 && self.stall_phase[l] == 0
-        })
+        if !p.stall_fallback || p.stall_steps == 0 {
+            return Mask32::splat(false);
+        }
+        at_cycle_start(&self.k, &self.stall_phase)
     }
 
     /// Moves each lane's obstacles to where they stand at that lane's step: the scalar
@@ -833,20 +836,22 @@ fn run<'a, K: Kernels, const W: usize, const N: usize, const O: usize>(
         "the runner's sizes are the job's"
     );
     // Lanes whose episode ended in the law (numeric fault): refilled before the next checks.
-    let mut refill = [false; W];
+    let mut refill = Mask32::<W, K>::splat(false);
     loop {
         // The checks of step k (measure, collision, arrival, timeout, trap), repeated for
         // lanes that took a new episode at step 0; a repeat changes nothing in the others
         // (the measurement is the same, arrival and extremes are idempotent, and the trap test,
         // never due at step 0, runs once).
-        for l in 0..W {
-            if refill[l] {
-                crate::real::cold_path();
-                refill[l] = false;
-                if let Some(e) = next() {
-                    g.start(l, e);
+        if refill.any() {
+            crate::real::cold_path();
+            for l in 0..W {
+                if refill.lane(l) {
+                    if let Some(e) = next() {
+                        g.start(l, e);
+                    }
                 }
             }
+            refill = Mask32::splat(false);
         }
         let mut first_pass = true;
         let meas = loop {
@@ -937,7 +942,7 @@ fn run<'a, K: Kernels, const W: usize, const N: usize, const O: usize>(
             near: &g.near[..n * n_obs],
             rep: &g.rep[..n * n_obs],
         };
-        let entered = &mut g.entered;
+        let entered = &mut g.entered[..n];
         let fault = control_law_lanes(
             &g.params,
             &g.formation,
@@ -952,24 +957,33 @@ fn run<'a, K: Kernels, const W: usize, const N: usize, const O: usize>(
         )
         .unwrap_or(Mask32::splat(true))
             & active;
-        for i in 0..n {
-            g.escaped[i] = g.escaped[i] | (g.entered[i] & !fault);
+        for (e, &m) in g.escaped[..n].iter_mut().zip(&g.entered[..n]) {
+            *e = *e | (m & !fault);
         }
         if fault.any() {
             crate::real::cold_path();
-            for (l, r) in refill.iter_mut().enumerate() {
+            for l in 0..W {
                 if fault.lane(l) {
                     let (slot, summary) = g.finish(l, Outcome::NumericFault, None);
                     done(slot, summary);
-                    *r = true;
                 }
             }
+            refill = fault;
         }
         g.err_int += formation_error_share(&g.params, &meas);
         accumulate_effort(&g.params, &g.u[..n], &mut g.effort);
         integrate(&g.params, &mut g.x[..n], &mut g.v[..n], &g.u[..n]);
         g.advance_clock();
     }
+}
+
+/// The lanes past step 0 whose phase is 0, by vector compares (a per-lane loop of these tests
+/// is not vectorized).
+#[inline(always)]
+fn at_cycle_start<K: Kernels, const W: usize>(k: &[u32; W], phase: &[u32; W]) -> Mask32<W, K> {
+    let k = Tag32::<W, u32, K>::from_codes(*k);
+    let phase = Tag32::<W, u32, K>::from_codes(*phase);
+    phase.is(0) & !k.is(0)
 }
 
 /// The phase after `phase` in a cycle of `period` steps (`k mod period` one step on); 0

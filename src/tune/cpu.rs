@@ -441,7 +441,7 @@ mod tests {
             .collect();
         // Damped and undamped, slow and fast gains: arrivals, collisions and traps of many
         // lengths, so lanes are refilled at different steps.
-        let candidates: Vec<Candidate> = (0..7)
+        let mut candidates: Vec<Candidate> = (0..7)
             .map(|c| {
                 Candidate::new(
                     c,
@@ -453,6 +453,20 @@ mod tests {
                 )
             })
             .collect();
+        // A gain no scenario check would pass (infinite in f32): its control is not finite at
+        // once, so its lanes end in the law (numeric fault) and are refilled before the next
+        // step's checks.
+        candidates.insert(
+            3,
+            Candidate::new(
+                7,
+                Weights {
+                    wp: 1e300,
+                    wv: 1.0,
+                    wc: 0.5,
+                },
+            ),
+        );
         let job = Job {
             scenario: &sc,
             candidates: &candidates,
@@ -469,6 +483,13 @@ mod tests {
         assert!(
             outcomes.len() >= 2,
             "the job should end in several ways: {outcomes:?}"
+        );
+        let fault = crate::sim::Outcome::NumericFault.code();
+        let faulted = want.chunks(12).filter(|r| r[0] == fault).count();
+        assert_eq!(
+            faulted,
+            fields.len(),
+            "the overflowing candidate faults on every field"
         );
         // Word 10, the control effort, is compared too: every episode that flew has some.
         assert!(want
