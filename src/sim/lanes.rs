@@ -8,8 +8,9 @@
 //! only the tail of a job leaves lanes empty. Each episode's numbers depend only on the episode
 //! (lanes never mix), so the results do not depend on which lane or group flew it.
 //!
-//! The hot loop is compiled once per instruction set and chosen at run time ([`LaneIsa`]):
-//! AVX-512 (16 lanes), AVX2 (16), SSE2 (4, every x86-64) and NEON (4, every aarch64). With AVX2
+//! The hot loop is compiled for each instruction set, chosen at run time ([`LaneIsa`]): AVX-512
+//! (16 lanes), AVX2 (16), SSE2 (4, every x86-64) and NEON (4, every aarch64); each once for any
+//! size and once for the built-in sizes with every length fixed ([`FIXED_SIZES`]). With AVX2
 //! the lane operations are the AVX2 kernels ([`Avx2`]: each value two 256-bit registers, so
 //! the per-step bookkeeping of loops and indices is shared by twice the lanes); elsewhere they
 //! are plain per-lane loops that the compiler turns into that set's vector code (with AVX-512,
