@@ -832,6 +832,9 @@ fn run<'a, K: Kernels, const W: usize, const N: usize, const O: usize>(
     let n = if N > 0 { N } else { g.n };
     let n_obs = if N > 0 { O } else { g.n_obs };
     let pairs = n * n.saturating_sub(1) / 2;
+    // (UAV, obstacle) slots and (UAV, UAV) entries of the distance tables.
+    let slots = n * n_obs;
+    let n_sq = n * n;
     assert!(
         n == g.n && n_obs == g.n_obs,
         "the runner's sizes are the job's"
@@ -865,16 +868,16 @@ fn run<'a, K: Kernels, const W: usize, const N: usize, const O: usize>(
                 &g.formation.desired[..pairs],
                 &mut g.pair_min[..pairs],
                 &mut g.pair_max[..pairs],
-                &mut g.d_uav[..n * n],
-                &mut g.s_obs[..n * n_obs],
+                &mut g.d_uav[..n_sq],
+                &mut g.s_obs[..slots],
             );
             g.min_clear = lower(g.min_clear, meas.smallest_gap);
             let (hit, code) = first_contact(
                 &g.params,
                 n,
                 &g.obstacles[..n_obs],
-                &g.s_obs[..n * n_obs],
-                &g.d_uav[..n * n],
+                &g.s_obs[..slots],
+                &g.d_uav[..n_sq],
                 &meas,
             );
             let k = Tag32::<W, u32, K>::from_codes(g.k);
@@ -932,16 +935,16 @@ fn run<'a, K: Kernels, const W: usize, const N: usize, const O: usize>(
         occ.used += (0..W).filter(|&l| active.lane(l)).count() as u64;
 
         let tick = g.stall_tick();
-        g.form_repulsions(n * n_obs);
+        g.form_repulsions(slots);
         let table = Packed {
             table: Table {
-                s_obs: &g.s_obs[..n * n_obs],
-                d_uav: &g.d_uav[..n * n],
+                s_obs: &g.s_obs[..slots],
+                d_uav: &g.d_uav[..n_sq],
                 n,
                 n_obs,
             },
-            near: &g.near[..n * n_obs],
-            rep: &g.rep[..n * n_obs],
+            near: &g.near[..slots],
+            rep: &g.rep[..slots],
         };
         let entered = &mut g.entered[..n];
         let fault = control_law_lanes(
