@@ -74,6 +74,7 @@ pub struct Comm {
 #[serde(deny_unknown_fields)]
 pub struct LinkLoss {
     /// The edge's two UAVs, numbered from 1 as in the scenario's `[[uav]]` list.
+    #[serde(deserialize_with = "crate::model::arrays::exact")]
     pub uavs: [u32; 2],
     /// Probability that a message on this edge (either direction) is lost at a step (-), in
     /// [0, 1]; it replaces `comm.loss` on this edge. 1 removes the edge.
@@ -85,6 +86,7 @@ pub struct LinkLoss {
 #[serde(default, deny_unknown_fields)]
 pub struct Wind {
     /// Constant part `[ax, ay]` (m/s^2), each component within +-1e3. Default [0, 0].
+    #[serde(deserialize_with = "crate::model::arrays::exact")]
     pub mean: [f64; 2],
     /// Stationary sigma of the Ornstein-Uhlenbeck gust, per axis (m/s^2), in [0, 1e3].
     /// Default 0.

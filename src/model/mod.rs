@@ -1,5 +1,6 @@
 //! The model: communication graph and the numeric parameters of the controller and simulator.
 
+pub mod arrays;
 pub mod disturbance;
 pub mod formation;
 pub mod graph;

@@ -98,5 +98,6 @@ pub struct ObstacleFile {
     pub speed: Option<f64>,
     /// With `velocity`: the box `[[x_min, y_min], [x_max, y_max]]` (m) inside which the centre
     /// bounces (specular reflection at each wall); it must hold `center`.
+    #[serde(default, deserialize_with = "crate::model::arrays::exact_opt")]
     pub bounce: Option<[Point; 2]>,
 }

@@ -41,7 +41,10 @@ pub struct FieldSpec {
     /// obstacle drifts at a speed uniform in the range, in a uniform direction, and bounces
     /// inside `[region_min, region_max]` (docs/model.md "Obstacle motion"). Default [0, 0]:
     /// the obstacles stand still.
-    #[serde(skip_serializing_if = "is_still")]
+    #[serde(
+        skip_serializing_if = "is_still",
+        deserialize_with = "crate::model::arrays::exact"
+    )]
     pub obstacle_speed: [f64; 2],
 }
 
