@@ -76,7 +76,10 @@ pub enum Command {
 pub fn main() -> ExitCode {
     reset_sigpipe();
     quiet_mesa();
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => return parse_failure(e),
+    };
     std::panic::set_hook(Box::new(report_panic));
     // A panic is a bug, never an expected outcome: one line (from the hook) and exit 70
     // (EX_SOFTWARE) instead of a backtrace and 101. Files already written stay written.
@@ -88,6 +91,56 @@ pub fn main() -> ExitCode {
         }
         Err(_) => ExitCode::from(70),
     }
+}
+
+/// A command line clap did not take: `--help` and `--version` are printed to stdout (exit 0,
+/// or 1 with one line when stdout cannot take them); every rejection is one `error:` line on
+/// stderr (clap's tip folded into it, no usage block) and exit 2.
+fn parse_failure(e: clap::Error) -> ExitCode {
+    use clap::error::ErrorKind;
+    match e.kind() {
+        ErrorKind::DisplayHelp | ErrorKind::DisplayVersion => {
+            let text = e.render().to_string();
+            match self::io::write_out(format_args!("{text}")) {
+                Ok(()) => ExitCode::SUCCESS,
+                Err(err) => {
+                    note!("error: {err}");
+                    ExitCode::from(err.exit_code())
+                }
+            }
+        }
+        _ => {
+            note!("error: {}", one_line_of_clap(&e));
+            ExitCode::from(2)
+        }
+    }
+}
+
+/// Clap's message in one line: its `error:` line with the lines under it (possible values,
+/// tips) appended in brackets; the usage block and the `--help` hint are left out.
+fn one_line_of_clap(e: &clap::Error) -> String {
+    use clap::error::ErrorKind;
+    if e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand {
+        return "give a subcommand (run, compare, reproduce, validate, sweep, robustness, merge, devices, consistency, completions, man); see swarmfield --help".into();
+    }
+    let text = e.render().to_string();
+    let mut lines = text.lines().map(str::trim).filter(|l| !l.is_empty());
+    let head = lines
+        .next()
+        .unwrap_or("the command line was not understood")
+        .trim_start_matches("error:")
+        .trim()
+        .to_string();
+    let tips: Vec<&str> = lines
+        .take_while(|l| !l.starts_with("Usage:") && !l.starts_with("For more information"))
+        .map(|l| l.strip_prefix("tip:").map_or(l, str::trim))
+        .collect();
+    let line = if tips.is_empty() {
+        head
+    } else {
+        format!("{head} ({})", tips.join("; "))
+    };
+    swarmfield::error::one_line(&line).into_owned()
 }
 
 /// The panic hook: one line naming the place (the first panic only: worker threads may panic
@@ -158,19 +211,51 @@ mod tests {
     /// past the checks of the input.
     fn first_error_line(args: &[&str]) -> Option<(String, i32)> {
         match Cli::try_parse_from(args) {
-            Err(e) => {
-                let line = e
-                    .render()
-                    .to_string()
-                    .lines()
-                    .next()
-                    .unwrap_or("")
-                    .to_string();
-                Some((line, e.exit_code()))
-            }
+            Err(e) => Some((format!("error: {}", one_line_of_clap(&e)), e.exit_code())),
             Ok(cli) => dispatch(cli.command)
                 .err()
                 .map(|e| (e.to_string(), i32::from(e.exit_code()))),
+        }
+    }
+
+    #[test]
+    fn clap_rejections_are_one_line_naming_the_flag_and_what_is_allowed() {
+        let cases: [(&[&str], &[&str]); 5] = [
+            (
+                &["swarmfield", "sweep", "--fields", "x"],
+                &["--fields", "whole number"],
+            ),
+            (
+                &["swarmfield", "sweep", "--feilds", "3"],
+                &["--feilds", "--fields"],
+            ),
+            (
+                &[
+                    "swarmfield",
+                    "robustness",
+                    "--controller",
+                    "bogus",
+                    "--vary",
+                    "params.d0=3",
+                    "--out",
+                    "x",
+                ],
+                &["bogus", "possible values", "iapf-optimal"],
+            ),
+            (&["swarmfield", "run", "--nope"], &["--nope"]),
+            (&["swarmfield"], &["subcommand", "sweep"]),
+        ];
+        for (args, needles) in cases {
+            let e = Cli::try_parse_from(args).unwrap_err();
+            assert_eq!(e.exit_code(), 2, "{args:?}");
+            let line = one_line_of_clap(&e);
+            assert!(
+                !line.contains('\n') && !line.contains("Usage"),
+                "{args:?}: {line}"
+            );
+            for n in needles {
+                assert!(line.contains(n), "{args:?}: `{line}` lacks `{n}`");
+            }
         }
     }
 
