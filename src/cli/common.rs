@@ -4,6 +4,7 @@ use super::io::note;
 use clap::{Args, ValueEnum};
 use std::path::{Path, PathBuf};
 use swarmfield::error::{one_line, Error, Result};
+use swarmfield::output::rundir::RunDir;
 use swarmfield::output::weights;
 use swarmfield::scenario::{Preset, Scenario};
 
@@ -20,6 +21,12 @@ pub struct ScenarioArgs {
     /// Weights file (e.g. a sweep's best.toml: [controller] wp, wv, wc) overriding the weights.
     #[arg(long, value_name = "FILE")]
     pub weights: Option<PathBuf>,
+}
+
+/// Opens (creating it) and locks the `--out` directory for the rest of the command
+/// ([`RunDir`]): a second process on the same directory is refused in one line.
+pub fn lock_out(dir: Option<&Path>) -> Result<Option<RunDir>> {
+    dir.map(RunDir::open).transpose()
 }
 
 /// Loads a scenario file, or the built-in paper scenario without one; prints loader warnings.

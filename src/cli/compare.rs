@@ -6,7 +6,6 @@ use clap::{Args, ValueEnum};
 use std::path::PathBuf;
 use swarmfield::error::Result;
 use swarmfield::output::compare::{compare_csv, compare_markdown, CompareRow};
-use swarmfield::output::ensure_dir;
 use swarmfield::output::files::{write_atomic, write_resolved_scenario, RESOLVED_SCENARIO};
 use swarmfield::output::metrics::MetricsDoc;
 use swarmfield::report::text::compare_table;
@@ -60,8 +59,8 @@ pub fn run(a: CompareArgs) -> Result<()> {
     let (c1, c2) = (a.reward.c1, a.reward.c2);
     let docs: Vec<MetricsDoc> = rows.iter().map(|r| r.doc(c1, c2)).collect();
     let json = || serde_json::to_string_pretty(&docs).expect("json");
+    let _out = super::common::lock_out(a.out.as_deref())?;
     if let Some(dir) = &a.out {
-        ensure_dir(dir)?;
         let text = json() + "\n";
         write_atomic(&dir.join("compare.json"), |w| w.write_all(text.as_bytes()))?;
         let csv = compare_csv(&rows, c1, c2);

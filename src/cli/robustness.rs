@@ -56,6 +56,10 @@ pub struct RobustnessArgs {
     /// Overwrite a study already in --out.
     #[arg(long, conflicts_with = "resume")]
     pub force: bool,
+    /// With --resume: continue even though the earlier cells came from another backend (CPU vs
+    /// GPU, or another GPU adapter); robustness.json then names each backend in order.
+    #[arg(long, requires = "resume")]
+    pub force_backend: bool,
     #[command(flatten)]
     pub compute: BackendArgs,
     #[command(flatten)]
@@ -138,7 +142,7 @@ pub fn run(a: RobustnessArgs) -> Result<()> {
     let mut keys: Vec<SettingKey> = plan.grid.axes.iter().map(|x| x.key).collect();
     keys.extend(plan.seed_key());
     let sc: &Scenario = &plan.controllers[0].scenario;
-    swarmfield::output::ensure_dir(&a.out)?;
+    let _out = swarmfield::output::rundir::RunDir::open(&a.out)?;
     let mut flown = sc.clone();
     flown.random_field = Some(plan.field_spec.clone());
     swarmfield::output::files::write_resolved_scenario(&a.out, &flown)?;
@@ -174,6 +178,7 @@ pub fn run(a: RobustnessArgs) -> Result<()> {
         out: Some(a.out.clone()),
         resume: a.resume,
         force: a.force,
+        force_backend: a.force_backend,
         progress: ProgressSink::new(Bar::episodes(!a.quiet)),
         stop: stop.clone(),
         max_cells: None,

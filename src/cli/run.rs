@@ -53,6 +53,7 @@ pub fn run(a: RunArgs) -> Result<()> {
         ));
     }
     let sc = a.scenario.load()?;
+    let _out = super::common::lock_out(a.out.as_deref())?;
     // The trajectory is held in memory only for the figures; trajectory.csv alone is written
     // while the episode flies.
     let (s, trace) = match (&a.out, a.plot) {

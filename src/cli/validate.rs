@@ -92,6 +92,7 @@ pub fn run(a: ValidateArgs) -> Result<()> {
         swarmfield::tune::cpu::check_threads(t).map_err(Error::Usage)?;
     }
     let sc = a.scenario.load()?;
+    let _out = super::common::lock_out(a.out.as_deref())?;
     match a.random_fields {
         None => single(&a, &sc, physics),
         Some(0) => Err(Error::Usage("--random-fields must be at least 1".into())),

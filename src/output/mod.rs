@@ -13,6 +13,7 @@ pub mod compare;
 pub mod files;
 pub mod metrics;
 pub mod robustness;
+pub mod rundir;
 pub mod schema;
 pub mod sweep;
 pub mod trace;

@@ -286,7 +286,7 @@ pub struct RobustnessDoc {
     /// Finished cells in cell order.
     pub cells: Vec<CellDoc>,
     pub complete: bool,
-    /// Episodes flown by this call.
+    /// Episodes of the finished cells (every call on this directory).
     pub episodes: u64,
     pub episodes_per_s: f64,
     pub plan: PlanDoc,
@@ -303,18 +303,24 @@ pub struct RobustnessDoc {
 }
 
 impl RobustnessDoc {
+    /// The counters are those of the finished cells and the rates are over the wall time of
+    /// every call, so a resumed study writes the document an uninterrupted one does (the
+    /// wall-clock fields aside).
     pub fn new(plan: &Plan, r: &Report) -> Self {
+        let episodes: u64 = r.cells.iter().map(|s| s.episodes).sum();
+        let uav_steps: u64 = r.cells.iter().map(|s| s.uav_steps).sum();
+        let rate = crate::tune::sweep::rate;
         Self {
             backend: r.backend.clone(),
             cells: r.cells.iter().map(|s| cell_doc(plan, s)).collect(),
             complete: r.complete,
-            episodes: r.episodes_run,
-            episodes_per_s: sig(r.episodes_per_s()),
+            episodes,
+            episodes_per_s: sig(rate(episodes as f64, r.total_wall_s)),
             plan: PlanDoc::new(plan),
             swarmfield_version: env!("CARGO_PKG_VERSION").to_string(),
             total_cells: plan.cells(),
-            uav_steps: r.uav_steps_run,
-            uav_steps_per_s: sig(r.uav_steps_per_s()),
+            uav_steps,
+            uav_steps_per_s: sig(rate(uav_steps as f64, r.total_wall_s)),
             version: ROBUSTNESS_VERSION,
             wall_s: sig(r.total_wall_s),
         }
@@ -377,20 +383,25 @@ pub fn prepare(
     crate::output::ensure_dir(dir)?;
     let csv = dir.join(ROBUSTNESS_CSV);
     let header = csv_header(&plan.grid.axes.iter().map(|a| a.key).collect::<Vec<_>>());
+    let jp = dir.join(ROBUSTNESS_JSON);
     if !resume {
-        if csv.exists() && !force {
+        // robustness.json is written before the first row, so without it (a kill between the
+        // header and the document) the directory holds no finished cell.
+        if jp.exists() && !force {
             return Err(Error::Usage(format!(
                 "{} already holds a robustness study; continue it with --resume, overwrite it with --force, or choose another --out",
                 dir.display()
             )));
         }
+        // The old document goes first: a kill before the new one is written leaves no study
+        // there rather than the old rows under the new plan.
+        let _ = std::fs::remove_file(&jp);
         files::write_file(
             &dir.join(FIELDS_JSON),
             &files::fields_json(&plan.field_spec, plan.seed, fields),
         )?;
         return Ok((CsvWriter::create_with(&csv, &header)?, None));
     }
-    let jp = dir.join(ROBUSTNESS_JSON);
     let text = std::fs::read_to_string(&jp).map_err(|e| {
         Error::io(
             &jp,
@@ -411,8 +422,10 @@ pub fn prepare(
             diff.join(", ")
         )));
     }
-    let body =
-        std::fs::read_to_string(&csv).map_err(|e| Error::io(&csv, format!("cannot read: {e}")))?;
+    let body = match std::fs::read_to_string(&csv) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => String::new(),
+        r => r.map_err(|e| Error::io(&csv, format!("cannot read: {e}")))?,
+    };
     let mut cells = Vec::new();
     let mut len = 0usize;
     let mut first = true;
@@ -470,23 +483,4 @@ pub fn prepare(
         wall_s: doc["wall_s"].as_f64().unwrap_or(0.0),
     };
     Ok((CsvWriter::append(&csv, len as u64, &header)?, Some(before)))
-}
-
-/// The backend to record on resume: rows of another backend family (CPU vs a GPU adapter)
-/// differ in the last bits, so mixing them is refused.
-pub fn resumed_backend(dir: &Path, before: &str, now: &str) -> Result<String> {
-    let family = |s: &str| {
-        if s.starts_with("cpu") {
-            "cpu".to_string()
-        } else {
-            s.to_string()
-        }
-    };
-    if before.is_empty() || family(before) == family(now) {
-        return Ok(now.to_string());
-    }
-    Err(Error::Usage(format!(
-        "--resume {}: its rows were written by {before}, this run uses {now}; the backends' rows differ in the last bits, so resume with the same --backend",
-        dir.display()
-    )))
 }

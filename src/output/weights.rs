@@ -137,14 +137,14 @@ pub fn to_toml(w: &Weights, settings: &[(String, f64)], note: Option<&str>) -> S
     toml::to_string(&root).expect("weights serialise")
 }
 
-/// Writes a tuned-controller file.
+/// Writes a tuned-controller file (atomically).
 pub fn save(
     path: &Path,
     w: &Weights,
     settings: &[(String, f64)],
     note: Option<&str>,
 ) -> Result<()> {
-    std::fs::write(path, to_toml(w, settings, note)).map_err(|e| Error::io(path, e))
+    crate::output::rundir::write_bytes(path, to_toml(w, settings, note).as_bytes())
 }
 
 #[cfg(test)]

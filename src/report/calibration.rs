@@ -66,7 +66,7 @@ pub const DEFAULT_BUDGET: u64 = 20_000;
 /// `calibration.md`. A stopped search still writes them (marked partial) and then returns
 /// [`Error::Interrupted`].
 pub fn calibrate(opts: &Options, pb: &dyn Progress) -> Result<PathBuf> {
-    crate::output::ensure_dir(&opts.out)?;
+    let _out = crate::output::rundir::RunDir::open(&opts.out)?;
     let mut search = SearchOptions::new(opts.budget, opts.seed);
     search.stop = opts.stop.clone();
     let study = run_study(
@@ -100,9 +100,7 @@ pub fn calibrate(opts: &Options, pb: &dyn Progress) -> Result<PathBuf> {
 }
 
 fn write(path: &Path, text: &str) -> Result<()> {
-    let tmp = path.with_extension("tmp");
-    std::fs::write(&tmp, text).map_err(|e| Error::io(&tmp, e))?;
-    std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
+    crate::output::rundir::write_bytes(path, text.as_bytes())
 }
 
 /// The command line that reproduces this run.

@@ -529,6 +529,9 @@ pub struct RunOptions {
     pub max_cells: Option<u64>,
     /// Cells per chunk (default: the backend's `chunk_episodes()` over the episodes of a cell).
     pub chunk_cells: Option<u64>,
+    /// With `resume`: continue a study whose cells another backend family flew
+    /// (`robustness.json` then names every backend, in order).
+    pub force_backend: bool,
 }
 
 /// What a run produced.
@@ -573,9 +576,13 @@ pub fn run(plan: &Plan, opts: &RunOptions, ev: &mut dyn Evaluator) -> Result<Rep
         Some(dir) => {
             let (w, before) = files::prepare(dir, plan, &fields, opts.resume, opts.force)?;
             if let Some(b) = before {
-                if !b.cells.is_empty() {
-                    report.backend = files::resumed_backend(dir, &b.backend, &report.backend)?;
-                }
+                report.backend = crate::tune::sweep::resumed_backend(
+                    dir,
+                    &b.backend,
+                    &report.backend,
+                    !b.cells.is_empty(),
+                    opts.force_backend,
+                )?;
                 report.total_wall_s = b.wall_s;
                 report.cells = b.cells;
             }

@@ -18,7 +18,6 @@ use crate::tune::fields::Field;
 use crate::tune::sampler::SamplerSpec;
 use crate::tune::score::CandidateStats;
 use serde_json::Value;
-use std::io::Write;
 use std::path::Path;
 
 pub const CANDIDATES_CSV: &str = "candidates.csv";
@@ -358,6 +357,7 @@ pub fn check_row(
 
 /// The complete rows of a `candidates.csv` and the byte length they occupy (a torn last line
 /// from a killed run is not counted, so the caller can truncate it away).
+#[derive(Default)]
 pub struct CsvContents {
     /// The varied settings its header names.
     pub keys: Vec<SettingKey>,
@@ -408,10 +408,10 @@ pub fn read_csv(path: &Path) -> Result<CsvContents> {
     })
 }
 
-/// An append-only `candidates.csv` that is flushed after every chunk.
+/// An append-only `candidates.csv`: rows queue until [`CsvWriter::flush`], which makes them
+/// durable (called after every chunk of whole candidates).
 pub struct CsvWriter {
-    file: std::io::BufWriter<std::fs::File>,
-    path: std::path::PathBuf,
+    log: crate::output::rundir::Appender,
 }
 
 impl CsvWriter {
@@ -422,43 +422,30 @@ impl CsvWriter {
 
     /// A fresh file with `header`.
     pub fn create_with(path: &Path, header: &str) -> Result<Self> {
-        let f = std::fs::File::create(path)
-            .map_err(|e| Error::io(path, format!("cannot create: {e}")))?;
-        let mut w = Self {
-            file: std::io::BufWriter::new(f),
-            path: path.to_path_buf(),
-        };
-        w.line(header)?;
-        w.flush()?;
-        Ok(w)
+        Self::append(path, 0, header)
     }
 
-    /// Opens an existing file, cuts it to `len` bytes (dropping a torn line) and appends;
-    /// `header` starts a file that had none.
+    /// Opens the file (created when missing), cuts it to `len` bytes (dropping a torn line) and
+    /// appends; `header` starts a file that had none.
     pub fn append(path: &Path, len: u64, header: &str) -> Result<Self> {
-        let f = std::fs::OpenOptions::new()
-            .write(true)
-            .open(path)
-            .map_err(|e| Error::io(path, format!("cannot open: {e}")))?;
-        f.set_len(len).map_err(|e| Error::io(path, e))?;
-        let mut f = f;
-        std::io::Seek::seek(&mut f, std::io::SeekFrom::End(0)).map_err(|e| Error::io(path, e))?;
         let mut w = Self {
-            file: std::io::BufWriter::new(f),
-            path: path.to_path_buf(),
+            log: crate::output::rundir::Appender::resume(path, len)?,
         };
         if len == 0 {
             w.line(header)?;
+            w.flush()?;
         }
         Ok(w)
     }
 
     pub fn line(&mut self, s: &str) -> Result<()> {
-        writeln!(self.file, "{s}").map_err(|e| Error::io(&self.path, e))
+        self.log.line(s);
+        Ok(())
     }
 
+    /// Writes and fsyncs the queued rows.
     pub fn flush(&mut self) -> Result<()> {
-        self.file.flush().map_err(|e| Error::io(&self.path, e))
+        self.log.commit()
     }
 }
 
@@ -524,9 +511,10 @@ pub fn write_pareto(
     write_file(&dir.join(PARETO_CSV), &text)
 }
 
-/// Writes a whole file, naming it in the error.
+/// Writes a whole file atomically ([`crate::output::rundir::write_atomic`]), naming it in the
+/// error.
 pub fn write_file(path: &Path, text: &str) -> Result<()> {
-    std::fs::write(path, text).map_err(|e| Error::io(path, format!("cannot write: {e}")))
+    crate::output::rundir::write_bytes(path, text.as_bytes())
 }
 
 /// Reads and parses `sweep.json`.

@@ -32,7 +32,6 @@ use crate::tune::sweep::{check_settings, sweep_fields};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde_json::{json, Value};
-use std::io::Write;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -152,6 +151,9 @@ pub struct SearchOptions {
     pub max_calls: Option<u64>,
     /// Candidates per evaluator call at most (default: the backend's chunk size).
     pub chunk_candidates: Option<u64>,
+    /// With `resume`: continue a search whose episodes another backend family flew
+    /// (`search.json` then names every backend, in order).
+    pub force_backend: bool,
 }
 
 /// A finished round of successive halving.
@@ -213,7 +215,7 @@ struct Runner<'a> {
     ev: &'a mut dyn Evaluator,
     replay: Vec<LogRecord>,
     cursor: usize,
-    log: Option<(std::io::BufWriter<std::fs::File>, PathBuf)>,
+    log: Option<crate::output::rundir::Appender>,
     opts: &'a SearchOptions,
     chunk_episodes: u64,
     calls: u64,
@@ -247,6 +249,15 @@ impl Runner<'_> {
             self.opts.progress.inc(k as u64);
             rest = &rest[1..];
         }
+        if !rest.is_empty() && self.cursor < self.replay.len() {
+            // The log's tail is part of a candidate the strategy now flies afresh (a kill in the
+            // middle of its chunk): cut the log back to the whole candidates replayed so far, so
+            // the new records follow them in the order a replay reads.
+            if let Some(log) = self.log.as_mut() {
+                log.truncate((self.cursor * RECORD) as u64)?;
+            }
+            self.replay.truncate(self.cursor);
+        }
         let per = self
             .opts
             .chunk_candidates
@@ -267,17 +278,17 @@ impl Runner<'_> {
             let results = evaluate_all(self.ev, &job, &|n| bar.inc(n))?;
             self.calls += 1;
             self.flown += job.episodes();
-            if let Some((w, path)) = self.log.as_mut() {
+            if let Some(log) = self.log.as_mut() {
                 for (q, r) in results.iter().enumerate() {
                     let rec = LogRecord {
                         id: chunk[q / k].id as u32,
                         field: (block.start + (q % k) as u64) as u32,
                         result: *r,
                     };
-                    w.write_all(bytemuck::bytes_of(&rec))
-                        .map_err(|e| Error::io(path.as_path(), e))?;
+                    log.push(bytemuck::bytes_of(&rec));
                 }
-                w.flush().map_err(|e| Error::io(path.as_path(), e))?;
+                // Durable at whole candidates: what a resume replays.
+                log.commit()?;
             }
             self.uav_steps += results.iter().map(|r| r.steps as u64).sum::<u64>() * self.n_uavs;
             out.extend(results);
@@ -311,7 +322,8 @@ fn prepare(
     strategy: &Strategy,
     opts: &SearchOptions,
     fields_text: &str,
-) -> Result<Vec<LogRecord>> {
+    backend_now: &str,
+) -> Result<(Vec<LogRecord>, String)> {
     crate::output::ensure_dir(dir)?;
     let doc_path = dir.join(SEARCH_JSON);
     let log_path = dir.join(EPISODES_LOG);
@@ -331,6 +343,7 @@ fn prepare(
                 dir.display()
             )));
         }
+        let have_backend = have["backend"].as_str().map(str::to_string);
         let have = json!({"settings": have["settings"], "strategy": have["strategy"]});
         if files::normalise(&have) != want {
             return Err(Error::Usage(format!(
@@ -338,11 +351,19 @@ fn prepare(
                 dir.display()
             )));
         }
-        return if log_path.exists() {
-            read_log(&log_path)
+        let records = if log_path.exists() {
+            read_log(&log_path)?
         } else {
-            Ok(Vec::new())
+            Vec::new()
         };
+        let backend = crate::tune::sweep::resumed_backend(
+            dir,
+            have_backend.as_deref().unwrap_or(""),
+            backend_now,
+            !records.is_empty(),
+            opts.force_backend,
+        )?;
+        return Ok((records, backend));
     }
     let held = [CANDIDATES_CSV, SEARCH_JSON, EPISODES_LOG]
         .iter()
@@ -353,7 +374,11 @@ fn prepare(
             dir.display()
         )));
     }
+    // The old log and document go first, so a kill before the new ones are written leaves no
+    // search there rather than the old episodes under the new settings.
     for f in [
+        EPISODES_LOG,
+        SEARCH_JSON,
         CANDIDATES_CSV,
         files::BEST_TOML,
         ROUNDS_CSV,
@@ -363,14 +388,15 @@ fn prepare(
     }
     files::write_file(&dir.join(FIELDS_JSON), fields_text)?;
     let mut doc = want;
+    doc["backend"] = json!(backend_now);
     doc["complete"] = json!(false);
     doc["version"] = json!(SEARCH_VERSION);
     files::write_file(
         &doc_path,
         &(serde_json::to_string_pretty(&doc).expect("json") + "\n"),
     )?;
-    std::fs::File::create(&log_path).map_err(|e| Error::io(&log_path, e))?;
-    Ok(Vec::new())
+    crate::output::rundir::Appender::create(&log_path)?;
+    Ok((Vec::new(), backend_now.to_string()))
 }
 
 /// Runs (or resumes) a search of `sc` with `ev`.
@@ -388,24 +414,18 @@ pub fn search(
     let fields_text = files::fields_json(&set.field_spec, set.seed, &fields);
     let mut replay = Vec::new();
     let mut log = None;
+    let mut backend = ev.name();
     if let Some(dir) = &opts.out {
-        replay = prepare(dir, sc, set, strategy, opts, &fields_text)?;
-        let path = dir.join(EPISODES_LOG);
-        let f = std::fs::OpenOptions::new()
-            .write(true)
-            .open(&path)
-            .map_err(|e| Error::io(&path, format!("cannot open: {e}")))?;
-        // Drop a torn record, then append.
-        f.set_len((replay.len() * RECORD) as u64)
-            .map_err(|e| Error::io(&path, e))?;
-        let mut f = f;
-        std::io::Seek::seek(&mut f, std::io::SeekFrom::End(0)).map_err(|e| Error::io(&path, e))?;
-        log = Some((std::io::BufWriter::new(f), path));
+        (replay, backend) = prepare(dir, sc, set, strategy, opts, &fields_text, &backend)?;
+        // Drop a torn record, then append (the log is created when a kill came before it).
+        log = Some(crate::output::rundir::Appender::resume(
+            &dir.join(EPISODES_LOG),
+            (replay.len() * RECORD) as u64,
+        )?);
     }
     let budget = budget_episodes(set, strategy);
     opts.progress.add_length(budget);
     let chunk_episodes = ev.chunk_episodes().max(1);
-    let backend = ev.name();
     let t0 = Instant::now();
     let mut runner = Runner {
         sc,
@@ -713,6 +733,7 @@ fn write_files(dir: &Path, sc: &Scenario, set: &SweepSettings, r: &SearchReport)
             "mean_reward_success": if s.mean_reward_success.is_finite() { json!(s.mean_reward_success) } else { Value::Null },
         })
     });
+    doc["backend"] = json!(r.backend);
     doc["best"] = best.unwrap_or(Value::Null);
     doc["budget_episodes"] = json!(r.budget_episodes);
     doc["candidates_evaluated"] = json!(r.stats.len());

@@ -238,7 +238,7 @@ struct Resumed {
 
 /// What decides whether two backends give the same rows: the CPU's thread count does not, the
 /// GPU adapter may (f32 arithmetic on other hardware).
-fn backend_family(name: &str) -> &str {
+pub fn backend_family(name: &str) -> &str {
     if name.starts_with("cpu") {
         "cpu"
     } else {
@@ -248,8 +248,9 @@ fn backend_family(name: &str) -> &str {
 
 /// The `backend` of a resumed sweep: the earlier one with its last part replaced by `now` when
 /// they are the same family; another family only with `force_backend` (then appended, so
-/// `sweep.json` names every backend in the order they wrote rows).
-fn resumed_backend(
+/// `sweep.json` names every backend in the order they wrote rows). The one check of every
+/// resumable run (random search, halving, CMA-ES, the robustness study).
+pub fn resumed_backend(
     dir: &Path,
     before: &str,
     now: &str,
@@ -329,7 +330,12 @@ fn prepare_out(
                 dir.display()
             )));
         }
-        let contents = files::read_csv(&csv)?;
+        // The CSV is created after the first sweep.json, so a kill between the two leaves none.
+        let contents = if csv.exists() {
+            files::read_csv(&csv)?
+        } else {
+            files::CsvContents::default()
+        };
         // Rows are checked against what this sweep would write; a row that does not belong
         // (another seed, an edited number) refuses the resume rather than being mixed in or
         // silently dropped: the user decides what to keep.
@@ -390,8 +396,12 @@ fn prepare_out(
             dir.display()
         )));
     }
+    // The old rows go first: a kill before the new sweep.json is written leaves no sweep
+    // there rather than the old rows under the new settings.
+    for f in [CANDIDATES_CSV, SWEEP_JSON, files::BEST_TOML] {
+        let _ = std::fs::remove_file(dir.join(f));
+    }
     files::write_file(&dir.join(FIELDS_JSON), fields_text)?;
-    let _ = std::fs::remove_file(dir.join(files::BEST_TOML));
     Ok(None)
 }
 
@@ -436,44 +446,38 @@ pub fn sweep(
     let mut next = slice.start;
     let header = files::csv_header(&set.sampler.setting_keys());
     if let Some(dir) = &opts.out {
-        match prepare_out(dir, sc, set, opts, &fields_text, &report.backend)? {
-            Some(r) => {
-                for (q, s) in r.stats.iter().enumerate() {
-                    if s.id != slice.start + q as u64 || s.episodes as u64 != set.fields {
-                        return Err(Error::io(
+        let mut csv_len = 0;
+        if let Some(r) = prepare_out(dir, sc, set, opts, &fields_text, &report.backend)? {
+            for (q, s) in r.stats.iter().enumerate() {
+                if s.id != slice.start + q as u64 || s.episodes as u64 != set.fields {
+                    return Err(Error::io(
                             dir.join(CANDIDATES_CSV),
                             format!("row {} is candidate {} with {} episodes; expected candidate {} with {} (the file was edited?)", q + 1, s.id, s.episodes, slice.start + q as u64, set.fields),
                         ));
-                    }
                 }
-                next = slice.start + r.stats.len() as u64;
-                if next > slice.end {
-                    return Err(Error::io(
-                        dir.join(CANDIDATES_CSV),
-                        "holds more rows than the sweep has candidates",
-                    ));
-                }
-                report.stats = r.stats;
-                report.total_wall_s = r.wall_s;
-                report.backend = r.backend;
-                writer = Some(files::CsvWriter::append(
-                    &dir.join(CANDIDATES_CSV),
-                    r.csv_len,
-                    &header,
-                )?);
             }
-            None => {
-                writer = Some(files::CsvWriter::create_with(
-                    &dir.join(CANDIDATES_CSV),
-                    &header,
-                )?)
+            next = slice.start + r.stats.len() as u64;
+            if next > slice.end {
+                return Err(Error::io(
+                    dir.join(CANDIDATES_CSV),
+                    "holds more rows than the sweep has candidates",
+                ));
             }
+            report.stats = r.stats;
+            report.total_wall_s = r.wall_s;
+            report.backend = r.backend;
+            csv_len = r.csv_len;
         }
         report.complete = next == slice.end;
         files::write_file(
             &dir.join(SWEEP_JSON),
             &(serde_json::to_string_pretty(&sweep_json(sc, &report, top)).expect("json") + "\n"),
         )?;
+        writer = Some(files::CsvWriter::append(
+            &dir.join(CANDIDATES_CSV),
+            csv_len,
+            &header,
+        )?);
     }
 
     let k = set.fields;

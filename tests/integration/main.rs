@@ -15,6 +15,7 @@ mod hardening_bounds;
 mod hardening_io;
 mod hardening_resume;
 mod hardening_sizes;
+mod kill_points;
 mod lanes;
 mod moving_obstacles;
 mod obstacle_free;

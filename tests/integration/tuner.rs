@@ -499,11 +499,19 @@ fn cmaes_and_halving_are_deterministic_by_seed_and_resume_to_the_same_files() {
             Strategy::Halving { .. } => &["rounds.csv"],
             Strategy::Cmaes { .. } => &["generations.csv"],
         }) {
-            assert_eq!(
-                std::fs::read(whole.join(f)).unwrap(),
-                std::fs::read(parts.join(f)).unwrap(),
-                "{name}: {f}"
-            );
+            // search.json names the evaluator, thread count included; all else is equal.
+            let read = |d: &Path| {
+                let text = std::fs::read_to_string(d.join(f)).unwrap();
+                if *f != "search.json" {
+                    return text;
+                }
+                let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+                let b = v["backend"].as_str().unwrap().to_string();
+                assert!(b.starts_with("cpu ("), "{name}: backend {b}");
+                v["backend"] = serde_json::Value::Null;
+                v.to_string()
+            };
+            assert_eq!(read(&whole), read(&parts), "{name}: {f}");
         }
         // A search whose log predates the effort in the records is not resumed.
         let doc = parts.join("search.json");

@@ -57,14 +57,11 @@ pub fn animation(path: &Path, f: &Flight) -> Result<()> {
     let last = render(steps - 1)?;
     let mut palette = Palette::of(&[&first, &last]);
 
-    let file = std::fs::File::create(path).map_err(|e| Error::io(path, e))?;
-    let mut enc = gif::Encoder::new(
-        std::io::BufWriter::new(file),
-        SIZE.0 as u16,
-        SIZE.1 as u16,
-        &palette.rgb,
-    )
-    .map_err(|e| err(&e))?;
+    // Encoded in memory and written atomically: a full disk leaves no torn GIF, and the
+    // trailer the encoder writes on drop cannot fail unseen.
+    let mut bytes = Vec::new();
+    let mut enc = gif::Encoder::new(&mut bytes, SIZE.0 as u16, SIZE.1 as u16, &palette.rgb)
+        .map_err(|e| err(&e))?;
     enc.set_repeat(gif::Repeat::Infinite).map_err(|e| err(&e))?;
     let mut prev: Option<Vec<u8>> = None;
     for (q, &k) in frames.iter().enumerate() {
@@ -83,7 +80,7 @@ pub fn animation(path: &Path, f: &Flight) -> Result<()> {
         prev = Some(img);
     }
     drop(enc);
-    Ok(())
+    crate::output::rundir::write_bytes(path, &bytes)
 }
 
 /// One global palette of at most 255 colours plus a transparent entry.

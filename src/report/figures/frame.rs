@@ -48,16 +48,18 @@ pub(super) fn save<F: StaticFigure>(fig: &F, stem: &Path, page: &Page) -> Result
         root.present()
             .map_err(|e| Error::io(&svg, format!("cannot draw figure: {e}")))?;
     }
-    std::fs::write(&svg, &text).map_err(|e| Error::io(&svg, e))?;
+    crate::output::rundir::write_bytes(&svg, text.as_bytes())?;
     let png = stem.with_extension("png");
     match page.dpi {
         Some(dpi) => super::publish::write_png(&text, dpi / page.layout_ppi(), &png)?,
         None => {
-            let root = BitMapBackend::new(&png, size).into_drawing_area();
-            fig.draw(&root, true)
-                .map_err(|e| Error::io(&png, format!("cannot draw figure: {e}")))?;
-            root.present()
-                .map_err(|e| Error::io(&png, format!("cannot write PNG: {e}")))?;
+            crate::output::rundir::write_through(&png, |tmp| {
+                let root = BitMapBackend::new(tmp, size).into_drawing_area();
+                fig.draw(&root, true)
+                    .map_err(|e| Error::io(&png, format!("cannot draw figure: {e}")))?;
+                root.present()
+                    .map_err(|e| Error::io(&png, format!("cannot write PNG: {e}")))
+            })?;
         }
     }
     let mut out = vec![svg, png];

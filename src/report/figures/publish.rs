@@ -39,7 +39,7 @@ pub(super) fn write_pdf(svg: &str, ppi: f64, path: &Path) -> Result<()> {
         svg2pdf::PageOptions { dpi: ppi as f32 },
     )
     .map_err(|e| Error::io(path, format!("cannot write PDF: {e}")))?;
-    std::fs::write(path, pdf).map_err(|e| Error::io(path, e))
+    crate::output::rundir::write_bytes(path, &pdf)
 }
 
 /// Writes `svg` as a PNG scaled by `scale` (PNG pixels per layout pixel).
@@ -58,5 +58,5 @@ pub(super) fn write_png(svg: &str, scale: f64, path: &Path) -> Result<()> {
     let png = pm
         .encode_png()
         .map_err(|e| Error::io(path, format!("cannot write PNG: {e}")))?;
-    std::fs::write(path, png).map_err(|e| Error::io(path, e))
+    crate::output::rundir::write_bytes(path, &png)
 }

@@ -17,7 +17,7 @@ mod markdown;
 mod unknown;
 
 use super::figures::{self, ContactMark, Flight};
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::progress::Progress;
 use crate::scenario::Scenario;
 use crate::study::reproduce::{self as study, Flown};
@@ -69,7 +69,7 @@ pub struct Section {
 
 /// Runs every section and writes `opts.out/report.md`; returns its path.
 pub fn reproduce(opts: &Options, pb: &dyn Progress) -> Result<PathBuf> {
-    crate::output::ensure_dir(&opts.out)?;
+    let _out = crate::output::rundir::RunDir::open(&opts.out)?;
     let report = opts.out.join("report.md");
     let mut sections = Vec::new();
     let save = |sections: &[Section], pending: &[&str]| {
@@ -138,9 +138,7 @@ fn render(opts: &Options, sections: &[Section], pending: &[&str]) -> String {
     s
 }
 
-/// Writes `text` to `path` through a temporary file, so a reader never sees half a report.
+/// Writes `text` to `path` atomically, so a reader never sees half a report.
 fn write_atomic(path: &Path, text: &str) -> Result<()> {
-    let tmp = path.with_extension("md.tmp");
-    std::fs::write(&tmp, text).map_err(|e| Error::io(&tmp, e))?;
-    std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
+    crate::output::rundir::write_bytes(path, text.as_bytes())
 }
