@@ -1,13 +1,15 @@
 //! `swarmfield merge`: combine the shard directories of one sweep.
 
 use super::figures::PageArgs;
+use super::io::Report;
 use super::io::{out, outln};
 use clap::Args;
 use std::path::PathBuf;
-use swarmfield::error::Result;
+use swarmfield::error::{Error, Result};
 use swarmfield::report::figures::{sweep_scatter_of, ScatterColour};
 use swarmfield::report::text::top_table;
 use swarmfield::tune::merge::merge;
+use swarmfield::tune::pareto::{parse_objectives, Objective};
 
 #[derive(Args, Debug)]
 pub struct MergeArgs {
@@ -23,15 +25,35 @@ pub struct MergeArgs {
     /// Rows of the top table.
     #[arg(long, default_value_t = 10, value_parser = super::common::whole_usize)]
     pub top: usize,
-    /// Also draw sweep_scatter.svg/.png into --out.
+    /// Also draw sweep_scatter.svg/.png (and pareto.svg/.png with --objectives) into --out.
     #[arg(long)]
     pub plot: bool,
+    /// As `sweep --objectives`: write pareto.csv of the merged candidates (give the shards'
+    /// own flags, so the merge writes what a single run would).
+    #[arg(long, value_name = "NAME[:min|max],...")]
+    pub objectives: Option<String>,
+    /// As `sweep --pick`: best.toml is the Pareto candidate best by this objective.
+    #[arg(long, value_name = "NAME[:min|max]", requires = "objectives")]
+    pub pick: Option<String>,
+
     #[command(flatten)]
     pub page: PageArgs,
 }
 
 pub fn run(a: MergeArgs) -> Result<()> {
     let page = a.page.page()?;
+    let objectives = a
+        .objectives
+        .as_deref()
+        .map(parse_objectives)
+        .transpose()
+        .map_err(Error::Usage)?;
+    let picked = a
+        .pick
+        .as_deref()
+        .map(|p| Objective::parse(p).map_err(|e| Error::Usage(format!("--pick: {e}"))))
+        .transpose()?;
+    let _out = swarmfield::output::rundir::RunDir::open(&a.out)?;
     let r = merge(&a.dirs, &a.out, a.top, a.force)?;
     outln!(
         "merged {} directories: {} candidates x {} fields, seed {}, backend {}",
@@ -64,6 +86,26 @@ pub fn run(a: MergeArgs) -> Result<()> {
         for f in sweep_scatter_of(&a.out, &r.stats, &title, ScatterColour::default(), &page)? {
             outln!("wrote {}", f.display())?;
         }
+    }
+    if let Some(objs) = &objectives {
+        let name = swarmfield::scenario::Scenario::load(
+            &a.out.join(swarmfield::output::files::RESOLVED_SCENARIO),
+        )
+        .map(|sc| sc.name)
+        .unwrap_or_else(|_| "the merged sweep".into());
+        let mut rep = Report::new(false);
+        super::sweep::multi_objective(
+            &mut rep,
+            &a.out,
+            &super::sweep::pareto_title(&name, r.settings.seed),
+            &r.settings,
+            &r.stats,
+            objs,
+            picked,
+            a.plot.then_some(&page),
+            "all candidates",
+        )?;
+        rep.finish()?;
     }
     Ok(())
 }

@@ -319,8 +319,8 @@ pub fn run(a: SweepArgs) -> Result<()> {
             }
         }
     }
+    let _out = super::common::lock_out(a.out.as_deref())?;
     if let Some(dir) = &a.out {
-        swarmfield::output::ensure_dir(dir)?;
         let mut flown = sc.clone();
         flown.random_field = Some(set.field_spec.clone());
         swarmfield::output::files::write_resolved_scenario(dir, &flown)?;
@@ -469,7 +469,7 @@ pub fn run(a: SweepArgs) -> Result<()> {
                 multi_objective(
                     &mut rep,
                     dir,
-                    &sc,
+                    &pareto_title(&sc.name, set.seed),
                     &set,
                     &r.stats,
                     objs,
@@ -497,12 +497,19 @@ pub fn run(a: SweepArgs) -> Result<()> {
     rep.finish()
 }
 
-/// `--objectives`: `pareto.csv`, the Pareto figure with `--plot`, and `best.toml` by `--pick`.
+/// The Pareto figure's title.
+pub(super) fn pareto_title(scenario: &str, seed: u64) -> String {
+    format!("Pareto set of {scenario} (seed {seed})")
+}
+
+/// `--objectives`: `pareto.csv`, the Pareto figure (titled `title`) with `--plot`, and
+/// `best.toml` by `--pick`; shared by `sweep` and `merge`, so a merge of shards writes the files
+/// a single run does.
 #[allow(clippy::too_many_arguments)]
-fn multi_objective(
+pub(super) fn multi_objective(
     rep: &mut Report,
     dir: &std::path::Path,
-    sc: &Scenario,
+    title: &str,
     set: &SweepSettings,
     stats: &[CandidateStats],
     objs: &[Objective],
@@ -541,8 +548,7 @@ fn multi_objective(
         }
     }
     if let Some(page) = plot {
-        let title = format!("Pareto set of {} (seed {})", sc.name, set.seed);
-        for f in swarmfield::report::figures::pareto_figure(dir, stats, &front, objs, &title, page)?
+        for f in swarmfield::report::figures::pareto_figure(dir, stats, &front, objs, title, page)?
         {
             rep.line(format_args!("wrote {}", f.display()))?;
         }
@@ -609,6 +615,7 @@ fn run_search(
         stop,
         max_calls: None,
         chunk_candidates: None,
+        force_backend: a.force_backend,
     };
     let r = search(sc, set, &st, &opts, ev)?;
     if !r.complete {
@@ -668,7 +675,7 @@ fn run_search(
             multi_objective(
                 &mut rep,
                 dir,
-                sc,
+                &pareto_title(&sc.name, set.seed),
                 set,
                 &r.stats,
                 objs,

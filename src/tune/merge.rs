@@ -5,7 +5,7 @@
 
 use crate::error::{Error, Result};
 use crate::output::sweep::{SettingsDoc, SweepDoc};
-use crate::tune::files::{self, CsvWriter, CANDIDATES_CSV, FIELDS_JSON, SWEEP_JSON};
+use crate::tune::files::{self, CsvWriter, SweepSettings, CANDIDATES_CSV, FIELDS_JSON, SWEEP_JSON};
 use crate::tune::score::{ranking, CandidateStats};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
@@ -20,6 +20,8 @@ pub struct MergeReport {
     pub backends: Vec<String>,
     pub wall_s: f64,
     pub uav_steps: u64,
+    /// The sweep's settings (every shard's).
+    pub settings: SweepSettings,
 }
 
 /// Merges `dirs` into `out`. Every directory must be a complete run of the same sweep and
@@ -193,6 +195,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path, top: usize, force: bool) -> Result<Me
         backends,
         wall_s,
         uav_steps,
+        settings,
     };
     let doc = SweepDoc::of_merge(&report, settings_doc, rejected, dirs, top);
     files::write_file(

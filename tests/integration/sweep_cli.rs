@@ -157,3 +157,53 @@ fn sweep_backend_gpu_without_adapter_exits_2_and_auto_falls_back_to_the_cpu() {
         "{out}"
     );
 }
+
+#[test]
+fn merge_of_shards_with_objectives_writes_the_pareto_set_and_pick_of_a_single_run() {
+    let t = tempfile::tempdir().unwrap();
+    let d = |n: &str| t.path().join(n).display().to_string();
+    let common = [
+        "sweep",
+        "--candidates",
+        "60",
+        "--fields",
+        "2",
+        "--seed",
+        "11",
+        "--objectives",
+        "success,effort",
+        "--pick",
+        "effort",
+        "-q",
+        "--backend",
+        "cpu",
+    ];
+    let sweep = |out: &str, extra: &[&str]| {
+        let mut args = common.to_vec();
+        args.extend(["--out", out]);
+        args.extend(extra);
+        let (code, err) = swarmfield(&args);
+        assert_eq!(code, 0, "{args:?}: {err}");
+    };
+    sweep(&d("single"), &[]);
+    sweep(&d("s1"), &["--shard", "1/2"]);
+    sweep(&d("s2"), &["--shard", "2/2"]);
+    let (code, err) = swarmfield(&[
+        "merge",
+        &d("s1"),
+        &d("s2"),
+        "--out",
+        &d("merged"),
+        "--objectives",
+        "success,effort",
+        "--pick",
+        "effort",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    for f in ["candidates.csv", "pareto.csv", "best.toml"] {
+        let a = std::fs::read(t.path().join("single").join(f)).unwrap();
+        let b = std::fs::read(t.path().join("merged").join(f))
+            .unwrap_or_else(|e| panic!("merged/{f}: {e}"));
+        assert!(a == b, "{f} of the merge differs from the single run's");
+    }
+}
