@@ -870,8 +870,15 @@ fn a_column_wide_page_writes_a_pdf_and_a_png_at_the_asked_resolution() {
         text.contains("/MediaBox [0 0 252 216]"),
         "PDF page is not 3.5 x 3 in"
     );
-    // The text is embedded as text with the figure font, not as outlines only.
-    assert!(text.contains("DejaVu"), "PDF lacks the embedded font");
+    if cfg!(feature = "pdf-fonts") {
+        // The text is embedded as text with the figure font.
+        assert!(text.contains("DejaVu"), "PDF lacks the embedded font");
+    } else {
+        // The text is drawn as the glyphs' outlines: no font in the file, yet more than the
+        // lines and discs of the map (every label's outline is in the page's content).
+        assert!(!text.contains("/FontFile"), "PDF embeds a font");
+        assert!(pdf.len() > 4000, "{} bytes: the outlines are missing", pdf.len());
+    }
 }
 
 #[test]

@@ -1,6 +1,9 @@
-//! Publication formats made from a figure's SVG: a vector PDF (svg2pdf, text embedded with the
-//! figure font) and a PNG at a chosen resolution (resvg), both through one usvg tree that reads
-//! the SVG with the embedded DejaVu Sans as its sans-serif family.
+//! Publication formats made from a figure's SVG: a vector PDF (svg2pdf) and a PNG at a chosen
+//! resolution (resvg), both through one usvg tree that reads the SVG with the embedded DejaVu
+//! Sans as its sans-serif family. The PDF's text is the glyphs' outlines (exact, scalable, and
+//! what journals ask for when they ask fonts to be outlined); the `pdf-fonts` feature embeds
+//! it as a font subset instead, so that it can be selected and searched, at the price of the
+//! font subsetter in the build (about a quarter of a fresh release build's compile time).
 
 use super::style::FONT_BYTES;
 use crate::error::{Error, Result};
@@ -33,6 +36,8 @@ fn tree(svg: &str, path: &Path) -> Result<usvg::Tree> {
 /// Writes `svg` as a PDF whose page is the SVG's canvas at `ppi` layout pixels per inch.
 pub(super) fn write_pdf(svg: &str, ppi: f64, path: &Path) -> Result<()> {
     let t = tree(svg, path)?;
+    #[cfg(not(feature = "pdf-fonts"))]
+    let t = outlined(&t, path)?;
     let pdf = svg2pdf::to_pdf(
         &t,
         svg2pdf::ConversionOptions::default(),
@@ -40,6 +45,15 @@ pub(super) fn write_pdf(svg: &str, ppi: f64, path: &Path) -> Result<()> {
     )
     .map_err(|e| Error::io(path, format!("cannot write PDF: {e}")))?;
     crate::output::rundir::write_bytes(path, &pdf)
+}
+
+/// `t` with every text node replaced by its glyphs' outlines: usvg writes the laid-out tree
+/// back as SVG paths, which are read again without fonts.
+#[cfg(not(feature = "pdf-fonts"))]
+fn outlined(t: &usvg::Tree, path: &Path) -> Result<usvg::Tree> {
+    let flat = t.to_string(&usvg::WriteOptions::default());
+    usvg::Tree::from_str(&flat, &usvg::Options::default())
+        .map_err(|e| Error::io(path, format!("cannot outline the figure's text: {e}")))
 }
 
 /// Writes `svg` as a PNG scaled by `scale` (PNG pixels per layout pixel).
