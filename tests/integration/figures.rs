@@ -877,7 +877,11 @@ fn a_column_wide_page_writes_a_pdf_and_a_png_at_the_asked_resolution() {
         // The text is drawn as the glyphs' outlines: no font in the file, yet more than the
         // lines and discs of the map (every label's outline is in the page's content).
         assert!(!text.contains("/FontFile"), "PDF embeds a font");
-        assert!(pdf.len() > 4000, "{} bytes: the outlines are missing", pdf.len());
+        assert!(
+            pdf.len() > 4000,
+            "{} bytes: the outlines are missing",
+            pdf.len()
+        );
     }
 }
 
