@@ -141,6 +141,16 @@ impl EscapeLog {
         last: NEVER,
         count: 0,
     };
+
+    /// Step `k` as an entry: the first, the latest and the count.
+    #[inline(always)]
+    pub(crate) fn record(&mut self, k: u32) {
+        if self.first == NEVER {
+            self.first = k;
+        }
+        self.last = k;
+        self.count = self.count.saturating_add(1);
+    }
 }
 
 impl<T: Real> Scratch<T> {
@@ -694,11 +704,7 @@ fn record_escape_entries(k: u32, entered: u64, escape: &mut [EscapeLog]) {
     if entered != 0 {
         for (i, log) in escape.iter_mut().enumerate().take(64) {
             if entered & (1u64 << i) != 0 {
-                if log.first == NEVER {
-                    log.first = k;
-                }
-                log.last = k;
-                log.count = log.count.saturating_add(1);
+                log.record(k);
             }
         }
     }

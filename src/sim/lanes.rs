@@ -164,8 +164,9 @@ impl LaneIsa {
 /// Flies episodes from `next` until it has none, `isa`'s lane count at a time, handing each
 /// finished episode's summary to `done` with its slot. The summary's outcome, steps, end time,
 /// collision, formation-error integral, control effort, clearance, spacing extremes and ESCAPE
-/// entries (as a set: the entry time reads 0) are those of [`run_episode`](super::run_episode) with the
-/// [`Lean`](super::Lean) observer; the report-only diagnostics keep their initial values.
+/// entries (first, last and count per UAV) are those of [`run_episode`](super::run_episode)
+/// with the [`Lean`](super::Lean) observer; the report-only diagnostics keep their initial
+/// values.
 /// `isa` must be one of [`LaneIsa::supported`] (else the portable 4-lane code runs).
 pub fn fly<'a>(
     isa: LaneIsa,
@@ -461,7 +462,8 @@ struct Group<'a, K: Kernels, const W: usize> {
     pair_max: Vec<F32s<W, K>>,
     trap_ref: Vec<V2<F32s<W, K>>>,
     arrival: Vec<Tag32<W, u32, K>>,
-    escaped: Vec<Mask32<W, K>>,
+    /// ESCAPE entries of UAV i in lane l at `escape[i * W + l]`, as the scalar runner logs them.
+    escape: Vec<EscapeLog>,
     entered: Vec<Mask32<W, K>>,
     s_obs: Vec<F32s<W, K>>,
     d_uav: Vec<F32s<W, K>>,
@@ -535,7 +537,7 @@ impl<'a, K: Kernels, const W: usize> Group<'a, K, W> {
             pair_min: vec![F32s::splat(f32::INFINITY); pairs],
             pair_max: vec![F32s::splat(0.0); pairs],
             arrival: vec![Tags::splat(NEVER); n],
-            escaped: vec![Mask32::splat(false); n],
+            escape: vec![EscapeLog::NONE; n * W],
             entered: vec![Mask32::splat(false); n],
             s_obs: vec![F32s::splat(0.0); n * n_obs],
             d_uav: vec![F32s::splat(0.0); n * n],
@@ -590,7 +592,7 @@ impl<'a, K: Kernels, const W: usize> Group<'a, K, W> {
             set_v2(&mut m.entry, l, x0);
             set_v2(&mut m.checkpoint, l, x0);
             self.arrival[i].set_lane(l, NEVER);
-            self.escaped[i].0[l] = 0;
+            self.escape[i * W + l] = EscapeLog::NONE;
         }
         for q in 0..self.pair_min.len() {
             self.pair_min[q].0[l] = f32::INFINITY;
@@ -634,15 +636,7 @@ impl<'a, K: Kernels, const W: usize> Group<'a, K, W> {
         for i in 0..self.n {
             s.x[i] = get_v2(&self.x[i], l);
             s.arrival[i] = self.arrival[i].lane(l);
-            s.escape[i] = if self.escaped[i].lane(l) {
-                EscapeLog {
-                    first: 0,
-                    last: 0,
-                    count: 1,
-                }
-            } else {
-                EscapeLog::NONE
-            };
+            s.escape[i] = self.escape[i * W + l];
         }
         for q in 0..self.pair_min.len() {
             s.pair_min[q] = self.pair_min[q].0[l];
@@ -961,8 +955,16 @@ fn run<'a, K: Kernels, const W: usize, const N: usize, const O: usize>(
         )
         .unwrap_or(Mask32::splat(true))
             & active;
-        for (e, &m) in g.escaped[..n].iter_mut().zip(&g.entered[..n]) {
-            *e = *e | (m & !fault);
+        for (i, &m) in g.entered[..n].iter().enumerate() {
+            let new = m & !fault;
+            if new.any() {
+                crate::real::cold_path();
+                for l in 0..W {
+                    if new.lane(l) {
+                        g.escape[i * W + l].record(g.k[l]);
+                    }
+                }
+            }
         }
         if fault.any() {
             crate::real::cold_path();
