@@ -6,11 +6,11 @@
 //! cargo run --release --example episode_fingerprint > after.txt
 
 use swarmfield::model::Weights;
+use swarmfield::scenario::fields::generate;
 use swarmfield::scenario::{FieldSpec, Scenario};
 use swarmfield::sim::{NoObserver, Scratch};
 use swarmfield::study::fly;
 use swarmfield::tune::evaluate::{episode_f32, Candidate};
-use swarmfield::tune::fields::generate;
 use swarmfield::Preset;
 
 fn main() {

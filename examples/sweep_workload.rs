@@ -7,10 +7,10 @@
 //! perf stat -e task-clock target/release/examples/sweep_workload                     # CPU time
 
 use swarmfield::model::Weights;
+use swarmfield::scenario::fields::generate;
 use swarmfield::scenario::{FieldSpec, Scenario};
 use swarmfield::sim::Scratch;
 use swarmfield::tune::evaluate::{episode_f32, Candidate};
-use swarmfield::tune::fields::generate;
 
 fn main() {
     let sc = Scenario::default_paper();

@@ -1,8 +1,8 @@
 //! The crate's user-facing error type. Every variant renders as one line naming what was wrong
 //! and what is allowed; [`Error::exit_code`] is 2 for bad input, 1 for failures of the run.
 
+use crate::scenario::fields::FieldError;
 use crate::scenario::ScenarioError;
-use crate::tune::fields::FieldError;
 
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]

@@ -59,7 +59,9 @@ impl ScenarioArgs {
 /// (a sweep's best.toml), each through the scenario's own checks.
 pub fn with_tuned(sc: Scenario, path: &std::path::Path) -> Result<Scenario> {
     let t = weights::load_tuned(path)?;
-    let mut sc = sc.with_weights(t.weights);
+    let mut sc = sc
+        .with_checked_weights(t.weights)
+        .map_err(|e| Error::io(path, format!("{}: {}", e.field, e.msg)))?;
     for (key, value) in t.settings {
         sc = sc
             .with_setting(&key, value)

@@ -80,6 +80,9 @@ pub fn main() -> ExitCode {
         Ok(cli) => cli,
         Err(e) => return parse_failure(e),
     };
+    if results_are_files(&cli.command) {
+        ignore_sigpipe();
+    }
     std::panic::set_hook(Box::new(report_panic));
     // A panic is a bug, never an expected outcome: one line (from the hook) and exit 70
     // (EX_SOFTWARE) instead of a backtrace and 101. Files already written stay written.
@@ -189,6 +192,26 @@ fn reset_sigpipe() {
     // SAFETY: restoring the default disposition of SIGPIPE before any thread is started.
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+}
+
+/// Commands whose result is the files they write into `--out` (stdout is only a report of it):
+/// a closed stdout must not stop them before their figures and documents are written.
+fn results_are_files(c: &Command) -> bool {
+    match c {
+        Command::Sweep(a) => a.out.is_some(),
+        Command::Robustness(_) | Command::Merge(_) | Command::Reproduce(_) => true,
+        _ => false,
+    }
+}
+
+/// A write to a closed pipe then fails with EPIPE, which those commands' reports handle,
+/// instead of killing the process with SIGPIPE.
+fn ignore_sigpipe() {
+    #[cfg(unix)]
+    // SAFETY: changing a signal disposition before any thread is started.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_IGN);
     }
 }
 

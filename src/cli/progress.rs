@@ -92,6 +92,19 @@ impl Progress for Bar {
     }
 }
 
+/// Installs the Ctrl-C handler for work that cannot stop part-way and resume: Ctrl-C ends the
+/// process at once with one line (exit 130). Every file is written atomically, so what was
+/// written is whole and nothing half-written is left; `kept` says what survives.
+pub fn install_exit_on_ctrlc(what: &'static str, kept: &'static str) {
+    let res = ctrlc::set_handler(move || {
+        note!("\nerror: interrupted: {what} stopped ({kept})");
+        std::process::exit(130);
+    });
+    if let Err(e) = res {
+        note!("warning: cannot install the Ctrl-C handler ({e})");
+    }
+}
+
 /// Installs the Ctrl-C handler for work that can stop cleanly: the first press sets `stop` (the work ends after its current unit and keeps what finished), the second exits at once.
 /// `after` names the unit it stops after ("chunk", "field"), `kept` what survives, e.g. "finished
 /// rows are on disk".

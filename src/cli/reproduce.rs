@@ -4,7 +4,7 @@
 use super::common::{whole_u64, RewardArgs};
 use super::figures::PageArgs;
 use super::io::outln;
-use super::progress::{install_ctrlc, Bar};
+use super::progress::{install_ctrlc, install_exit_on_ctrlc, Bar};
 use clap::Args;
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
@@ -73,6 +73,10 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
         scenario_path: a.scenario.clone(),
     };
     let bar = Bar::counting(!a.quiet, "flights");
+    install_exit_on_ctrlc(
+        "reproduce",
+        "the figures written so far are whole; report.md is written when every section has run",
+    );
     let report = reproduce(&opts, &bar)?;
     outln!("wrote {}", report.display())?;
     Ok(())

@@ -145,7 +145,9 @@ pub fn run(a: RobustnessArgs) -> Result<()> {
     let _out = swarmfield::output::rundir::RunDir::open(&a.out)?;
     let mut flown = sc.clone();
     flown.random_field = Some(plan.field_spec.clone());
-    swarmfield::output::files::write_resolved_scenario(&a.out, &flown)?;
+    if !a.resume {
+        swarmfield::output::files::write_resolved_scenario(&a.out, &flown)?;
+    }
     let stop = Arc::new(AtomicBool::new(false));
     let mut ev = a.compute.evaluator(&keys, &stop)?;
     install_ctrlc(&stop, "chunk", "finished cells are on disk");

@@ -239,6 +239,15 @@ impl SweepArgs {
         if let Some(n) = self.obstacles {
             spec.count = n;
         }
+        // The generator the flags made meets the limits a [random_field] block does.
+        spec.validate(sc.phys.body_radius).map_err(|e| {
+            let flag = match (self.obstacles, &self.field_variant) {
+                (Some(n), _) if e.field == "count" => format!("--obstacles {n}"),
+                (_, Some(v)) => format!("--field-variant {v}"),
+                _ => "the random field".into(),
+            };
+            Error::Usage(format!("{flag}: random_field.{}: {}", e.field, e.msg))
+        })?;
         if !(self.wc.is_finite() && self.wc > 0.0) {
             return Err(Error::Usage(format!(
                 "--wc {} is not allowed: wc must be a finite number > 0",
@@ -320,7 +329,9 @@ pub fn run(a: SweepArgs) -> Result<()> {
         }
     }
     let _out = super::common::lock_out(a.out.as_deref())?;
-    if let Some(dir) = &a.out {
+    // A fresh run records what it flies; a resume finds it there (and writes nothing into a
+    // directory that holds no sweep to resume).
+    if let (Some(dir), false) = (&a.out, a.resume) {
         let mut flown = sc.clone();
         flown.random_field = Some(set.field_spec.clone());
         swarmfield::output::files::write_resolved_scenario(dir, &flown)?;

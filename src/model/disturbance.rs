@@ -4,8 +4,8 @@
 //! bit for bit as a scenario without it. [`Disturbed`] is the per-candidate numeric form the
 //! episode steps read (inside [`crate::model::Params`]).
 
+use super::check::{limits, num, require_at_most, require_finite, require_nonneg, ParamError};
 use super::graph::Graph;
-use super::params::{limits, num, require_at_most, require_finite, require_nonneg, ParamError};
 use crate::real::Real;
 use serde::{Deserialize, Serialize};
 

@@ -1,6 +1,7 @@
 //! The model: communication graph and the numeric parameters of the controller and simulator.
 
 pub mod arrays;
+pub mod check;
 pub mod disturbance;
 pub mod formation;
 pub mod graph;

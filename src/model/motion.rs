@@ -4,7 +4,7 @@
 //! lane runners, the WGSL kernel and rapier compute the same position at a step without
 //! integrating anything.
 
-use crate::model::params::{require_coordinate, require_finite, require_positive, ParamError};
+use crate::model::check::{require_coordinate, require_finite, require_positive, ParamError};
 use crate::real::{Real, V2};
 
 /// Fastest an obstacle may move (m/s): a fast ground vehicle or another UAV. At the default

@@ -15,6 +15,7 @@ pub mod metrics;
 pub mod robustness;
 pub mod rundir;
 pub mod schema;
+pub mod search;
 pub mod sweep;
 pub mod trace;
 pub mod validation;

@@ -15,9 +15,9 @@
 
 use crate::error::{Error, Result};
 use crate::output::{finite_or_null, sig, sorted_keys};
+use crate::scenario::fields::Field;
 use crate::scenario::{FieldSpec, SettingKey};
 use crate::study::robustness::{CellStats, Plan, Rate, Report};
-use crate::tune::fields::Field;
 use crate::tune::files::{self, CsvWriter};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;

@@ -32,6 +32,10 @@ pub fn schemas() -> Vec<(&'static str, Schema)> {
             schema_for!(crate::output::sweep::SweepDoc),
         ),
         (
+            "search.schema.json",
+            schema_for!(crate::output::search::SearchDoc),
+        ),
+        (
             "robustness.schema.json",
             schema_for!(crate::output::robustness::RobustnessDoc),
         ),

@@ -4,13 +4,13 @@
 //! [`validate_fields`] runs it over random obstacle fields in parallel.
 
 use crate::error::{Error, Result};
-use crate::output::trace::{Trace, TraceUntil};
 use crate::physics::contacts::{Body, Contact, ContactKind, NearMiss};
 use crate::physics::cosim::{cosimulate_keyed, fly_fast_keyed};
 use crate::physics::world::PhysicsSettings;
+use crate::scenario::fields::generate;
 use crate::scenario::{FieldSpec, ObstacleSpec, Scenario};
+use crate::sim::trace::{Trace, TraceUntil};
 use crate::sim::{CollisionKind, EpisodeSummary, Outcome};
-use crate::tune::fields::generate;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -405,7 +405,8 @@ pub fn validate_fields_each(
                     return None;
                 }
                 let r = (|| {
-                    let f = generate(spec, seed, k, &starts, &targets).map_err(Error::Field)?;
+                    let f = generate(spec, seed, k, &starts, &targets)
+                        .map_err(|e| crate::scenario::fields::field_error(e, sc))?;
                     let obstacles: Vec<ObstacleSpec> = f.obstacle_specs();
                     let v = validate_episode_until(
                         sc,

@@ -23,6 +23,18 @@ pub enum FieldError {
     EmptyRegion,
 }
 
+/// A field generator failure as the user's error: it names the scenario file and the block
+/// that set the generator (or the standard one it fell back to), so the one line says what to
+/// change.
+pub fn field_error(e: FieldError, sc: &crate::scenario::Scenario) -> crate::error::Error {
+    let block = if sc.random_field.is_some() {
+        "[random_field]"
+    } else {
+        "the standard random field (the scenario has no [random_field] block)"
+    };
+    crate::error::Error::io(&sc.source, format!("{block}: {e}"))
+}
+
 /// One generated field: obstacle centres (m) at t = 0 and radius (m), and how they move.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Field {

@@ -4,7 +4,7 @@
 use super::error::Checker;
 use super::file::{GraphFile, ObstacleFile, UavFile};
 use super::{ObstacleSpec, ScenarioError, Uav};
-use crate::model::params::{
+use crate::model::check::{
     limits, require_at_most, require_coordinate, require_positive, require_velocity,
 };
 use crate::model::{Graph, MotionSpec, PhysParams, SimSettings};

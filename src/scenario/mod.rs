@@ -6,6 +6,7 @@
 
 pub mod controller;
 mod error;
+pub mod fields;
 pub mod file;
 mod layout;
 pub mod overlay;

@@ -5,10 +5,10 @@
 use super::file::Point;
 use super::layout::MAX_BODIES;
 use super::overlay::{overlay, Overlaid};
-use crate::model::motion::require_obstacle_speed;
-use crate::model::params::{
+use crate::model::check::{
     limits, require_at_most, require_coordinate, require_nonneg, require_positive,
 };
+use crate::model::motion::require_obstacle_speed;
 use crate::model::ParamError;
 use serde::{Deserialize, Serialize};
 

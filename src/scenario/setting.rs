@@ -550,6 +550,19 @@ impl Scenario {
         Ok(sc)
     }
 
+    /// `self` with the weights `w`, checked as a scenario file's `[controller]` weights are
+    /// (finite, signs, the validation limits on wp / wc and wv / wc): how a weights file, an
+    /// `--include` or any other source of weights reaches a scenario, so that every way a
+    /// setting arrives meets the same limits.
+    pub fn with_checked_weights(
+        &self,
+        w: crate::model::Weights,
+    ) -> Result<Scenario, ScenarioError> {
+        let mut sc = self.clone().with_weights(w);
+        sc.recheck("controller")?;
+        Ok(sc)
+    }
+
     /// The loader's checks of `block` after a setting changed it, with the checks across
     /// blocks that depend on it (mission length for `[sim]`, placement of bodies and the random
     /// field for `[params]`). A key the controller preset sets (law, repulsion, escape,

@@ -7,6 +7,7 @@ pub mod episode;
 pub mod lanes;
 pub mod metrics;
 pub mod noise;
+pub mod trace;
 
 pub use episode::{
     integrate, place_obstacles, run_episode, run_episode_moving, run_episode_with, Episode,

@@ -202,7 +202,7 @@ pub fn clamp_name(c: VelocityClamp) -> &'static str {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Calibration {
     /// Values of [`Knob::ALL`], in that order.
-    pub values: [f64; 7],
+    pub values: [f64; Knob::ALL.len()],
     pub clamp: VelocityClamp,
     pub table4: Table4,
 }
@@ -481,7 +481,7 @@ impl Expected {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Target {
     /// Values of [`Quantity::ALL`], in that order.
-    pub numbers: [f64; 6],
+    pub numbers: [f64; Quantity::ALL.len()],
     pub outcomes: Vec<Expected>,
 }
 
@@ -511,7 +511,7 @@ impl Target {
     /// A synthetic target: what `flights` (the five presets) produced. `None` when optimal or
     /// non-optimal IAPF did not arrive (no t_f to aim at).
     pub fn of_flights(flights: &[EpisodeSummary]) -> Option<Self> {
-        let mut numbers = [0.0; 6];
+        let mut numbers = [0.0; Quantity::ALL.len()];
         for (n, q) in numbers.iter_mut().zip(Quantity::ALL) {
             *n = q.of(&flights[preset_index(q.preset())])?;
         }
@@ -540,9 +540,9 @@ pub struct Score {
     /// Sum of the number terms and the weighted outcome misses.
     pub total: f64,
     /// Squared relative error of each of [`Quantity::ALL`] (capped at [`TERM_CAP`]).
-    pub terms: [f64; 6],
+    pub terms: [f64; Quantity::ALL.len()],
     /// [`Expected::miss`] of each preset ([`Preset::ALL`] order).
-    pub misses: [f64; 5],
+    pub misses: [f64; Preset::ALL.len()],
 }
 
 /// Relative error of `ours` against `target` (absolute where the target is 0).
@@ -556,14 +556,14 @@ pub fn relative_error(ours: f64, target: f64) -> f64 {
 
 /// Scores the five presets' flights (`flights`, [`Preset::ALL`] order) against `target`.
 pub fn score(target: &Target, flights: &[EpisodeSummary]) -> Score {
-    let mut terms = [0.0; 6];
+    let mut terms = [0.0; Quantity::ALL.len()];
     for ((t, q), want) in terms.iter_mut().zip(Quantity::ALL).zip(target.numbers) {
         *t = match q.of(&flights[preset_index(q.preset())]) {
             Some(x) if x.is_finite() => relative_error(x, want).powi(2).min(TERM_CAP),
             _ => MISSING_TERM,
         };
     }
-    let mut misses = [0.0; 5];
+    let mut misses = [0.0; Preset::ALL.len()];
     for ((m, e), s) in misses.iter_mut().zip(&target.outcomes).zip(flights) {
         *m = e.miss(s);
     }
@@ -589,7 +589,7 @@ pub fn fly_presets(sc: &Scenario) -> Vec<EpisodeSummary> {
 pub struct Evaluation {
     pub calibration: Calibration,
     /// Values of [`Quantity::ALL`] (t_f `None` without an arrival).
-    pub numbers: [Option<f64>; 6],
+    pub numbers: [Option<f64>; Quantity::ALL.len()],
     /// Outcome label of each preset ([`Preset::ALL`] order).
     pub outcomes: Vec<String>,
     pub score: Score,

@@ -16,10 +16,10 @@
 use crate::error::{Error, Result};
 use crate::output::robustness as files;
 use crate::progress::ProgressSink;
+use crate::scenario::fields::{generate, Field};
 use crate::scenario::{FieldSpec, Scenario, SettingKey, Settings};
 use crate::sim::Outcome;
 use crate::tune::evaluate::{evaluate_all, Candidate, EpisodeResult, Evaluator, Job};
-use crate::tune::fields::{generate, Field};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -288,7 +288,10 @@ impl Plan {
         }
         let (starts, targets) = (sc.starts(), sc.targets());
         (0..self.fields)
-            .map(|k| Ok(generate(&self.field_spec, self.seed, k, &starts, &targets)?))
+            .map(|k| {
+                generate(&self.field_spec, self.seed, k, &starts, &targets)
+                    .map_err(|e| crate::scenario::fields::field_error(e, sc))
+            })
             .collect()
     }
 

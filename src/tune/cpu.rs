@@ -73,6 +73,16 @@ impl PreparedJob {
     /// Candidate `c` (job order) on field `f`.
     #[inline]
     pub fn episode(&self, c: usize, f: usize, scratch: &mut Scratch<f32>) -> EpisodeResult {
+        summary_to_result(&self.summary(c, f, scratch))
+    }
+
+    /// The scalar runner's summary of candidate `c` on field `f` (what [`Self::episode`] packs).
+    pub fn summary(
+        &self,
+        c: usize,
+        f: usize,
+        scratch: &mut Scratch<f32>,
+    ) -> crate::sim::EpisodeSummary {
         let mut params = self.params[c];
         params.disturbance.field = self.field_keys[f];
         let ep = Episode {
@@ -84,13 +94,13 @@ impl PreparedJob {
             max_steps: self.max_steps,
             trap_steps: self.trap_steps,
         };
-        summary_to_result(&run_episode_moving(
+        run_episode_moving(
             &ep,
             &self.movements[f],
             scratch,
             &mut Lean,
             &mut EulerStepper,
-        ))
+        )
     }
 
     /// Whether every field has the same number of obstacles (what the lane runner needs).
@@ -120,6 +130,19 @@ impl PreparedJob {
             self.fly_into(first, out, progress);
             return Occupancy::default();
         }
+        self.fly_lanes_with(isa, first, out, &|s| summary_to_result(&s), progress)
+    }
+
+    /// The lanes' flight of episodes `first..first + out.len()`, each summary mapped by `map`
+    /// into its slot (needs [`PreparedJob::lanes_fit`]).
+    pub fn fly_lanes_with<R: Send>(
+        &self,
+        isa: LaneIsa,
+        first: usize,
+        out: &mut [R],
+        map: &(dyn Fn(crate::sim::EpisodeSummary) -> R + Sync),
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Occupancy {
         let k = self.fields();
         let job = LaneJob {
             formation: &self.formation,
@@ -154,9 +177,9 @@ impl PreparedJob {
                             }
                         })
                     };
-                    let mut finished: Vec<(usize, EpisodeResult)> = Vec::new();
+                    let mut finished: Vec<(usize, R)> = Vec::new();
                     let mut done = |slot: usize, s: crate::sim::EpisodeSummary| {
-                        finished.push((slot, summary_to_result(&s)));
+                        finished.push((slot, map(s)));
                         progress(1);
                     };
                     let o = lanes::fly(isa, &job, &mut next, &mut done);
@@ -361,9 +384,9 @@ impl Evaluator for CpuEvaluator {
 mod tests {
     use super::*;
     use crate::model::Weights;
+    use crate::scenario::fields::generate;
     use crate::scenario::{FieldSpec, Scenario};
     use crate::tune::evaluate::{episode_f32, Candidate};
-    use crate::tune::fields::generate;
 
     #[test]
     fn thread_counts_are_bounded_by_a_multiple_of_the_cores() {
@@ -508,6 +531,51 @@ mod tests {
                 let occ = ev.occupancy();
                 assert!(occ.used > 0 && occ.used <= occ.offered);
             }
+        }
+    }
+
+    #[test]
+    fn lanes_report_every_escape_entry_as_the_scalar_runner_does() {
+        let sc = Scenario::default_paper();
+        let fields: Vec<_> = (0..8)
+            .map(|k| generate(&FieldSpec::dense(), 3, k, &sc.starts(), &sc.targets()).unwrap())
+            .collect();
+        let candidates: Vec<Candidate> = (0..6)
+            .map(|c| {
+                Candidate::new(
+                    c,
+                    Weights {
+                        wp: 0.5 + 1.5 * c as f64,
+                        wv: [0.5, 4.0, 9.0][c as usize % 3],
+                        wc: 0.5,
+                    },
+                )
+            })
+            .collect();
+        let job = Job {
+            scenario: &sc,
+            candidates: &candidates,
+            fields: &fields,
+        };
+        let prep = PreparedJob::new(&job);
+        let total = candidates.len() * fields.len();
+        let k = fields.len();
+        let mut scratch = Scratch::default();
+        let want: Vec<_> = (0..total)
+            .map(|e| {
+                let s = prep.summary(e / k, e % k, &mut scratch);
+                (s.escape_entry, s.escape_last_entry, s.escape_entries)
+            })
+            .collect();
+        let entries: u32 = want.iter().flat_map(|w| w.2.iter()).sum();
+        assert!(entries > total as u32, "the job should enter ESCAPE often");
+        for isa in crate::sim::lanes::LaneIsa::supported() {
+            let mut got = vec![(Vec::new(), Vec::new(), Vec::new()); total];
+            let map = |s: crate::sim::EpisodeSummary| {
+                (s.escape_entry, s.escape_last_entry, s.escape_entries)
+            };
+            prep.fly_lanes_with(isa, 0, &mut got, &map, &|_| {});
+            assert!(got == want, "{}: the ESCAPE log differs", isa.name());
         }
     }
 

@@ -6,11 +6,11 @@
 use crate::error::{Error, Result};
 use crate::model::{Obstacle, Weights};
 use crate::real::V2;
+use crate::scenario::fields::Field;
 use crate::scenario::{Scenario, Settings};
 use crate::sim::{
     run_episode_moving, Episode, EpisodeSummary, EulerStepper, Lean, Observer, Outcome, Scratch,
 };
-use crate::tune::fields::Field;
 
 /// One candidate of a sweep: a point of the search box.
 #[derive(Debug, Clone, Copy, PartialEq)]

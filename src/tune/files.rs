@@ -12,9 +12,9 @@
 
 use crate::error::{Error, Result};
 use crate::model::Weights;
+use crate::scenario::fields::Field;
 use crate::scenario::{FieldSpec, Scenario, SettingKey, Settings};
 use crate::tune::evaluate::Candidate;
-use crate::tune::fields::Field;
 use crate::tune::sampler::SamplerSpec;
 use crate::tune::score::CandidateStats;
 use serde_json::Value;

@@ -4,7 +4,6 @@
 pub mod cmaes;
 pub mod cpu;
 pub mod evaluate;
-pub mod fields;
 pub mod files;
 pub mod gpu;
 pub mod merge;

@@ -595,13 +595,13 @@ impl SamplerSpec {
             }
             let shown = || {
                 (0..d)
-                    .map(|q| format!("{} = {}", dims[q].key, value(q)))
+                    .map(|q| format!("{} = {}", dims[q].key, short(value(q))))
                     .collect::<Vec<_>>()
                     .join(", ")
             };
             let bad = |e: crate::scenario::ScenarioError| {
                 format!(
-                    "--param: the search box is not valid at its corner ({}): {}: {}",
+                    "the search box (--wp-range, --wv-range, --wc, --param) is not valid at its corner ({}): {}: {}",
                     shown(),
                     e.field,
                     e.msg
@@ -619,7 +619,31 @@ impl SamplerSpec {
                 }
             }
         }
+        // The fixed candidates meet the limits the box does.
+        for w in &self.include {
+            sc.with_checked_weights(*w).map_err(|e| {
+                format!(
+                    "--include {},{},{}: {}: {}",
+                    short(w.wp),
+                    short(w.wv),
+                    short(w.wc),
+                    e.field,
+                    e.msg
+                )
+            })?;
+        }
         Ok(())
+    }
+}
+
+/// `x` as a user reads it in a message: plain decimals while short, else in exponent form
+/// (`1e300`, not three hundred digits).
+fn short(x: f64) -> String {
+    let s = format!("{x}");
+    if s.len() > 16 {
+        format!("{x:e}")
+    } else {
+        s
     }
 }
 

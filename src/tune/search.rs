@@ -20,11 +20,13 @@
 //! strategy shards (each round or generation depends on the previous one): `--shard` is refused.
 
 use crate::error::{Error, Result};
+use crate::output::search::{SearchBestDoc, SearchDoc, StrategyDoc};
+use crate::output::sweep::SettingsDoc;
 use crate::progress::ProgressSink;
+use crate::scenario::fields::Field;
 use crate::scenario::Scenario;
 use crate::tune::cmaes::{default_lambda, Cmaes};
 use crate::tune::evaluate::{evaluate_all, Candidate, EpisodeResult, Evaluator, Job};
-use crate::tune::fields::Field;
 use crate::tune::files::{self, SweepSettings, CANDIDATES_CSV, FIELDS_JSON};
 use crate::tune::sampler::ParamRange;
 use crate::tune::score::{ranking, CandidateStats};
@@ -74,14 +76,18 @@ impl Strategy {
         }
     }
 
-    fn json(&self) -> Value {
+    fn doc(&self) -> StrategyDoc {
         match *self {
-            Strategy::Halving { eta, first_block } => {
-                json!({"name": "halving", "eta": eta, "first_block": first_block})
-            }
-            Strategy::Cmaes { population, sigma0 } => {
-                json!({"name": "cmaes", "population": population, "sigma0": sigma0})
-            }
+            Strategy::Halving { eta, first_block } => StrategyDoc::Halving {
+                eta,
+                first_block,
+                name: "halving".into(),
+            },
+            Strategy::Cmaes { population, sigma0 } => StrategyDoc::Cmaes {
+                name: "cmaes".into(),
+                population,
+                sigma0,
+            },
         }
     }
 
@@ -307,11 +313,38 @@ fn read_log(path: &Path) -> Result<Vec<LogRecord>> {
         .collect())
 }
 
+/// What a resume compares: the settings and the strategy.
 fn search_doc(sc: &Scenario, set: &SweepSettings, strategy: &Strategy) -> Value {
     files::normalise(&json!({
         "settings": set.to_json(sc),
-        "strategy": strategy.json(),
+        "strategy": strategy.doc(),
     }))
+}
+
+/// `search.json` before the search is complete.
+fn started_doc(
+    sc: &Scenario,
+    set: &SweepSettings,
+    strategy: &Strategy,
+    backend: &str,
+) -> SearchDoc {
+    SearchDoc {
+        backend: backend.to_string(),
+        best: None,
+        budget_episodes: None,
+        candidates_evaluated: None,
+        complete: false,
+        settings: SettingsDoc::new(set, sc),
+        strategy: strategy.doc(),
+        version: SEARCH_VERSION,
+    }
+}
+
+fn write_search_json(dir: &Path, doc: &SearchDoc) -> Result<()> {
+    files::write_file(
+        &dir.join(SEARCH_JSON),
+        &(serde_json::to_string_pretty(doc).expect("json") + "\n"),
+    )
 }
 
 /// Prepares `dir`: a fresh search, or the log of the same search to resume.
@@ -387,14 +420,7 @@ fn prepare(
         let _ = std::fs::remove_file(dir.join(f));
     }
     files::write_file(&dir.join(FIELDS_JSON), fields_text)?;
-    let mut doc = want;
-    doc["backend"] = json!(backend_now);
-    doc["complete"] = json!(false);
-    doc["version"] = json!(SEARCH_VERSION);
-    files::write_file(
-        &doc_path,
-        &(serde_json::to_string_pretty(&doc).expect("json") + "\n"),
-    )?;
+    write_search_json(dir, &started_doc(sc, set, strategy, backend_now))?;
     crate::output::rundir::Appender::create(&log_path)?;
     Ok((Vec::new(), backend_now.to_string()))
 }
@@ -723,24 +749,12 @@ fn write_files(dir: &Path, sc: &Scenario, set: &SweepSettings, r: &SearchReport)
             files::write_file(&dir.join(GENERATIONS_CSV), &t)?;
         }
     }
-    let mut doc = search_doc(sc, set, &r.strategy);
-    let best = r.best.map(|b| {
-        let s = &r.stats[b];
-        json!({
-            "id": s.id, "wp": s.weights.wp, "wv": s.weights.wv, "wc": s.weights.wc,
-            "settings": s.settings.iter().map(|(k, x)| (k.name(), json!(x))).collect::<serde_json::Map<_, _>>(),
-            "episodes": s.episodes, "success_rate": s.success_rate(),
-            "mean_reward_success": if s.mean_reward_success.is_finite() { json!(s.mean_reward_success) } else { Value::Null },
-        })
-    });
-    doc["backend"] = json!(r.backend);
-    doc["best"] = best.unwrap_or(Value::Null);
-    doc["budget_episodes"] = json!(r.budget_episodes);
-    doc["candidates_evaluated"] = json!(r.stats.len());
-    doc["complete"] = json!(true);
-    doc["version"] = json!(SEARCH_VERSION);
-    files::write_file(
-        &dir.join(SEARCH_JSON),
-        &(serde_json::to_string_pretty(&doc).expect("json") + "\n"),
-    )
+    let doc = SearchDoc {
+        best: Some(r.best.map(|b| SearchBestDoc::new(&r.stats[b]))),
+        budget_episodes: Some(r.budget_episodes),
+        candidates_evaluated: Some(r.stats.len() as u64),
+        complete: true,
+        ..started_doc(sc, set, &r.strategy, &r.backend)
+    };
+    write_search_json(dir, &doc)
 }

@@ -8,10 +8,10 @@
 use crate::error::{Error, Result};
 use crate::output::sweep::{ShardDoc, SweepDoc};
 use crate::progress::ProgressSink;
+use crate::scenario::fields::{generate, Field};
 use crate::scenario::FieldSpec;
 use crate::scenario::Scenario;
 use crate::tune::evaluate::{evaluate_all, Evaluator, Job};
-use crate::tune::fields::{generate, Field};
 pub use crate::tune::files::SweepSettings;
 use crate::tune::files::{self, CANDIDATES_CSV, FIELDS_JSON, SWEEP_JSON};
 use crate::tune::sampler::{CandidateStream, SamplerError};
@@ -218,7 +218,10 @@ fn walk_to(stream: &mut CandidateStream, id: u64, stop: &AtomicBool) -> Result<(
 pub fn sweep_fields(sc: &Scenario, s: &SweepSettings) -> Result<Vec<Field>> {
     let (starts, targets) = (sc.starts(), sc.targets());
     (0..s.fields)
-        .map(|k| Ok(generate(&s.field_spec, s.seed, k, &starts, &targets)?))
+        .map(|k| {
+            generate(&s.field_spec, s.seed, k, &starts, &targets)
+                .map_err(|e| crate::scenario::fields::field_error(e, sc))
+        })
         .collect()
 }
 

@@ -6,11 +6,11 @@ use std::sync::Arc;
 use swarmfield::control::Memory;
 use swarmfield::model::Weights;
 use swarmfield::real::V2;
+use swarmfield::scenario::fields::{generate, Field};
 use swarmfield::scenario::{FieldSpec, Scenario};
 use swarmfield::sim::{Observer, Scratch};
 use swarmfield::tune::cpu::CpuEvaluator;
 use swarmfield::tune::evaluate::{episode_f32_observed, Candidate, EpisodeResult, Evaluator, Job};
-use swarmfield::tune::fields::{generate, Field};
 use swarmfield::tune::gpu::consistency::{compare, random_candidates, random_fields};
 use swarmfield::tune::gpu::{GpuEvaluator, GpuOptions};
 

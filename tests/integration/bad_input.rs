@@ -153,3 +153,39 @@ fn run_out_writes_trajectory_and_metrics() {
     assert_eq!(m["outcome"], "arrived");
     assert_eq!(m["escape_uavs"].as_array().unwrap().len(), 3);
 }
+
+/// Weights reach a scenario from a file (`--weights`) and from `--include` under the limits a
+/// scenario file's `[controller]` meets: a ratio wp / wc beyond the validation limit is one
+/// line naming where the weights came from and the limit, not a flight with infinite effort.
+#[test]
+fn weights_from_a_file_or_an_include_meet_the_scenario_limits() {
+    let t = tempfile::tempdir().unwrap();
+    let w = t.path().join("w.toml");
+    std::fs::write(&w, "[controller]\nwp = 1e300\nwv = 1\nwc = 0.5\n").unwrap();
+    let w = w.to_str().unwrap();
+    for args in [
+        vec!["run", "--weights", w],
+        vec!["compare", "--weights", w],
+        vec![
+            "sweep",
+            "--candidates",
+            "2",
+            "--fields",
+            "1",
+            "--include",
+            "1e300,1",
+        ],
+    ] {
+        let o = crate::support::swarmfield(&args, &[]);
+        let err = crate::support::text(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
+        let source = if args[0] == "sweep" { "--include" } else { w };
+        assert!(err.contains(source), "{args:?}: names the source: {err}");
+        assert!(
+            err.contains("1e6") && err.contains("1e300"),
+            "{args:?}: {err}"
+        );
+        assert!(err.len() < 300, "{args:?}: no 300-digit numbers: {err}");
+    }
+}

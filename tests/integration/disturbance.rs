@@ -7,12 +7,12 @@ use crate::support::{read_text, swarmfield, text};
 use swarmfield::control::law::Memory;
 use swarmfield::model::Weights;
 use swarmfield::real::{Real, V2};
+use swarmfield::scenario::fields::{generate, Field};
 use swarmfield::scenario::{Scenario, SettingKey, Settings};
 use swarmfield::sim::{Observer, Outcome};
 use swarmfield::study::fly;
 use swarmfield::tune::cpu::{CpuEvaluator, ISA_ENV};
 use swarmfield::tune::evaluate::{Candidate, EpisodeResult, Evaluator, Job};
-use swarmfield::tune::fields::{generate, Field};
 
 /// Every state, velocity and control of a flight, as bits.
 struct Bits(Vec<u64>);

@@ -6,11 +6,11 @@
 use crate::support::{load_scenario, read_text, scenario_path, swarmfield, text};
 use swarmfield::model::MotionSpec;
 use swarmfield::physics::{validate_episode, ValidateOptions};
+use swarmfield::scenario::fields::generate;
 use swarmfield::scenario::FieldSpec;
 use swarmfield::sim::{CollisionKind, Outcome};
 use swarmfield::study::fly_summary;
 use swarmfield::tune::cpu::ISA_ENV;
-use swarmfield::tune::fields::generate;
 use swarmfield::Scenario;
 
 #[test]

@@ -110,6 +110,27 @@ fn real_outputs_validate_against_the_schemas() {
     ]);
     let doc = read_json(&dir.path().join("sweep/sweep.json"));
     assert_valid("sweep.schema.json", &doc, "sweep");
+    for strategy in ["halving", "cmaes"] {
+        let out = d(strategy);
+        run_ok(&[
+            "sweep",
+            "--strategy",
+            strategy,
+            "--candidates",
+            "8",
+            "--fields",
+            "2",
+            "--backend",
+            "cpu",
+            "-q",
+            "--out",
+            &out,
+        ]);
+        let doc = read_json(&dir.path().join(strategy).join("search.json"));
+        assert_valid("search.schema.json", &doc, strategy);
+        assert_eq!(doc["complete"], true, "{strategy}");
+        assert!(doc["best"]["id"].is_u64(), "{strategy}: {doc}");
+    }
     for sub in ["run-apf", "compare", "val", "fields", "sweep"] {
         let p = dir.path().join(sub).join("scenario.resolved.toml");
         swarmfield::Scenario::load(&p).unwrap_or_else(|e| panic!("{sub}: {e}"));
@@ -303,7 +324,7 @@ fn a_limit_cycle_between_close_obstacles_is_oscillating_and_a_standstill_is_not(
 
 #[test]
 fn random_fields_follow_an_east_bound_mission() {
-    use swarmfield::tune::fields::generate;
+    use swarmfield::scenario::fields::generate;
     let east = hexagon_through_a_gap(1.0);
     assert!(east.random_field.is_none());
     let spec = east.field_spec();

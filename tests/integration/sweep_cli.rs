@@ -207,3 +207,70 @@ fn merge_of_shards_with_objectives_writes_the_pareto_set_and_pick_of_a_single_ru
         assert!(a == b, "{f} of the merge differs from the single run's");
     }
 }
+
+#[test]
+fn field_and_box_rejections_name_the_file_flag_and_limit() {
+    let head_on = crate::support::scenario_path("head_on_pair.toml");
+    let head_on = head_on.to_str().unwrap();
+    // A shipped scenario whose starts leave the standard field no room: the file and the
+    // generator are named (after the loader's warning about its offsets).
+    let (code, err) = swarmfield(&["sweep", head_on, "--candidates", "2", "--fields", "1"]);
+    assert_eq!(code, 2, "{err}");
+    let line = err.lines().find(|l| l.starts_with("error:")).unwrap_or("");
+    assert!(
+        line.contains("head_on_pair.toml") && line.contains("standard random field"),
+        "{err}"
+    );
+    assert_usage(
+        &[
+            "sweep",
+            "--obstacles",
+            "100000",
+            "--candidates",
+            "2",
+            "--fields",
+            "1",
+        ],
+        "at most 64",
+    );
+    let (code, err) = swarmfield(&[
+        "sweep",
+        "--wc",
+        "1e300",
+        "--candidates",
+        "2",
+        "--fields",
+        "1",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("--wc") && err.contains("1e300") && err.len() < 400,
+        "{err}"
+    );
+}
+
+#[test]
+fn a_refused_resume_leaves_nothing_in_the_directory_but_its_lock() {
+    let t = tempfile::tempdir().unwrap();
+    let d = t.path().join("empty");
+    let out = d.to_str().unwrap();
+    assert_usage(
+        &[
+            "sweep",
+            "--candidates",
+            "2",
+            "--fields",
+            "1",
+            "--resume",
+            "--out",
+            out,
+        ],
+        "--resume needs",
+    );
+    let left: Vec<String> = std::fs::read_dir(&d)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n != swarmfield::output::rundir::LOCK_FILE)
+        .collect();
+    assert!(left.is_empty(), "left behind: {left:?}");
+}

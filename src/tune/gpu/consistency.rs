@@ -2,10 +2,10 @@
 //! candidate ranking. Used by `swarmfield consistency` and `tests/gpu_consistency.rs`.
 
 use crate::model::Weights;
+use crate::scenario::fields::{generate, Field};
 use crate::scenario::Scenario;
 use crate::sim::Outcome;
 use crate::tune::evaluate::{Candidate, EpisodeResult};
-use crate::tune::fields::{generate, Field};
 use crate::tune::score::{ranking, CandidateStats};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

@@ -9,9 +9,9 @@ use crate::control::law::{EscapeCause, Mode};
 use crate::error::{Error, Result};
 use crate::model::{Formation, Motion, Params};
 use crate::real::V2;
+use crate::scenario::fields::Field;
 use crate::sim::Outcome;
 use crate::tune::evaluate::Candidate;
-use crate::tune::fields::Field;
 use bytemuck::{Pod, Zeroable};
 use std::mem::{offset_of, size_of};
 
