@@ -13,7 +13,7 @@ if ! python3 -c 'import ensurepip, venv' >/dev/null 2>&1; then
 fi
 venv="$(mktemp -d)/venv"
 python3 -m venv "$venv"
-"$venv/bin/pip" install -q --disable-pip-version-check maturin numpy pytest
+"$venv/bin/pip" install -q --disable-pip-version-check maturin numpy pytest mypy
 
 # The CLI the tests compare against: the one `cargo test` just built when .ci/run says so
 # (SWARMFIELD_BIN), else a fresh dev build.
@@ -21,7 +21,19 @@ if [ -z "${SWARMFIELD_BIN:-}" ]; then
   cargo build -q --bin swarmfield
   SWARMFIELD_BIN="$PWD/target/debug/swarmfield"
 fi
-# --no-build-isolation: maturin from the venv above, no second download.
-PATH="$venv/bin:$PATH" MATURIN_PEP517_ARGS="--profile dev" \
-  "$venv/bin/pip" install -q --disable-pip-version-check --no-build-isolation ./python
+if [ -n "${SWARMFIELD_NATIVE:-}" ]; then
+  # The extension module cargo already built (.ci/run: `cargo build --workspace --profile
+  # test`, which shares every dependency with the Rust tests), beside a copy of the package's
+  # Python sources: the same package a wheel holds, without a second build.
+  pkg="$(mktemp -d)"
+  cp -r python/swarmfield "$pkg/"
+  cp "$SWARMFIELD_NATIVE" "$pkg/swarmfield/_native.abi3.so"
+  export PYTHONPATH="$pkg${PYTHONPATH:+:$PYTHONPATH}"
+else
+  # --no-build-isolation: maturin from the venv above, no second download.
+  PATH="$venv/bin:$PATH" MATURIN_PEP517_ARGS="--profile dev" \
+    "$venv/bin/pip" install -q --disable-pip-version-check --no-build-isolation ./python
+fi
+# The hand-written stubs must describe the module as built.
+"$venv/bin/python" -m mypy.stubtest swarmfield._native
 SWARMFIELD_BIN="$SWARMFIELD_BIN" "$venv/bin/python" -m pytest -q python/tests

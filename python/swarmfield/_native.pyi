@@ -1,14 +1,26 @@
 """Type stubs of the native half of swarmfield (``swarmfield._native``). Units: m, s, m/s, m/s^2."""
 
 import os
-from typing import Any, Dict, List, Mapping, Optional, Tuple, Union
+from typing import Any, Dict, List, Mapping, Optional, Tuple, Union, final
 
 import numpy as np
 import numpy.typing as npt
 
+__all__ = [
+    "MODE_NAMES",
+    "Scenario",
+    "__version__",
+    "evaluate",
+    "fly",
+    "outcome_names",
+    "random_fields",
+    "validate",
+]
+
 MODE_NAMES: List[str]
 __version__: str
 
+@final
 class Scenario:
     """A checked scenario (immutable: every ``with_*`` returns a new one)."""
 
@@ -66,7 +78,7 @@ class Scenario:
         """Every setting of the sim, params and controller blocks."""
 
 def fly(
-    scenario: Scenario, controller: Optional[str], c1: float, c2: float
+    scenario: Scenario, controller: Optional[str] = None, c1: float = 0.5, c2: float = 0.1
 ) -> Tuple[
     npt.NDArray[np.float64],
     npt.NDArray[np.float64],
@@ -77,25 +89,25 @@ def fly(
 ]: ...
 def validate(
     scenario: Scenario,
-    controller: Optional[str],
-    restitution: float,
-    friction: float,
-    solver_iterations: int,
-    ccd: bool,
+    controller: Optional[str] = None,
+    restitution: float = 0.5,
+    friction: float = 0.3,
+    solver_iterations: int = 1,
+    ccd: bool = True,
 ) -> Dict[str, Any]: ...
 def random_fields(
-    scenario: Scenario, seed: int, count: int, spec: Union[None, str, Mapping[str, Any]]
+    scenario: Scenario, seed: int, count: int, spec: Union[None, str, Mapping[str, Any]] = None
 ) -> Tuple[npt.NDArray[np.float64], float]: ...
 def evaluate(
     scenario: Scenario,
     weights: npt.NDArray[np.float64],
     fields: npt.NDArray[np.float64],
     radius: float,
-    backend: str,
-    c1: float,
-    c2: float,
-    adapter: Optional[str],
-    threads: Optional[int],
+    backend: str = "auto",
+    c1: float = 0.5,
+    c2: float = 0.1,
+    adapter: Optional[str] = None,
+    threads: Optional[int] = None,
     setting_keys: List[str] = ...,
     setting_values: Optional[npt.NDArray[np.float64]] = ...,
 ) -> Tuple[Dict[str, npt.NDArray[Any]], str, Optional[str]]: ...
