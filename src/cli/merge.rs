@@ -5,11 +5,10 @@ use super::io::Report;
 use super::io::{out, outln};
 use clap::Args;
 use std::path::PathBuf;
-use swarmfield::error::{Error, Result};
+use swarmfield::error::Result;
 use swarmfield::report::figures::{sweep_scatter_of, ScatterColour};
 use swarmfield::report::text::top_table;
 use swarmfield::tune::merge::merge;
-use swarmfield::tune::pareto::{parse_objectives, Objective};
 
 #[derive(Args, Debug)]
 pub struct MergeArgs {
@@ -42,17 +41,8 @@ pub struct MergeArgs {
 
 pub fn run(a: MergeArgs) -> Result<()> {
     let page = a.page.page()?;
-    let objectives = a
-        .objectives
-        .as_deref()
-        .map(parse_objectives)
-        .transpose()
-        .map_err(Error::Usage)?;
-    let picked = a
-        .pick
-        .as_deref()
-        .map(|p| Objective::parse(p).map_err(|e| Error::Usage(format!("--pick: {e}"))))
-        .transpose()?;
+    let (objectives, picked) =
+        super::sweep::objectives_and_pick(a.objectives.as_deref(), a.pick.as_deref())?;
     let _out = swarmfield::output::rundir::RunDir::open(&a.out)?;
     let r = merge(&a.dirs, &a.out, a.top, a.force)?;
     outln!(

@@ -302,17 +302,7 @@ pub fn run(a: SweepArgs) -> Result<()> {
         .candidates(set.seed, set.candidates)
         .map_err(|e| Error::Usage(e.to_string()))?;
     set.sampler.check_box(&sc).map_err(Error::Usage)?;
-    let objectives = a
-        .objectives
-        .as_deref()
-        .map(parse_objectives)
-        .transpose()
-        .map_err(Error::Usage)?;
-    let picked = a
-        .pick
-        .as_deref()
-        .map(|p| Objective::parse(p).map_err(|e| Error::Usage(format!("--pick: {e}"))))
-        .transpose()?;
+    let (objectives, picked) = objectives_and_pick(a.objectives.as_deref(), a.pick.as_deref())?;
     let strategy = a.strategy(&set);
     if let Some(st) = &strategy {
         check_strategy(&set, st)?;
@@ -506,6 +496,21 @@ pub fn run(a: SweepArgs) -> Result<()> {
         )));
     }
     rep.finish()
+}
+
+/// `--objectives` and `--pick` (of `sweep` and `merge`) parsed.
+pub(super) fn objectives_and_pick(
+    objectives: Option<&str>,
+    pick: Option<&str>,
+) -> Result<(Option<Vec<Objective>>, Option<Objective>)> {
+    let objectives = objectives
+        .map(parse_objectives)
+        .transpose()
+        .map_err(Error::Usage)?;
+    let picked = pick
+        .map(|p| Objective::parse(p).map_err(|e| Error::Usage(format!("--pick: {e}"))))
+        .transpose()?;
+    Ok((objectives, picked))
 }
 
 /// The Pareto figure's title.

@@ -19,7 +19,7 @@ use crate::progress::ProgressSink;
 use crate::scenario::fields::{generate, Field};
 use crate::scenario::{FieldSpec, Scenario, SettingKey, Settings};
 use crate::sim::Outcome;
-use crate::tune::evaluate::{evaluate_all, Candidate, EpisodeResult, Evaluator, Job};
+use crate::tune::evaluate::{evaluate_until, Candidate, EpisodeResult, Evaluator, Job};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -632,7 +632,7 @@ pub fn run(plan: &Plan, opts: &RunOptions, ev: &mut dyn Evaluator) -> Result<Rep
             fields: &fields,
         };
         let inc = |n: u64| bar.inc(n);
-        let results = match evaluate_all(ev, &job, &inc) {
+        let results = match evaluate_until(ev, &job, &opts.stop, &inc) {
             Ok(r) => r,
             Err(Error::Interrupted(_)) if opts.stop.load(Ordering::SeqCst) => break,
             Err(e) => return Err(e),

@@ -464,18 +464,7 @@ mod tests {
             .collect();
         // Damped and undamped, slow and fast gains: arrivals, collisions and traps of many
         // lengths, so lanes are refilled at different steps.
-        let mut candidates: Vec<Candidate> = (0..7)
-            .map(|c| {
-                Candidate::new(
-                    c,
-                    Weights {
-                        wp: 0.5 + 2.0 * c as f64,
-                        wv: [0.1, 4.0, 9.0][c as usize % 3],
-                        wc: 0.5,
-                    },
-                )
-            })
-            .collect();
+        let mut candidates = gains(7, 2.0, [0.1, 4.0, 9.0]);
         // A gain no scenario check would pass (infinite in f32): its control is not finite at
         // once, so its lanes end in the law (numeric fault) and are refilled before the next
         // step's checks.
@@ -534,24 +523,29 @@ mod tests {
         }
     }
 
+    /// `n` candidates with wp rising by `step` from 0.5 and wv cycling through `wv`.
+    fn gains(n: u64, step: f64, wv: [f64; 3]) -> Vec<Candidate> {
+        (0..n)
+            .map(|c| {
+                Candidate::new(
+                    c,
+                    Weights {
+                        wp: 0.5 + step * c as f64,
+                        wv: wv[c as usize % 3],
+                        wc: 0.5,
+                    },
+                )
+            })
+            .collect()
+    }
+
     #[test]
     fn lanes_report_every_escape_entry_as_the_scalar_runner_does() {
         let sc = Scenario::default_paper();
         let fields: Vec<_> = (0..8)
             .map(|k| generate(&FieldSpec::dense(), 3, k, &sc.starts(), &sc.targets()).unwrap())
             .collect();
-        let candidates: Vec<Candidate> = (0..6)
-            .map(|c| {
-                Candidate::new(
-                    c,
-                    Weights {
-                        wp: 0.5 + 1.5 * c as f64,
-                        wv: [0.5, 4.0, 9.0][c as usize % 3],
-                        wc: 0.5,
-                    },
-                )
-            })
-            .collect();
+        let candidates = gains(6, 1.5, [0.5, 4.0, 9.0]);
         let job = Job {
             scenario: &sc,
             candidates: &candidates,

@@ -151,6 +151,58 @@ pub fn evaluate_all(
     Ok(results)
 }
 
+/// [`evaluate_all`] in calls of at most [`Evaluator::chunk_episodes`] episodes (whole
+/// candidates where they fit, else blocks of one candidate's fields), checking `stop` between
+/// calls: a job far larger than a chunk (a robustness cell of 200,000 fields, a sweep
+/// candidate on as many) answers Ctrl-C within a chunk's time instead of at its end. Every
+/// episode depends only on its (candidate, field), so the results are those of one call.
+pub fn evaluate_until(
+    ev: &mut dyn Evaluator,
+    job: &Job<'_>,
+    stop: &std::sync::atomic::AtomicBool,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<Vec<EpisodeResult>> {
+    let per_call = ev.chunk_episodes().max(1);
+    if job.episodes() <= per_call {
+        return evaluate_all(ev, job, progress);
+    }
+    let k = job.fields.len();
+    let interrupted = || {
+        Error::Interrupted(
+            "stopped between evaluator calls; the unfinished candidates are dropped".into(),
+        )
+    };
+    let mut out = Vec::with_capacity(job.episodes() as usize);
+    if k as u64 <= per_call {
+        let per = (per_call / k.max(1) as u64).max(1) as usize;
+        for cands in job.candidates.chunks(per) {
+            if stop.load(std::sync::atomic::Ordering::SeqCst) {
+                return Err(interrupted());
+            }
+            let piece = Job {
+                candidates: cands,
+                ..*job
+            };
+            out.extend(evaluate_all(ev, &piece, progress)?);
+        }
+    } else {
+        for c in job.candidates.chunks(1) {
+            for fields in job.fields.chunks(per_call as usize) {
+                if stop.load(std::sync::atomic::Ordering::SeqCst) {
+                    return Err(interrupted());
+                }
+                let piece = Job {
+                    scenario: job.scenario,
+                    candidates: c,
+                    fields,
+                };
+                out.extend(evaluate_all(ev, &piece, progress)?);
+            }
+        }
+    }
+    Ok(out)
+}
+
 /// The reference f32 episode: candidate weights on a field's obstacles, the scenario's
 /// formation. Both backends must agree with this.
 pub fn episode_f32(
@@ -224,5 +276,108 @@ pub fn summary_to_result(s: &crate::sim::EpisodeSummary) -> EpisodeResult {
         min_clearance: s.min_clearance.min(f32::MAX as f64) as f32,
         control_effort: s.control_effort as f32,
         _pad: 0,
+    }
+}
+
+#[cfg(test)]
+mod bounded_tests {
+    use super::*;
+    use std::sync::atomic::{AtomicBool, Ordering};
+
+    /// Records the size of every call; each result's `steps` is its (candidate, field) code.
+    struct Recorder {
+        calls: Vec<u64>,
+        stop_after: Option<(usize, &'static AtomicBool)>,
+    }
+
+    impl Evaluator for Recorder {
+        fn name(&self) -> String {
+            "recorder".into()
+        }
+        fn evaluate(
+            &mut self,
+            job: &Job<'_>,
+            _progress: &(dyn Fn(u64) + Sync),
+        ) -> Result<Vec<EpisodeResult>> {
+            self.calls.push(job.episodes());
+            if let Some((n, stop)) = self.stop_after {
+                if self.calls.len() >= n {
+                    stop.store(true, Ordering::SeqCst);
+                }
+            }
+            let mut out = Vec::new();
+            for c in job.candidates {
+                for f in job.fields {
+                    let mut r: EpisodeResult = bytemuck::Zeroable::zeroed();
+                    r.steps = (c.id * 1000 + f.index) as u32;
+                    out.push(r);
+                }
+            }
+            Ok(out)
+        }
+        fn chunk_episodes(&self) -> u64 {
+            10
+        }
+    }
+
+    #[test]
+    fn a_job_beyond_a_chunk_is_flown_in_chunks_in_order_and_stops_between_them() {
+        let sc = Scenario::default_paper();
+        let spec = crate::scenario::FieldSpec::standard();
+        let fields: Vec<Field> = (0..35)
+            .map(|k| {
+                crate::scenario::fields::generate(&spec, 1, k, &sc.starts(), &sc.targets()).unwrap()
+            })
+            .collect();
+        let cands: Vec<Candidate> = (0..3)
+            .map(|c| {
+                Candidate::new(
+                    c,
+                    crate::model::Weights {
+                        wp: 1.0,
+                        wv: 1.0,
+                        wc: 0.5,
+                    },
+                )
+            })
+            .collect();
+        for (nc, nf, calls) in [
+            (3, 35, vec![10, 10, 10, 5, 10, 10, 10, 5, 10, 10, 10, 5]),
+            (3, 4, vec![8, 4]),
+        ] {
+            let job = Job {
+                scenario: &sc,
+                candidates: &cands[..nc],
+                fields: &fields[..nf],
+            };
+            let stop = AtomicBool::new(false);
+            let mut ev = Recorder {
+                calls: Vec::new(),
+                stop_after: None,
+            };
+            let got = evaluate_until(&mut ev, &job, &stop, &|_| {}).unwrap();
+            assert_eq!(ev.calls, calls);
+            let want: Vec<u32> = (0..nc as u32)
+                .flat_map(|c| (0..nf as u32).map(move |f| c * 1000 + f))
+                .collect();
+            assert_eq!(got.iter().map(|r| r.steps).collect::<Vec<_>>(), want);
+        }
+        static STOP: AtomicBool = AtomicBool::new(false);
+        let job = Job {
+            scenario: &sc,
+            candidates: &cands[..1],
+            fields: &fields,
+        };
+        let mut ev = Recorder {
+            calls: Vec::new(),
+            stop_after: Some((2, &STOP)),
+        };
+        let e = evaluate_until(&mut ev, &job, &STOP, &|_| {});
+        assert!(matches!(e, Err(Error::Interrupted(_))));
+        assert_eq!(
+            ev.calls,
+            vec![10, 10],
+            "stopped after the call that saw the stop"
+        );
     }
 }

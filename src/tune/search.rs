@@ -26,7 +26,7 @@ use crate::progress::ProgressSink;
 use crate::scenario::fields::Field;
 use crate::scenario::Scenario;
 use crate::tune::cmaes::{default_lambda, Cmaes};
-use crate::tune::evaluate::{evaluate_all, Candidate, EpisodeResult, Evaluator, Job};
+use crate::tune::evaluate::{evaluate_until, Candidate, EpisodeResult, Evaluator, Job};
 use crate::tune::files::{self, SweepSettings, CANDIDATES_CSV, FIELDS_JSON};
 use crate::tune::sampler::ParamRange;
 use crate::tune::score::{ranking, CandidateStats};
@@ -281,7 +281,7 @@ impl Runner<'_> {
                 fields: &self.fields[block.start as usize..block.end as usize],
             };
             let bar = &self.opts.progress;
-            let results = evaluate_all(self.ev, &job, &|n| bar.inc(n))?;
+            let results = evaluate_until(self.ev, &job, &self.opts.stop, &|n| bar.inc(n))?;
             self.calls += 1;
             self.flown += job.episodes();
             if let Some(log) = self.log.as_mut() {

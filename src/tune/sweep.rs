@@ -11,7 +11,7 @@ use crate::progress::ProgressSink;
 use crate::scenario::fields::{generate, Field};
 use crate::scenario::FieldSpec;
 use crate::scenario::Scenario;
-use crate::tune::evaluate::{evaluate_all, Evaluator, Job};
+use crate::tune::evaluate::{evaluate_until, Evaluator, Job};
 pub use crate::tune::files::SweepSettings;
 use crate::tune::files::{self, CANDIDATES_CSV, FIELDS_JSON, SWEEP_JSON};
 use crate::tune::sampler::{CandidateStream, SamplerError};
@@ -509,7 +509,7 @@ pub fn sweep(
             fields: &fields,
         };
         let inc = |n: u64| bar.inc(n);
-        let results = match evaluate_all(ev, &job, &inc) {
+        let results = match evaluate_until(ev, &job, &opts.stop, &inc) {
             Ok(r) => r,
             // A backend that honours the stop flag itself (the GPU) ends the chunk early: the
             // chunk's candidates stay unfinished, as if stopped before it.

@@ -274,3 +274,24 @@ fn a_refused_resume_leaves_nothing_in_the_directory_but_its_lock() {
         .collect();
     assert!(left.is_empty(), "left behind: {left:?}");
 }
+
+#[test]
+fn help_and_version_into_a_full_stdout_fail_in_one_line() {
+    let Ok(full) = std::fs::OpenOptions::new().write(true).open("/dev/full") else {
+        return; // no /dev/full on this platform
+    };
+    for flag in ["--help", "--version"] {
+        let o = bin()
+            .arg(flag)
+            .stdout(full.try_clone().unwrap())
+            .output()
+            .unwrap();
+        let err = text(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{flag}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{flag}: {err}");
+        assert!(
+            err.starts_with("error: cannot write to stdout"),
+            "{flag}: {err}"
+        );
+    }
+}
