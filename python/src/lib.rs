@@ -25,7 +25,8 @@ use swarmfield::scenario::{FieldSpec, Preset, Scenario, ScenarioError, SettingKe
 use swarmfield::sim::Outcome;
 use swarmfield::study::fly_traced_until;
 use swarmfield::tune::cpu::CpuEvaluator;
-use swarmfield::tune::evaluate::{Candidate, EpisodeResult, Evaluator, Job};
+use swarmfield::tune::evaluate::{Candidate, EpisodeResult, Evaluator};
+use swarmfield::tune::exec::{fly_all, Control, Exec};
 use swarmfield::tune::gpu::backend::{select, BackendChoice, Selected};
 use swarmfield::tune::gpu::{GpuEvaluator, GpuOptions};
 use swarmfield::tune::sweep::max_fields;
@@ -61,9 +62,9 @@ fn scenario_err(e: ScenarioError) -> PyErr {
 /// the signal's exception.
 fn interruptible<T: Send>(
     py: Python<'_>,
-    f: impl FnOnce(&AtomicBool) -> Result<T, Error> + Send,
+    f: impl FnOnce(&Arc<AtomicBool>) -> Result<T, Error> + Send,
 ) -> PyResult<T> {
-    let stop = AtomicBool::new(false);
+    let stop = Arc::new(AtomicBool::new(false));
     let done = AtomicBool::new(false);
     std::thread::scope(|s| {
         let worker = s.spawn(|| {
@@ -719,7 +720,7 @@ fn run_job(
     choice: BackendChoice,
     adapter: Option<String>,
     threads: Option<usize>,
-    stop: &AtomicBool,
+    stop: &Arc<AtomicBool>,
 ) -> Result<(Vec<EpisodeResult>, String, Option<String>), Error> {
     if candidates.is_empty() || fields.is_empty() {
         return Ok((Vec::new(), "none (no episodes)".into(), None));
@@ -771,19 +772,14 @@ fn run_job(
         }
     };
     let per = (ev.chunk_episodes().min(MAX_CHUNK_EPISODES) / fields.len().max(1) as u64).max(1);
-    let mut out = Vec::with_capacity(candidates.len() * fields.len());
-    for chunk in candidates.chunks(per as usize) {
-        if stop.load(Ordering::Relaxed) {
-            return Err(Error::Interrupted("stopped between chunks".into()));
-        }
-        let job = Job {
-            scenario: sc,
-            candidates: chunk,
-            fields,
-        };
-        out.extend(ev.evaluate(&job, &|_| ())?);
-    }
-    Ok((out, ev.name(), note))
+    let ctl = Control {
+        stop: stop.clone(),
+        chunk: Some(per),
+        ..Default::default()
+    };
+    let name = ev.name();
+    let out = fly_all(&mut Exec::new(ev, &ctl), sc, candidates, fields)?;
+    Ok((out, name, note))
 }
 
 /// Names of the outcome codes of `evaluate` (`Outcome::code`).

@@ -6,9 +6,9 @@ use super::io::{out, outln};
 use clap::Args;
 use std::path::PathBuf;
 use swarmfield::error::Result;
-use swarmfield::report::figures::{sweep_scatter_of, ScatterColour};
+use swarmfield::output::merge::merge;
+use swarmfield::report::figures::ScatterColour;
 use swarmfield::report::text::top_table;
-use swarmfield::tune::merge::merge;
 
 #[derive(Args, Debug)]
 pub struct MergeArgs {
@@ -44,7 +44,11 @@ pub fn run(a: MergeArgs) -> Result<()> {
     let (objectives, picked) =
         super::sweep::objectives_and_pick(a.objectives.as_deref(), a.pick.as_deref())?;
     let _out = swarmfield::output::rundir::RunDir::open(&a.out)?;
-    let r = merge(&a.dirs, &a.out, a.top, a.force)?;
+    let choice = swarmfield::output::tunedir::Choice {
+        objectives: objectives.clone(),
+        pick: picked,
+    };
+    let r = merge(&a.dirs, &a.out, a.top, a.force, &choice)?;
     outln!(
         "merged {} directories: {} candidates x {} fields, seed {}, backend {}",
         r.shards,
@@ -64,38 +68,28 @@ pub fn run(a: MergeArgs) -> Result<()> {
             0.0
         }
     )?;
-    outln!(
-        "wrote {0}/candidates.csv, {0}/fields.json, {0}/best.toml, {0}/sweep.json",
-        a.out.display()
+    let name = swarmfield::scenario::Scenario::load(
+        &a.out.join(swarmfield::output::files::RESOLVED_SCENARIO),
+    )
+    .map(|sc| sc.name)
+    .unwrap_or_else(|_| "the merged sweep".into());
+    let title = format!(
+        "RSHO sweep (seed {}, {} fields, {} shards)",
+        r.seed, r.fields, r.shards
+    );
+    let mut rep = Report::new(false);
+    super::sweep::report_files(
+        &mut rep,
+        &a.out,
+        &r.written,
+        &title,
+        &name,
+        r.settings.seed,
+        &r.stats,
+        objectives.as_deref(),
+        &r.chosen,
+        a.plot.then_some((&page, ScatterColour::default())),
     )?;
-    if a.plot {
-        let title = format!(
-            "RSHO sweep (seed {}, {} fields, {} shards)",
-            r.seed, r.fields, r.shards
-        );
-        for f in sweep_scatter_of(&a.out, &r.stats, &title, ScatterColour::default(), &page)? {
-            outln!("wrote {}", f.display())?;
-        }
-    }
-    if let Some(objs) = &objectives {
-        let name = swarmfield::scenario::Scenario::load(
-            &a.out.join(swarmfield::output::files::RESOLVED_SCENARIO),
-        )
-        .map(|sc| sc.name)
-        .unwrap_or_else(|_| "the merged sweep".into());
-        let mut rep = Report::new(false);
-        super::sweep::multi_objective(
-            &mut rep,
-            &a.out,
-            &super::sweep::pareto_title(&name, r.settings.seed),
-            &r.settings,
-            &r.stats,
-            objs,
-            picked,
-            a.plot.then_some(&page),
-            "all candidates",
-        )?;
-        rep.finish()?;
-    }
+    rep.finish()?;
     Ok(())
 }

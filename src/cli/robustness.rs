@@ -177,16 +177,17 @@ pub fn run(a: RobustnessArgs) -> Result<()> {
         ev.name()
     ))?;
     let opts = RunOptions {
-        out: Some(a.out.clone()),
+        progress: ProgressSink::new(Bar::episodes(!a.quiet)),
+        stop: stop.clone(),
+        ..Default::default()
+    };
+    let mode = swarmfield::output::rundir::Mode {
         resume: a.resume,
         force: a.force,
         force_backend: a.force_backend,
-        progress: ProgressSink::new(Bar::episodes(!a.quiet)),
-        stop: stop.clone(),
-        max_cells: None,
-        chunk_cells: None,
     };
-    let r = robustness::run(&plan, &opts, ev.as_mut())?;
+    let mut store = swarmfield::output::robustness::RobustnessDir::new(&a.out, mode);
+    let r = robustness::run(&plan, &opts, ev.as_mut(), &mut store)?;
     let shown = 60;
     for s in r.cells.iter().take(shown) {
         let vals: Vec<String> = plan

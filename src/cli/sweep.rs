@@ -11,6 +11,8 @@ use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 use swarmfield::error::{Error, Result};
 use swarmfield::model::Weights;
+use swarmfield::output::rundir::Mode;
+use swarmfield::output::tunedir::{Choice, Chosen, SearchDir, SweepDir};
 use swarmfield::progress::{Progress, ProgressSink};
 use swarmfield::report::figures::{sweep_scatter_of, Page, ScatterColour};
 use swarmfield::report::text::{top_table, top_validation_line};
@@ -18,14 +20,14 @@ use swarmfield::scenario::FieldSpec;
 use swarmfield::scenario::Scenario;
 use swarmfield::study::validate_top;
 use swarmfield::tune::evaluate::Evaluator;
-use swarmfield::tune::files::SweepSettings;
-use swarmfield::tune::files::{write_best, write_pareto};
-use swarmfield::tune::pareto::{pareto_front, parse_objectives, pick, Objective};
+use swarmfield::tune::exec::Control;
+use swarmfield::tune::pareto::{parse_objectives, Objective};
 use swarmfield::tune::sampler::{parse_include, ParamRange, SamplerKind, SamplerSpec};
 use swarmfield::tune::score::CandidateStats;
 use swarmfield::tune::search::{
     budget_episodes, check_strategy, halving_plan, search, SearchOptions, Strategy,
 };
+use swarmfield::tune::settings::SweepSettings;
 use swarmfield::tune::sweep::{check_settings, sweep, Shard, SweepOptions};
 
 fn parse_range(s: &str) -> std::result::Result<[f64; 2], String> {
@@ -201,6 +203,15 @@ impl ColourBy {
 
 impl SweepArgs {
     /// The strategy from the flags (`None` for random search).
+    /// How the run opens --out.
+    pub fn mode(&self) -> Mode {
+        Mode {
+            resume: self.resume,
+            force: self.force,
+            force_backend: self.force_backend,
+        }
+    }
+
     pub fn strategy(&self, set: &SweepSettings) -> Option<Strategy> {
         match self.strategy {
             StrategyName::Random => None,
@@ -343,15 +354,16 @@ pub fn run(a: SweepArgs) -> Result<()> {
         );
     }
     let opts = SweepOptions {
-        out: a.out.clone(),
-        resume: a.resume,
-        force: a.force,
-        force_backend: a.force_backend,
         shard: a.shard,
-        progress: ProgressSink::new(Bar::episodes(!a.quiet)),
-        stop: stop.clone(),
-        max_candidates: None,
-        chunk_candidates: None,
+        run: Control {
+            progress: ProgressSink::new(Bar::episodes(!a.quiet)),
+            stop: stop.clone(),
+            ..Default::default()
+        },
+    };
+    let choice = Choice {
+        objectives: objectives.clone(),
+        pick: picked,
     };
     let slice = a
         .shard
@@ -382,7 +394,14 @@ pub fn run(a: SweepArgs) -> Result<()> {
             format!(", --param {} (overrides the ranges above)", p.join(" "))
         }
     ))?;
-    let r = sweep(&sc, &set, &opts, ev.as_mut(), a.top)?;
+    let mut dir = a
+        .out
+        .as_deref()
+        .map(|d| SweepDir::new(d, a.mode(), a.top, choice));
+    let r = match dir.as_mut() {
+        Some(d) => sweep(&sc, &set, &opts, ev.as_mut(), d)?,
+        None => sweep(&sc, &set, &opts, ev.as_mut(), &mut ())?,
+    };
     if set.sampler.reject_r1.is_some() {
         rep.line(format_args!(
             "R1 rule (wv^2 lambda_2 >= 2 wp wc, lambda_2 = {}): {} draws rejected",
@@ -412,10 +431,20 @@ pub fn run(a: SweepArgs) -> Result<()> {
         ev.lane_note().map(|s| format!(", {s}")).unwrap_or_default()
     ))?;
     if r.complete {
-        // The checks are of the candidate best.toml will hold: `--pick`'s, else the ranking's.
-        let written = match (&objectives, &picked) {
-            (Some(objs), Some(p)) => pick(&r.stats, &pareto_front(&r.stats, objs), p),
-            _ => swarmfield::tune::score::ranking(&r.stats).first().copied(),
+        // The checks are of the candidate best.toml holds: `--pick`'s, else the ranking's.
+        let written = match &dir {
+            Some(d) => d.chosen.best,
+            None => {
+                let winner = swarmfield::tune::score::ranking(&r.stats).first().copied();
+                swarmfield::tune::pareto::choose(
+                    &r.stats,
+                    objectives.as_deref(),
+                    picked.as_ref(),
+                    winner,
+                )
+                .1
+                .map(|b| b.0)
+            }
         };
         if let Some(b) = written {
             match swarmfield::study::checks::winner_warnings(&sc, &set, r.stats[b].weights) {
@@ -446,40 +475,31 @@ pub fn run(a: SweepArgs) -> Result<()> {
             Err(e) => top_failed = Some(e),
         }
     }
-    if let Some(dir) = &a.out {
-        if r.complete {
-            rep.line(format_args!(
-                "wrote {0}/candidates.csv, {0}/fields.json, {0}/best.toml, {0}/sweep.json, {0}/{1}",
-                dir.display(),
-                swarmfield::output::files::RESOLVED_SCENARIO
-            ))?;
-            if a.plot {
-                let title = format!(
-                    "RSHO sweep of {} (seed {}, {} fields)",
-                    sc.name, set.seed, set.fields
-                );
-                for f in sweep_scatter_of(dir, &r.stats, &title, a.colour_by.scatter(), &page)? {
-                    rep.line(format_args!("wrote {}", f.display()))?;
-                }
-            }
-            if let Some(objs) = &objectives {
-                let scope = match a.shard {
-                    Some(s) => format!("shard {s}"),
-                    None => "all candidates".into(),
-                };
-                multi_objective(
-                    &mut rep,
-                    dir,
-                    &pareto_title(&sc.name, set.seed),
-                    &set,
-                    &r.stats,
-                    objs,
-                    picked,
-                    a.plot.then_some(&page),
-                    &scope,
-                )?;
-            }
-        }
+    if let (Some(d), true) = (&dir, r.complete) {
+        let mut written = d.written.clone();
+        written.push(
+            a.out
+                .as_deref()
+                .expect("a directory")
+                .join(swarmfield::output::files::RESOLVED_SCENARIO),
+        );
+        let title = format!(
+            "RSHO sweep of {} (seed {}, {} fields)",
+            sc.name, set.seed, set.fields
+        );
+        let plot = a.plot.then_some((&page, a.colour_by.scatter()));
+        report_files(
+            &mut rep,
+            a.out.as_deref().expect("a directory"),
+            &written,
+            &title,
+            &sc.name,
+            set.seed,
+            &r.stats,
+            objectives.as_deref(),
+            &d.chosen,
+            plot,
+        )?;
     }
     if let Some(e) = top_failed {
         return Err(e);
@@ -518,23 +538,32 @@ pub(super) fn pareto_title(scenario: &str, seed: u64) -> String {
     format!("Pareto set of {scenario} (seed {seed})")
 }
 
-/// `--objectives`: `pareto.csv`, the Pareto figure (titled `title`) with `--plot`, and
-/// `best.toml` by `--pick`; shared by `sweep` and `merge`, so a merge of shards writes the files
-/// a single run does.
+/// The files of a finished run: the list the run directory wrote, the scatter figure, and with
+/// `--objectives` the Pareto set and `--pick`'s choice (the Pareto figure with `--plot`); shared
+/// by every strategy and by `merge`, so a merge of shards reports what a single run does.
 #[allow(clippy::too_many_arguments)]
-pub(super) fn multi_objective(
+pub(super) fn report_files(
     rep: &mut Report,
     dir: &std::path::Path,
+    written: &[PathBuf],
     title: &str,
-    set: &SweepSettings,
+    scenario: &str,
+    seed: u64,
     stats: &[CandidateStats],
-    objs: &[Objective],
-    picked: Option<Objective>,
-    plot: Option<&Page>,
-    scope: &str,
+    objs: Option<&[Objective]>,
+    chosen: &Chosen,
+    plot: Option<(&Page, ScatterColour)>,
 ) -> Result<()> {
-    let front = pareto_front(stats, objs);
-    write_pareto(dir, &set.sampler.setting_keys(), stats, &front)?;
+    let names: Vec<String> = written.iter().map(|p| p.display().to_string()).collect();
+    rep.line(format_args!("wrote {}", names.join(", ")))?;
+    if let Some((page, colour)) = plot {
+        for f in sweep_scatter_of(dir, stats, title, colour, page)? {
+            rep.line(format_args!("wrote {}", f.display()))?;
+        }
+    }
+    let (Some(objs), Some(front)) = (objs, &chosen.front) else {
+        return Ok(());
+    };
     rep.line(format_args!(
         "Pareto set of {} candidates by {}: {}/pareto.csv",
         front.len(),
@@ -544,28 +573,22 @@ pub(super) fn multi_objective(
             .join(", "),
         dir.display()
     ))?;
-    if let Some(p) = picked {
-        if let Some(b) = pick(stats, &front, &p) {
-            let s = &stats[b];
-            write_best(
-                dir,
-                s,
-                set,
-                &format!("--pick {}: of the Pareto set of {scope}", p.label()),
-            )?;
-            rep.line(format_args!(
-                "best.toml: candidate {} (wp = {}, wv = {}, wc = {}), the Pareto candidate best by {}",
-                s.id,
-                s.weights.wp,
-                s.weights.wv,
-                s.weights.wc,
-                p.label()
-            ))?;
-        }
+    if let (Some(label), Some(b)) = (&chosen.picked, chosen.best) {
+        let s = &stats[b];
+        rep.line(format_args!(
+            "best.toml: candidate {} (wp = {}, wv = {}, wc = {}), the Pareto candidate best by {}",
+            s.id, s.weights.wp, s.weights.wv, s.weights.wc, label
+        ))?;
     }
-    if let Some(page) = plot {
-        for f in swarmfield::report::figures::pareto_figure(dir, stats, &front, objs, title, page)?
-        {
+    if let Some((page, _)) = plot {
+        for f in swarmfield::report::figures::pareto_figure(
+            dir,
+            stats,
+            front,
+            objs,
+            &pareto_title(scenario, seed),
+            page,
+        )? {
             rep.line(format_args!("wrote {}", f.display()))?;
         }
     }
@@ -624,16 +647,22 @@ fn run_search(
         ev.name()
     ))?;
     let opts = SearchOptions {
-        out: a.out.clone(),
-        resume: a.resume,
-        force: a.force,
         progress: ProgressSink::new(Bar::episodes(!a.quiet)),
         stop,
-        max_calls: None,
-        chunk_candidates: None,
-        force_backend: a.force_backend,
+        ..Default::default()
     };
-    let r = search(sc, set, &st, &opts, ev)?;
+    let choice = Choice {
+        objectives: objectives.clone(),
+        pick: picked,
+    };
+    let mut dir = a
+        .out
+        .as_deref()
+        .map(|d| SearchDir::new(d, a.mode(), choice));
+    let r = match dir.as_mut() {
+        Some(d) => search(sc, set, &st, &opts, ev, d)?,
+        None => search(sc, set, &st, &opts, ev, &mut ())?,
+    };
     if !r.complete {
         let how = match &a.out {
             Some(d) => format!("rerun with --resume --out {} to continue", d.display()),
@@ -672,34 +701,24 @@ fn run_search(
         },
         r.backend
     ))?;
-    if let Some(dir) = &a.out {
-        let extra = match st {
-            Strategy::Halving { .. } => "rounds.csv",
-            Strategy::Cmaes { .. } => "generations.csv",
-        };
-        rep.line(format_args!(
-            "wrote {0}/candidates.csv, {0}/fields.json, {0}/best.toml, {0}/{extra}, {0}/search.json ({0}/episodes.bin is the resume log)",
-            dir.display()
-        ))?;
-        if a.plot {
-            let title = format!("{} search of {} (seed {})", st.name(), sc.name, set.seed);
-            for f in sweep_scatter_of(dir, &r.stats, &title, a.colour_by.scatter(), &page)? {
-                rep.line(format_args!("wrote {}", f.display()))?;
-            }
-        }
-        if let Some(objs) = &objectives {
-            multi_objective(
-                &mut rep,
-                dir,
-                &pareto_title(&sc.name, set.seed),
-                set,
-                &r.stats,
-                objs,
-                picked,
-                a.plot.then_some(&page),
-                &format!("the {} search", st.name()),
-            )?;
-        }
+    if let Some(d) = &dir {
+        let out = a.out.as_deref().expect("a directory");
+        let mut written = d.written.clone();
+        written.push(out.join(swarmfield::output::tunedir::EPISODES_LOG));
+        let title = format!("{} search of {} (seed {})", st.name(), sc.name, set.seed);
+        let plot = a.plot.then_some((&page, a.colour_by.scatter()));
+        report_files(
+            &mut rep,
+            out,
+            &written,
+            &title,
+            &sc.name,
+            set.seed,
+            &r.stats,
+            objectives.as_deref(),
+            &d.chosen,
+            plot,
+        )?;
     }
     rep.finish()
 }

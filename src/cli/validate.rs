@@ -6,7 +6,6 @@ use super::figures::FigureArgs;
 use super::io::{out, outln};
 use super::progress::{install_ctrlc, Bar};
 use clap::Args;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
@@ -190,12 +189,10 @@ fn many(
             ensure_dir(dir)?;
             write_resolved_scenario(dir, sc)?;
             let p = dir.join("fields.csv");
-            let mut w =
-                std::io::BufWriter::new(std::fs::File::create(&p).map_err(|e| Error::io(&p, e))?);
-            writeln!(w, "{FIELDS_CSV_HEADER}")
-                .and_then(|_| w.flush())
-                .map_err(|e| Error::io(&p, e))?;
-            Some((w, p))
+            let mut w = swarmfield::output::rundir::Appender::create(&p)?;
+            w.line(FIELDS_CSV_HEADER);
+            w.commit()?;
+            Some(w)
         }
         None => None,
     };
@@ -203,10 +200,11 @@ fn many(
     let mut rows = Vec::new();
     let res = pool.install(|| {
         validate_fields_each(sc, &spec, seed, n, &opts, &|| pb.inc(1), &stop, &mut |r| {
-            if let Some((w, p)) = csv.as_mut() {
-                write_field_row(&mut *w, &r)
-                    .and_then(|_| w.flush())
-                    .map_err(|e| Error::io(&*p, e))?;
+            if let Some(w) = csv.as_mut() {
+                let mut row = Vec::new();
+                write_field_row(&mut row, &r).expect("a row in memory");
+                w.push(&row);
+                w.commit()?;
             }
             rows.push(r);
             Ok(())

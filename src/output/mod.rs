@@ -11,6 +11,7 @@
 pub mod calibration;
 pub mod compare;
 pub mod files;
+pub mod merge;
 pub mod metrics;
 pub mod robustness;
 pub mod rundir;
@@ -18,6 +19,7 @@ pub mod schema;
 pub mod search;
 pub mod sweep;
 pub mod trace;
+pub mod tunedir;
 pub mod validation;
 pub mod weights;
 

@@ -14,14 +14,15 @@
 //! - `fields.json`: the fields every cell flew (as a sweep's).
 
 use crate::error::{Error, Result};
+use crate::output::rundir::{resumed_backend, Mode};
+use crate::output::tunedir::{self as files, CsvWriter};
 use crate::output::{finite_or_null, sig, sorted_keys};
 use crate::scenario::fields::Field;
 use crate::scenario::{FieldSpec, SettingKey};
-use crate::study::robustness::{CellStats, Plan, Rate, Report};
-use crate::tune::files::{self, CsvWriter};
+use crate::study::robustness::{Before, CellStats, CellStore, Plan, Rate, Report};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 pub const ROBUSTNESS_CSV: &str = "robustness.csv";
 pub const ROBUSTNESS_JSON: &str = "robustness.json";
@@ -364,16 +365,54 @@ pub fn write_json(dir: &Path, plan: &Plan, r: &Report) -> Result<()> {
     )
 }
 
-/// What an earlier run left in the directory.
-pub struct Before {
-    pub cells: Vec<CellStats>,
-    pub backend: String,
-    pub wall_s: f64,
+/// The run directory of a study: `robustness.csv`, `robustness.json`, `fields.json`.
+pub struct RobustnessDir {
+    dir: PathBuf,
+    mode: Mode,
+    csv: Option<CsvWriter>,
+}
+
+impl RobustnessDir {
+    pub fn new(dir: &Path, mode: Mode) -> Self {
+        Self {
+            dir: dir.to_path_buf(),
+            mode,
+            csv: None,
+        }
+    }
+}
+
+impl CellStore for RobustnessDir {
+    fn begin(&mut self, plan: &Plan, fields: &[Field], backend: &str) -> Result<Option<Before>> {
+        let (w, before) = prepare(&self.dir, plan, fields, self.mode.resume, self.mode.force)?;
+        self.csv = Some(w);
+        let Some(mut b) = before else {
+            return Ok(None);
+        };
+        b.backend = resumed_backend(
+            &self.dir,
+            &b.backend,
+            backend,
+            !b.cells.is_empty(),
+            self.mode.force_backend,
+        )?;
+        Ok(Some(b))
+    }
+    fn state(&mut self, plan: &Plan, report: &Report) -> Result<()> {
+        write_json(&self.dir, plan, report)
+    }
+    fn rows(&mut self, plan: &Plan, cells: &[CellStats]) -> Result<()> {
+        let w = self.csv.as_mut().expect("begin opens the file");
+        for s in cells {
+            w.line(&csv_row(plan, s))?;
+        }
+        w.flush()
+    }
 }
 
 /// Opens the output directory: a fresh study (refusing to overwrite one without `force`), or
 /// with `resume` the earlier one, its rows checked against the plan (a torn last line is cut).
-pub fn prepare(
+fn prepare(
     dir: &Path,
     plan: &Plan,
     fields: &[Field],

@@ -25,6 +25,57 @@ use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex, Weak};
 
 /// The lock file inside every run directory.
+/// How a run opens its directory.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Mode {
+    /// Continue the run there (the same settings, checked).
+    pub resume: bool,
+    /// Replace a run there.
+    pub force: bool,
+    /// With `resume`: continue a run whose results another backend family produced (its
+    /// document then names every backend, in order).
+    pub force_backend: bool,
+}
+
+/// What decides whether two backends give the same rows: the CPU's thread count does not, the
+/// GPU adapter may (f32 arithmetic on other hardware).
+pub fn backend_family(name: &str) -> &str {
+    if name.starts_with("cpu") {
+        "cpu"
+    } else {
+        name
+    }
+}
+
+/// The `backend` of a resumed run: the earlier one with its last part replaced by `now` when
+/// they are the same family; another family only with `force_backend` (then appended, so the
+/// document names every backend in the order they wrote results). The one check of every
+/// resumable run (random search, halving, CMA-ES, the robustness study).
+pub fn resumed_backend(
+    dir: &Path,
+    before: &str,
+    now: &str,
+    has_rows: bool,
+    force_backend: bool,
+) -> Result<String> {
+    if !has_rows || before.is_empty() {
+        return Ok(now.to_string());
+    }
+    let mut parts: Vec<&str> = before.split(" + ").collect();
+    let last = parts.last().copied().unwrap_or("");
+    if backend_family(last) == backend_family(now) {
+        *parts.last_mut().expect("one part") = now;
+    } else if force_backend {
+        parts.push(now);
+    } else {
+        return Err(Error::Usage(format!(
+            "--resume {}: its rows were written by {last}, this run uses {now}; the backends' rows differ in the last bits, so resume with the same --backend, or give --force-backend to mix them (the run's document then names both)",
+            dir.display()
+        )));
+    }
+    Ok(parts.join(" + "))
+}
+
 pub const LOCK_FILE: &str = ".swarmfield.lock";
 
 /// The environment variable of the fault-injection hook (see the module doc).

@@ -26,7 +26,7 @@ pub struct SearchDoc {
     #[serde(serialize_with = "sorted_keys")]
     pub settings: SettingsDoc,
     pub strategy: StrategyDoc,
-    /// [`crate::tune::search::SEARCH_VERSION`].
+    /// [`crate::output::tunedir::SEARCH_VERSION`].
     pub version: u32,
 }
 
@@ -46,6 +46,24 @@ pub enum StrategyDoc {
         population: usize,
         sigma0: f64,
     },
+}
+
+impl From<&crate::tune::search::Strategy> for StrategyDoc {
+    fn from(s: &crate::tune::search::Strategy) -> Self {
+        use crate::tune::search::Strategy;
+        match *s {
+            Strategy::Halving { eta, first_block } => StrategyDoc::Halving {
+                eta,
+                first_block,
+                name: "halving".into(),
+            },
+            Strategy::Cmaes { population, sigma0 } => StrategyDoc::Cmaes {
+                name: "cmaes".into(),
+                population,
+                sigma0,
+            },
+        }
+    }
 }
 
 /// The winner of a complete search.

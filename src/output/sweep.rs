@@ -3,12 +3,12 @@
 //! `backend`, `candidates`, `fields`, `episodes`, `wall_s`, `uav_steps_per_s`, `best`.
 
 use crate::model::Weights;
+use crate::output::merge::MergeReport;
 use crate::output::{finite_or_null, sig, sorted_keys};
 use crate::scenario::{FieldSpec, Scenario, SettingKey};
-use crate::tune::files::{scenario_hash, SweepSettings};
-use crate::tune::merge::MergeReport;
 use crate::tune::sampler::{ParamRange, SamplerKind, SamplerSpec};
 use crate::tune::score::{ranking, CandidateStats};
+use crate::tune::settings::{scenario_hash, SweepSettings};
 use crate::tune::sweep::{rate, Shard, SweepReport};
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;

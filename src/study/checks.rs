@@ -8,7 +8,7 @@ use crate::model::Weights;
 use crate::scenario::Scenario;
 use crate::study::flight::fly_summary;
 use crate::study::reproduce::BoxEdge;
-use crate::tune::files::SweepSettings;
+use crate::tune::settings::SweepSettings;
 
 /// The winner's control effort above this many times the HJB weights' is worth a warning.
 pub const EFFORT_RATIO_WARN: f64 = 5.0;

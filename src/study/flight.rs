@@ -1,9 +1,9 @@
 //! One scenario flown by the fast simulator, and the paper's presets side by side.
 
 use crate::error::{Error, Result};
-use crate::output::trace::{Trace, TraceUntil};
 use crate::real::Real;
 use crate::scenario::{Preset, Scenario};
+use crate::sim::trace::{Trace, TraceUntil};
 use crate::sim::{
     run_episode_moving, Episode, EpisodeSummary, EulerStepper, NoObserver, Observer, Scratch,
 };

@@ -11,16 +11,16 @@
 
 use crate::error::{Error, Result};
 use crate::model::Weights;
-use crate::output::trace::Trace;
 use crate::physics::{validate_episode, ValidateOptions, Validation};
 use crate::progress::Progress;
 use crate::scenario::fields::Field;
 use crate::scenario::{Preset, Scenario};
+use crate::sim::trace::Trace;
 use crate::sim::{CollisionKind, EpisodeSummary, Outcome};
 use crate::study::fly_traced;
 use crate::tune::cpu::CpuEvaluator;
-use crate::tune::files::SweepSettings;
 use crate::tune::score::{ranking, CandidateStats};
+use crate::tune::settings::SweepSettings;
 use crate::tune::sweep::{sweep, sweep_fields, SweepOptions, SweepReport};
 
 /// One flight of the study: the fast simulator's summary and trace (f64) and the rapier2d
@@ -403,7 +403,7 @@ pub fn rsho_sweep_on(sc: &Scenario, set: &SweepSettings, pb: &dyn Progress) -> R
         set.candidates, set.fields
     ));
     let mut ev = CpuEvaluator::new(None)?;
-    let r = sweep(&sc, set, &SweepOptions::default(), &mut ev, 0)?;
+    let r = sweep(&sc, set, &SweepOptions::default(), &mut ev, &mut ())?;
     if !r.complete {
         return Err(Error::Interrupted("the RSHO sweep stopped early".into()));
     }

@@ -10,20 +10,16 @@
 //! `--vary` slowest), each reduced over its episodes in (repeat, field) order, so the rows do
 //! not depend on the thread count, the chunking or an interruption and resume.
 //!
-//! Rates come with Wilson score intervals ([`wilson`]). Everything here returns data; the files
-//! are [`crate::output::robustness`]'s.
+//! Rates come with Wilson score intervals ([`wilson`]). The grid is an ask/tell strategy of the
+//! executor ([`crate::tune::exec`]); everything here returns data, and the rows and documents go
+//! to a [`CellStore`] (the run directory's, [`crate::output::robustness`], writes the files).
 
 use crate::error::{Error, Result};
-use crate::output::robustness as files;
-use crate::progress::ProgressSink;
 use crate::scenario::fields::{generate, Field};
 use crate::scenario::{FieldSpec, Scenario, SettingKey, Settings};
 use crate::sim::Outcome;
-use crate::tune::evaluate::{evaluate_until, Candidate, EpisodeResult, Evaluator, Job};
-use std::path::PathBuf;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
-use std::time::Instant;
+use crate::tune::evaluate::{Candidate, EpisodeResult, Evaluator};
+use crate::tune::exec::{drive, Batch, Control, Exec, Strategy};
 
 /// The key that selects the noise draws of an episode (the disturbance engine's seed).
 pub const SEED_KEY: &str = "disturbance.seed";
@@ -516,26 +512,10 @@ pub fn marginal(plan: &Plan, cells: &[CellStats], a: usize) -> Vec<Vec<MarginalP
         .collect()
 }
 
-/// How to run a study (nothing here changes its results).
-#[derive(Clone, Default)]
-pub struct RunOptions {
-    /// Output directory (`robustness.csv`, `robustness.json`, `fields.json`).
-    pub out: Option<PathBuf>,
-    /// Continue the study in `out` (same plan required).
-    pub resume: bool,
-    /// Overwrite a study already in `out`.
-    pub force: bool,
-    pub progress: ProgressSink,
-    /// Set to stop after the current chunk (Ctrl-C).
-    pub stop: Arc<AtomicBool>,
-    /// Stop after this many cells were finished by this call (simulates an interruption).
-    pub max_cells: Option<u64>,
-    /// Cells per chunk (default: the backend's `chunk_episodes()` over the episodes of a cell).
-    pub chunk_cells: Option<u64>,
-    /// With `resume`: continue a study whose cells another backend family flew
-    /// (`robustness.json` then names every backend, in order).
-    pub force_backend: bool,
-}
+/// How to run a study (nothing here changes its results): progress, stop flag, cells per
+/// evaluator call (default: the backend's `chunk_episodes()` over the episodes of a cell) and the
+/// call limit.
+pub type RunOptions = Control;
 
 /// What a run produced.
 #[derive(Debug, Clone)]
@@ -561,8 +541,114 @@ impl Report {
     }
 }
 
-/// Runs (or continues) the study `plan` with `ev`, writing its files as cells finish.
-pub fn run(plan: &Plan, opts: &RunOptions, ev: &mut dyn Evaluator) -> Result<Report> {
+/// What a store held of an earlier part of the same study.
+#[derive(Debug, Clone, Default)]
+pub struct Before {
+    /// Its finished cells, in cell order.
+    pub cells: Vec<CellStats>,
+    /// The backend to record.
+    pub backend: String,
+    pub wall_s: f64,
+}
+
+/// Where a study keeps its cells and state (the run directory implements it; `()` keeps
+/// nothing): [`begin`](Self::begin), [`state`](Self::state), [`rows`](Self::rows) for every
+/// finished chunk, [`state`](Self::state) at the end.
+pub trait CellStore {
+    /// Opens the store: `None` for a fresh study, or what an earlier part of this one finished.
+    fn begin(&mut self, plan: &Plan, fields: &[Field], backend: &str) -> Result<Option<Before>>;
+    /// The study's state (before its first new row, and at its end).
+    fn state(&mut self, plan: &Plan, report: &Report) -> Result<()>;
+    /// Finished cells, in cell order; durable when this returns.
+    fn rows(&mut self, plan: &Plan, cells: &[CellStats]) -> Result<()>;
+}
+
+/// A study kept in memory only.
+impl CellStore for () {
+    fn begin(&mut self, _: &Plan, _: &[Field], _: &str) -> Result<Option<Before>> {
+        Ok(None)
+    }
+    fn state(&mut self, _: &Plan, _: &Report) -> Result<()> {
+        Ok(())
+    }
+    fn rows(&mut self, _: &Plan, _: &[CellStats]) -> Result<()> {
+        Ok(())
+    }
+}
+
+/// The grid as ask/tell: chunks of cells in order, each within one controller (a job has one
+/// scenario).
+struct Cells<'a> {
+    plan: &'a Plan,
+    fields: &'a [Field],
+    next: u64,
+    chunk: u64,
+    store: &'a mut dyn CellStore,
+    report: &'a mut Report,
+}
+
+impl Strategy for Cells<'_> {
+    fn scenario(&self, i: usize) -> &Scenario {
+        &self.plan.controllers[i].scenario
+    }
+    fn fields(&self) -> &[Field] {
+        self.fields
+    }
+    fn ask(&mut self) -> Result<Option<Batch>> {
+        let total = self.plan.cells();
+        if self.next >= total {
+            return Ok(None);
+        }
+        let g = self.plan.grid.len();
+        let controller_end = (self.next / g + 1) * g;
+        let end = (self.next + self.chunk).min(total).min(controller_end);
+        let mut candidates = Vec::new();
+        let mut c = 0;
+        for cell in self.next..end {
+            let (ci, cs) = self.plan.candidates(cell);
+            c = ci;
+            candidates.extend(cs);
+        }
+        let n = candidates.len();
+        Ok(Some(Batch {
+            scenario: c,
+            candidates,
+            fields: 0..self.fields.len(),
+            per_call: Some(n),
+        }))
+    }
+    fn tell(&mut self, batch: Batch, results: Vec<EpisodeResult>) -> Result<()> {
+        let plan = self.plan;
+        let per_cell = plan.cell_episodes() as usize;
+        let g = plan.grid.len();
+        let n = plan.controllers[batch.scenario].scenario.n();
+        let cells = (results.len() / per_cell.max(1)) as u64;
+        let stats: Vec<CellStats> = (self.next..self.next + cells)
+            .enumerate()
+            .map(|(q, cell)| {
+                CellStats::from_results(
+                    cell,
+                    batch.scenario,
+                    plan.grid.values_of(cell % g),
+                    &results[q * per_cell..(q + 1) * per_cell],
+                    n,
+                )
+            })
+            .collect();
+        self.store.rows(plan, &stats)?;
+        self.next += cells;
+        self.report.cells.extend(stats);
+        Ok(())
+    }
+}
+
+/// Runs (or continues, from what `store` holds) the study `plan` with `ev`.
+pub fn run(
+    plan: &Plan,
+    opts: &RunOptions,
+    ev: &mut dyn Evaluator,
+    store: &mut dyn CellStore,
+) -> Result<Report> {
     plan.check()?;
     let fields = plan.make_fields()?;
     let total = plan.cells();
@@ -575,97 +661,35 @@ pub fn run(plan: &Plan, opts: &RunOptions, ev: &mut dyn Evaluator) -> Result<Rep
         uav_steps_run: 0,
         total_wall_s: 0.0,
     };
-    let mut writer = match &opts.out {
-        Some(dir) => {
-            let (w, before) = files::prepare(dir, plan, &fields, opts.resume, opts.force)?;
-            if let Some(b) = before {
-                report.backend = crate::tune::sweep::resumed_backend(
-                    dir,
-                    &b.backend,
-                    &report.backend,
-                    !b.cells.is_empty(),
-                    opts.force_backend,
-                )?;
-                report.total_wall_s = b.wall_s;
-                report.cells = b.cells;
-            }
-            Some(w)
-        }
-        None => None,
-    };
-    let mut next = report.cells.len() as u64;
+    if let Some(b) = store.begin(plan, &fields, &report.backend)? {
+        report.backend = b.backend;
+        report.total_wall_s = b.wall_s;
+        report.cells = b.cells;
+    }
+    let next = report.cells.len() as u64;
     report.complete = next == total;
-    if let Some(dir) = &opts.out {
-        files::write_json(dir, plan, &report)?;
-    }
+    store.state(plan, &report)?;
     let per_cell = plan.cell_episodes();
-    let chunk = opts
-        .chunk_cells
-        .unwrap_or_else(|| (ev.chunk_episodes() / per_cell.max(1)).max(1))
-        .max(1);
-    let bar = &opts.progress;
-    bar.add_length((total - next) * per_cell);
-    let t0 = Instant::now();
-    let g = plan.grid.len();
-    let mut finished_here = 0u64;
-    while next < total {
-        if opts.stop.load(Ordering::SeqCst) || opts.max_cells.is_some_and(|m| finished_here >= m) {
-            break;
-        }
-        // A chunk stays within one controller: a job has one scenario.
-        let controller_end = (next / g + 1) * g;
-        let mut end = (next + chunk).min(total).min(controller_end);
-        if let Some(m) = opts.max_cells {
-            end = end.min(next + (m - finished_here));
-        }
-        let mut cands = Vec::new();
-        let mut c = 0;
-        for cell in next..end {
-            let (ci, cs) = plan.candidates(cell);
-            c = ci;
-            cands.extend(cs);
-        }
-        let sc = &plan.controllers[c].scenario;
-        let job = Job {
-            scenario: sc,
-            candidates: &cands,
-            fields: &fields,
-        };
-        let inc = |n: u64| bar.inc(n);
-        let results = match evaluate_until(ev, &job, &opts.stop, &inc) {
-            Ok(r) => r,
-            Err(Error::Interrupted(_)) if opts.stop.load(Ordering::SeqCst) => break,
-            Err(e) => return Err(e),
-        };
-        for (q, cell) in (next..end).enumerate() {
-            let q = q * per_cell as usize;
-            let s = CellStats::from_results(
-                cell,
-                c,
-                plan.grid.values_of(cell % g),
-                &results[q..q + per_cell as usize],
-                sc.n(),
-            );
-            if let Some(w) = writer.as_mut() {
-                w.line(&files::csv_row(plan, &s))?;
-            }
-            report.uav_steps_run += s.uav_steps;
-            report.cells.push(s);
-        }
-        if let Some(w) = writer.as_mut() {
-            w.flush()?;
-        }
-        report.episodes_run += job.episodes();
-        finished_here += end - next;
-        next = end;
-    }
-    bar.finish();
-    report.wall_s = t0.elapsed().as_secs_f64();
+    opts.progress.add_length((total - next) * per_cell);
+    let mut exec = Exec::new(ev, opts);
+    let chunk = exec.per_call(per_cell);
+    let mut cells = Cells {
+        plan,
+        fields: &fields,
+        next,
+        chunk,
+        store: &mut *store,
+        report: &mut report,
+    };
+    drive(&mut cells, &mut exec, &mut ())?;
+    let next = cells.next;
+    opts.progress.finish();
+    report.wall_s = exec.wall_s();
+    report.episodes_run = exec.episodes;
+    report.uav_steps_run = exec.uav_steps;
     report.total_wall_s += report.wall_s;
     report.complete = next == total;
-    if let Some(dir) = &opts.out {
-        files::write_json(dir, plan, &report)?;
-    }
+    store.state(plan, &report)?;
     Ok(report)
 }
 

@@ -3,8 +3,8 @@
 use crate::error::Result;
 use crate::physics::{validate_fields, Agreement, ValidateOptions};
 use crate::scenario::Scenario;
-use crate::tune::files::SweepSettings;
 use crate::tune::score::{ranking, CandidateStats};
+use crate::tune::settings::SweepSettings;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 /// What the co-simulation found for one candidate.

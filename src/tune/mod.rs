@@ -4,11 +4,11 @@
 pub mod cmaes;
 pub mod cpu;
 pub mod evaluate;
-pub mod files;
+pub mod exec;
 pub mod gpu;
-pub mod merge;
 pub mod pareto;
 pub mod sampler;
 pub mod score;
 pub mod search;
+pub mod settings;
 pub mod sweep;

@@ -201,6 +201,24 @@ pub fn pick(stats: &[CandidateStats], front: &[usize], pick: &Objective) -> Opti
     })
 }
 
+/// What a run keeps of `stats` under `--objectives`/`--pick`: the Pareto set (with
+/// objectives), and the candidate `best.toml` holds with whether `--pick` chose it (else it is
+/// `winner`, the run's own).
+pub fn choose(
+    stats: &[CandidateStats],
+    objectives: Option<&[Objective]>,
+    by: Option<&Objective>,
+    winner: Option<usize>,
+) -> (Option<Vec<usize>>, Option<(usize, bool)>) {
+    let front = objectives.map(|objs| pareto_front(stats, objs));
+    let picked = match (&front, by) {
+        (Some(f), Some(p)) => pick(stats, f, p),
+        _ => None,
+    };
+    let best = picked.map(|b| (b, true)).or(winner.map(|b| (b, false)));
+    (front, best)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,27 +1,23 @@
-//! Sweep orchestration (`swarmfield sweep`): candidates and fields from the seed, the slice of a
-//! shard, chunks of whole candidates through an [`Evaluator`], rows appended to `candidates.csv`
-//! as each chunk returns, a progress bar, clean stop on request (Ctrl-C) and `--resume`.
+//! Random search (`swarmfield sweep`) as a [`Strategy`]: candidates and fields from the seed,
+//! the slice of a shard, chunks of whole candidates flown by the executor ([`drive`]), each
+//! chunk's rows handed to a [`SweepStore`] (the run directory writes them to `candidates.csv`;
+//! `()` keeps them in memory only), clean stop on request (Ctrl-C) and resume from what the
+//! store holds.
 //!
 //! Everything a row contains is a function of (settings, candidate id), so a resumed, sharded or
 //! re-threaded sweep writes the same bytes as a single uninterrupted one.
 
 use crate::error::{Error, Result};
-use crate::output::sweep::{ShardDoc, SweepDoc};
-use crate::progress::ProgressSink;
 use crate::scenario::fields::{generate, Field};
 use crate::scenario::FieldSpec;
 use crate::scenario::Scenario;
-use crate::tune::evaluate::{evaluate_until, Evaluator, Job};
-pub use crate::tune::files::SweepSettings;
-use crate::tune::files::{self, CANDIDATES_CSV, FIELDS_JSON, SWEEP_JSON};
+use crate::tune::evaluate::{EpisodeResult, Evaluator};
+use crate::tune::exec::{drive, Batch, Control, Exec, Strategy};
 use crate::tune::sampler::{CandidateStream, SamplerError};
-use crate::tune::score::{ranking, CandidateStats};
-use serde_json::Value;
+use crate::tune::score::CandidateStats;
+pub use crate::tune::settings::SweepSettings;
 use std::ops::Range;
-use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
-use std::time::Instant;
 
 /// `--shard i/N`: the `i`-th (1-based) of `N` contiguous slices of the candidate ids.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -50,11 +46,6 @@ impl Shard {
         let i = self.index as u64 - 1;
         (total * i / n)..(total * (i + 1) / n)
     }
-
-    /// The `shard` object of `sweep.json`.
-    pub fn json(&self, total: u64) -> Value {
-        serde_json::to_value(ShardDoc::new(self, total)).expect("json")
-    }
 }
 
 impl std::fmt::Display for Shard {
@@ -66,25 +57,10 @@ impl std::fmt::Display for Shard {
 /// How to run a sweep (everything that does not change its results).
 #[derive(Debug, Clone, Default)]
 pub struct SweepOptions {
-    /// Output directory; `None` keeps results in memory only.
-    pub out: Option<PathBuf>,
-    /// Continue the sweep in `out` (same settings required).
-    pub resume: bool,
-    /// Overwrite an existing sweep in `out`.
-    pub force: bool,
-    /// With `resume`: continue a sweep whose rows another backend wrote (`sweep.json` then
-    /// names every backend, in order).
-    pub force_backend: bool,
+    /// The slice of the candidates this run flies (all without).
     pub shard: Option<Shard>,
-    /// Receives the episodes as they finish.
-    pub progress: ProgressSink,
-    /// Set to stop after the current chunk (the CLI's Ctrl-C handler).
-    pub stop: Arc<AtomicBool>,
-    /// Stop after this many candidates were finished by this call (a library hook that
-    /// simulates an interruption).
-    pub max_candidates: Option<u64>,
-    /// Candidates per chunk (default: the backend's `chunk_episodes() / fields`).
-    pub chunk_candidates: Option<u64>,
+    /// Progress, stop flag, chunk size (candidates per call) and call limit.
+    pub run: Control,
 }
 
 /// What a sweep call produced.
@@ -128,7 +104,7 @@ impl SweepReport {
 }
 
 /// `x / t`, 0 for no time (a rate per second of `t` s).
-pub(crate) fn rate(x: f64, t: f64) -> f64 {
+pub fn rate(x: f64, t: f64) -> f64 {
     if t > 0.0 {
         x / t
     } else {
@@ -225,196 +201,130 @@ pub fn sweep_fields(sc: &Scenario, s: &SweepSettings) -> Result<Vec<Field>> {
         .collect()
 }
 
-/// The `sweep.json` document.
-pub fn sweep_json(sc: &Scenario, r: &SweepReport, top: usize) -> SweepDoc {
-    SweepDoc::of_sweep(sc, r, top)
+/// What a store held of an earlier part of the same sweep.
+#[derive(Debug, Clone, Default)]
+pub struct Resumed {
+    /// Its finished candidates, in id order from the slice's start.
+    pub stats: Vec<CandidateStats>,
+    /// Its wall time.
+    pub wall_s: f64,
+    /// The backend to record (the earlier parts' and this run's, see
+    /// the run directory's resume check).
+    pub backend: String,
 }
 
-/// State of an output directory at the start of a run.
-struct Resumed {
-    stats: Vec<CandidateStats>,
-    csv_len: u64,
-    wall_s: f64,
-    /// The backend to record: the earlier parts' backends and this run's, joined by ` + `.
-    backend: String,
+/// Where a sweep keeps its rows and state (the run directory implements it; `()` keeps
+/// nothing). The sweep calls [`begin`](Self::begin), then [`started`](Self::started), then
+/// [`rows`](Self::rows) for every finished chunk, then [`end`](Self::end).
+pub trait SweepStore {
+    /// Opens the store for this sweep: `None` for a fresh start, or what an earlier part of
+    /// the same sweep finished (checked to belong to it).
+    fn begin(
+        &mut self,
+        sc: &Scenario,
+        set: &SweepSettings,
+        shard: Option<Shard>,
+        fields: &[Field],
+        backend: &str,
+    ) -> Result<Option<Resumed>>;
+    /// The sweep's state before its first new row.
+    fn started(&mut self, sc: &Scenario, report: &SweepReport) -> Result<()>;
+    /// Finished candidates, in id order; durable when this returns.
+    fn rows(&mut self, rows: &[CandidateStats]) -> Result<()>;
+    /// The sweep's end, complete or stopped.
+    fn end(&mut self, sc: &Scenario, report: &SweepReport) -> Result<()>;
 }
 
-/// What decides whether two backends give the same rows: the CPU's thread count does not, the
-/// GPU adapter may (f32 arithmetic on other hardware).
-pub fn backend_family(name: &str) -> &str {
-    if name.starts_with("cpu") {
-        "cpu"
-    } else {
-        name
+/// A sweep kept in memory only.
+impl SweepStore for () {
+    fn begin(
+        &mut self,
+        _: &Scenario,
+        _: &SweepSettings,
+        _: Option<Shard>,
+        _: &[Field],
+        _: &str,
+    ) -> Result<Option<Resumed>> {
+        Ok(None)
+    }
+    fn started(&mut self, _: &Scenario, _: &SweepReport) -> Result<()> {
+        Ok(())
+    }
+    fn rows(&mut self, _: &[CandidateStats]) -> Result<()> {
+        Ok(())
+    }
+    fn end(&mut self, _: &Scenario, _: &SweepReport) -> Result<()> {
+        Ok(())
     }
 }
 
-/// The `backend` of a resumed sweep: the earlier one with its last part replaced by `now` when
-/// they are the same family; another family only with `force_backend` (then appended, so
-/// `sweep.json` names every backend in the order they wrote rows). The one check of every
-/// resumable run (random search, halving, CMA-ES, the robustness study).
-pub fn resumed_backend(
-    dir: &Path,
-    before: &str,
-    now: &str,
-    has_rows: bool,
-    force_backend: bool,
-) -> Result<String> {
-    if !has_rows || before.is_empty() {
-        return Ok(now.to_string());
-    }
-    let mut parts: Vec<&str> = before.split(" + ").collect();
-    let last = parts.last().copied().unwrap_or("");
-    if backend_family(last) == backend_family(now) {
-        *parts.last_mut().expect("one part") = now;
-    } else if force_backend {
-        parts.push(now);
-    } else {
-        return Err(Error::Usage(format!(
-            "--resume {}: its rows were written by {last}, this run uses {now}; the backends' rows differ in the last bits, so resume with the same --backend, or give --force-backend to mix them (sweep.json then names both)",
-            dir.display()
-        )));
-    }
-    Ok(parts.join(" + "))
+/// Random search as ask/tell: chunks of the slice in id order, rows to the store as they
+/// return.
+struct RandomSearch<'a> {
+    sc: &'a Scenario,
+    set: &'a SweepSettings,
+    fields: &'a [Field],
+    stream: CandidateStream,
+    next: u64,
+    end: u64,
+    chunk: u64,
+    store: &'a mut dyn SweepStore,
+    report: &'a mut SweepReport,
 }
 
-fn prepare_out(
-    dir: &Path,
-    sc: &Scenario,
-    set: &SweepSettings,
-    opts: &SweepOptions,
-    fields_text: &str,
-    backend_now: &str,
-) -> Result<Option<Resumed>> {
-    crate::output::ensure_dir(dir)?;
-    let csv = dir.join(CANDIDATES_CSV);
-    if opts.resume {
-        let doc = files::read_sweep_json(dir).map_err(|e| match e {
-            Error::Io { path, msg } => Error::Io {
-                path,
-                msg: format!("{msg} (--resume needs the directory of an earlier sweep)"),
-            },
-            e => e,
-        })?;
-        let want = set.to_json(sc);
-        let have = files::normalise(&doc["settings"]);
-        if have != want {
-            let diff: Vec<String> = files::differing_keys(&want, &have)
-                .map(|(k, v)| {
-                    format!(
-                        "{k} = {} there, {v} now",
-                        have.get(k.as_str()).cloned().unwrap_or(Value::Null)
-                    )
-                })
-                .collect();
-            return Err(Error::Usage(format!(
-                "--resume {}: the sweep there has other settings ({}); use the same flags or a new --out",
-                dir.display(),
-                diff.join("; ")
-            )));
+impl Strategy for RandomSearch<'_> {
+    fn scenario(&self, _: usize) -> &Scenario {
+        self.sc
+    }
+    fn fields(&self) -> &[Field] {
+        self.fields
+    }
+    fn ask(&mut self) -> Result<Option<Batch>> {
+        if self.next >= self.end {
+            return Ok(None);
         }
-        let shard_now = opts
-            .shard
-            .map(|s| s.json(set.candidates))
-            .unwrap_or(Value::Null);
-        if files::normalise(&doc["shard"]) != shard_now {
-            let was = match (
-                doc["shard"]["index"].as_u64(),
-                doc["shard"]["count"].as_u64(),
-            ) {
-                (Some(i), Some(n)) => format!("--shard {i}/{n}"),
-                _ => "a run without --shard".into(),
-            };
-            let now = opts
-                .shard
-                .map_or("without --shard".into(), |s| format!("with --shard {s}"));
-            return Err(Error::Usage(format!(
-                "--resume {}: the sweep there is {was}, this run is {now}; resume it with the same --shard",
-                dir.display()
-            )));
-        }
-        // The CSV is created after the first sweep.json, so a kill between the two leaves none.
-        let contents = if csv.exists() {
-            files::read_csv(&csv)?
-        } else {
-            files::CsvContents::default()
-        };
-        // Rows are checked against what this sweep would write; a row that does not belong
-        // (another seed, an edited number) refuses the resume rather than being mixed in or
-        // silently dropped: the user decides what to keep.
-        let slice = opts
-            .shard
-            .map_or(0..set.candidates, |s| s.range(set.candidates));
-        let width = slice.end - slice.start;
-        if contents.rows.len() as u64 > width {
-            return Err(Error::io(
-                &csv,
-                format!(
-                    "holds {} rows, but the sweep (slice) has {width} candidates",
-                    contents.rows.len()
-                ),
-            ));
-        }
-        // The rows on disk are checked against the candidates drawn afresh from (seed, id).
-        let mut cand = set
-            .sampler
-            .candidates(set.seed, set.candidates)
+        let n = self.chunk.min(self.end - self.next);
+        let candidates = self
+            .stream
+            .take(n)
             .map_err(|e| Error::Usage(e.to_string()))?;
-        cand.skip_to(slice.start)
-            .map_err(|e| Error::Usage(e.to_string()))?;
-        for (q, (row, line)) in contents.rows.iter().zip(&contents.lines).enumerate() {
-            let expected = cand
-                .draw()
-                .map_err(|e| Error::Usage(e.to_string()))?
-                .ok_or_else(|| Error::io(&csv, "holds more rows than the sweep has candidates"))?;
-            files::check_row(line, row, &expected, set.fields).map_err(|e| {
-                Error::io(
-                    &csv,
-                    format!(
-                        "line {} (row {}) does not belong to this sweep: {e}; remove that line and the ones after it to re-evaluate them, or start again with --force",
-                        q + 2,
-                        q + 1
-                    ),
+        Ok(Some(Batch {
+            scenario: 0,
+            candidates,
+            fields: 0..self.fields.len(),
+            per_call: Some(n as usize),
+        }))
+    }
+    fn tell(&mut self, batch: Batch, results: Vec<EpisodeResult>) -> Result<()> {
+        let k = self.fields.len();
+        let rows: Vec<CandidateStats> = batch
+            .candidates
+            .iter()
+            .enumerate()
+            .map(|(c, cand)| {
+                CandidateStats::from_results(
+                    cand,
+                    &results[c * k..(c + 1) * k],
+                    self.sc.n(),
+                    self.set.c1,
+                    self.set.c2,
                 )
-            })?;
-        }
-        let backend = resumed_backend(
-            dir,
-            doc["backend"].as_str().unwrap_or(""),
-            backend_now,
-            !contents.rows.is_empty(),
-            opts.force_backend,
-        )?;
-        let wall_s = doc["wall_s"].as_f64().unwrap_or(0.0);
-        return Ok(Some(Resumed {
-            stats: contents.rows,
-            csv_len: contents.complete_len,
-            wall_s,
-            backend,
-        }));
+            })
+            .collect();
+        self.store.rows(&rows)?;
+        self.next += rows.len() as u64;
+        self.report.stats.extend(rows);
+        Ok(())
     }
-    if csv.exists() && !opts.force {
-        return Err(Error::Usage(format!(
-            "{} already holds a sweep; continue it with --resume, overwrite it with --force, or choose another --out",
-            dir.display()
-        )));
-    }
-    // The old rows go first: a kill before the new sweep.json is written leaves no sweep
-    // there rather than the old rows under the new settings.
-    for f in [CANDIDATES_CSV, SWEEP_JSON, files::BEST_TOML] {
-        let _ = std::fs::remove_file(dir.join(f));
-    }
-    files::write_file(&dir.join(FIELDS_JSON), fields_text)?;
-    Ok(None)
 }
 
-/// Runs (or continues) a sweep of `sc` with `ev`.
+/// Runs (or continues, from what `store` holds) a sweep of `sc` with `ev`.
 pub fn sweep(
     sc: &Scenario,
     set: &SweepSettings,
     opts: &SweepOptions,
     ev: &mut dyn Evaluator,
-    top: usize,
+    store: &mut dyn SweepStore,
 ) -> Result<SweepReport> {
     check_settings(set)?;
     set.sampler.check_box(sc).map_err(Error::Usage)?;
@@ -423,12 +333,12 @@ pub fn sweep(
         .sampler
         .candidates(set.seed, set.candidates)
         .map_err(usage)?;
-    let rejected = all_rejected(&stream, &opts.stop)?;
+    let stop = &opts.run.stop;
+    let rejected = all_rejected(&stream, stop)?;
     let fields = sweep_fields(sc, set)?;
     let slice = opts
         .shard
         .map_or(0..set.candidates, |s| s.range(set.candidates));
-    let fields_text = files::fields_json(&set.field_spec, set.seed, &fields);
 
     let mut report = SweepReport {
         backend: ev.name(),
@@ -443,119 +353,40 @@ pub fn sweep(
         uav_steps_run: 0,
         total_wall_s: 0.0,
     };
-
-    // Output directory: fresh or resumed.
-    let mut writer = None;
     let mut next = slice.start;
-    let header = files::csv_header(&set.sampler.setting_keys());
-    if let Some(dir) = &opts.out {
-        let mut csv_len = 0;
-        if let Some(r) = prepare_out(dir, sc, set, opts, &fields_text, &report.backend)? {
-            for (q, s) in r.stats.iter().enumerate() {
-                if s.id != slice.start + q as u64 || s.episodes as u64 != set.fields {
-                    return Err(Error::io(
-                            dir.join(CANDIDATES_CSV),
-                            format!("row {} is candidate {} with {} episodes; expected candidate {} with {} (the file was edited?)", q + 1, s.id, s.episodes, slice.start + q as u64, set.fields),
-                        ));
-                }
-            }
-            next = slice.start + r.stats.len() as u64;
-            if next > slice.end {
-                return Err(Error::io(
-                    dir.join(CANDIDATES_CSV),
-                    "holds more rows than the sweep has candidates",
-                ));
-            }
-            report.stats = r.stats;
-            report.total_wall_s = r.wall_s;
-            report.backend = r.backend;
-            csv_len = r.csv_len;
-        }
-        report.complete = next == slice.end;
-        files::write_file(
-            &dir.join(SWEEP_JSON),
-            &(serde_json::to_string_pretty(&sweep_json(sc, &report, top)).expect("json") + "\n"),
-        )?;
-        writer = Some(files::CsvWriter::append(
-            &dir.join(CANDIDATES_CSV),
-            csv_len,
-            &header,
-        )?);
+    if let Some(r) = store.begin(sc, set, opts.shard, &fields, &report.backend)? {
+        next = slice.start + r.stats.len() as u64;
+        report.stats = r.stats;
+        report.total_wall_s = r.wall_s;
+        report.backend = r.backend;
     }
+    report.complete = next == slice.end;
+    store.started(sc, &report)?;
 
     let k = set.fields;
-    let chunk = opts
-        .chunk_candidates
-        .unwrap_or_else(|| (ev.chunk_episodes() / k).max(1))
-        .max(1);
-    let remaining = (slice.end - next) * k;
-    let bar = &opts.progress;
-    bar.add_length(remaining);
-    let t0 = Instant::now();
-    let n_uavs = sc.n();
-    let mut finished_here = 0u64;
-    walk_to(&mut stream, next, &opts.stop)?;
-    while next < slice.end {
-        if opts.stop.load(Ordering::SeqCst)
-            || opts.max_candidates.is_some_and(|m| finished_here >= m)
-        {
-            break;
-        }
-        let end = (next + chunk).min(slice.end);
-        let cands = stream.take(end - next).map_err(usage)?;
-        let job = Job {
-            scenario: sc,
-            candidates: &cands,
-            fields: &fields,
-        };
-        let inc = |n: u64| bar.inc(n);
-        let results = match evaluate_until(ev, &job, &opts.stop, &inc) {
-            Ok(r) => r,
-            // A backend that honours the stop flag itself (the GPU) ends the chunk early: the
-            // chunk's candidates stay unfinished, as if stopped before it.
-            Err(Error::Interrupted(_)) if opts.stop.load(Ordering::SeqCst) => break,
-            Err(e) => return Err(e),
-        };
-        for (c, cand) in cands.iter().enumerate() {
-            let s = CandidateStats::from_results(
-                cand,
-                &results[c * k as usize..(c + 1) * k as usize],
-                n_uavs,
-                set.c1,
-                set.c2,
-            );
-            if let Some(w) = writer.as_mut() {
-                w.line(&files::csv_row(&s))?;
-            }
-            report.uav_steps_run += s.uav_steps;
-            report.stats.push(s);
-        }
-        if let Some(w) = writer.as_mut() {
-            w.flush()?;
-        }
-        report.episodes_run += job.episodes();
-        finished_here += cands.len() as u64;
-        next = end;
-    }
-    bar.finish();
-    report.wall_s = t0.elapsed().as_secs_f64();
+    opts.run.progress.add_length((slice.end - next) * k);
+    let mut exec = Exec::new(ev, &opts.run);
+    let chunk = exec.per_call(k);
+    walk_to(&mut stream, next, stop)?;
+    let mut strategy = RandomSearch {
+        sc,
+        set,
+        fields: &fields,
+        stream,
+        next,
+        end: slice.end,
+        chunk,
+        store: &mut *store,
+        report: &mut report,
+    };
+    drive(&mut strategy, &mut exec, &mut ())?;
+    let next = strategy.next;
+    opts.run.progress.finish();
+    report.wall_s = exec.wall_s();
+    report.episodes_run = exec.episodes;
+    report.uav_steps_run = exec.uav_steps;
     report.total_wall_s += report.wall_s;
     report.complete = next == slice.end;
-
-    if let Some(dir) = &opts.out {
-        if report.complete {
-            if let Some(&b) = ranking(&report.stats).first() {
-                let scope = match opts.shard {
-                    Some(s) => format!("best of shard {s}"),
-                    None => "best of all candidates".into(),
-                };
-                files::write_best(dir, &report.stats[b], set, &scope)?;
-            }
-        }
-        files::write_file(
-            &dir.join(SWEEP_JSON),
-            &(serde_json::to_string_pretty(&sweep_json(sc, &report, top)).expect("json") + "\n"),
-        )?;
-    }
+    store.end(sc, &report)?;
     Ok(report)
 }

@@ -3,17 +3,18 @@
 //! backend needs `--force-backend` and is then recorded, and `merge --out` neither replaces a
 //! finished sweep without `--force` nor writes into one of its inputs.
 
+use crate::support::merge;
+use crate::support::Call;
 use crate::support::{swarmfield, text};
 use std::path::{Path, PathBuf};
 use swarmfield::error::Error;
 use swarmfield::scenario::Scenario;
 use swarmfield::tune::cpu::CpuEvaluator;
 use swarmfield::tune::evaluate::{EpisodeResult, Evaluator, Job};
-use swarmfield::tune::merge::merge;
-use swarmfield::tune::sweep::{sweep, Shard, SweepOptions, SweepReport, SweepSettings};
+use swarmfield::tune::sweep::{Shard, SweepReport, SweepSettings};
 
-fn opts(dir: &Path) -> SweepOptions {
-    SweepOptions {
+fn opts(dir: &Path) -> Call {
+    Call {
         out: Some(dir.to_path_buf()),
         ..Default::default()
     }
@@ -22,17 +23,17 @@ fn opts(dir: &Path) -> SweepOptions {
 fn run_with(
     ev: &mut dyn Evaluator,
     set: &SweepSettings,
-    o: &SweepOptions,
+    o: &Call,
 ) -> swarmfield::error::Result<SweepReport> {
-    sweep(&Scenario::default_paper(), set, o, ev, 5)
+    o.sweep(&Scenario::default_paper(), set, ev, 5)
 }
 
-fn run(set: &SweepSettings, o: &SweepOptions) -> swarmfield::error::Result<SweepReport> {
+fn run(set: &SweepSettings, o: &Call) -> swarmfield::error::Result<SweepReport> {
     run_with(&mut CpuEvaluator::new(Some(2)).unwrap(), set, o)
 }
 
-fn resume(dir: &Path) -> SweepOptions {
-    SweepOptions {
+fn resume(dir: &Path) -> Call {
+    Call {
         resume: true,
         ..opts(dir)
     }
@@ -54,9 +55,9 @@ fn write_lines(dir: &Path, lines: &[String]) {
 fn interrupted(set: &SweepSettings, dir: &Path, n: u64) {
     let r = run(
         set,
-        &SweepOptions {
-            max_candidates: Some(n),
-            chunk_candidates: Some(1),
+        &Call {
+            max_calls: Some(n),
+            chunk: Some(1),
             ..opts(dir)
         },
     )
@@ -135,7 +136,7 @@ fn merge_refuses_a_foreign_row_naming_the_file_and_line() {
     let mut dirs = Vec::new();
     for i in 1..=2 {
         let d = t.path().join(format!("s{i}"));
-        let o = SweepOptions {
+        let o = Call {
             shard: Some(Shard { index: i, count: 2 }),
             ..opts(&d)
         };
@@ -190,8 +191,8 @@ fn resume_on_another_backend_is_refused_unless_forced_and_then_recorded() {
     let r = run_with(
         &mut CpuEvaluator::new(Some(1)).unwrap(),
         &set,
-        &SweepOptions {
-            max_candidates: Some(1),
+        &Call {
+            max_calls: Some(1),
             ..resume(&part)
         },
     )
@@ -200,7 +201,7 @@ fn resume_on_another_backend_is_refused_unless_forced_and_then_recorded() {
     assert!(cpu_name.starts_with("cpu (1 thread"), "{cpu_name}");
     assert_eq!(r.backend, cpu_name);
 
-    let forced = SweepOptions {
+    let forced = Call {
         force_backend: true,
         ..resume(&part)
     };
@@ -285,7 +286,7 @@ fn resume_with_another_shard_names_what_the_run_there_was() {
     interrupted(&set, &part, 1);
     let e = run(
         &set,
-        &SweepOptions {
+        &Call {
             shard: Some(Shard { index: 1, count: 2 }),
             ..resume(&part)
         },

@@ -2,10 +2,11 @@
 //! the candidates are drawn on demand, oversized field sets and thread counts are refused with a
 //! usage error naming the limit.
 
+use crate::support::Call;
 use swarmfield::error::Error;
 use swarmfield::scenario::Scenario;
 use swarmfield::tune::cpu::CpuEvaluator;
-use swarmfield::tune::sweep::{max_fields, sweep, Shard, SweepOptions, SweepSettings};
+use swarmfield::tune::sweep::{max_fields, Shard, SweepSettings};
 
 #[test]
 fn the_largest_accepted_candidate_count_sweeps_without_building_the_list() {
@@ -13,17 +14,19 @@ fn the_largest_accepted_candidate_count_sweeps_without_building_the_list() {
     // flown after a single interruption point, with no allocation proportional to the count.
     let total = u32::MAX as u64;
     let set = SweepSettings::paper(7, total, 1);
-    let opts = SweepOptions {
+    let opts = Call {
         shard: Some(Shard {
             index: 1000,
             count: 1000,
         }),
-        max_candidates: Some(1),
-        chunk_candidates: Some(1),
+        max_calls: Some(1),
+        chunk: Some(1),
         ..Default::default()
     };
     let mut ev = CpuEvaluator::new(Some(1)).unwrap();
-    let r = sweep(&Scenario::default_paper(), &set, &opts, &mut ev, 5).unwrap();
+    let r = opts
+        .sweep(&Scenario::default_paper(), &set, &mut ev, 5)
+        .unwrap();
     assert!(!r.complete);
     assert_eq!(r.stats.len(), 1);
     assert_eq!(r.stats[0].id, r.slice.start);
@@ -36,14 +39,9 @@ fn too_many_fields_is_a_usage_error_naming_the_limit() {
     let most = max_fields(&set.field_spec);
     assert!(most >= 10_000, "the limit must allow real sweeps: {most}");
     let mut ev = CpuEvaluator::new(Some(1)).unwrap();
-    let e = sweep(
-        &Scenario::default_paper(),
-        &set,
-        &SweepOptions::default(),
-        &mut ev,
-        5,
-    )
-    .unwrap_err();
+    let e = Call::default()
+        .sweep(&Scenario::default_paper(), &set, &mut ev, 5)
+        .unwrap_err();
     match e {
         Error::Usage(m) => assert!(m.contains(&most.to_string()), "{m}"),
         e => panic!("{e}"),

@@ -17,6 +17,7 @@ mod hardening_resume;
 mod hardening_sizes;
 mod kill_points;
 mod lanes;
+mod layers;
 mod moving_obstacles;
 mod obstacle_free;
 mod outputs;

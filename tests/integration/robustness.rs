@@ -1,11 +1,12 @@
 //! `swarmfield robustness`: the files and their documented columns, bad `--vary` input, resume
 //! and determinism (thread count, backend, chunking), on small grids so the suite stays quick.
 
+use crate::support::Call;
 use crate::support::{bin, text, NO_ADAPTERS};
 use std::path::Path;
 use swarmfield::output::schema::schemas;
 use swarmfield::scenario::{Preset, Scenario};
-use swarmfield::study::robustness::{self, Axis, Controller, Grid, Plan, RunOptions};
+use swarmfield::study::robustness::{self, Axis, Controller, Grid, Plan};
 use swarmfield::tune::cpu::CpuEvaluator;
 
 /// The columns docs/robustness.md documents in its `robustness.csv` table, after the varied
@@ -263,13 +264,13 @@ fn plan(fields: u64) -> Plan {
     }
 }
 
-fn study(p: &Plan, dir: &Path, threads: usize, opts: RunOptions) -> robustness::Report {
+fn study(p: &Plan, dir: &Path, threads: usize, opts: Call) -> robustness::Report {
     let mut ev = CpuEvaluator::new(Some(threads)).unwrap();
-    let opts = RunOptions {
+    let opts = Call {
         out: Some(dir.to_path_buf()),
         ..opts
     };
-    robustness::run(p, &opts, &mut ev).unwrap()
+    opts.robustness(p, &mut ev).unwrap()
 }
 
 #[test]
@@ -277,37 +278,37 @@ fn a_resumed_study_writes_the_same_csv_as_an_uninterrupted_one() {
     let t = tempfile::tempdir().unwrap();
     let p = plan(3);
     let (a, b) = (t.path().join("a"), t.path().join("b"));
-    let full = study(&p, &a, 2, RunOptions::default());
+    let full = study(&p, &a, 2, Call::default());
     assert!(full.complete);
     assert_eq!(full.cells.len(), 12);
     let part = study(
         &p,
         &b,
         1,
-        RunOptions {
-            max_cells: Some(5),
-            chunk_cells: Some(2),
+        Call {
+            max_calls: Some(3),
+            chunk: Some(2),
             ..Default::default()
         },
     );
     assert!(!part.complete);
-    assert_eq!(part.cells.len(), 5);
+    assert_eq!(part.cells.len(), 6, "three calls of two cells");
     // A run killed mid-write leaves a torn last line; resume cuts it.
     let csv = b.join("robustness.csv");
     let mut text = read(&csv);
-    text.push_str("5,iapf-opt");
+    text.push_str("6,iapf-opt");
     std::fs::write(&csv, text).unwrap();
     let rest = study(
         &p,
         &b,
         2,
-        RunOptions {
+        Call {
             resume: true,
             ..Default::default()
         },
     );
     assert!(rest.complete);
-    assert_eq!(rest.episodes_run, 7 * 3);
+    assert_eq!(rest.episodes_run, 6 * 3);
     assert_eq!(read(&a.join("robustness.csv")), read(&csv));
     assert_eq!(rest.cells, full.cells);
     let doc: serde_json::Value = serde_json::from_str(&read(&b.join("robustness.json"))).unwrap();
@@ -317,22 +318,18 @@ fn a_resumed_study_writes_the_same_csv_as_an_uninterrupted_one() {
     let mut other = plan(3);
     other.seed = 4;
     let mut ev = CpuEvaluator::new(Some(1)).unwrap();
-    let resume = RunOptions {
+    let resume = Call {
         out: Some(b.clone()),
         resume: true,
         ..Default::default()
     };
-    let e = robustness::run(&other, &resume, &mut ev)
-        .unwrap_err()
-        .to_string();
+    let e = resume.robustness(&other, &mut ev).unwrap_err().to_string();
     assert!(e.contains("seed"), "{e}");
-    let fresh = RunOptions {
+    let fresh = Call {
         out: Some(b.clone()),
         ..Default::default()
     };
-    let e = robustness::run(&p, &fresh, &mut ev)
-        .unwrap_err()
-        .to_string();
+    let e = fresh.robustness(&p, &mut ev).unwrap_err().to_string();
     assert!(e.contains("--resume"), "{e}");
 }
 
@@ -341,14 +338,14 @@ fn rows_do_not_depend_on_threads_chunking_or_the_cpu_path() {
     let t = tempfile::tempdir().unwrap();
     let p = plan(2);
     let one = t.path().join("one");
-    study(&p, &one, 1, RunOptions::default());
+    study(&p, &one, 1, Call::default());
     let two = t.path().join("two");
     study(
         &p,
         &two,
         2,
-        RunOptions {
-            chunk_cells: Some(1),
+        Call {
+            chunk: Some(1),
             ..Default::default()
         },
     );
@@ -427,7 +424,7 @@ fn repeats_fly_each_cell_with_noise_seeds_seed_plus_r() {
         .map(|c| c.settings.iter().find(|(k, _)| *k == key).unwrap().1)
         .collect();
     assert_eq!(seeds, [10.0, 11.0, 12.0]);
-    let r = study(&p, &t.path().join("rep"), 2, RunOptions::default());
+    let r = study(&p, &t.path().join("rep"), 2, Call::default());
     assert!(r.complete);
     assert!(r.cells.iter().all(|c| c.episodes == 6));
     // Undisturbed, the seed is left out, so the cells fly on any backend.

@@ -53,3 +53,99 @@ pub fn load_scenario(name: &str) -> Scenario {
 pub fn read_text(p: &Path) -> String {
     std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
+
+/// A library run with its output directory, as the CLI makes one: the run's options and the
+/// run directory's mode in one flat struct, so a test states only what it changes.
+#[derive(Default, Clone)]
+pub struct Call {
+    pub out: Option<PathBuf>,
+    pub resume: bool,
+    pub force: bool,
+    pub force_backend: bool,
+    pub shard: Option<swarmfield::tune::sweep::Shard>,
+    pub max_calls: Option<u64>,
+    pub chunk: Option<u64>,
+}
+
+impl Call {
+    pub fn control(&self) -> swarmfield::tune::exec::Control {
+        swarmfield::tune::exec::Control {
+            chunk: self.chunk,
+            max_calls: self.max_calls,
+            ..Default::default()
+        }
+    }
+
+    pub fn mode(&self) -> swarmfield::output::rundir::Mode {
+        swarmfield::output::rundir::Mode {
+            resume: self.resume,
+            force: self.force,
+            force_backend: self.force_backend,
+        }
+    }
+
+    pub fn sweep(
+        &self,
+        sc: &Scenario,
+        set: &swarmfield::tune::settings::SweepSettings,
+        ev: &mut dyn swarmfield::tune::evaluate::Evaluator,
+        top: usize,
+    ) -> swarmfield::error::Result<swarmfield::tune::sweep::SweepReport> {
+        use swarmfield::output::tunedir::SweepDir;
+        let opts = swarmfield::tune::sweep::SweepOptions {
+            shard: self.shard,
+            run: self.control(),
+        };
+        match &self.out {
+            Some(d) => {
+                let mut dir = SweepDir::new(d, self.mode(), top, Default::default());
+                swarmfield::tune::sweep::sweep(sc, set, &opts, ev, &mut dir)
+            }
+            None => swarmfield::tune::sweep::sweep(sc, set, &opts, ev, &mut ()),
+        }
+    }
+
+    pub fn search(
+        &self,
+        sc: &Scenario,
+        set: &swarmfield::tune::settings::SweepSettings,
+        st: &swarmfield::tune::search::Strategy,
+        ev: &mut dyn swarmfield::tune::evaluate::Evaluator,
+    ) -> swarmfield::error::Result<swarmfield::tune::search::SearchReport> {
+        use swarmfield::output::tunedir::SearchDir;
+        let opts = self.control();
+        match &self.out {
+            Some(d) => {
+                let mut dir = SearchDir::new(d, self.mode(), Default::default());
+                swarmfield::tune::search::search(sc, set, st, &opts, ev, &mut dir)
+            }
+            None => swarmfield::tune::search::search(sc, set, st, &opts, ev, &mut ()),
+        }
+    }
+
+    pub fn robustness(
+        &self,
+        plan: &swarmfield::study::robustness::Plan,
+        ev: &mut dyn swarmfield::tune::evaluate::Evaluator,
+    ) -> swarmfield::error::Result<swarmfield::study::robustness::Report> {
+        use swarmfield::output::robustness::RobustnessDir;
+        let opts = self.control();
+        match &self.out {
+            Some(d) => {
+                let mut dir = RobustnessDir::new(d, self.mode());
+                swarmfield::study::robustness::run(plan, &opts, ev, &mut dir)
+            }
+            None => swarmfield::study::robustness::run(plan, &opts, ev, &mut ()),
+        }
+    }
+}
+
+/// `merge` with no `--objectives`.
+pub fn merge(
+    dirs: &[PathBuf],
+    out: &Path,
+    top: usize,
+    force: bool,
+) -> swarmfield::error::Result<swarmfield::output::merge::MergeReport> {
+    swarmfield::output::merge::merge(dirs, out, top, force, &Default::default())
+}

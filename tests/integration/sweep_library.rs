@@ -1,22 +1,24 @@
 //! Sweep determinism, sharding, resume and ranking, through the library API with small
 //! sweeps so the suite stays quick.
 
+use crate::support::merge;
+use crate::support::Call;
 use std::path::Path;
 use swarmfield::model::Weights;
 use swarmfield::output::sweep::SWEEP_VERSION;
 use swarmfield::scenario::Scenario;
 use swarmfield::tune::cpu::CpuEvaluator;
-use swarmfield::tune::merge::merge;
 use swarmfield::tune::score::rank_cmp;
-use swarmfield::tune::sweep::{sweep, Shard, SweepOptions, SweepReport, SweepSettings};
+use swarmfield::tune::sweep::{Shard, SweepReport, SweepSettings};
 
-fn run(set: &SweepSettings, opts: SweepOptions, threads: usize) -> SweepReport {
+fn run(set: &SweepSettings, opts: Call, threads: usize) -> SweepReport {
     let mut ev = CpuEvaluator::new(Some(threads)).unwrap();
-    sweep(&Scenario::default_paper(), set, &opts, &mut ev, 5).unwrap()
+    opts.sweep(&Scenario::default_paper(), set, &mut ev, 5)
+        .unwrap()
 }
 
-fn to(dir: &Path) -> SweepOptions {
-    SweepOptions {
+fn to(dir: &Path) -> Call {
+    Call {
         out: Some(dir.to_path_buf()),
         ..Default::default()
     }
@@ -33,8 +35,8 @@ fn same_seed_same_csv_with_one_and_two_threads_and_other_seed_other_fields() {
     run(&set, to(&t.path().join("t1")), 1);
     run(
         &set,
-        SweepOptions {
-            chunk_candidates: Some(5),
+        Call {
+            chunk: Some(5),
             ..to(&t.path().join("t2"))
         },
         2,
@@ -65,7 +67,7 @@ fn shards_merged_equal_a_single_run_byte_for_byte() {
         let d = t.path().join(format!("s{i}"));
         let r = run(
             &set,
-            SweepOptions {
+            Call {
                 shard: Some(Shard { index: i, count: 3 }),
                 ..to(&d)
             },
@@ -123,15 +125,15 @@ fn interrupted_then_resumed_equals_uninterrupted() {
     let part = t.path().join("part");
     let r = run(
         &set,
-        SweepOptions {
-            max_candidates: Some(3),
-            chunk_candidates: Some(2),
+        Call {
+            max_calls: Some(2),
+            chunk: Some(2),
             ..to(&part)
         },
         2,
     );
     assert!(!r.complete);
-    assert_eq!(r.stats.len(), 4);
+    assert_eq!(r.stats.len(), 4, "two calls of two candidates");
     assert!(!part.join("best.toml").exists());
     let doc: serde_json::Value = serde_json::from_slice(&read(&part, "sweep.json")).unwrap();
     assert_eq!(doc["complete"], serde_json::Value::Bool(false));
@@ -142,7 +144,7 @@ fn interrupted_then_resumed_equals_uninterrupted() {
 
     let r = run(
         &set,
-        SweepOptions {
+        Call {
             resume: true,
             ..to(&part)
         },
@@ -156,16 +158,11 @@ fn interrupted_then_resumed_equals_uninterrupted() {
     // Resuming with other settings is refused.
     let mut ev = CpuEvaluator::new(Some(1)).unwrap();
     let other = SweepSettings { c1: 0.7, ..set };
-    let e = sweep(
-        &Scenario::default_paper(),
-        &other,
-        &SweepOptions {
-            resume: true,
-            ..to(&part)
-        },
-        &mut ev,
-        5,
-    )
+    let e = Call {
+        resume: true,
+        ..to(&part)
+    }
+    .sweep(&Scenario::default_paper(), &other, &mut ev, 5)
     .unwrap_err();
     assert_eq!(e.exit_code(), 2, "{e}");
 }
@@ -181,7 +178,7 @@ fn paper_optimum_beats_the_control_group_and_collisions_give_minus_infinity() {
         },
         Weights::NON_OPTIMAL,
     ];
-    let r = run(&set, SweepOptions::default(), 2);
+    let r = run(&set, Call::default(), 2);
     assert_eq!(r.stats.len(), 64);
     let (opt, non) = (&r.stats[0], &r.stats[1]);
     assert_eq!(

@@ -1,19 +1,20 @@
 //! The tuner beyond random search: `--param` boxes, the Pareto set, successive halving and
 //! CMA-ES (library API with small jobs, plus the CLI's bad-input lines).
 
+use crate::support::Call;
 use crate::support::{bin, text, NO_ADAPTERS};
 use std::path::Path;
 use swarmfield::error::Result;
+use swarmfield::output::tunedir::{header_keys, parse_csv_row};
 use swarmfield::scenario::Scenario;
 use swarmfield::sim::Outcome;
 use swarmfield::tune::cpu::CpuEvaluator;
 use swarmfield::tune::evaluate::{Candidate, EpisodeResult, Evaluator, Job};
-use swarmfield::tune::files::{header_keys, parse_csv_row};
 use swarmfield::tune::pareto::{dominates, parse_objectives};
 use swarmfield::tune::sampler::ParamRange;
 use swarmfield::tune::score::{ranking, CandidateStats};
-use swarmfield::tune::search::{search, SearchOptions, SearchReport, Strategy};
-use swarmfield::tune::sweep::{sweep, sweep_fields, SweepOptions, SweepSettings};
+use swarmfield::tune::search::{SearchReport, Strategy};
+use swarmfield::tune::sweep::{sweep_fields, SweepSettings};
 
 fn usage(args: &[&str], mentions: &str) {
     let out = bin()
@@ -86,12 +87,12 @@ fn a_param_box_varies_each_setting_in_its_range_and_writes_its_columns() {
         set.sampler.params.push(ParamRange::parse(p).unwrap());
     }
     let t = tempfile::tempdir().unwrap();
-    let opts = SweepOptions {
+    let opts = Call {
         out: Some(t.path().to_path_buf()),
         ..Default::default()
     };
     let mut ev = CpuEvaluator::new(Some(2)).unwrap();
-    let r = sweep(&sc, &set, &opts, &mut ev, 3).unwrap();
+    let r = opts.sweep(&sc, &set, &mut ev, 3).unwrap();
     for s in &r.stats {
         let (k, d0) = s.settings.iter().next().unwrap();
         assert_eq!(k.name(), "params.d0");
@@ -129,11 +130,11 @@ fn a_param_box_varies_each_setting_in_its_range_and_writes_its_columns() {
     );
     assert_eq!(a, b);
     // Resume refuses nothing and adds nothing: the finished directory resumes to the same bytes.
-    let again = SweepOptions {
+    let again = Call {
         resume: true,
         ..opts.clone()
     };
-    sweep(&sc, &set, &again, &mut ev, 3).unwrap();
+    again.sweep(&sc, &set, &mut ev, 3).unwrap();
     assert_eq!(
         std::fs::read_to_string(t.path().join("candidates.csv")).unwrap(),
         csv
@@ -142,16 +143,16 @@ fn a_param_box_varies_each_setting_in_its_range_and_writes_its_columns() {
     let mut dirs = Vec::new();
     for i in 1..=2 {
         let d = t.path().join(format!("s{i}"));
-        let o = SweepOptions {
+        let o = Call {
             out: Some(d.clone()),
             shard: Some(swarmfield::tune::sweep::Shard { index: i, count: 2 }),
             ..Default::default()
         };
-        sweep(&sc, &set, &o, &mut ev, 3).unwrap();
+        o.sweep(&sc, &set, &mut ev, 3).unwrap();
         dirs.push(d);
     }
     let all = t.path().join("all");
-    swarmfield::tune::merge::merge(&dirs, &all, 3, false).unwrap();
+    crate::support::merge(&dirs, &all, 3, false).unwrap();
     assert_eq!(
         std::fs::read_to_string(all.join("candidates.csv")).unwrap(),
         csv
@@ -293,11 +294,11 @@ fn run_search(
     ev: &mut dyn Evaluator,
     out: Option<&Path>,
 ) -> SearchReport {
-    let opts = SearchOptions {
+    let opts = Call {
         out: out.map(Path::to_path_buf),
         ..Default::default()
     };
-    search(sc, set, &st, &opts, ev).unwrap()
+    opts.search(sc, set, &st, ev).unwrap()
 }
 
 #[test]
@@ -406,16 +407,11 @@ fn a_candidate_that_leads_on_every_block_is_never_eliminated() {
     let r = run_search(&sc, &set, st, &mut Rule(rule), None);
     // The random-search winner over all fields is the leader.
     let t = tempfile::tempdir().unwrap();
-    let rand = sweep(
-        &sc,
-        &set,
-        &SweepOptions {
-            out: Some(t.path().to_path_buf()),
-            ..Default::default()
-        },
-        &mut Rule(rule),
-        1,
-    )
+    let rand = Call {
+        out: Some(t.path().to_path_buf()),
+        ..Default::default()
+    }
+    .sweep(&sc, &set, &mut Rule(rule), 1)
     .unwrap();
     assert_eq!(rand.stats[ranking(&rand.stats)[0]].id, leader);
     for round in &r.rounds {
@@ -478,15 +474,15 @@ fn cmaes_and_halving_are_deterministic_by_seed_and_resume_to_the_same_files() {
         // Interrupted after each single evaluator call, resumed until complete, on 2 threads.
         let parts = t.path().join(format!("{name}-parts"));
         let mut two = CpuEvaluator::new(Some(2)).unwrap();
-        let mut opts = SearchOptions {
+        let mut opts = Call {
             out: Some(parts.clone()),
             max_calls: Some(1),
-            chunk_candidates: Some(3),
+            chunk: Some(3),
             ..Default::default()
         };
         let mut runs = 0;
         loop {
-            let r = search(&sc, &set, &st, &opts, &mut two).unwrap();
+            let r = opts.search(&sc, &set, &st, &mut two).unwrap();
             runs += 1;
             if r.complete {
                 break;
@@ -519,7 +515,8 @@ fn cmaes_and_halving_are_deterministic_by_seed_and_resume_to_the_same_files() {
         let old = text.replace("\"version\": 2", "\"version\": 1");
         assert_ne!(old, text);
         std::fs::write(&doc, old).unwrap();
-        let e = search(&sc, &set, &st, &opts, &mut two)
+        let e = opts
+            .search(&sc, &set, &st, &mut two)
             .unwrap_err()
             .to_string();
         assert!(
@@ -534,7 +531,7 @@ fn cmaes_and_halving_are_deterministic_by_seed_and_resume_to_the_same_files() {
         let r = run_search(&sc, &other, st, &mut one, None);
         let mine = std::fs::read_to_string(whole.join("candidates.csv")).unwrap();
         assert_ne!(
-            swarmfield::tune::files::csv_row(&r.stats[0]),
+            swarmfield::output::tunedir::csv_row(&r.stats[0]),
             mine.lines().nth(1).unwrap(),
             "{name}"
         );

@@ -7,10 +7,10 @@ use super::markdown::{
 use super::{draw_flight, Options, Section};
 use crate::error::Result;
 use crate::model::Weights;
+use crate::output::tunedir as files;
 use crate::progress::Progress;
 use crate::report::figures::{self, ContactMark};
 use crate::study::reproduce::{Flown, PaperExp, RshoSweep, UnknownEnvironment, EXP1_FIELD};
-use crate::tune::files;
 use std::path::Path;
 
 /// The sweep's folder, relative to report.md.

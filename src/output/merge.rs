@@ -5,8 +5,11 @@
 
 use crate::error::{Error, Result};
 use crate::output::sweep::{SettingsDoc, SweepDoc};
-use crate::tune::files::{self, CsvWriter, SweepSettings, CANDIDATES_CSV, FIELDS_JSON, SWEEP_JSON};
+use crate::output::tunedir::{
+    self as files, write_choice, Choice, Chosen, CsvWriter, CANDIDATES_CSV, FIELDS_JSON, SWEEP_JSON,
+};
 use crate::tune::score::{ranking, CandidateStats};
+use crate::tune::settings::SweepSettings;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 
@@ -22,13 +25,24 @@ pub struct MergeReport {
     pub uav_steps: u64,
     /// The sweep's settings (every shard's).
     pub settings: SweepSettings,
+    /// The `--objectives`/`--pick` outcome.
+    pub chosen: Chosen,
+    /// The files written, in order.
+    pub written: Vec<PathBuf>,
 }
 
 /// Merges `dirs` into `out`. Every directory must be a complete run of the same sweep and
 /// together they must cover every candidate exactly once, with every row one that sweep could
 /// have written ([`files::check_row`]). `out` must not be one of `dirs`, and a sweep already in
-/// `out` is replaced only with `force`.
-pub fn merge(dirs: &[PathBuf], out: &Path, top: usize, force: bool) -> Result<MergeReport> {
+/// `out` is replaced only with `force`. `choice` picks `best.toml` and writes `pareto.csv` as
+/// the sweep's `--objectives`/`--pick` do, so a merge of shards writes what a single run does.
+pub fn merge(
+    dirs: &[PathBuf],
+    out: &Path,
+    top: usize,
+    force: bool,
+    choice: &Choice,
+) -> Result<MergeReport> {
     if dirs.is_empty() {
         return Err(Error::Usage(
             "merge: give at least one shard directory".into(),
@@ -177,15 +191,25 @@ pub fn merge(dirs: &[PathBuf], out: &Path, top: usize, force: bool) -> Result<Me
     )?;
     // The shards flew one scenario (their settings hash it); the first one's resolved file is
     // the merge's.
+    let mut written = vec![out.join(CANDIDATES_CSV), out.join(FIELDS_JSON)];
     let resolved = dirs[0].join(crate::output::files::RESOLVED_SCENARIO);
     if let Ok(text) = crate::scenario::source::read_input(&resolved) {
-        files::write_file(&out.join(crate::output::files::RESOLVED_SCENARIO), &text)?;
+        let to = out.join(crate::output::files::RESOLVED_SCENARIO);
+        files::write_file(&to, &text)?;
+        written.push(to);
     }
     let stats: Vec<CandidateStats> = rows.into_iter().map(|r| r.0).collect();
-    let order = ranking(&stats);
-    if let Some(&b) = order.first() {
-        files::write_best(out, &stats[b], &settings, "best of all candidates")?;
-    }
+    let chosen = write_choice(
+        out,
+        &settings,
+        &stats,
+        choice,
+        ranking(&stats).first().copied(),
+        "best of all candidates",
+        "all candidates",
+    )?;
+    written.extend(chosen.written.iter().cloned());
+    written.push(out.join(SWEEP_JSON));
     let uav_steps: u64 = stats.iter().map(|s| s.uav_steps).sum();
     let report = MergeReport {
         stats,
@@ -196,6 +220,8 @@ pub fn merge(dirs: &[PathBuf], out: &Path, top: usize, force: bool) -> Result<Me
         wall_s,
         uav_steps,
         settings,
+        chosen,
+        written,
     };
     let doc = SweepDoc::of_merge(&report, settings_doc, rejected, dirs, top);
     files::write_file(
