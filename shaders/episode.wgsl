@@ -113,9 +113,6 @@ struct Params {
     n_pairs: u32,
     max_steps: u32,
     trap_steps: u32,
-    _pad0: u32,
-    _pad1: u32,
-    _pad2: u32,
 }
 
 struct Dispatch {
@@ -234,7 +231,9 @@ struct EpisodeResult {
     _pad: u32,
 }
 
-@group(0) @binding(0) var<uniform> params: Params;
+// One Params per candidate slot (as `candidates`): a candidate's `--param` settings reach every
+// physics and controller value the kernel reads.
+@group(0) @binding(0) var<storage, read> cand_params: array<Params>;
 @group(0) @binding(1) var<uniform> dispatch: Dispatch;
 @group(0) @binding(2) var<storage, read> scene: Scene;
 @group(0) @binding(3) var<storage, read> candidates: array<Candidate>;
@@ -248,6 +247,8 @@ struct EpisodeResult {
 @group(0) @binding(9) var<storage, read_write> noise: array<u32>;
 
 // Per-invocation copies of the hot state (Scratch::x, v, u and the modes of Memory).
+// This invocation's candidate's parameters.
+var<private> params: Params;
 var<private> xs: array<vec2<f32>, MAX_UAVS>;
 var<private> vs: array<vec2<f32>, MAX_UAVS>;
 var<private> us: array<vec2<f32>, MAX_UAVS>;
@@ -1453,6 +1454,7 @@ fn step_chunk(@builtin(global_invocation_id) gid: vec3<u32>) {
     // Counted from the first episode of candidates[0] (global candidate dispatch.cand_base).
     let episode = dispatch.episode_base + local;
     cand = candidates[episode / dispatch.n_fields];
+    params = cand_params[episode / dispatch.n_fields];
     field_idx = episode % dispatch.n_fields;
     ubase = local * params.n;
     pbase = local * params.n_pairs;

@@ -6,11 +6,9 @@ use clap::Args;
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 use swarmfield::error::{Error, Result};
-use swarmfield::scenario::SettingKey;
 use swarmfield::tune::cpu::CpuEvaluator;
 use swarmfield::tune::evaluate::Evaluator;
 use swarmfield::tune::gpu::backend::{select, BackendChoice, Selected};
-use swarmfield::tune::gpu::layout::check_gpu_settings;
 use swarmfield::tune::gpu::{GpuOptions, DEFAULT_STEPS_PER_CHUNK};
 
 #[derive(Args, Debug, Clone)]
@@ -44,28 +42,11 @@ impl BackendArgs {
         Ok(())
     }
 
-    /// The evaluator for a job whose candidates vary `keys`: a GPU when one is chosen and
-    /// usable, else the CPU; one note line on stderr when `auto` takes the CPU for a reason
-    /// other than having no GPU.
-    pub fn evaluator(
-        &self,
-        keys: &[SettingKey],
-        stop: &Arc<AtomicBool>,
-    ) -> Result<Box<dyn Evaluator>> {
+    /// The evaluator: a GPU when one is chosen and usable, else the CPU (a note line on stderr
+    /// says why when `auto` falls back for a reason other than having no GPU).
+    pub fn evaluator(&self, stop: &Arc<AtomicBool>) -> Result<Box<dyn Evaluator>> {
         self.check()?;
-        let mut choice = BackendChoice::resolve(self.backend)?;
-        match choice {
-            BackendChoice::Gpu => check_gpu_settings(keys)?,
-            BackendChoice::Auto if check_gpu_settings(keys).is_err() => {
-                let k = keys
-                    .iter()
-                    .find(|k| check_gpu_settings(std::slice::from_ref(k)).is_err())
-                    .unwrap_or(&keys[0]);
-                note!("backend auto: the CPU, since the GPU kernel varies only the weights and the disturbances per candidate and the job varies {k}");
-                choice = BackendChoice::Cpu;
-            }
-            _ => {}
-        }
+        let choice = BackendChoice::resolve(self.backend)?;
         let opts = GpuOptions {
             adapter: self.adapter.clone(),
             steps_per_chunk: self.steps_per_chunk,

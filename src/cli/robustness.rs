@@ -13,7 +13,7 @@ use std::sync::Arc;
 use swarmfield::error::{Error, Result};
 use swarmfield::progress::ProgressSink;
 use swarmfield::report::figures::{robustness_figures, Page};
-use swarmfield::scenario::{Preset, Scenario, SettingKey};
+use swarmfield::scenario::{Preset, Scenario};
 use swarmfield::study::robustness::{self, Axis, Controller, Grid, Plan, RunOptions};
 
 #[derive(Args, Debug)]
@@ -139,8 +139,6 @@ pub fn run(a: RobustnessArgs) -> Result<()> {
     let page = a.page()?;
     plan.check()?;
     a.compute.check()?;
-    let mut keys: Vec<SettingKey> = plan.grid.axes.iter().map(|x| x.key).collect();
-    keys.extend(plan.seed_key());
     let sc: &Scenario = &plan.controllers[0].scenario;
     let _out = swarmfield::output::rundir::RunDir::open(&a.out)?;
     let mut flown = sc.clone();
@@ -149,7 +147,7 @@ pub fn run(a: RobustnessArgs) -> Result<()> {
         swarmfield::output::files::write_resolved_scenario(&a.out, &flown)?;
     }
     let stop = Arc::new(AtomicBool::new(false));
-    let mut ev = a.compute.evaluator(&keys, &stop)?;
+    let mut ev = a.compute.evaluator(&stop)?;
     install_ctrlc(&stop, "chunk", "finished cells are on disk");
     let axes: Vec<String> = plan
         .grid

@@ -338,7 +338,7 @@ pub fn run(a: SweepArgs) -> Result<()> {
         swarmfield::output::files::write_resolved_scenario(dir, &flown)?;
     }
     let stop = Arc::new(AtomicBool::new(false));
-    let mut ev = a.compute.evaluator(&set.sampler.setting_keys(), &stop)?;
+    let mut ev = a.compute.evaluator(&stop)?;
     install_ctrlc(&stop, "chunk", "finished rows are on disk");
     if let Some(st) = strategy {
         return run_search(

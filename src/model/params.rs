@@ -116,68 +116,71 @@ impl SimSettings {
     }
 }
 
-/// Physical and field parameters (docs/model.md section 4): the `[params]` block of a scenario.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct PhysParams {
-    /// Attraction gain k (N/m), >= 0 with k / mass <= 1e6 s^-2. Default 10.
-    pub k: f64,
-    /// Repulsion gain m (N m), in [0, 1e12]. Default 40.
-    pub m: f64,
-    /// Repulsive field radius d0 (m), in (0, 1e6]. Default 5.
-    pub d0: f64,
-    /// Power of the improved repulsion beta (-), in [0, 1e3]. Default 20.
-    pub beta: f64,
-    /// Inter-UAV field radius p0 (m), in (0, 1e6]. Default 0.8.
-    pub p0: f64,
-    /// Inter-UAV field exponent mu (-), in [0, 1e3] with mu ln(p0 / d_eps) <= 88, so that
-    /// `(p0 / d_eps)^mu` is finite in f32. Default 2.
-    pub mu: f64,
-    /// Inter-UAV field gain k_c (N), in [0, 1e12]; 50 = M (default), 1 = literal paper.
-    pub k_c: f64,
-    /// Speed limit vmax (m/s), in (0, 1e3]. Default 3.
-    pub vmax: f64,
-    /// Target term gain alpha (s^-2), in [0, 1e6]. Default 0.11.
-    pub alpha: f64,
-    /// Absolute velocity damping alpha_v (s^-1), in [0, 1e6]; 0 = literal paper. Default
-    /// 2 sqrt(0.11) = 0.663 (critical damping of the target term).
-    pub alpha_v: f64,
-    /// UAV mass M (kg), in [1e-3, 1e12]. Default 50.
-    pub mass: f64,
-    /// Radius r of obstacles that give none (m), in (0, 1e6]. Default 0.5.
-    pub obstacle_radius: f64,
-    /// Detection radius R of the avoidance barrier g (m), in (0, 1e6]. Default 5.
-    pub detection_radius: f64,
-    /// UAV body radius rho (m), in (0, 1e6]: a collision is d <= r + rho or r_ij <= 2 rho.
-    /// Default 0.05.
-    pub body_radius: f64,
-    /// Distance clamp before division d_eps (m), in [1e-6, 1e6]. Default 1e-3.
-    pub d_eps: f64,
-    /// Cap on every field acceleration a_cap (m/s^2), in (0, 1e9]. Default 1e6.
-    pub a_cap: f64,
+/// Declares [`PhysParams`] (each key with its doc comment: meaning, unit, range, default) with
+/// its `Default`, and [`phys_fields`], the list the `[params]` setting keys are made from
+/// (`scenario::setting`), so a key added here is settable by `--param` and `with_params`.
+macro_rules! declare_phys {
+    ($d:tt $( $(#[doc = $doc:literal])+ $key:ident ($var:ident) = $default:expr, )*) => {
+        /// Physical and field parameters (docs/model.md section 4): the `[params]` block of a
+        /// scenario.
+        #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+        #[serde(default, deny_unknown_fields)]
+        pub struct PhysParams {
+            $( $(#[doc = $doc])+ pub $key: f64, )*
+        }
+
+        impl Default for PhysParams {
+            fn default() -> Self {
+                Self { $($key: $default,)* }
+            }
+        }
+
+        /// `$m!(Variant => key, ...)` with every key of [`PhysParams`].
+        macro_rules! phys_fields {
+            ($d m:ident) => {
+                $d m!($($var => $key,)*);
+            };
+        }
+        pub(crate) use phys_fields;
+    };
 }
 
-impl Default for PhysParams {
-    fn default() -> Self {
-        Self {
-            k: 10.0,
-            m: 40.0,
-            d0: 5.0,
-            beta: 20.0,
-            p0: 0.8,
-            mu: 2.0,
-            k_c: 50.0,
-            vmax: 3.0,
-            alpha: 0.11,
-            alpha_v: 2.0 * 0.11f64.sqrt(),
-            mass: 50.0,
-            obstacle_radius: 0.5,
-            detection_radius: 5.0,
-            body_radius: 0.05,
-            d_eps: 1e-3,
-            a_cap: 1e6,
-        }
-    }
+declare_phys! {$
+    /// Attraction gain k (N/m), >= 0 with k / mass <= 1e6 s^-2. Default 10.
+    k (K) = 10.0,
+    /// Repulsion gain m (N m), in [0, 1e12]. Default 40.
+    m (M) = 40.0,
+    /// Repulsive field radius d0 (m), in (0, 1e6]. Default 5.
+    d0 (D0) = 5.0,
+    /// Power of the improved repulsion beta (-), in [0, 1e3]. Default 20.
+    beta (Beta) = 20.0,
+    /// Inter-UAV field radius p0 (m), in (0, 1e6]. Default 0.8.
+    p0 (P0) = 0.8,
+    /// Inter-UAV field exponent mu (-), in [0, 1e3] with mu ln(p0 / d_eps) <= 88, so that
+    /// `(p0 / d_eps)^mu` is finite in f32. Default 2.
+    mu (Mu) = 2.0,
+    /// Inter-UAV field gain k_c (N), in [0, 1e12]; 50 = M (default), 1 = literal paper.
+    k_c (KC) = 50.0,
+    /// Speed limit vmax (m/s), in (0, 1e3]. Default 3.
+    vmax (Vmax) = 3.0,
+    /// Target term gain alpha (s^-2), in [0, 1e6]. Default 0.11.
+    alpha (Alpha) = 0.11,
+    /// Absolute velocity damping alpha_v (s^-1), in [0, 1e6]; 0 = literal paper. Default
+    /// 2 sqrt(0.11) = 0.663 (critical damping of the target term).
+    alpha_v (AlphaV) = 2.0 * 0.11f64.sqrt(),
+    /// UAV mass M (kg), in [1e-3, 1e12]. Default 50.
+    mass (Mass) = 50.0,
+    /// Radius r of obstacles that give none (m), in (0, 1e6]. Default 0.5.
+    obstacle_radius (ObstacleRadius) = 0.5,
+    /// Detection radius R of the avoidance barrier g (m), in (0, 1e6]. Default 5.
+    detection_radius (DetectionRadius) = 5.0,
+    /// UAV body radius rho (m), in (0, 1e6]: a collision is d <= r + rho or r_ij <= 2 rho.
+    /// Default 0.05.
+    body_radius (BodyRadius) = 0.05,
+    /// Distance clamp before division d_eps (m), in [1e-6, 1e6]. Default 1e-3.
+    d_eps (DEps) = 1e-3,
+    /// Cap on every field acceleration a_cap (m/s^2), in (0, 1e9]. Default 1e6.
+    a_cap (ACap) = 1e6,
 }
 
 impl PhysParams {
@@ -407,63 +410,111 @@ impl ControllerConfig {
     }
 }
 
-/// Everything the per-step law needs, precomputed and converted to `T`. Built once per episode
-/// (cheap: no allocation).
-#[derive(Debug, Clone, Copy)]
-pub struct Params<T> {
-    pub dt: T,
-    pub vmax: T,
-    pub clamp_norm: bool,
-    pub k: T,
-    pub m: T,
-    /// ln m, for the improved repulsion in log space (where its power would overflow).
-    pub ln_m: T,
-    pub d0: T,
-    /// `d0.sqrt_bound()` (m^2): a squared distance `s` is below it exactly when `sqrt(s)` is
-    /// below d0 in `T`, so the field's entry test reads the squared distance
-    /// ([`Real::sqrt_bound`]).
-    pub d0_sq: T,
-    pub inv_d0: T,
-    pub ln_d0: T,
-    pub beta: T,
-    pub p0: T,
-    pub mu: T,
-    pub k_c: T,
-    pub alpha: T,
-    pub alpha_v: T,
-    pub inv_mass: T,
-    pub ln_mass: T,
-    pub body_radius: T,
-    pub detection_radius: T,
-    pub d_eps: T,
-    pub a_cap: T,
-    pub ln_a_cap: T,
-    /// wp / wc (s^-2).
-    pub kp: T,
-    /// wv / wc (s^-1).
-    pub kv: T,
-    /// 1 / (2 wc^2).
-    pub inv_2wc2: T,
-    pub improved: bool,
-    pub escape: bool,
-    pub inter_uav: bool,
-    pub fc_everywhere: bool,
-    pub fc_smooth: bool,
-    pub gv_literal: bool,
-    pub tie_break: bool,
-    pub tie_break_gradient: bool,
-    pub kappa_t: T,
-    pub escape_target_term: bool,
-    pub cos_in: T,
-    pub cos_out: T,
-    pub stall_fallback: bool,
-    /// Steps per stall window (>= 1).
-    pub stall_steps: u32,
-    pub stall_distance: T,
-    pub stall_exit_distance: T,
-    pub arrival_tolerance: T,
-    /// The disturbances (docs/model.md 9); off unless [`Params::disturbed`] set them.
-    pub disturbance: Disturbed<T>,
+/// Declares [`Params`] and, from the same list, the macros that hand its fields to the code
+/// that treats each one alike: [`params_fields`] (every field: the SIMD lanes' parameter
+/// table) and [`kernel_params`] (the reals the GPU kernel reads from its `Params`, in the
+/// order of its struct: `GpuParams`).
+macro_rules! declare_params {
+    ($d:tt
+     kernel { $( $(#[doc = $kdoc:literal])* $k:ident, )* }
+     host { $( $(#[doc = $hdoc:literal])* $h:ident, )* }
+     switches { $( $(#[doc = $sdoc:literal])* $s:ident : $st:ty, )* }
+     counts { $( $(#[doc = $cdoc:literal])* $c:ident, )* }
+    ) => {
+        /// Everything the per-step law needs, precomputed and converted to `T`. Built once per
+        /// episode (cheap: no allocation). The reals the GPU kernel reads come first, in the
+        /// order of its `Params` struct; the host reals are derived in the kernel or carried
+        /// per candidate (the weights).
+        #[derive(Debug, Clone, Copy)]
+        pub struct Params<T> {
+            $( $(#[doc = $kdoc])* pub $k: T, )*
+            $( $(#[doc = $hdoc])* pub $h: T, )*
+            $( $(#[doc = $sdoc])* pub $s: $st, )*
+            $( $(#[doc = $cdoc])* pub $c: u32, )*
+            /// The disturbances (docs/model.md 9); off unless [`Params::disturbed`] set them.
+            pub disturbance: Disturbed<T>,
+        }
+
+        /// `$m!([reals...], [switches...], [counts...])` with every field of [`Params`] but
+        /// the disturbances: the reals differ per SIMD lane, the switches are shared by the
+        /// lanes of a batch, the counts (integers) are kept per lane by the lane runner.
+        macro_rules! params_fields {
+            ($d m:ident) => {
+                $d m!([$($k,)* $($h),*], [$($s),*], [$($c),*])
+            };
+        }
+        pub(crate) use params_fields;
+
+        /// `$m!(reals...)` with the reals of [`Params`] the GPU kernel reads, in its order.
+        macro_rules! kernel_params {
+            ($d m:ident) => {
+                $d m! { $($k),* }
+            };
+        }
+        pub(crate) use kernel_params;
+    };
+}
+
+declare_params! {$
+    kernel {
+        dt,
+        vmax,
+        k,
+        m,
+        /// ln m, for the improved repulsion in log space (where its power would overflow).
+        ln_m,
+        d0,
+        inv_d0,
+        ln_d0,
+        beta,
+        p0,
+        mu,
+        k_c,
+        alpha,
+        alpha_v,
+        inv_mass,
+        ln_mass,
+        body_radius,
+        detection_radius,
+        d_eps,
+        a_cap,
+        ln_a_cap,
+        kappa_t,
+        cos_in,
+        cos_out,
+        stall_distance,
+        stall_exit_distance,
+        arrival_tolerance,
+    }
+    host {
+        /// `d0.sqrt_bound()` (m^2): a squared distance `s` is below it exactly when `sqrt(s)`
+        /// is below d0 in `T`, so the field's entry test reads the squared distance
+        /// ([`Real::sqrt_bound`]).
+        d0_sq,
+        /// wp / wc (s^-2).
+        kp,
+        /// wv / wc (s^-1).
+        kv,
+        /// 1 / (2 wc^2).
+        inv_2wc2,
+    }
+    switches {
+        clamp_norm: bool,
+        improved: bool,
+        escape: bool,
+        inter_uav: bool,
+        fc_everywhere: bool,
+        fc_smooth: bool,
+        gv_literal: bool,
+        tie_break: bool,
+        tie_break_gradient: bool,
+        escape_target_term: bool,
+        stall_fallback: bool,
+    }
+    counts {
+        /// Steps per stall window (>= 1).
+        stall_steps,
+    }
 }
 
 impl<T: Real> Params<T> {

@@ -134,14 +134,16 @@ macro_rules! keys {
     (@set $b:ident $k:ident $x:ident) => { $b.$k = $x };
 }
 
-keys!(
-    /// The numeric keys of `[params]`.
-    PhysKey, PhysParams {
-    K => k, M => m, D0 => d0, Beta => beta, P0 => p0, Mu => mu, KC => k_c, Vmax => vmax,
-    Alpha => alpha, AlphaV => alpha_v, Mass => mass, ObstacleRadius => obstacle_radius,
-    DetectionRadius => detection_radius, BodyRadius => body_radius, DEps => d_eps,
-    ACap => a_cap,
-});
+/// [`PhysKey`] from the declaration of [`PhysParams`] ([`crate::model::params::phys_fields`]).
+macro_rules! phys_keys {
+    ($($v:ident => $k:ident,)*) => {
+        keys!(
+            /// The numeric keys of `[params]`.
+            PhysKey, PhysParams { $($v => $k,)* }
+        );
+    };
+}
+crate::model::params::phys_fields!(phys_keys);
 
 keys!(
     /// The numeric keys of `[controller]`.

@@ -211,62 +211,7 @@ fn fly_avx2<'a>(
     sized::<Avx2, { LaneIsa::Avx2.lanes() }>(job, next, done)
 }
 
-/// `Params` fields that hold a real value (one per lane) and the switches every lane shares.
-/// The struct literal in [`splat_params`] names every field, so a new field of `Params` that
-/// is not listed here stops this module compiling.
-macro_rules! params_fields {
-    ($m:ident) => {
-        $m!(
-            [
-                dt,
-                vmax,
-                k,
-                m,
-                ln_m,
-                d0,
-                d0_sq,
-                inv_d0,
-                ln_d0,
-                beta,
-                p0,
-                mu,
-                k_c,
-                alpha,
-                alpha_v,
-                inv_mass,
-                ln_mass,
-                body_radius,
-                detection_radius,
-                d_eps,
-                a_cap,
-                ln_a_cap,
-                kp,
-                kv,
-                inv_2wc2,
-                kappa_t,
-                cos_in,
-                cos_out,
-                stall_distance,
-                stall_exit_distance,
-                arrival_tolerance
-            ],
-            [
-                clamp_norm,
-                improved,
-                escape,
-                inter_uav,
-                fc_everywhere,
-                fc_smooth,
-                gv_literal,
-                tie_break,
-                tie_break_gradient,
-                escape_target_term,
-                stall_fallback,
-                stall_steps
-            ]
-        )
-    };
-}
+use crate::model::params::params_fields;
 
 /// The real fields of `Params` that [`repulsion`] reads, the only ones a packed batch needs
 /// (`packing_moves_every_field_the_repulsion_reads` fails if one is missing).
@@ -376,9 +321,9 @@ fn first<T, const W: usize, const N: usize>(a: &[T; N]) -> &[T; W] {
 /// `p` in every lane.
 fn splat_params<K: Kernels, const W: usize>(p: &Params<f32>) -> Params<F32s<W, K>> {
     macro_rules! build {
-        ([$($r:ident),*], [$($s:ident),*]) => {
+        ([$($r:ident),*], [$($s:ident),*], [$($c:ident),*]) => {
             Params {
-                $($r: F32s::splat(p.$r),)* $($s: p.$s,)*
+                $($r: F32s::splat(p.$r),)* $($s: p.$s,)* $($c: p.$c,)*
                 disturbance: splat_disturbance(&p.disturbance),
             }
         };
@@ -386,7 +331,8 @@ fn splat_params<K: Kernels, const W: usize>(p: &Params<f32>) -> Params<F32s<W, K
     params_fields!(build)
 }
 
-/// Puts `p` into lane `l` of `lp`. `p`'s switches must be `lp`'s.
+/// Puts `p` into lane `l` of `lp`. `p`'s switches must be `lp`'s; its counts are the lane
+/// runner's to keep per lane ([`Group::start`]).
 #[inline]
 fn set_params_lane<K: Kernels, const W: usize>(
     lp: &mut Params<F32s<W, K>>,
@@ -394,7 +340,7 @@ fn set_params_lane<K: Kernels, const W: usize>(
     p: &Params<f32>,
 ) {
     macro_rules! set {
-        ([$($r:ident),*], [$($s:ident),*]) => {{
+        ([$($r:ident),*], [$($s:ident),*], [$($c:ident),*]) => {{
             $(lp.$r.0[l] = p.$r;)*
             assert!(true $(&& lp.$s == p.$s)*, "lane episodes must share the controller's switches");
             assert!(!p.disturbance.on, "lane episodes fly without disturbances");
@@ -489,6 +435,9 @@ struct Group<'a, K: Kernels, const W: usize> {
     /// division per lane and step costs more than the rest of the bookkeeping).
     trap_phase: [u32; W],
     stall_phase: [u32; W],
+    /// Each lane's stall window in steps (a `--param controller.stall_window` differs per
+    /// lane).
+    stall_steps: [u32; W],
     lane: [Option<LaneEpisode<'a>>; W],
     /// The lanes holding an episode.
     active: Mask32<W, K>,
@@ -553,6 +502,7 @@ impl<'a, K: Kernels, const W: usize> Group<'a, K, W> {
             k: [0; W],
             trap_phase: [0; W],
             stall_phase: [0; W],
+            stall_steps: [first.params.stall_steps; W],
             lane: [None; W],
             active: Mask32::splat(false),
             moving: false,
@@ -604,6 +554,7 @@ impl<'a, K: Kernels, const W: usize> Group<'a, K, W> {
         self.k[l] = 0;
         self.trap_phase[l] = 0;
         self.stall_phase[l] = 0;
+        self.stall_steps[l] = e.params.stall_steps;
         self.lane[l] = Some(e);
         self.lanes_changed();
         self.params_changed();
@@ -733,11 +684,10 @@ impl<'a, K: Kernels, const W: usize> Group<'a, K, W> {
     /// The step counters of every lane advance by one.
     #[inline(always)]
     fn advance_clock(&mut self) {
-        let stall_steps = self.first.stall_steps;
         for l in 0..W {
             self.k[l] += 1;
             self.trap_phase[l] = next_phase(self.trap_phase[l], self.job.trap_steps);
-            self.stall_phase[l] = next_phase(self.stall_phase[l], stall_steps);
+            self.stall_phase[l] = next_phase(self.stall_phase[l], self.stall_steps[l]);
         }
     }
 
@@ -753,8 +703,7 @@ impl<'a, K: Kernels, const W: usize> Group<'a, K, W> {
     /// [`stall_checkpoint`](crate::control::law::stall_checkpoint) per lane, from the phase counters.
     #[inline(always)]
     fn stall_tick(&self) -> Mask32<W, K> {
-        let p = &self.first;
-        if !p.stall_fallback || p.stall_steps == 0 {
+        if !self.first.stall_fallback {
             return Mask32::splat(false);
         }
         at_cycle_start(&self.k, &self.stall_phase)
@@ -1040,7 +989,7 @@ mod tests {
                 let dists = [base.d_eps * 0.5, 0.05, 0.3, 2.5, 0.98 * base.d0];
                 let lanes = [3u32, 0, 2, 1];
                 macro_rules! each_field {
-                    ([$($r:ident),*], [$($s:ident),*]) => {$({
+                    ([$($r:ident),*], [$($s:ident),*], [$($c:ident),*]) => {$({
                         let name = stringify!($r);
                         let mut lp: Params<L> = splat_params(&base);
                         for l in 0..4 {

@@ -977,3 +977,64 @@ pub fn per_candidate_disturbances_match_cpu() {
     // Two seeds, two flights.
     assert_ne!(rg[3..6], rg[6..9]);
 }
+
+/// Per-candidate `[params]` and `[controller]` settings (`--param params.d0=...` and every
+/// other key) reach every value the kernel reads as the CPU applies them: each key of
+/// [`SettingKey::all`] is varied alone (its default times 1.25), so a new parameter is covered
+/// without editing this test, and one the kernel took from elsewhere than the candidate shows as
+/// the key whose records differ.
+pub fn per_candidate_params_match_cpu() {
+    use swarmfield::scenario::{SettingKey, Settings};
+    let Some(mut g) = gpu(GpuOptions::default()) else {
+        return;
+    };
+    let sc = Scenario::default_paper();
+    let keys: Vec<SettingKey> = SettingKey::all()
+        .into_iter()
+        .filter(|k| !k.weight() && !matches!(k, SettingKey::Disturbance(_)))
+        .collect();
+    let mut cands = vec![Candidate::new(0, Weights::OPTIMAL)];
+    for (i, &k) in keys.iter().enumerate() {
+        let mut c = Candidate::new(i as u64 + 1, Weights::OPTIMAL);
+        let mut s = Settings::default();
+        s.push(k, 1.25 * k.get(&sc.phys, &sc.controller, &sc.disturbance));
+        c.settings = s;
+        cands.push(c);
+    }
+    let fields = random_fields(&sc, 4, 5).unwrap();
+    let job = Job {
+        scenario: &sc,
+        candidates: &cands,
+        fields: &fields,
+    };
+    let (rc, rg, rep) = on_both(&mut g, &job);
+    eprintln!(
+        "per-candidate params ({} keys): {} of {} records identical",
+        keys.len(),
+        rep.identical_records,
+        rep.episodes
+    );
+    let k = fields.len();
+    if g.adapter().name.contains("llvmpipe") {
+        for (q, key) in keys.iter().enumerate() {
+            let c = q + 1;
+            assert_eq!(
+                rc[c * k..(c + 1) * k],
+                rg[c * k..(c + 1) * k],
+                "{key}: the kernel's records differ from the CPU's"
+            );
+        }
+        assert_eq!(rc, rg, "bit-identical on llvmpipe");
+    }
+    assert!(rep.verdict_agreement >= 0.95, "{rep:?}");
+    // Most settings change the flight, so the comparison is not of identical flights (a stall
+    // setting changes nothing where no UAV stalls, the field cap nothing where it never binds).
+    let changed = (1..=keys.len())
+        .filter(|&c| rg[..k] != rg[c * k..(c + 1) * k])
+        .count();
+    assert!(
+        2 * changed >= keys.len(),
+        "only {changed} of {} settings changed a flight",
+        keys.len()
+    );
+}

@@ -204,3 +204,18 @@ fn host_flags_are_distinct_single_bits() {
         seen |= bit;
     }
 }
+
+#[test]
+fn the_kernel_binds_the_storage_buffers_the_device_is_opened_for() {
+    let m = module();
+    let storage = m
+        .global_variables
+        .iter()
+        .filter(|(_, g)| matches!(g.space, naga::AddressSpace::Storage { .. }))
+        .count();
+    assert_eq!(
+        storage as u32,
+        swarmfield::tune::gpu::layout::STORAGE_BUFFERS,
+        "var<storage> bindings in the shader"
+    );
+}

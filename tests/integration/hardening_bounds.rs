@@ -13,44 +13,11 @@ const EXTREMES: [&str; 8] = [
     "0.0", "-0.0", "1e-300", "1e300", "-1.0", "nan", "inf", "-inf",
 ];
 
-/// Numeric keys of each settings block, added to the base file one at a time.
-const KEYS: [(&str, &[&str]); 8] = [
+/// Numeric keys of the blocks that are not setting keys (or whose setting names are not file
+/// keys), added to the base file one at a time; the `[params]` and `[controller]` keys come from
+/// [`SettingKey::all`], so a new parameter is mutated without editing this list.
+const OTHER_KEYS: [(&str, &[&str]); 6] = [
     ("sim", &["dt", "t_max", "arrival_tolerance", "trap_window"]),
-    (
-        "params",
-        &[
-            "k",
-            "m",
-            "d0",
-            "beta",
-            "p0",
-            "mu",
-            "k_c",
-            "vmax",
-            "alpha",
-            "alpha_v",
-            "mass",
-            "obstacle_radius",
-            "detection_radius",
-            "body_radius",
-            "d_eps",
-            "a_cap",
-        ],
-    ),
-    (
-        "controller",
-        &[
-            "kappa_t",
-            "theta_in_deg",
-            "theta_out_deg",
-            "stall_window",
-            "stall_distance",
-            "stall_exit_distance",
-            "wp",
-            "wv",
-            "wc",
-        ],
-    ),
     (
         "random_field",
         &[
@@ -76,6 +43,20 @@ const KEYS: [(&str, &[&str]); 8] = [
     ("disturbance.wind", &["gust_sigma", "gust_time_constant"]),
     ("disturbance.actuation", &["noise"]),
 ];
+
+/// Every `(block, key)` the mutations add.
+fn keys() -> Vec<(String, String)> {
+    use swarmfield::scenario::SettingKey;
+    let mut v: Vec<(String, String)> = SettingKey::all()
+        .into_iter()
+        .filter(|k| !matches!(k, SettingKey::Disturbance(_)))
+        .map(|k| (k.block().to_string(), k.field().to_string()))
+        .collect();
+    for (block, ks) in OTHER_KEYS {
+        v.extend(ks.iter().map(|k| (block.to_string(), k.to_string())));
+    }
+    v
+}
 
 /// Loads `text`; an accepted scenario flies a few hundred steps at both precisions without a
 /// numeric fault, a rejected one gives one line.
@@ -165,20 +146,18 @@ fn mutated_cases() -> Vec<(String, String)> {
             cases.push((dup.join("\n"), format!("line {} duplicated", i + 1)));
         }
     }
-    for (block, keys) in KEYS {
-        for key in keys {
-            for x in EXTREMES {
-                // A block the base lacks is appended; one it has gets the key at its end.
-                let text = if BASE.contains(&format!("[{block}]\n")) {
-                    BASE.replace(
-                        &format!("[{block}]\n"),
-                        &format!("[{block}]\n{key} = {x}\n"),
-                    )
-                } else {
-                    format!("{BASE}\n[{block}]\n{key} = {x}\n")
-                };
-                cases.push((text, format!("{block}.{key} = {x}")));
-            }
+    for (block, key) in keys() {
+        for x in EXTREMES {
+            // A block the base lacks is appended; one it has gets the key at its end.
+            let text = if BASE.contains(&format!("[{block}]\n")) {
+                BASE.replace(
+                    &format!("[{block}]\n"),
+                    &format!("[{block}]\n{key} = {x}\n"),
+                )
+            } else {
+                format!("{BASE}\n[{block}]\n{key} = {x}\n")
+            };
+            cases.push((text, format!("{block}.{key} = {x}")));
         }
     }
     cases

@@ -87,6 +87,15 @@ fn lanes_equal_scalar_when_candidates_vary_the_repulsive_field() {
 }
 
 #[test]
+fn lanes_equal_scalar_when_candidates_vary_the_stall_window() {
+    // Each lane then keeps its own stall period (an integer count, not a switch the lanes
+    // share); a dense field makes UAVs stall, so the checkpoints matter.
+    let args = "--candidates 20 --fields 4 --seed 3 --param controller.stall_window=0.2..3 \
+                --param controller.stall_distance=0.05..0.5 --field-variant dense --obstacles 12";
+    lanes_equal_scalar(&args.split_whitespace().collect::<Vec<_>>());
+}
+
+#[test]
 fn lanes_equal_scalar_when_most_episodes_end_early() {
     // Weak damping and wide gains in crowded fields: collisions and traps at every length, so
     // lanes are refilled at different steps throughout.

@@ -54,10 +54,6 @@ fn bad_param_strategy_and_objective_flags_are_one_line_exit_2() {
             &["--param", "params.d0=3..4", "--param", "params.d0=3..5"],
             "twice",
         ),
-        (
-            &["--backend", "gpu", "--param", "params.k_c=10..60"],
-            "params.k_c",
-        ),
         (&["--strategy", "halving", "--eta", "1"], "--eta"),
         (
             &["--strategy", "cmaes", "--population", "8"],

@@ -55,6 +55,13 @@ impl AdapterSummary {
         }
     }
 
+    /// Compute shaders and the kernel's storage buffers per stage.
+    pub fn can_run_the_kernel(&self) -> bool {
+        self.compute
+            && self.max_storage_buffers_per_shader_stage
+                >= crate::tune::gpu::layout::STORAGE_BUFFERS
+    }
+
     /// `name (backend, type)`.
     pub fn label(&self) -> String {
         format!("{} ({}, {})", self.name, self.backend, self.device_type)
@@ -106,7 +113,8 @@ impl fmt::Display for AdapterError {
         match self {
             AdapterError::NoAdapter { found } => write!(
                 f,
-                "no GPU adapter with compute shaders found (adapters seen: {}; on Linux without a GPU install mesa-vulkan-drivers for lavapipe; WGPU_BACKEND restricts the backends)",
+                "no GPU adapter with compute shaders and {} storage buffers per stage found (adapters seen: {}; on Linux without a GPU install mesa-vulkan-drivers for lavapipe; WGPU_BACKEND restricts the backends)",
+                crate::tune::gpu::layout::STORAGE_BUFFERS,
                 list_labels(found)
             ),
             AdapterError::NoMatch { filter, found } => write!(
@@ -167,7 +175,9 @@ impl GpuContext {
             .enumerate()
             .map(|(i, a)| AdapterSummary::of(i, a))
             .collect();
-        let mut usable: Vec<usize> = (0..adapters.len()).filter(|&i| found[i].compute).collect();
+        let mut usable: Vec<usize> = (0..adapters.len())
+            .filter(|&i| found[i].can_run_the_kernel())
+            .collect();
         if let Some(flt) = filter {
             let needle = flt.to_lowercase();
             usable.retain(|&i| {
@@ -190,7 +200,12 @@ impl GpuContext {
             .into_iter()
             .nth(pick)
             .expect("index from enumeration");
-        let limits = wgpu::Limits::default().or_worse_values_from(&adapter.limits());
+        let mut limits = wgpu::Limits::default().or_worse_values_from(&adapter.limits());
+        // One more storage buffer than WebGPU's default guarantee (the per-candidate
+        // parameters); every adapter kept above offers it.
+        limits.max_storage_buffers_per_shader_stage = limits
+            .max_storage_buffers_per_shader_stage
+            .max(crate::tune::gpu::layout::STORAGE_BUFFERS);
         let desc = wgpu::DeviceDescriptor {
             label: Some("swarmfield sweep"),
             required_features: wgpu::Features::empty(),

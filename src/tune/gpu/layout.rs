@@ -28,6 +28,10 @@ pub const NBR_START_LEN: usize = 36;
 /// `@workgroup_size` of the kernel.
 pub const WORKGROUP_SIZE: u32 = 64;
 
+/// Storage buffers the kernel binds (`var<storage>` in the shader; the naga test counts them):
+/// one more than WebGPU's guaranteed 8, so an adapter must offer it.
+pub const STORAGE_BUFFERS: u32 = 9;
+
 /// Flag bits of [`GpuParams::flags`] (the kernel's `FLAG_*`).
 pub mod flags {
     pub const CLAMP_NORM: u32 = 1;
@@ -286,103 +290,67 @@ pub fn shared_tables() -> [(&'static str, &'static [f32; 32]); 4] {
     ]
 }
 
-/// The scenario's scalar parameters (`Params<f32>` minus the per-candidate weights), uniform
-/// binding 0. Values are copied from [`Params<f32>`], so the f32 rounding is the CPU path's.
-#[repr(C)]
-#[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq)]
-pub struct GpuParams {
-    pub dt: f32,
-    pub vmax: f32,
-    pub k: f32,
-    pub m: f32,
-    pub ln_m: f32,
-    pub d0: f32,
-    pub inv_d0: f32,
-    pub ln_d0: f32,
-    pub beta: f32,
-    pub p0: f32,
-    pub mu: f32,
-    pub k_c: f32,
-    pub alpha: f32,
-    pub alpha_v: f32,
-    pub inv_mass: f32,
-    pub ln_mass: f32,
-    pub body_radius: f32,
-    pub detection_radius: f32,
-    pub d_eps: f32,
-    pub a_cap: f32,
-    pub ln_a_cap: f32,
-    pub kappa_t: f32,
-    pub cos_in: f32,
-    pub cos_out: f32,
-    pub stall_distance: f32,
-    pub stall_exit_distance: f32,
-    pub arrival_tolerance: f32,
-    /// [`flags`] bits.
-    pub flags: u32,
-    pub stall_steps: u32,
-    /// UAVs per episode.
-    pub n: u32,
-    /// `n (n - 1) / 2`.
-    pub n_pairs: u32,
-    /// Timeout in steps.
-    pub max_steps: u32,
-    /// Trap window in steps (0 = off).
-    pub trap_steps: u32,
-    pub _pad0: u32,
-    pub _pad1: u32,
-    pub _pad2: u32,
-}
-const _: () = assert!(size_of::<GpuParams>() == 144);
+/// Defines [`GpuParams`] from the list of reals the kernel reads (`model::params::kernel_params!`), so a
+/// real added to [`Params`] there is uploaded without another edit here.
+macro_rules! gpu_params {
+    ($($r:ident),*) => {
+        /// A candidate's scalar parameters (`Params<f32>` minus the weights, which
+        /// [`GpuCandidate`] carries), storage binding 0, one per candidate slot. Values are
+        /// copied from the candidate's [`Params<f32>`] ([`Candidate::params`]), so its
+        /// `--param` settings and the f32 rounding are the CPU path's.
+        #[repr(C)]
+        #[derive(Debug, Clone, Copy, Pod, Zeroable, PartialEq)]
+        pub struct GpuParams {
+            $(pub $r: f32,)*
+            /// [`flags`] bits.
+            pub flags: u32,
+            pub stall_steps: u32,
+            /// UAVs per episode.
+            pub n: u32,
+            /// `n (n - 1) / 2`.
+            pub n_pairs: u32,
+            /// Timeout in steps.
+            pub max_steps: u32,
+            /// Trap window in steps (0 = off).
+            pub trap_steps: u32,
+        }
 
-impl GpuParams {
-    pub fn new(p: &Params<f32>, n: usize, max_steps: u32, trap_steps: u32) -> Self {
-        let mut fl = 0;
-        for (_, bit, on) in FLAGS {
-            if on(p) {
-                fl |= bit;
+        impl GpuParams {
+            pub fn new(p: &Params<f32>, n: usize, max_steps: u32, trap_steps: u32) -> Self {
+                let mut fl = 0;
+                for (_, bit, on) in FLAGS {
+                    if on(p) {
+                        fl |= bit;
+                    }
+                }
+                Self {
+                    $($r: p.$r,)*
+                    flags: fl,
+                    stall_steps: p.stall_steps,
+                    n: n as u32,
+                    n_pairs: (n * n.saturating_sub(1) / 2) as u32,
+                    max_steps,
+                    trap_steps,
+                }
+            }
+
+            /// Every member's name and offset (the naga layout test compares them with the
+            /// WGSL struct's).
+            fn members() -> Vec<(&'static str, usize)> {
+                vec![
+                    $((stringify!($r), offset_of!(GpuParams, $r)),)*
+                    ("flags", offset_of!(GpuParams, flags)),
+                    ("stall_steps", offset_of!(GpuParams, stall_steps)),
+                    ("n", offset_of!(GpuParams, n)),
+                    ("n_pairs", offset_of!(GpuParams, n_pairs)),
+                    ("max_steps", offset_of!(GpuParams, max_steps)),
+                    ("trap_steps", offset_of!(GpuParams, trap_steps)),
+                ]
             }
         }
-        Self {
-            dt: p.dt,
-            vmax: p.vmax,
-            k: p.k,
-            m: p.m,
-            ln_m: p.ln_m,
-            d0: p.d0,
-            inv_d0: p.inv_d0,
-            ln_d0: p.ln_d0,
-            beta: p.beta,
-            p0: p.p0,
-            mu: p.mu,
-            k_c: p.k_c,
-            alpha: p.alpha,
-            alpha_v: p.alpha_v,
-            inv_mass: p.inv_mass,
-            ln_mass: p.ln_mass,
-            body_radius: p.body_radius,
-            detection_radius: p.detection_radius,
-            d_eps: p.d_eps,
-            a_cap: p.a_cap,
-            ln_a_cap: p.ln_a_cap,
-            kappa_t: p.kappa_t,
-            cos_in: p.cos_in,
-            cos_out: p.cos_out,
-            stall_distance: p.stall_distance,
-            stall_exit_distance: p.stall_exit_distance,
-            arrival_tolerance: p.arrival_tolerance,
-            flags: fl,
-            stall_steps: p.stall_steps,
-            n: n as u32,
-            n_pairs: (n * n.saturating_sub(1) / 2) as u32,
-            max_steps,
-            trap_steps,
-            _pad0: 0,
-            _pad1: 0,
-            _pad2: 0,
-        }
-    }
+    };
 }
+crate::model::params::kernel_params!(gpu_params);
 
 /// Where the current dispatch sits in the job, uniform binding 1 (rewritten per batch).
 #[repr(C)]
@@ -493,22 +461,6 @@ pub struct GpuCandidate {
     pub _pad: u32,
 }
 const _: () = assert!(size_of::<GpuCandidate>() == 80);
-
-/// The settings the kernel takes per candidate: the consensus weights and the disturbances.
-/// Any other `--param` setting is a scenario-wide uniform there, so a job that varies one is
-/// refused.
-pub fn check_gpu_settings(keys: &[crate::scenario::SettingKey]) -> crate::error::Result<()> {
-    use crate::scenario::SettingKey;
-    match keys
-        .iter()
-        .find(|k| !k.weight() && !matches!(k, SettingKey::Disturbance(_)))
-    {
-        None => Ok(()),
-        Some(k) => Err(crate::error::Error::Usage(format!(
-            "--backend gpu cannot vary {k} per candidate: the kernel takes only controller.wp, controller.wv, controller.wc and the [disturbance] keys per candidate; use --backend cpu for --param {k}"
-        ))),
-    }
-}
 
 impl GpuCandidate {
     /// Candidate `c` on scenario `sc`: its weights and its disturbances ([`Candidate::params`]).
@@ -719,7 +671,11 @@ pub fn member_offsets() -> Vec<(&'static str, &'static str, usize)> {
         };
     }
     let mut v = Vec::new();
-    v.extend(offs!(GpuParams, "Params": dt, vmax, k, m, ln_m, d0, inv_d0, ln_d0, beta, p0, mu, k_c, alpha, alpha_v, inv_mass, ln_mass, body_radius, detection_radius, d_eps, a_cap, ln_a_cap, kappa_t, cos_in, cos_out, stall_distance, stall_exit_distance, arrival_tolerance, flags, stall_steps, n, n_pairs, max_steps, trap_steps, _pad0, _pad1, _pad2));
+    v.extend(
+        GpuParams::members()
+            .into_iter()
+            .map(|(m, o)| ("Params", m, o)),
+    );
     v.extend(offs!(GpuDispatch, "Dispatch": episode_base, batch_len, n_fields, cand_base, chunk_steps, noise_stride, _pad1, _pad2));
     v.extend(
         offs!(GpuScene, "Scene": nbr_start, nbr_idx, offsets, targets, x0, v0, desired, link_loss),

@@ -94,8 +94,7 @@ pub struct GpuEvaluator {
 
 /// Buffers of one `evaluate` call, sized for its largest batch.
 struct Buffers {
-    /// Bound in `bind_group`; held here so its lifetime is explicit.
-    #[allow(dead_code)]
+    /// Per candidate slot, as `candidates`.
     params: wgpu::Buffer,
     dispatch: wgpu::Buffer,
     candidates: wgpu::Buffer,
@@ -348,8 +347,6 @@ impl GpuEvaluator {
         use wgpu::BufferUsages as U;
         let d = &self.ctx.device;
         let sc = job.scenario;
-        let params = sc.params::<f32>();
-        let gp = GpuParams::new(&params, plan.n, sc.max_steps(), sc.trap_steps());
         let scene = GpuScene::new(&sc.formation::<f32>(), &sc.x0::<f32>(), &sc.v0::<f32>())?;
         let fields: Vec<GpuField> = job
             .fields
@@ -366,11 +363,11 @@ impl GpuEvaluator {
                 mapped_at_creation: false,
             })
         };
-        let params_buf = d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("params"),
-            contents: bytemuck::bytes_of(&gp),
-            usage: U::UNIFORM,
-        });
+        let params_buf = mk(
+            "params",
+            cand_slots * size_of::<GpuParams>() as u64,
+            U::STORAGE | U::COPY_DST,
+        );
         let dispatch = mk(
             "dispatch",
             size_of::<GpuDispatch>() as u64,
@@ -540,6 +537,12 @@ impl GpuEvaluator {
             .iter()
             .map(|c| GpuCandidate::new(sc, c))
             .collect();
+        let (max_steps, trap_steps) = (sc.max_steps(), sc.trap_steps());
+        let params_all: Vec<GpuParams> = job
+            .candidates
+            .iter()
+            .map(|c| GpuParams::new(&c.params::<f32>(sc), plan.n, max_steps, trap_steps))
+            .collect();
         let dt = sc.params::<f32>().dt as f64;
         let q = &self.ctx.queue;
         let d = &self.ctx.device;
@@ -554,6 +557,11 @@ impl GpuEvaluator {
                 &bufs.candidates,
                 0,
                 bytemuck::cast_slice(&cand_all[c0 as usize..c1 as usize]),
+            );
+            q.write_buffer(
+                &bufs.params,
+                0,
+                bytemuck::cast_slice(&params_all[c0 as usize..c1 as usize]),
             );
             let disp = GpuDispatch {
                 episode_base: (e0 - c0 * plan.n_fields) as u32,
@@ -705,10 +713,6 @@ impl Evaluator for GpuEvaluator {
         job: &Job<'_>,
         progress: &(dyn Fn(u64) + Sync),
     ) -> Result<Vec<EpisodeResult>> {
-        for c in job.candidates {
-            let keys: Vec<_> = c.settings.iter().map(|(k, _)| k).collect();
-            layout::check_gpu_settings(&keys)?;
-        }
         let plan = self.plan(job)?;
         self.run(job, plan, progress, None)
     }
