@@ -2,7 +2,6 @@
 
 use super::figures::PageArgs;
 use super::io::Report;
-use super::io::{out, outln};
 use clap::Args;
 use std::path::PathBuf;
 use swarmfield::error::Result;
@@ -49,16 +48,18 @@ pub fn run(a: MergeArgs) -> Result<()> {
         pick: picked,
     };
     let r = merge(&a.dirs, &a.out, a.top, a.force, &choice)?;
-    outln!(
+    // The merged files are the result: a closed or full stdout does not stop the figures.
+    let mut rep = Report::new(true);
+    rep.line(format_args!(
         "merged {} directories: {} candidates x {} fields, seed {}, backend {}",
         r.shards,
         r.stats.len(),
         r.fields,
         r.seed,
         r.backends.join(" + ")
-    )?;
-    out!("{}", top_table(&r.stats, a.top))?;
-    outln!(
+    ))?;
+    rep.text(format_args!("{}", top_table(&r.stats, a.top)))?;
+    rep.line(format_args!(
         "shards together: {} UAV-steps in {:.2} s of sweep time ({:.3e} UAV-steps/s)",
         r.uav_steps,
         r.wall_s,
@@ -67,7 +68,7 @@ pub fn run(a: MergeArgs) -> Result<()> {
         } else {
             0.0
         }
-    )?;
+    ))?;
     let name = swarmfield::scenario::Scenario::load(
         &a.out.join(swarmfield::output::files::RESOLVED_SCENARIO),
     )
@@ -77,7 +78,6 @@ pub fn run(a: MergeArgs) -> Result<()> {
         "RSHO sweep (seed {}, {} fields, {} shards)",
         r.seed, r.fields, r.shards
     );
-    let mut rep = Report::new(false);
     super::sweep::report_files(
         &mut rep,
         &a.out,
@@ -90,6 +90,5 @@ pub fn run(a: MergeArgs) -> Result<()> {
         &r.chosen,
         a.plot.then_some((&page, ScatterColour::default())),
     )?;
-    rep.finish()?;
-    Ok(())
+    rep.finish()
 }

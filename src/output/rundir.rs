@@ -241,34 +241,6 @@ pub fn write_bytes(path: &Path, bytes: &[u8]) -> Result<()> {
     write_atomic(path, |w| w.write_all(bytes))
 }
 
-/// Writes `path` through a library that only writes to a path of its own (an image encoder):
-/// `write` fills a temporary path beside `path`, which is then fsynced and renamed over it as in
-/// [`write_atomic`]; on failure the temporary is removed and `path` is untouched.
-pub fn write_through(path: &Path, write: impl FnOnce(&Path) -> Result<()>) -> Result<()> {
-    // The extension stays last: encoders choose the format by it.
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy())
-        .unwrap_or_default();
-    let tmp = path.with_file_name(format!(".tmp-{name}"));
-    let res = write(&tmp).and_then(|()| {
-        let io = (|| {
-            File::open(&tmp)?.sync_all()?;
-            if fault_point() {
-                kill_self();
-            }
-            std::fs::rename(&tmp, path)?;
-            sync_parent(path);
-            Ok(())
-        })();
-        io.map_err(|e: std::io::Error| Error::io(path, format!("cannot write: {e}")))
-    });
-    if res.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    res
-}
-
 /// `DIR/.NAME.tmp`: hidden, and on the same file system as the target so the rename is atomic.
 fn temporary_name(path: &Path) -> PathBuf {
     let name = path

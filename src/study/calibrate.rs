@@ -1150,12 +1150,20 @@ pub fn calibrate(opts: &CalibrateOptions, pb: &dyn Progress) -> Result<Calibrati
         .collect();
     let unknown = if search.complete && !stopped() {
         let set = rsho_settings(opts.search.seed, opts.quick, opts.c1, opts.c2);
-        let default_u = unknown_environment_on(&default.scenario, &set, pb)?;
-        let calibrated_u = unknown_environment_on(&best.scenario, &set, pb)?;
-        Some(UnknownPair {
-            default: default_u,
-            calibrated: calibrated_u,
-        })
+        // A stop during the unknown environment's sweeps leaves the study partial (the search
+        // and its flights are kept), as a stop during the search does.
+        let stop = &opts.search.stop;
+        let pair = unknown_environment_on(&default.scenario, &set, pb, stop).and_then(|d| {
+            Ok(UnknownPair {
+                default: d,
+                calibrated: unknown_environment_on(&best.scenario, &set, pb, stop)?,
+            })
+        });
+        match pair {
+            Ok(p) => Some(p),
+            Err(Error::Interrupted(_)) if stopped() => None,
+            Err(e) => return Err(e),
+        }
     } else {
         None
     };

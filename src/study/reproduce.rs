@@ -22,6 +22,8 @@ use crate::tune::cpu::CpuEvaluator;
 use crate::tune::score::{ranking, CandidateStats};
 use crate::tune::settings::SweepSettings;
 use crate::tune::sweep::{sweep, sweep_fields, SweepOptions, SweepReport};
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
 
 /// One flight of the study: the fast simulator's summary and trace (f64) and the rapier2d
 /// co-simulation of the same scenario (default material, traces kept so that its contacts can be
@@ -391,11 +393,17 @@ pub struct RshoSweep {
 /// any thread count) and ranks it. Its throughput goes to `pb` as a note (machine-dependent, so
 /// it belongs to no result); one unit of progress.
 pub fn rsho_sweep(set: &SweepSettings, pb: &dyn Progress) -> Result<RshoSweep> {
-    rsho_sweep_on(&Scenario::default_paper(), set, pb)
+    rsho_sweep_on(&Scenario::default_paper(), set, pb, &Default::default())
 }
 
-/// [`rsho_sweep`] on `sc` instead of the built-in paper scenario.
-pub fn rsho_sweep_on(sc: &Scenario, set: &SweepSettings, pb: &dyn Progress) -> Result<RshoSweep> {
+/// [`rsho_sweep`] on `sc` instead of the built-in paper scenario; raising `stop` ends the sweep
+/// after its current chunk with [`Error::Interrupted`].
+pub fn rsho_sweep_on(
+    sc: &Scenario,
+    set: &SweepSettings,
+    pb: &dyn Progress,
+    stop: &Arc<AtomicBool>,
+) -> Result<RshoSweep> {
     let sc = sc.clone();
     pb.add_length(1);
     pb.message(&format!(
@@ -403,7 +411,14 @@ pub fn rsho_sweep_on(sc: &Scenario, set: &SweepSettings, pb: &dyn Progress) -> R
         set.candidates, set.fields
     ));
     let mut ev = CpuEvaluator::new(None)?;
-    let r = sweep(&sc, set, &SweepOptions::default(), &mut ev, &mut ())?;
+    let opts = SweepOptions {
+        run: crate::tune::exec::Control {
+            stop: stop.clone(),
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let r = sweep(&sc, set, &opts, &mut ev, &mut ())?;
     if !r.complete {
         return Err(Error::Interrupted("the RSHO sweep stopped early".into()));
     }
@@ -484,7 +499,7 @@ pub struct UnknownEnvironment {
 /// Runs the RSHO sweep `set` ([`rsho_sweep`]) and flies its winner beside the HJB weights in
 /// both experiments ([`experiment_1`], [`experiment_2`]).
 pub fn unknown_environment(set: &SweepSettings, pb: &dyn Progress) -> Result<UnknownEnvironment> {
-    unknown_environment_on(&Scenario::default_paper(), set, pb)
+    unknown_environment_on(&Scenario::default_paper(), set, pb, &Default::default())
 }
 
 /// [`unknown_environment`] on `sc` (its settings, its random-field block, its obstacles as the
@@ -493,8 +508,9 @@ pub fn unknown_environment_on(
     sc: &Scenario,
     set: &SweepSettings,
     pb: &dyn Progress,
+    stop: &Arc<AtomicBool>,
 ) -> Result<UnknownEnvironment> {
-    let sweep = rsho_sweep_on(sc, set, pb)?;
+    let sweep = rsho_sweep_on(sc, set, pb, stop)?;
     let exp1 = experiment_1(&sweep, pb)?;
     let exp2 = experiment_2(&sweep, pb)?;
     Ok(UnknownEnvironment { sweep, exp1, exp2 })

@@ -3,7 +3,7 @@
 //! in names. Every case must end with a normal exit code and a one-line error, never a panic
 //! (exit 101), a hang or an unbounded read.
 
-use crate::support::{bin, scenario_path, text};
+use crate::support::{bin, scenario_path, swarmfield, text};
 use std::process::{Output, Stdio};
 
 /// Exit code of a Rust panic: must never be seen.
@@ -287,4 +287,111 @@ fn a_failed_write_of_run_out_leaves_no_partial_file() {
     let cols = csv.lines().next().unwrap().split(',').count();
     assert!(csv.ends_with('\n'));
     assert!(csv.lines().all(|l| l.split(',').count() == cols));
+}
+
+/// Runs the binary with its stdout a pipe whose read end is closed at once.
+fn with_closed_stdout(args: &[&str]) -> Output {
+    let mut child = bin()
+        .args(args)
+        .env("SWARMFIELD_BACKEND", "cpu")
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    child.wait_with_output().unwrap()
+}
+
+fn names(dir: &std::path::Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn a_closed_stdout_stops_neither_robustness_nor_merge_before_their_files() {
+    let t = tempfile::tempdir().unwrap();
+    let p = |name: &str| t.path().join(name).display().to_string();
+    let study = |out: &str| {
+        vec![
+            "robustness".to_string(),
+            "--vary".into(),
+            "params.k_c=0.5,1".into(),
+            "--fields".into(),
+            "2".into(),
+            "-q".into(),
+            "--out".into(),
+            out.to_string(),
+        ]
+    };
+    let args = study(&p("open"));
+    let o = swarmfield(
+        &args.iter().map(String::as_str).collect::<Vec<_>>(),
+        &[("SWARMFIELD_BACKEND", "cpu")],
+    );
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let args = study(&p("closed"));
+    let o = with_closed_stdout(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    assert_no_panic(&o, "robustness with a closed stdout");
+    assert_eq!(
+        names(&t.path().join("open")),
+        names(&t.path().join("closed"))
+    );
+
+    for s in ["1/2", "2/2"] {
+        let out = p(&format!("shard{}", &s[..1]));
+        let o = swarmfield(
+            &[
+                "sweep",
+                "--candidates",
+                "40",
+                "--fields",
+                "2",
+                "--shard",
+                s,
+                "-q",
+                "--out",
+                &out,
+            ],
+            &[("SWARMFIELD_BACKEND", "cpu")],
+        );
+        assert!(o.status.success(), "{}", text(&o.stderr));
+    }
+    let merge = |out: &str| {
+        vec![
+            "merge".to_string(),
+            p("shard1"),
+            p("shard2"),
+            "--plot".into(),
+            "--objectives".into(),
+            "success,effort".into(),
+            "--pick".into(),
+            "effort".into(),
+            "--out".into(),
+            out.to_string(),
+        ]
+    };
+    let args = merge(&p("merged_open"));
+    let o = swarmfield(&args.iter().map(String::as_str).collect::<Vec<_>>(), &[]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let args = merge(&p("merged_closed"));
+    let o = with_closed_stdout(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    assert_no_panic(&o, "merge with a closed stdout");
+    let want = names(&t.path().join("merged_open"));
+    assert!(
+        want.iter().any(|n| n == "pareto.csv") && want.iter().any(|n| n.ends_with(".png")),
+        "{want:?}"
+    );
+    assert_eq!(want, names(&t.path().join("merged_closed")));
+    for f in ["best.toml", "pareto.csv", "candidates.csv"] {
+        assert_eq!(
+            std::fs::read(t.path().join("merged_open").join(f)).unwrap(),
+            std::fs::read(t.path().join("merged_closed").join(f)).unwrap(),
+            "{f}"
+        );
+    }
 }

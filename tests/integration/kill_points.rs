@@ -260,3 +260,122 @@ fn a_second_process_on_a_directory_in_use_is_refused_naming_the_first() {
         "names the holder: {err}"
     );
 }
+
+/// `args` under a file-size limit of `blocks` 512-byte blocks with SIGXFSZ ignored, so every
+/// write beyond it fails with EFBIG as a write to a full disk fails with ENOSPC.
+fn run_small_disk(args: &[String], blocks: u64) -> Output {
+    let mut c = Command::new("bash");
+    c.arg("-c")
+        .arg("trap '' XFSZ; ulimit -f \"$1\"; shift; exec \"$@\"")
+        .arg("bash")
+        .arg(blocks.to_string())
+        .arg(env!("CARGO_BIN_EXE_swarmfield"))
+        .args(args)
+        .env("SWARMFIELD_BACKEND", "cpu")
+        .env_remove(KILL_AT_WRITE_ENV);
+    c.stdin(Stdio::null()).output().expect("run swarmfield")
+}
+
+/// Runs `args ... --out DIR` on ever larger "disks" (a file-size limit) until it fits; each
+/// failed run must end in one error line naming a file, and a `--resume` once the space is back
+/// must end byte-identical to the uninterrupted run (or refuse in one line, and a plain rerun
+/// then gives it).
+fn every_disk_size(name: &str, args: &[&str]) {
+    let t = tempfile::tempdir().unwrap();
+    let with_out = |dir: &Path, extra: &[&str]| -> Vec<String> {
+        let mut v: Vec<String> = args.iter().map(|s| s.to_string()).collect();
+        v.extend(["--out".to_string(), dir.display().to_string(), "-q".into()]);
+        v.extend(extra.iter().map(|s| s.to_string()));
+        v
+    };
+    let reference = t.path().join("reference");
+    let o = run(&with_out(&reference, &[]), None);
+    assert!(o.status.success(), "{name}: {}", text(&o.stderr));
+    let want = contents(&reference);
+    let mut failed = 0;
+    let mut blocks = 1;
+    loop {
+        assert!(blocks < 1 << 16, "{name}: never fits");
+        let dir = t.path().join(format!("b{blocks}"));
+        let o = run_small_disk(&with_out(&dir, &[]), blocks);
+        if o.status.success() {
+            assert_same(&want, &contents(&dir), &format!("{name}, {blocks} blocks"));
+            break;
+        }
+        // One error line, last, naming the file (warnings about the results may precede it).
+        let err = text(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{name}, {blocks} blocks: {err}");
+        let errors: Vec<&str> = err.lines().filter(|l| l.starts_with("error:")).collect();
+        assert_eq!(errors.len(), 1, "{name}: {err}");
+        assert!(err.trim_end().ends_with(errors[0]), "{name}: {err}");
+        assert!(
+            errors[0].contains(&dir.display().to_string()),
+            "{name}: {err}"
+        );
+        failed += 1;
+        let o = run(&with_out(&dir, &["--resume"]), None);
+        if !o.status.success() {
+            let err = text(&o.stderr);
+            assert_eq!(o.status.code(), Some(2), "{name}, {blocks} blocks: {err}");
+            assert_eq!(err.trim_end().lines().count(), 1, "{name}: {err}");
+            let o = run(&with_out(&dir, &[]), None);
+            assert!(o.status.success(), "{name}: {}", text(&o.stderr));
+        }
+        assert_same(
+            &want,
+            &contents(&dir),
+            &format!("{name}, resumed after {blocks} blocks"),
+        );
+        blocks *= 2;
+    }
+    assert!(failed >= 3, "{name}: only {failed} disk sizes failed");
+}
+
+#[test]
+fn a_sweep_on_a_full_disk_fails_in_one_line_and_resumes_once_space_is_freed() {
+    every_disk_size(
+        "sweep",
+        &[
+            "sweep",
+            "--candidates",
+            "600",
+            "--fields",
+            "2",
+            "--seed",
+            "3",
+            "--plot",
+        ],
+    );
+}
+
+#[test]
+fn a_halving_search_on_a_full_disk_fails_in_one_line_and_resumes_once_space_is_freed() {
+    every_disk_size(
+        "halving",
+        &[
+            "sweep",
+            "--strategy",
+            "halving",
+            "--candidates",
+            "32",
+            "--fields",
+            "8",
+            "--seed",
+            "2",
+        ],
+    );
+}
+
+#[test]
+fn a_robustness_study_on_a_full_disk_fails_in_one_line_and_resumes_once_space_is_freed() {
+    every_disk_size(
+        "robustness",
+        &[
+            "robustness",
+            "--vary",
+            "params.k_c=0.5,1,2",
+            "--fields",
+            "3",
+        ],
+    );
+}

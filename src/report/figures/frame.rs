@@ -53,13 +53,17 @@ pub(super) fn save<F: StaticFigure>(fig: &F, stem: &Path, page: &Page) -> Result
     match page.dpi {
         Some(dpi) => super::publish::write_png(&text, dpi / page.layout_ppi(), &png)?,
         None => {
-            crate::output::rundir::write_through(&png, |tmp| {
-                let root = BitMapBackend::new(tmp, size).into_drawing_area();
+            // Drawn in memory and written as one document: a full disk gives one I/O error
+            // naming the file, never a partial image.
+            let mut rgb = vec![0u8; size.0 as usize * size.1 as usize * 3];
+            {
+                let root = BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area();
                 fig.draw(&root, true)
                     .map_err(|e| Error::io(&png, format!("cannot draw figure: {e}")))?;
                 root.present()
-                    .map_err(|e| Error::io(&png, format!("cannot write PNG: {e}")))
-            })?;
+                    .map_err(|e| Error::io(&png, format!("cannot draw figure: {e}")))?;
+            }
+            super::publish::write_rgb_png(&rgb, size, &png)?;
         }
     }
     let mut out = vec![svg, png];

@@ -56,6 +56,18 @@ fn outlined(t: &usvg::Tree, path: &Path) -> Result<usvg::Tree> {
         .map_err(|e| Error::io(path, format!("cannot outline the figure's text: {e}")))
 }
 
+/// Writes an 8-bit RGB image of `size` (row-major, as plotters' bitmap backend draws it) as PNG.
+pub(super) fn write_rgb_png(rgb: &[u8], size: (u32, u32), path: &Path) -> Result<()> {
+    let mut bytes = Vec::new();
+    let mut enc = png::Encoder::new(&mut bytes, size.0, size.1);
+    enc.set_color(png::ColorType::Rgb);
+    enc.set_depth(png::BitDepth::Eight);
+    enc.write_header()
+        .and_then(|mut w| w.write_image_data(rgb))
+        .map_err(|e| Error::io(path, format!("cannot write PNG: {e}")))?;
+    crate::output::rundir::write_bytes(path, &bytes)
+}
+
 /// Writes `svg` as a PNG scaled by `scale` (PNG pixels per layout pixel).
 pub(super) fn write_png(svg: &str, scale: f64, path: &Path) -> Result<()> {
     let t = tree(svg, path)?;

@@ -86,7 +86,7 @@ pub fn reproduce(opts: &Options, pb: &dyn Progress) -> Result<PathBuf> {
     sections.push(known::fig9a_section(opts, &fig9a)?);
     save(&sections, &["unknown environment", "closing section"])?;
     let set = study::rsho_settings(opts.seed, opts.quick, opts.c1, opts.c2);
-    let unknown = study::unknown_environment_on(&opts.scenario, &set, pb)?;
+    let unknown = study::unknown_environment_on(&opts.scenario, &set, pb, &Default::default())?;
     sections.push(unknown::unknown_section(opts, &unknown, pb)?);
     save(&sections, &["closing section"])?;
     sections.push(closing::closing_section(&known, &unknown));
