@@ -23,7 +23,7 @@ use crate::control::law::{control_law_lanes, Distances, Memory, Mode};
 use crate::model::motion::motion_time;
 use crate::model::{Disturbed, Formation, Movement, Obstacle, Params};
 use crate::real::lane::{compress, pick, F32s, Kernels, Mask32, Portable, Tag32, Tags};
-#[cfg(target_arch = "x86_64")]
+#[cfg(all(target_arch = "x86_64", not(test)))]
 use crate::real::lane::{Avx2, Avx512};
 use crate::real::{Lane, Mask, V2};
 use crate::sim::episode::{
@@ -168,13 +168,17 @@ impl LaneIsa {
 /// with the [`Lean`](super::Lean) observer; the report-only diagnostics keep their initial
 /// values.
 /// `isa` must be one of [`LaneIsa::supported`] (else the portable 4-lane code runs).
+///
+/// The crate's own unit-test build compiles the portable runner only (every ISA then flies
+/// it): the AVX runners are four more copies of the whole episode loop, minutes of compile
+/// time, and the integration tests fly every ISA through the normal build.
 pub fn fly<'a>(
     isa: LaneIsa,
     job: &LaneJob<'a>,
     next: &mut dyn FnMut() -> Option<LaneEpisode<'a>>,
     done: &mut dyn FnMut(usize, EpisodeSummary),
 ) -> Occupancy {
-    #[cfg(target_arch = "x86_64")]
+    #[cfg(all(target_arch = "x86_64", not(test)))]
     {
         if isa == LaneIsa::Avx512
             && std::arch::is_x86_feature_detected!("avx512f")
@@ -188,10 +192,12 @@ pub fn fly<'a>(
             return unsafe { fly_avx2(job, next, done) };
         }
     }
+    #[cfg(test)]
+    let _ = isa;
     sized::<Portable, { LaneIsa::Portable.lanes() }>(job, next, done)
 }
 
-#[cfg(target_arch = "x86_64")]
+#[cfg(all(target_arch = "x86_64", not(test)))]
 #[target_feature(enable = "avx512f")]
 fn fly_avx512<'a>(
     job: &LaneJob<'a>,
@@ -201,7 +207,7 @@ fn fly_avx512<'a>(
     sized::<Avx512, { LaneIsa::Avx512.lanes() }>(job, next, done)
 }
 
-#[cfg(target_arch = "x86_64")]
+#[cfg(all(target_arch = "x86_64", not(test)))]
 #[target_feature(enable = "avx2")]
 fn fly_avx2<'a>(
     job: &LaneJob<'a>,
