@@ -58,11 +58,12 @@ impl BackendArgs {
                 if let Some(line) = fallback {
                     note!("{line}");
                 }
-                Ok(Box::new(if choice == BackendChoice::CpuScalar {
+                let cpu = if choice == BackendChoice::CpuScalar {
                     CpuEvaluator::scalar(self.threads)?
                 } else {
                     CpuEvaluator::new(self.threads)?
-                }))
+                };
+                Ok(Box::new(cpu.with_cancel(stop.clone())))
             }
         }
     }

@@ -200,6 +200,9 @@ fn reset_sigpipe() {
 fn results_are_files(c: &Command) -> bool {
     match c {
         Command::Sweep(a) => a.out.is_some(),
+        Command::Run(a) => a.out.is_some(),
+        Command::Validate(a) => a.out.is_some(),
+        Command::Compare(a) => a.out.is_some(),
         Command::Robustness(_) | Command::Merge(_) | Command::Reproduce(_) => true,
         _ => false,
     }

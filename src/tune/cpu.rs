@@ -19,8 +19,8 @@ use crate::sim::lanes::{self, LaneEpisode, LaneIsa, LaneJob, Occupancy};
 use crate::sim::{run_episode_moving, Episode, EulerStepper, Lean, Scratch};
 use crate::tune::evaluate::{summary_to_result, EpisodeResult, Evaluator, Job};
 use rayon::prelude::*;
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
 
 /// A job converted to f32 once: what every episode reads.
 pub struct PreparedJob {
@@ -38,6 +38,9 @@ pub struct PreparedJob {
     pub v0: Vec<V2<f32>>,
     pub max_steps: u32,
     pub trap_steps: u32,
+    /// Raised: no further episode is started (those in flight finish); see
+    /// [`CpuEvaluator::with_cancel`].
+    pub cancel: Option<Arc<AtomicBool>>,
 }
 
 impl PreparedJob {
@@ -63,7 +66,15 @@ impl PreparedJob {
             v0: sc.v0(),
             max_steps: sc.max_steps(),
             trap_steps: sc.trap_steps(),
+            cancel: None,
         }
+    }
+
+    /// Whether the cancel flag is raised.
+    fn cancelled(&self) -> bool {
+        self.cancel
+            .as_ref()
+            .is_some_and(|c| c.load(Ordering::Relaxed))
     }
 
     pub fn fields(&self) -> usize {
@@ -164,6 +175,9 @@ impl PreparedJob {
             for _ in 0..groups {
                 sc.spawn(|_| {
                     let mut next = || {
+                        if self.cancelled() {
+                            return None;
+                        }
                         let q = next_q.fetch_add(1, Ordering::Relaxed);
                         (q < total).then(|| {
                             let q = order[q];
@@ -210,6 +224,9 @@ impl PreparedJob {
         out.par_iter_mut()
             .enumerate()
             .for_each_init(Scratch::default, |scratch, (q, slot)| {
+                if self.cancelled() {
+                    return;
+                }
                 let e = first + q;
                 *slot = self.episode(e / k, e % k, scratch);
                 progress(1);
@@ -225,6 +242,7 @@ pub struct CpuEvaluator {
     occupancy: Occupancy,
     /// Episodes a lane evaluator flew one at a time (disturbed jobs, fields of unequal size).
     scalar_episodes: u64,
+    cancel: Option<Arc<AtomicBool>>,
 }
 
 /// Environment variable forcing the CPU evaluator's instruction set: one of
@@ -304,7 +322,17 @@ impl CpuEvaluator {
             isa,
             occupancy: Occupancy::default(),
             scalar_episodes: 0,
+            cancel: None,
         })
+    }
+
+    /// The evaluator with a cancel flag (the CLI's Ctrl-C flag): once it is raised, a call
+    /// starts no further episode and returns [`Error::Interrupted`] when those in flight have
+    /// finished (its results are dropped, as if stopped before it), so a stop takes an
+    /// episode's time, not a chunk's.
+    pub fn with_cancel(mut self, flag: Arc<AtomicBool>) -> Self {
+        self.cancel = Some(flag);
+        self
     }
 
     /// The lane instruction set, `None` when scalar.
@@ -339,7 +367,8 @@ impl Evaluator for CpuEvaluator {
         job: &Job<'_>,
         progress: &(dyn Fn(u64) + Sync),
     ) -> Result<Vec<EpisodeResult>> {
-        let prep = PreparedJob::new(job);
+        let mut prep = PreparedJob::new(job);
+        prep.cancel = self.cancel.clone();
         if self.isa.is_some() && !prep.lanes_fit() {
             self.scalar_episodes += job.episodes();
         }
@@ -357,6 +386,11 @@ impl Evaluator for CpuEvaluator {
         };
         self.occupancy.used += o.used;
         self.occupancy.offered += o.offered;
+        if prep.cancelled() {
+            return Err(Error::Interrupted(
+                "stopped within an evaluator call; its episodes are dropped".into(),
+            ));
+        }
         Ok(out)
     }
 
@@ -401,6 +435,50 @@ mod tests {
             CpuEvaluator::new(Some(100_000)),
             Err(Error::Usage(_))
         ));
+    }
+
+    #[test]
+    fn a_raised_cancel_flag_ends_a_call_after_the_episodes_in_flight() {
+        use std::sync::atomic::AtomicU64;
+        let sc = Scenario::default_paper();
+        let fields: Vec<_> = (0..32)
+            .map(|k| generate(&FieldSpec::standard(), 5, k, &sc.starts(), &sc.targets()).unwrap())
+            .collect();
+        let candidates: Vec<Candidate> = (0..16)
+            .map(|i| Candidate::new(i, Weights::OPTIMAL))
+            .collect();
+        let job = Job {
+            scenario: &sc,
+            candidates: &candidates,
+            fields: &fields,
+        };
+        for isa in [LaneIsa::supported().first().copied(), None] {
+            let flag = Arc::new(AtomicBool::new(false));
+            let mut ev = CpuEvaluator::with_isa(Some(2), isa)
+                .unwrap()
+                .with_cancel(flag.clone());
+            let flown = AtomicU64::new(0);
+            let r = ev.evaluate(&job, &|n| {
+                if flown.fetch_add(n, Ordering::SeqCst) + n >= 10 {
+                    flag.store(true, Ordering::SeqCst);
+                }
+            });
+            assert!(matches!(r, Err(Error::Interrupted(_))), "{isa:?}");
+            // The episodes in flight (two groups of at most 16 lanes) finish; no more start.
+            let f = flown.into_inner();
+            assert!(
+                f < 10 + 2 * 16 + 2,
+                "{isa:?}: {f} of 512 episodes flown after the stop"
+            );
+            // Lowered again, the same evaluator flies the whole job as one without the flag.
+            flag.store(false, Ordering::SeqCst);
+            let again = ev.evaluate(&job, &|_| {}).unwrap();
+            let plain = CpuEvaluator::with_isa(Some(2), isa)
+                .unwrap()
+                .evaluate(&job, &|_| {})
+                .unwrap();
+            assert_eq!(again, plain, "{isa:?}");
+        }
     }
 
     #[test]
