@@ -342,6 +342,26 @@ fn a_closed_stdout_stops_neither_robustness_nor_merge_before_their_files() {
         names(&t.path().join("closed"))
     );
 
+    // run, compare and validate with --out: the files are the result there too (a closed pipe
+    // used to end them by SIGPIPE).
+    for cmd in ["run", "compare", "validate"] {
+        let (open, closed) = (p(&format!("{cmd}_open")), p(&format!("{cmd}_closed")));
+        let o = swarmfield(&[cmd, "--out", &open], &[("SWARMFIELD_BACKEND", "cpu")]);
+        assert!(o.status.success(), "{cmd}: {}", text(&o.stderr));
+        let o = with_closed_stdout(&[cmd, "--out", &closed]);
+        assert_no_panic(&o, cmd);
+        assert!(
+            o.status.code().is_some(),
+            "{cmd} killed by a signal: {:?}",
+            o.status
+        );
+        assert_eq!(
+            names(std::path::Path::new(&open)),
+            names(std::path::Path::new(&closed)),
+            "{cmd}"
+        );
+    }
+
     for s in ["1/2", "2/2"] {
         let out = p(&format!("shard{}", &s[..1]));
         let o = swarmfield(
