@@ -70,20 +70,28 @@ fn assert_same(want: &BTreeMap<String, Vec<u8>>, got: &BTreeMap<String, Vec<u8>>
     }
 }
 
+/// `args ... --out DIR -q`, then `extra`.
+fn with_out(args: &[&str], dir: &Path, extra: &[&str]) -> Vec<String> {
+    let mut v: Vec<String> = args.iter().map(|s| s.to_string()).collect();
+    v.extend(["--out".to_string(), dir.display().to_string(), "-q".into()]);
+    v.extend(extra.iter().map(|s| s.to_string()));
+    v
+}
+
+/// The files of an uninterrupted run of `args` in `tmp/reference`.
+fn reference(name: &str, args: &[&str], tmp: &Path) -> BTreeMap<String, Vec<u8>> {
+    let dir = tmp.join("reference");
+    let o = run(&with_out(args, &dir, &[]), None);
+    assert!(o.status.success(), "{name}: {}", text(&o.stderr));
+    contents(&dir)
+}
+
 /// Kills `args ... --out DIR` at every durable write k = 1, 2, ... until a run finishes
 /// without reaching k; each killed directory is then resumed (`resume` appended) and compared.
 fn every_kill_point(name: &str, args: &[&str], resume: &[&str]) {
     let t = tempfile::tempdir().unwrap();
-    let with_out = |dir: &Path, extra: &[&str]| -> Vec<String> {
-        let mut v: Vec<String> = args.iter().map(|s| s.to_string()).collect();
-        v.extend(["--out".to_string(), dir.display().to_string(), "-q".into()]);
-        v.extend(extra.iter().map(|s| s.to_string()));
-        v
-    };
-    let reference = t.path().join("reference");
-    let o = run(&with_out(&reference, &[]), None);
-    assert!(o.status.success(), "{name}: {}", text(&o.stderr));
-    let want = contents(&reference);
+    let with_out = |dir: &Path, extra: &[&str]| with_out(args, dir, extra);
+    let want = reference(name, args, t.path());
     let mut killed = 0;
     for k in 1.. {
         assert!(
@@ -282,16 +290,8 @@ fn run_small_disk(args: &[String], blocks: u64) -> Output {
 /// then gives it).
 fn every_disk_size(name: &str, args: &[&str]) {
     let t = tempfile::tempdir().unwrap();
-    let with_out = |dir: &Path, extra: &[&str]| -> Vec<String> {
-        let mut v: Vec<String> = args.iter().map(|s| s.to_string()).collect();
-        v.extend(["--out".to_string(), dir.display().to_string(), "-q".into()]);
-        v.extend(extra.iter().map(|s| s.to_string()));
-        v
-    };
-    let reference = t.path().join("reference");
-    let o = run(&with_out(&reference, &[]), None);
-    assert!(o.status.success(), "{name}: {}", text(&o.stderr));
-    let want = contents(&reference);
+    let with_out = |dir: &Path, extra: &[&str]| with_out(args, dir, extra);
+    let want = reference(name, args, t.path());
     let mut failed = 0;
     let mut blocks = 1;
     loop {
