@@ -10,6 +10,7 @@ use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 use swarmfield::error::{Error, Result};
+use swarmfield::output::rundir::Mode;
 use swarmfield::report::calibration::{self, DEFAULT_BUDGET};
 use swarmfield::report::reproduce::{reproduce, Options};
 use swarmfield::study::calibrate::{Space, MAX_BUDGET};
@@ -37,6 +38,13 @@ pub struct ReproduceArgs {
     /// Episodes the calibration search may fly (5 per setting tried; default 20000).
     #[arg(long, value_name = "EPISODES", value_parser = whole_u64)]
     pub budget: Option<u64>,
+    /// With --calibrate: continue the calibration in --out (killed or stopped) from its
+    /// calibration-log.csv; the same --budget and --seed.
+    #[arg(long, requires = "calibrate")]
+    pub resume: bool,
+    /// With --calibrate: replace a calibration in --out.
+    #[arg(long, requires = "calibrate", conflicts_with = "resume")]
+    pub force: bool,
     #[command(flatten)]
     pub reward: RewardArgs,
     #[command(flatten)]
@@ -94,7 +102,7 @@ fn run_calibrate(a: ReproduceArgs) -> Result<()> {
     install_ctrlc(
         &stop,
         "generation",
-        "the calibration files are written only when it stops cleanly",
+        "every finished generation is in calibration-log.csv; --resume continues from it",
     );
     let opts = calibration::Options {
         out: a.out,
@@ -104,6 +112,11 @@ fn run_calibrate(a: ReproduceArgs) -> Result<()> {
         c1: a.reward.c1,
         c2: a.reward.c2,
         stop,
+        mode: Mode {
+            resume: a.resume,
+            force: a.force,
+            force_backend: false,
+        },
     };
     let bar = Bar::counting(!a.quiet, "flights");
     let md = calibration::calibrate(&opts, &bar)?;

@@ -9,6 +9,7 @@
 //! ([`finite_or_null`]); text and CSV spell minus infinity `-inf`.
 
 pub mod calibration;
+pub mod calibration_log;
 pub mod compare;
 pub mod files;
 pub mod merge;

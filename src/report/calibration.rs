@@ -10,6 +10,8 @@
 
 use crate::error::{Error, Result};
 use crate::output::calibration::CalibrationDoc;
+use crate::output::calibration_log::CalibrationLog;
+use crate::output::rundir::Mode;
 use crate::progress::Progress;
 use crate::scenario::resolved::resolved_toml;
 use crate::scenario::Preset;
@@ -43,6 +45,8 @@ pub struct Options {
     pub c2: f64,
     /// Raised to stop after the current generation; what finished is written.
     pub stop: Arc<AtomicBool>,
+    /// Continue the calibration in `out` (its evaluation log), or replace it.
+    pub mode: Mode,
 }
 
 impl Options {
@@ -55,6 +59,7 @@ impl Options {
             c1: 0.5,
             c2: 0.1,
             stop: Arc::new(AtomicBool::new(false)),
+            mode: Mode::default(),
         }
     }
 }
@@ -69,6 +74,7 @@ pub fn calibrate(opts: &Options, pb: &dyn Progress) -> Result<PathBuf> {
     let _out = crate::output::rundir::RunDir::open(&opts.out)?;
     let mut search = SearchOptions::new(opts.budget, opts.seed);
     search.stop = opts.stop.clone();
+    let mut log = CalibrationLog::new(&opts.out, opts.mode);
     let study = run_study(
         &CalibrateOptions {
             search,
@@ -77,6 +83,7 @@ pub fn calibrate(opts: &Options, pb: &dyn Progress) -> Result<PathBuf> {
             c1: opts.c1,
             c2: opts.c2,
         },
+        &mut log,
         pb,
     )?;
     let md = opts.out.join(CALIBRATION_MD);
@@ -91,9 +98,10 @@ pub fn calibrate(opts: &Options, pb: &dyn Progress) -> Result<PathBuf> {
     pb.finish();
     if !study.complete() {
         return Err(Error::Interrupted(format!(
-            "the calibration stopped after {} episodes; {} holds the best setting found so far",
+            "the calibration stopped after {} episodes; {} holds the best setting found so far; rerun with --resume --out {} to continue",
             study.search.episodes,
-            md.display()
+            md.display(),
+            opts.out.display()
         )));
     }
     Ok(md)

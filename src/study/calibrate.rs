@@ -230,6 +230,17 @@ impl Calibration {
         }
     }
 
+    /// Equal to the bit (a logged evaluation is replayed only for the setting it was flown at).
+    pub fn same_bits(&self, o: &Calibration) -> bool {
+        self.clamp == o.clamp
+            && self.table4 == o.table4
+            && self
+                .values
+                .iter()
+                .zip(&o.values)
+                .all(|(a, b)| a.to_bits() == b.to_bits())
+    }
+
     pub fn get(&self, k: Knob) -> f64 {
         self.values[k.index()]
     }
@@ -732,6 +743,7 @@ pub fn search(
     space: &Space,
     start: &Calibration,
     opts: &SearchOptions,
+    log: &mut EvalLog<'_>,
     pb: &dyn Progress,
 ) -> Result<SearchResult> {
     let min = space.min_budget();
@@ -754,15 +766,7 @@ pub fn search(
     let mut evals: Vec<Evaluation> = Vec::new();
     let mut bests = Vec::new();
     let mut complete = true;
-    let fly_all = |cs: &[Calibration]| -> Result<Vec<Evaluation>> {
-        cs.par_iter()
-            .map(|c| {
-                let e = evaluate(base, target, c);
-                pb.inc(EPISODES_PER_EVALUATION);
-                e
-            })
-            .collect()
-    };
+    let mut fly_all = |cs: &[Calibration]| log.evaluate(base, target, cs, pb);
     for (k, &(clamp, table4)) in combos.iter().enumerate() {
         // The first start is always flown, so a stopped search still has a best.
         if k > 0 && opts.stop.load(Ordering::Relaxed) {
@@ -863,6 +867,7 @@ pub fn sensitivity(
     space: &Space,
     best: &Calibration,
     points: usize,
+    log: &mut EvalLog<'_>,
     pb: &dyn Progress,
 ) -> Result<Vec<SensitivityRow>> {
     let points = points.max(2);
@@ -905,14 +910,7 @@ pub fn sensitivity(
     pb.message("calibration: sensitivity");
     plan.into_iter()
         .map(|(setting, values, cs)| {
-            let evaluations = cs
-                .par_iter()
-                .map(|c| {
-                    let e = evaluate(base, target, c);
-                    pb.inc(EPISODES_PER_EVALUATION);
-                    e
-                })
-                .collect::<Result<Vec<_>>>()?;
+            let evaluations = log.evaluate(base, target, &cs, pb)?;
             Ok(SensitivityRow {
                 setting,
                 values,
@@ -1028,6 +1026,123 @@ pub fn reach_outcome(k: usize, best: &Evaluation, evals: &[Evaluation]) -> Reach
     }
 }
 
+/// Where a calibration keeps its evaluations as they finish, so that a killed run resumes
+/// without flying them again (the run directory's, [`crate::output::calibration`], writes
+/// `calibration-log.csv`; `()` keeps nothing).
+pub trait EvalStore {
+    /// Opens the store for the run `key` names (every setting its evaluations depend on, see
+    /// [`log_key`]): the evaluations an earlier part of that run finished, in flight order;
+    /// empty for a fresh run.
+    fn begin(&mut self, key: &str) -> Result<Vec<Evaluation>>;
+    /// Evaluations finished after the earlier ones, in flight order; durable when this returns.
+    fn record(&mut self, evals: &[Evaluation]) -> Result<()>;
+}
+
+/// A calibration kept in memory only.
+impl EvalStore for () {
+    fn begin(&mut self, _: &str) -> Result<Vec<Evaluation>> {
+        Ok(Vec::new())
+    }
+    fn record(&mut self, _: &[Evaluation]) -> Result<()> {
+        Ok(())
+    }
+}
+
+/// What an evaluation log must agree on to be resumed: the format, the base scenario, the
+/// target, the space, the budget, the seed, the initial step and the sensitivity's points (the
+/// unknown-environment settings are not in it: their sweeps are not logged).
+pub fn log_key(base: &Scenario, target: &Target, space: &Space, opts: &CalibrateOptions) -> String {
+    let knobs: Vec<&str> = space.knobs.iter().map(|k| k.json_key()).collect();
+    let clamps: Vec<&str> = space.clamps.iter().map(|&c| clamp_name(c)).collect();
+    let table4: Vec<String> = space.table4.iter().map(|t| t.count().to_string()).collect();
+    format!(
+        "version {LOG_VERSION}; scenario {}; target {:?}; knobs {}; clamps {}; table4 {}; budget {}; seed {}; sigma0 {:?}; sensitivity points {}",
+        crate::tune::settings::scenario_hash(base),
+        target,
+        knobs.join(" "),
+        clamps.join(" "),
+        table4.join(" "),
+        opts.search.budget,
+        opts.search.seed,
+        opts.search.sigma0,
+        opts.sensitivity_points
+    )
+}
+
+/// Format version of the evaluation log.
+pub const LOG_VERSION: u32 = 1;
+
+/// Evaluations flown in order through an [`EvalStore`]: what an earlier part of the run
+/// finished is replayed (checked to be what this run asks), the rest flown in parallel and
+/// recorded before the next call.
+pub struct EvalLog<'a> {
+    store: Option<&'a mut dyn EvalStore>,
+    before: Vec<Evaluation>,
+    next: usize,
+}
+
+impl<'a> EvalLog<'a> {
+    /// A log kept nowhere.
+    pub fn memory() -> EvalLog<'static> {
+        EvalLog {
+            store: None,
+            before: Vec::new(),
+            next: 0,
+        }
+    }
+
+    /// Opens `store` for the run `key` names.
+    pub fn open(store: &'a mut dyn EvalStore, key: &str) -> Result<Self> {
+        let before = store.begin(key)?;
+        Ok(Self {
+            store: Some(store),
+            before,
+            next: 0,
+        })
+    }
+
+    /// Evaluations replayed so far.
+    pub fn replayed(&self) -> usize {
+        self.next
+    }
+
+    /// `cs` evaluated on `base` against `target`, in order; one unit of progress per episode.
+    pub fn evaluate(
+        &mut self,
+        base: &Scenario,
+        target: &Target,
+        cs: &[Calibration],
+        pb: &dyn Progress,
+    ) -> Result<Vec<Evaluation>> {
+        let mut out = Vec::with_capacity(cs.len());
+        while out.len() < cs.len() && self.next < self.before.len() {
+            let e = &self.before[self.next];
+            if !e.calibration.same_bits(&cs[out.len()]) {
+                return Err(Error::Usage(format!(
+                    "the evaluation log differs from this run at evaluation {} (written by another swarmfield version?); start again with --force",
+                    self.next + 1
+                )));
+            }
+            out.push(e.clone());
+            self.next += 1;
+            pb.inc(EPISODES_PER_EVALUATION);
+        }
+        let flown = cs[out.len()..]
+            .par_iter()
+            .map(|c| {
+                let e = evaluate(base, target, c);
+                pb.inc(EPISODES_PER_EVALUATION);
+                e
+            })
+            .collect::<Result<Vec<_>>>()?;
+        if let Some(s) = self.store.as_mut() {
+            s.record(&flown)?;
+        }
+        out.extend(flown);
+        Ok(out)
+    }
+}
+
 /// What `reproduce --calibrate` was asked to do.
 #[derive(Debug, Clone)]
 pub struct CalibrateOptions {
@@ -1119,18 +1234,32 @@ impl CalibrationStudy {
 /// Calibrates the paper scenario against the paper's numbers: the search, the default and the
 /// calibrated flights, the sensitivity table and the unknown environment under both settings
 /// (skipped, with the sensitivity, when the search was stopped).
-pub fn calibrate(opts: &CalibrateOptions, pb: &dyn Progress) -> Result<CalibrationStudy> {
+pub fn calibrate(
+    opts: &CalibrateOptions,
+    store: &mut dyn EvalStore,
+    pb: &dyn Progress,
+) -> Result<CalibrationStudy> {
     let base = Scenario::default_paper();
     let target = Target::paper();
     let space = Space::paper();
     let start = Calibration::of(&base);
-    let search = search(&base, &target, &space, &start, &opts.search, pb)?;
+    let key = log_key(&base, &target, &space, opts);
+    let mut log = EvalLog::open(store, &key)?;
+    let search = search(&base, &target, &space, &start, &opts.search, &mut log, pb)?;
     let best_c = search.evaluations[search.best].calibration;
     let default = Setting::fly(&base, &target, &start, pb)?;
     let best = Setting::fly(&base, &target, &best_c, pb)?;
     let stopped = || opts.search.stop.load(Ordering::Relaxed);
     let sensitivity = if search.complete && !stopped() {
-        sensitivity(&base, &target, &space, &best_c, opts.sensitivity_points, pb)?
+        sensitivity(
+            &base,
+            &target,
+            &space,
+            &best_c,
+            opts.sensitivity_points,
+            &mut log,
+            pb,
+        )?
     } else {
         Vec::new()
     };
@@ -1308,7 +1437,7 @@ mod tests {
         // Start at the defaults (0.663, 0.5), the perturbed setting.
         let start = Calibration::of(&base);
         let opts = SearchOptions::new(5 * (1 + 30 * space.lambda() as u64), 3);
-        let r = search(&base, &target, &space, &start, &opts, &Silent).unwrap();
+        let r = search(&base, &target, &space, &start, &opts, &mut EvalLog::memory(), &Silent).unwrap();
         assert!(r.complete);
         let best = &r.evaluations[r.best];
         let tol = |k: Knob| 0.05 * (k.range()[1] - k.range()[0]);
@@ -1323,7 +1452,7 @@ mod tests {
         }
         assert!(best.score.total < 1e-3, "{:?}", best.score);
         // Deterministic by seed.
-        let again = search(&base, &target, &space, &start, &opts, &Silent).unwrap();
+        let again = search(&base, &target, &space, &start, &opts, &mut EvalLog::memory(), &Silent).unwrap();
         assert_eq!(again, r);
     }
 
@@ -1339,6 +1468,7 @@ mod tests {
             &space,
             &start,
             &SearchOptions::new(10, 1),
+            &mut EvalLog::memory(),
             &Silent,
         )
         .unwrap_err()
@@ -1346,8 +1476,62 @@ mod tests {
         assert!(e.contains(&space.min_budget().to_string()), "{e}");
         let opts = SearchOptions::new(space.min_budget(), 1);
         opts.stop.store(true, Ordering::Relaxed);
-        let r = search(&base, &t, &space, &start, &opts, &Silent).unwrap();
+        let r = search(&base, &t, &space, &start, &opts, &mut EvalLog::memory(), &Silent).unwrap();
         assert!(!r.complete);
         assert_eq!(r.evaluations.len(), 1, "only the first start was flown");
+    }
+
+    /// Keeps what it is told, and hands the first `keep` back to the next run.
+    #[derive(Default)]
+    struct Kept {
+        evals: Vec<Evaluation>,
+        key: String,
+        keep: usize,
+    }
+
+    impl EvalStore for Kept {
+        fn begin(&mut self, key: &str) -> Result<Vec<Evaluation>> {
+            if !self.key.is_empty() && self.key != key {
+                return Err(Error::Usage("another run".into()));
+            }
+            self.key = key.to_string();
+            self.evals.truncate(self.keep);
+            Ok(self.evals.clone())
+        }
+        fn record(&mut self, evals: &[Evaluation]) -> Result<()> {
+            self.evals.extend_from_slice(evals);
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn a_search_resumed_from_part_of_its_log_replays_it_and_ends_as_one_run() {
+        let base = Scenario::default_paper();
+        let t = Target::paper();
+        let mut space = Space::paper();
+        space.clamps.truncate(1);
+        space.table4.truncate(1);
+        let start = Calibration::of(&base);
+        let opts = SearchOptions::new(space.min_budget() * 2, 3);
+        let key = "k";
+        let mut store = Kept::default();
+        let whole = {
+            let mut log = EvalLog::open(&mut store, key).unwrap();
+            search(&base, &t, &space, &start, &opts, &mut log, &Silent).unwrap()
+        };
+        assert_eq!(store.evals, whole.evaluations, "every evaluation is recorded");
+        for keep in [1, whole.evaluations.len() / 2, whole.evaluations.len()] {
+            store.keep = keep;
+            let mut log = EvalLog::open(&mut store, key).unwrap();
+            let again = search(&base, &t, &space, &start, &opts, &mut log, &Silent).unwrap();
+            assert_eq!(log.replayed(), keep);
+            assert_eq!(again, whole, "resumed after {keep} evaluations");
+        }
+        // A log of another run (here: another seed's samples) is refused, not mixed in.
+        store.keep = whole.evaluations.len();
+        let mut log = EvalLog::open(&mut store, key).unwrap();
+        let other = SearchOptions::new(space.min_budget() * 2, 4);
+        let e = search(&base, &t, &space, &start, &other, &mut log, &Silent).unwrap_err();
+        assert!(e.to_string().contains("evaluation 2"), "{e}");
     }
 }

@@ -89,11 +89,17 @@ fn reference(name: &str, args: &[&str], tmp: &Path) -> BTreeMap<String, Vec<u8>>
 /// Kills `args ... --out DIR` at every durable write k = 1, 2, ... until a run finishes
 /// without reaching k; each killed directory is then resumed (`resume` appended) and compared.
 fn every_kill_point(name: &str, args: &[&str], resume: &[&str]) {
+    kill_points(name, args, resume, 1);
+}
+
+/// [`every_kill_point`] at writes 1, 1 + stride, 1 + 2 stride, ... (for a run whose writes each
+/// take a second).
+fn kill_points(name: &str, args: &[&str], resume: &[&str], stride: usize) {
     let t = tempfile::tempdir().unwrap();
     let with_out = |dir: &Path, extra: &[&str]| with_out(args, dir, extra);
     let want = reference(name, args, t.path());
     let mut killed = 0;
-    for k in 1.. {
+    for k in (1..).step_by(stride) {
         assert!(
             k < 200,
             "{name}: the run never finished below the kill point"
@@ -192,6 +198,25 @@ fn a_cmaes_search_killed_at_any_write_resumes_to_the_uninterrupted_files() {
         ],
         &["--resume"],
     );
+}
+
+#[test]
+fn a_calibration_killed_at_any_write_resumes_to_the_uninterrupted_files() {
+    let budget = swarmfield::study::calibrate::Space::paper()
+        .min_budget()
+        .to_string();
+    let args = ["reproduce", "--calibrate", "--quick", "--budget", &budget];
+    kill_points("reproduce --calibrate", &args, &["--resume"], 3);
+    // A resume with other settings is refused in one line, before anything is flown.
+    let t = tempfile::tempdir().unwrap();
+    let dir = t.path().join("cal");
+    let o = run(&with_out(&args, &dir, &[]), Some(4));
+    assert_eq!(o.status.signal(), Some(9), "{}", text(&o.stderr));
+    let o = run(&with_out(&args, &dir, &["--resume", "--seed", "3"]), None);
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(err.contains("--seed"), "{err}");
 }
 
 #[test]
