@@ -40,6 +40,8 @@ const FLAG_TIE_BREAK: u32 = 128u;
 const FLAG_STALL_FALLBACK: u32 = 256u;
 const FLAG_TIE_BREAK_GRADIENT: u32 = 512u;
 const FLAG_ESCAPE_TARGET_TERM: u32 = 1024u;
+const FLAG_U_LIMIT: u32 = 2048u;
+const FLAG_U_CLAMP_NORM: u32 = 4096u;
 
 // Outcome::code (layout.rs: OUT_*)
 const OUT_ARRIVED: u32 = 0u;
@@ -107,6 +109,7 @@ struct Params {
     stall_distance: f32,
     stall_exit_distance: f32,
     arrival_tolerance: f32,
+    u_max: f32,
     flags: u32,
     stall_steps: u32,
     n: u32,
@@ -753,7 +756,35 @@ fn uav_control(i: u32, tick: bool, far: f32) -> vec2<f32> {
     } else {
         ui = escape_control(i, xi, goal, phi, barrier_terms(far, xi), fc);
     }
-    return ui;
+    return limit_command(ui);
+}
+
+// law.rs: limit_command (the actuator limit; a non-finite component stays non-finite).
+fn limit_command(u: vec2<f32>) -> vec2<f32> {
+    if !has(FLAG_U_LIMIT) {
+        return u;
+    }
+    if has(FLAG_U_CLAMP_NORM) {
+        let s = norm(u);
+        if s > params.u_max {
+            return u * (params.u_max / s);
+        }
+        return u;
+    }
+    return vec2<f32>(limit_axis(u.x), limit_axis(u.y));
+}
+
+// law.rs: limit_axis.
+fn limit_axis(c: f32) -> f32 {
+    let fin = finite(c);
+    var hi = c;
+    if c > params.u_max && fin {
+        hi = params.u_max;
+    }
+    if c < -params.u_max && fin {
+        return -params.u_max;
+    }
+    return hi;
 }
 
 // Every stall_steps steps after the start, with the stall fallback on.

@@ -350,7 +350,7 @@ pub fn uav_control<T: Lane, D: Distances<T>>(
         let e = escape_control(p, i, nbrs, v, xi, target, phi, &bar, fc, m.sigma, away);
         ui = V2::select(esc, e, ui);
     }
-    ui
+    limit_command(p, ui)
 }
 
 /// Whether step `step` is a stall checkpoint: every `stall_steps` steps (one stall window)
@@ -791,6 +791,35 @@ fn unit<T: Lane>(rel: V2<T>, d: T) -> V2<T> {
     V2::select(pos, rel.scale(T::one() / d), V2::new(T::one(), T::zero()))
 }
 
+/// The actuator limit (docs/model.md 1): the command `u` bounded by u_max on its norm or per
+/// component, when `sim.u_max` is finite. A non-finite component stays non-finite, so the
+/// law's finiteness check still sees a numeric fault.
+#[inline(always)]
+pub fn limit_command<T: Lane>(p: &Params<T>, u: V2<T>) -> V2<T> {
+    if !p.u_limit {
+        return u;
+    }
+    if p.u_clamp_norm {
+        let s = u.norm();
+        let over = s.greater(p.u_max);
+        if over.any() {
+            V2::select(over, u.scale(p.u_max / s), u)
+        } else {
+            u
+        }
+    } else {
+        V2::new(limit_axis(p, u.x), limit_axis(p, u.y))
+    }
+}
+
+/// One component within [-u_max, u_max]; a NaN or infinite one unchanged.
+#[inline(always)]
+fn limit_axis<T: Lane>(p: &Params<T>, c: T) -> T {
+    let finite = c.is_finite();
+    let hi = T::select(c.greater(p.u_max) & finite, p.u_max, c);
+    T::select(c.less(-p.u_max) & finite, -p.u_max, hi)
+}
+
 /// Velocity saturation (docs/model.md 1): per axis or on the norm.
 #[inline(always)]
 pub fn saturate<T: Lane>(p: &Params<T>, v: V2<T>) -> V2<T> {
@@ -813,7 +842,7 @@ mod tests {
     //! (10, 0) with one obstacle 3 m away (inside its field, d0 = 5 m) at bearing theta from
     //! the goal direction: attraction and net repulsion are then anti-parallel within theta.
     use super::*;
-    use crate::model::{ControllerConfig, PhysParams, SimSettings};
+    use crate::model::{ControllerConfig, PhysParams, SimSettings, VelocityClamp};
 
     const TARGET: [f64; 2] = [10.0, 0.0];
 
@@ -1024,5 +1053,32 @@ mod tests {
             assert!(applied(&before, theta) > 0.0, "{theta} deg");
         }
         assert!(applied(&fresh, -3.0) < 0.0);
+    }
+
+    #[test]
+    fn the_actuator_limit_bounds_the_norm_or_each_component_and_keeps_a_fault_visible() {
+        let sim = |clamp| SimSettings {
+            u_max: 2.0,
+            u_clamp: clamp,
+            ..SimSettings::default()
+        };
+        let c = ControllerConfig::default();
+        let norm: Params<f64> = Params::new(&sim(VelocityClamp::Norm), &PhysParams::default(), &c);
+        let axis: Params<f64> = Params::new(&sim(VelocityClamp::Axis), &PhysParams::default(), &c);
+        let off: Params<f64> = params(c);
+        let u = V2::new(3.0, -4.0);
+        let n = limit_command(&norm, u);
+        assert!((n.norm() - 2.0).abs() < 1e-12 && (n.x / n.y + 0.75).abs() < 1e-12);
+        let a = limit_command(&axis, u);
+        assert_eq!((a.x, a.y), (2.0, -2.0));
+        assert_eq!(limit_command(&off, u).x, 3.0);
+        let small = V2::new(0.5, -1.0);
+        for p in [&norm, &axis] {
+            assert_eq!(limit_command(p, small).x, 0.5);
+            for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                let l = limit_command(p, V2::new(bad, 1.0));
+                assert!(!(l.x.is_finite() && l.y.is_finite()), "{bad} hidden: {l:?}");
+            }
+        }
     }
 }

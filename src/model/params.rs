@@ -57,7 +57,7 @@ pub enum TieBreakRef {
 }
 
 /// Simulation settings: the `[sim]` block of a scenario.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SimSettings {
     /// Integration step dt (s), semi-implicit Euler; > 0 and <= 0.05, below t_max, with
@@ -74,6 +74,41 @@ pub struct SimSettings {
     /// `stall_distance` over this many seconds (s), >= 0 and at most 1e7 steps of dt; 0 disables
     /// the test. Default 5.
     pub trap_window: f64,
+    /// Actuator limit u_max (m/s^2) on every UAV's commanded acceleration, in (0, 1e9] or `inf`;
+    /// `inf` (default) is no limit, the paper's model. It bounds the controller's output before
+    /// the effort counts it and the state integrates it.
+    #[serde(skip_serializing_if = "unlimited")]
+    pub u_max: f64,
+    /// How u_max bounds the command: on its norm (default: a multirotor's tilt limit bounds its
+    /// horizontal thrust) or per component.
+    #[serde(skip_serializing_if = "is_norm")]
+    pub u_clamp: VelocityClamp,
+}
+
+fn unlimited(x: &f64) -> bool {
+    *x == f64::INFINITY
+}
+
+fn is_norm(c: &VelocityClamp) -> bool {
+    *c == VelocityClamp::Norm
+}
+
+/// The scenario hash's text ([`crate::tune::settings::scenario_hash`]): the actuator limit only
+/// when it is on, so every unlimited scenario hashes as it did before the limit existed.
+impl std::fmt::Debug for SimSettings {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let mut d = f.debug_struct("SimSettings");
+        d.field("dt", &self.dt)
+            .field("t_max", &self.t_max)
+            .field("arrival_tolerance", &self.arrival_tolerance)
+            .field("velocity_clamp", &self.velocity_clamp)
+            .field("trap_window", &self.trap_window);
+        if !unlimited(&self.u_max) {
+            d.field("u_max", &self.u_max)
+                .field("u_clamp", &self.u_clamp);
+        }
+        d.finish()
+    }
 }
 
 impl Default for SimSettings {
@@ -84,6 +119,8 @@ impl Default for SimSettings {
             arrival_tolerance: 0.5,
             velocity_clamp: VelocityClamp::Axis,
             trap_window: 5.0,
+            u_max: f64::INFINITY,
+            u_clamp: VelocityClamp::Norm,
         }
     }
 }
@@ -95,6 +132,10 @@ impl SimSettings {
         require_positive("t_max", self.t_max)?;
         require_positive("arrival_tolerance", self.arrival_tolerance)?;
         require_nonneg("trap_window", self.trap_window)?;
+        if self.u_max != f64::INFINITY {
+            require_positive("u_max", self.u_max)?;
+            require_at_most("u_max", self.u_max, limits::A_CAP_MAX, "m/s^2")?;
+        }
         if self.dt >= self.t_max {
             return Err(ParamError::new(
                 "dt",
@@ -485,6 +526,8 @@ declare_params! {$
         stall_distance,
         stall_exit_distance,
         arrival_tolerance,
+        /// The actuator limit `sim.u_max` (m/s^2; read with `u_limit`).
+        u_max,
     }
     host {
         /// `d0.sqrt_bound()` (m^2): a squared distance `s` is below it exactly when `sqrt(s)`
@@ -510,6 +553,10 @@ declare_params! {$
         tie_break_gradient: bool,
         escape_target_term: bool,
         stall_fallback: bool,
+        /// `sim.u_max` is finite.
+        u_limit: bool,
+        /// `sim.u_clamp = "norm"`.
+        u_clamp_norm: bool,
     }
     counts {
         /// Steps per stall window (>= 1).
@@ -570,6 +617,9 @@ impl<T: Real> Params<T> {
             stall_distance: T::of(c.stall_distance),
             stall_exit_distance: T::of(c.stall_exit_distance),
             arrival_tolerance: T::of(sim.arrival_tolerance),
+            u_max: T::of(sim.u_max),
+            u_limit: sim.u_max.is_finite(),
+            u_clamp_norm: sim.u_clamp == VelocityClamp::Norm,
             disturbance: Disturbed::off(),
         }
     }

@@ -32,7 +32,11 @@ pub fn header() -> String {
     c.extend(Quantity::ALL.iter().map(|q| q.json_key().to_string()));
     c.extend(Preset::ALL.iter().map(|p| format!("outcome_{}", p.name())));
     c.push("total".into());
-    c.extend(Quantity::ALL.iter().map(|q| format!("term_{}", q.json_key())));
+    c.extend(
+        Quantity::ALL
+            .iter()
+            .map(|q| format!("term_{}", q.json_key())),
+    );
     c.extend(Preset::ALL.iter().map(|p| format!("miss_{}", p.name())));
     c.join(",")
 }
@@ -40,10 +44,7 @@ pub fn header() -> String {
 /// One row (no newline).
 pub fn row(e: &Evaluation) -> String {
     let c = &e.calibration;
-    let mut v: Vec<String> = vec![
-        clamp_name(c.clamp).into(),
-        c.table4.count().to_string(),
-    ];
+    let mut v: Vec<String> = vec![clamp_name(c.clamp).into(), c.table4.count().to_string()];
     v.extend(c.values.iter().map(|x| format!("{x}")));
     v.extend(
         e.numbers

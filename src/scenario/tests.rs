@@ -56,7 +56,14 @@ fn controller_table(c: &ControllerConfig) -> Table {
 /// the blocks without a `Default` (UAVs, obstacles, graph, top level).
 fn block_defaults(block: &str) -> Option<Table> {
     match block {
-        "sim" => Some(table(&SimSettings::default())),
+        "sim" => {
+            let mut t = table(&SimSettings::default());
+            // Left out of the written block while there is no actuator limit.
+            let d = SimSettings::default();
+            t.insert("u_max".into(), d.u_max.into());
+            t.insert("u_clamp".into(), Value::try_from(d.u_clamp).expect("clamp"));
+            Some(t)
+        }
         "params" => Some(table(&PhysParams::default())),
         "controller" => {
             let mut t = controller_table(&ControllerConfig::default());

@@ -1437,7 +1437,16 @@ mod tests {
         // Start at the defaults (0.663, 0.5), the perturbed setting.
         let start = Calibration::of(&base);
         let opts = SearchOptions::new(5 * (1 + 30 * space.lambda() as u64), 3);
-        let r = search(&base, &target, &space, &start, &opts, &mut EvalLog::memory(), &Silent).unwrap();
+        let r = search(
+            &base,
+            &target,
+            &space,
+            &start,
+            &opts,
+            &mut EvalLog::memory(),
+            &Silent,
+        )
+        .unwrap();
         assert!(r.complete);
         let best = &r.evaluations[r.best];
         let tol = |k: Knob| 0.05 * (k.range()[1] - k.range()[0]);
@@ -1452,7 +1461,16 @@ mod tests {
         }
         assert!(best.score.total < 1e-3, "{:?}", best.score);
         // Deterministic by seed.
-        let again = search(&base, &target, &space, &start, &opts, &mut EvalLog::memory(), &Silent).unwrap();
+        let again = search(
+            &base,
+            &target,
+            &space,
+            &start,
+            &opts,
+            &mut EvalLog::memory(),
+            &Silent,
+        )
+        .unwrap();
         assert_eq!(again, r);
     }
 
@@ -1476,7 +1494,16 @@ mod tests {
         assert!(e.contains(&space.min_budget().to_string()), "{e}");
         let opts = SearchOptions::new(space.min_budget(), 1);
         opts.stop.store(true, Ordering::Relaxed);
-        let r = search(&base, &t, &space, &start, &opts, &mut EvalLog::memory(), &Silent).unwrap();
+        let r = search(
+            &base,
+            &t,
+            &space,
+            &start,
+            &opts,
+            &mut EvalLog::memory(),
+            &Silent,
+        )
+        .unwrap();
         assert!(!r.complete);
         assert_eq!(r.evaluations.len(), 1, "only the first start was flown");
     }
@@ -1519,7 +1546,10 @@ mod tests {
             let mut log = EvalLog::open(&mut store, key).unwrap();
             search(&base, &t, &space, &start, &opts, &mut log, &Silent).unwrap()
         };
-        assert_eq!(store.evals, whole.evaluations, "every evaluation is recorded");
+        assert_eq!(
+            store.evals, whole.evaluations,
+            "every evaluation is recorded"
+        );
         for keep in [1, whole.evaluations.len() / 2, whole.evaluations.len()] {
             store.keep = keep;
             let mut log = EvalLog::open(&mut store, key).unwrap();

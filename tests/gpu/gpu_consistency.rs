@@ -1038,3 +1038,47 @@ pub fn per_candidate_params_match_cpu() {
         keys.len()
     );
 }
+
+pub fn an_actuator_limit_matches_cpu() {
+    let Some(mut g) = gpu(GpuOptions::default()) else {
+        return;
+    };
+    let llvmpipe = g.adapter().name.contains("llvmpipe");
+    // Conventional repulsion: bit-identical on llvmpipe, so the kernel's limit_command must
+    // round as the Rust one does.
+    let apf = Scenario::default_paper().with_preset(swarmfield::Preset::ApfOptimal);
+    for clamp in ["norm", "axis"] {
+        let sc = apf
+            .with_setting("sim.u_max", 1.5.into())
+            .and_then(|s| s.with_setting("sim.u_clamp", clamp.into()))
+            .unwrap();
+        let cands = random_candidates(21, 8);
+        let fields = random_fields(&sc, 21, 4).unwrap();
+        let job = Job {
+            scenario: &sc,
+            candidates: &cands,
+            fields: &fields,
+        };
+        let (rc, rg, rep) = on_both(&mut g, &job);
+        eprintln!(
+            "u_max 1.5 ({clamp}): {} of {} records identical",
+            rep.identical_records, rep.episodes
+        );
+        if llvmpipe {
+            assert_eq!(rc, rg, "{clamp}: bit-identical on llvmpipe");
+        }
+        assert!(rep.verdict_agreement >= 0.95, "{rep:?}");
+        let unlimited = CpuEvaluator::new(None)
+            .unwrap()
+            .evaluate(
+                &Job {
+                    scenario: &apf,
+                    candidates: &cands,
+                    fields: &fields,
+                },
+                &|_| {},
+            )
+            .unwrap();
+        assert_ne!(unlimited, rg, "{clamp}: the limit changes the flights");
+    }
+}

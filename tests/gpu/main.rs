@@ -34,6 +34,7 @@ const TESTS: &[(&str, fn())] = tests![
     gpu_consistency::every_disturbance_on_matches_cpu_records,
     gpu_consistency::per_candidate_disturbances_match_cpu,
     gpu_consistency::per_candidate_params_match_cpu,
+    gpu_consistency::an_actuator_limit_matches_cpu,
 ];
 
 // Without libtest, `#[test]` functions are dropped without a warning; refuse them so that a test

@@ -4,6 +4,7 @@
 
 mod support;
 
+mod actuator;
 mod bad_input;
 mod calibrate;
 mod disturbance;

@@ -45,6 +45,8 @@ pub mod flags {
     pub const STALL_FALLBACK: u32 = 256;
     pub const TIE_BREAK_GRADIENT: u32 = 512;
     pub const ESCAPE_TARGET_TERM: u32 = 1024;
+    pub const U_LIMIT: u32 = 2048;
+    pub const U_CLAMP_NORM: u32 = 4096;
 }
 
 /// Bits of [`GpuCandidate::dist_flags`] (the kernel's `DIST_*`): the switches of
@@ -87,7 +89,7 @@ pub type FlagSwitch = (&'static str, u32, fn(&Params<f32>) -> bool);
 
 /// Every flag the host packs, the one list [`GpuParams::new`] packs from (so a flag packed
 /// here is also in [`shared_constants`], which the naga test checks against the kernel).
-pub const FLAGS: [FlagSwitch; 11] = [
+pub const FLAGS: [FlagSwitch; 13] = [
     ("FLAG_CLAMP_NORM", flags::CLAMP_NORM, |p| p.clamp_norm),
     ("FLAG_IMPROVED", flags::IMPROVED, |p| p.improved),
     ("FLAG_ESCAPE", flags::ESCAPE, |p| p.escape),
@@ -107,6 +109,8 @@ pub const FLAGS: [FlagSwitch; 11] = [
     ("FLAG_ESCAPE_TARGET_TERM", flags::ESCAPE_TARGET_TERM, |p| {
         p.escape_target_term
     }),
+    ("FLAG_U_LIMIT", flags::U_LIMIT, |p| p.u_limit),
+    ("FLAG_U_CLAMP_NORM", flags::U_CLAMP_NORM, |p| p.u_clamp_norm),
 ];
 
 /// [`Mode`] as the kernel stores it (`UavState::mode`, [`super::TraceFrame::mode`]).
