@@ -344,75 +344,77 @@ impl Weights {
     }
 }
 
-/// The hybrid law's switches (docs/model.md 3.9, 8): the `[controller]` block of a scenario, whose
-/// preset sets `repulsion`, `escape`, `inter_uav` and the weights. The defaults are those of
-/// the `iapf-optimal` preset.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct ControllerConfig {
+/// Declares [`ControllerConfig`] (its fields in this order, with their defaults) and
+/// `controller_fields!`, which hands a macro `Variant => key` for every numeric key of the
+/// `[controller]` block: the weights (a scenario gives them as keys of the block; they are kept
+/// in `weights`) and each field declared with a `(Variant)`.
+macro_rules! declare_controller {
+    ($d:tt $( $(#[$m:meta])+ $key:ident $(($var:ident))? : $ty:ty = $default:expr, )*) => {
+        /// The hybrid law's switches (docs/model.md 3.9, 8): the `[controller]` block of a
+        /// scenario, whose preset sets `repulsion`, `escape`, `inter_uav` and the weights. The
+        /// defaults are those of the `iapf-optimal` preset.
+        #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+        #[serde(default, deny_unknown_fields)]
+        pub struct ControllerConfig {
+            $( $(#[$m])+ pub $key: $ty, )*
+        }
+
+        impl Default for ControllerConfig {
+            fn default() -> Self {
+                Self { $($key: $default,)* }
+            }
+        }
+
+        /// `$m!(Variant => key, ...)` with every numeric key of [`ControllerConfig`].
+        macro_rules! controller_fields {
+            ($d mac:ident) => {
+                $d mac!(Wp => wp, Wv => wv, Wc => wc, $( $( $var => $key, )? )*);
+            };
+        }
+        pub(crate) use controller_fields;
+    };
+}
+
+declare_controller! {$
     /// Obstacle repulsion law. Default `improved`.
-    pub repulsion: Repulsion,
+    repulsion: Repulsion = Repulsion::Improved,
     /// ESCAPE mode enabled. Default true.
-    pub escape: bool,
+    escape: bool = true,
     /// Inter-UAV repulsion enabled. Default true.
-    pub inter_uav: bool,
+    inter_uav: bool = true,
     /// Apply F_c in every mode (true, docs/model.md 8.5) or only in APF mode (paper). Default true.
-    pub fc_everywhere: bool,
+    fc_everywhere: bool = true,
     /// Smooth inter-UAV field `k_c ((p0/r)^mu - 1)` instead of the literal jump at p0.
     /// Default false.
-    pub fc_smooth: bool,
+    fc_smooth: bool = false,
     /// The g_v of the escape term. Default `gradient`.
-    pub escape_gv: EscapeGv,
+    escape_gv: EscapeGv = EscapeGv::Gradient,
     /// Tangential tie-break in ESCAPE (docs/model.md 3.9). Default true.
-    pub tie_break: bool,
+    tie_break: bool = true,
     /// What the tie-break's tangent turns about. Default `gradient`.
-    pub tie_break_ref: TieBreakRef,
+    tie_break_ref: TieBreakRef = TieBreakRef::Gradient,
     /// Tie-break gain kappa_t (-), in [0, 1e3]. Default 1.
-    pub kappa_t: f64,
+    kappa_t (KappaT): f64 = 1.0,
     /// Keep the target term -alpha (x - x_g) of phi in ESCAPE (docs/model.md 8.11; the paper's law).
     /// Default true.
-    pub escape_target_term: bool,
+    escape_target_term: bool = true,
     /// S1 entry angle theta_in (deg), in (0, 90). Default 5.
-    pub theta_in_deg: f64,
+    theta_in_deg (ThetaIn): f64 = 5.0,
     /// S1 exit angle theta_out (deg), in [theta_in, 90) (hysteresis). Default 10.
-    pub theta_out_deg: f64,
+    theta_out_deg (ThetaOut): f64 = 10.0,
     /// Stall fallback of the S1 detector. Default true.
-    pub stall_fallback: bool,
+    stall_fallback: bool = true,
     /// Stall test window (s), in (0, 1e6]; positions are compared at this period. Default 1.
-    pub stall_window: f64,
+    stall_window (StallWindow): f64 = 1.0,
     /// A UAV that moved less than this over one window is stalled (m), in (0, 1e6]. Default 0.1.
-    pub stall_distance: f64,
+    stall_distance (StallDistance): f64 = 0.1,
     /// A stall-triggered ESCAPE ends after moving this far from its entry point (m), in (0, 1e6].
     /// Default 1.
-    pub stall_exit_distance: f64,
+    stall_exit_distance (StallExitDistance): f64 = 1.0,
     /// Consensus weights. Default [`Weights::OPTIMAL`]. A scenario gives them as the keys
     /// `wp`, `wv`, `wc` of the block, not as a table.
     #[serde(skip_deserializing)]
-    pub weights: Weights,
-}
-
-impl Default for ControllerConfig {
-    fn default() -> Self {
-        Self {
-            repulsion: Repulsion::Improved,
-            escape: true,
-            inter_uav: true,
-            fc_everywhere: true,
-            fc_smooth: false,
-            escape_gv: EscapeGv::Gradient,
-            tie_break: true,
-            tie_break_ref: TieBreakRef::Gradient,
-            kappa_t: 1.0,
-            escape_target_term: true,
-            theta_in_deg: 5.0,
-            theta_out_deg: 10.0,
-            stall_fallback: true,
-            stall_window: 1.0,
-            stall_distance: 0.1,
-            stall_exit_distance: 1.0,
-            weights: Weights::OPTIMAL,
-        }
-    }
+    weights: Weights = Weights::OPTIMAL,
 }
 
 impl ControllerConfig {

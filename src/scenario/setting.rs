@@ -145,13 +145,17 @@ macro_rules! phys_keys {
 }
 crate::model::params::phys_fields!(phys_keys);
 
-keys!(
-    /// The numeric keys of `[controller]`.
-    ControllerKey, ControllerConfig {
-    Wp => wp, Wv => wv, Wc => wc, KappaT => kappa_t, ThetaIn => theta_in_deg,
-    ThetaOut => theta_out_deg, StallWindow => stall_window, StallDistance => stall_distance,
-    StallExitDistance => stall_exit_distance,
-});
+/// [`ControllerKey`] from the declaration of [`ControllerConfig`]
+/// ([`crate::model::params::controller_fields`]).
+macro_rules! controller_keys {
+    ($($v:ident => $k:ident,)*) => {
+        keys!(
+            /// The numeric keys of `[controller]`.
+            ControllerKey, ControllerConfig { $($v => $k,)* }
+        );
+    };
+}
+crate::model::params::controller_fields!(controller_keys);
 
 impl SettingKey {
     /// Every settable key, in block order.
