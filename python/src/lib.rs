@@ -28,7 +28,13 @@ use swarmfield::tune::cpu::CpuEvaluator;
 use swarmfield::tune::evaluate::{Candidate, EpisodeResult, Evaluator};
 use swarmfield::tune::exec::{fly_all, Control, Exec};
 use swarmfield::tune::gpu::backend::{select, BackendChoice, Selected};
-use swarmfield::tune::gpu::{GpuEvaluator, GpuOptions};
+use swarmfield::tune::gpu::GpuOptions;
+
+/// A kept GPU evaluator (never made in a build without the `gpu` feature).
+#[cfg(feature = "gpu")]
+type GpuBox = Box<swarmfield::tune::gpu::GpuEvaluator>;
+#[cfg(not(feature = "gpu"))]
+type GpuBox = Box<dyn Evaluator + Send>;
 use swarmfield::tune::sweep::max_fields;
 
 /// Source name of a scenario given as TOML text.
@@ -520,7 +526,7 @@ fn random_fields<'py>(
 /// A GPU evaluator kept between calls (adapter start-up takes long), with its stop flag.
 struct CachedGpu {
     key: (BackendChoice, Option<String>),
-    backend: Option<(Box<GpuEvaluator>, Arc<AtomicBool>)>,
+    backend: Option<(GpuBox, Arc<AtomicBool>)>,
     /// The note of an `auto` that fell back to the CPU.
     fallback: Option<String>,
 }
@@ -734,6 +740,7 @@ fn run_job(
             ..Default::default()
         };
         let (backend, fallback) = match select(choice, &opts)? {
+            #[cfg(feature = "gpu")]
             Selected::Gpu(g) => {
                 let flag = Arc::new(AtomicBool::new(false));
                 (Some((Box::new(g.with_cancel(flag.clone())), flag)), None)

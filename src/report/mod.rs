@@ -2,7 +2,9 @@
 //! the paper reproduction report ([`reproduce`]). Reads results of the other modules, changes none.
 
 pub mod calibration;
+#[cfg(feature = "figures")]
 pub mod figures;
+#[cfg(feature = "figures")]
 pub mod reproduce;
 pub mod text;
 pub mod validation;

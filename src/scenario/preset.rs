@@ -4,7 +4,8 @@ use crate::model::{ControllerConfig, Repulsion, Weights};
 use serde::{Deserialize, Serialize};
 
 /// A named controller variant.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "kebab-case")]
 pub enum Preset {
     /// Conventional repulsion, no escape, optimal weights (paper Fig. 7a).

@@ -136,9 +136,8 @@ const HALTON_SHIFT_STREAM: u64 = 1 << 33;
 pub const MAX_TRIES: u32 = 10_000;
 
 /// How the free weights are drawn.
-#[derive(
-    Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum, schemars::JsonSchema,
-)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum SamplerKind {
     /// I.i.d. uniform draws (the paper's random search).

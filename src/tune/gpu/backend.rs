@@ -2,15 +2,17 @@
 //! else `auto`. `auto` without a usable adapter falls back to the CPU and says so in one line;
 //! `gpu` without one is a usage error (exit 2) that lists what wgpu found.
 
-use super::context::AdapterError;
-use super::{GpuEvaluator, GpuOptions};
+#[cfg(feature = "gpu")]
+use super::{context::AdapterError, GpuEvaluator};
+use super::GpuOptions;
 use crate::error::{Error, Result};
 
 /// Environment variable giving the default backend.
 pub const BACKEND_ENV: &str = "SWARMFIELD_BACKEND";
 
 /// Which compute backend a sweep runs on.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum BackendChoice {
     /// The GPU if wgpu finds a usable adapter, else the CPU (with a one-line notice).
     Auto,
@@ -59,12 +61,14 @@ impl BackendChoice {
 }
 
 /// The one line `auto` prints (stderr) when it falls back.
+#[cfg(feature = "gpu")]
 pub fn fallback_line(why: &AdapterError) -> String {
     format!("note: --backend auto: {why}; falling back to the CPU backend")
 }
 
 /// What a backend choice resolved to.
 pub enum Selected {
+    #[cfg(feature = "gpu")]
     Gpu(Box<GpuEvaluator>),
     /// CPU; `fallback` holds the notice when `auto` found no adapter.
     Cpu {
@@ -83,6 +87,16 @@ pub fn select(choice: BackendChoice, opts: &GpuOptions) -> Result<Selected> {
         }
         return Ok(Selected::Cpu { fallback: None });
     }
+    #[cfg(not(feature = "gpu"))]
+    return match choice {
+        // Built without the GPU backend on purpose: `auto` is the CPU, without a notice.
+        BackendChoice::Auto if opts.adapter.is_none() => Ok(Selected::Cpu { fallback: None }),
+        _ => Err(Error::Usage(format!(
+            "--backend {}: this build has no GPU backend (built without the `gpu` feature; the Python package takes it with `pip install ./python --config-settings=build-args=--features=gpu`)",
+            choice.name()
+        ))),
+    };
+    #[cfg(feature = "gpu")]
     match GpuEvaluator::new(opts.clone()) {
         // `auto` wants speed: an adapter that emulates a GPU on the CPU (llvmpipe/lavapipe) is
         // slower than the CPU backend, so it is used only when asked for by name or by `gpu`.

@@ -15,17 +15,22 @@
 
 pub mod backend;
 pub mod consistency;
+#[cfg(feature = "gpu")]
 pub mod context;
 pub mod layout;
 
-use crate::error::{Error, Result};
-use crate::tune::evaluate::{EpisodeResult, Evaluator, Job};
-use context::{AdapterError, GpuContext};
-use layout::*;
-use std::collections::VecDeque;
-use std::mem::size_of;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{mpsc, Arc};
+use crate::tune::evaluate::EpisodeResult;
+#[cfg(feature = "gpu")]
+use {
+    crate::error::{Error, Result},
+    crate::tune::evaluate::{Evaluator, Job},
+    context::{AdapterError, GpuContext},
+    layout::*,
+    std::collections::VecDeque,
+    std::mem::size_of,
+    std::sync::atomic::{AtomicBool, Ordering},
+    std::sync::{mpsc, Arc},
+};
 
 pub use backend::BackendChoice;
 
@@ -37,6 +42,7 @@ pub const DEFAULT_STEPS_PER_CHUNK: u32 = 500;
 
 /// Per-batch buffers are kept below this many bytes even where the limits allow more, so a
 /// CPU-emulated adapter does not allocate gigabytes.
+#[cfg(feature = "gpu")]
 const BATCH_BYTES_BUDGET: u64 = 256 << 20;
 
 /// Options of the GPU backend.
@@ -83,6 +89,7 @@ pub fn uav_steps(results: &[EpisodeResult], n_uavs: usize) -> u64 {
     results.iter().map(|r| r.steps as u64).sum::<u64>() * n_uavs as u64
 }
 
+#[cfg(feature = "gpu")]
 /// The GPU evaluator: an open device plus the compiled kernel.
 pub struct GpuEvaluator {
     ctx: GpuContext,
@@ -92,6 +99,7 @@ pub struct GpuEvaluator {
     cancel: Option<Arc<AtomicBool>>,
 }
 
+#[cfg(feature = "gpu")]
 /// Buffers of one `evaluate` call, sized for its largest batch.
 struct Buffers {
     /// Per candidate slot, as `candidates`.
@@ -111,6 +119,7 @@ struct Buffers {
     bind_group: wgpu::BindGroup,
 }
 
+#[cfg(feature = "gpu")]
 /// Sizes of one job on this device.
 #[derive(Debug, Clone, Copy)]
 struct Plan {
@@ -131,10 +140,12 @@ struct Plan {
 /// beyond it (or beyond the adapter's storage binding) a job is refused.
 pub const NOISE_BYTES_PER_EPISODE_MAX: u64 = 64 << 20;
 
+#[cfg(feature = "gpu")]
 /// llvmpipe (lavapipe, and llvmpipe under GL) stops every loop of an invocation group once
 /// 65535 loop iterations have run in total; a dispatch is kept below this many.
 const LLVMPIPE_LOOP_BUDGET: u64 = 60_000;
 
+#[cfg(feature = "gpu")]
 impl GpuEvaluator {
     /// Opens the adapter chosen by `opts.adapter` (best-ranked if `None`) and compiles the kernel.
     pub fn new(opts: GpuOptions) -> std::result::Result<Self, AdapterError> {
@@ -693,6 +704,7 @@ impl GpuEvaluator {
     }
 }
 
+#[cfg(feature = "gpu")]
 impl Evaluator for GpuEvaluator {
     /// Episodes per `evaluate` call of a sweep: enough to fill a real GPU, but the sweep's
     /// usual size on a CPU-emulated adapter (llvmpipe), where a chunk takes far longer.
@@ -718,6 +730,7 @@ impl Evaluator for GpuEvaluator {
     }
 }
 
+#[cfg(feature = "gpu")]
 fn one_line(s: &str) -> String {
     s.split_whitespace().collect::<Vec<_>>().join(" ")
 }
