@@ -27,13 +27,10 @@ use swarmfield::study::fly_traced_until;
 use swarmfield::tune::cpu::CpuEvaluator;
 use swarmfield::tune::evaluate::{Candidate, EpisodeResult, Evaluator};
 use swarmfield::tune::exec::{fly_all, Control, Exec};
-use swarmfield::tune::gpu::backend::{select, BackendChoice, Selected};
+use swarmfield::tune::gpu::backend::{select, BackendChoice};
 use swarmfield::tune::gpu::GpuOptions;
 
-/// A kept GPU evaluator (never made in a build without the `gpu` feature).
-#[cfg(feature = "gpu")]
-type GpuBox = Box<swarmfield::tune::gpu::GpuEvaluator>;
-#[cfg(not(feature = "gpu"))]
+/// A kept GPU evaluator (never made in a build without the library's `gpu` feature).
 type GpuBox = Box<dyn Evaluator + Send>;
 use swarmfield::tune::sweep::max_fields;
 
@@ -182,6 +179,12 @@ impl PyScenario {
                 let path: PathBuf = source.extract().map_err(|_| {
                     value_error("from_toml: give a path (str or os.PathLike) or TOML text")
                 })?;
+                if !path.exists() {
+                    return Err(pyo3::exceptions::PyFileNotFoundError::new_err(format!(
+                        "{}: no such scenario file",
+                        path.display()
+                    )));
+                }
                 py.detach(|| Scenario::load(&path))
             }
         }
@@ -310,6 +313,23 @@ impl PyScenario {
             .collect();
         let m = self.inner.obstacles.len();
         Ok(PyArray1::from_vec(py, flat).reshape([m, 3])?.into_any())
+    }
+
+    /// What the random fields drawn for this scenario depend on, as a hash: its starts and
+    /// targets (which the generator keeps clear) and, with `own_spec`, its `[random_field]`
+    /// generator. Equal keys draw equal fields.
+    fn field_key(&self, own_spec: bool) -> String {
+        let sc = &self.inner;
+        let mut text = format!("{:?}|{:?}", sc.starts(), sc.targets());
+        if own_spec {
+            text.push_str(&format!("|{:?}", sc.field_spec()));
+        }
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        for b in text.bytes() {
+            h ^= b as u64;
+            h = h.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+        format!("{h:016x}")
     }
 
     /// The loader's warnings (e.g. a duplicate obstacle dropped).
@@ -739,14 +759,9 @@ fn run_job(
             adapter,
             ..Default::default()
         };
-        let (backend, fallback) = match select(choice, &opts)? {
-            #[cfg(feature = "gpu")]
-            Selected::Gpu(g) => {
-                let flag = Arc::new(AtomicBool::new(false));
-                (Some((Box::new(g.with_cancel(flag.clone())), flag)), None)
-            }
-            Selected::Cpu { fallback } => (None, fallback),
-        };
+        let flag = Arc::new(AtomicBool::new(false));
+        let (gpu, fallback) = select(choice, &opts)?.into_gpu(flag.clone());
+        let backend = gpu.map(|g| (g, flag));
         *cache = Some(CachedGpu {
             key,
             backend,

@@ -105,20 +105,27 @@ def validate(
 
 class Fields(np.ndarray):
     """Obstacle centres of random fields, shape (count, k, 2) (m), with their common ``radius``
-    (m). A plain ``ndarray`` in every other respect; ``evaluate`` reads the radius from it."""
+    (m) and ``drawn_for``, the scenario they were drawn for (``(Scenario.field_key(own_spec),
+    own_spec)``, or None). A plain ``ndarray`` in every other respect; ``evaluate`` reads the
+    radius from it and refuses fields drawn for another scenario."""
 
     radius: float
+    drawn_for: Optional[Tuple[str, bool]]
 
-    def __new__(cls, centres: np.ndarray, radius: float) -> "Fields":
+    def __new__(
+        cls, centres: np.ndarray, radius: float, drawn_for: Optional[Tuple[str, bool]] = None
+    ) -> "Fields":
         obj = np.asarray(centres, dtype=np.float64).view(cls)
         obj.radius = float(radius)
+        obj.drawn_for = drawn_for
         return obj
 
     def __array_finalize__(self, obj: Any) -> None:
         self.radius = getattr(obj, "radius", float("nan"))
+        self.drawn_for = getattr(obj, "drawn_for", None)
 
     def __reduce__(self) -> Any:
-        return (Fields, (np.asarray(self), self.radius))
+        return (Fields, (np.asarray(self), self.radius, self.drawn_for))
 
 
 def random_fields(
@@ -134,11 +141,14 @@ def random_fields(
     ``spec``: None (the scenario's ``[random_field]`` block, else the default generator), a
     variant name (``"default"``, ``"dense"``) or a dict of ``[random_field]`` keys
     (scenarios/README.md). ``scenario`` (default the paper scenario) supplies the starts and
-    targets the fields keep clear of. Returns centres (count, k, 2) (m) with ``.radius`` (m).
+    targets the fields keep clear of, and the generator when ``spec`` is None: pass the scenario
+    you will evaluate on them (``evaluate`` refuses fields drawn for another one). Returns
+    centres (count, k, 2) (m) with ``.radius`` (m).
     """
     sc = scenario if scenario is not None else Scenario.paper()
     centres, radius = _native.random_fields(sc, seed, count, spec)
-    return Fields(centres, radius)
+    own = spec is None
+    return Fields(centres, radius, (sc.field_key(own), own))
 
 
 WeightsLike = Union[np.ndarray, Sequence[Sequence[float]], Mapping[str, Any]]
@@ -216,6 +226,14 @@ def evaluate(
     Ctrl-C stops it within about a second and raises ``KeyboardInterrupt``.
     """
     w, keys, values = _candidates(scenario, weights)
+    drawn = getattr(fields, "drawn_for", None)
+    if drawn is not None and scenario.field_key(drawn[1]) != drawn[0]:
+        what = "starts, targets or [random_field] block" if drawn[1] else "starts or targets"
+        raise ValueError(
+            f"fields: drawn for another scenario (its {what} differ from {scenario.name!r}'s, "
+            "so they are not the fields `swarmfield sweep` flies for it); draw them with "
+            "random_fields(seed, count, scenario=sc) for the scenario you evaluate"
+        )
     if radius is None:
         radius = getattr(fields, "radius", None)
     if radius is None or radius != radius:

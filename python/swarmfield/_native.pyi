@@ -72,6 +72,9 @@ class Scenario:
     @property
     def obstacles(self) -> npt.NDArray[np.float64]:
         """(m, 3): centre x, y, radius (m)."""
+    def field_key(self, own_spec: bool) -> str:
+        """Hash of what random fields drawn for this scenario depend on: its starts and targets
+        and, with ``own_spec``, its ``[random_field]`` generator."""
     @property
     def warnings(self) -> List[str]: ...
     def settings(self) -> Dict[str, Dict[str, Any]]:

@@ -106,6 +106,13 @@ def test_every_bad_scenario_raises_the_cli_line(cli, root):
         assert str(e.value) == expected, path.name
 
 
+def test_a_missing_scenario_file_raises_file_not_found(tmp_path):
+    with pytest.raises(FileNotFoundError, match="nope.toml"):
+        sf.Scenario.from_toml(tmp_path / "nope.toml")
+    with pytest.raises(FileNotFoundError):
+        sf.Scenario.from_toml(str(tmp_path / "nope.toml"))
+
+
 def test_bad_settings_raise_value_error_naming_the_field():
     sc = sf.Scenario.paper()
     with pytest.raises(ValueError, match=r"params\.d0"):
@@ -236,6 +243,23 @@ def test_random_fields_of_a_scenario_without_a_block_equal_the_cli_ones(cli, tmp
     assert np.all((fields[..., 1] > -5.0) & (fields[..., 1] < 13.0))
 
 
+def test_evaluate_refuses_fields_drawn_for_another_scenario(tmp_path):
+    path = tmp_path / "east.toml"
+    path.write_text(EAST_BOUND)
+    east = sf.Scenario.from_toml(path)
+    w = np.array([[2.0, 4.0, 0.5]])
+    with pytest.raises(ValueError, match="drawn for another scenario"):
+        sf.evaluate(east, w, sf.random_fields(4, 2), "cpu")
+    # Its own fields, a slice of them, or a given generator's for the same starts and targets.
+    own = sf.random_fields(4, 2, scenario=east)
+    assert sf.evaluate(east, w, own, "cpu")["outcome"].shape == (1, 2)
+    assert sf.evaluate(east, w, own[:1], "cpu")["outcome"].shape == (1, 1)
+    dense = sf.random_fields(4, 2, "dense", scenario=east)
+    assert sf.evaluate(east.with_params({"sim.t_max": 5.0}), w, dense, "cpu")["steps"].shape == (1, 2)
+    # A plain array is the caller's word.
+    assert sf.evaluate(east, w, np.asarray(sf.random_fields(4, 2)), "cpu")["steps"].shape == (1, 2)
+
+
 def test_evaluate_equals_the_sweep_candidates_csv(cli, tmp_path):
     run_cli(cli, "sweep", "--candidates", 6, "--fields", 4, "--seed", 7, "--backend", "cpu",
             "--include", "2,4", "-q", "--out", tmp_path)
@@ -297,7 +321,7 @@ def test_evaluate_shapes_and_dtypes():
     with pytest.raises(ValueError, match=r"weights\[1\]: controller\.wc"):
         sf.evaluate(sc, np.array([[2.0, 4.0, 0.5], [2.0, 4.0, 0.0]]), fields, "cpu")
     with pytest.raises(ValueError, match="not a numeric scenario setting"):
-        sf.evaluate(sc, {"d0": [1.0]}, fields, "cpu")
+        sf.evaluate(sc, {"nope": [1.0]}, fields, "cpu")
     with pytest.raises(ValueError, match=r"candidate 1: params\.d0"):
         sf.evaluate(sc, {"params.d0": [4.0, -1.0]}, fields, "cpu")
     with pytest.raises(ValueError, match="fields"):

@@ -120,7 +120,7 @@ pub struct SweepArgs {
     #[arg(long, default_value_t = 0.3, value_parser = parse_sigma0)]
     pub sigma0: f64,
     /// Objectives for the Pareto set, e.g. success:max,tf:min,spacing_change:min (names:
-    /// success, collision, timeout, reward, tf, worst_tf, formation_error, spacing_change; the
+    /// success, collision, timeout, reward, tf, worst_tf, formation_error, spacing_change, effort; the
     /// direction defaults to the natural one). Writes pareto.csv (and pareto.svg/.png with
     /// --plot) into --out.
     #[arg(long, value_name = "NAME[:min|max],...")]

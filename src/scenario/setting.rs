@@ -157,6 +157,22 @@ macro_rules! controller_keys {
 }
 crate::model::params::controller_fields!(controller_keys);
 
+/// Levenshtein distance of two short names (for "did you mean").
+pub fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut prev = row[0];
+        row[0] = i + 1;
+        for (j, &cb) in b.iter().enumerate() {
+            let sub = prev + usize::from(ca != cb);
+            prev = row[j + 1];
+            row[j + 1] = sub.min(prev + 1).min(row[j] + 1);
+        }
+    }
+    row[b.len()]
+}
+
 impl SettingKey {
     /// Every settable key, in block order.
     pub fn all() -> Vec<SettingKey> {
@@ -217,17 +233,45 @@ impl SettingKey {
 
     /// Parses `block.key` (a disturbance also as `sensing.position_sigma`); the error lists
     /// what is allowed.
+    ///
+    /// A key's last part alone (`d0`, `loss`) names it when no other key ends the same way.
     pub fn parse(s: &str) -> Result<SettingKey, String> {
-        SettingKey::all()
-            .into_iter()
+        let all = SettingKey::all();
+        if let Some(&k) = all
+            .iter()
             .find(|k| k.name() == s || format!("{}.{}", k.block(), k.field()) == s)
-            .ok_or_else(|| {
-                let names: Vec<String> = SettingKey::all().iter().map(|k| k.name()).collect();
-                format!(
-                    "`{s}` is not a numeric scenario setting; allowed: {}",
-                    names.join(", ")
+        {
+            return Ok(k);
+        }
+        let last = |k: &SettingKey| k.name().rsplit('.').next().unwrap_or_default().to_string();
+        let ending: Vec<SettingKey> = all.iter().copied().filter(|k| last(k) == s).collect();
+        let names = |ks: &[SettingKey]| ks.iter().map(|k| k.name()).collect::<Vec<_>>().join(", ");
+        match ending.len() {
+            1 => return Ok(ending[0]),
+            0 => {}
+            _ => {
+                return Err(format!(
+                    "`{s}` is ambiguous: give one of {}",
+                    names(&ending)
+                ))
+            }
+        }
+        let near = all
+            .iter()
+            .map(|k| {
+                (
+                    edit_distance(s, &k.name()).min(edit_distance(s, &last(k))),
+                    k,
                 )
             })
+            .min_by_key(|&(d, _)| d)
+            .filter(|&(d, _)| d <= 2 + s.len() / 4)
+            .map(|(_, k)| format!(" (did you mean {}?)", k.name()))
+            .unwrap_or_default();
+        Err(format!(
+            "`{s}` is not a numeric scenario setting{near}; allowed: {}",
+            names(&all)
+        ))
     }
 
     /// One of the consensus weights (kept in a candidate's [`Weights`]).
@@ -632,6 +676,31 @@ mod tests {
         assert!(SettingKey::parse("params.nope")
             .unwrap_err()
             .contains("params.d0"));
+    }
+
+    #[test]
+    fn a_unique_last_part_names_its_key_and_a_typo_gets_a_suggestion() {
+        for k in SettingKey::all() {
+            let name = k.name();
+            let last = name.rsplit('.').next().unwrap();
+            let same: Vec<_> = SettingKey::all()
+                .into_iter()
+                .filter(|o| o.name().rsplit('.').next() == Some(last))
+                .collect();
+            if same.len() == 1 {
+                assert_eq!(SettingKey::parse(last), Ok(k), "{last}");
+            } else {
+                assert!(SettingKey::parse(last).unwrap_err().contains("ambiguous"));
+            }
+        }
+        assert_eq!(
+            SettingKey::parse("loss").map(|k| k.name()),
+            Ok("comm.loss".into())
+        );
+        let e = SettingKey::parse("stall_windw").unwrap_err();
+        assert!(e.contains("did you mean controller.stall_window?"), "{e}");
+        let e = SettingKey::parse("zzzzzzzz").unwrap_err();
+        assert!(!e.contains("did you mean") && e.contains("allowed"), "{e}");
     }
 
     #[test]

@@ -2,9 +2,9 @@
 //! else `auto`. `auto` without a usable adapter falls back to the CPU and says so in one line;
 //! `gpu` without one is a usage error (exit 2) that lists what wgpu found.
 
+use super::GpuOptions;
 #[cfg(feature = "gpu")]
 use super::{context::AdapterError, GpuEvaluator};
-use super::GpuOptions;
 use crate::error::{Error, Result};
 
 /// Environment variable giving the default backend.
@@ -71,9 +71,28 @@ pub enum Selected {
     #[cfg(feature = "gpu")]
     Gpu(Box<GpuEvaluator>),
     /// CPU; `fallback` holds the notice when `auto` found no adapter.
-    Cpu {
-        fallback: Option<String>,
-    },
+    Cpu { fallback: Option<String> },
+}
+
+impl Selected {
+    /// The GPU evaluator (stopping between chunks once `cancel` is raised), or `None` for the
+    /// CPU with the fallback notice: the same code whether or not this build has the GPU.
+    pub fn into_gpu(
+        self,
+        cancel: std::sync::Arc<std::sync::atomic::AtomicBool>,
+    ) -> (
+        Option<Box<dyn crate::tune::evaluate::Evaluator + Send>>,
+        Option<String>,
+    ) {
+        match self {
+            #[cfg(feature = "gpu")]
+            Selected::Gpu(g) => (Some(Box::new((*g).with_cancel(cancel))), None),
+            Selected::Cpu { fallback } => {
+                let _ = cancel;
+                (None, fallback)
+            }
+        }
+    }
 }
 
 /// Resolves a choice to a GPU evaluator or "use the CPU". No printing.
