@@ -49,6 +49,8 @@ pub struct MetricsDoc {
     /// [`MetricsDoc::with_oscillation`]) | "collided" | "timeout" | "numeric_fault".
     pub outcome: &'static str,
     pub peak_axis_speed_mps: f64,
+    /// Peak command `max |u_i|` over the UAVs and steps (m/s^2), after the actuator limit.
+    pub peak_control_mps2: f64,
     pub peak_speed_mps: f64,
     /// The controller preset of a `compare` row; absent elsewhere.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -57,6 +59,9 @@ pub struct MetricsDoc {
     #[serde(serialize_with = "finite_or_null")]
     #[schemars(with = "Option<f64>")]
     pub reward: f64,
+    /// Mean over the UAVs of the time each one's command was at `sim.u_max` (s); 0 without a
+    /// limit.
+    pub saturated_time_s: f64,
     pub scenario: String,
     pub stuck_uavs: Vec<usize>,
     pub t_end_s: f64,
@@ -200,9 +205,11 @@ impl MetricsDoc {
             outcome: s.outcome.name(),
             oscillating_uavs: Vec::new(),
             peak_axis_speed_mps: sig(s.peak_axis_speed),
+            peak_control_mps2: sig(s.peak_control),
             peak_speed_mps: sig(s.peak_speed),
             preset: None,
             reward: sig(s.reward(c1, c2)),
+            saturated_time_s: sig(s.saturated_time),
             scenario: sc.name.clone(),
             stuck_uavs: s.stuck.iter().map(|i| i + 1).collect(),
             t_end_s: sig(s.t_end),

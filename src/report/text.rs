@@ -165,6 +165,14 @@ pub fn summary_text(sc: &Scenario, s: &EpisodeSummary, c1: f64, c2: f64) -> Stri
         "formation   error integral {:.3} m s, control effort {:.1} m^2/s^3, peak speed {:.2} m/s (axis {:.2})\n",
         s.formation_error_integral, s.control_effort, s.peak_speed, s.peak_axis_speed
     );
+    o += &format!("control     peak |u| {:.3e} m/s^2", s.peak_control);
+    if s.saturated_time > 0.0 {
+        o += &format!(
+            ", at the actuator limit {:.2} s per UAV",
+            s.saturated_time
+        );
+    }
+    o += "\n";
     let esc: Vec<String> = (0..s.escape_entry.len())
         .filter_map(|i| {
             let first = s.escape_entry[i]?;

@@ -458,6 +458,10 @@ pub(crate) struct Running<T> {
     peak: T,
     /// Diagnostics: peak per-axis speed `max(|v_x|, |v_y|)` (m/s).
     peak_axis: T,
+    /// Diagnostics: peak command `max |u_i|` (m/s^2).
+    peak_u: T,
+    /// Diagnostics: UAV-steps whose command was at the actuator limit.
+    limited: u64,
 }
 
 impl<T: Real> Running<T> {
@@ -470,6 +474,8 @@ impl<T: Real> Running<T> {
             min_dist: T::infinity(),
             peak: T::zero(),
             peak_axis: T::zero(),
+            peak_u: T::zero(),
+            limited: 0,
         }
     }
 }
@@ -727,7 +733,25 @@ fn accumulate_metrics<T: Real>(
     if diagnostics {
         for i in 0..u.len() {
             mode_steps[i][mem[i].mode as usize] += 1;
+            run.peak_u = run.peak_u.max(u[i].norm());
+            if at_limit(p, u[i]) {
+                run.limited += 1;
+            }
         }
+    }
+}
+
+/// Whether the command `u` is at the actuator limit (docs/model.md 1): its norm (within the
+/// scaling's rounding) or a component at u_max.
+#[inline(always)]
+fn at_limit<T: Real>(p: &Params<T>, u: V2<T>) -> bool {
+    if !p.u_limit {
+        return false;
+    }
+    if p.u_clamp_norm {
+        u.norm() >= p.u_max * T::of(1.0 - 1e-6)
+    } else {
+        u.x.abs().max(u.y.abs()) >= p.u_max
     }
 }
 
@@ -802,6 +826,8 @@ pub(crate) fn summarise<T: Real>(
         path_length: s.path[..n].iter().map(|l| l.f64()).collect(),
         peak_speed: run.peak.f64(),
         peak_axis_speed: run.peak_axis.f64(),
+        peak_control: run.peak_u.f64(),
+        saturated_time: run.limited as f64 * dt64 / n.max(1) as f64,
         mode_time: s.mode_steps[..n]
             .iter()
             .map(|m| [m[0] as f64 * dt64, m[1] as f64 * dt64, m[2] as f64 * dt64])

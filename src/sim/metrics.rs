@@ -96,6 +96,11 @@ pub struct EpisodeSummary {
     pub peak_speed: f64,
     /// Max over t, i of max(|vx|, |vy|) (m/s).
     pub peak_axis_speed: f64,
+    /// Diagnostics: peak command `max_k max_i |u_i|` (m/s^2), after the actuator limit.
+    pub peak_control: f64,
+    /// Diagnostics: mean over the UAVs of the time each one's command was at the actuator limit
+    /// (s); 0 without a limit.
+    pub saturated_time: f64,
     /// Time each UAV spent in FREE / APF / ESCAPE (s).
     pub mode_time: Vec<[f64; 3]>,
     /// First time each UAV was within the arrival tolerance (s).

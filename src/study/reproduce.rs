@@ -692,6 +692,8 @@ mod tests {
             path_length: vec![28.0; 4],
             peak_speed: 3.0,
             peak_axis_speed: 3.0,
+            peak_control: 1.0,
+            saturated_time: 0.0,
             mode_time: vec![[0.0; 3]; 4],
             arrival_time: vec![None; 4],
             escape_entry: vec![None; 4],

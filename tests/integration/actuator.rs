@@ -55,6 +55,8 @@ fn every_applied_command_is_within_the_limit_and_the_limit_binds() {
     for sc in [&base, &noisy] {
         let mut free = Peak::default();
         let unlimited = fly::<f64, _>(sc, &mut free);
+        assert_eq!(unlimited.peak_control, free.norm);
+        assert_eq!(unlimited.saturated_time, 0.0);
         let u_max = 0.5 * free.norm;
         for clamp in ["norm", "axis"] {
             let mut peak = Peak::default();
@@ -76,6 +78,13 @@ fn every_applied_command_is_within_the_limit_and_the_limit_binds() {
             assert!(
                 s.control_effort < unlimited.control_effort,
                 "{clamp}: a binding limit lowers the effort"
+            );
+            // The summary reports the peak command and the time at the limit.
+            assert_eq!(s.peak_control, peak.norm, "{clamp}");
+            assert!(
+                s.saturated_time > 0.0 && s.saturated_time <= s.t_end,
+                "{clamp}: {} s at the limit",
+                s.saturated_time
             );
         }
     }
