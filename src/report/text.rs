@@ -167,10 +167,7 @@ pub fn summary_text(sc: &Scenario, s: &EpisodeSummary, c1: f64, c2: f64) -> Stri
     );
     o += &format!("control     peak |u| {:.3e} m/s^2", s.peak_control);
     if s.saturated_time > 0.0 {
-        o += &format!(
-            ", at the actuator limit {:.2} s per UAV",
-            s.saturated_time
-        );
+        o += &format!(", at the actuator limit {:.2} s per UAV", s.saturated_time);
     }
     o += "\n";
     let esc: Vec<String> = (0..s.escape_entry.len())

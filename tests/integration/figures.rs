@@ -937,3 +937,63 @@ fn sweep_and_pareto_figures_take_the_page_flags() {
     assert_eq!(st.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&st.stderr).contains("--dpi"));
 }
+
+#[test]
+fn moving_obstacles_are_drawn_where_they_are_in_each_snapshot_and_frame() {
+    // Obstacle 1 drives north at 1.5 m/s and stops the flight when it hits UAV1.
+    let sc = Scenario::load(&crate::support::scenario_path("moving_crossing.toml")).unwrap();
+    let (s, t) = fly_traced(&sc).expect("flight");
+    assert!(
+        s.t_end > 2.0,
+        "the obstacle has time to move ({} s)",
+        s.t_end
+    );
+    let dir = tempfile::tempdir().unwrap();
+    figures::flight_figures(
+        dir.path(),
+        &Flight::new(&sc, &t, &s),
+        &FigureOptions::default(),
+    )
+    .unwrap();
+    let grey = style::svg_hex(style::OBSTACLE);
+    let els = elements(&read(&dir.path().join("snapshots.svg")));
+    let mut bodies: Vec<(f64, f64)> = circles_with(&els, "fill", &grey)
+        .iter()
+        .map(|e| (e.num("cx"), e.num("cy")))
+        .collect();
+    bodies.sort_by(|a, b| b.1.total_cmp(&a.1));
+    bodies.dedup();
+    // Moving north: one body per snapshot in the start's column (the legend's disc is
+    // elsewhere), each above the one before.
+    let start = bodies[0];
+    bodies.retain(|b| (b.0 - start.0).abs() < 1.5);
+    assert!(bodies.len() >= 3, "one body per snapshot: {bodies:?}");
+    assert!(
+        bodies.windows(2).all(|w| w[1].1 < w[0].1 - 2.0),
+        "{bodies:?}"
+    );
+    // In the GIF the body's pixels move north from frame to frame (the dashed track stays).
+    let (frames, _) = decode_gif(&dir.path().join(figures::ANIMATION));
+    let width = {
+        let d = gif::DecodeOptions::new()
+            .read_info(std::fs::File::open(dir.path().join(figures::ANIMATION)).unwrap())
+            .unwrap();
+        d.width() as usize
+    };
+    let mean_row = |img: &[u8]| {
+        let (mut sum, mut count) = (0.0, 0.0);
+        for (q, px) in img.chunks(4).enumerate() {
+            if px[..3] == [style::OBSTACLE.0, style::OBSTACLE.1, style::OBSTACLE.2] {
+                sum += (q / width) as f64;
+                count += 1.0;
+            }
+        }
+        assert!(count > 0.0, "no obstacle pixel");
+        sum / count
+    };
+    let (first, last) = (mean_row(&frames[0]), mean_row(frames.last().unwrap()));
+    assert!(
+        last < first - 3.0,
+        "obstacle rows: first {first:.1}, last {last:.1}"
+    );
+}

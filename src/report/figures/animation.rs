@@ -202,7 +202,7 @@ where
     let t = f.trace.at(k, 0).t;
     let (plot, leg) = frame(root, &f.title(), &format!("t = {t:.2} s"), LEGEND_W)?;
     let (mut chart, ppm) = map_chart(&plot, f, 16.0, 18.0)?;
-    draw_obstacles(&mut chart, f, ppm, false)?;
+    draw_obstacles(&mut chart, f, ppm, false, &[t])?;
     let tol_px = tolerance_px(f, ppm);
     for (i, u) in f.scenario.uavs.iter().enumerate() {
         chart.draw_series(std::iter::once(Circle::new(

@@ -110,35 +110,55 @@ pub(super) fn obstacle_track(f: &Flight, k: usize) -> Vec<(f64, f64)> {
         .collect()
 }
 
+/// Where obstacle `k` is at time `t` (s): its start for a still one.
+pub(super) fn obstacle_at(f: &Flight, k: usize, t: f64) -> (f64, f64) {
+    let o = &f.scenario.obstacles[k];
+    if o.motion.is_still() {
+        return (o.center[0], o.center[1]);
+    }
+    let m = crate::model::Movement::<f64>::new([&o.motion]);
+    let p = m.position(0, crate::real::V2::of(o.center), t);
+    (p.x, p.y)
+}
+
 /// Obstacles: light field disc of radius d0 with its ring, the body, and (with `names`) a name.
-/// A moving obstacle is drawn where it starts, with its track over the flight dashed and its
-/// body's outline where it is at the end.
+/// With `times` empty (a map of the whole flight) a moving obstacle is drawn where it starts,
+/// with its track over the flight dashed and its body's outline where it is at the end; with
+/// `times` (a frame or snapshots) it is drawn where it is at each of them, on its track.
 pub(super) fn draw_obstacles<DB: DrawingBackend>(
     chart: &mut Chart<'_, DB>,
     f: &Flight,
     px_per_m: f64,
     names: bool,
+    times: &[f64],
 ) -> DrawResult
 where
     DB::ErrorType: 'static,
 {
     let d0 = f.scenario.phys.d0;
     let px = |m: f64| disc_px(m * px_per_m, 2);
-    for o in &f.scenario.obstacles {
-        let c = (o.center[0], o.center[1]);
-        chart.draw_series(std::iter::once(Circle::new(
-            c,
-            px(d0),
-            style::FIELD.mix(0.10).filled(),
-        )))?;
-        chart.draw_series(std::iter::once(Circle::new(
-            c,
-            px(d0),
-            style::FIELD.stroke_width(2),
-        )))?;
+    let places = |k: usize| -> Vec<(f64, f64)> {
+        if times.is_empty() || f.scenario.obstacles[k].motion.is_still() {
+            vec![obstacle_at(f, k, 0.0)]
+        } else {
+            times.iter().map(|&t| obstacle_at(f, k, t)).collect()
+        }
+    };
+    for k in 0..f.scenario.obstacles.len() {
+        for c in places(k) {
+            chart.draw_series(std::iter::once(Circle::new(
+                c,
+                px(d0),
+                style::FIELD.mix(0.10).filled(),
+            )))?;
+            chart.draw_series(std::iter::once(Circle::new(
+                c,
+                px(d0),
+                style::FIELD.stroke_width(2),
+            )))?;
+        }
     }
     for (k, o) in f.scenario.obstacles.iter().enumerate() {
-        let c = (o.center[0], o.center[1]);
         let track = obstacle_track(f, k);
         if let Some(&end) = track.last() {
             chart.draw_series(DashedLineSeries::new(
@@ -147,21 +167,26 @@ where
                 6,
                 style::OBSTACLE.stroke_width(2),
             ))?;
+            if times.is_empty() {
+                chart.draw_series(std::iter::once(Circle::new(
+                    end,
+                    px(o.radius),
+                    style::OBSTACLE.stroke_width(2),
+                )))?;
+            }
+        }
+        let at = places(k);
+        for &c in &at {
             chart.draw_series(std::iter::once(Circle::new(
-                end,
+                c,
                 px(o.radius),
-                style::OBSTACLE.stroke_width(2),
+                style::OBSTACLE.filled(),
             )))?;
         }
-        chart.draw_series(std::iter::once(Circle::new(
-            c,
-            px(o.radius),
-            style::OBSTACLE.filled(),
-        )))?;
         if names {
             let off = px(o.radius) + 6;
             chart.draw_series(std::iter::once(
-                EmptyElement::at(c)
+                EmptyElement::at(at[0])
                     + Text::new(
                         format!("obstacle {}", k + 1),
                         (off, off),

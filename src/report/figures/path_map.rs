@@ -44,7 +44,7 @@ impl StaticFigure for PathMap<'_> {
             LEGEND_W,
         )?;
         let (mut chart, ppm) = map_chart(&plot, f, size::TICK, size::AXIS)?;
-        draw_obstacles(&mut chart, f, ppm, true)?;
+        draw_obstacles(&mut chart, f, ppm, true, &[])?;
         for i in 0..f.scenario.n() {
             curve(
                 &mut chart,

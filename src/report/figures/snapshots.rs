@@ -52,7 +52,8 @@ impl StaticFigure for Snapshots<'_> {
             LEGEND_W,
         )?;
         let (mut chart, ppm) = map_chart(&plot, f, size::TICK, size::AXIS)?;
-        draw_obstacles(&mut chart, f, ppm, true)?;
+        let at: Vec<f64> = self.steps.iter().map(|&k| f.trace.at(k, 0).t).collect();
+        draw_obstacles(&mut chart, f, ppm, true, &at)?;
         let tol_px = tolerance_px(f, ppm);
         for (i, u) in f.scenario.uavs.iter().enumerate() {
             let c = style::uav_color(i);
