@@ -446,12 +446,7 @@ pub fn run(a: SweepArgs) -> Result<()> {
                 .map(|b| b.0)
             }
         };
-        if let Some(b) = written {
-            match swarmfield::study::checks::winner_warnings(&sc, &set, r.stats[b].weights) {
-                Ok(lines) => lines.iter().for_each(|w| note!("warning: {w}")),
-                Err(e) => note!("warning: the winner could not be checked: {e}"),
-            }
-        }
+        check_winner(&sc, &set, &r.stats, written);
     }
     let faults = r.numeric_faults();
     if faults > 0 {
@@ -690,6 +685,18 @@ fn run_search(
             s.rank_score()
         ))?;
     }
+    let written = match &dir {
+        Some(d) => d.chosen.best,
+        None => swarmfield::tune::pareto::choose(
+            &r.stats,
+            objectives.as_deref(),
+            picked.as_ref(),
+            r.best,
+        )
+        .1
+        .map(|b| b.0),
+    };
+    check_winner(sc, set, &r.stats, written);
     rep.line(format_args!(
         "throughput: {} episodes flown in {:.2} s ({:.3e} UAV-steps/s, {})",
         r.episodes_run,
@@ -721,6 +728,22 @@ fn run_search(
         )?;
     }
     rep.finish()
+}
+
+/// The warnings about the candidate best.toml holds (`written`, an index into `stats`), on
+/// stderr.
+fn check_winner(
+    sc: &Scenario,
+    set: &SweepSettings,
+    stats: &[CandidateStats],
+    written: Option<usize>,
+) {
+    if let Some(b) = written {
+        match swarmfield::study::checks::winner_warnings(sc, set, &stats[b]) {
+            Ok(lines) => lines.iter().for_each(|w| note!("warning: {w}")),
+            Err(e) => note!("warning: the winner could not be checked: {e}"),
+        }
+    }
 }
 
 /// `--sigma0`: a step in unit coordinates of the box, in (0, 1].

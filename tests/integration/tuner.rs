@@ -595,3 +595,55 @@ fn best_toml_carries_the_varied_settings_and_run_applies_them() {
     assert_eq!(err.trim().lines().count(), 1, "{err}");
     assert!(err.contains("bad.toml") && err.contains("k_c"), "{err}");
 }
+
+#[test]
+fn a_cmaes_winner_pushed_to_the_box_edge_is_flagged_like_a_random_searchs() {
+    // A wv range far below the optimum: CMA-ES drives its samples into the box's faces, where
+    // they are clamped, so its winner sits on at least one edge.
+    let o = bin()
+        .args([
+            "sweep",
+            "--strategy",
+            "cmaes",
+            "--candidates",
+            "48",
+            "--fields",
+            "4",
+        ])
+        .args([
+            "--seed",
+            "2",
+            "--wv-range",
+            "0.5,0.6",
+            "--backend",
+            "cpu",
+            "-q",
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let (out, err) = (text(&o.stdout), text(&o.stderr));
+    let best = out
+        .lines()
+        .find(|l| l.starts_with("best:"))
+        .expect("a best line");
+    let value = |k: &str| -> f64 {
+        let s = &best[best.find(&format!("{k} = ")).unwrap() + k.len() + 3..];
+        s[..s.find([',', ')']).unwrap()].parse().unwrap()
+    };
+    let mut edges = 0;
+    for (k, lo, hi, flag) in [
+        ("wp", 0.5, 5.0, "--wp-range"),
+        ("wv", 0.5, 0.6, "--wv-range"),
+    ] {
+        let x = value(k);
+        let m = 0.02 * (hi - lo);
+        let at = x <= lo + m || x >= hi - m;
+        let warned = err
+            .lines()
+            .any(|l| l.contains(&format!("controller.{k} = ")) && l.contains(flag));
+        assert_eq!(at, warned, "{k} = {x}: {err}");
+        edges += usize::from(at);
+    }
+    assert!(edges > 0, "the search reached no edge: {best}");
+}
