@@ -5,7 +5,9 @@
 
 use crate::output::{finite_or_null, sig, WeightsDoc};
 use crate::physics::contacts::{Body, Contact, NearMiss};
-use crate::physics::crosscheck::{Agreement, Disagreement, FieldValidation, Validation};
+use crate::physics::crosscheck::{
+    Agreement, Disagreement, DivergenceCause, FieldValidation, Validation,
+};
 use crate::physics::world::PhysicsSettings;
 use crate::scenario::Scenario;
 use crate::sim::{CollisionKind, EpisodeSummary, Outcome};
@@ -259,6 +261,13 @@ pub struct FieldsValidationDoc {
     pub fields: Vec<FieldDoc>,
     /// Largest over all fields (m).
     pub max_position_diff_before_contact_m: f64,
+    /// Largest over all fields and whole flights (m).
+    pub max_position_diff_m: f64,
+    /// Episodes whose two flights ended the same way (the headline: `agreeing` counts the
+    /// collision verdicts only).
+    pub outcomes_agreeing: u64,
+    /// Episodes whose flights parted by more than 1 mm, by what differed first.
+    pub parted: PartedCounts,
     pub physics: PhysicsDoc,
     /// How the co-simulated flights ended, as rates.
     pub rapier_outcomes: OutcomeRates,
@@ -353,10 +362,28 @@ pub struct FieldDoc {
     pub field: u64,
     pub first_contact: Option<ContactDoc>,
     pub max_position_diff_before_contact_m: f64,
+    /// Largest position difference over the whole of both flights (m), contacts included.
+    pub max_position_diff_m: f64,
     pub obstacles: Vec<ObstacleDoc>,
+    /// Where the flights first parted by more than 1 mm (null if never): the time and what
+    /// differed first (`mode_switch`, `contact` or `rounding`).
+    pub parted: Option<PartedDoc>,
     pub rapier_collided: bool,
     pub rapier_outcome: &'static str,
     pub verdicts_agree: bool,
+}
+
+/// Where two flights first parted.
+#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
+pub struct PartedDoc {
+    /// `mode_switch` | `contact` | `rounding`.
+    pub cause: &'static str,
+    /// When the first difference of the cause was (s): the step whose modes differ, the
+    /// contact; null for rounding.
+    pub cause_t_s: Option<f64>,
+    pub t_s: f64,
+    /// The UAV whose mode differed (1-based); null otherwise.
+    pub uav: Option<usize>,
 }
 
 impl From<&FieldValidation> for FieldDoc {
@@ -369,6 +396,21 @@ impl From<&FieldValidation> for FieldDoc {
             field: r.index,
             first_contact: r.first_contact.as_ref().map(ContactDoc::from),
             max_position_diff_before_contact_m: sig(r.max_position_diff_before_contact),
+            max_position_diff_m: sig(r.max_position_diff),
+            parted: r.divergence.map(|d| PartedDoc {
+                cause: d.cause.name(),
+                cause_t_s: match d.cause {
+                    DivergenceCause::ModeSwitch { t, .. } | DivergenceCause::Contact { t } => {
+                        Some(sig(t))
+                    }
+                    DivergenceCause::Rounding => None,
+                },
+                t_s: sig(d.t),
+                uav: match d.cause {
+                    DivergenceCause::ModeSwitch { uav, .. } => Some(uav + 1),
+                    _ => None,
+                },
+            }),
             obstacles: r
                 .obstacles
                 .iter()
@@ -402,6 +444,13 @@ impl FieldsValidationDoc {
             fast_outcomes: OutcomeRates::of(rows.iter().map(|r| r.fast_outcome)),
             fields: rows.iter().map(FieldDoc::from).collect(),
             max_position_diff_before_contact_m: sig(a.max_diff),
+            max_position_diff_m: sig(a.max_diff_whole),
+            outcomes_agreeing: a.outcomes_agreeing,
+            parted: PartedCounts {
+                contact: a.parted[1],
+                mode_switch: a.parted[0],
+                rounding: a.parted[2],
+            },
             physics: PhysicsDoc::new(run.physics, run.sc),
             rapier_outcomes: OutcomeRates::of(rows.iter().map(|r| r.rapier_outcome)),
             requested: run.requested,
@@ -418,6 +467,14 @@ impl FieldsValidationDoc {
             wall_s: sig(run.seconds),
         }
     }
+}
+
+/// Episodes whose flights parted, by what differed first.
+#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
+pub struct PartedCounts {
+    pub contact: u64,
+    pub mode_switch: u64,
+    pub rounding: u64,
 }
 
 /// `contacts.csv`: one row per contact.
@@ -445,7 +502,7 @@ pub fn write_contacts_csv<W: Write>(contacts: &[Contact], mut w: W) -> std::io::
 }
 
 /// Header line of `fields.csv` (no newline).
-pub const FIELDS_CSV_HEADER: &str = "field,fast_outcome,rapier_outcome,fast_collided,rapier_collided,agree,contacts,first_contact_t,first_contact_kind,first_contact_a,first_contact_b,max_position_diff_before_contact_m,disagreement";
+pub const FIELDS_CSV_HEADER: &str = "field,fast_outcome,rapier_outcome,fast_collided,rapier_collided,agree,contacts,first_contact_t,first_contact_kind,first_contact_a,first_contact_b,max_position_diff_before_contact_m,disagreement,outcomes_agree,max_position_diff_m,parted_t,parted_cause";
 
 /// `fields.csv`: one row per field.
 pub fn write_fields_csv<W: Write>(rows: &[FieldValidation], mut w: W) -> std::io::Result<()> {
@@ -469,7 +526,7 @@ pub fn write_field_row<W: Write>(mut w: W, r: &FieldValidation) -> std::io::Resu
     };
     writeln!(
         w,
-        "{},{},{},{},{},{},{},{t},{k},{a},{b},{:.3e},{}",
+        "{},{},{},{},{},{},{},{t},{k},{a},{b},{:.3e},{},{},{:.3e},{},{}",
         r.index,
         r.fast_outcome.name(),
         r.rapier_outcome.name(),
@@ -478,7 +535,13 @@ pub fn write_field_row<W: Write>(mut w: W, r: &FieldValidation) -> std::io::Resu
         r.fast_collided == r.rapier_collided,
         r.contacts,
         r.max_position_diff_before_contact,
-        r.disagreement.as_ref().map(|d| d.kind()).unwrap_or("")
+        r.disagreement.as_ref().map(|d| d.kind()).unwrap_or(""),
+        r.outcomes_agree(),
+        r.max_position_diff,
+        r.divergence
+            .map(|d| format!("{:.4}", d.t))
+            .unwrap_or_default(),
+        r.divergence.map(|d| d.cause.name()).unwrap_or("")
     )
 }
 
@@ -532,6 +595,11 @@ mod tests {
             first_contact: Some(contact),
             contacts: 1,
             max_position_diff_before_contact: 1e-5,
+            max_position_diff: 0.25,
+            divergence: Some(crate::physics::crosscheck::Divergence {
+                t: 3.5,
+                cause: crate::physics::crosscheck::DivergenceCause::Contact { t: 3.4 },
+            }),
             disagreement: Some(Disagreement::Grazing {
                 a: Body::Uav(0),
                 b: Body::Obstacle(2),

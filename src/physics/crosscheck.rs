@@ -82,6 +82,52 @@ impl Disagreement {
     }
 }
 
+/// Where the two flights first parted by more than [`DIVERGED_M`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Divergence {
+    /// Time of the first state that far apart (s).
+    pub t: f64,
+    pub cause: DivergenceCause,
+}
+
+/// What the two flights differed in first, at or before they parted.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum DivergenceCause {
+    /// A UAV's mode (FREE/APF/ESCAPE) switched at another step in the two flights (0-based UAV;
+    /// time of the first step whose modes differ).
+    ModeSwitch { uav: usize, t: f64 },
+    /// A contact (rapier's, or the fast simulator's collision) came first (its time).
+    Contact { t: f64 },
+    /// Neither: the arithmetic alone (f64 against rapier's f32 integration) drifted apart.
+    Rounding,
+}
+
+impl DivergenceCause {
+    pub fn name(&self) -> &'static str {
+        match self {
+            DivergenceCause::ModeSwitch { .. } => "mode_switch",
+            DivergenceCause::Contact { .. } => "contact",
+            DivergenceCause::Rounding => "rounding",
+        }
+    }
+
+    /// One readable phrase.
+    pub fn explain(&self) -> String {
+        match self {
+            DivergenceCause::ModeSwitch { uav, t } => {
+                format!(
+                    "UAV{}'s mode switched at another step (t = {t:.2} s)",
+                    uav + 1
+                )
+            }
+            DivergenceCause::Contact { t } => format!("after a contact at t = {t:.2} s"),
+            DivergenceCause::Rounding => {
+                "by rounding alone (no mode switch or contact first)".into()
+            }
+        }
+    }
+}
+
 /// The result of validating one episode.
 #[derive(Debug, Clone)]
 pub struct Validation {
@@ -98,6 +144,11 @@ pub struct Validation {
     pub max_position_diff_before_contact: f64,
     /// States compared (0 .. compared_steps).
     pub compared_steps: usize,
+    /// Largest position difference (m) over every UAV and every state both flights have
+    /// (contacts included).
+    pub max_position_diff: f64,
+    /// Where the flights first parted by more than [`DIVERGED_M`], if they did.
+    pub divergence: Option<Divergence>,
     pub fast_collided: bool,
     pub rapier_collided: bool,
     pub disagreement: Option<Disagreement>,
@@ -160,12 +211,46 @@ pub fn validate_episode_until(
         limit = limit.min((c.t / dt).round() as usize);
     }
     let mut diff: f64 = 0.0;
-    for k in 0..limit {
+    let mut whole: f64 = 0.0;
+    let mut parted = None;
+    for k in 0..ft.steps().min(ct.steps()) {
+        let mut dk: f64 = 0.0;
         for i in 0..n {
             let (a, b) = (ft.at(k, i).x, ct.at(k, i).x);
-            diff = diff.max(((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt());
+            dk = dk.max(((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt());
+        }
+        if k < limit {
+            diff = diff.max(dk);
+        }
+        whole = whole.max(dk);
+        if parted.is_none() && dk > DIVERGED_M {
+            parted = Some(k);
         }
     }
+    let first_contact_t = co
+        .contacts
+        .first()
+        .map(|c| c.t)
+        .into_iter()
+        .chain(fast.collision.as_ref().map(|c| c.t))
+        .reduce(f64::min);
+    let divergence = parted.map(|kd| {
+        let t = ft.at(kd, 0).t;
+        let switch = (0..=kd).find_map(|k| {
+            (0..n)
+                .find(|&i| ft.at(k, i).mode != ct.at(k, i).mode)
+                .map(|i| (i, ft.at(k, 0).t))
+        });
+        let cause = match (switch, first_contact_t) {
+            (Some((uav, ts)), tc) if tc.is_none_or(|tc| ts <= tc) => {
+                DivergenceCause::ModeSwitch { uav, t: ts }
+            }
+            (_, Some(tc)) if tc <= t + 0.5 * dt => DivergenceCause::Contact { t: tc },
+            (Some((uav, ts)), _) => DivergenceCause::ModeSwitch { uav, t: ts },
+            _ => DivergenceCause::Rounding,
+        };
+        Divergence { t, cause }
+    });
 
     let fast_collided = fast.outcome == Outcome::Collided;
     let rapier_collided = !co.contacts.is_empty();
@@ -181,6 +266,8 @@ pub fn validate_episode_until(
         near_misses: co.near_misses,
         max_position_diff_before_contact: diff,
         compared_steps: limit,
+        max_position_diff: whole,
+        divergence,
         fast_collided,
         rapier_collided,
         disagreement,
@@ -309,7 +396,17 @@ pub struct FieldValidation {
     pub first_contact: Option<Contact>,
     pub contacts: usize,
     pub max_position_diff_before_contact: f64,
+    /// [`Validation::max_position_diff`].
+    pub max_position_diff: f64,
+    pub divergence: Option<Divergence>,
     pub disagreement: Option<Disagreement>,
+}
+
+impl FieldValidation {
+    /// The two flights ended the same way.
+    pub fn outcomes_agree(&self) -> bool {
+        self.fast_outcome == self.rapier_outcome
+    }
 }
 
 /// Fast verdict x rapier verdict counts and the disagreements by kind.
@@ -326,12 +423,28 @@ pub struct Agreement {
     /// Episodes whose verdicts agree although their pre-contact trajectories parted by more than
     /// [`DIVERGED_M`] (a mode switch decided differently by rounding).
     pub diverged_agreeing: u64,
+    /// Episodes whose two flights ended the same way (the headline).
+    pub outcomes_agreeing: u64,
+    /// Episodes whose flights parted by more than [`DIVERGED_M`] at some point, by what came
+    /// first: a mode switch, a contact, rounding alone.
+    pub parted: [u64; 3],
+    /// Largest position difference over all episodes and whole flights (m).
+    pub max_diff_whole: f64,
 }
 
 impl Agreement {
     pub fn of(rows: &[FieldValidation]) -> Self {
         let mut a = Agreement::default();
         for r in rows {
+            a.outcomes_agreeing += u64::from(r.outcomes_agree());
+            a.max_diff_whole = a.max_diff_whole.max(r.max_position_diff);
+            if let Some(d) = &r.divergence {
+                a.parted[match d.cause {
+                    DivergenceCause::ModeSwitch { .. } => 0,
+                    DivergenceCause::Contact { .. } => 1,
+                    DivergenceCause::Rounding => 2,
+                }] += 1;
+            }
             a.table[r.fast_collided as usize][r.rapier_collided as usize] += 1;
             a.max_diff = a.max_diff.max(r.max_position_diff_before_contact);
             if r.disagreement.is_none() && r.max_position_diff_before_contact > DIVERGED_M {
@@ -434,6 +547,8 @@ pub fn validate_fields_each(
                         first_contact: v.contacts.first().cloned(),
                         contacts: v.contacts.len(),
                         max_position_diff_before_contact: v.max_position_diff_before_contact,
+                        max_position_diff: v.max_position_diff,
+                        divergence: v.divergence,
                         disagreement: v.disagreement,
                     })
                 })();
@@ -490,6 +605,8 @@ mod tests {
             first_contact: None,
             contacts: rapier as usize,
             max_position_diff_before_contact: diff,
+            max_position_diff: diff,
+            divergence: None,
             disagreement: d,
         };
         let g = Disagreement::Grazing {

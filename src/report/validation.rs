@@ -91,19 +91,25 @@ pub fn fields_text(run: &FieldsRun<'_>, rows: &[FieldValidation]) -> String {
         "{:<24} {:>16} {:>14}\n",
         "fast sim: no collision", a.table[0][1], a.table[0][0]
     );
-    let pct = if a.episodes() > 0 {
-        100.0 * a.agreeing() as f64 / a.episodes() as f64
-    } else {
-        0.0
+    let pct = |k: u64| {
+        if a.episodes() > 0 {
+            100.0 * k as f64 / a.episodes() as f64
+        } else {
+            0.0
+        }
     };
     o += &format!(
-        "agreement {} / {} ({pct:.1} %); disagreements: grazing {}, marginal {}, diverged {}, unexplained {}\n",
+        "outcomes agree on {} / {} fields ({:.1} %, the same ending: arrived, collided, timeout or trapped); collision verdicts agree on {} / {} ({:.1} %)\n",
+        a.outcomes_agreeing,
+        a.episodes(),
+        pct(a.outcomes_agreeing),
         a.agreeing(),
         a.episodes(),
-        a.grazing,
-        a.marginal,
-        a.diverged,
-        a.unexplained
+        pct(a.agreeing()),
+    );
+    o += &format!(
+        "collision-verdict disagreements: grazing {}, marginal {}, diverged {}, unexplained {}\n",
+        a.grazing, a.marginal, a.diverged, a.unexplained
     );
     let rates = |r: &OutcomeRates| {
         format!(
@@ -125,9 +131,31 @@ pub fn fields_text(run: &FieldsRun<'_>, rows: &[FieldValidation]) -> String {
         rates(&OutcomeRates::of(rows.iter().map(|r| r.rapier_outcome)))
     );
     o += &format!(
-        "largest position difference between the simulators before any contact: {:.2e} m\n",
-        a.max_diff
+        "largest position difference between the simulators before any contact: {:.2e} m; over the whole flights: {:.2e} m\n",
+        a.max_diff, a.max_diff_whole
     );
+    let parted: u64 = a.parted.iter().sum();
+    if parted > 0 {
+        o += &format!(
+            "the flights parted by more than {} mm on {parted} field(s); what differed first: a mode switch at another step {}, a contact {}, rounding alone {} (docs/physics.md)\n",
+            DIVERGED_M * 1e3,
+            a.parted[0],
+            a.parted[1],
+            a.parted[2]
+        );
+    }
+    for r in rows.iter().filter(|r| !r.outcomes_agree()) {
+        o += &format!(
+            "  field {}: fast sim {}, rapier {}; parted by up to {:.2} m{}\n",
+            r.index,
+            r.fast_outcome.name(),
+            r.rapier_outcome.name(),
+            r.max_position_diff,
+            r.divergence
+                .map(|d| format!(", first at t = {:.2} s, {}", d.t, d.cause.explain()))
+                .unwrap_or_default()
+        );
+    }
     if a.diverged_agreeing > 0 {
         // Two f64/f32 flights of a chaotic closed loop part when a mode switch is decided one
         // step apart; the verdict can still agree, and the count says how often that happened.

@@ -264,3 +264,57 @@ fn random_field_rows_reach_fields_csv_as_they_finish_so_a_killed_run_keeps_them(
         }
     }
 }
+
+#[test]
+fn the_headline_is_the_outcome_agreement_and_every_parted_flight_is_explained() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = bin()
+        .arg("validate")
+        .arg(scenario_path("octet_ring.toml"))
+        .args(["--random-fields", "12", "-q", "--out"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = String::from_utf8_lossy(&o.stdout).into_owned();
+    let csv = std::fs::read_to_string(dir.path().join("fields.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let rows: Vec<Vec<&str>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    assert_eq!(rows.len(), 12);
+    let same_end = rows
+        .iter()
+        .filter(|r| r[col("fast_outcome")] == r[col("rapier_outcome")])
+        .count();
+    assert!(rows.iter().all(|r| (r[col("outcomes_agree")] == "true")
+        == (r[col("fast_outcome")] == r[col("rapier_outcome")])));
+    assert!(
+        out.contains(&format!("outcomes agree on {same_end} / 12 fields")),
+        "{out}"
+    );
+    let doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("validation.json")).unwrap())
+            .unwrap();
+    assert_eq!(doc["outcomes_agreeing"], same_end);
+    // Every flight that parted by more than 1 mm has a time and a cause, and the counts add up.
+    let parted = rows
+        .iter()
+        .filter(|r| !r[col("parted_t")].is_empty())
+        .count();
+    let counts = &doc["parted"];
+    let total: u64 = ["mode_switch", "contact", "rounding"]
+        .iter()
+        .map(|k| counts[k].as_u64().unwrap())
+        .sum();
+    assert_eq!(total as usize, parted);
+    for (r, f) in rows.iter().zip(doc["fields"].as_array().unwrap()) {
+        let diff: f64 = r[col("max_position_diff_m")].parse().unwrap();
+        assert_eq!(r[col("parted_t")].is_empty(), diff <= 1e-3, "{r:?}");
+        assert_eq!(f["parted"].is_null(), r[col("parted_t")].is_empty());
+    }
+    assert!(parted > 0, "octet_ring's flights part on some field: {out}");
+}
