@@ -16,7 +16,7 @@ pub struct ScenarioArgs {
     pub scenario: Option<PathBuf>,
     /// Controller preset; replaces the file's preset and its explicit repulsion / escape /
     /// inter-UAV / weight settings.
-    #[arg(long, value_enum)]
+    #[arg(long, value_parser = PresetParser)]
     pub controller: Option<Preset>,
     /// Weights file (e.g. a sweep's best.toml: [controller] wp, wv, wc) overriding the weights.
     #[arg(long, value_name = "FILE")]
@@ -112,5 +112,67 @@ impl RewardArgs {
             }
         }
         Ok(())
+    }
+}
+
+/// `--controller`: a preset name; a wrong one is answered with the nearest names (the ones it
+/// begins, else the closest by edit distance), not clap's nearest spelling alone.
+#[derive(Clone, Copy, Debug)]
+pub struct PresetParser;
+
+impl clap::builder::TypedValueParser for PresetParser {
+    type Value = Preset;
+
+    fn parse_ref(
+        &self,
+        cmd: &clap::Command,
+        arg: Option<&clap::Arg>,
+        value: &std::ffi::OsStr,
+    ) -> std::result::Result<Preset, clap::Error> {
+        let s = value.to_string_lossy();
+        if let Some(p) = Preset::ALL.iter().copied().find(|p| p.name() == s) {
+            return Ok(p);
+        }
+        let names: Vec<&str> = Preset::ALL.iter().map(|p| p.name()).collect();
+        let mut near: Vec<&str> = names
+            .iter()
+            .copied()
+            .filter(|n| n.starts_with(&*s))
+            .collect();
+        if near.is_empty() {
+            let best = names
+                .iter()
+                .map(|n| swarmfield::scenario::setting::edit_distance(&s, n))
+                .min()
+                .unwrap_or(0);
+            near = names
+                .iter()
+                .copied()
+                .filter(|n| swarmfield::scenario::setting::edit_distance(&s, n) == best)
+                .collect();
+        }
+        let flag = arg
+            .map(|a| format!("--{}", a.get_long().unwrap_or("controller")))
+            .unwrap_or_else(|| "--controller".into());
+        let mut e = clap::Error::raw(
+            clap::error::ErrorKind::InvalidValue,
+            format!(
+                "invalid value '{s}' for '{flag}': not a controller preset; did you mean {}? (allowed: {})\n",
+                near.join(" or "),
+                names.join(", ")
+            ),
+        );
+        e = e.with_cmd(cmd);
+        Err(e)
+    }
+
+    fn possible_values(
+        &self,
+    ) -> Option<Box<dyn Iterator<Item = clap::builder::PossibleValue> + '_>> {
+        Some(Box::new(
+            Preset::ALL
+                .iter()
+                .map(|p| clap::builder::PossibleValue::new(p.name())),
+        ))
     }
 }

@@ -23,7 +23,7 @@ pub struct RobustnessArgs {
     pub scenario: Option<PathBuf>,
     /// A controller preset to study; repeatable (one curve each). Without --controller and
     /// --weights: the scenario's own controller.
-    #[arg(long = "controller", value_enum, value_name = "PRESET")]
+    #[arg(long = "controller", value_parser = super::common::PresetParser, value_name = "PRESET")]
     pub controllers: Vec<Preset>,
     /// Also study the scenario's controller with these weights (e.g. a sweep's best.toml).
     #[arg(long, value_name = "FILE")]

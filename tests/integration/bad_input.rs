@@ -88,6 +88,25 @@ fn unknown_preset_flag_and_missing_file_exit_2() {
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
+    // A prefix of presets is answered with those presets, a typo with the nearest one.
+    for (given, want) in [
+        (
+            "iapf",
+            "iapf-nonoptimal or iapf-optimal or iapf-optimal-no-interuav",
+        ),
+        ("iapf-optimall", "did you mean iapf-optimal?"),
+    ] {
+        for cmd in ["run", "robustness"] {
+            let out = Command::new(bin)
+                .args([cmd, "--controller", given])
+                .output()
+                .unwrap();
+            let err = String::from_utf8_lossy(&out.stderr);
+            assert_eq!(out.status.code(), Some(2), "{err}");
+            assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+            assert!(err.contains(want), "{cmd} --controller {given}: {err}");
+        }
+    }
     let out = Command::new(bin)
         .args(["run", "/nonexistent/scenario.toml"])
         .output()
