@@ -247,6 +247,11 @@ def evaluate(
     out, _backend, note = _native.evaluate(
         scenario, w, f, float(radius), backend, c1, c2, adapter, threads, keys, values
     )
-    if note:
+    if note and note not in _NOTED:
+        # The adapters are probed once per process (the evaluator is kept); so is the notice.
+        _NOTED.add(note)
         warnings.warn(note, RuntimeWarning, stacklevel=2)
     return out
+
+
+_NOTED: set = set()

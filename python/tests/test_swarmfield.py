@@ -417,3 +417,24 @@ def test_no_reference_leak_across_ten_thousand_calls():
     # One leaked array, dict or exception per call would keep >= 1 MB over 10k calls.
     assert traced < 256 << 10, f"{traced} bytes of Python objects kept over 10k calls"
     assert grown < 16 << 20, f"RSS grew by {grown / 2**20:.1f} MiB over 10k calls"
+
+
+def test_auto_probes_and_warns_once_per_process():
+    import time
+    import warnings as w
+
+    sc = sf.Scenario.paper()
+    fields = sf.random_fields(1, 2)
+    one = np.array([[2.0, 4.0, 0.5]])
+    with w.catch_warnings(record=True) as caught:
+        w.simplefilter("always")
+        sf.evaluate(sc, one, fields)  # the first call may probe the adapters
+        start = time.perf_counter()
+        for _ in range(3):
+            sf.evaluate(sc, one, fields)
+        later = (time.perf_counter() - start) / 3
+    notes = [c for c in caught if issubclass(c.category, RuntimeWarning)]
+    assert len(notes) <= 1, [str(c.message) for c in notes]
+    # No probe after the first call: a later call is the flight alone (well under the 0.6 s a
+    # probe takes).
+    assert later < 0.3, later
