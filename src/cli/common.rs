@@ -140,25 +140,24 @@ impl clap::builder::TypedValueParser for PresetParser {
             .filter(|n| n.starts_with(&*s))
             .collect();
         if near.is_empty() {
-            let best = names
-                .iter()
-                .map(|n| swarmfield::scenario::setting::edit_distance(&s, n))
-                .min()
-                .unwrap_or(0);
-            near = names
-                .iter()
-                .copied()
-                .filter(|n| swarmfield::scenario::setting::edit_distance(&s, n) == best)
-                .collect();
+            let dist = |n: &str| swarmfield::scenario::setting::edit_distance(&s, n);
+            let best = names.iter().map(|n| dist(n)).min().unwrap_or(0);
+            if best <= 2 + s.len() / 4 {
+                near = names.iter().copied().filter(|n| dist(n) == best).collect();
+            }
         }
+        let hint = if near.is_empty() {
+            String::new()
+        } else {
+            format!("; did you mean {}?", near.join(" or "))
+        };
         let flag = arg
             .map(|a| format!("--{}", a.get_long().unwrap_or("controller")))
             .unwrap_or_else(|| "--controller".into());
         let mut e = clap::Error::raw(
             clap::error::ErrorKind::InvalidValue,
             format!(
-                "invalid value '{s}' for '{flag}': not a controller preset; did you mean {}? (allowed: {})\n",
-                near.join(" or "),
+                "invalid value '{s}' for '{flag}': not a controller preset{hint} [possible values: {}]\n",
                 names.join(", ")
             ),
         );

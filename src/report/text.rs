@@ -67,8 +67,28 @@ pub fn compare_table(sc: &Scenario, rows: &[CompareRow], c1: f64, c2: f64) -> St
         sc.name,
         size(sc)
     );
+    let outcome = |r: &CompareRow| {
+        if r.oscillating.is_empty() {
+            r.summary.outcome_label()
+        } else {
+            "oscillating".into()
+        }
+    };
+    // Columns as wide as their longest entry, so long labels (tuned weights) stay aligned.
+    let wc = rows
+        .iter()
+        .map(|r| r.scenario.controller_label().len())
+        .chain([26])
+        .max()
+        .unwrap_or(26);
+    let wo = rows
+        .iter()
+        .map(|r| outcome(r).len())
+        .chain([28])
+        .max()
+        .unwrap_or(28);
     o += &format!(
-        "{:<26} {:<28} {:>7} {:>7} {:>7} {:>7} {:>8} {:>9}  escape\n",
+        "{:<wc$} {:<wo$} {:>7} {:>7} {:>7} {:>7} {:>8} {:>9}  escape\n",
         "controller", "outcome", "t [s]", "max d", "min d", "max chg", "min clr", "Reward"
     );
     for r in rows {
@@ -80,13 +100,9 @@ pub fn compare_table(sc: &Scenario, rows: &[CompareRow], c1: f64, c2: f64) -> St
             .collect::<Vec<_>>()
             .join(",");
         o += &format!(
-            "{:<26} {:<28} {:>7} {:>7.2} {:>7.2} {:>7.2} {:>8} {:>9}  {}\n",
+            "{:<wc$} {:<wo$} {:>7} {:>7.2} {:>7.2} {:>7.2} {:>8} {:>9}  {}\n",
             r.scenario.controller_label(),
-            if r.oscillating.is_empty() {
-                s.outcome_label()
-            } else {
-                "oscillating".into()
-            },
+            outcome(r),
             fmt_t(Some(s.t_end)),
             s.max_spacing,
             s.min_spacing,
@@ -101,6 +117,24 @@ pub fn compare_table(sc: &Scenario, rows: &[CompareRow], c1: f64, c2: f64) -> St
         );
     }
     o += "(t = mission time when arrived, else the time the run ended; d = UAV spacing in m; min clr = smallest gap between a UAV body and an obstacle surface in m)\n";
+    // Settings a row flies at other values than the scenario (a weights file's extra keys).
+    for r in rows {
+        let changed: Vec<String> = crate::scenario::SettingKey::all()
+            .into_iter()
+            .filter(|k| !k.weight())
+            .filter_map(|k| {
+                let (a, b) = (sc.get(k), r.scenario.get(k));
+                (a.to_bits() != b.to_bits()).then(|| format!("{k} = {b} (scenario: {a})"))
+            })
+            .collect();
+        if !changed.is_empty() {
+            o += &format!(
+                "{}: {}\n",
+                r.scenario.controller_label(),
+                changed.join(", ")
+            );
+        }
+    }
     o
 }
 

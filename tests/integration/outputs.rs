@@ -282,6 +282,23 @@ fn completions_and_man_page_are_generated() {
     let dir = tempfile::tempdir().unwrap();
     run_ok(&["man", "--out", dir.path().to_str().unwrap()]);
     assert!(dir.path().join("swarmfield-sweep.1").is_file());
+    // Every page says what the exit codes mean and shows command lines that run.
+    for e in std::fs::read_dir(dir.path()).unwrap() {
+        let p = e.unwrap().path();
+        let page = std::fs::read_to_string(&p).unwrap();
+        let name = p.display().to_string();
+        assert!(
+            page.contains(".SH \"EXIT STATUS\"") && page.contains("130"),
+            "{name}"
+        );
+        assert!(page.contains(".SH EXAMPLES\n.TP\n"), "{name}");
+        assert!(page.contains(".B swarmfield"), "{name}");
+    }
+    let sweep = std::fs::read_to_string(dir.path().join("swarmfield-sweep.1")).unwrap();
+    assert!(
+        sweep.contains("\\-\\-resume"),
+        "the sweep page shows --resume"
+    );
 }
 
 /// A 6-UAV hexagon of circumradius `r` (m) flying 30 m east past two obstacles 6 m apart.
@@ -361,4 +378,33 @@ fn random_fields_follow_an_east_bound_mission() {
 fn super_toml_of(sc: &swarmfield::Scenario) -> String {
     let text = swarmfield::scenario::resolved::resolved_toml(sc);
     text[..text.find("[random_field]").unwrap()].to_string()
+}
+
+#[test]
+fn compare_with_a_tuned_file_keeps_the_table_aligned_and_names_its_other_settings() {
+    let dir = tempfile::tempdir().unwrap();
+    let w = dir.path().join("best.toml");
+    std::fs::write(
+        &w,
+        "[controller]\nwp = 4.964489488505743\nwv = 0.5859883975981919\nwc = 0.5\n\n[params]\nd0 = 5.25\n",
+    )
+    .unwrap();
+    let out = text(&run_ok(&["compare", "--weights", w.to_str().unwrap()]).stdout);
+    let lines: Vec<&str> = out.lines().collect();
+    let head = lines
+        .iter()
+        .position(|l| l.starts_with("controller"))
+        .unwrap();
+    let col = lines[head].find("outcome").unwrap();
+    let rows: Vec<&&str> = lines[head + 1..]
+        .iter()
+        .take_while(|l| !l.starts_with('('))
+        .collect();
+    assert!(rows.len() >= 6, "{out}");
+    for r in &rows {
+        // Every row's outcome starts under the header's, after a space.
+        assert_eq!(&r[col - 1..col], " ", "{out}");
+        assert_ne!(&r[col..col + 1], " ", "{out}");
+    }
+    assert!(out.contains("params.d0 = 5.25 (scenario: 5)"), "{out}");
 }
