@@ -765,11 +765,7 @@ fn limit_command(u: vec2<f32>) -> vec2<f32> {
         return u;
     }
     if has(FLAG_U_CLAMP_NORM) {
-        let s = norm(u);
-        if s > params.u_max {
-            return u * (params.u_max / s);
-        }
-        return u;
+        return cap_norm(u, params.u_max);
     }
     return vec2<f32>(limit_axis(u.x), limit_axis(u.y));
 }
@@ -1049,12 +1045,16 @@ fn escape_control(i: u32, xi: vec2<f32>, goal: vec2<f32>, phi: vec2<f32>, bar: B
 
 // -g_v / (2 wc^2) (m/s^2), its norm capped at a_cap.
 fn avoidance_acceleration(gv: vec2<f32>) -> vec2<f32> {
-    let esc = -(gv * cand.inv_2wc2);
-    let ne = norm(esc);
-    if ne > params.a_cap {
-        return esc * (params.a_cap / ne);
+    return cap_norm(-(gv * cand.inv_2wc2), params.a_cap);
+}
+
+// law.rs: cap_norm (v scaled down to norm m where its norm exceeds it).
+fn cap_norm(v: vec2<f32>, m: f32) -> vec2<f32> {
+    let s = norm(v);
+    if s > m {
+        return v * (m / s);
     }
-    return esc;
+    return v;
 }
 
 // sigma kappa_t |grad| / (2 wc^2) perp(away) (m/s^2), magnitude capped at a_cap.
@@ -1066,11 +1066,7 @@ fn tie_break(grad: vec2<f32>, away: vec2<f32>, sigma: f32) -> vec2<f32> {
 // law.rs: saturate
 fn saturate(v: vec2<f32>) -> vec2<f32> {
     if has(FLAG_CLAMP_NORM) {
-        let s = norm(v);
-        if s > params.vmax {
-            return v * (params.vmax / s);
-        }
-        return v;
+        return cap_norm(v, params.vmax);
     }
     return vec2<f32>(min(max(v.x, -params.vmax), params.vmax), min(max(v.y, -params.vmax), params.vmax));
 }

@@ -324,12 +324,7 @@ impl PyScenario {
         if own_spec {
             text.push_str(&format!("|{:?}", sc.field_spec()));
         }
-        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-        for b in text.bytes() {
-            h ^= b as u64;
-            h = h.wrapping_mul(0x0000_0100_0000_01b3);
-        }
-        format!("{h:016x}")
+        swarmfield::tune::settings::text_hash(&text)
     }
 
     /// The loader's warnings (e.g. a duplicate obstacle dropped).

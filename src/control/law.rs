@@ -762,13 +762,19 @@ fn escape_control<T: Lane, D: Distances<T>>(
 /// capped at `a_cap`.
 #[inline(always)]
 fn avoidance_acceleration<T: Lane>(p: &Params<T>, gv: V2<T>) -> V2<T> {
-    let esc = -(gv.scale(p.inv_2wc2));
-    let ne = esc.norm();
-    let over = ne.greater(p.a_cap);
+    cap_norm(-(gv.scale(p.inv_2wc2)), p.a_cap)
+}
+
+/// `v` scaled down to norm `max` where its norm exceeds it (lanes at or below unchanged; a NaN
+/// norm leaves `v` as it is, an infinite one makes it NaN).
+#[inline(always)]
+fn cap_norm<T: Lane>(v: V2<T>, max: T) -> V2<T> {
+    let s = v.norm();
+    let over = s.greater(max);
     if over.any() {
-        V2::select(over, esc.scale(p.a_cap / ne), esc)
+        V2::select(over, v.scale(max / s), v)
     } else {
-        esc
+        v
     }
 }
 
@@ -800,13 +806,7 @@ pub fn limit_command<T: Lane>(p: &Params<T>, u: V2<T>) -> V2<T> {
         return u;
     }
     if p.u_clamp_norm {
-        let s = u.norm();
-        let over = s.greater(p.u_max);
-        if over.any() {
-            V2::select(over, u.scale(p.u_max / s), u)
-        } else {
-            u
-        }
+        cap_norm(u, p.u_max)
     } else {
         V2::new(limit_axis(p, u.x), limit_axis(p, u.y))
     }
@@ -824,13 +824,7 @@ fn limit_axis<T: Lane>(p: &Params<T>, c: T) -> T {
 #[inline(always)]
 pub fn saturate<T: Lane>(p: &Params<T>, v: V2<T>) -> V2<T> {
     if p.clamp_norm {
-        let s = v.norm();
-        let over = s.greater(p.vmax);
-        if over.any() {
-            V2::select(over, v.scale(p.vmax / s), v)
-        } else {
-            v
-        }
+        cap_norm(v, p.vmax)
     } else {
         V2::new(v.x.max(-p.vmax).min(p.vmax), v.y.max(-p.vmax).min(p.vmax))
     }

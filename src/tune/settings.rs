@@ -31,6 +31,12 @@ pub fn scenario_hash(sc: &Scenario) -> String {
     if !sc.disturbance.is_off() {
         text.push_str(&format!("|{:?}", sc.disturbance));
     }
+    text_hash(&text)
+}
+
+/// The 64-bit FNV-1a hash of `text` as 16 hex digits (the scenario hash and the Python
+/// package's field key).
+pub fn text_hash(text: &str) -> String {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
     for b in text.bytes() {
         h ^= b as u64;
