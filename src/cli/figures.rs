@@ -2,7 +2,10 @@
 //! `merge`, `reproduce`) and the flight figures' own ([`FigureArgs`]: `run --plot`, `validate --plot`).
 
 use clap::Args;
-use swarmfield::report::figures::{FigureOptions, Page, SnapshotTime, Snapshots, MAX_SNAPSHOTS};
+use swarmfield::report::figures::{
+    Axis, AxisOption, FigureOptions, LegendPlace, Page, SnapshotTime, Snapshots, AXIS_FIGURES,
+    MAX_SNAPSHOTS,
+};
 
 #[derive(Args, Debug, Clone)]
 pub struct FigureArgs {
@@ -35,6 +38,23 @@ pub struct PageArgs {
     /// Also write every static figure as PDF (vector, text embedded) beside its SVG and PNG.
     #[arg(long)]
     pub pdf: bool,
+    /// Leave out the title and subtitle lines (a journal puts them in the caption).
+    #[arg(long)]
+    pub no_title: bool,
+    /// Where legends go: `auto` (right of the plot or below it, whichever leaves the plot
+    /// larger), `right`, `below` or `none`.
+    #[arg(long, value_name = "PLACE", default_value = "auto", value_parser = parse_legend)]
+    pub legend: LegendPlace,
+    /// Axis range of one figure, FIGURE:AXIS=LO,HI (e.g. `path_map:y=-5,5`, `spacing:x=0,20`);
+    /// repeat for more. FIGURE is a file stem (path_map, snapshots, velocity, spacing,
+    /// sweep_scatter, pareto, robustness), AXIS x or y.
+    #[arg(long = "limits", value_name = "FIG:AXIS=LO,HI", value_parser = parse_limits)]
+    pub limits: Vec<AxisOption>,
+    /// Log or linear scale of one figure's axis, FIGURE:AXIS[=on|off] (e.g. `pareto:x`,
+    /// `sweep_scatter:y=off`); the Pareto figure's axes are logarithmic where the values span two
+    /// decades, and no map axis can be.
+    #[arg(long = "log", value_name = "FIG:AXIS[=on|off]", value_parser = parse_log)]
+    pub log: Vec<AxisOption>,
 }
 
 impl PageArgs {
@@ -45,9 +65,13 @@ impl PageArgs {
             font_pt: self.font_pt,
             dpi: self.dpi,
             pdf: self.pdf,
+            title: !self.no_title,
+            legend: self.legend,
+            axes: self.limits.iter().chain(&self.log).cloned().collect(),
         };
-        page.check()
-            .map_err(|e| swarmfield::error::Error::Usage(format!("--size/--font-pt/--dpi: {e}")))?;
+        page.check().map_err(|e| {
+            swarmfield::error::Error::Usage(format!("--size/--font-pt/--dpi/--limits/--log: {e}"))
+        })?;
         Ok(page)
     }
 }
@@ -79,6 +103,83 @@ fn parse_font_pt(s: &str) -> Result<f64, String> {
 /// `--dpi`: 30 to 1200 pixels per inch (as [`Page::check`]).
 fn parse_dpi(s: &str) -> Result<f64, String> {
     in_range(s, 30.0, 1200.0, "pixels per inch")
+}
+
+/// `--legend`: one of [`LegendPlace::NAMES`].
+fn parse_legend(s: &str) -> Result<LegendPlace, String> {
+    LegendPlace::parse(s.trim()).ok_or_else(|| {
+        format!(
+            "`{s}` is not a legend place; allowed: {}",
+            LegendPlace::NAMES.join(", ")
+        )
+    })
+}
+
+/// `FIGURE:AXIS` of `--limits` and `--log`: a figure that takes axis options and `x` or `y`.
+fn parse_figure_axis(s: &str, flag: &str) -> Result<(String, Axis), String> {
+    let names: Vec<&str> = AXIS_FIGURES.iter().map(|f| f.0).collect();
+    let (fig, axis) = s.trim().split_once(':').ok_or_else(|| {
+        format!(
+            "`{s}`: {flag} takes FIGURE:AXIS, e.g. pareto:x; figures: {}",
+            names.join(", ")
+        )
+    })?;
+    if !names.contains(&fig) {
+        return Err(format!(
+            "`{fig}` is not a figure with axes; allowed: {}",
+            names.join(", ")
+        ));
+    }
+    let axis = match axis.trim() {
+        "x" => Axis::X,
+        "y" => Axis::Y,
+        a => return Err(format!("axis `{a}`: allowed x or y")),
+    };
+    Ok((fig.to_string(), axis))
+}
+
+/// `--limits FIGURE:AXIS=LO,HI`.
+fn parse_limits(s: &str) -> Result<AxisOption, String> {
+    let bad = || format!("`{s}`: allowed FIGURE:AXIS=LO,HI with LO < HI, e.g. path_map:y=-5,5");
+    let (fa, r) = s.split_once('=').ok_or_else(bad)?;
+    let (figure, axis) = parse_figure_axis(fa, "--limits")?;
+    let (lo, hi) = r.split_once(',').ok_or_else(bad)?;
+    let (lo, hi): (f64, f64) = (
+        lo.trim().parse().map_err(|_| bad())?,
+        hi.trim().parse().map_err(|_| bad())?,
+    );
+    if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+        return Err(bad());
+    }
+    Ok(AxisOption {
+        figure,
+        axis,
+        range: Some([lo, hi]),
+        log: None,
+    })
+}
+
+/// `--log FIGURE:AXIS[=on|off]`.
+fn parse_log(s: &str) -> Result<AxisOption, String> {
+    let (fa, v) = s.split_once('=').unwrap_or((s, "on"));
+    let (figure, axis) = parse_figure_axis(fa, "--log")?;
+    let on = match v.trim() {
+        "on" => true,
+        "off" => false,
+        v => return Err(format!("`{v}` in `{s}`: allowed on or off")),
+    };
+    let o = AxisOption {
+        figure,
+        axis,
+        range: None,
+        log: Some(on),
+    };
+    Page {
+        axes: vec![o.clone()],
+        ..Page::default()
+    }
+    .check()?;
+    Ok(o)
 }
 
 /// `--size W,H` in inches.

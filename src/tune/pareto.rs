@@ -63,6 +63,37 @@ impl Stat {
         STATS.iter().find(|e| e.1 == self).expect("listed").0
     }
 
+    /// The quantity's short name and unit, for axes ("" for a rate or a Reward); the mean over
+    /// the candidate's episodes, as [`Stat::of`].
+    pub fn quantity(self) -> (&'static str, &'static str) {
+        match self {
+            Stat::Success => ("success rate", ""),
+            Stat::Collision => ("collision rate", ""),
+            Stat::Timeout => ("timeout rate", ""),
+            Stat::Reward => ("Reward (successes)", ""),
+            Stat::Tf => ("mission time t_f", "s"),
+            Stat::WorstTf => ("worst t_f", "s"),
+            Stat::FormationError => ("formation error", "m"),
+            Stat::SpacingChange => ("max spacing change", "m"),
+            Stat::Effort => ("control effort", "m²/s³"),
+        }
+    }
+
+    /// A short symbol for the quantity, for narrow axes.
+    pub fn symbol(self) -> &'static str {
+        match self {
+            Stat::Success => "success",
+            Stat::Collision => "collisions",
+            Stat::Timeout => "timeouts",
+            Stat::Reward => "Reward",
+            Stat::Tf => "t_f",
+            Stat::WorstTf => "max t_f",
+            Stat::FormationError => "e_f",
+            Stat::SpacingChange => "Δd",
+            Stat::Effort => "effort",
+        }
+    }
+
     /// The value for `s` (NaN when undefined).
     pub fn of(self, s: &CandidateStats) -> f64 {
         match self {

@@ -622,7 +622,7 @@ fn a_sweep_failing_somewhere_everywhere_still_has_a_colour_bar() {
             &Page::default(),
         )
         .unwrap();
-        read(&dir.path().join("sweep_scatter.svg")).contains("(best)")
+        read(&dir.path().join("sweep_scatter.svg")).contains("top: best")
     };
     assert!(bar(ScatterColour::SuccessReward));
     assert!(bar(ScatterColour::SuccessRate));
@@ -857,6 +857,7 @@ fn a_column_wide_page_writes_a_pdf_and_a_png_at_the_asked_resolution() {
         font_pt: 8.0,
         dpi: Some(150.0),
         pdf: true,
+        ..Page::default()
     };
     let files = figures::path_map(dir.path(), &Flight::new(&sc, &t, &s), &page).unwrap();
     assert_eq!(files.len(), 3, "SVG, PNG and PDF");
@@ -963,9 +964,13 @@ fn moving_obstacles_are_drawn_where_they_are_in_each_snapshot_and_frame() {
         .collect();
     bodies.sort_by(|a, b| b.1.total_cmp(&a.1));
     bodies.dedup();
-    // Moving north: one body per snapshot in the start's column (the legend's disc is
-    // elsewhere), each above the one before.
-    let start = bodies[0];
+    // Moving north: one body per snapshot in one column (the legend's disc is elsewhere), each
+    // above the one before.
+    let column = |x: f64| bodies.iter().filter(|b| (b.0 - x).abs() < 1.5).count();
+    let start = *bodies
+        .iter()
+        .max_by_key(|b| column(b.0))
+        .expect("obstacle bodies");
     bodies.retain(|b| (b.0 - start.0).abs() < 1.5);
     assert!(bodies.len() >= 3, "one body per snapshot: {bodies:?}");
     assert!(

@@ -8,6 +8,7 @@ mod actuator;
 mod bad_input;
 mod calibrate;
 mod disturbance;
+mod figure_text;
 mod figures;
 mod gpu_backend_cli;
 mod gpu_shader;

@@ -7,9 +7,12 @@
 //! store only the rectangle that changed (unchanged pixels transparent), and one long last
 //! frame make the file an order of magnitude smaller.
 
-use super::frame::{curve, frame, legend, thin, uav_rows, DrawResult, Glyph};
+use super::frame::{curve, frame, thin, uav_rows, DrawResult, Glyph};
 use super::inputs::Flight;
+use super::layout::{Ctx, Legend};
+use super::map::map_fit;
 use super::map::{body_px, draw_obstacles, map_chart, tolerance_px};
+use super::options::Page;
 use super::style;
 use crate::control::Mode;
 use crate::error::{Error, Result};
@@ -26,8 +29,6 @@ const MAX_FRAMES: usize = 60;
 const FRAME_DELAY_CS: u16 = 10;
 /// How long the last frame stays on screen (1/100 s), so the final formation can be read.
 const HOLD_CS: u16 = 200;
-/// Width of the legend column (px).
-const LEGEND_W: u32 = 150;
 
 /// Writes an animated GIF of the formation flying: obstacles with their fields, the trails so
 /// far, the formation links of the graph, the UAV bodies (to scale, at least 3 px, so they do not
@@ -200,9 +201,28 @@ where
 {
     let n = f.scenario.n();
     let t = f.trace.at(k, 0).t;
-    let (plot, leg) = frame(root, &f.title(), &format!("t = {t:.2} s"), LEGEND_W)?;
-    let (mut chart, ppm) = map_chart(&plot, f, 16.0, 18.0)?;
-    draw_obstacles(&mut chart, f, ppm, false, &[t])?;
+    let page = Page {
+        legend: super::options::LegendPlace::Right,
+        ..Page::default()
+    };
+    let ctx = Ctx {
+        raster: true,
+        page: &page,
+        stem: "formation",
+    };
+    let mut rows = uav_rows(n, Glyph::Disc);
+    rows.push((Glyph::Ring(BLACK), "ESCAPE".into()));
+    rows.push((Glyph::Line(style::SNAPSHOT_LINK), "link".into()));
+    let framed = frame(
+        root,
+        &ctx,
+        &f.title(),
+        &format!("t = {t:.2} s"),
+        &Legend::new("", rows),
+        map_fit(f, &ctx),
+    )?;
+    let (mut chart, ppm) = map_chart(&framed.plot, f, &ctx, 16.0, 18.0)?;
+    draw_obstacles(&mut chart, f, ppm, None, &[t])?;
     let tol_px = tolerance_px(f, ppm);
     for (i, u) in f.scenario.uavs.iter().enumerate() {
         chart.draw_series(std::iter::once(Circle::new(
@@ -246,9 +266,6 @@ where
             style::uav_color(i).filled(),
         )))?;
     }
-    let mut rows = uav_rows(n, Glyph::Disc);
-    rows.push((Glyph::Ring(BLACK), "ESCAPE".into()));
-    rows.push((Glyph::Line(style::SNAPSHOT_LINK), "link".into()));
-    legend(&leg, "", &rows)?;
+    framed.draw_legend()?;
     Ok(())
 }

@@ -3,6 +3,7 @@
 //! formatting.
 
 use super::inputs::Flight;
+use super::layout::{self, draw_legend, fit_text, Arrangement, Ctx, Fit, Legend};
 use super::options::Page;
 use super::style::{self, size, FONT};
 use crate::error::{Error, Result};
@@ -10,15 +11,11 @@ use plotters::chart::MeshStyle;
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 
 /// Result of drawing onto a plotters backend (any backend error, boxed).
 pub(super) type DrawResult<T = ()> = std::result::Result<T, Box<dyn std::error::Error>>;
-
-/// A plot area and its legend column.
-type Split<DB> = (DrawingArea<DB, Shift>, DrawingArea<DB, Shift>);
 
 /// An x-y chart with f64 axes (metres, seconds, weights).
 pub(super) type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
@@ -28,8 +25,7 @@ pub(super) trait StaticFigure {
     /// Canvas size in pixels.
     const SIZE: (u32, u32);
 
-    /// `raster` is true for bitmap backends (see [`curve`]).
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, raster: bool) -> DrawResult
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, ctx: &Ctx) -> DrawResult
     where
         DB::ErrorType: 'static;
 }
@@ -39,11 +35,17 @@ pub(super) trait StaticFigure {
 pub(super) fn save<F: StaticFigure>(fig: &F, stem: &Path, page: &Page) -> Result<Vec<PathBuf>> {
     style::ensure_fonts();
     let size = page.canvas(F::SIZE);
+    let name = stem.file_name().and_then(|n| n.to_str()).unwrap_or("");
+    let ctx = |raster| Ctx {
+        raster,
+        page,
+        stem: name,
+    };
     let svg = stem.with_extension("svg");
     let mut text = String::new();
     {
         let root = SVGBackend::with_string(&mut text, size).into_drawing_area();
-        fig.draw(&root, false)
+        fig.draw(&root, &ctx(false))
             .map_err(|e| Error::io(&svg, format!("cannot draw figure: {e}")))?;
         root.present()
             .map_err(|e| Error::io(&svg, format!("cannot draw figure: {e}")))?;
@@ -58,7 +60,7 @@ pub(super) fn save<F: StaticFigure>(fig: &F, stem: &Path, page: &Page) -> Result
             let mut rgb = vec![0u8; size.0 as usize * size.1 as usize * 3];
             {
                 let root = BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area();
-                fig.draw(&root, true)
+                fig.draw(&root, &ctx(true))
                     .map_err(|e| Error::io(&png, format!("cannot draw figure: {e}")))?;
                 root.present()
                     .map_err(|e| Error::io(&png, format!("cannot draw figure: {e}")))?;
@@ -78,13 +80,10 @@ pub(super) fn save<F: StaticFigure>(fig: &F, stem: &Path, page: &Page) -> Result
 // ---------------------------------------------------------------------------------------------
 // Layout.
 
-/// Width of the legend column (px).
-pub(super) const LEGEND_W: u32 = 270;
 /// Margin around a chart (px).
 pub(super) const MARGIN: u32 = 18;
-/// Height of the x label area and width of the y label area (px).
+/// Height of the x label area (px).
 pub(super) const X_LABEL: u32 = 62;
-pub(super) const Y_LABEL: u32 = 78;
 
 /// Black text of `px` pixels.
 pub(super) fn text_style(px: f64) -> TextStyle<'static> {
@@ -109,8 +108,9 @@ pub(super) fn clip_title(text: &str) -> String {
 const AXIS_MAX: f64 = 1e12;
 
 /// A finite, non-empty axis range: bounds clamped to +-[`AXIS_MAX`] (a non-finite bound to its
-/// side's limit, NaN to 0) and an empty range widened by one unit, so plotters never sees a NaN
-/// span. A range that already satisfies this is returned unchanged.
+/// side's limit, NaN to 0) and a range narrower than a millionth of its bounds (or of one unit)
+/// widened to that about its middle, so plotters never sees a NaN or unresolvable span. A range
+/// that already satisfies this is returned unchanged.
 pub(super) fn axis_range(r: Range<f64>) -> Range<f64> {
     let clamp = |x: f64| {
         if x.is_nan() {
@@ -120,33 +120,104 @@ pub(super) fn axis_range(r: Range<f64>) -> Range<f64> {
         }
     };
     let (lo, hi) = (clamp(r.start), clamp(r.end));
-    if hi > lo {
+    // A span below a millionth of the bounds' size has ticks finer than f64 resolves there, and
+    // plotters' tick search never ends on one: widen it about its middle.
+    let min_span = 1e-6 * lo.abs().max(hi.abs()).max(1.0);
+    if hi - lo >= min_span {
         lo..hi
     } else {
-        lo..lo + 1.0
+        let mid = if hi > lo { lo + (hi - lo) / 2.0 } else { lo };
+        (mid - min_span / 2.0)..(mid + min_span / 2.0)
     }
 }
 
-/// White canvas, a title and a subtitle; returns (plot area, legend column).
+/// A framed figure: its plot area and, when it has one, its legend.
+pub(super) struct Framed<DB: DrawingBackend> {
+    pub plot: DrawingArea<DB, Shift>,
+    pub legend: Option<PlacedLegend<DB>>,
+}
+
+/// A legend's area and its laid-out lines.
+pub(super) struct PlacedLegend<DB: DrawingBackend> {
+    area: DrawingArea<DB, Shift>,
+    lines: Arrangement,
+}
+
+impl<DB: DrawingBackend> PlacedLegend<DB>
+where
+    DB::ErrorType: 'static,
+{
+    /// Replaces a line's text `old` with `new` (a text known only once the plot is drawn; the
+    /// layout was made with `old`, so `new` must not be longer).
+    pub fn replace_text(&mut self, old: &str, new: &str) {
+        self.lines.replace_text(old, new);
+    }
+
+    pub fn draw(&self) -> DrawResult {
+        draw_legend(&self.area, &self.lines)
+    }
+}
+
+impl<DB: DrawingBackend> Framed<DB>
+where
+    DB::ErrorType: 'static,
+{
+    /// Draws the legend (call last, so nothing is drawn over it).
+    pub fn draw_legend(&self) -> DrawResult {
+        match &self.legend {
+            Some(l) => l.draw(),
+            None => Ok(()),
+        }
+    }
+}
+
+/// White canvas, a title and a subtitle (unless the page drops them, each cut to the width),
+/// and the legend placed where it leaves the plot the most room ([`layout::place`]).
 pub(super) fn frame<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
+    ctx: &Ctx,
     title: &str,
     subtitle: &str,
-    legend_w: u32,
-) -> DrawResult<Split<DB>>
+    legend: &Legend,
+    fit: Fit,
+) -> DrawResult<Framed<DB>>
 where
     DB::ErrorType: 'static,
 {
     root.fill(&WHITE)?;
-    let body = root
-        .margin(6, 0, 0, 0)
-        .titled(&clip_title(title), text_style(size::TITLE))?;
-    let body = body.titled(
-        &clip_title(subtitle),
-        TextStyle::from((FONT, size::SUBTITLE).into_font()).color(&RGBColor(0x40, 0x40, 0x40)),
-    )?;
-    let (w, _) = body.dim_in_pixel();
-    Ok(body.split_horizontally(w.saturating_sub(legend_w)))
+    let (w, _) = root.dim_in_pixel();
+    let max_w = w as f64 - 16.0;
+    let body = if ctx.page.title {
+        let body = root.margin(6, 0, 0, 0).titled(
+            &fit_text(&clip_title(title), size::TITLE, max_w),
+            text_style(size::TITLE),
+        )?;
+        body.titled(
+            &fit_text(&clip_title(subtitle), size::SUBTITLE, max_w),
+            TextStyle::from((FONT, size::SUBTITLE).into_font()).color(&RGBColor(0x40, 0x40, 0x40)),
+        )?
+    } else {
+        root.margin(6, 0, 0, 0)
+    };
+    let dims = body.dim_in_pixel();
+    let Some(p) = layout::place(legend, ctx.page, fit, dims) else {
+        return Ok(Framed {
+            plot: body,
+            legend: None,
+        });
+    };
+    let (plot, leg) = if p.below {
+        body.split_vertically(dims.1.saturating_sub(p.extent))
+    } else {
+        body.split_horizontally(dims.0.saturating_sub(p.extent))
+    };
+    Ok(Framed {
+        plot,
+        legend: Some(PlacedLegend {
+            area: leg,
+            lines: p.arrangement,
+        }),
+    })
 }
 
 /// A legend glyph.
@@ -169,92 +240,55 @@ pub(super) enum Glyph {
     Note,
 }
 
-/// Draws legend rows into the right-hand column, top-aligned; returns the y below the last row.
-pub(super) fn legend<DB: DrawingBackend>(
+/// Draws glyph `g` centred at `(gx, gy)` (px in `area`).
+pub(super) fn legend_glyph<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
-    heading: &str,
-    rows: &[(Glyph, String)],
-) -> DrawResult<i32>
+    g: Glyph,
+    (gx, gy): (i32, i32),
+) -> DrawResult
 where
     DB::ErrorType: 'static,
 {
-    let row_h = 32;
-    let mut y = MARGIN as i32 + 14;
-    let x0 = 14;
-    area.draw(&Text::new(
-        heading.to_string(),
-        (x0, y),
-        text_style(size::LEGEND).pos(Pos::new(HPos::Left, VPos::Center)),
-    ))?;
-    y += row_h;
-    let bottom = area.dim_in_pixel().1 as i32 - row_h / 2;
-    for (k, (g, label)) in rows.iter().enumerate() {
-        // Rows that would run off a small canvas are cut, the cut marked.
-        if y > bottom && k + 1 < rows.len() {
-            area.draw(&Text::new(
-                format!("... {} more", rows.len() - k),
-                (x0, y - row_h / 2),
-                text_style(size::NOTE).pos(Pos::new(HPos::Left, VPos::Center)),
-            ))?;
-            break;
-        }
-        let (gx, gy) = (x0 + 18, y);
-        match *g {
-            Glyph::Line(c) => area.draw(&PathElement::new(
-                vec![(gx - 16, gy), (gx + 16, gy)],
-                c.stroke_width(4),
-            ))?,
-            Glyph::Dashed(c) => {
-                for s in 0..3 {
-                    let a = gx - 16 + s * 12;
-                    area.draw(&PathElement::new(
-                        vec![(a, gy), (a + 7, gy)],
-                        c.stroke_width(3),
-                    ))?;
-                }
-            }
-            Glyph::Square(c) => area.draw(&Rectangle::new(
-                [(gx - 7, gy - 7), (gx + 7, gy + 7)],
-                c.filled(),
-            ))?,
-            Glyph::SquareOutline => area.draw(&Rectangle::new(
-                [(gx - 9, gy - 9), (gx + 9, gy + 9)],
-                BLACK.stroke_width(3),
-            ))?,
-            Glyph::Ring(c) => area.draw(&Circle::new((gx, gy), 9, c.stroke_width(3)))?,
-            Glyph::Disc(c) => area.draw(&Circle::new((gx, gy), 9, c.filled()))?,
-            Glyph::Triangle(c) => {
-                area.draw(&TriangleMarker::new((gx, gy), 11, BLACK.filled()))?;
-                area.draw(&TriangleMarker::new((gx, gy + 1), 7, c.filled()))?;
-            }
-            Glyph::Cross(c) => area.draw(&Cross::new((gx, gy), 8, c.stroke_width(4)))?,
-            Glyph::End(c) => {
-                area.draw(&Circle::new((gx, gy), 6, c.filled()))?;
-                area.draw(&Circle::new((gx, gy), 6, BLACK.stroke_width(2)))?;
-            }
-            Glyph::Field => {
-                area.draw(&Circle::new((gx, gy), 12, style::FIELD.mix(0.12).filled()))?;
-                area.draw(&Circle::new((gx, gy), 12, style::FIELD.stroke_width(2)))?;
-            }
-            Glyph::Note => {
-                let ty = y - row_h / 4;
-                area.draw(&Text::new(
-                    label.clone(),
-                    (x0 + 46, ty),
-                    text_style(size::NOTE).pos(Pos::new(HPos::Left, VPos::Center)),
+    match g {
+        Glyph::Line(c) => area.draw(&PathElement::new(
+            vec![(gx - 13, gy), (gx + 13, gy)],
+            c.stroke_width(4),
+        ))?,
+        Glyph::Dashed(c) => {
+            for s in 0..3 {
+                let a = gx - 13 + s * 10;
+                area.draw(&PathElement::new(
+                    vec![(a, gy), (a + 6, gy)],
+                    c.stroke_width(3),
                 ))?;
-                y += row_h * 3 / 4;
-                continue;
             }
         }
-        area.draw(&Text::new(
-            label.clone(),
-            (x0 + 46, y),
-            text_style(size::LEGEND).pos(Pos::new(HPos::Left, VPos::Center)),
-        ))?;
-        y += row_h;
+        Glyph::Square(c) => area.draw(&Rectangle::new(
+            [(gx - 7, gy - 7), (gx + 7, gy + 7)],
+            c.filled(),
+        ))?,
+        Glyph::SquareOutline => area.draw(&Rectangle::new(
+            [(gx - 8, gy - 8), (gx + 8, gy + 8)],
+            BLACK.stroke_width(3),
+        ))?,
+        Glyph::Ring(c) => area.draw(&Circle::new((gx, gy), 8, c.stroke_width(3)))?,
+        Glyph::Disc(c) => area.draw(&Circle::new((gx, gy), 8, c.filled()))?,
+        Glyph::Triangle(c) => {
+            area.draw(&TriangleMarker::new((gx, gy), 10, BLACK.filled()))?;
+            area.draw(&TriangleMarker::new((gx, gy + 1), 6, c.filled()))?;
+        }
+        Glyph::Cross(c) => area.draw(&Cross::new((gx, gy), 7, c.stroke_width(4)))?,
+        Glyph::End(c) => {
+            area.draw(&Circle::new((gx, gy), 6, c.filled()))?;
+            area.draw(&Circle::new((gx, gy), 6, BLACK.stroke_width(2)))?;
+        }
+        Glyph::Field => {
+            area.draw(&Circle::new((gx, gy), 10, style::FIELD.mix(0.12).filled()))?;
+            area.draw(&Circle::new((gx, gy), 10, style::FIELD.stroke_width(2)))?;
+        }
+        Glyph::Note => {}
     }
-    Ok(y)
+    Ok(())
 }
 
 /// One legend row per UAV: its colour as `glyph` and its name.
@@ -276,12 +310,31 @@ pub(super) fn xy_chart<'a, DB: DrawingBackend>(
 where
     DB::ErrorType: 'static,
 {
+    let (x, y) = (axis_range(x), axis_range(y));
+    let y_label = y_label_width(area, y.clone(), &tick);
     Ok(ChartBuilder::on(area)
         .margin(MARGIN)
         .x_label_area_size(X_LABEL)
-        .y_label_area_size(Y_LABEL)
-        .build_cartesian_2d(axis_range(x), axis_range(y))?)
+        .y_label_area_size(y_label)
+        .build_cartesian_2d(x, y)?)
 }
+
+/// Width of the y label area of a chart on `area` over `y` (px): the widest tick label that
+/// chart draws, the axis description and their gaps, at least [`Y_LABEL_MIN`].
+pub(super) fn y_label_width<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    y: Range<f64>,
+    fmt: &dyn Fn(&f64) -> String,
+) -> u32 {
+    let y = axis_range(y);
+    let h = area.dim_in_pixel().1.saturating_sub(2 * MARGIN + X_LABEL) as f64;
+    let n = layout::tick_count(y.clone(), h, size::TICK, false, fmt);
+    let w = layout::widest_tick(y, n, size::TICK, fmt);
+    ((w + size::AXIS * 1.4 + 18.0).ceil() as u32).max(Y_LABEL_MIN)
+}
+
+/// Narrowest y label area (px).
+pub(super) const Y_LABEL_MIN: u32 = 56;
 
 /// The mesh every chart shares: a light grid with one light line between bold ones, tick labels
 /// without a useless ".0" ([`tick`]), tick labels of `tick_px` and axis descriptions of `axis_px`
@@ -291,15 +344,54 @@ pub(super) fn mesh<'a, 'b, DB: DrawingBackend>(
     tick_px: f64,
     axis_px: f64,
 ) -> MeshStyle<'a, 'b, RangedCoordf64, RangedCoordf64, DB> {
+    mesh_with(chart, tick_px, axis_px, &tick, &tick)
+}
+
+/// [`mesh`] with other tick formatters (a log axis: [`log_tick`]); tick counts are chosen from
+/// the plot's size so that labels never touch ([`layout::tick_count`]).
+pub(super) fn mesh_with<'a, 'b, DB: DrawingBackend>(
+    chart: &'b mut Chart<'a, DB>,
+    tick_px: f64,
+    axis_px: f64,
+    x_fmt: &'b dyn Fn(&f64) -> String,
+    y_fmt: &'b dyn Fn(&f64) -> String,
+) -> MeshStyle<'a, 'b, RangedCoordf64, RangedCoordf64, DB> {
+    let (xr, yr) = chart.plotting_area().get_pixel_range();
+    let (w, h) = ((xr.end - xr.start) as f64, (yr.end - yr.start) as f64);
+    let nx = layout::tick_count(chart.x_range(), w, tick_px, true, x_fmt);
+    let ny = layout::tick_count(chart.y_range(), h, tick_px, false, y_fmt);
     let mut m = chart.configure_mesh();
-    m.axis_desc_style((FONT, axis_px))
+    m.x_labels(nx)
+        .y_labels(ny)
+        .axis_desc_style((FONT, axis_px))
         .label_style((FONT, tick_px))
         .light_line_style(style::GRID)
         .bold_line_style(RGBColor(0xCC, 0xCC, 0xCC))
         .max_light_lines(1)
-        .x_label_formatter(&tick)
-        .y_label_formatter(&tick);
+        .x_label_formatter(x_fmt)
+        .y_label_formatter(y_fmt);
     m
+}
+
+/// The axis descriptions of `chart`, each as long as its axis allows: the full one (`.0`), else
+/// the short one (`.1`, e.g. the symbol and unit), cut if even that does not fit.
+pub(super) fn axis_descs<DB: DrawingBackend>(
+    chart: &Chart<'_, DB>,
+    x: (&str, &str),
+    y: (&str, &str),
+) -> (String, String) {
+    let (xr, yr) = chart.plotting_area().get_pixel_range();
+    let fit = |(full, short): (&str, &str), len: f64| {
+        if layout::text_width(full, size::AXIS) <= len {
+            full.to_string()
+        } else {
+            fit_text(short, size::AXIS, len)
+        }
+    };
+    (
+        fit(x, (xr.end - xr.start) as f64 + 2.0 * MARGIN as f64),
+        fit(y, (yr.end - yr.start) as f64 + MARGIN as f64),
+    )
 }
 
 /// Time axis of a run (s).
@@ -396,8 +488,29 @@ pub(super) fn scales<DB: DrawingBackend>(chart: &Chart<'_, DB>) -> (f64, f64) {
 // ---------------------------------------------------------------------------------------------
 // Numbers.
 
-/// Tick label without a useless ".0" ("5", "0.5", "-2.5").
+/// Tick label without a useless ".0" ("5", "0.5", "-2.5"); from 10^4 up with an SI prefix and
+/// at most three significant digits ("15 k", "800 M"), below 10^-3 in short scientific form
+/// ("2.5e-4").
 pub(super) fn tick(x: &f64) -> String {
+    let x = *x;
+    let a = x.abs();
+    if a >= 1e4 && a.is_finite() {
+        const PREFIXES: [(f64, &str); 4] = [(1e12, "T"), (1e9, "G"), (1e6, "M"), (1e3, "k")];
+        let (scale, p) = PREFIXES
+            .iter()
+            .copied()
+            .find(|(s, _)| a >= *s)
+            .unwrap_or((1e3, "k"));
+        return format!("{} {p}", significant(x / scale, 3));
+    }
+    // Below 1e-9 a tick is float noise around zero (no axis here is that fine).
+    if a < 1e-9 {
+        return "0".into();
+    }
+    if a < 1e-3 {
+        let s = format!("{x:.1e}");
+        return s.replace(".0e", "e");
+    }
     let r = (x * 1e6).round() / 1e6;
     let s = format!("{r}");
     if s == "-0" {
@@ -405,6 +518,57 @@ pub(super) fn tick(x: &f64) -> String {
     } else {
         s
     }
+}
+
+/// `x` rounded to `digits` significant digits, without trailing zeros.
+fn significant(x: f64, digits: i32) -> String {
+    if x == 0.0 || !x.is_finite() {
+        return "0".into();
+    }
+    let mag = x.abs().log10().floor() as i32;
+    let decimals = (digits - 1 - mag).max(0) as usize;
+    fmt_trim(&format!("{x:.decimals$}"))
+}
+
+fn fmt_trim(s: &str) -> String {
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s.to_string()
+    }
+}
+
+/// Tick label of a log10 axis at `v` = log10(value): "10⁸" at whole decades, else the value
+/// ([`tick`]).
+pub(super) fn log_tick(v: &f64) -> String {
+    let r = v.round();
+    if (v - r).abs() < 1e-9 {
+        const SUP: [char; 10] = ['⁰', '¹', '²', '³', '⁴', '⁵', '⁶', '⁷', '⁸', '⁹'];
+        let e = r as i64;
+        let mut s = String::from("10");
+        if e < 0 {
+            s.push('⁻');
+        }
+        for d in e.unsigned_abs().to_string().bytes() {
+            s.push(SUP[(d - b'0') as usize]);
+        }
+        return s;
+    }
+    tick(&10f64.powf(*v))
+}
+
+/// A value on a (log10 when `log`) axis; a non-positive value on a log axis is NaN (not drawn).
+pub(super) fn on_axis(log: bool, x: f64) -> f64 {
+    match log {
+        false => x,
+        true if x > 0.0 => x.log10(),
+        true => f64::NAN,
+    }
+}
+
+/// Whether positive values from `lo` to `hi` span two decades or more (a log axis reads better).
+pub(super) fn spans_decades(lo: f64, hi: f64) -> bool {
+    lo > 0.0 && hi.is_finite() && hi / lo >= 100.0
 }
 
 /// Short number: at most 3 decimals, trailing zeros dropped ("5", "0.1", "1.414").
@@ -432,6 +596,8 @@ mod tests {
             5.0..5.0,
             3.0..-3.0,
             f64::NAN..f64::NAN,
+            1e11..1e11 + 1e-4,
+            -4e8..-4e8 + 1e-7,
         ] {
             let a = axis_range(r.clone());
             assert!(
@@ -439,6 +605,8 @@ mod tests {
                 "{r:?} -> {a:?}"
             );
             assert!((a.end - a.start).is_finite(), "{r:?} -> {a:?}");
+            // plotters' tick search ends on every range this gives.
+            assert!(RangedCoordf64::from(a.clone()).key_points(12).len() <= 12);
         }
     }
 
@@ -462,7 +630,22 @@ mod tests {
     fn tick_drops_the_useless_fraction_and_minus_zero() {
         assert_eq!(tick(&5.0), "5");
         assert_eq!(tick(&-2.5), "-2.5");
-        assert_eq!(tick(&-0.0000001), "0");
+        assert_eq!(tick(&0.0), "0");
+        assert_eq!(tick(&-0.0), "0");
+    }
+
+    #[test]
+    fn large_and_small_ticks_are_short() {
+        assert_eq!(tick(&800_000_000.0), "800 M");
+        assert_eq!(tick(&15_000.0), "15 k");
+        assert_eq!(tick(&-2_500_000.0), "-2.5 M");
+        assert_eq!(tick(&0.00025), "2.5e-4");
+        assert_eq!(tick(&1234.0), "1234");
+        assert_eq!(log_tick(&8.0), "10⁸");
+        assert_eq!(log_tick(&-3.0), "10⁻³");
+        assert_eq!(log_tick(&0.0), "10⁰");
+        assert!(on_axis(true, -1.0).is_nan());
+        assert!(spans_decades(1e6, 8e8) && !spans_decades(1.0, 50.0) && !spans_decades(0.0, 1e9));
     }
 
     #[test]

@@ -1,8 +1,12 @@
 //! The x-y map of the path map and the animation: bounds that hold the whole flight, one metre the
 //! same length on both axes, and the obstacles with their field radius d0.
 
-use super::frame::{mesh, text_style, xy_chart, Chart, DrawResult, MARGIN, X_LABEL, Y_LABEL};
+use super::frame::{
+    axis_range, mesh, text_style, tick, y_label_width, Chart, DrawResult, MARGIN, X_LABEL,
+};
 use super::inputs::Flight;
+use super::layout::{Ctx, Fit, Notes};
+use super::options::Axis;
 use super::style::{self, size};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -42,48 +46,63 @@ fn map_bounds(f: &Flight) -> ([f64; 2], [f64; 2]) {
     ([lo[0] - pad, lo[1] - pad], [hi[0] + pad, hi[1] + pad])
 }
 
-/// Expands `lo..hi` so that one metre has the same length in pixels on both axes of an area of
-/// `w x h` pixels.
-fn equal_aspect(lo: [f64; 2], hi: [f64; 2], w: u32, h: u32) -> ([f64; 2], [f64; 2]) {
-    let (sx, sy) = (hi[0] - lo[0], hi[1] - lo[1]);
-    let want = w.max(1) as f64 / h.max(1) as f64;
-    let (nx, ny) = if sx / sy < want {
-        (sy * want, sy)
-    } else {
-        (sx, sx / want)
-    };
-    let (cx, cy) = ((lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0);
-    (
-        [cx - nx / 2.0, cy - ny / 2.0],
-        [cx + nx / 2.0, cy + ny / 2.0],
-    )
+/// The map's extent (m): what [`map_bounds`] holds, or the page's limits for the figure.
+pub(super) fn map_view(f: &Flight, ctx: &Ctx) -> ([f64; 2], [f64; 2]) {
+    let (mut lo, mut hi) = map_bounds(f);
+    for (a, axis) in [Axis::X, Axis::Y].into_iter().enumerate() {
+        if let Some(r) = ctx.limits(axis) {
+            (lo[a], hi[a]) = (r.start, r.end);
+        }
+    }
+    (lo, hi)
 }
 
-/// Builds an equal-aspect x-y chart of flight `f` on `area` with tick labels of `tick_px` and
-/// axis descriptions of `axis_px` pixels; returns it with its scale (pixels per metre).
+/// How a map of flight `f` fills a body, for placing its legend.
+pub(super) fn map_fit(f: &Flight, ctx: &Ctx) -> Fit {
+    let (lo, hi) = map_view(f, ctx);
+    Fit::Map {
+        dx: hi[0] - lo[0],
+        dy: hi[1] - lo[1],
+    }
+}
+
+/// Builds an equal-scale x-y chart of flight `f` on `area` with tick labels of `tick_px` and
+/// axis descriptions of `axis_px` pixels, cropped to the map's extent: the plot takes the
+/// extent's shape, centred in the area, rather than the area's shape. Returns the chart with its
+/// scale (pixels per metre).
 pub(super) fn map_chart<'a, DB: DrawingBackend>(
     area: &'a DrawingArea<DB, Shift>,
     f: &Flight,
+    ctx: &Ctx,
     tick_px: f64,
     axis_px: f64,
 ) -> DrawResult<(Chart<'a, DB>, f64)>
 where
     DB::ErrorType: 'static,
 {
-    let (lo, hi) = map_bounds(f);
+    let (lo, hi) = map_view(f, ctx);
+    let (dx, dy) = ((hi[0] - lo[0]).max(1e-9), (hi[1] - lo[1]).max(1e-9));
     let (w, h) = area.dim_in_pixel();
-    let (lo, hi) = equal_aspect(
-        lo,
-        hi,
-        w.saturating_sub(2 * MARGIN + Y_LABEL),
-        h.saturating_sub(2 * MARGIN + X_LABEL),
-    );
-    let mut chart = xy_chart(area, lo[0]..hi[0], lo[1]..hi[1])?;
+    let y_label = y_label_width(area, lo[1]..hi[1], &tick);
+    let aw = w.saturating_sub(2 * MARGIN + y_label).max(1) as f64;
+    let ah = h.saturating_sub(2 * MARGIN + X_LABEL).max(1) as f64;
+    let s = (aw / dx).min(ah / dy);
+    let (pw, ph) = ((dx * s).floor().max(1.0), (dy * s).floor().max(1.0));
+    let (ex, ey) = ((aw - pw) as u32, (ah - ph) as u32);
+    // The extent widened by the sub-pixel rest, so that a metre is s pixels on both axes.
+    let (cx, cy) = ((lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0);
+    let (hx, hy) = (pw / s / 2.0, ph / s / 2.0);
+    let mut chart = ChartBuilder::on(area)
+        .margin_top(MARGIN + ey / 2)
+        .margin_bottom(MARGIN + ey - ey / 2)
+        .margin_left(MARGIN + ex / 2)
+        .margin_right(MARGIN + ex - ex / 2)
+        .x_label_area_size(X_LABEL)
+        .y_label_area_size(y_label)
+        .build_cartesian_2d(axis_range(cx - hx..cx + hx), axis_range(cy - hy..cy + hy))?;
     mesh(&mut chart, tick_px, axis_px)
         .x_desc("x [m]")
         .y_desc("y [m]")
-        .x_labels(10)
-        .y_labels(10)
         .draw()?;
     let (xr, _) = chart.plotting_area().get_pixel_range();
     let x = chart.x_range();
@@ -121,7 +140,8 @@ pub(super) fn obstacle_at(f: &Flight, k: usize, t: f64) -> (f64, f64) {
     (p.x, p.y)
 }
 
-/// Obstacles: light field disc of radius d0 with its ring, the body, and (with `names`) a name.
+/// Obstacles: light field disc of radius d0 with its ring, the body, and (with `names`) a name
+/// ("obstacle k", or "k" where the long one does not fit; none where neither fits).
 /// With `times` empty (a map of the whole flight) a moving obstacle is drawn where it starts,
 /// with its track over the flight dashed and its body's outline where it is at the end; with
 /// `times` (a frame or snapshots) it is drawn where it is at each of them, on its track.
@@ -129,7 +149,7 @@ pub(super) fn draw_obstacles<DB: DrawingBackend>(
     chart: &mut Chart<'_, DB>,
     f: &Flight,
     px_per_m: f64,
-    names: bool,
+    mut names: Option<&mut Notes>,
     times: &[f64],
 ) -> DrawResult
 where
@@ -183,16 +203,19 @@ where
                 style::OBSTACLE.filled(),
             )))?;
         }
-        if names {
-            let off = px(o.radius) + 6;
-            chart.draw_series(std::iter::once(
-                EmptyElement::at(at[0])
-                    + Text::new(
-                        format!("obstacle {}", k + 1),
-                        (off, off),
-                        text_style(size::NOTE).pos(Pos::new(HPos::Left, VPos::Top)),
-                    ),
-            ))?;
+        if let Some(notes) = names.as_deref_mut() {
+            let off = (f64::from(px(o.radius)) * std::f64::consts::FRAC_1_SQRT_2) as i32 + 3;
+            let (bx, by) = chart.backend_coord(&at[0]);
+            let pos = Pos::new(HPos::Left, VPos::Top);
+            let label = [format!("obstacle {}", k + 1), format!("{}", k + 1)]
+                .into_iter()
+                .find(|l| notes.reserve(l, size::NOTE, (bx + off, by + off), pos));
+            if let Some(label) = label {
+                chart.draw_series(std::iter::once(
+                    EmptyElement::at(at[0])
+                        + Text::new(label, (off, off), text_style(size::NOTE).pos(pos)),
+                ))?;
+            }
         }
     }
     Ok(())
@@ -224,19 +247,4 @@ const DISC_PX_MAX: i32 = 100_000;
 /// A radius of `px` pixels rounded, at least `min` and at most [`DISC_PX_MAX`] (NaN gives `min`).
 fn disc_px(px: f64, min: i32) -> i32 {
     (px.round() as i32).clamp(min, DISC_PX_MAX)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn equal_aspect_gives_same_scale_on_both_axes() {
-        let (lo, hi) = equal_aspect([0.0, 0.0], [10.0, 20.0], 800, 400);
-        let sx = 800.0 / (hi[0] - lo[0]);
-        let sy = 400.0 / (hi[1] - lo[1]);
-        assert!((sx - sy).abs() < 1e-9);
-        // The original box is still inside.
-        assert!(lo[0] <= 0.0 && lo[1] <= 0.0 && hi[0] >= 10.0 && hi[1] >= 20.0);
-    }
 }

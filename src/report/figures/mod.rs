@@ -11,6 +11,7 @@ mod animation;
 mod escape;
 mod frame;
 mod inputs;
+mod layout;
 mod map;
 mod options;
 mod pareto;
@@ -28,7 +29,11 @@ pub use inputs::{
     contact_marks, ContactMark, Flight, ScatterColour, Sweep, SweepPoint, COSIMULATION,
     FAST_SIMULATOR,
 };
-pub use options::{FigureOptions, Page, SnapshotTime, Snapshots, MAX_SNAPSHOTS};
+pub use layout::text_width;
+pub use options::{
+    Axis, AxisOption, FigureOptions, LegendPlace, Page, SnapshotTime, Snapshots, AXIS_FIGURES,
+    MAX_SNAPSHOTS,
+};
 pub use pareto::{pareto_figure, PARETO};
 pub use path_map::path_map;
 pub use robustness::{robustness_figures, robustness_stem};

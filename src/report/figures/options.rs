@@ -81,7 +81,7 @@ impl Snapshots {
 /// printed at that size the tick labels are `font_pt` points and everything else scales with
 /// them. SVG and PDF carry the layout (the PDF page is `size_in` inches); the PNG has one pixel
 /// per layout pixel, or `dpi` pixels per inch when set (rendered from the SVG).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Page {
     /// Figure size in inches (width, height).
     pub size_in: Option<[f64; 2]>,
@@ -91,7 +91,74 @@ pub struct Page {
     pub dpi: Option<f64>,
     /// Also write `<stem>.pdf` (vector, text embedded) beside the SVG and PNG.
     pub pdf: bool,
+    /// Draw the title and subtitle lines (a journal puts them in the caption instead).
+    pub title: bool,
+    /// Where the legend goes.
+    pub legend: LegendPlace,
+    /// Axis limits and log scales of named figures.
+    pub axes: Vec<AxisOption>,
 }
+
+/// Where a figure's legend goes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum LegendPlace {
+    /// Right of the plot or below it, whichever leaves the plot larger (a map: the larger scale).
+    #[default]
+    Auto,
+    /// A column right of the plot.
+    Right,
+    /// Columns below the plot.
+    Below,
+    /// No legend.
+    None,
+}
+
+impl LegendPlace {
+    /// The names `--legend` accepts.
+    pub const NAMES: [&'static str; 4] = ["auto", "right", "below", "none"];
+
+    /// Parses one of [`Self::NAMES`].
+    pub fn parse(s: &str) -> Option<Self> {
+        match s {
+            "auto" => Some(Self::Auto),
+            "right" => Some(Self::Right),
+            "below" => Some(Self::Below),
+            "none" => Some(Self::None),
+            _ => None,
+        }
+    }
+}
+
+/// One axis of one figure.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Axis {
+    X,
+    Y,
+}
+
+/// Limits or scale of one axis of the figures with one file stem (`path_map`, `pareto`, ...).
+#[derive(Debug, Clone, PartialEq)]
+pub struct AxisOption {
+    /// The figure's file stem; `robustness` names every robustness figure.
+    pub figure: String,
+    pub axis: Axis,
+    /// The axis range (data units); `None` keeps the figure's own.
+    pub range: Option<[f64; 2]>,
+    /// `Some(true)` draws the axis on a log scale, `Some(false)` linear; `None` keeps the figure's
+    /// choice (the Pareto figure's axes are logarithmic where a range spans two decades or more).
+    pub log: Option<bool>,
+}
+
+/// The figures that take axis options, and whether each axis may be logarithmic.
+pub const AXIS_FIGURES: [(&str, [bool; 2]); 7] = [
+    ("path_map", [false, false]),
+    ("snapshots", [false, false]),
+    ("velocity", [false, false]),
+    ("spacing", [false, true]),
+    ("sweep_scatter", [true, true]),
+    ("pareto", [true, true]),
+    ("robustness", [true, false]),
+];
 
 impl Default for Page {
     fn default() -> Self {
@@ -100,6 +167,9 @@ impl Default for Page {
             font_pt: 8.0,
             dpi: None,
             pdf: false,
+            title: true,
+            legend: LegendPlace::Auto,
+            axes: Vec::new(),
         }
     }
 }
@@ -114,6 +184,15 @@ const MIN_CANVAS: (f64, f64) = (560.0, 420.0);
 const MAX_PNG_PX: f64 = 8000.0;
 
 impl Page {
+    /// The axis option of figure `stem` (a robustness figure's stem starts with `robustness`).
+    pub fn axis(&self, stem: &str, axis: Axis) -> Option<&AxisOption> {
+        self.axes.iter().rev().find(|o| {
+            o.axis == axis
+                && (o.figure == stem
+                    || (o.figure == "robustness" && stem.starts_with("robustness_")))
+        })
+    }
+
     /// Layout pixels per inch.
     pub fn layout_ppi(&self) -> f64 {
         match self.size_in {
@@ -154,6 +233,36 @@ impl Page {
                     self.font_pt,
                     pt
                 ));
+            }
+        }
+        for o in &self.axes {
+            let Some((_, logs)) = AXIS_FIGURES.iter().find(|(n, _)| *n == o.figure) else {
+                let names: Vec<&str> = AXIS_FIGURES.iter().map(|f| f.0).collect();
+                return Err(format!(
+                    "no figure `{}` takes axis options; allowed: {}",
+                    o.figure,
+                    names.join(", ")
+                ));
+            };
+            let a = match o.axis {
+                Axis::X => 0,
+                Axis::Y => 1,
+            };
+            let name = ["x", "y"][a];
+            if o.log == Some(true) && !logs[a] {
+                return Err(format!(
+                    "{}:{name} cannot be logarithmic (its values are signed or metres of a map)",
+                    o.figure
+                ));
+            }
+            if let Some([lo, hi]) = o.range {
+                if !(lo.is_finite() && hi.is_finite() && lo < hi && lo.abs().max(hi.abs()) <= 1e12)
+                {
+                    return Err(format!(
+                        "{}:{name} = {lo},{hi}: allowed two finite numbers LO < HI within +-1e12",
+                        o.figure
+                    ));
+                }
             }
         }
         if let Some(d) = self.dpi {
@@ -214,21 +323,27 @@ mod tests {
             font_pt: 8.0,
             dpi: Some(300.0),
             pdf: true,
+            ..Page::default()
         };
         assert_eq!(p.check(), Ok(()));
         // 8 pt ticks: 18 layout px per 8/72 in, so 162 px per inch.
         assert!((p.layout_ppi() - 162.0).abs() < 1e-9);
         assert_eq!(p.canvas((1, 1)), (567, 454));
-        assert!(Page { font_pt: 12.0, ..p }.check().is_err());
+        assert!(Page {
+            font_pt: 12.0,
+            ..p.clone()
+        }
+        .check()
+        .is_err());
         assert!(Page {
             dpi: Some(5000.0),
-            ..p
+            ..p.clone()
         }
         .check()
         .is_err());
         assert!(Page {
             size_in: Some([0.5, 3.0]),
-            ..p
+            ..p.clone()
         }
         .check()
         .is_err());

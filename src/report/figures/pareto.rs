@@ -2,7 +2,12 @@
 //! every candidate grey, the non-dominated set red. Candidates whose statistic is undefined
 //! (no successful episode) are left out of the panels that need it.
 
-use super::frame::{frame, mesh, save, xy_chart, DrawResult, StaticFigure};
+use super::frame::{
+    axis_descs, frame, log_tick, mesh_with, on_axis, save, spans_decades, tick, xy_chart,
+    DrawResult, StaticFigure,
+};
+use super::layout::{Ctx, Fit, Legend};
+use super::options::Axis;
 use super::style::{self, size};
 use crate::error::Result;
 use crate::tune::pareto::Objective;
@@ -49,7 +54,7 @@ pub fn pareto_figure(
 impl StaticFigure for Pareto<'_> {
     const SIZE: (u32, u32) = (1400, 1000);
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, _raster: bool) -> DrawResult
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, ctx: &Ctx) -> DrawResult
     where
         DB::ErrorType: 'static,
     {
@@ -59,11 +64,19 @@ impl StaticFigure for Pareto<'_> {
             self.front.len(),
             self.objs
                 .iter()
-                .map(|o| o.label())
+                .map(|o| format!("{} {}", o.stat.quantity().0, sense(*o)))
                 .collect::<Vec<_>>()
                 .join(", ")
         );
-        let (plot, _) = frame(root, self.title, &sub, 0)?;
+        let framed = frame(
+            root,
+            ctx,
+            self.title,
+            &sub,
+            &Legend::new("", Vec::new()),
+            Fit::Area,
+        )?;
+        let plot = &framed.plot;
         let pairs: Vec<(usize, usize)> = (0..self.objs.len())
             .flat_map(|a| (a + 1..self.objs.len()).map(move |b| (a, b)))
             .collect();
@@ -89,24 +102,52 @@ impl StaticFigure for Pareto<'_> {
                 .map(|(s, &f)| (oa.stat.of(s), ob.stat.of(s), f))
                 .filter(|p| p.0.is_finite() && p.1.is_finite())
                 .collect();
-            let range = |f: fn(&(f64, f64, bool)) -> f64| {
-                let (lo, hi) = pts
-                    .iter()
+            let bounds = |f: fn(&(f64, f64, bool)) -> f64| {
+                pts.iter()
                     .map(f)
                     .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), x| {
                         (l.min(x), h.max(x))
-                    });
-                if lo.is_finite() {
-                    lo..hi
+                    })
+            };
+            let (bx, by) = (bounds(|p| p.0), bounds(|p| p.1));
+            // Log axes where the values span two decades (effort runs over many), unless asked.
+            let lx = ctx.log(Axis::X, spans_decades(bx.0, bx.1));
+            let ly = ctx.log(Axis::Y, spans_decades(by.0, by.1));
+            let range = |(lo, hi): (f64, f64), log: bool, axis: Axis| {
+                let (lo, hi) = match ctx.limits(axis) {
+                    Some(r) => (r.start, r.end),
+                    None if lo.is_finite() => (lo, hi),
+                    None => (0.0, 1.0),
+                };
+                let (lo, hi) = (on_axis(log, lo), on_axis(log, hi));
+                // A single value gets a range around it (5 % of itself, or of one unit).
+                let pad = if hi - lo > 1e-12 * lo.abs().max(1.0) {
+                    (hi - lo) * 0.05
                 } else {
-                    0.0..1.0
+                    0.05 * lo.abs().max(1.0)
+                };
+                (lo - pad)..(hi + pad)
+            };
+            let mut chart = xy_chart(area, range(bx, lx, Axis::X), range(by, ly, Axis::Y))?;
+            let fmt = |log: bool| -> &'static dyn Fn(&f64) -> String {
+                if log {
+                    &log_tick
+                } else {
+                    &tick
                 }
             };
-            let mut chart = xy_chart(area, range(|p| p.0), range(|p| p.1))?;
-            mesh(&mut chart, size::TICK, size::AXIS)
-                .x_desc(oa.label())
-                .y_desc(ob.label())
+            let (xn, yn) = (axis_name(oa, lx), axis_name(ob, ly));
+            let (xs, ys) = (short_name(oa, lx), short_name(ob, ly));
+            let (xd, yd) = axis_descs(&chart, (&xn, &xs), (&yn, &ys));
+            mesh_with(&mut chart, size::TICK, size::AXIS, fmt(lx), fmt(ly))
+                .x_desc(xd)
+                .y_desc(yd)
                 .draw()?;
+            let pts: Vec<(f64, f64, bool)> = pts
+                .iter()
+                .map(|&(x, y, f)| (on_axis(lx, x), on_axis(ly, y), f))
+                .filter(|p| p.0.is_finite() && p.1.is_finite())
+                .collect();
             chart.draw_series(
                 pts.iter()
                     .filter(|p| !p.2)
@@ -120,4 +161,35 @@ impl StaticFigure for Pareto<'_> {
         }
         Ok(())
     }
+}
+
+/// The axis' symbol, unit and scale ("t_f [s]", "effort [m²/s³], log").
+fn short_name(o: Objective, log: bool) -> String {
+    let (_, unit) = o.stat.quantity();
+    let sym = o.stat.symbol();
+    let unit = if unit.is_empty() {
+        String::new()
+    } else {
+        format!(" [{unit}]")
+    };
+    format!("{sym}{unit}{}", if log { ", log" } else { "" })
+}
+
+fn sense(o: Objective) -> &'static str {
+    match o.sense {
+        crate::tune::pareto::Sense::Min => "min",
+        crate::tune::pareto::Sense::Max => "max",
+    }
+}
+
+/// An axis' description: the quantity, its unit and the scale ("control effort [m²/s³], log");
+/// the direction is in the subtitle.
+fn axis_name(o: Objective, log: bool) -> String {
+    let (q, unit) = o.stat.quantity();
+    let unit = if unit.is_empty() {
+        String::new()
+    } else {
+        format!(" [{unit}]")
+    };
+    format!("{q}{unit}{}", if log { ", log" } else { "" })
 }

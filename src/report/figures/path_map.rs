@@ -2,11 +2,11 @@
 //! obstacles with their field radius d0, ESCAPE entries and contacts.
 
 use super::frame::{
-    curve, fmt_num, frame, legend, save, thin, uav_rows, Chart, DrawResult, Glyph, StaticFigure,
-    LEGEND_W,
+    curve, fmt_num, frame, save, thin, uav_rows, Chart, DrawResult, Glyph, StaticFigure,
 };
 use super::inputs::{ContactMark, Flight};
-use super::map::{draw_obstacles, map_chart, tolerance_px};
+use super::layout::{Ctx, Legend, Notes};
+use super::map::{draw_obstacles, map_chart, map_fit, tolerance_px};
 use super::options::Page;
 use super::style::{self, size};
 use super::PATH_MAP;
@@ -32,19 +32,24 @@ struct PathMap<'a>(&'a Flight<'a>);
 impl StaticFigure for PathMap<'_> {
     const SIZE: (u32, u32) = (1120, 940);
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, raster: bool) -> DrawResult
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, ctx: &Ctx) -> DrawResult
     where
         DB::ErrorType: 'static,
     {
         let f = self.0;
-        let (plot, leg) = frame(
+        let raster = ctx.raster;
+        let contacts = f.all_contacts();
+        let framed = frame(
             root,
+            ctx,
             &format!("Path map: {}", f.title()),
             &f.subtitle(),
-            LEGEND_W,
+            &Legend::new("", legend_rows(f, &contacts)),
+            map_fit(f, ctx),
         )?;
-        let (mut chart, ppm) = map_chart(&plot, f, size::TICK, size::AXIS)?;
-        draw_obstacles(&mut chart, f, ppm, true, &[])?;
+        let (mut chart, ppm) = map_chart(&framed.plot, f, ctx, size::TICK, size::AXIS)?;
+        let mut notes = Notes::new(&chart);
+        draw_obstacles(&mut chart, f, ppm, Some(&mut notes), &[])?;
         for i in 0..f.scenario.n() {
             curve(
                 &mut chart,
@@ -57,9 +62,8 @@ impl StaticFigure for PathMap<'_> {
         if f.trace.has_measurements() {
             draw_measured(&mut chart, f)?;
         }
-        let contacts = f.all_contacts();
         draw_markers(&mut chart, f, ppm, &contacts)?;
-        legend(&leg, "Legend", &legend_rows(f, &contacts))?;
+        framed.draw_legend()?;
         Ok(())
     }
 }
@@ -166,10 +170,8 @@ fn legend_rows(f: &Flight, contacts: &[ContactMark]) -> Vec<(Glyph, String)> {
     ));
     rows.push((Glyph::End(grey), "end of the run".into()));
     if f.trace.has_measurements() {
-        rows.push((
-            Glyph::Disc(grey),
-            format!("measured position (every {MEASURED_EVERY_S} s)"),
-        ));
+        rows.push((Glyph::Disc(grey), "measured position".into()));
+        rows.push((Glyph::Note, format!("every {MEASURED_EVERY_S} s")));
     }
     let entries: Vec<Vec<usize>> = (0..n).map(|i| f.escape_entries(i)).collect();
     let total: usize = entries.iter().map(Vec::len).sum();

@@ -3,7 +3,12 @@
 //! marginalised by pooling: a point's counts are summed over every cell at that level
 //! ([`crate::study::robustness::marginal`]), and its interval is the pooled one.
 
-use super::frame::{frame, legend, mesh, save, xy_chart, DrawResult, Glyph, StaticFigure};
+use super::frame::{
+    axis_descs, frame, log_tick, mesh_with, on_axis, save, tick, xy_chart, DrawResult, Glyph,
+    StaticFigure,
+};
+use super::layout::{Ctx, Fit, Legend};
+use super::options::Axis;
 use super::style::{self, size};
 use crate::error::Result;
 use crate::study::robustness::{marginal, CellStats, MarginalPoint, Plan};
@@ -51,7 +56,7 @@ pub fn robustness_figures(
 impl StaticFigure for Curves<'_> {
     const SIZE: (u32, u32) = (1200, 900);
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, _raster: bool) -> DrawResult
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, ctx: &Ctx) -> DrawResult
     where
         DB::ErrorType: 'static,
     {
@@ -68,13 +73,30 @@ impl StaticFigure for Curves<'_> {
                 ""
             }
         );
-        let (plot, side) = frame(root, self.title, &sub, super::frame::LEGEND_W)?;
+        let rows: Vec<(Glyph, String)> = self
+            .labels
+            .iter()
+            .enumerate()
+            .map(|(c, l)| (Glyph::Line(style::pair_color(c)), l.to_string()))
+            .collect();
+        let framed = frame(
+            root,
+            ctx,
+            self.title,
+            &sub,
+            &Legend::new("controller", rows),
+            Fit::Area,
+        )?;
+        let plot = &framed.plot;
+        let log = ctx.log(Axis::X, false);
         let (lo, hi) = self
             .points
             .iter()
             .flatten()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), p| {
-                (l.min(p.level), h.max(p.level))
+            .map(|p| on_axis(log, p.level))
+            .filter(|x| x.is_finite())
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), x| {
+                (l.min(x), h.max(x))
             });
         let pad = if hi > lo { (hi - lo) * 0.05 } else { 0.5 };
         let (lo, hi) = if lo.is_finite() {
@@ -82,10 +104,16 @@ impl StaticFigure for Curves<'_> {
         } else {
             (0.0, 1.0)
         };
-        let mut chart = xy_chart(&plot, lo..hi, 0.0..1.02)?;
-        mesh(&mut chart, size::TICK, size::AXIS)
-            .x_desc(self.key.as_str())
-            .y_desc("success rate")
+        let x = ctx
+            .limits(Axis::X)
+            .map_or(lo..hi, |r| on_axis(log, r.start)..on_axis(log, r.end));
+        let y = ctx.limits(Axis::Y).unwrap_or(0.0..1.02);
+        let mut chart = xy_chart(plot, x, y)?;
+        let x_fmt: &dyn Fn(&f64) -> String = if log { &log_tick } else { &tick };
+        let (xd, yd) = axis_descs(&chart, (&self.key, &self.key), ("success rate", "success"));
+        mesh_with(&mut chart, size::TICK, size::AXIS, x_fmt, &tick)
+            .x_desc(xd)
+            .y_desc(yd)
             .draw()?;
         let span = hi - lo;
         // Controllers side by side at each level, so that overlapping bars stay visible.
@@ -93,15 +121,18 @@ impl StaticFigure for Curves<'_> {
         for (c, pts) in self.points.iter().enumerate() {
             let color = style::pair_color(c);
             let dx = span * 0.008 * (c as f64 - (k - 1.0) / 2.0);
-            let line: Vec<(f64, f64)> =
-                pts.iter().map(|p| (p.level + dx, p.success.rate)).collect();
+            let line: Vec<(f64, f64)> = pts
+                .iter()
+                .map(|p| (on_axis(log, p.level) + dx, p.success.rate))
+                .filter(|p| p.0.is_finite())
+                .collect();
             chart.draw_series(LineSeries::new(line.iter().copied(), color.stroke_width(3)))?;
             chart.draw_series(
                 line.iter()
                     .map(|&(x, y)| Circle::new((x, y), 6, color.filled())),
             )?;
-            for p in pts {
-                let x = p.level + dx;
+            for p in pts.iter().filter(|p| on_axis(log, p.level).is_finite()) {
+                let x = on_axis(log, p.level) + dx;
                 chart.draw_series(std::iter::once(ErrorBar::new_vertical(
                     x,
                     p.success.lo,
@@ -112,13 +143,7 @@ impl StaticFigure for Curves<'_> {
                 )))?;
             }
         }
-        let rows: Vec<(Glyph, String)> = self
-            .labels
-            .iter()
-            .enumerate()
-            .map(|(c, l)| (Glyph::Line(style::pair_color(c)), l.to_string()))
-            .collect();
-        legend(&side, "controller", &rows)?;
+        framed.draw_legend()?;
         Ok(())
     }
 }

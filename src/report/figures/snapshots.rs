@@ -3,11 +3,11 @@
 //! (the offsets delta_i placed on the formation's centroid) ghosted behind it, and the time.
 
 use super::frame::{
-    curve, fmt_num, frame, legend, save, text_style, thin, uav_rows, Chart, DrawResult, Glyph,
-    StaticFigure, LEGEND_W,
+    curve, fmt_num, frame, save, text_style, thin, uav_rows, Chart, DrawResult, Glyph, StaticFigure,
 };
 use super::inputs::Flight;
-use super::map::{body_px, body_to_scale, draw_obstacles, map_chart, tolerance_px};
+use super::layout::{Ctx, Legend, Notes};
+use super::map::{body_px, body_to_scale, draw_obstacles, map_chart, map_fit, tolerance_px};
 use super::options::Page;
 use super::style::{self, size};
 use super::SNAPSHOTS;
@@ -35,25 +35,33 @@ struct Snapshots<'a> {
 impl StaticFigure for Snapshots<'_> {
     const SIZE: (u32, u32) = (1120, 940);
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, raster: bool) -> DrawResult
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, ctx: &Ctx) -> DrawResult
     where
         DB::ErrorType: 'static,
     {
         let f = self.f;
+        let raster = ctx.raster;
         let times: Vec<String> = self
             .steps
             .iter()
             .map(|&k| fmt_num(f.trace.at(k, 0).t))
             .collect();
-        let (plot, leg) = frame(
+        // Laid out with the longer of the body notes; the right one is set once the scale is known.
+        let super::frame::Framed { plot, mut legend } = frame(
             root,
+            ctx,
             &format!("Formation snapshots: {}", f.title()),
             &format!("{}; t = {} s", f.subtitle(), times.join(", ")),
-            LEGEND_W,
+            &Legend::new("", legend_rows(f, false)),
+            map_fit(f, ctx),
         )?;
-        let (mut chart, ppm) = map_chart(&plot, f, size::TICK, size::AXIS)?;
+        let (mut chart, ppm) = map_chart(&plot, f, ctx, size::TICK, size::AXIS)?;
+        if let Some(l) = legend.as_mut().filter(|_| body_to_scale(f, ppm)) {
+            l.replace_text(&body_note(f, false), &body_note(f, true));
+        }
+        let mut notes = Notes::new(&chart);
         let at: Vec<f64> = self.steps.iter().map(|&k| f.trace.at(k, 0).t).collect();
-        draw_obstacles(&mut chart, f, ppm, true, &at)?;
+        draw_obstacles(&mut chart, f, ppm, Some(&mut notes), &at)?;
         let tol_px = tolerance_px(f, ppm);
         for (i, u) in f.scenario.uavs.iter().enumerate() {
             let c = style::uav_color(i);
@@ -71,9 +79,11 @@ impl StaticFigure for Snapshots<'_> {
             )))?;
         }
         for &k in self.steps {
-            draw_snapshot(&mut chart, f, k, ppm)?;
+            draw_snapshot(&mut chart, f, k, ppm, &mut notes)?;
         }
-        legend(&leg, "Legend", &legend_rows(f, ppm))?;
+        if let Some(l) = &legend {
+            l.draw()?;
+        }
         Ok(())
     }
 }
@@ -84,6 +94,7 @@ fn draw_snapshot<DB: DrawingBackend>(
     f: &Flight,
     k: usize,
     ppm: f64,
+    notes: &mut Notes,
 ) -> DrawResult
 where
     DB::ErrorType: 'static,
@@ -138,14 +149,29 @@ where
         .copied()
         .fold(pos[0], |a, b| if b.1 > a.1 { b } else { a });
     let cx = pos.iter().map(|p| p.0).sum::<f64>() / n as f64;
-    chart.draw_series(std::iter::once(
-        EmptyElement::at((cx, top.1))
-            + Text::new(
-                format!("t = {} s", fmt_num(f.trace.at(k, 0).t)),
-                (0, -(r + 6)),
-                text_style(size::NOTE).pos(Pos::new(HPos::Center, VPos::Bottom)),
-            ),
-    ))?;
+    // Where the label would overlap another or leave the plot it is left out: the subtitle
+    // lists every time.
+    // Above the formation, else below it, shifted sideways to stay in the plot.
+    let label = format!("t = {} s", fmt_num(f.trace.at(k, 0).t));
+    let low = pos
+        .iter()
+        .copied()
+        .fold(pos[0], |a, b| if b.1 < a.1 { b } else { a });
+    let places = [
+        ((cx, top.1), -(r + 6), VPos::Bottom),
+        ((cx, low.1), r + 6, VPos::Top),
+    ];
+    for (anchor, dy, v) in places {
+        let at = Pos::new(HPos::Center, v);
+        let (bx, by) = chart.backend_coord(&anchor);
+        if let Some(dx) = notes.reserve_inside(&label, size::NOTE, (bx, by + dy), at) {
+            chart.draw_series(std::iter::once(
+                EmptyElement::at(anchor)
+                    + Text::new(label, (dx, dy), text_style(size::NOTE).pos(at)),
+            ))?;
+            break;
+        }
+    }
     Ok(())
 }
 
@@ -166,20 +192,22 @@ fn desired_shape(f: &Flight, pos: &[(f64, f64)]) -> Vec<(f64, f64)> {
         .collect()
 }
 
-/// UAV paths, bodies, links, the desired shape, targets, obstacles and their field, on a map of
-/// `ppm` pixels per metre.
-fn legend_rows(f: &Flight, ppm: f64) -> Vec<(Glyph, String)> {
+/// The legend note on the UAV body: drawn `to_scale` or larger.
+fn body_note(f: &Flight, to_scale: bool) -> String {
+    let rho = fmt_num(f.scenario.phys.body_radius);
+    if to_scale {
+        format!("radius {rho} m, to scale")
+    } else {
+        format!("radius {rho} m, drawn larger")
+    }
+}
+
+/// UAV paths, bodies (drawn `to_scale` or larger), links, the desired shape, targets, obstacles
+/// and their field.
+fn legend_rows(f: &Flight, to_scale: bool) -> Vec<(Glyph, String)> {
     let mut rows = uav_rows(f.scenario.n(), Glyph::Line);
     rows.push((Glyph::Disc(style::REFERENCE), "UAV body".into()));
-    let rho = f.scenario.phys.body_radius;
-    rows.push((
-        Glyph::Note,
-        if body_to_scale(f, ppm) {
-            format!("radius {} m, to scale", fmt_num(rho))
-        } else {
-            format!("radius {} m, drawn larger", fmt_num(rho))
-        },
-    ));
+    rows.push((Glyph::Note, body_note(f, to_scale)));
     rows.push((Glyph::Line(style::SNAPSHOT_LINK), "graph link".into()));
     rows.push((Glyph::Ring(style::GHOST), "desired shape".into()));
     rows.push((Glyph::Note, "on the centroid".into()));

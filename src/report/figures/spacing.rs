@@ -5,10 +5,12 @@
 //! the longest link and the formation error instead.
 
 use super::frame::{
-    curve, fmt_num, frame, legend, mesh, save, scales, t_range, text_style, thin, xy_chart,
-    DrawResult, Glyph, StaticFigure, LEGEND_W,
+    axis_descs, curve, fmt_num, frame, mesh, save, scales, t_range, text_style, thin, xy_chart,
+    DrawResult, Glyph, StaticFigure,
 };
 use super::inputs::Flight;
+use super::layout::{Ctx, Fit, Legend, Notes};
+use super::options::Axis;
 use super::options::Page;
 use super::style::{self, size};
 use super::SPACING;
@@ -64,30 +66,37 @@ struct Spacing<'a>(&'a Flight<'a>);
 impl StaticFigure for Spacing<'_> {
     const SIZE: (u32, u32) = (1200, 700);
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, raster: bool) -> DrawResult
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, ctx: &Ctx) -> DrawResult
     where
         DB::ErrorType: 'static,
     {
         let f = self.0;
+        let raster = ctx.raster;
         let n = f.scenario.n();
         let coll = 2.0 * f.scenario.phys.body_radius;
-        let (plot, leg) = frame(
-            root,
-            &format!("Link spacing: {}", f.title()),
-            &f.subtitle(),
-            LEGEND_W,
-        )?;
-        let (t0, t1) = t_range(f);
+        let (t0, t1) = ctx.limits(Axis::X).map_or(t_range(f), |r| (r.start, r.end));
         let desired = f.scenario.formation::<f64>().desired;
         let links = links(f);
         let levels = levels(links.iter().map(|l| desired[l.2]).collect());
+        let all_pairs = links.len() < n * (n - 1) / 2;
+        let many = links.len() > MAX_EDGE_CURVES;
+        let mut rows = legend_rows(&links, &levels, coll, all_pairs || many);
+        rows.extend(super::escape::legend_rows(f));
+        let framed = frame(
+            root,
+            ctx,
+            &format!("Link spacing: {}", f.title()),
+            &f.subtitle(),
+            &Legend::new("Links", rows),
+            Fit::Area,
+        )?;
+        let plot = &framed.plot;
         let steps = f.trace.steps();
         let dist = |k: usize, i: usize, j: usize| {
             let (a, b) = (f.trace.at(k, i).x, f.trace.at(k, j).x);
             ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
         };
         // Per step: every link's distance, the closest pair and the mean pair error.
-        let all_pairs = links.len() < n * (n - 1) / 2;
         let mut link_d: Vec<Vec<f64>> = vec![Vec::with_capacity(steps); links.len()];
         let mut closest = Vec::with_capacity(steps);
         let mut error = Vec::with_capacity(steps);
@@ -110,20 +119,22 @@ impl StaticFigure for Spacing<'_> {
                 link_d[l].push(dist(k, i, j));
             }
         }
-        let many = links.len() > MAX_EDGE_CURVES;
         let mut ymax = levels.iter().cloned().fold(coll, f64::max);
         for d in link_d.iter().flatten().chain(&error) {
             if d.is_finite() {
                 ymax = ymax.max(*d);
             }
         }
-        let ymax = ymax * 1.08;
-        let mut chart = xy_chart(&plot, t0..t1, 0.0..ymax)?;
+        let y = ctx.limits(Axis::Y).unwrap_or(0.0..ymax * 1.08);
+        let mut chart = xy_chart(plot, t0..t1, y)?;
+        let (xd, yd) = axis_descs(
+            &chart,
+            ("time t [s]", "t [s]"),
+            ("distance d_ij [m]", "d_ij [m]"),
+        );
         mesh(&mut chart, size::TICK, size::AXIS)
-            .x_desc("time t [s]")
-            .y_desc("distance d_ij [m]")
-            .x_labels(12)
-            .y_labels(10)
+            .x_desc(xd)
+            .y_desc(yd)
             .draw()?;
         super::escape::draw_escape(&mut chart, f)?;
         for &d in &levels {
@@ -138,16 +149,20 @@ impl StaticFigure for Spacing<'_> {
             [(t0, coll), (t1, coll)],
             style::LIMIT.stroke_width(2),
         ))?;
-        chart.draw_series(std::iter::once(
-            EmptyElement::at((t1, coll))
-                + Text::new(
-                    format!("collision distance 2ρ = {} m", fmt_num(coll)),
-                    (-8, -6),
-                    text_style(size::NOTE)
-                        .color(&style::LIMIT)
-                        .pos(Pos::new(HPos::Right, VPos::Bottom)),
-                ),
-        ))?;
+        // The line's name where it fits inside the plot (the legend names it too).
+        let label = format!("collision distance 2ρ = {} m", fmt_num(coll));
+        let pos = Pos::new(HPos::Right, VPos::Bottom);
+        let (bx, by) = chart.backend_coord(&(t1, coll));
+        if Notes::new(&chart).reserve(&label, size::NOTE, (bx - 8, by - 6), pos) {
+            chart.draw_series(std::iter::once(
+                EmptyElement::at((t1, coll))
+                    + Text::new(
+                        label,
+                        (-8, -6),
+                        text_style(size::NOTE).color(&style::LIMIT).pos(pos),
+                    ),
+            ))?;
+        }
         let (sx, sy) = scales(&chart);
         let t = |k: usize| f.trace.at(k, 0).t;
         let series = |v: &[f64]| thin((0..steps).map(|k| (t(k), v[k])), sx, sy, 2.0);
@@ -177,9 +192,7 @@ impl StaticFigure for Spacing<'_> {
         if all_pairs || many {
             curve(&mut chart, &series(&closest), CLOSEST, 1, raster)?;
         }
-        let mut rows = legend_rows(&links, &levels, coll, all_pairs || many);
-        rows.extend(super::escape::legend_rows(f));
-        legend(&leg, "Links", &rows)?;
+        framed.draw_legend()?;
         Ok(())
     }
 }

@@ -4,10 +4,12 @@
 //! HJB weights) squared, with a colour bar.
 
 use super::frame::{
-    fmt_num, frame, legend, mesh, save, text_style, xy_chart, DrawResult, Glyph, StaticFigure,
-    LEGEND_W,
+    axis_descs, fmt_num, frame, log_tick, mesh_with, on_axis, save, text_style, tick, xy_chart,
+    DrawResult, Glyph, StaticFigure,
 };
 use super::inputs::{ScatterColour, Sweep, SweepPoint};
+use super::layout::{text_width, Ctx, Fit, Legend};
+use super::options::Axis;
 use super::options::Page;
 use super::style::{self, size};
 use super::SWEEP;
@@ -71,7 +73,7 @@ struct Scatter<'a>(&'a Sweep<'a>);
 impl StaticFigure for Scatter<'_> {
     const SIZE: (u32, u32) = (1100, 900);
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, _raster: bool) -> DrawResult
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, ctx: &Ctx) -> DrawResult
     where
         DB::ErrorType: 'static,
     {
@@ -93,12 +95,24 @@ impl StaticFigure for Scatter<'_> {
             "{} candidates: {all} arrived on every field, {some} on some, {none} on none",
             s.points.len()
         );
-        let (plot, leg) = frame(root, s.title, &subtitle, LEGEND_W)?;
-        draw_points(&plot, s, (rmin, rmax))?;
-        let below = legend(&leg, "Legend", &legend_rows(s))?;
-        if !values.is_empty() {
-            colour_bar(&leg, below, (rmin, rmax), s.colour)?;
+        let framed = frame(
+            root,
+            ctx,
+            s.title,
+            &subtitle,
+            &Legend::new("", legend_rows(s)),
+            Fit::Area,
+        )?;
+        if values.is_empty() {
+            draw_points(&framed.plot, s, (rmin, rmax), ctx)?;
+        } else {
+            let bar_w = colour_bar_width((rmin, rmax));
+            let (w, _) = framed.plot.dim_in_pixel();
+            let (plot, bar) = framed.plot.split_horizontally(w.saturating_sub(bar_w));
+            draw_points(&plot, s, (rmin, rmax), ctx)?;
+            colour_bar(&bar, (rmin, rmax), s.colour)?;
         }
+        framed.draw_legend()?;
         Ok(())
     }
 }
@@ -109,27 +123,51 @@ fn draw_points<DB: DrawingBackend>(
     plot: &DrawingArea<DB, Shift>,
     s: &Sweep,
     (rmin, rmax): (f64, f64),
+    ctx: &Ctx,
 ) -> DrawResult
 where
     DB::ErrorType: 'static,
 {
+    let (lx, ly) = (ctx.log(Axis::X, false), ctx.log(Axis::Y, false));
+    // Every point in axis units (log10 of the weight on a log axis).
+    let at = |wp: f64, wv: f64| (on_axis(lx, wp), on_axis(ly, wv));
     let mut lo = [f64::INFINITY; 2];
     let mut hi = [f64::NEG_INFINITY; 2];
     let refpt = s.reference.map(|r| (r.0, r.1));
     for p in s.points.iter().map(|p| (p.wp, p.wv)).chain(refpt) {
-        lo = [lo[0].min(p.0), lo[1].min(p.1)];
-        hi = [hi[0].max(p.0), hi[1].max(p.1)];
+        let p = at(p.0, p.1);
+        if p.0.is_finite() && p.1.is_finite() {
+            lo = [lo[0].min(p.0), lo[1].min(p.1)];
+            hi = [hi[0].max(p.0), hi[1].max(p.1)];
+        }
     }
     if !lo[0].is_finite() {
         lo = [0.0, 0.0];
         hi = [1.0, 1.0];
     }
-    let pad = |a: usize| ((hi[a] - lo[a]) * 0.05).max(0.1);
+    let pad = |a: usize| ((hi[a] - lo[a]) * 0.05).max(if [lx, ly][a] { 0.02 } else { 0.1 });
     let (px, py) = (pad(0), pad(1));
-    let mut chart = xy_chart(plot, (lo[0] - px)..(hi[0] + px), (lo[1] - py)..(hi[1] + py))?;
-    mesh(&mut chart, size::TICK, size::AXIS)
-        .x_desc("position weight wp")
-        .y_desc("velocity weight wv")
+    let range = |a: usize, axis: Axis, log: bool, p: f64| {
+        ctx.limits(axis).map_or((lo[a] - p)..(hi[a] + p), |r| {
+            on_axis(log, r.start)..on_axis(log, r.end)
+        })
+    };
+    let mut chart = xy_chart(plot, range(0, Axis::X, lx, px), range(1, Axis::Y, ly, py))?;
+    let fmt = |log: bool| -> &'static dyn Fn(&f64) -> String {
+        if log {
+            &log_tick
+        } else {
+            &tick
+        }
+    };
+    let (xd, yd) = axis_descs(
+        &chart,
+        ("position weight wp", "wp"),
+        ("velocity weight wv", "wv"),
+    );
+    mesh_with(&mut chart, size::TICK, size::AXIS, fmt(lx), fmt(ly))
+        .x_desc(xd)
+        .y_desc(yd)
         .draw()?;
     let frac = |r: f64| {
         if rmax > rmin {
@@ -144,36 +182,36 @@ where
         s.points
             .iter()
             .filter(|p| value(p).is_none() && !p.collided)
-            .map(|p| Circle::new((p.wp, p.wv), 6, style::FAILED.stroke_width(2))),
+            .map(|p| Circle::new(at(p.wp, p.wv), 6, style::FAILED.stroke_width(2))),
     )?;
     chart.draw_series(
         s.points
             .iter()
             .filter(|p| value(p).is_none() && p.collided)
-            .map(|p| Cross::new((p.wp, p.wv), 6, style::CONTACT.stroke_width(2))),
+            .map(|p| Cross::new(at(p.wp, p.wv), 6, style::CONTACT.stroke_width(2))),
     )?;
     // A coloured candidate that failed somewhere gets a thin dark outline (in the success-rate
     // mode its colour says so already).
     let partial = |p: &SweepPoint| s.colour != ScatterColour::SuccessRate && p.success_rate < 1.0;
     chart.draw_series(s.points.iter().filter_map(|p| {
-        value(p).map(|v| Circle::new((p.wp, p.wv), 7, style::sequential(frac(v)).filled()))
+        value(p).map(|v| Circle::new(at(p.wp, p.wv), 7, style::sequential(frac(v)).filled()))
     }))?;
     chart.draw_series(
         s.points
             .iter()
             .filter(|p| value(p).is_some() && partial(p))
-            .map(|p| Circle::new((p.wp, p.wv), 7, style::PARTIAL.stroke_width(2))),
+            .map(|p| Circle::new(at(p.wp, p.wv), 7, style::PARTIAL.stroke_width(2))),
     )?;
     // Names go to the legend: in-plot labels of nearby points would overlap.
     if let Some((x, y, _)) = s.reference {
         chart.draw_series(std::iter::once(
-            EmptyElement::at((x, y)) + Rectangle::new([(-9, -9), (9, 9)], BLACK.stroke_width(3)),
+            EmptyElement::at(at(x, y)) + Rectangle::new([(-9, -9), (9, 9)], BLACK.stroke_width(3)),
         ))?;
     }
     if let Some(w) = s.winner_index() {
         let p = s.points[w];
         chart.draw_series(std::iter::once(Circle::new(
-            (p.wp, p.wv),
+            at(p.wp, p.wv),
             15,
             BLACK.stroke_width(3),
         )))?;
@@ -224,42 +262,57 @@ fn legend_rows(s: &Sweep) -> Vec<(Glyph, String)> {
     rows
 }
 
-/// The colour bar of the coloured value from `rmin` (bottom) to `rmax` (top), `below` the
-/// legend rows.
+/// Bar, gaps and the longest number of the colour bar (px).
+fn colour_bar_width((rmin, rmax): (f64, f64)) -> u32 {
+    let num =
+        text_width(&bar_label(rmin), size::NOTE).max(text_width(&bar_label(rmax), size::NOTE));
+    (12.0 + 22.0 + 6.0 + num + 8.0 + size::NOTE * 1.3 + 8.0).ceil() as u32
+}
+
+fn bar_label(r: f64) -> String {
+    format!("{r:.3}")
+}
+
+/// The colour bar of the coloured value from `rmin` (bottom) to `rmax` (top, the best) in a
+/// strip right of the plot, named along its side.
 fn colour_bar<DB: DrawingBackend>(
-    leg: &DrawingArea<DB, Shift>,
-    below: i32,
+    strip: &DrawingArea<DB, Shift>,
     (rmin, rmax): (f64, f64),
     colour: ScatterColour,
 ) -> DrawResult
 where
     DB::ErrorType: 'static,
 {
-    let top = below + 34;
-    let (bh, bx) = (260, 24);
+    let (w, h) = strip.dim_in_pixel();
+    let (top, bottom) = (30, h as i32 - 70);
+    let bh = (bottom - top).max(2);
+    let bx = 12;
     for q in 0..bh {
         let c = style::sequential(1.0 - q as f64 / (bh - 1) as f64);
-        leg.draw(&Rectangle::new(
-            [(bx, top + q), (bx + 26, top + q + 1)],
+        strip.draw(&Rectangle::new(
+            [(bx, top + q), (bx + 22, top + q + 1)],
             c.filled(),
         ))?;
     }
-    leg.draw(&Rectangle::new(
-        [(bx, top), (bx + 26, top + bh)],
+    strip.draw(&Rectangle::new(
+        [(bx, top), (bx + 22, top + bh)],
         BLACK.stroke_width(1),
     ))?;
-    let lab = |r: f64| format!("{r:.3}");
     let st = text_style(size::NOTE).pos(Pos::new(HPos::Left, VPos::Center));
-    leg.draw(&Text::new(
-        format!("{} (best)", lab(rmax)),
-        (bx + 36, top),
-        st.clone(),
-    ))?;
-    leg.draw(&Text::new(lab(rmin), (bx + 36, top + bh), st))?;
-    leg.draw(&Text::new(
-        colour.label().to_string(),
-        (bx, top - 22),
-        text_style(size::NOTE).pos(Pos::new(HPos::Left, VPos::Center)),
+    strip.draw(&Text::new(bar_label(rmax), (bx + 28, top + 8), st.clone()))?;
+    strip.draw(&Text::new(bar_label(rmin), (bx + 28, top + bh - 8), st))?;
+    // The name runs along the strip's right edge, cut to the bar's length.
+    let name = super::layout::fit_text(
+        &format!("{} (top: best)", colour.label()),
+        size::NOTE,
+        bh as f64,
+    );
+    strip.draw(&Text::new(
+        name,
+        (w as i32 - (size::NOTE * 0.9) as i32, top + bh / 2),
+        text_style(size::NOTE)
+            .transform(FontTransform::Rotate270)
+            .pos(Pos::new(HPos::Center, VPos::Center)),
     ))?;
     Ok(())
 }

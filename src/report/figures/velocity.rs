@@ -2,10 +2,12 @@
 //! and the ESCAPE intervals.
 
 use super::frame::{
-    axis_range, curve, fmt_num, frame, legend, mesh, save, scales, t_range, text_style, thin,
-    uav_rows, DrawResult, Glyph, StaticFigure, LEGEND_W, MARGIN, X_LABEL, Y_LABEL,
+    axis_descs, axis_range, curve, fmt_num, frame, mesh, save, scales, t_range, text_style, thin,
+    tick, uav_rows, y_label_width, DrawResult, Glyph, StaticFigure, MARGIN, X_LABEL,
 };
 use super::inputs::Flight;
+use super::layout::{Ctx, Fit, Legend, Notes};
+use super::options::Axis;
 use super::options::Page;
 use super::style::{self, size};
 use super::VELOCITY;
@@ -25,28 +27,30 @@ struct Velocity<'a>(&'a Flight<'a>);
 impl StaticFigure for Velocity<'_> {
     const SIZE: (u32, u32) = (1200, 860);
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, raster: bool) -> DrawResult
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, ctx: &Ctx) -> DrawResult
     where
         DB::ErrorType: 'static,
     {
         let f = self.0;
         let vmax = f.scenario.phys.vmax;
-        let (plot, leg) = frame(
-            root,
-            &format!("Velocity: {}", f.title()),
-            &f.subtitle(),
-            LEGEND_W,
-        )?;
-        for (axis, panel) in plot.split_evenly((2, 1)).iter().enumerate() {
-            draw_panel(panel, f, axis, raster)?;
-        }
         let mut rows = uav_rows(f.scenario.n(), Glyph::Line);
         rows.push((
             Glyph::Dashed(style::LIMIT),
             format!("±vmax ({} m/s)", fmt_num(vmax)),
         ));
         rows.extend(super::escape::legend_rows(f));
-        legend(&leg, "Legend", &rows)?;
+        let framed = frame(
+            root,
+            ctx,
+            &format!("Velocity: {}", f.title()),
+            &f.subtitle(),
+            &Legend::new("", rows),
+            Fit::Area,
+        )?;
+        for (axis, panel) in framed.plot.split_evenly((2, 1)).iter().enumerate() {
+            draw_panel(panel, f, axis, ctx)?;
+        }
+        framed.draw_legend()?;
         Ok(())
     }
 }
@@ -56,29 +60,37 @@ fn draw_panel<DB: DrawingBackend>(
     panel: &DrawingArea<DB, Shift>,
     f: &Flight,
     axis: usize,
-    raster: bool,
+    ctx: &Ctx,
 ) -> DrawResult
 where
     DB::ErrorType: 'static,
 {
+    let raster = ctx.raster;
     let vmax = f.scenario.phys.vmax;
-    let (t0, t1) = t_range(f);
+    let (t0, t1) = ctx.limits(Axis::X).map_or(t_range(f), |r| (r.start, r.end));
     let lim = vmax * 1.2;
-    let y_range = axis_range(-lim..lim);
+    let y_range = axis_range(ctx.limits(Axis::Y).unwrap_or(-lim..lim));
     // The limit lines stay inside the axes even for a vmax beyond them.
     let v_line = vmax.min(y_range.end);
     let mut chart = ChartBuilder::on(panel)
         .margin(MARGIN)
         .margin_bottom(if axis == 0 { 4 } else { MARGIN })
         .x_label_area_size(if axis == 0 { 36 } else { X_LABEL })
-        .y_label_area_size(Y_LABEL)
+        .y_label_area_size(y_label_width(panel, y_range.clone(), &tick))
         .build_cartesian_2d(axis_range(t0..t1), y_range)?;
+    let (xd, yd) = axis_descs(
+        &chart,
+        ("time t [s]", "t [s]"),
+        if axis == 0 {
+            ("vx [m/s]", "vx")
+        } else {
+            ("vy [m/s]", "vy")
+        },
+    );
     let mut m = mesh(&mut chart, size::TICK, size::AXIS);
-    m.y_desc(if axis == 0 { "vx [m/s]" } else { "vy [m/s]" })
-        .x_labels(12)
-        .y_labels(7);
+    m.y_desc(yd);
     if axis == 1 {
-        m.x_desc("time t [s]");
+        m.x_desc(xd);
     }
     m.draw()?;
     for v in [v_line, -v_line] {
@@ -89,16 +101,20 @@ where
             style::LIMIT.stroke_width(2),
         ))?;
     }
-    chart.draw_series(std::iter::once(
-        EmptyElement::at((t1, v_line))
-            + Text::new(
-                format!("+vmax = {} m/s", fmt_num(vmax)),
-                (-8, 6),
-                text_style(size::NOTE)
-                    .color(&style::LIMIT)
-                    .pos(Pos::new(HPos::Right, VPos::Top)),
-            ),
-    ))?;
+    // The line's name where it fits inside the plot (the legend names it too).
+    let label = format!("+vmax = {} m/s", fmt_num(vmax));
+    let pos = Pos::new(HPos::Right, VPos::Top);
+    let (bx, by) = chart.backend_coord(&(t1, v_line));
+    if Notes::new(&chart).reserve(&label, size::NOTE, (bx - 8, by + 6), pos) {
+        chart.draw_series(std::iter::once(
+            EmptyElement::at((t1, v_line))
+                + Text::new(
+                    label,
+                    (-8, 6),
+                    text_style(size::NOTE).color(&style::LIMIT).pos(pos),
+                ),
+        ))?;
+    }
     super::escape::draw_escape(&mut chart, f)?;
     let (sx, sy) = scales(&chart);
     for i in 0..f.scenario.n() {

@@ -102,7 +102,7 @@ fn draw_flight(opts: &Options, rel: &str, f: &Flown, animate: bool) -> Result<Ve
     let flight = Flight::new(&f.scenario, &f.trace, &f.summary).with_contacts(&marks);
     let fig = figures::FigureOptions {
         gif: animate,
-        page: opts.page,
+        page: opts.page.clone(),
         ..Default::default()
     };
     figures::flight_figures(&opts.out.join(rel), &flight, &fig)?;
