@@ -1,14 +1,14 @@
 //! `calibration.json`: the machine-readable side of `reproduce --calibrate`
 //! ([`crate::study::calibrate`]). Stable keys `version`, `best`, `default`, `conclusion`,
-//! `outcomes`, `sensitivity`, `space`, `unknown`; settings by their `calibration.json` knob keys
+//! `edges`, `outcomes`, `sensitivity`, `space`, `unknown`; settings by their `calibration.json` knob keys
 //! (`alpha_v_per_s`, `k_c_n`, `obstacle_radius_m`, `arrival_tolerance_m`, `theta_in_deg`,
 //! `theta_hysteresis`, `v0_scale`), numbers by their quantity keys (`tf_optimal_s`, ...).
 
 use crate::output::{sig, sig_opt};
 use crate::scenario::Preset;
 use crate::study::calibrate::{
-    clamp_name, CalibrationStudy, Evaluation, Knob, Quantity, Setting, MISSING_TERM,
-    OUTCOME_WEIGHT, REACHED_WITHIN, TERM_CAP,
+    clamp_name, CalibrationStudy, Evaluation, Knob, Quantity, Setting, CALIBRATION_EDGE_BAND,
+    MISSING_TERM, OUTCOME_WEIGHT, REACHED_WITHIN, TERM_CAP,
 };
 use crate::study::reproduce::UnknownEnvironment;
 use serde::Serialize;
@@ -30,6 +30,11 @@ pub struct CalibrationDoc {
     pub conclusion: Vec<ConclusionDoc>,
     /// The defaults of docs/model.md section 4.
     pub default: SettingDoc,
+    /// The edge band: a fraction of a range's width, in its search scale (log for `k_c_n`).
+    pub edge_band: f64,
+    /// The calibrated settings within `edge_band` of an end of their range: the range, not the
+    /// paper's numbers, may have stopped them there.
+    pub edges: Vec<EdgeDoc>,
     /// Episodes flown by the search.
     pub episodes: u64,
     /// CMA-ES generations per categorical combination.
@@ -64,8 +69,23 @@ pub struct SettingDoc {
     pub settings: BTreeMap<String, f64>,
     /// Obstacles of the Table 4 field (2 de-duplicated, 5 as extracted).
     pub table4_obstacles: usize,
-    /// `reproduce`'s verdict per preset ("holds", "partly holds", "does not hold").
+    /// `reproduce`'s verdict per preset with its tolerance ("holds within 25 % (...)",
+    /// "direction holds, size does not (...)", "partly holds", "does not hold", ...).
     pub verdicts: Vec<String>,
+}
+
+/// A calibrated setting at an edge of its range.
+#[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
+pub struct EdgeDoc {
+    /// `upper` or `lower`.
+    pub end: String,
+    pub hi: f64,
+    /// The knob key (`obstacle_radius_m`, ...).
+    pub key: String,
+    pub lo: f64,
+    /// The range is searched on a log scale.
+    pub log: bool,
+    pub value: f64,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, schemars::JsonSchema)]
@@ -147,9 +167,11 @@ pub struct UnknownSideDoc {
     pub chosen_wc: f64,
     pub chosen_wp: f64,
     pub chosen_wv: f64,
+    /// Experiment 1's verdict with its tolerance and evidence (`reproduce`'s label).
     pub exp1_verdict: String,
     pub exp2_chosen_tf_s: Option<f64>,
     pub exp2_hjb_tf_s: Option<f64>,
+    /// Experiment 2's verdict with its tolerance and significance (`reproduce`'s label).
     pub exp2_verdict: String,
     pub fields: u64,
     /// Rank of the HJB weights (1 = best); null if not ranked.
@@ -176,7 +198,7 @@ fn setting(s: &Setting) -> SettingDoc {
             .map(|k| (k.json_key().to_string(), c.get(*k)))
             .collect(),
         table4_obstacles: c.table4.count(),
-        verdicts: s.verdicts.iter().map(|v| v.0.word().to_string()).collect(),
+        verdicts: s.verdicts.iter().map(|j| j.label.clone()).collect(),
     }
 }
 
@@ -187,10 +209,10 @@ fn unknown_side(u: &UnknownEnvironment) -> UnknownSideDoc {
         chosen_wc: b.weights.wc,
         chosen_wp: b.weights.wp,
         chosen_wv: b.weights.wv,
-        exp1_verdict: u.exp1.verdict.word().into(),
+        exp1_verdict: u.exp1.judgement.label.clone(),
         exp2_chosen_tf_s: sig_opt(u.exp2.rsho.summary.mission_time),
         exp2_hjb_tf_s: sig_opt(u.exp2.hjb.summary.mission_time),
-        exp2_verdict: u.exp2.verdict.word().into(),
+        exp2_verdict: u.exp2.judgement.label.clone(),
         fields: u.sweep.settings.fields,
         hjb_rank: u.sweep.hjb.as_ref().map(|h| h.0),
     }
@@ -258,6 +280,19 @@ impl CalibrationDoc {
             complete: st.complete(),
             conclusion,
             default: setting(&st.default),
+            edge_band: CALIBRATION_EDGE_BAND,
+            edges: st
+                .edges
+                .iter()
+                .map(|e| EdgeDoc {
+                    end: if e.upper { "upper" } else { "lower" }.into(),
+                    hi: e.range[1],
+                    key: e.knob.json_key().into(),
+                    lo: e.range[0],
+                    log: e.knob.log(),
+                    value: e.value,
+                })
+                .collect(),
             episodes: st.search.episodes,
             generations: st.search.generations,
             objective: ObjectiveDoc {

@@ -17,8 +17,8 @@ use crate::scenario::resolved::resolved_toml;
 use crate::scenario::Preset;
 use crate::study::calibrate::{
     calibrate as run_study, clamp_name, relative_error, CalibrateOptions, CalibrationStudy,
-    Evaluation, Knob, Quantity, Reach, SearchOptions, Setting, MISSING_TERM, OUTCOME_WEIGHT,
-    REACHED_WITHIN, TERM_CAP,
+    Evaluation, Knob, Quantity, Reach, SearchOptions, Setting, CALIBRATION_EDGE_BAND, MISSING_TERM,
+    OUTCOME_WEIGHT, REACHED_WITHIN, TERM_CAP,
 };
 use crate::study::reproduce::{paper_row, UnknownEnvironment};
 use std::path::{Path, PathBuf};
@@ -170,6 +170,18 @@ fn with_error(x: Option<f64>, target: f64) -> String {
     }
 }
 
+/// The calibrated value of `k`, marked where it lies at an edge of its range.
+fn calibrated_cell(st: &CalibrationStudy, k: Knob) -> String {
+    let x = value_text(k, st.best.calibration.get(k));
+    match st.edges.iter().find(|e| e.knob == k) {
+        Some(e) => format!(
+            "{x} (at the {} edge)",
+            if e.upper { "upper" } else { "lower" }
+        ),
+        None => x,
+    }
+}
+
 fn value_text(k: Knob, x: f64) -> String {
     match k {
         Knob::KC | Knob::ThetaIn => format!("{x:.2}"),
@@ -253,7 +265,7 @@ fn searched(opts: &Options, st: &CalibrationStudy) -> String {
             value_text(k, hi),
             if k.log() { " (log)" } else { "" },
             value_text(k, st.default.calibration.get(k)),
-            value_text(k, st.best.calibration.get(k)),
+            calibrated_cell(st, k),
             cell(k.reason())
         );
     }
@@ -300,14 +312,46 @@ fn searched(opts: &Options, st: &CalibrationStudy) -> String {
     b
 }
 
+/// The calibrated settings at an edge of their range, one sentence; empty when none is.
+fn edges_text(st: &CalibrationStudy) -> String {
+    if st.edges.is_empty() {
+        return format!(
+            "No calibrated setting lies within {:.0} % of an end of its range.\n",
+            100.0 * CALIBRATION_EDGE_BAND
+        );
+    }
+    let list: Vec<String> = st
+        .edges
+        .iter()
+        .map(|e| {
+            format!(
+                "{} = {} at the {} end of [{}, {}]{}",
+                e.knob.name(),
+                value_text(e.knob, e.value),
+                if e.upper { "upper" } else { "lower" },
+                value_text(e.knob, e.range[0]),
+                value_text(e.knob, e.range[1]),
+                if e.knob.log() { " (log scale)" } else { "" }
+            )
+        })
+        .collect();
+    format!(
+        "**At the edge of its range** (within {:.0} % of the width): {}. The range, not the paper's numbers, may have \
+         stopped these; a value there says the paper's numbers pull past the plausible setting.\n",
+        100.0 * CALIBRATION_EDGE_BAND,
+        list.join("; ")
+    )
+}
+
 fn calibrated(st: &CalibrationStudy) -> String {
     format!(
-        "Objective {:.4} (defaults {:.4}). The setting: {}.\n\n`{CALIBRATED_TOML}` in this folder is the paper scenario under it \
+        "Objective {:.4} (defaults {:.4}). The setting: {}.\n\n{}\n`{CALIBRATED_TOML}` in this folder is the paper scenario under it \
          (`swarmfield compare {CALIBRATED_TOML}` flies the five presets). The shipped defaults do not change (README: \
          `reproduce --calibrate`).\n",
         st.best.evaluation.score.total,
         st.default.evaluation.score.total,
-        setting_line(&st.best)
+        setting_line(&st.best),
+        edges_text(st)
     )
 }
 
@@ -358,9 +402,9 @@ fn claims(st: &CalibrationStudy) -> String {
             "| {} | {} | {} | {} | {} |\n",
             p.name(),
             cell(paper_row(*p).claim),
-            st.default.verdicts[k].0.word(),
-            st.best.verdicts[k].0.word(),
-            cell(&st.best.verdicts[k].1)
+            cell(&st.default.verdicts[k].label),
+            cell(&st.best.verdicts[k].label),
+            cell(&st.best.verdicts[k].reason)
         );
     }
     b
@@ -505,7 +549,7 @@ fn side(u: &UnknownEnvironment) -> [String; 6] {
             .map_or("-".into(), |h| format!("{}", h.0)),
         format!(
             "{}: {}",
-            u.exp1.verdict.word(),
+            u.exp1.judgement.label,
             u.exp1.rsho.summary.outcome_label()
         ),
         format!(
@@ -513,7 +557,7 @@ fn side(u: &UnknownEnvironment) -> [String; 6] {
             num(u.exp2.rsho.summary.mission_time),
             num(u.exp2.hjb.summary.mission_time)
         ),
-        u.exp2.verdict.word().into(),
+        u.exp2.judgement.label.clone(),
     ]
 }
 
@@ -542,22 +586,24 @@ fn unknown(st: &CalibrationStudy) -> String {
     for (k, name) in rows.iter().enumerate() {
         b += &format!("| {name} | {} | {} |\n", cell(&d[k]), cell(&c[k]));
     }
-    let same1 = u.default.exp1.verdict == u.calibrated.exp1.verdict;
-    let same2 = u.default.exp2.verdict == u.calibrated.exp2.verdict;
+    let v = |u: &UnknownEnvironment| (u.exp1.judgement.verdict, u.exp2.judgement.verdict);
+    let (d1, d2) = v(&u.default);
+    let (c1, c2) = v(&u.calibrated);
+    let (same1, same2) = (d1 == c1, d2 == c2);
     b += "\n";
     b += &if same1 && same2 {
         format!(
             "RSHO's conclusions do not change under the calibrated setting: Experiment 1 {} and Experiment 2 {} under both.\n",
-            u.default.exp1.verdict.word(),
-            u.default.exp2.verdict.word()
+            d1.word(),
+            d2.word()
         )
     } else {
         format!(
             "RSHO's conclusions change under the calibrated setting: Experiment 1 {} (default: {}), Experiment 2 {} (default: {}).\n",
-            u.calibrated.exp1.verdict.word(),
-            u.default.exp1.verdict.word(),
-            u.calibrated.exp2.verdict.word(),
-            u.default.exp2.verdict.word()
+            c1.word(),
+            d1.word(),
+            c2.word(),
+            d2.word()
         )
     };
     b

@@ -24,9 +24,10 @@ use crate::progress::Progress;
 use crate::scenario::setting::{ControllerKey, PhysKey};
 use crate::scenario::{Preset, Scenario, SettingKey};
 use crate::sim::{CollisionKind, EpisodeSummary, NoObserver, Outcome};
+use crate::study::checks::edge_of;
 use crate::study::fly;
 use crate::study::reproduce::{
-    judge, paper_row, rsho_settings, unknown_environment_on, UnknownEnvironment, Verdict,
+    judge, paper_row, rsho_settings, unknown_environment_on, Judgement, UnknownEnvironment,
 };
 use crate::tune::cmaes::{default_lambda, Cmaes};
 use rand::SeedableRng;
@@ -694,6 +695,45 @@ impl SearchOptions {
     }
 }
 
+/// Width of the band at either end of a knob's range, as a fraction of its width (in its search
+/// scale), in which a calibrated value is flagged: the range, not the paper's numbers, may have
+/// stopped it there. A calibrated value is a CMA-ES mean, not a draw, and the samples are clamped
+/// onto the range ([`Knob::from_unit`]), so a value pressed against a bound settles a few percent
+/// short of it; the tuner's 2 % band ([`crate::study::checks::SEARCH_EDGE_BAND`], for uniform
+/// draws that reach the bound) would miss those.
+pub const CALIBRATION_EDGE_BAND: f64 = 0.05;
+
+/// A calibrated knob within [`CALIBRATION_EDGE_BAND`] of an end of its range.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct KnobEdge {
+    pub knob: Knob,
+    pub value: f64,
+    /// [`Knob::range`].
+    pub range: [f64; 2],
+    /// At the upper end (else the lower).
+    pub upper: bool,
+}
+
+/// The knobs of `space` whose value in `c` lies at an edge of its range (the tuner's rule,
+/// [`crate::study::checks::edge_of`], with [`CALIBRATION_EDGE_BAND`]), in `space` order.
+pub fn knob_edges(space: &Space, c: &Calibration) -> Vec<KnobEdge> {
+    space
+        .knobs
+        .iter()
+        .filter_map(|&knob| {
+            let range = knob.range();
+            let value = c.get(knob);
+            let upper = edge_of(range[0], range[1], knob.log(), value, CALIBRATION_EDGE_BAND)?;
+            Some(KnobEdge {
+                knob,
+                value,
+                range,
+                upper,
+            })
+        })
+        .collect()
+}
+
 /// The best of one categorical combination.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ComboBest {
@@ -1165,7 +1205,7 @@ pub struct Setting {
     pub flights: Vec<EpisodeSummary>,
     pub evaluation: Evaluation,
     /// `reproduce`'s verdict on each paper claim ([`judge`]), [`Preset::ALL`] order.
-    pub verdicts: Vec<(Verdict, String)>,
+    pub verdicts: Vec<Judgement>,
 }
 
 impl Setting {
@@ -1214,6 +1254,8 @@ pub struct CalibrationStudy {
     pub search: SearchResult,
     pub default: Setting,
     pub best: Setting,
+    /// The calibrated knobs at an edge of their range ([`knob_edges`]).
+    pub edges: Vec<KnobEdge>,
     /// Empty when the search was stopped.
     pub sensitivity: Vec<SensitivityRow>,
     /// Over the search and the sensitivity runs.
@@ -1296,11 +1338,13 @@ pub fn calibrate(
     } else {
         None
     };
+    let edges = knob_edges(&space, &best_c);
     Ok(CalibrationStudy {
         target,
         space,
         search,
         default,
+        edges,
         best,
         sensitivity,
         closest,
@@ -1314,6 +1358,37 @@ pub fn calibrate(
 mod tests {
     use super::*;
     use crate::progress::Silent;
+
+    #[test]
+    fn calibrated_knobs_within_five_percent_of_an_end_are_flagged() {
+        let mut c = Calibration::of(&Scenario::default_paper());
+        c.set(Knob::ObstacleRadius, 0.995);
+        c.set(Knob::ArrivalTolerance, 0.955);
+        c.set(Knob::ThetaIn, 2.5);
+        c.set(Knob::AlphaV, 0.653);
+        // 10 ^ (0.06 * log10(200)) is 6 % of the log width above 1 N: inside.
+        c.set(Knob::KC, 200f64.powf(0.06));
+        let e = knob_edges(&Space::paper(), &c);
+        let at = |k: Knob| e.iter().find(|x| x.knob == k).map(|x| x.upper);
+        assert_eq!(at(Knob::ObstacleRadius), Some(true), "{e:?}");
+        assert_eq!(at(Knob::ArrivalTolerance), Some(true), "{e:?}");
+        assert_eq!(at(Knob::ThetaIn), Some(false), "{e:?}");
+        assert_eq!(at(Knob::AlphaV), None, "{e:?}");
+        assert_eq!(at(Knob::KC), None, "{e:?}");
+        let r = e.iter().find(|x| x.knob == Knob::ArrivalTolerance).unwrap();
+        assert_eq!(r.range, [0.1, 1.0]);
+        // 0.946 is 6 % of the width of [0.1, 1] below its end.
+        c.set(Knob::ArrivalTolerance, 0.946);
+        assert!(!knob_edges(&Space::paper(), &c)
+            .iter()
+            .any(|x| x.knob == Knob::ArrivalTolerance));
+        // A knob outside the space is not flagged.
+        let space = Space {
+            knobs: vec![Knob::AlphaV],
+            ..Space::paper()
+        };
+        assert!(knob_edges(&space, &c).is_empty());
+    }
 
     #[test]
     fn units_round_trip_and_project_onto_the_range() {

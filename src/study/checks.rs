@@ -15,16 +15,28 @@ use crate::tune::settings::SweepSettings;
 /// The winner's control effort above this many times the HJB weights' is worth a warning.
 pub const EFFORT_RATIO_WARN: f64 = 5.0;
 
-/// Where the winner's `x` lies within 2 % of the width of `d` (in the range's scale, log for a
-/// log range) from one of its ends: `Some(true)` at the upper end, `Some(false)` at the lower.
+/// Width of the edge band of a searched range, as a fraction of its width: a random search's
+/// uniform draws reach the bound, so a winner within 2 % of it is pressed against it.
+pub const SEARCH_EDGE_BAND: f64 = 0.02;
+
+/// Where the winner's `x` lies within [`SEARCH_EDGE_BAND`] of the width of `d` (in the range's
+/// scale, log for a log range) from one of its ends: `Some(true)` at the upper end, `Some(false)`
+/// at the lower.
 pub fn at_edge(d: &ParamRange, x: f64) -> Option<bool> {
-    let (lo, hi, x) = if d.log {
-        (d.lo.ln(), d.hi.ln(), x.ln())
+    edge_of(d.lo, d.hi, d.log, x, SEARCH_EDGE_BAND)
+}
+
+/// Where `x` lies within `band` (a fraction of the width, in the range's scale: log when `log`)
+/// of an end of `[lo, hi]`: `Some(true)` at the upper end, `Some(false)` at the lower, `None`
+/// inside, or for an empty, reversed or non-finite range (or a log range reaching 0).
+pub fn edge_of(lo: f64, hi: f64, log: bool, x: f64, band: f64) -> Option<bool> {
+    let (lo, hi, x) = if log {
+        (lo.ln(), hi.ln(), x.ln())
     } else {
-        (d.lo, d.hi, x)
+        (lo, hi, x)
     };
-    let m = 0.02 * (hi - lo);
-    if m.is_nan() || m <= 0.0 {
+    let m = band * (hi - lo);
+    if !m.is_finite() || m <= 0.0 || x.is_nan() {
         return None;
     }
     if x >= hi - m {

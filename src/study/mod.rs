@@ -10,6 +10,7 @@ pub mod oscillation;
 pub mod reproduce;
 pub mod robustness;
 pub mod top;
+pub mod verdict;
 
 pub use flight::{compare, fly, fly_summary, fly_traced, fly_traced_until};
 pub use top::{validate_top, TopValidation};

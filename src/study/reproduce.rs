@@ -17,7 +17,13 @@ use crate::scenario::fields::Field;
 use crate::scenario::{Preset, Scenario};
 use crate::sim::trace::Trace;
 use crate::sim::{CollisionKind, EpisodeSummary, Outcome};
+use crate::study::checks::{edge_of, SEARCH_EDGE_BAND};
+use crate::study::flight::fly_summary;
 use crate::study::fly_traced;
+use crate::study::verdict::{
+    by_size, one_field_margin, short, size_basis, Size, Spread, MIN_FIELDS, SIZE_TOLERANCE,
+};
+pub use crate::study::verdict::{Judgement, Verdict};
 use crate::tune::cpu::CpuEvaluator;
 use crate::tune::score::{ranking, CandidateStats};
 use crate::tune::settings::SweepSettings;
@@ -56,24 +62,6 @@ impl Flown {
     /// Contacts rapier recorded (touching intervals).
     pub fn contacts(&self) -> usize {
         self.validation.contacts.len()
-    }
-}
-
-/// How a qualitative claim of the paper fares in this run.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Verdict {
-    Holds,
-    Partly,
-    DoesNotHold,
-}
-
-impl Verdict {
-    pub fn word(self) -> &'static str {
-        match self {
-            Verdict::Holds => "holds",
-            Verdict::Partly => "partly holds",
-            Verdict::DoesNotHold => "does not hold",
-        }
     }
 }
 
@@ -135,12 +123,28 @@ pub fn paper_row(p: Preset) -> PaperRow {
     }
 }
 
-/// Judges the paper's claim for preset `p` from this run's results `rows` (all five presets);
-/// returns the verdict and one sentence saying why.
-pub fn judge(p: Preset, rows: &[(Preset, EpisodeSummary)], vmax: f64) -> (Verdict, String) {
+/// What the qualitative claims compare.
+const OUTCOME_BASIS: &str =
+    "compared: where and how the mission ends (a claim of outcomes; no number)";
+
+/// The paper's time gain of optimal over non-optimal IAPF (%), from its mission times.
+fn paper_gain() -> Option<f64> {
+    let (o, n) = (
+        paper_row(Preset::IapfOptimal).t_f?,
+        paper_row(Preset::IapfNonoptimal).t_f?,
+    );
+    Some(100.0 * (n - o) / n)
+}
+
+/// Judges the paper's claim for preset `p` from this run's results `rows` (all five presets):
+/// the verdict, what was compared and one sentence saying why. A number the claim states is
+/// judged within [`SIZE_TOLERANCE`] ([`by_size`]); every run here is the paper's own field, flown
+/// once by a deterministic simulator, so there is no spread to weigh a margin against.
+pub fn judge(p: Preset, rows: &[(Preset, EpisodeSummary)], vmax: f64) -> Judgement {
+    let q = |v: Verdict, why: String| Judgement::qualitative(v, OUTCOME_BASIS, &why);
     let get = |q: Preset| rows.iter().find(|(r, _)| *r == q).map(|(_, s)| s);
     let Some(s) = get(p) else {
-        return (Verdict::DoesNotHold, "not run".into());
+        return q(Verdict::DoesNotHold, "not run".into());
     };
     let opt = get(Preset::IapfOptimal);
     let non = get(Preset::IapfNonoptimal);
@@ -150,47 +154,54 @@ pub fn judge(p: Preset, rows: &[(Preset, EpisodeSummary)], vmax: f64) -> (Verdic
     };
     match p {
         Preset::Apf => match (s.outcome, hit_obstacle(s)) {
-            (Outcome::Arrived, _) => (Verdict::DoesNotHold, format!("does not hold: the formation arrives at {:.2} s", s.t_end)),
-            (Outcome::Collided, Some((u, 0, t))) => (
+            (Outcome::Arrived, _) => q(Verdict::DoesNotHold, format!("the formation arrives at {:.2} s", s.t_end)),
+            (Outcome::Collided, Some((u, 0, t))) => q(
                 Verdict::Holds,
                 format!(
-                    "holds: the mission fails at obstacle 1; where the paper's UAV1 and UAV4 stop in front of it, here UAV{} reaches the disc at {t:.2} s (with this obstacle radius the conventional trap lies inside the disc, docs/model.md 8.8)",
+                    "the mission fails at obstacle 1; where the paper's UAV1 and UAV4 stop in front of it, here UAV{} reaches the disc at {t:.2} s (with this obstacle radius the conventional trap lies inside the disc, docs/model.md 8.8)",
                     u + 1
                 ),
             ),
             (Outcome::Trapped | Outcome::Timeout, _) if s.stuck.iter().any(|&i| i == 0 || i == 3) => {
-                (Verdict::Holds, format!("holds: {} stay short of the target ({})", uav_list(&s.stuck), s.outcome.name()))
+                q(Verdict::Holds, format!("{} stay short of the target ({})", uav_list(&s.stuck), s.outcome.name()))
             }
-            _ => (Verdict::Partly, format!("partly holds: the mission fails, but not at obstacle 1 ({})", s.outcome_label())),
+            _ => q(Verdict::Partly, format!("the mission fails, but not at obstacle 1 ({})", s.outcome_label())),
         },
         Preset::ApfOptimal => match (s.outcome, hit_obstacle(s)) {
-            (Outcome::Arrived, _) => (Verdict::DoesNotHold, format!("does not hold: the formation arrives at {:.2} s", s.t_end)),
-            (Outcome::Collided, Some((2, 1, t))) => (Verdict::Holds, format!("holds: UAV3 hits obstacle 2 at {t:.2} s")),
+            (Outcome::Arrived, _) => q(Verdict::DoesNotHold, format!("the formation arrives at {:.2} s", s.t_end)),
+            (Outcome::Collided, Some((2, 1, t))) => q(Verdict::Holds, format!("UAV3 hits obstacle 2 at {t:.2} s")),
             (Outcome::Collided, Some((u, 1, t))) => {
-                (Verdict::Holds, format!("holds: the run ends at obstacle 2 (UAV{} at {t:.2} s; the paper names UAV3)", u + 1))
+                q(Verdict::Holds, format!("the run ends at obstacle 2 (UAV{} at {t:.2} s; the paper names UAV3)", u + 1))
             }
-            (Outcome::Collided, Some((u, o, t))) => (
+            (Outcome::Collided, Some((u, o, t))) => q(
                 Verdict::Partly,
                 format!(
-                    "partly holds: conventional repulsion with escape still ends in a collision, but already at obstacle {} (UAV{} at {t:.2} s), before obstacle 2",
+                    "conventional repulsion with escape still ends in a collision, but already at obstacle {} (UAV{} at {t:.2} s), before obstacle 2",
                     o + 1,
                     u + 1
                 ),
             ),
-            _ => (Verdict::Partly, format!("partly holds: the mission fails ({}), but not by hitting obstacle 2", s.outcome_label())),
+            _ => q(Verdict::Partly, format!("the mission fails ({}), but not by hitting obstacle 2", s.outcome_label())),
         },
         Preset::IapfNonoptimal => {
             let (Some(o), true) = (opt, s.success()) else {
-                return (Verdict::DoesNotHold, format!("does not hold: {}", s.outcome_label()));
+                return q(Verdict::DoesNotHold, s.outcome_label());
             };
             let later = o.success() && s.t_end > o.t_end;
             let looser = s.max_spacing_change > o.max_spacing_change;
-            let v = if later && looser { Verdict::Holds } else { Verdict::Partly };
-            (
+            let sizes: Vec<Size> = paper_row(p)
+                .max_change
+                .map(|paper| Size { what: "max spacing change", unit: " m", measured: s.max_spacing_change, paper })
+                .into_iter()
+                .collect();
+            let basis = size_basis("directions: later than iapf-optimal and a larger max spacing change", &sizes);
+            let (v, label) = if later && looser { by_size(&sizes) } else { (Verdict::Partly, Verdict::Partly.word().to_string()) };
+            Judgement::new(
                 v,
-                format!(
-                    "{}: arrives at {:.2} s (paper 25.7 s){}; max change {:.2} m vs {:.2} m with the optimal weights (paper 10.6 m vs 1.18 m)",
-                    v.word(),
+                label,
+                &basis,
+                &format!(
+                    "arrives at {:.2} s (paper 25.7 s){}; max change {:.2} m vs {:.2} m with the optimal weights (paper 10.6 m vs 1.18 m)",
                     s.t_end,
                     if later { format!(", later than the optimal weights ({:.2} s)", o.t_end) } else { ", not later than the optimal weights".into() },
                     s.max_spacing_change,
@@ -200,23 +211,33 @@ pub fn judge(p: Preset, rows: &[(Preset, EpisodeSummary)], vmax: f64) -> (Verdic
         }
         Preset::IapfOptimal => {
             if !s.success() {
-                return (Verdict::DoesNotHold, format!("does not hold: {}", s.outcome_label()));
+                return q(Verdict::DoesNotHold, s.outcome_label());
             }
             let in_limit = s.peak_axis_speed <= vmax + 1e-9;
             let Some(n) = non.filter(|n| n.success()) else {
-                return (Verdict::Partly, "partly holds: arrives, but the non-optimal run did not, so there is no time comparison".into());
+                return q(Verdict::Partly, "arrives, but the non-optimal run did not, so there is no time comparison".into());
             };
             let gain = 100.0 * (n.t_end - s.t_end) / n.t_end;
             let better = gain > 0.0 && s.max_spacing_change < n.max_spacing_change;
-            let v = if in_limit && better { Verdict::Holds } else { Verdict::Partly };
-            (
+            let sizes: Vec<Size> = paper_gain()
+                .map(|paper| Size { what: "time gain", unit: " %", measured: gain, paper })
+                .into_iter()
+                .collect();
+            let basis = size_basis(
+                "directions: no collision, each velocity axis within vmax, faster than iapf-nonoptimal and a smaller max spacing change",
+                &sizes,
+            );
+            let (v, label) = if in_limit && better { by_size(&sizes) } else { (Verdict::Partly, Verdict::Partly.word().to_string()) };
+            Judgement::new(
                 v,
-                format!(
-                    "{}: arrives without collision at {:.2} s with peak |v| per axis {:.2} m/s, {:.1} % faster than non-optimal (paper 32 %) and with the smaller max change ({:.2} m vs {:.2} m)",
-                    v.word(),
+                label,
+                &basis,
+                &format!(
+                    "arrives without collision at {:.2} s with peak |v| per axis {:.2} m/s, {:.1} % faster than non-optimal (paper 32 %) and with {} max change ({:.2} m vs {:.2} m)",
                     s.t_end,
                     s.peak_axis_speed,
                     gain,
+                    if s.max_spacing_change < n.max_spacing_change { "the smaller" } else { "not the smaller" },
                     s.max_spacing_change,
                     n.max_spacing_change
                 ),
@@ -224,16 +245,16 @@ pub fn judge(p: Preset, rows: &[(Preset, EpisodeSummary)], vmax: f64) -> (Verdic
         }
         Preset::IapfOptimalNoInteruav => match s.collision {
             Some(c) if c.kind == CollisionKind::UavUav => {
-                (Verdict::Holds, format!("holds: UAV{} and UAV{} touch at {:.2} s", c.uav + 1, c.other + 1, c.t))
+                q(Verdict::Holds, format!("UAV{} and UAV{} touch at {:.2} s", c.uav + 1, c.other + 1, c.t))
             }
-            _ if s.success() => (
+            _ if s.success() => q(
                 Verdict::DoesNotHold,
                 format!(
-                    "does not hold: the formation arrives at {:.2} s and the closest pair stays {:.2} m apart (collision at 2ρ), so the consensus term alone keeps the UAVs apart here",
+                    "the formation arrives at {:.2} s and the closest pair stays {:.2} m apart (collision at 2ρ), so the consensus term alone keeps the UAVs apart here",
                     s.t_end, s.min_spacing
                 ),
             ),
-            _ => (Verdict::Partly, format!("partly holds: the run fails ({}), but not by UAVs touching", s.outcome_label())),
+            _ => q(Verdict::Partly, format!("the run fails ({}), but not by UAVs touching", s.outcome_label())),
         },
     }
 }
@@ -250,9 +271,8 @@ fn uav_list(v: &[usize]) -> String {
 pub struct PresetRun {
     pub preset: Preset,
     pub flight: Flown,
-    pub verdict: Verdict,
-    /// One sentence saying why (see [`judge`]).
-    pub reason: String,
+    /// The verdict on the paper's claim ([`judge`]).
+    pub judgement: Judgement,
 }
 
 /// The known environment: the paper scenario and its five presets in [`Preset::ALL`] order.
@@ -285,12 +305,11 @@ pub fn known_environment_on(sc: &Scenario, pb: &dyn Progress) -> Result<KnownEnv
     let presets = flights
         .into_iter()
         .map(|(preset, flight)| {
-            let (verdict, reason) = judge(preset, &rows, sc.phys.vmax);
+            let judgement = judge(preset, &rows, sc.phys.vmax);
             PresetRun {
                 preset,
                 flight,
-                verdict,
-                reason,
+                judgement,
             }
         })
         .collect();
@@ -338,8 +357,8 @@ pub fn rsho_settings(seed: u64, quick: bool, c1: f64, c2: f64) -> SweepSettings 
     set
 }
 
-/// A chosen weight at the edge of the sampled box (within 2 % of its width): the box, not the
-/// search, may have limited it.
+/// A chosen weight at the edge of the sampled box (within [`SEARCH_EDGE_BAND`] of its width): the
+/// box, not the search, may have limited it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BoxEdge {
     /// "wp" or "wv".
@@ -352,16 +371,10 @@ pub struct BoxEdge {
 }
 
 impl BoxEdge {
-    /// The edge `value` of `weight` lies at within `range`, if any.
+    /// The edge `value` of `weight` lies at within `range`, if any (the tuner's rule,
+    /// [`crate::study::checks::at_edge`]).
     pub fn of(weight: &'static str, value: f64, range: [f64; 2]) -> Option<Self> {
-        let m = 0.02 * (range[1] - range[0]);
-        let upper = if value < range[0] + m {
-            false
-        } else if value > range[1] - m {
-            true
-        } else {
-            return None;
-        };
+        let upper = edge_of(range[0], range[1], false, value, SEARCH_EDGE_BAND)?;
         Some(Self {
             weight,
             value,
@@ -483,9 +496,11 @@ pub struct Experiment {
     pub paper_hjb: PaperExp,
     /// The paper's result, as one short phrase.
     pub claim: &'static str,
-    pub verdict: Verdict,
-    /// One sentence saying why ([`judge_exp1`], [`judge_exp2`]).
-    pub reason: String,
+    /// The verdict ([`judge_exp1`], [`judge_exp2`]).
+    pub judgement: Judgement,
+    /// Experiment 2: HJB's t_f minus the chosen weights' over the sweep's random fields (f64),
+    /// the spread its one-field margin is weighed against; `None` for Experiment 1.
+    pub spread: Option<Spread>,
 }
 
 /// The unknown environment: the sweep and both experiments.
@@ -516,20 +531,32 @@ pub fn unknown_environment_on(
     Ok(UnknownEnvironment { sweep, exp1, exp2 })
 }
 
-/// The paper scenario among the obstacles of field [`EXP1_FIELD`] of the sweep.
-pub fn exp1_scenario(sweep: &RshoSweep) -> Scenario {
-    let field = &sweep.fields[EXP1_FIELD as usize];
+/// The paper's mission times of Experiment 2 (s): the RSHO weights, then the HJB weights.
+const EXP2_PAPER_TF: [f64; 2] = [17.32, 17.48];
+
+/// The paper scenario among the obstacles of field `k` of the sweep; `None` past its fields.
+pub fn field_scenario(sweep: &RshoSweep, k: usize) -> Option<Scenario> {
+    let field = sweep.fields.get(k)?;
     let mut sc = sweep.scenario.clone();
-    sc.name = format!("random field {EXP1_FIELD}");
+    sc.name = format!("random field {k}");
     sc.description = format!(
-        "field {EXP1_FIELD} of the sweep (seed {}): {} obstacles, r = {} m",
+        "field {k} of the sweep (seed {}): {} obstacles, r = {} m",
         sweep.settings.seed,
         field.centers.len(),
         field.radius
     );
     sc.obstacles = field.obstacle_specs();
     sc.random_field = None;
-    sc
+    Some(sc)
+}
+
+/// The paper scenario among the obstacles of field [`EXP1_FIELD`] of the sweep.
+pub fn exp1_scenario(sweep: &RshoSweep) -> Result<Scenario> {
+    field_scenario(sweep, EXP1_FIELD as usize).ok_or_else(|| {
+        Error::Usage(format!(
+            "Experiment 1 flies field {EXP1_FIELD} of the sweep, which has no such field (--fields must be above {EXP1_FIELD})"
+        ))
+    })
 }
 
 /// Flies the chosen weights, then the HJB weights, on `sc`; two units of progress.
@@ -547,13 +574,39 @@ fn fly_both(sweep: &RshoSweep, sc: &Scenario, what: &str, pb: &dyn Progress) -> 
     ])
 }
 
+/// HJB's mission time minus the chosen weights' on each of the sweep's fields where both arrive
+/// (f64, the flights of the experiments), and its spread; one unit of progress.
+pub fn field_spread(sweep: &RshoSweep, pb: &dyn Progress) -> Result<Option<Spread>> {
+    use rayon::prelude::*;
+    pb.add_length(1);
+    pb.message("unknown environment: chosen vs HJB weights on every sweep field");
+    let diffs = (0..sweep.fields.len())
+        .into_par_iter()
+        .map(|k| {
+            let Some(sc) = field_scenario(sweep, k) else {
+                return Ok(None);
+            };
+            let rsho = fly_summary(&sc.clone().with_weights(sweep.best.weights))?;
+            let hjb = fly_summary(&sc.with_weights(Weights::OPTIMAL))?;
+            Ok(hjb.mission_time.zip(rsho.mission_time).map(|(h, r)| h - r))
+        })
+        .collect::<Result<Vec<Option<f64>>>>()?;
+    pb.inc(1);
+    Ok(Spread::of(&diffs.into_iter().flatten().collect::<Vec<_>>()))
+}
+
 /// Experiment 1 (paper Figs. 11-13): both weight sets on field [`EXP1_FIELD`] of the sweep
 /// ([`exp1_scenario`]); the paper's own field is not published, so its spacing numbers are a
 /// reference for the size, not the digit.
 pub fn experiment_1(sweep: &RshoSweep, pb: &dyn Progress) -> Result<Experiment> {
-    let sc = exp1_scenario(sweep);
+    let sc = exp1_scenario(sweep)?;
     let [rsho, hjb] = fly_both(sweep, &sc, "Experiment 1", pb)?;
-    let (verdict, reason) = judge_exp1(&rsho.summary, rsho.contacts(), sc.phys.vmax);
+    let judgement = judge_exp1(
+        &rsho.summary,
+        rsho.contacts(),
+        sc.phys.vmax,
+        (sweep.best.arrived, sweep.settings.fields),
+    );
     Ok(Experiment {
         rsho,
         hjb,
@@ -565,109 +618,147 @@ pub fn experiment_1(sweep: &RshoSweep, pb: &dyn Progress) -> Result<Experiment> 
         },
         paper_hjb: NO_PAPER,
         claim: "success without collision, speeds within 3 m/s, spacing between 0.76 m and 1.46 m, max change 0.24 m",
-        verdict,
-        reason,
+        judgement,
+        spread: None,
     })
 }
 
-/// Experiment 2 (paper Figs. 14-15): both weight sets on the Table 4 field (the paper scenario).
+/// Experiment 2 (paper Figs. 14-15): both weight sets on the Table 4 field (the paper scenario),
+/// their time difference weighed against its spread over the sweep's fields ([`field_spread`]).
 pub fn experiment_2(sweep: &RshoSweep, pb: &dyn Progress) -> Result<Experiment> {
     let [rsho, hjb] = fly_both(sweep, &sweep.scenario, "Experiment 2", pb)?;
-    let (verdict, reason) = judge_exp2(&rsho.summary, &hjb.summary);
+    let spread = field_spread(sweep, pb)?;
+    let judgement = judge_exp2(&rsho.summary, &hjb.summary, spread.as_ref());
     Ok(Experiment {
         rsho,
         hjb,
         paper_rsho: PaperExp {
-            t_f: Some(17.32),
+            t_f: Some(EXP2_PAPER_TF[0]),
             ..NO_PAPER
         },
         paper_hjb: PaperExp {
-            t_f: Some(17.48),
+            t_f: Some(EXP2_PAPER_TF[1]),
             ..NO_PAPER
         },
         claim: "the RSHO weights arrive in 17.32 s, 0.16 s before the HJB weights (17.48 s), with larger spacing variation",
-        verdict,
-        reason,
+        judgement,
+        spread,
     })
 }
 
 /// Judges Experiment 1 (the chosen weights on a random field): success, no collision (fast
-/// simulator and rapier, which recorded `contacts`), each velocity axis within `vmax` (m/s).
-pub fn judge_exp1(s: &EpisodeSummary, contacts: usize, vmax: f64) -> (Verdict, String) {
+/// simulator and rapier, which recorded `contacts`), each velocity axis within `vmax` (m/s), and
+/// the success of the same weights over the sweep, `(arrived, fields)`: the paper's claim is one
+/// field, but a claim of success in unknown environments needs [`MIN_FIELDS`] fields behind it.
+pub fn judge_exp1(s: &EpisodeSummary, contacts: usize, vmax: f64, sweep: (u32, u64)) -> Judgement {
+    let (arrived, fields) = sweep;
+    let basis = format!(
+        "compared: success, rapier contacts (none allowed) and peak |v| per axis (at most vmax) on field {EXP1_FIELD}; success over the sweep's fields, at least {MIN_FIELDS} for a rate; the spacing numbers are not compared (the paper's field is not published)"
+    );
+    let why = format!(
+        "the chosen weights arrive at {:.2} s with {} rapier contact(s) and peak |v| per axis {:.2} m/s (limit {vmax}), and on {arrived}/{fields} sweep fields; the spacing numbers belong to another field (the paper's is not published): within [{:.2}, {:.2}] m, max change {:.2} m here (paper [0.76, 1.46] m, 0.24 m)",
+        s.t_end,
+        contacts,
+        s.peak_axis_speed,
+        s.min_spacing,
+        s.max_spacing,
+        s.max_spacing_change
+    );
     if !s.success() {
-        return (
+        return Judgement::qualitative(
             Verdict::DoesNotHold,
-            format!(
-                "does not hold: the chosen weights do not arrive on this field ({})",
+            &basis,
+            &format!(
+                "the chosen weights do not arrive on this field ({})",
                 s.outcome_label()
             ),
         );
     }
     let in_limit = s.peak_axis_speed <= vmax + 1e-9;
-    let v = if contacts == 0 && in_limit {
-        Verdict::Holds
-    } else {
-        Verdict::Partly
-    };
-    (
-        v,
-        format!(
-            "{}: the chosen weights arrive at {:.2} s with {} rapier contact(s) and peak |v| per axis {:.2} m/s (limit {vmax}); the spacing numbers belong to another field (the paper's is not published): within [{:.2}, {:.2}] m, max change {:.2} m here (paper [0.76, 1.46] m, 0.24 m)",
-            v.word(),
-            s.t_end,
-            contacts,
-            s.peak_axis_speed,
-            s.min_spacing,
-            s.max_spacing,
-            s.max_spacing_change
-        ),
-    )
+    if contacts > 0 || !in_limit || u64::from(arrived) < fields {
+        return Judgement::qualitative(Verdict::Partly, &basis, &why);
+    }
+    if fields < MIN_FIELDS {
+        let label = format!(
+            "holds on 1 field; not significant: the chosen weights arrived on {arrived}/{fields} sweep fields, fewer than {MIN_FIELDS} (no failure in n fields bounds the failure rate only below about 3/n)"
+        );
+        return Judgement::new(Verdict::NotSignificant, label, &basis, &why);
+    }
+    let label = format!("holds on 1 field and {arrived}/{fields} sweep fields");
+    Judgement::new(Verdict::Holds, label, &basis, &why)
 }
 
-/// Judges Experiment 2 (Table 4 field): the chosen weights arrive and are faster than HJB.
-pub fn judge_exp2(rsho: &EpisodeSummary, hjb: &EpisodeSummary) -> (Verdict, String) {
+/// Judges Experiment 2 (Table 4 field): the chosen weights arrive before the HJB weights by a
+/// margin above the field-to-field `spread` of that difference ([`one_field_margin`]), and how
+/// close the margin is to the paper's 0.16 s ([`by_size`]).
+pub fn judge_exp2(
+    rsho: &EpisodeSummary,
+    hjb: &EpisodeSummary,
+    spread: Option<&Spread>,
+) -> Judgement {
+    let paper_gain = EXP2_PAPER_TF[1] - EXP2_PAPER_TF[0];
+    let basis = format!(
+        "direction: the chosen weights arrive before the HJB weights on the Table 4 field, by more than {} SD of the same difference over the sweep's random fields; size: the gain within {} % of the paper's {} s",
+        short(crate::study::verdict::SIGNIFICANCE_SDS),
+        short(100.0 * SIZE_TOLERANCE),
+        short(paper_gain)
+    );
     if !rsho.success() {
-        return (
+        return Judgement::qualitative(
             Verdict::DoesNotHold,
-            format!(
-                "does not hold: the chosen weights do not arrive ({})",
+            &basis,
+            &format!(
+                "the chosen weights do not arrive ({})",
                 rsho.outcome_label()
             ),
         );
     }
     if !hjb.success() {
-        return (
+        return Judgement::qualitative(
             Verdict::Partly,
-            format!("partly holds: the chosen weights arrive at {:.2} s, but the HJB weights do not ({}), so there is no time comparison", rsho.t_end, hjb.outcome_label()),
+            &basis,
+            &format!(
+                "the chosen weights arrive at {:.2} s, but the HJB weights do not ({}), so there is no time comparison",
+                rsho.t_end,
+                hjb.outcome_label()
+            ),
         );
     }
     let gain = hjb.t_end - rsho.t_end;
-    if gain > 0.0 {
-        (
-            Verdict::Holds,
-            format!(
-                "holds: the chosen weights arrive at {:.2} s, {:.2} s before the HJB weights ({:.2} s; paper 17.32 s vs 17.48 s, 0.16 s); max spacing change {:.2} m vs {:.2} m with HJB ({})",
-                rsho.t_end,
-                gain,
-                hjb.t_end,
-                rsho.max_spacing_change,
-                hjb.max_spacing_change,
-                if rsho.max_spacing_change > hjb.max_spacing_change {
-                    "larger, as the paper reports"
-                } else {
-                    "not larger, unlike the paper"
-                }
-            ),
-        )
-    } else {
-        (
+    if gain <= 0.0 {
+        return Judgement::qualitative(
             Verdict::DoesNotHold,
-            format!(
-                "does not hold: the chosen weights arrive at {:.2} s, not before the HJB weights ({:.2} s; paper 17.32 s vs 17.48 s)",
+            &basis,
+            &format!(
+                "the chosen weights arrive at {:.2} s, not before the HJB weights ({:.2} s; paper 17.32 s vs 17.48 s)",
                 rsho.t_end, hjb.t_end
             ),
-        )
+        );
     }
+    let why = format!(
+        "the chosen weights arrive at {:.2} s, {:.2} s before the HJB weights ({:.2} s; paper 17.32 s vs 17.48 s, 0.16 s){}; max spacing change {:.2} m vs {:.2} m with HJB ({})",
+        rsho.t_end,
+        gain,
+        hjb.t_end,
+        spread.map_or(String::new(), |s| format!("; over the sweep's fields HJB minus chosen has {}", s.text(" s"))),
+        rsho.max_spacing_change,
+        hjb.max_spacing_change,
+        if rsho.max_spacing_change > hjb.max_spacing_change {
+            "larger, as the paper reports"
+        } else {
+            "not larger, unlike the paper"
+        }
+    );
+    let (v, label) = match one_field_margin(gain, " s", spread) {
+        Some(flag) => (Verdict::NotSignificant, flag),
+        None => by_size(&[Size {
+            what: "gain over HJB",
+            unit: " s",
+            measured: gain,
+            paper: paper_gain,
+        }]),
+    };
+    Judgement::new(v, label, &basis, &why)
 }
 
 #[cfg(test)]
@@ -723,20 +814,21 @@ mod tests {
                 Preset::ApfOptimal,
                 collided(9.0, CollisionKind::UavObstacle, 2, 1),
             ),
-            (Preset::IapfNonoptimal, summary(Outcome::Arrived, 25.0, 3.0)),
-            (Preset::IapfOptimal, summary(Outcome::Arrived, 20.0, 0.5)),
+            (
+                Preset::IapfNonoptimal,
+                summary(Outcome::Arrived, 25.0, 10.0),
+            ),
+            (Preset::IapfOptimal, summary(Outcome::Arrived, 17.5, 0.5)),
             (
                 Preset::IapfOptimalNoInteruav,
                 collided(5.0, CollisionKind::UavUav, 1, 2),
             ),
         ];
         for p in Preset::ALL {
-            assert_eq!(
-                judge(p, &good, 3.0).0,
-                Verdict::Holds,
-                "{p}: {}",
-                judge(p, &good, 3.0).1
-            );
+            let j = judge(p, &good, 3.0);
+            assert_eq!(j.verdict, Verdict::Holds, "{p}: {}", j.reason);
+            assert!(j.reason.starts_with(&j.label), "{p}: {}", j.reason);
+            assert!(!j.basis.is_empty());
         }
         // Swap the roles: optimal slower and looser than non-optimal, conventional APF arrives,
         // no-inter-UAV run arrives.
@@ -753,40 +845,124 @@ mod tests {
                 summary(Outcome::Arrived, 23.0, 0.6),
             ),
         ];
-        assert_eq!(judge(Preset::Apf, &bad, 3.0).0, Verdict::DoesNotHold);
-        assert_eq!(judge(Preset::ApfOptimal, &bad, 3.0).0, Verdict::Partly);
-        assert_eq!(judge(Preset::IapfNonoptimal, &bad, 3.0).0, Verdict::Partly);
-        assert_eq!(judge(Preset::IapfOptimal, &bad, 3.0).0, Verdict::Partly);
-        assert_eq!(
-            judge(Preset::IapfOptimalNoInteruav, &bad, 3.0).0,
-            Verdict::DoesNotHold
-        );
+        let v = |p: Preset, rows: &[(Preset, EpisodeSummary)]| judge(p, rows, 3.0).verdict;
+        assert_eq!(v(Preset::Apf, &bad), Verdict::DoesNotHold);
+        assert_eq!(v(Preset::ApfOptimal, &bad), Verdict::Partly);
+        assert_eq!(v(Preset::IapfNonoptimal, &bad), Verdict::Partly);
+        assert_eq!(v(Preset::IapfOptimal, &bad), Verdict::Partly);
+        assert_eq!(v(Preset::IapfOptimalNoInteruav, &bad), Verdict::DoesNotHold);
         // A speed above vmax breaks the optimal claim.
         let mut fast = good.clone();
         fast[3].1.peak_axis_speed = 3.5;
-        assert_eq!(judge(Preset::IapfOptimal, &fast, 3.0).0, Verdict::Partly);
+        assert_eq!(v(Preset::IapfOptimal, &fast), Verdict::Partly);
+    }
+
+    #[test]
+    fn a_right_sign_far_from_the_paper_is_direction_only() {
+        // Optimal 8.6 % faster than non-optimal (paper 32 %), non-optimal stretching 3.7 m
+        // (paper 10.6 m): every direction holds, neither size.
+        let rows = vec![
+            (Preset::IapfNonoptimal, summary(Outcome::Arrived, 25.0, 3.7)),
+            (Preset::IapfOptimal, summary(Outcome::Arrived, 22.85, 0.5)),
+        ];
+        let j = judge(Preset::IapfOptimal, &rows, 3.0);
+        assert_eq!(j.verdict, Verdict::DirectionOnly, "{}", j.reason);
+        assert!(
+            j.label.contains("time gain 8.6 % vs paper 31.98 %")
+                && j.label.contains("tolerance 25 %"),
+            "{}",
+            j.label
+        );
+        assert!(j.basis.contains("within 25 %"), "{}", j.basis);
+        let j = judge(Preset::IapfNonoptimal, &rows, 3.0);
+        assert_eq!(j.verdict, Verdict::DirectionOnly, "{}", j.reason);
+        assert!(j.label.contains("3.7 m vs paper 10.6 m"), "{}", j.label);
+        // Within 25 % of the paper's gain: holds within.
+        let rows = vec![
+            (Preset::IapfNonoptimal, summary(Outcome::Arrived, 25.0, 9.0)),
+            (Preset::IapfOptimal, summary(Outcome::Arrived, 18.5, 0.5)),
+        ];
+        let j = judge(Preset::IapfOptimal, &rows, 3.0);
+        assert_eq!(j.verdict, Verdict::Holds, "{}", j.reason);
+        assert!(j.label.starts_with("holds within 25 %"), "{}", j.label);
     }
 
     #[test]
     fn experiment_verdicts_follow_the_results() {
-        let fast = summary(Outcome::Arrived, 17.3, 0.6);
-        let slow = summary(Outcome::Arrived, 17.5, 0.5);
-        assert_eq!(judge_exp2(&fast, &slow).0, Verdict::Holds);
-        assert!(judge_exp2(&fast, &slow)
-            .1
-            .contains("larger, as the paper reports"));
-        assert_eq!(judge_exp2(&slow, &fast).0, Verdict::DoesNotHold);
+        let fast = summary(Outcome::Arrived, 17.32, 0.6);
+        let slow = summary(Outcome::Arrived, 17.48, 0.5);
+        let tight = Spread::of(&[0.02, 0.04, 0.03, 0.05]).expect("spread");
+        let j = judge_exp2(&fast, &slow, Some(&tight));
+        assert_eq!(j.verdict, Verdict::Holds, "{}", j.reason);
+        assert!(j.reason.contains("larger, as the paper reports"));
+        let quicker = summary(Outcome::Arrived, 16.48, 0.6);
+        assert_eq!(
+            judge_exp2(&quicker, &slow, Some(&tight)).verdict,
+            Verdict::DirectionOnly
+        );
+        assert_eq!(
+            judge_exp2(&slow, &fast, Some(&tight)).verdict,
+            Verdict::DoesNotHold
+        );
         let failed = collided(3.0, CollisionKind::UavObstacle, 1, 0);
-        assert_eq!(judge_exp2(&failed, &slow).0, Verdict::DoesNotHold);
-        assert_eq!(judge_exp2(&fast, &failed).0, Verdict::Partly);
+        assert_eq!(
+            judge_exp2(&failed, &slow, None).verdict,
+            Verdict::DoesNotHold
+        );
+        assert_eq!(judge_exp2(&fast, &failed, None).verdict, Verdict::Partly);
 
-        assert_eq!(judge_exp1(&fast, 0, 3.0).0, Verdict::Holds);
-        // A rapier contact or a speed above vmax breaks the claim.
-        assert_eq!(judge_exp1(&fast, 1, 3.0).0, Verdict::Partly);
+        let fields = |arrived, n| (arrived, n);
+        assert_eq!(
+            judge_exp1(&fast, 0, 3.0, fields(64, 64)).verdict,
+            Verdict::Holds
+        );
+        // A rapier contact, a speed above vmax or a failure elsewhere in the sweep breaks the claim.
+        assert_eq!(
+            judge_exp1(&fast, 1, 3.0, fields(64, 64)).verdict,
+            Verdict::Partly
+        );
         let mut too_fast = fast.clone();
         too_fast.peak_axis_speed = 3.2;
-        assert_eq!(judge_exp1(&too_fast, 0, 3.0).0, Verdict::Partly);
-        assert_eq!(judge_exp1(&failed, 0, 3.0).0, Verdict::DoesNotHold);
+        assert_eq!(
+            judge_exp1(&too_fast, 0, 3.0, fields(64, 64)).verdict,
+            Verdict::Partly
+        );
+        assert_eq!(
+            judge_exp1(&fast, 0, 3.0, fields(60, 64)).verdict,
+            Verdict::Partly
+        );
+        assert_eq!(
+            judge_exp1(&failed, 0, 3.0, fields(64, 64)).verdict,
+            Verdict::DoesNotHold
+        );
+    }
+
+    #[test]
+    fn a_one_field_win_within_the_spread_or_on_a_quick_sweep_is_flagged() {
+        let rsho = summary(Outcome::Arrived, 22.76, 0.64);
+        let hjb = summary(Outcome::Arrived, 23.01, 0.57);
+        // HJB minus chosen over the sweep's fields swings by more than the 0.25 s won here.
+        let wide = Spread::of(&[1.2, -0.4, 0.3, 0.9, -0.6, 0.1]).expect("spread");
+        let j = judge_exp2(&rsho, &hjb, Some(&wide));
+        assert_eq!(j.verdict, Verdict::NotSignificant, "{}", j.reason);
+        assert!(
+            j.label.contains("holds on 1 field by 0.25 s")
+                && j.label.contains("not significant at 2 SD"),
+            "{}",
+            j.label
+        );
+        assert_eq!(
+            judge_exp2(&rsho, &hjb, None).verdict,
+            Verdict::NotSignificant
+        );
+        // The quick sweep's 6 fields back no success rate.
+        let j = judge_exp1(&rsho, 0, 3.0, (6, 6));
+        assert_eq!(j.verdict, Verdict::NotSignificant, "{}", j.reason);
+        assert!(
+            j.label.contains("holds on 1 field") && j.label.contains("6/6"),
+            "{}",
+            j.label
+        );
     }
 
     #[test]

@@ -9,6 +9,14 @@ use swarmfield::report::reproduce::{reproduce, Options};
 use swarmfield::Preset;
 
 /// Targets of markdown links and images, `](target)`.
+/// How every verdict label begins (`study::verdict::Verdict::word`, or "holds within" / "holds on").
+const VERDICTS: [&str; 4] = [
+    "holds",
+    "direction holds, size does not",
+    "partly holds",
+    "does not hold",
+];
+
 fn links(md: &str) -> Vec<String> {
     md.split("](")
         .skip(1)
@@ -77,10 +85,9 @@ fn quick_report_links_only_existing_valid_figures_and_is_deterministic() {
             .unwrap_or_else(|| panic!("no table row for {p}"));
         let cells = row.matches(" | ").count() + 1;
         assert_eq!(cells, 10, "{p}: row has {cells} cells: {row}");
+        let verdict = row.trim_end_matches(" |").rsplit(" | ").next().unwrap();
         assert!(
-            ["| holds |", "| partly holds |", "| does not hold |"]
-                .iter()
-                .any(|v| row.ends_with(v)),
+            VERDICTS.iter().any(|v| verdict.starts_with(v)),
             "{p}: no verdict in {row}"
         );
         assert!(
@@ -88,13 +95,16 @@ fn quick_report_links_only_existing_valid_figures_and_is_deterministic() {
             "{p}: no section"
         );
     }
-    // docs/model.md section 7 acceptance, seen through the report: optimal IAPF arrives and its claim holds.
+    // docs/model.md section 7 acceptance, seen through the report: optimal IAPF arrives and the
+    // directions of its claim hold (its time gain is judged against the paper's 32 %).
     let opt = md
         .lines()
         .find(|l| l.starts_with("| iapf-optimal |"))
         .unwrap();
     assert!(
-        opt.contains("| arrived (arrives) |") && opt.ends_with("| holds |"),
+        opt.contains("| arrived (arrives) |")
+            && (opt.contains("| holds within 25 %")
+                || opt.contains("| direction holds, size does not (time gain ")),
         "{opt}"
     );
     // Every flight has its rapier record, none is pending any more.
@@ -166,15 +176,26 @@ fn quick_report_links_only_existing_valid_figures_and_is_deterministic() {
         let part = &unknown[unknown.find(h).unwrap_or_else(|| panic!("no {h}"))..];
         let here = part.lines().find(|l| l.starts_with("Paper: ")).unwrap();
         assert!(
-            ["Here: holds", "Here: partly holds", "Here: does not hold"]
+            VERDICTS
                 .iter()
-                .any(|v| here.contains(v)),
+                .any(|v| here.contains(&format!("Here: {v}"))),
             "{h}: no verdict in {here}"
+        );
+        assert!(
+            part.contains("\n\nVerdict: **") && part.contains("Compared: "),
+            "{h}: no tolerance"
         );
     }
     // The closing section names both experiments.
     let closing = &md[md.find("What reproduces and what does not").unwrap()..];
     assert!(closing.contains("Experiment 1") && closing.contains("Experiment 2"));
+    // The quick sweep's 6 fields back no success rate: Experiment 1 cannot simply hold.
+    let exp1 = &unknown[unknown.find("### Experiment 1").unwrap()..];
+    assert!(
+        !exp1.contains("Verdict: **holds on 1 field and"),
+        "a quick sweep is flagged: {exp1}"
+    );
+    assert!(closing.contains("Tolerances (docs/model.md section 6)"));
     assert!(
         !md.contains("## Not finished"),
         "a complete run has no unfinished marker"

@@ -2,20 +2,27 @@
 
 use super::Section;
 use crate::study::reproduce::{KnownEnvironment, UnknownEnvironment, Verdict};
+use crate::study::verdict::{short, MIN_FIELDS, SIGNIFICANCE_SDS, SIZE_TOLERANCE};
 
 /// The claims by verdict (the presets of `known`, then the experiments of `unknown`), then why
 /// results differ from the paper.
 pub(super) fn closing_section(known: &KnownEnvironment, unknown: &UnknownEnvironment) -> Section {
     let mut b = String::new();
     let experiments = [
-        ("Experiment 1 (random field)", unknown.exp1.verdict),
-        ("Experiment 2 (Table 4 field)", unknown.exp2.verdict),
+        (
+            "Experiment 1 (random field)",
+            unknown.exp1.judgement.verdict,
+        ),
+        (
+            "Experiment 2 (Table 4 field)",
+            unknown.exp2.judgement.verdict,
+        ),
     ];
     let list = |v: Verdict| {
         known
             .presets
             .iter()
-            .filter(|r| r.verdict == v)
+            .filter(|r| r.judgement.verdict == v)
             .map(|r| format!("`{}`", r.preset.name()))
             .chain(
                 experiments
@@ -25,8 +32,24 @@ pub(super) fn closing_section(known: &KnownEnvironment, unknown: &UnknownEnviron
             )
             .collect::<Vec<_>>()
     };
+    b += &format!(
+        "Tolerances (docs/model.md section 6): a number the paper states holds within {} % of its value; a one-field \
+         margin counts above {} standard deviations of the same difference over the sweep's random fields; a success \
+         rate needs {} fields or more.\n\n",
+        short(100.0 * SIZE_TOLERANCE),
+        short(SIGNIFICANCE_SDS),
+        MIN_FIELDS
+    );
     for (v, head) in [
-        (Verdict::Holds, "Claims that hold"),
+        (Verdict::Holds, "Claims that hold (within tolerance)"),
+        (
+            Verdict::DirectionOnly,
+            "Claims whose direction holds, not their size",
+        ),
+        (
+            Verdict::NotSignificant,
+            "Claims that hold, but not significantly",
+        ),
         (Verdict::Partly, "Claims that partly hold"),
         (Verdict::DoesNotHold, "Claims that do not hold"),
     ] {

@@ -70,14 +70,19 @@ pub(super) fn known_section(
             num(s.min_clearance),
             num(s.reward(opts.c1, opts.c2)),
             cell(pr.claim),
-            r.verdict.word()
+            cell(&r.judgement.label)
         );
     }
     b += "\n(t = mission time when arrived, else the time the run ended; min clearance = closest gap between a UAV body and an obstacle surface, 0 or less at a contact.)\n\n";
     for (r, m) in known.presets.iter().zip(&marks) {
         let (p, pr) = (r.preset, paper_row(r.preset));
         b += &format!("### {} (paper Fig. {})\n\n", p.name(), pr.figures);
-        b += &format!("Paper: {}. Here: {}.\n\n", pr.claim, r.reason);
+        b += &format!(
+            "Paper: {}. Here: {}.\n\nCompared: {}.\n\n",
+            pr.claim,
+            r.judgement.reason,
+            r.judgement.basis.trim_start_matches("compared: ")
+        );
         b += &format!("{}.\n\n", contact_text(m));
         b += &figure_block(&preset_dir(p), p.name(), p == Preset::IapfOptimal);
     }

@@ -103,7 +103,13 @@ fn experiments_text(
         ),
     ];
     for (((label, head, e), dirs), m) in heads.into_iter().zip(FLIGHT_DIRS).zip(marks) {
-        b += &format!("### {head}\n\nPaper: {}. Here: {}.\n\n", e.claim, e.reason);
+        b += &format!(
+            "### {head}\n\nPaper: {}. Here: {}.\n\nVerdict: **{}**. Compared: {}.\n\n",
+            e.claim,
+            e.judgement.reason,
+            e.judgement.label,
+            e.judgement.basis.trim_start_matches("compared: ")
+        );
         for ((who, rel), m) in ["chosen weights", "HJB weights"]
             .into_iter()
             .zip(dirs)
