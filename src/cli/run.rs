@@ -42,6 +42,20 @@ pub struct RunArgs {
     pub plot: bool,
     #[command(flatten)]
     pub figures: FigureArgs,
+    /// Re-fly one recorded episode of the sweep (or search) in RUN_DIR, bit for bit: its
+    /// scenario, --candidate's weights and settings, --field's obstacles, at the run's f32
+    /// precision; prints whether the metrics equal the recorded row. Needs --candidate and --field.
+    #[arg(long, value_name = "RUN_DIR", conflicts_with_all = ["scenario", "controller", "weights"])]
+    pub from: Option<PathBuf>,
+    /// With --from: the candidate id (a row of candidates.csv).
+    #[arg(long, value_name = "ID", requires = "from", value_parser = super::common::whole_u64)]
+    pub candidate: Option<u64>,
+    /// With --from: the field index (0-based, as in fields.json).
+    #[arg(long, value_name = "K", requires = "from", value_parser = super::common::whole_u64)]
+    pub field: Option<u64>,
+    /// With --from: the repeat (noise seed) of the episode; a sweep flies repeat 0 only.
+    #[arg(long, value_name = "R", default_value_t = 0, requires = "from", value_parser = super::common::whole_u32)]
+    pub repeat: u32,
 }
 
 pub fn run(a: RunArgs) -> Result<()> {
@@ -51,6 +65,9 @@ pub fn run(a: RunArgs) -> Result<()> {
         return Err(Error::Usage(
             "--plot needs --out DIR (the directory the figures are written to)".into(),
         ));
+    }
+    if let Some(dir) = &a.from {
+        return run_from(&a, dir, &figure_opts);
     }
     let sc = a.scenario.load()?;
     let _out = super::common::lock_out(a.out.as_deref())?;
@@ -110,6 +127,128 @@ pub fn run(a: RunArgs) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// `run --from DIR --candidate ID --field K`: the recorded episode re-flown on the run's f32
+/// path with a trace, checked against what the run recorded, with run's usual outputs.
+fn run_from(
+    a: &RunArgs,
+    dir: &Path,
+    figure_opts: &swarmfield::report::figures::FigureOptions,
+) -> Result<()> {
+    let (Some(id), Some(k)) = (a.candidate, a.field) else {
+        return Err(Error::Usage(
+            "--from needs --candidate ID and --field K (the episode to re-fly)".into(),
+        ));
+    };
+    let rec = swarmfield::output::replay::recorded_episode(dir, id, k, a.repeat)?;
+    let _out = super::common::lock_out(a.out.as_deref())?;
+    let e = swarmfield::study::refly::refly(&rec.scenario, &rec.candidate, &rec.field)?;
+    let check = rec.check(&e.record);
+    let (c1, c2) = (rec.settings.c1, rec.settings.c2);
+    let (sc, s) = (&e.scenario, &e.summary);
+    let oscillating = oscillating_uavs(sc, s)?;
+    let doc = MetricsDoc::new(sc, s, c1, c2).with_oscillation(&oscillating);
+    if let Some(out_dir) = &a.out {
+        ensure_dir(out_dir)?;
+        write_atomic(&out_dir.join("trajectory.csv"), |w| {
+            e.trace.write_csv_every(w, a.every)
+        })?;
+        if a.npy {
+            write_atomic(&out_dir.join("trajectory.npy"), |w| {
+                e.trace.write_npy_every(w, a.every)
+            })?;
+        }
+        write_atomic(&out_dir.join("obstacles.csv"), |w| {
+            write_obstacles_csv(sc, w)
+        })?;
+        write_atomic(&out_dir.join("edges.csv"), |w| write_edges_csv(sc, w))?;
+        let json = serde_json::to_string_pretty(&doc).expect("json");
+        write_atomic(&out_dir.join("metrics.json"), |w| {
+            w.write_all(json.as_bytes())
+        })?;
+        write_resolved_scenario(out_dir, sc)?;
+        if a.plot {
+            let flight = swarmfield::report::figures::Flight::new(sc, &e.trace, s);
+            swarmfield::report::figures::flight_figures(out_dir, &flight, figure_opts)?;
+        }
+    }
+    let w = rec.candidate.weights;
+    let settings: String = rec
+        .candidate
+        .settings
+        .iter()
+        .map(|(key, x)| format!(", {key} = {x}"))
+        .collect();
+    let head = format!(
+        "re-flown: candidate {id} (wp = {}, wv = {}, wc = {}{settings}) on field {k}, repeat {}, of the {} in {} (seed {}, c1 = {c1}, c2 = {c2}), at f32 on the evaluators' path (the run's precision): the metrics, trace and figures are of this f32 flight",
+        w.wp,
+        w.wv,
+        w.wc,
+        a.repeat,
+        rec.study,
+        dir.display(),
+        rec.settings.seed
+    );
+    let verdict = match &check {
+        swarmfield::output::replay::Check::Record { equal } => format!(
+            "recorded episode: {} (its 48-byte record in episodes.bin {} the re-flown one)",
+            if *equal { "MATCH" } else { "MISMATCH" },
+            if *equal { "equals" } else { "differs from" }
+        ),
+        swarmfield::output::replay::Check::Row {
+            equal,
+            fields,
+            reflown,
+        } => {
+            if *equal {
+                format!("recorded row: MATCH (candidate {id} re-flown on the run's {fields} fields gives its candidates.csv row bit for bit, field {k} included)")
+            } else {
+                format!(
+                    "recorded row: MISMATCH (candidate {id} re-flown on the run's {fields} fields gives `{reflown}`, candidates.csv has `{}`)",
+                    rec.row
+                )
+            }
+        }
+    };
+    match a.format {
+        Format::Json => outln!("{}", serde_json::to_string_pretty(&doc).expect("json"))?,
+        Format::Text => {
+            outln!("{head}")?;
+            out!("{}", summary_text(sc, s, c1, c2))?;
+            if !oscillating.is_empty() {
+                out!("{}", oscillation_line(&oscillating))?;
+            }
+        }
+    }
+    if let (Some(d), Format::Text) = (&a.out, a.format) {
+        let d = d.display();
+        let npy = if a.npy {
+            format!(", {d}/trajectory.npy")
+        } else {
+            String::new()
+        };
+        outln!("wrote {d}/trajectory.csv{npy}, {d}/obstacles.csv, {d}/edges.csv, {d}/metrics.json and {d}/{RESOLVED_SCENARIO}")?;
+        if a.plot {
+            outln!(
+                "{}",
+                super::figures::wrote_line(a.out.as_deref().expect("out"), &a.figures)
+            )?;
+        }
+    }
+    if a.format == Format::Text {
+        outln!("{verdict}")?;
+    } else {
+        super::io::note!("{verdict}");
+    }
+    if check.equal() {
+        Ok(())
+    } else {
+        Err(Error::Numeric(format!(
+            "the re-flown episode differs from what {} recorded",
+            dir.display()
+        )))
+    }
 }
 
 /// `--every`: a whole number >= 1.

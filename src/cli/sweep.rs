@@ -50,6 +50,25 @@ fn parse_positive_u64(s: &str) -> std::result::Result<u64, String> {
     }
 }
 
+/// `--fields`: how many random fields, or the scenario's own obstacles.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FieldsArg {
+    Random(u64),
+    Scenario,
+}
+
+fn parse_fields(s: &str) -> std::result::Result<FieldsArg, String> {
+    if s == "scenario" {
+        return Ok(FieldsArg::Scenario);
+    }
+    match s.parse::<u64>() {
+        Ok(n) if n >= 1 => Ok(FieldsArg::Random(n)),
+        _ => Err(format!(
+            "`{s}`: give a whole number >= 1 of random fields, or `scenario` for the scenario's own obstacles"
+        )),
+    }
+}
+
 fn parse_shard(s: &str) -> std::result::Result<Shard, String> {
     Shard::parse(s)
 }
@@ -70,9 +89,10 @@ pub struct SweepArgs {
     /// Candidates in the whole sweep, including --include ones.
     #[arg(long, default_value_t = 256, value_parser = parse_positive_u64)]
     pub candidates: u64,
-    /// Random obstacle fields every candidate flies (common random numbers).
-    #[arg(long, default_value_t = 10, value_parser = parse_positive_u64)]
-    pub fields: u64,
+    /// Random obstacle fields every candidate flies (common random numbers), or `scenario`: tune
+    /// on the scenario's own obstacles (one field, the scenario's [[obstacles]]).
+    #[arg(long, value_name = "N|scenario", default_value = "10", value_parser = parse_fields)]
+    pub fields: FieldsArg,
     /// Master seed: field k depends only on (seed, k), candidate c only on (seed, c).
     #[arg(long, default_value_t = 0, value_parser = whole_u64)]
     pub seed: u64,
@@ -288,10 +308,15 @@ impl SweepArgs {
                 .collect::<std::result::Result<_, _>>()
                 .map_err(Error::Usage)?,
         };
+        let (fields, own_obstacles) = match self.fields {
+            FieldsArg::Random(n) => (n, false),
+            FieldsArg::Scenario => (1, true),
+        };
         let set = SweepSettings {
             seed: self.seed,
             candidates: self.candidates,
-            fields: self.fields,
+            fields,
+            own_obstacles,
             field_spec: spec,
             sampler,
             c1: self.reward.c1,
@@ -314,6 +339,11 @@ pub fn run(a: SweepArgs) -> Result<()> {
         .map_err(|e| Error::Usage(e.to_string()))?;
     set.sampler.check_box(&sc).map_err(Error::Usage)?;
     let (objectives, picked) = objectives_and_pick(a.objectives.as_deref(), a.pick.as_deref())?;
+    if set.own_obstacles && a.validate_top > 0 {
+        return Err(Error::Usage(
+            "--validate-top re-flies random fields; it is not for --fields scenario".into(),
+        ));
+    }
     let strategy = a.strategy(&set);
     if let Some(st) = &strategy {
         check_strategy(&set, st)?;
@@ -369,14 +399,12 @@ pub fn run(a: SweepArgs) -> Result<()> {
         .shard
         .map_or(0..set.candidates, |s| s.range(set.candidates));
     rep.line(format_args!(
-        "sweep of {} ({}): {} candidates{} x {} fields ({}, r = {} m), seed {}, sampler {}, wp in [{}, {}), wv in [{}, {}), wc = {}, c1 = {}, c2 = {}, backend {}{}",
+        "sweep of {} ({}): {} candidates{} x {}, seed {}, sampler {}, wp in [{}, {}), wv in [{}, {}), wc = {}, c1 = {}, c2 = {}, backend {}{}",
         sc.name,
         swarmfield::report::text::count(sc.n(), "UAV"),
         slice.end - slice.start,
         a.shard.map(|s| format!(" (shard {s}: ids {}..{} of {})", slice.start, slice.end, set.candidates)).unwrap_or_default(),
-        set.fields,
-        swarmfield::report::text::count(set.field_spec.count as usize, "obstacle"),
-        set.field_spec.radius,
+        fields_label(&sc, &set),
         set.seed,
         set.sampler.kind.name(),
         set.sampler.wp[0],
@@ -511,6 +539,24 @@ pub fn run(a: SweepArgs) -> Result<()> {
         )));
     }
     rep.finish()
+}
+
+/// What every candidate flies, for the opening line: `16 fields (5 obstacles, r = 0.5 m)` or the
+/// scenario's own obstacles.
+fn fields_label(sc: &Scenario, set: &SweepSettings) -> String {
+    if set.own_obstacles {
+        format!(
+            "the scenario's own obstacles ({})",
+            swarmfield::report::text::count(sc.obstacles.len(), "obstacle")
+        )
+    } else {
+        format!(
+            "{} fields ({}, r = {} m)",
+            set.fields,
+            swarmfield::report::text::count(set.field_spec.count as usize, "obstacle"),
+            set.field_spec.radius
+        )
+    }
 }
 
 /// `--objectives` and `--pick` (of `sweep` and `merge`) parsed.

@@ -14,6 +14,7 @@ pub mod compare;
 pub mod files;
 pub mod merge;
 pub mod metrics;
+pub mod replay;
 pub mod robustness;
 pub mod rundir;
 pub mod schema;

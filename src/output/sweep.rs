@@ -116,6 +116,10 @@ pub struct SettingsDoc {
     #[serde(serialize_with = "sorted_keys")]
     pub field_spec: FieldSpec,
     pub fields: u64,
+    /// `sweep --fields scenario`: the one field is the scenario's own obstacles; absent for
+    /// random fields.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub own_obstacles: bool,
     pub sampler: SamplerDoc,
     pub scenario: String,
     /// [`scenario_hash`] of the scenario swept.
@@ -162,6 +166,7 @@ impl SettingsDoc {
             candidates: s.candidates,
             field_spec: s.field_spec.clone(),
             fields: s.fields,
+            own_obstacles: s.own_obstacles,
             sampler: SamplerDoc {
                 include: s
                     .sampler
@@ -199,6 +204,7 @@ impl SettingsDoc {
             seed: self.seed,
             candidates: self.candidates,
             fields: self.fields,
+            own_obstacles: self.own_obstacles,
             field_spec: self.field_spec.clone(),
             sampler: SamplerSpec {
                 kind: self.sampler.kind,

@@ -796,7 +796,7 @@ impl SweepStore for SweepDir {
 }
 
 /// Reads the whole records of `episodes.bin` and cuts off a torn last one.
-fn read_log(path: &Path) -> Result<Vec<LogRecord>> {
+pub fn read_log(path: &Path) -> Result<Vec<LogRecord>> {
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, format!("cannot read: {e}")))?;
     let whole = bytes.len() / RECORD * RECORD;
     Ok(bytes[..whole]

@@ -7,6 +7,7 @@ pub mod calibrate;
 pub mod checks;
 pub mod flight;
 pub mod oscillation;
+pub mod refly;
 pub mod reproduce;
 pub mod robustness;
 pub mod top;

@@ -280,7 +280,7 @@ impl Plan {
     pub fn make_fields(&self) -> Result<Vec<Field>> {
         let sc = &self.controllers[0].scenario;
         if self.fields == 0 {
-            return own_field(sc).map(|f| vec![f]);
+            return own_field(sc, "--fields 0").map(|f| vec![f]);
         }
         let (starts, targets) = (sc.starts(), sc.targets());
         (0..self.fields)
@@ -318,15 +318,16 @@ impl Plan {
     }
 }
 
-/// The scenario's own obstacles as one field (they must share one radius, as a field's do).
-pub fn own_field(sc: &Scenario) -> Result<Field> {
+/// The scenario's own obstacles as one field (they must share one radius, as a field's do);
+/// `flag` is the option that asked for them, for the messages.
+pub fn own_field(sc: &Scenario, flag: &str) -> Result<Field> {
     let radius = sc
         .obstacles
         .first()
         .map_or(sc.phys.obstacle_radius, |o| o.radius);
     if sc.obstacles.iter().any(|o| o.radius != radius) {
         return Err(Error::Usage(format!(
-            "--fields 0 flies the scenario's own obstacles, but {} gives obstacles of different radii; the evaluators take one radius per field: give --fields N for random fields",
+            "{flag} flies the scenario's own obstacles, but {} gives obstacles of different radii; the evaluators take one radius per field: give --fields N for random fields",
             sc.source
         )));
     }
@@ -336,7 +337,7 @@ pub fn own_field(sc: &Scenario) -> Result<Field> {
         .any(|o| o.motion != crate::model::MotionSpec::Still)
     {
         return Err(Error::Usage(format!(
-            "--fields 0 flies the scenario's own obstacles, but {} moves some of them; the evaluators move random-field obstacles only: give --fields N (with [random_field] obstacle_speed for moving ones)",
+            "{flag} flies the scenario's own obstacles, but {} moves some of them; the evaluators move random-field obstacles only: give --fields N (with [random_field] obstacle_speed for moving ones)",
             sc.source
         )));
     }

@@ -11,6 +11,9 @@ pub struct SweepSettings {
     /// Candidates of the whole sweep (all shards).
     pub candidates: u64,
     pub fields: u64,
+    /// Fly the scenario's own obstacles as the one field (`sweep --fields scenario`) instead of
+    /// `fields` random fields from `field_spec`.
+    pub own_obstacles: bool,
     pub field_spec: FieldSpec,
     pub sampler: SamplerSpec,
     pub c1: f64,
@@ -53,6 +56,7 @@ impl SweepSettings {
             seed,
             candidates,
             fields,
+            own_obstacles: false,
             field_spec: FieldSpec::standard(),
             sampler: SamplerSpec::default(),
             c1: 0.5,

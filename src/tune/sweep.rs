@@ -120,6 +120,12 @@ pub fn check_settings(s: &SweepSettings) -> Result<()> {
     if s.fields == 0 {
         return Err(Error::Usage("--fields must be at least 1".into()));
     }
+    if s.own_obstacles && s.fields != 1 {
+        return Err(Error::Usage(format!(
+            "--fields scenario flies one field (the scenario's own obstacles), not {}",
+            s.fields
+        )));
+    }
     if s.fields > u32::MAX as u64 {
         return Err(Error::Usage(format!(
             "--fields {} is too large (at most {})",
@@ -190,8 +196,12 @@ fn walk_to(stream: &mut CandidateStream, id: u64, stop: &AtomicBool) -> Result<(
     Ok(())
 }
 
-/// The fields of a sweep (field `k` from `(seed, k)` only).
+/// The fields of a sweep (field `k` from `(seed, k)` only), or the scenario's own obstacles as
+/// its one field.
 pub fn sweep_fields(sc: &Scenario, s: &SweepSettings) -> Result<Vec<Field>> {
+    if s.own_obstacles {
+        return crate::study::robustness::own_field(sc, "--fields scenario").map(|f| vec![f]);
+    }
     let (starts, targets) = (sc.starts(), sc.targets());
     (0..s.fields)
         .map(|k| {

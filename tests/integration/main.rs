@@ -24,6 +24,7 @@ mod obstacle_free;
 mod outputs;
 mod paper_claims;
 mod rapier_validation;
+mod refly;
 mod reproduce;
 mod robustness;
 mod slurm;
