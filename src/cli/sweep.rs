@@ -21,6 +21,7 @@ use swarmfield::scenario::Scenario;
 use swarmfield::study::validate_top;
 use swarmfield::tune::evaluate::Evaluator;
 use swarmfield::tune::exec::Control;
+use swarmfield::tune::holdout::{check_holdout, holdout, training_order, HoldoutSpec, DEFAULT_TOP};
 use swarmfield::tune::pareto::{parse_objectives, Objective};
 use swarmfield::tune::sampler::{parse_include, ParamRange, SamplerKind, SamplerSpec};
 use swarmfield::tune::score::CandidateStats;
@@ -188,6 +189,16 @@ pub struct SweepArgs {
     /// contacts and verdict agreement.
     #[arg(long, value_name = "K", default_value_t = 0, value_parser = whole_usize)]
     pub validate_top: usize,
+    /// After the search, re-score the best candidates (--holdout-top) on N fresh fields, the
+    /// indices F..F+N-1 after the F training fields, print the held-out ranking beside the
+    /// training one and write holdout.json into --out. Any strategy; not with --shard; N is
+    /// bounded like --fields.
+    #[arg(long, value_name = "N", value_parser = parse_positive_u64)]
+    pub holdout: Option<u64>,
+    /// With --holdout: how many of the best candidates (in the search's order) are re-scored;
+    /// best.toml's candidate is re-scored too where it is not among them.
+    #[arg(long, value_name = "K", default_value_t = DEFAULT_TOP as u64, value_parser = parse_positive_u64, requires = "holdout")]
+    pub holdout_top: u64,
     /// Also draw sweep_scatter.svg/.png (candidates in the (wp, wv) plane) into --out.
     #[arg(long, requires = "out")]
     pub plot: bool,
@@ -230,6 +241,14 @@ impl SweepArgs {
             force: self.force,
             force_backend: self.force_backend,
         }
+    }
+
+    /// `--holdout` and `--holdout-top`, `None` without a hold-out.
+    pub fn holdout_spec(&self) -> Option<HoldoutSpec> {
+        self.holdout.map(|fields| HoldoutSpec {
+            fields,
+            top: usize::try_from(self.holdout_top).unwrap_or(usize::MAX),
+        })
     }
 
     pub fn strategy(&self, set: &SweepSettings) -> Option<Strategy> {
@@ -343,6 +362,14 @@ pub fn run(a: SweepArgs) -> Result<()> {
         return Err(Error::Usage(
             "--validate-top re-flies random fields; it is not for --fields scenario".into(),
         ));
+    }
+    if let Some(h) = a.holdout_spec() {
+        if a.shard.is_some() {
+            return Err(Error::Usage(
+                "--holdout ranks the whole sweep's candidates; it is not for --shard (a shard holds a slice of them)".into(),
+            ));
+        }
+        check_holdout(&set, &h)?;
     }
     let strategy = a.strategy(&set);
     if let Some(st) = &strategy {
@@ -458,24 +485,30 @@ pub fn run(a: SweepArgs) -> Result<()> {
         r.backend,
         ev.lane_note().map(|s| format!(", {s}")).unwrap_or_default()
     ))?;
+    // The checks are of the candidate best.toml holds: `--pick`'s, else the ranking's.
+    let written = r
+        .complete
+        .then(|| winner_of(&dir, &r.stats, objectives.as_deref(), picked.as_ref()))
+        .flatten();
     if r.complete {
-        // The checks are of the candidate best.toml holds: `--pick`'s, else the ranking's.
-        let written = match &dir {
-            Some(d) => d.chosen.best,
-            None => {
-                let winner = swarmfield::tune::score::ranking(&r.stats).first().copied();
-                swarmfield::tune::pareto::choose(
-                    &r.stats,
-                    objectives.as_deref(),
-                    picked.as_ref(),
-                    winner,
-                )
-                .1
-                .map(|b| b.0)
-            }
-        };
         check_winner(&sc, &set, &r.stats, written);
     }
+    let held = match (r.complete, a.holdout_spec()) {
+        (true, Some(h)) => run_holdout(
+            &a,
+            &sc,
+            &set,
+            "random",
+            &r.stats,
+            &swarmfield::tune::score::ranking(&r.stats),
+            written,
+            &h,
+            ev.as_mut(),
+            &stop,
+            &mut rep,
+        )?,
+        _ => None,
+    };
     let faults = r.numeric_faults();
     if faults > 0 {
         note!("warning: {faults} episodes ended in a numeric fault (non-finite control); they count as failures (column numeric_fault)");
@@ -506,6 +539,7 @@ pub fn run(a: SweepArgs) -> Result<()> {
                 .expect("a directory")
                 .join(swarmfield::output::files::RESOLVED_SCENARIO),
         );
+        written.extend(held);
         let title = format!(
             "RSHO sweep of {} (seed {}, {} fields)",
             sc.name, set.seed, set.fields
@@ -689,7 +723,7 @@ fn run_search(
     ))?;
     let opts = SearchOptions {
         progress: ProgressSink::new(Bar::episodes(!a.quiet)),
-        stop,
+        stop: stop.clone(),
         ..Default::default()
     };
     let choice = Choice {
@@ -743,6 +777,22 @@ fn run_search(
         .map(|b| b.0),
     };
     check_winner(sc, set, &r.stats, written);
+    let held = match a.holdout_spec() {
+        Some(h) => run_holdout(
+            a,
+            sc,
+            set,
+            st.name(),
+            &r.stats,
+            &training_order(&r.stats, &r.rounds),
+            written,
+            &h,
+            ev,
+            &stop,
+            &mut rep,
+        )?,
+        None => None,
+    };
     rep.line(format_args!(
         "throughput: {} episodes flown in {:.2} s ({:.3e} UAV-steps/s, {})",
         r.episodes_run,
@@ -758,6 +808,7 @@ fn run_search(
         let out = a.out.as_deref().expect("a directory");
         let mut written = d.written.clone();
         written.push(out.join(swarmfield::output::tunedir::EPISODES_LOG));
+        written.extend(held);
         let title = format!("{} search of {} (seed {})", st.name(), sc.name, set.seed);
         let plot = a.plot.then_some((&page, a.colour_by.scatter()));
         report_files(
@@ -774,6 +825,81 @@ fn run_search(
         )?;
     }
     rep.finish()
+}
+
+/// The candidate `best.toml` holds (an index into `stats`): the run directory's choice, else
+/// the same choice made in memory from the ranking.
+fn winner_of(
+    dir: &Option<SweepDir>,
+    stats: &[CandidateStats],
+    objectives: Option<&[Objective]>,
+    picked: Option<&Objective>,
+) -> Option<usize> {
+    match dir {
+        Some(d) => d.chosen.best,
+        None => {
+            let winner = swarmfield::tune::score::ranking(stats).first().copied();
+            swarmfield::tune::pareto::choose(stats, objectives, picked, winner)
+                .1
+                .map(|b| b.0)
+        }
+    }
+}
+
+/// `--holdout`: the search's best candidates re-scored on fresh fields (the library flies
+/// them); prints the table and writes `holdout.json` into `--out` (its path returned).
+#[allow(clippy::too_many_arguments)]
+fn run_holdout(
+    a: &SweepArgs,
+    sc: &Scenario,
+    set: &SweepSettings,
+    strategy: &str,
+    stats: &[CandidateStats],
+    order: &[usize],
+    chosen: Option<usize>,
+    spec: &HoldoutSpec,
+    ev: &mut dyn Evaluator,
+    stop: &Arc<AtomicBool>,
+    rep: &mut Report,
+) -> Result<Option<PathBuf>> {
+    let ctl = Control {
+        progress: ProgressSink::new(Bar::episodes(!a.quiet)),
+        stop: stop.clone(),
+        ..Default::default()
+    };
+    let r = match holdout(sc, set, stats, order, chosen, spec, ev, &ctl) {
+        Err(Error::Interrupted(_)) => {
+            let how = match &a.out {
+                Some(d) => format!(
+                    "the search's files are complete; rerun with --resume --out {} to fly the hold-out",
+                    d.display()
+                ),
+                None => "no --out was given, so nothing was saved".into(),
+            };
+            return Err(Error::Interrupted(format!(
+                "stopped during the hold-out; {how}"
+            )));
+        }
+        other => other?,
+    };
+    rep.line(format_args!(
+        "hold-out: the {} best of the {strategy} search re-scored on {} fresh fields ({}..{}), {} episodes in {:.2} s",
+        r.rows.len(),
+        spec.fields,
+        r.fields.start,
+        r.fields.end - 1,
+        r.episodes_run,
+        r.wall_s
+    ))?;
+    rep.text(format_args!(
+        "{}",
+        swarmfield::report::text::holdout_table(&r)
+    ))?;
+    let Some(out) = a.out.as_deref() else {
+        return Ok(None);
+    };
+    let doc = swarmfield::output::holdout::HoldoutDoc::new(set, strategy, &r);
+    swarmfield::output::holdout::write_holdout(out, &doc).map(Some)
 }
 
 /// The warnings about the candidate best.toml holds (`written`, an index into `stats`), on

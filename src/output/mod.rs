@@ -12,6 +12,7 @@ pub mod calibration;
 pub mod calibration_log;
 pub mod compare;
 pub mod files;
+pub mod holdout;
 pub mod merge;
 pub mod metrics;
 pub mod replay;

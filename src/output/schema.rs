@@ -8,6 +8,10 @@ use schemars::{schema_for, Schema};
 pub fn schemas() -> Vec<(&'static str, Schema)> {
     vec![
         (
+            "holdout.schema.json",
+            schema_for!(crate::output::holdout::HoldoutDoc),
+        ),
+        (
             "metrics.schema.json",
             schema_for!(crate::output::metrics::MetricsDoc),
         ),

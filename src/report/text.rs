@@ -308,3 +308,59 @@ pub fn top_validation_line(v: &TopValidation) -> String {
             v.stats.collided
         )
 }
+
+/// The hold-out table of `sweep --holdout`: each re-scored candidate's training and hold-out
+/// rank, success rate and mean Reward over the successful episodes, in hold-out rank order.
+pub fn holdout_table(r: &crate::tune::holdout::HoldoutReport) -> String {
+    let opt = |x: f64, w: usize, p: usize| {
+        if x.is_finite() {
+            format!("{x:>w$.p$}")
+        } else {
+            format!("{:>w$}", "-")
+        }
+    };
+    let mut o = format!(
+        "{:>5} {:>5} {:>8} {:>8} {:>8} {:>6} {:>8} {:>10} {:>8} {:>15} {:>10} {:>7}\n",
+        "hold",
+        "train",
+        "id",
+        "wp",
+        "wv",
+        "wc",
+        "train ok",
+        "train rew",
+        "held ok",
+        "95% interval",
+        "held rew",
+        "t_f"
+    );
+    for row in &r.rows {
+        let (t, h) = (&row.training, &row.holdout);
+        o += &format!(
+            "{:>5} {:>5} {:>8} {:>8.4} {:>8.4} {:>6.3} {:>7.1}% {} {:>7.1}% {:>15} {} {}{}\n",
+            row.holdout_rank,
+            row.training_rank,
+            t.id,
+            t.weights.wp,
+            t.weights.wv,
+            t.weights.wc,
+            100.0 * t.success_rate(),
+            opt(t.mean_reward_success, 10, 4),
+            100.0 * h.success_rate(),
+            format!(
+                "[{:.1}, {:.1}]%",
+                100.0 * row.success_ci95.0,
+                100.0 * row.success_ci95.1
+            ),
+            opt(h.mean_reward_success, 10, 4),
+            opt(h.mean_tf, 7, 2),
+            if row.chosen { "  best.toml" } else { "" }
+        );
+    }
+    o += &format!(
+        "(hold-out fields {}..{}, never flown by the search; \"hold\" ranks by the sweep's rule on them, \"train\" is the search's order; rew = mean Reward over the successful episodes)\n",
+        r.fields.start,
+        r.fields.end - 1
+    );
+    o
+}

@@ -6,6 +6,7 @@ pub mod cpu;
 pub mod evaluate;
 pub mod exec;
 pub mod gpu;
+pub mod holdout;
 pub mod pareto;
 pub mod sampler;
 pub mod score;

@@ -16,6 +16,7 @@ mod hardening_bounds;
 mod hardening_io;
 mod hardening_resume;
 mod hardening_sizes;
+mod holdout;
 mod kill_points;
 mod lanes;
 mod layers;
