@@ -222,6 +222,36 @@ pub fn generate(
     })
 }
 
+/// The scenario's own obstacles as one field (they must share one radius, as a field's do);
+/// `flag` is the option that asked for them, for the messages.
+pub fn own_field(sc: &crate::scenario::Scenario, flag: &str) -> crate::error::Result<Field> {
+    let radius = sc
+        .obstacles
+        .first()
+        .map_or(sc.phys.obstacle_radius, |o| o.radius);
+    if sc.obstacles.iter().any(|o| o.radius != radius) {
+        return Err(crate::error::Error::Usage(format!(
+            "{flag} flies the scenario's own obstacles, but {} gives obstacles of different radii; the evaluators take one radius per field: give --fields N for random fields",
+            sc.source
+        )));
+    }
+    if sc
+        .obstacles
+        .iter()
+        .any(|o| o.motion != crate::model::MotionSpec::Still)
+    {
+        return Err(crate::error::Error::Usage(format!(
+            "{flag} flies the scenario's own obstacles, but {} moves some of them; the evaluators move random-field obstacles only: give --fields N (with [random_field] obstacle_speed for moving ones)",
+            sc.source
+        )));
+    }
+    Ok(Field::still(
+        0,
+        sc.obstacles.iter().map(|o| o.center).collect(),
+        radius,
+    ))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -24,8 +24,8 @@ use crate::tune::exec::{drive, Batch, Control, Exec, Strategy};
 /// The key that selects the noise draws of an episode (the disturbance engine's seed).
 pub const SEED_KEY: &str = "disturbance.seed";
 
-/// Two-sided 95 % standard-normal quantile, z = Phi^-1(0.975).
-pub const Z95: f64 = 1.959_963_984_540_054;
+pub use crate::scenario::fields::own_field;
+pub use crate::tune::score::{wilson, Z95};
 
 /// Most cells of one study (controllers x grid): bounds the rows held in memory.
 pub const MAX_CELLS: u64 = 1 << 20;
@@ -35,33 +35,6 @@ pub const MAX_CELL_EPISODES: u64 = 1 << 22;
 
 /// Largest `seed + repeats` when the seed is a setting: the settings are f64, exact up to 2^53.
 pub const MAX_NOISE_SEED: u64 = 1 << 53;
-
-/// Wilson score interval of `k` successes in `n` trials at quantile `z` (1.96 for 95 %):
-/// centre `(p + z^2/2n) / (1 + z^2/n)`, half width `z / (1 + z^2/n) sqrt(p(1-p)/n + z^2/4n^2)`
-/// with `p = k/n`. Returns `(lo, hi)` within [0, 1]; `(0, 1)` for `n = 0` (nothing is known).
-pub fn wilson(k: u64, n: u64, z: f64) -> (f64, f64) {
-    if n == 0 {
-        return (0.0, 1.0);
-    }
-    let (k, n) = (k.min(n) as f64, n as f64);
-    let p = k / n;
-    let z2 = z * z;
-    let denom = 1.0 + z2 / n;
-    let centre = (p + z2 / (2.0 * n)) / denom;
-    let half = z / denom * (p * (1.0 - p) / n + z2 / (4.0 * n * n)).sqrt();
-    // At k = 0 (k = n) the lower (upper) bound is exactly 0 (1); rounding must not move it.
-    let lo = if k == 0.0 {
-        0.0
-    } else {
-        (centre - half).max(0.0)
-    };
-    let hi = if k == n {
-        1.0
-    } else {
-        (centre + half).min(1.0)
-    };
-    (lo, hi)
-}
 
 /// One varied setting and its levels (in the order given).
 #[derive(Debug, Clone, PartialEq)]
@@ -316,36 +289,6 @@ impl Plan {
             .collect();
         (c, cands)
     }
-}
-
-/// The scenario's own obstacles as one field (they must share one radius, as a field's do);
-/// `flag` is the option that asked for them, for the messages.
-pub fn own_field(sc: &Scenario, flag: &str) -> Result<Field> {
-    let radius = sc
-        .obstacles
-        .first()
-        .map_or(sc.phys.obstacle_radius, |o| o.radius);
-    if sc.obstacles.iter().any(|o| o.radius != radius) {
-        return Err(Error::Usage(format!(
-            "{flag} flies the scenario's own obstacles, but {} gives obstacles of different radii; the evaluators take one radius per field: give --fields N for random fields",
-            sc.source
-        )));
-    }
-    if sc
-        .obstacles
-        .iter()
-        .any(|o| o.motion != crate::model::MotionSpec::Still)
-    {
-        return Err(Error::Usage(format!(
-            "{flag} flies the scenario's own obstacles, but {} moves some of them; the evaluators move random-field obstacles only: give --fields N (with [random_field] obstacle_speed for moving ones)",
-            sc.source
-        )));
-    }
-    Ok(Field::still(
-        0,
-        sc.obstacles.iter().map(|o| o.center).collect(),
-        radius,
-    ))
 }
 
 /// The statistics of one cell. Times in s, lengths in m; `mean_tf_s` and `worst_tf_s` are over

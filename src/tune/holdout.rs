@@ -16,10 +16,9 @@
 use crate::error::{Error, Result};
 use crate::scenario::fields::{generate, Field};
 use crate::scenario::Scenario;
-use crate::study::robustness::{wilson, Z95};
 use crate::tune::evaluate::{Candidate, Evaluator};
 use crate::tune::exec::{fly_all, Control, Exec};
-use crate::tune::score::{rank_cmp, ranking, CandidateStats};
+use crate::tune::score::{rank_cmp, ranking, wilson, CandidateStats, Z95};
 use crate::tune::search::Round;
 use crate::tune::settings::SweepSettings;
 use crate::tune::sweep::max_fields;

@@ -13,6 +13,36 @@ use crate::sim::Outcome;
 use crate::tune::evaluate::{Candidate, EpisodeResult};
 use std::cmp::Ordering;
 
+/// Two-sided 95 % standard-normal quantile, z = Phi^-1(0.975).
+pub const Z95: f64 = 1.959_963_984_540_054;
+
+/// Wilson score interval of `k` successes in `n` trials at quantile `z` (1.96 for 95 %):
+/// centre `(p + z^2/2n) / (1 + z^2/n)`, half width `z / (1 + z^2/n) sqrt(p(1-p)/n + z^2/4n^2)`
+/// with `p = k/n`. Returns `(lo, hi)` within [0, 1]; `(0, 1)` for `n = 0` (nothing is known).
+pub fn wilson(k: u64, n: u64, z: f64) -> (f64, f64) {
+    if n == 0 {
+        return (0.0, 1.0);
+    }
+    let (k, n) = (k.min(n) as f64, n as f64);
+    let p = k / n;
+    let z2 = z * z;
+    let denom = 1.0 + z2 / n;
+    let centre = (p + z2 / (2.0 * n)) / denom;
+    let half = z / denom * (p * (1.0 - p) / n + z2 / (4.0 * n * n)).sqrt();
+    // At k = 0 (k = n) the lower (upper) bound is exactly 0 (1); rounding must not move it.
+    let lo = if k == 0.0 {
+        0.0
+    } else {
+        (centre - half).max(0.0)
+    };
+    let hi = if k == n {
+        1.0
+    } else {
+        (centre + half).min(1.0)
+    };
+    (lo, hi)
+}
+
 /// What a sweep reports per candidate. The `mean_*` / `worst_*` quality figures are over the
 /// successful (arrived) episodes and NaN when there is none.
 #[derive(Debug, Clone, PartialEq)]

@@ -200,7 +200,7 @@ fn walk_to(stream: &mut CandidateStream, id: u64, stop: &AtomicBool) -> Result<(
 /// its one field.
 pub fn sweep_fields(sc: &Scenario, s: &SweepSettings) -> Result<Vec<Field>> {
     if s.own_obstacles {
-        return crate::study::robustness::own_field(sc, "--fields scenario").map(|f| vec![f]);
+        return crate::scenario::fields::own_field(sc, "--fields scenario").map(|f| vec![f]);
     }
     let (starts, targets) = (sc.starts(), sc.targets());
     (0..s.fields)
