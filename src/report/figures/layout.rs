@@ -4,7 +4,7 @@
 //! and in-plot notes dropped where they would overlap another or leave the plot.
 //!
 //! Everything is in layout pixels, so the same rules hold for the default canvas and a 3.5-inch
-//! journal column (see [`Page`](super::Page)).
+//! journal column (see [`Page`]).
 
 use super::frame::{legend_glyph, text_style, DrawResult, Glyph};
 use super::options::{Axis, LegendPlace, Page};

@@ -163,7 +163,7 @@ impl StaticFigure for Pareto<'_> {
     }
 }
 
-/// The axis' symbol, unit and scale ("t_f [s]", "effort [m²/s³], log").
+/// The axis' symbol, unit and scale (`t_f [s]`, `effort [m²/s³], log`).
 fn short_name(o: Objective, log: bool) -> String {
     let (_, unit) = o.stat.quantity();
     let sym = o.stat.symbol();
@@ -182,7 +182,7 @@ fn sense(o: Objective) -> &'static str {
     }
 }
 
-/// An axis' description: the quantity, its unit and the scale ("control effort [m²/s³], log");
+/// An axis' description: the quantity, its unit and the scale (`control effort [m²/s³], log`);
 /// the direction is in the subtitle.
 fn axis_name(o: Objective, log: bool) -> String {
     let (q, unit) = o.stat.quantity();
