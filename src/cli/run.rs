@@ -114,6 +114,12 @@ pub fn run(a: RunArgs) -> Result<()> {
             }
         }
     }
+    wrote_lines(&a)?;
+    Ok(())
+}
+
+/// The "wrote ..." lines of a text run with `--out`: the flight's files, then its figures.
+fn wrote_lines(a: &RunArgs) -> Result<()> {
     if let (Some(dir), Format::Text) = (&a.out, a.format) {
         let d = dir.display();
         let npy = if a.npy {
@@ -221,21 +227,7 @@ fn run_from(
             }
         }
     }
-    if let (Some(d), Format::Text) = (&a.out, a.format) {
-        let d = d.display();
-        let npy = if a.npy {
-            format!(", {d}/trajectory.npy")
-        } else {
-            String::new()
-        };
-        outln!("wrote {d}/trajectory.csv{npy}, {d}/obstacles.csv, {d}/edges.csv, {d}/metrics.json and {d}/{RESOLVED_SCENARIO}")?;
-        if a.plot {
-            outln!(
-                "{}",
-                super::figures::wrote_line(a.out.as_deref().expect("out"), &a.figures)
-            )?;
-        }
-    }
+    wrote_lines(a)?;
     if a.format == Format::Text {
         outln!("{verdict}")?;
     } else {

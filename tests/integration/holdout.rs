@@ -2,20 +2,9 @@
 //! random search and successive halving; the same bytes on 1 and 2 threads and after a resume;
 //! the bad values.
 
-use crate::support::{load_scenario, read_text, swarmfield, text};
+use crate::support::{load_scenario, ok, read_text, swarmfield, text};
 use serde_json::Value;
 use std::path::Path;
-
-fn ok(args: &[&str]) -> String {
-    let o = swarmfield(args, &[]);
-    assert!(
-        o.status.success(),
-        "{args:?}: {}{}",
-        text(&o.stdout),
-        text(&o.stderr)
-    );
-    text(&o.stdout)
-}
 
 fn json(p: &Path) -> Value {
     serde_json::from_str(&read_text(p)).unwrap()

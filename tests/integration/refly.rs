@@ -1,19 +1,8 @@
 //! `run --from RUN_DIR --candidate ID --field K`: a recorded episode of a sweep or search
 //! re-flown bit for bit, its errors, and `sweep --fields scenario`.
 
-use crate::support::{read_text, swarmfield, text};
+use crate::support::{ok, read_text, swarmfield, text};
 use std::path::Path;
-
-fn ok(args: &[&str]) -> String {
-    let o = swarmfield(args, &[]);
-    assert!(
-        o.status.success(),
-        "{args:?}: {}{}",
-        text(&o.stdout),
-        text(&o.stderr)
-    );
-    text(&o.stdout)
-}
 
 /// The `candidates.csv` row of candidate `id`, as columns.
 fn row(dir: &Path, id: u64) -> Vec<String> {

@@ -32,6 +32,18 @@ pub fn swarmfield(args: &[&str], env: &[(&str, &str)]) -> Output {
 }
 
 /// A captured stdout or stderr as text.
+/// Runs the binary with `args`, asserts that it succeeded and returns its stdout.
+pub fn ok(args: &[&str]) -> String {
+    let o = swarmfield(args, &[]);
+    assert!(
+        o.status.success(),
+        "{args:?}: {}{}",
+        text(&o.stdout),
+        text(&o.stderr)
+    );
+    text(&o.stdout)
+}
+
 pub fn text(b: &[u8]) -> String {
     String::from_utf8_lossy(b).into_owned()
 }
