@@ -129,7 +129,8 @@ fn flocking_control(i: u32, q_r: vec2<f32>, p_r: vec2<f32>) -> vec2<f32> {
         let ob = law_obstacle(o);
         let ba = beta_agent(qi, pi, ob.center, ob.radius);
         let sp = sigma_pair(eps, ba.q_hat - qi);
-        if sp.z >= params.fl_d_beta {
+        // Not within the range (NaN included: an obstacle at infinity is no beta-agent).
+        if !(sp.z < params.fl_d_beta) {
             continue;
         }
         let b_ik = obstacle_adjacency(sp.z);

@@ -18,7 +18,9 @@ use crate::real::{Lane, Mask, V2};
 pub struct View<'a, T: Lane, D> {
     pub p: &'a Params<T>,
     pub f: &'a Formation<T>,
-    /// The obstacles as UAV `i` senses them, where they stand now.
+    /// The obstacles as UAV `i` senses them, where they stand now, one per obstacle of the
+    /// field: one it missed this step (a disturbance) stands at infinity, so a law that reads
+    /// obstacles only within a finite range leaves it out.
     pub obstacles: &'a [Obstacle<T>],
     /// Positions (m) and velocities (m/s) of every UAV as UAV `i` knows them.
     pub x: &'a [V2<T>],

@@ -386,7 +386,9 @@ pub fn flocking_control<T: Lane>(
     for (y, radius) in obstacles {
         let (q_hat, p_hat) = beta_agent(qi, pi, y, radius);
         let (z, n) = sigma_pair(fp.epsilon, q_hat - qi);
-        let far = z.greater_eq(fp.d_beta);
+        // Not within the range, NaN included: an obstacle at infinity (a missed detection,
+        // `sim::disturb`) is no β-agent.
+        let far = !z.less(fp.d_beta);
         if far.all() {
             continue;
         }

@@ -170,15 +170,48 @@ pub struct Direct<'a, T> {
 impl<T: Lane> Distances<T> for Direct<'_, T> {
     #[inline(always)]
     fn obstacles_sq(&self, i: usize) -> impl Iterator<Item = T> {
-        let xi = self.x[i];
-        self.obstacles
-            .iter()
-            .map(move |ob| (xi - ob.center).norm2())
+        DirectObstacles {
+            xi: self.x[i],
+            all: self.obstacles.iter(),
+        }
     }
     #[inline(always)]
     fn uavs(&self, i: usize) -> impl Iterator<Item = T> {
-        let xi = self.x[i];
-        self.x.iter().map(move |&xj| (xi - xj).norm())
+        DirectUavs {
+            xi: self.x[i],
+            all: self.x.iter(),
+        }
+    }
+}
+
+/// [`Direct::obstacles_sq`]: iterator structs rather than closures, which would be compiled
+/// without the lane runner's instruction set.
+struct DirectObstacles<'a, T> {
+    xi: V2<T>,
+    all: std::slice::Iter<'a, Obstacle<T>>,
+}
+
+impl<T: Lane> Iterator for DirectObstacles<'_, T> {
+    type Item = T;
+    #[inline(always)]
+    fn next(&mut self) -> Option<T> {
+        let ob = self.all.next()?;
+        Some((self.xi - ob.center).norm2())
+    }
+}
+
+/// [`Direct::uavs`].
+struct DirectUavs<'a, T> {
+    xi: V2<T>,
+    all: std::slice::Iter<'a, V2<T>>,
+}
+
+impl<T: Lane> Iterator for DirectUavs<'_, T> {
+    type Item = T;
+    #[inline(always)]
+    fn next(&mut self) -> Option<T> {
+        let &xj = self.all.next()?;
+        Some((self.xi - xj).norm())
     }
 }
 
@@ -323,14 +356,7 @@ pub fn uav_control<T: Lane, D: Distances<T>>(
     let target = f.targets[i];
     let nbrs = f.neighbours(i);
     let phi = consensus(p, i, nbrs, x, v, &f.offsets, target);
-    let ff = field_forces(
-        p,
-        xi,
-        obstacles,
-        dist.obstacles_sq(i),
-        |o, s| dist.obstacle_distance(i, o, s),
-        |o, d| dist.repulsion(p, i, o, d),
-    );
+    let ff = field_forces(p, xi, obstacles, dist, i);
     let att = attraction(p, xi, target);
     // The barrier terms and the tie-break reference are formed only where ESCAPE reads them
     // (at entry and in ESCAPE; a step with an entry forms the terms twice, for the latch and
@@ -392,20 +418,21 @@ struct FieldForces<T: Lane> {
     in_field: T::Mask,
 }
 
-/// [`FieldForces`] of a UAV at `xi` (m); `s` yields `||xi - Ob_o||^2` (m^2) in list order,
-/// `dist(o, s)` its root ([`Distances::obstacle_distance`]) and `rep(o, d)` the repulsion
-/// magnitude ([`Distances::repulsion`]). Only obstacles within d0 contribute (d0 is within
+/// [`FieldForces`] of UAV `i` at `xi` (m), with `dist` giving `||xi - Ob_o||^2` (m^2) in list
+/// order, its root ([`Distances::obstacle_distance`]) and the repulsion magnitude
+/// ([`Distances::repulsion`]). Only obstacles within d0 contribute (d0 is within
 /// [`far_field`]); `s < d0_sq` is that test on the square, exactly. The net repulsion is
-/// formed in every mode: it drives the S1 detector even in ESCAPE.
+/// formed in every mode: it drives the S1 detector even in ESCAPE. (The source itself rather
+/// than closures over it: a closure is compiled without the lane runner's instruction set.)
 #[inline(always)]
-fn field_forces<T: Lane>(
+fn field_forces<T: Lane, D: Distances<T>>(
     p: &Params<T>,
     xi: V2<T>,
     obstacles: &[Obstacle<T>],
-    s: impl Iterator<Item = T>,
-    dist: impl Fn(usize, T) -> T,
-    rep: impl Fn(usize, T) -> T,
+    dist: &D,
+    i: usize,
 ) -> FieldForces<T> {
+    let s = dist.obstacles_sq(i);
     let mut ff = FieldForces {
         f_rep: V2::zero(),
         in_field: T::Mask::splat(false),
@@ -415,9 +442,9 @@ fn field_forces<T: Lane>(
         // The sum starts at +0 and so never holds -0: adding +0 in a lane that takes no term
         // leaves it bit for bit, as not adding would (and keeps lane sums out of memory).
         if inside.any() {
-            let d_raw = dist(o, s);
+            let d_raw = dist.obstacle_distance(i, o, s);
             ff.in_field = ff.in_field | inside;
-            let f = unit(xi - ob.center, d_raw).scale(rep(o, d_raw));
+            let f = unit(xi - ob.center, d_raw).scale(dist.repulsion(p, i, o, d_raw));
             ff.f_rep += V2::select(inside, f, V2::zero());
         }
     }

@@ -108,7 +108,9 @@ impl<T: Real> Formation<T> {
         }
         self
     }
+}
 
+impl<T: Copy> Formation<T> {
     /// Loss probability of the message to UAV `i` from its `slot`-th neighbour (`None`: the
     /// common `comm.loss`).
     #[inline]

@@ -137,6 +137,9 @@ pub trait Lane:
     const LANES: usize;
     /// The same value (a scenario value, always `f64`) in every lane, rounded to the lane type.
     fn of(x: f64) -> Self;
+    /// `v[l]` in lane `l` (`v` holds at least [`Lane::LANES`] values): values exact in f32 and
+    /// in the lane type (noise uniforms), so no lane type rounds them.
+    fn from_exact(v: &[f32]) -> Self;
     fn zero() -> Self;
     fn one() -> Self;
     fn infinity() -> Self;
@@ -196,6 +199,10 @@ impl<T: Real> Lane for T {
     #[inline(always)]
     fn of(x: f64) -> Self {
         Real::of(x)
+    }
+    #[inline(always)]
+    fn from_exact(v: &[f32]) -> Self {
+        Real::of(v[0] as f64)
     }
     #[inline(always)]
     fn zero() -> Self {
@@ -596,6 +603,12 @@ impl<const W: usize, K: Kernels> Lane for F32s<W, K> {
     #[inline(always)]
     fn of(x: f64) -> Self {
         Self::splat(x as f32)
+    }
+    #[inline(always)]
+    fn from_exact(v: &[f32]) -> Self {
+        let mut a = [0.0f32; W];
+        a.copy_from_slice(&v[..W]);
+        Self::new(a)
     }
     #[inline(always)]
     fn zero() -> Self {

@@ -8,9 +8,14 @@
 //! only the tail of a job leaves lanes empty. Each episode's numbers depend only on the episode
 //! (lanes never mix), so the results do not depend on which lane or group flew it.
 //!
+//! Disturbed episodes fly the same runner with the disturbed step of `sim::disturb` in place
+//! of the plain law: each lane measures, hears and sees with its own episode's noise keys and
+//! step, and the episodes of one group share the disturbances' switches ([`same_lane_class`]).
+//!
 //! The hot loop is compiled for each instruction set, chosen at run time ([`LaneIsa`]): AVX-512
 //! (16 lanes), AVX2 (16), SSE2 (4, every x86-64) and NEON (4, every aarch64); each once for any
-//! size and once for the built-in sizes with every length fixed ([`FIXED_SIZES`]). With AVX2
+//! size, once for the built-in sizes with every length fixed ([`FIXED_SIZES`]) and once for
+//! disturbed episodes, each variant a function of its own. With AVX2
 //! the lane operations are the AVX2 kernels ([`Avx2`]: each value two 256-bit registers, so
 //! the per-step bookkeeping of loops and indices is shared by twice the lanes); elsewhere they
 //! are plain per-lane loops that the compiler turns into that set's vector code (with AVX-512,
@@ -27,12 +32,14 @@ use crate::real::lane::{compress, pick, F32s, Kernels, Mask32, Portable, Tag32, 
 #[cfg(all(target_arch = "x86_64", not(test)))]
 use crate::real::lane::{Avx2, Avx512};
 use crate::real::{Lane, Mask, V2};
+use crate::sim::disturb::{apply_actuation_lanes, disturbed_law_lanes, Perception};
 use crate::sim::episode::{
     accumulate_effort, check_arrival, contact_of, first_contact, formation_error_share, integrate,
     lower, measure, shared_radius, summarise, time, trap_check, Episode, EscapeLog, Running,
     Scratch, Table, NEVER,
 };
 use crate::sim::metrics::{Collision, EpisodeSummary, Outcome};
+use crate::sim::noise::DrawKeys;
 
 /// What every episode of a job shares: the formation, the initial state and the limits.
 #[derive(Clone, Copy)]
@@ -58,6 +65,8 @@ pub struct LaneEpisode<'a> {
     pub obstacles: &'a [Obstacle<f32>],
     /// How they move (empty when they stand still).
     pub movement: &'a Movement<f32>,
+    /// The field's noise key (`Disturbed::field`; unused without disturbances).
+    pub noise_field: u32,
 }
 
 /// Lane-steps flown: `used` of them advanced an episode, `offered` = lanes x steps.
@@ -239,6 +248,22 @@ where
         + Controller<F32s<MAX_LANES, K256>>
         + Controller<F32s<{ LaneIsa::Portable.lanes() }>>,
 {
+    let Some(first) = next() else {
+        return Occupancy::default();
+    };
+    let v = variant(job, &first);
+    // One function per instruction set and variant (sizes fixed, any size, disturbed): each
+    // runner is then a function of its own, which keeps every one small enough for the
+    // compiler to inline the lane kernels into it.
+    macro_rules! by_variant {
+        ($f:ident::<$($g:ty),*>) => {
+            match v {
+                FIXED => $f::<$($g,)* FIXED>(law, job, first, next, done),
+                ANY => $f::<$($g,)* ANY>(law, job, first, next, done),
+                _ => $f::<$($g,)* DISTURBED>(law, job, first, next, done),
+            }
+        };
+    }
     #[cfg(all(target_arch = "x86_64", not(test)))]
     {
         if isa == LaneIsa::Avx512
@@ -246,38 +271,68 @@ where
             && std::arch::is_x86_feature_detected!("avx2")
         {
             // SAFETY: the CPU has AVX-512F and AVX2 (checked above).
-            return unsafe { fly_avx512::<C, K512>(law, job, next, done) };
+            return unsafe { by_variant!(fly_avx512::<C, K512>) };
         }
         if isa == LaneIsa::Avx2 && std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU has AVX2 (checked above).
-            return unsafe { fly_avx2::<C, K256>(law, job, next, done) };
+            return unsafe { by_variant!(fly_avx2::<C, K256>) };
         }
     }
     #[cfg(test)]
     let _ = isa;
-    sized::<C, Portable, { LaneIsa::Portable.lanes() }>(law, job, next, done)
+    by_variant!(fly_portable::<C>)
+}
+
+/// The runner variants: every length fixed ([`FIXED_SIZES`]), any size, and disturbed
+/// episodes (any size).
+const FIXED: u8 = 0;
+const ANY: u8 = 1;
+const DISTURBED: u8 = 2;
+
+/// The variant that flies `job` starting with `first`.
+fn variant(job: &LaneJob<'_>, first: &LaneEpisode<'_>) -> u8 {
+    if first.params.disturbance.on {
+        DISTURBED
+    } else if (job.x0.len(), first.obstacles.len()) == FIXED_SIZES {
+        FIXED
+    } else {
+        ANY
+    }
 }
 
 #[cfg(all(target_arch = "x86_64", not(test)))]
 #[target_feature(enable = "avx512f")]
-fn fly_avx512<'a, C: Controller<F32s<MAX_LANES, K>>, K: Kernels>(
+fn fly_avx512<'a, C: Controller<F32s<MAX_LANES, K>>, K: Kernels, const V: u8>(
     law: &C,
     job: &LaneJob<'a>,
+    first: LaneEpisode<'a>,
     next: &mut dyn FnMut() -> Option<LaneEpisode<'a>>,
     done: &mut dyn FnMut(usize, EpisodeSummary),
 ) -> Occupancy {
-    sized::<C, K, { LaneIsa::Avx512.lanes() }>(law, job, next, done)
+    sized::<C, K, { LaneIsa::Avx512.lanes() }, V>(law, job, first, next, done)
 }
 
 #[cfg(all(target_arch = "x86_64", not(test)))]
 #[target_feature(enable = "avx2")]
-fn fly_avx2<'a, C: Controller<F32s<MAX_LANES, K>>, K: Kernels>(
+fn fly_avx2<'a, C: Controller<F32s<MAX_LANES, K>>, K: Kernels, const V: u8>(
     law: &C,
     job: &LaneJob<'a>,
+    first: LaneEpisode<'a>,
     next: &mut dyn FnMut() -> Option<LaneEpisode<'a>>,
     done: &mut dyn FnMut(usize, EpisodeSummary),
 ) -> Occupancy {
-    sized::<C, K, { LaneIsa::Avx2.lanes() }>(law, job, next, done)
+    sized::<C, K, { LaneIsa::Avx2.lanes() }, V>(law, job, first, next, done)
+}
+
+#[inline(never)]
+fn fly_portable<'a, C: Controller<F32s<{ LaneIsa::Portable.lanes() }>>, const V: u8>(
+    law: &C,
+    job: &LaneJob<'a>,
+    first: LaneEpisode<'a>,
+    next: &mut dyn FnMut() -> Option<LaneEpisode<'a>>,
+    done: &mut dyn FnMut(usize, EpisodeSummary),
+) -> Occupancy {
+    sized::<C, Portable, { LaneIsa::Portable.lanes() }, V>(law, job, first, next, done)
 }
 
 use crate::model::params::params_fields;
@@ -412,14 +467,54 @@ fn set_params_lane<K: Kernels, const W: usize>(
         ([$($r:ident),*], [$($s:ident),*], [$($c:ident),*]) => {{
             $(lp.$r.0[l] = p.$r;)*
             assert!(true $(&& lp.$s == p.$s)*, "lane episodes must share the controller's switches");
-            assert!(!p.disturbance.on, "lane episodes fly without disturbances");
         }};
     }
-    params_fields!(set)
+    params_fields!(set);
+    let (ld, d) = (&mut lp.disturbance, &p.disturbance);
+    assert!(
+        same_disturbance_switches(d, &first_switches(ld)),
+        "lane episodes must share the disturbances' switches"
+    );
+    // Misses and losses are read lane by lane (a lane at probability 1 or loss 0 misses and
+    // loses nothing), so the group draws for them where any lane has them.
+    ld.misses |= d.misses;
+    ld.lossy |= d.lossy;
+    ld.position_sigma.0[l] = d.position_sigma;
+    ld.velocity_sigma.0[l] = d.velocity_sigma;
+    ld.range_sigma.0[l] = d.range_sigma;
+    ld.bearing_sigma.0[l] = d.bearing_sigma;
+    ld.detection_probability.0[l] = d.detection_probability;
+    ld.loss.0[l] = d.loss;
+    ld.wind_mean[0].0[l] = d.wind_mean[0];
+    ld.wind_mean[1].0[l] = d.wind_mean[1];
+    ld.gust_decay.0[l] = d.gust_decay;
+    ld.gust_kick.0[l] = d.gust_kick;
+    ld.gust_sigma.0[l] = d.gust_sigma;
+    ld.actuation_noise.0[l] = d.actuation_noise;
 }
 
-/// `d` in every lane. The lane runner flies undisturbed episodes only (the CPU backend flies
-/// disturbed ones the scalar way), so only the switch matters.
+/// The switches of `d` that every lane of a group shares: on, the gust and the delay (the
+/// ring's length).
+fn first_switches<T: Copy>(d: &Disturbed<T>) -> (bool, bool, u32) {
+    (d.on, d.gusty, d.delay_steps)
+}
+
+fn same_disturbance_switches(d: &Disturbed<f32>, s: &(bool, bool, u32)) -> bool {
+    first_switches(d) == *s
+}
+
+/// Whether episodes of `a` and `b` may fly in one lane group: the same controller switches
+/// and disturbance switches (their real values may differ lane by lane).
+pub fn same_lane_class(a: &Params<f32>, b: &Params<f32>) -> bool {
+    macro_rules! cmp {
+        ([$($r:ident),*], [$($s:ident),*], [$($c:ident),*]) => {
+            true $(&& a.$s == b.$s)*
+        };
+    }
+    params_fields!(cmp) && first_switches(&a.disturbance) == first_switches(&b.disturbance)
+}
+
+/// `d` in every lane.
 fn splat_disturbance<K: Kernels, const W: usize>(d: &Disturbed<f32>) -> Disturbed<F32s<W, K>> {
     let s = F32s::splat;
     Disturbed {
@@ -512,6 +607,13 @@ struct Group<'a, K: Kernels, const W: usize> {
     active: Mask32<W, K>,
     /// Some lane's obstacles move.
     moving: bool,
+    /// The episodes fly with disturbances (docs/model.md 9): what each UAV measures and
+    /// hears, per lane, and each lane's noise keys.
+    disturbed: bool,
+    perception: Perception<F32s<W, K>>,
+    keys: DrawKeys<W>,
+    /// A starting lane's disturbance buffers, formed the scalar way.
+    one: Perception<f32>,
     /// Scalar buffers for the summary of a finished lane.
     scratch: Scratch<f32>,
 }
@@ -529,7 +631,7 @@ impl<'a, K: Kernels, const W: usize> Group<'a, K, W> {
             targets: f.targets.iter().map(|&t| splat_v2(t)).collect(),
             desired: f.desired.iter().map(|&d| F32s::splat(d)).collect(),
             spacing: F32s::splat(f.spacing),
-            link_loss: Vec::new(),
+            link_loss: f.link_loss.iter().map(|l| l.map(F32s::splat)).collect(),
         };
         let obstacles = first
             .obstacles
@@ -576,6 +678,20 @@ impl<'a, K: Kernels, const W: usize> Group<'a, K, W> {
             lane: [None; W],
             active: Mask32::splat(false),
             moving: false,
+            disturbed: first.params.disturbance.on,
+            perception: {
+                let mut p = Perception::default();
+                if first.params.disturbance.on {
+                    p.size_lanes(n, n_obs, first.params.disturbance.delay_steps);
+                }
+                p
+            },
+            keys: DrawKeys {
+                seed: first.params.disturbance.seed.map(|w| [w; W]),
+                field: [first.noise_field; W],
+                step: [0; W],
+            },
+            one: Perception::default(),
             scratch: Scratch::default(),
         }
     }
@@ -625,6 +741,15 @@ impl<'a, K: Kernels, const W: usize> Group<'a, K, W> {
         self.trap_phase[l] = 0;
         self.stall_phase[l] = 0;
         self.stall_steps[l] = e.params.stall_steps;
+        if self.disturbed {
+            let mut p = *e.params;
+            p.disturbance.field = e.noise_field;
+            self.keys.seed[0][l] = p.disturbance.seed[0];
+            self.keys.seed[1][l] = p.disturbance.seed[1];
+            self.keys.field[l] = e.noise_field;
+            self.one.reset(&p, self.job.x0, self.job.v0, self.n_obs);
+            self.perception.start_lane(l, &self.one);
+        }
         self.lane[l] = Some(e);
         self.lanes_changed();
         self.params_changed();
@@ -804,27 +929,26 @@ impl<'a, K: Kernels, const W: usize> Group<'a, K, W> {
 /// dense). Other sizes fly the same code with the lengths read at run time.
 const FIXED_SIZES: (usize, usize) = (4, 5);
 
-/// The lane runner for `W` lanes (see [`fly`]), compiled for [`FIXED_SIZES`] and for any
-/// size.
+/// The lane runner for `W` lanes (see [`fly`]) of variant `V` (see [`variant`]).
 #[inline(always)]
-fn sized<'a, C: Controller<F32s<W, K>>, K: Kernels, const W: usize>(
+fn sized<'a, C: Controller<F32s<W, K>>, K: Kernels, const W: usize, const V: u8>(
     law: &C,
     job: &LaneJob<'a>,
+    first: LaneEpisode<'a>,
     next: &mut dyn FnMut() -> Option<LaneEpisode<'a>>,
     done: &mut dyn FnMut(usize, EpisodeSummary),
 ) -> Occupancy {
-    let Some(first) = next() else {
-        return Occupancy::default();
-    };
-    if (job.x0.len(), first.obstacles.len()) == FIXED_SIZES {
-        run::<C, K, W, { FIXED_SIZES.0 }, { FIXED_SIZES.1 }>(law, job, first, next, done)
-    } else {
-        run::<C, K, W, 0, 0>(law, job, first, next, done)
+    match V {
+        FIXED => {
+            run::<C, K, W, { FIXED_SIZES.0 }, { FIXED_SIZES.1 }, false>(law, job, first, next, done)
+        }
+        ANY => run::<C, K, W, 0, 0, false>(law, job, first, next, done),
+        _ => run::<C, K, W, 0, 0, true>(law, job, first, next, done),
     }
 }
 
 /// The lane runner for `W` lanes with `N` UAVs among `O` obstacles (`N` = 0: the job's sizes;
-/// see [`fly`]) flying `law`.
+/// see [`fly`]) flying `law`, with disturbances where `D`.
 #[inline(always)]
 fn run<
     'a,
@@ -833,6 +957,7 @@ fn run<
     const W: usize,
     const N: usize,
     const O: usize,
+    const D: bool,
 >(
     law: &C,
     job: &LaneJob<'a>,
@@ -842,6 +967,7 @@ fn run<
 ) -> Occupancy {
     let mut occ = Occupancy::default();
     let mut g = Group::<K, W>::new(job, &first);
+    assert_eq!(g.disturbed, D, "the runner's variant is the job's");
     g.start(0, first);
     for l in 1..W {
         if let Some(e) = next() {
@@ -957,33 +1083,53 @@ fn run<
         occ.used += (0..W).filter(|&l| active.lane(l)).count() as u64;
 
         let tick = g.stall_tick();
-        g.form_repulsions(slots);
-        let table = Packed {
-            table: Table {
-                s_obs: &g.s_obs[..slots],
-                d_uav: &g.d_uav[..n_sq],
-                n,
-                n_obs,
-            },
-            near: &g.near[..slots],
-            rep: &g.rep[..slots],
+        let law_fault = if D {
+            let entered = &mut g.entered[..n];
+            g.keys.step = g.k;
+            let fresh = Mask32::<W, K>::from_fn(|l| g.k[l] == 0);
+            disturbed_law_lanes(
+                law,
+                &g.params,
+                &g.formation,
+                &g.obstacles[..n_obs],
+                &g.x[..n],
+                &g.v[..n],
+                &mut g.mem[..n],
+                &g.keys,
+                fresh,
+                tick,
+                &mut g.u[..n],
+                &mut g.perception,
+                |i, m| entered[i] = m,
+            )
+        } else {
+            g.form_repulsions(slots);
+            let entered = &mut g.entered[..n];
+            let table = Packed {
+                table: Table {
+                    s_obs: &g.s_obs[..slots],
+                    d_uav: &g.d_uav[..n_sq],
+                    n,
+                    n_obs,
+                },
+                near: &g.near[..slots],
+                rep: &g.rep[..slots],
+            };
+            control_law_lanes(
+                law,
+                &g.params,
+                &g.formation,
+                &g.obstacles[..n_obs],
+                &g.x[..n],
+                &g.v[..n],
+                &mut g.mem[..n],
+                tick,
+                &mut g.u[..n],
+                &table,
+                |i, m| entered[i] = m,
+            )
         };
-        let entered = &mut g.entered[..n];
-        let fault = control_law_lanes(
-            law,
-            &g.params,
-            &g.formation,
-            &g.obstacles[..n_obs],
-            &g.x[..n],
-            &g.v[..n],
-            &mut g.mem[..n],
-            tick,
-            &mut g.u[..n],
-            &table,
-            |i, m| entered[i] = m,
-        )
-        .unwrap_or(Mask32::splat(true))
-            & active;
+        let fault = law_fault.unwrap_or(Mask32::splat(true)) & active;
         for (i, &m) in g.entered[..n].iter().enumerate() {
             let new = m & !fault;
             if new.any() {
@@ -1007,6 +1153,9 @@ fn run<
         }
         g.err_int += formation_error_share(&g.params, &meas);
         accumulate_effort(&g.params, &g.u[..n], &mut g.effort);
+        if D {
+            apply_actuation_lanes(&g.params, &g.keys, &mut g.u[..n], &mut g.perception);
+        }
         integrate(&g.params, &mut g.x[..n], &mut g.v[..n], &g.u[..n]);
         g.advance_clock();
     }

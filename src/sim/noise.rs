@@ -4,10 +4,11 @@
 //! evaluation, the thread count, the lane width or the backend. A 32-bit word becomes a
 //! uniform in (0, 1) exactly, and a standard normal by Acklam's rational approximation of the
 //! inverse normal CDF, which uses only add, mul, div, sqrt and the shared `ln`
-//! ([`Real::ln_shared`]); the bearing rotation uses a polynomial sine and cosine. Nothing here
-//! allocates or keeps state.
+//! ([`Real::ln_shared`](crate::real::Real::ln_shared)); the bearing rotation uses a polynomial sine and cosine. Nothing here
+//! allocates or keeps state. The transforms are written over [`Lane`], so the SIMD lanes draw
+//! what the scalar path draws, lane by lane.
 
-use crate::real::Real;
+use crate::real::{Lane, Mask};
 
 pub const PHILOX_M0: u32 = 0xD251_1F53;
 pub const PHILOX_M1: u32 = 0xCD9E_8D57;
@@ -22,7 +23,7 @@ fn mulhilo(a: u32, b: u32) -> (u32, u32) {
 }
 
 /// Philox4x32 with 10 rounds: four random words for counter `ctr` under key `key`.
-#[inline]
+#[inline(always)]
 pub fn philox4x32_10(ctr: [u32; 4], key: [u32; 2]) -> [u32; 4] {
     let mut c = ctr;
     let mut k = key;
@@ -59,7 +60,7 @@ pub const COMMON: u32 = u32::MAX;
 
 /// The four words of draw `(step, uav, stream, index)` of the episode with noise key `field`
 /// under `seed` (low and high words).
-#[inline]
+#[inline(always)]
 pub fn draw(
     seed: [u32; 2],
     field: u32,
@@ -80,8 +81,87 @@ pub const UNIFORM_SCALE: f64 = 1.0 / 16_777_216.0;
 /// `w` as a uniform number in (0, 1): `(2 (w >> 9) + 1) 2^-24`, exact in f32 and f64 (the
 /// top 23 bits; never 0 or 1).
 #[inline(always)]
-pub fn uniform<T: Real>(w: u32) -> T {
+pub fn uniform<T: Lane>(w: u32) -> T {
     T::of(((w >> 9) * 2 + 1) as f64) * T::of(UNIFORM_SCALE)
+}
+
+/// The four words of one draw in each of `L` lanes: `w[word][lane]`.
+pub type LaneWords<const L: usize> = [[u32; L]; 4];
+
+/// [`philox4x32_10`] in each of `L` lanes, word by word across the lanes (so that the
+/// compiler vectorizes it): lane `l` is `philox4x32_10` of `(ctr[0][l], .., ctr[3][l])` under
+/// `(key[0][l], key[1][l])`.
+#[inline(always)]
+pub fn philox_lanes<const L: usize>(ctr: LaneWords<L>, key: [[u32; L]; 2]) -> LaneWords<L> {
+    let mut c = ctr;
+    let mut k = key;
+    for round in 0..10 {
+        if round > 0 {
+            for l in 0..L {
+                k[0][l] = k[0][l].wrapping_add(PHILOX_W0);
+                k[1][l] = k[1][l].wrapping_add(PHILOX_W1);
+            }
+        }
+        let mut n = [[0u32; L]; 4];
+        for l in 0..L {
+            let (hi0, lo0) = mulhilo(PHILOX_M0, c[0][l]);
+            let (hi1, lo1) = mulhilo(PHILOX_M1, c[2][l]);
+            n[0][l] = hi1 ^ c[1][l] ^ k[0][l];
+            n[1][l] = lo1;
+            n[2][l] = hi0 ^ c[3][l] ^ k[1][l];
+            n[3][l] = lo0;
+        }
+        c = n;
+    }
+    c
+}
+
+/// [`uniform`] of word `word` of each lane's draw `w`, lane by lane (the f32 uniform is exact,
+/// so it is the f64 one too).
+#[inline(always)]
+pub fn uniform_lanes<T: Lane, const L: usize>(w: &LaneWords<L>, word: usize) -> T {
+    let mut u = [0.0f32; L];
+    for l in 0..L {
+        // (2 (w >> 9) + 1) < 2^24: exact in f32, as is the power of two.
+        u[l] = ((w[word][l] >> 9) * 2 + 1) as f32 * UNIFORM_SCALE as f32;
+    }
+    T::from_exact(&u)
+}
+
+/// [`normal`] of word `word` of each lane's draw `w`.
+#[inline(always)]
+pub fn normal_lanes<T: Lane, const L: usize>(w: &LaneWords<L>, word: usize) -> T {
+    inverse_normal(uniform_lanes::<T, L>(w, word))
+}
+
+/// Where the draws of `L` episodes flown side by side come from: each lane's noise seed (low
+/// and high words), field key and step ([`draw`]'s words other than the UAV, the stream and
+/// the index).
+#[derive(Debug, Clone, Copy)]
+pub struct DrawKeys<const L: usize> {
+    pub seed: [[u32; L]; 2],
+    pub field: [u32; L],
+    pub step: [u32; L],
+}
+
+impl<const L: usize> DrawKeys<L> {
+    /// [`draw`] `(step + ahead, uav, stream, index)` in every lane.
+    #[inline(always)]
+    pub fn draw(&self, ahead: u32, uav: u32, stream: Stream, index: u32) -> LaneWords<L> {
+        let mut step = self.step;
+        for s in &mut step {
+            *s += ahead;
+        }
+        philox_lanes(
+            [
+                step,
+                [uav; L],
+                [(stream as u32) << 16 | (index & 0xFFFF); L],
+                self.field,
+            ],
+            self.seed,
+        )
+    }
 }
 
 /// Acklam's inverse normal CDF coefficients: central region numerator `A` and denominator `B`,
@@ -120,7 +200,7 @@ pub const P_LOW: f64 = 0.02425;
 
 /// The lower-tail formula at `p` in (0, P_LOW): `q = sqrt(-2 ln p)`, C(q) / D(q).
 #[inline(always)]
-fn tail<T: Real>(p: T) -> T {
+fn tail<T: Lane>(p: T) -> T {
     let q = (T::of(-2.0) * p.ln_shared()).sqrt();
     let num = ((((T::of(C[0]) * q + T::of(C[1])) * q + T::of(C[2])) * q + T::of(C[3])) * q
         + T::of(C[4]))
@@ -133,41 +213,44 @@ fn tail<T: Real>(p: T) -> T {
 
 /// The standard normal quantile of `p` in (0, 1) (Acklam; relative error below 1.2e-9 in
 /// exact arithmetic). Symmetric: the upper tail is minus the lower tail at `1 - p`, which is
-/// exact for the uniforms of [`uniform`].
-#[inline]
-pub fn inverse_normal<T: Real>(p: T) -> T {
+/// exact for the uniforms of [`uniform`]. Each lane takes the formula of its own region.
+#[inline(always)]
+pub fn inverse_normal<T: Lane>(p: T) -> T {
     let lo = T::of(P_LOW);
-    if p < lo {
-        tail(p)
-    } else if p > T::one() - lo {
-        -tail(T::one() - p)
-    } else {
-        let q = p - T::of(0.5);
-        let r = q * q;
-        let num = (((((T::of(A[0]) * r + T::of(A[1])) * r + T::of(A[2])) * r + T::of(A[3])) * r
-            + T::of(A[4]))
-            * r
-            + T::of(A[5]))
-            * q;
-        let den = ((((T::of(B[0]) * r + T::of(B[1])) * r + T::of(B[2])) * r + T::of(B[3])) * r
-            + T::of(B[4]))
-            * r
-            + T::one();
-        num / den
+    let low = p.less(lo);
+    let high = p.greater(T::one() - lo);
+    let q = p - T::of(0.5);
+    let r = q * q;
+    let num = (((((T::of(A[0]) * r + T::of(A[1])) * r + T::of(A[2])) * r + T::of(A[3])) * r
+        + T::of(A[4]))
+        * r
+        + T::of(A[5]))
+        * q;
+    let den = ((((T::of(B[0]) * r + T::of(B[1])) * r + T::of(B[2])) * r + T::of(B[3])) * r
+        + T::of(B[4]))
+        * r
+        + T::one();
+    let mut z = num / den;
+    if low.any() {
+        z = T::select(low, tail(p), z);
     }
+    if high.any() {
+        z = T::select(high, -tail(T::one() - p), z);
+    }
+    z
 }
 
 /// `w` as a standard normal number.
 #[inline(always)]
-pub fn normal<T: Real>(w: u32) -> T {
+pub fn normal<T: Lane>(w: u32) -> T {
     inverse_normal(uniform::<T>(w))
 }
 
 /// `(cos a, sin a)` by their Taylor series to `a^16` and `a^15`, in nested (Horner) form:
 /// add and mul only, accurate to about 1e-7 for |a| <= 2.7 (the bearing noise: sigma <= 0.5
 /// rad times the largest normal of [`normal`], 5.33).
-#[inline]
-pub fn cos_sin<T: Real>(a: T) -> (T, T) {
+#[inline(always)]
+pub fn cos_sin<T: Lane>(a: T) -> (T, T) {
     let a2 = a * a;
     let term = |inner: T, k: f64| T::one() - a2 * T::of(1.0 / k) * inner;
     let mut s = T::one();

@@ -125,9 +125,25 @@ impl PreparedJob {
     /// Whether every field has the same number of obstacles (what the lane runner needs).
     pub fn lanes_fit(&self) -> bool {
         let n0 = self.offsets[1] - self.offsets[0];
-        // The lane runner flies undisturbed episodes only.
         self.offsets.windows(2).all(|w| w[1] - w[0] == n0)
-            && self.params.iter().all(|p| !p.disturbance.on)
+    }
+
+    /// Each candidate's lane class: candidates of one class may share a lane group
+    /// ([`lanes::same_lane_class`]); classes are numbered in order of first appearance.
+    fn lane_classes(&self) -> Vec<usize> {
+        let mut reps: Vec<&Params<f32>> = Vec::new();
+        self.params
+            .iter()
+            .map(
+                |p| match reps.iter().position(|r| lanes::same_lane_class(r, p)) {
+                    Some(k) => k,
+                    None => {
+                        reps.push(p);
+                        reps.len() - 1
+                    }
+                },
+            )
+            .collect()
     }
 
     /// [`PreparedJob::fly_into`] in `isa`'s SIMD lanes: one lane group per rayon worker, each
@@ -195,15 +211,59 @@ impl PreparedJob {
             max_steps: self.max_steps,
             trap_steps: self.trap_steps,
         };
-        let next_q = AtomicUsize::new(0);
         let total = out.len();
-        // Field-major: the lanes of a group mostly fly one field (different candidates), so
+        // By lane class (candidates whose switches differ fly in different groups), then
+        // field-major: the lanes of a group mostly fly one field (different candidates), so
         // their UAVs meet the same obstacles and the lanes' branches agree.
+        let class = self.lane_classes();
         let mut order: Vec<usize> = (0..total).collect();
-        order.sort_by_key(|&q| ((first + q) % k, (first + q) / k));
+        order.sort_by_key(|&q| (class[(first + q) / k], (first + q) % k, (first + q) / k));
         let results = Mutex::new(out);
         let occ = Mutex::new(Occupancy::default());
         let groups = rayon::current_num_threads().max(1);
+        let mut start = 0;
+        while start < total {
+            let c0 = class[(first + order[start]) / k];
+            let len = order[start..]
+                .iter()
+                .take_while(|&&q| class[(first + q) / k] == c0)
+                .count();
+            self.fly_lane_class(
+                law,
+                isa,
+                &job,
+                first,
+                &order[start..start + len],
+                &results,
+                &occ,
+                groups,
+                map,
+                progress,
+            );
+            start += len;
+        }
+        occ.into_inner().unwrap_or_else(|e| e.into_inner())
+    }
+
+    /// The episodes `first + q` for `q` in `order` (one lane class) in lane groups on
+    /// `groups` rayon workers, each result into `results[q]`.
+    #[allow(clippy::too_many_arguments)]
+    fn fly_lane_class<R: Send>(
+        &self,
+        law: &dyn CpuLaw,
+        isa: LaneIsa,
+        job: &LaneJob<'_>,
+        first: usize,
+        order: &[usize],
+        results: &Mutex<&mut [R]>,
+        occ: &Mutex<Occupancy>,
+        groups: usize,
+        map: &(dyn Fn(EpisodeSummary) -> R + Sync),
+        progress: &(dyn Fn(u64) + Sync),
+    ) {
+        let k = self.fields();
+        let total = order.len();
+        let next_q = AtomicUsize::new(0);
         rayon::scope(|sc| {
             for _ in 0..groups {
                 sc.spawn(|_| {
@@ -221,6 +281,7 @@ impl PreparedJob {
                                 params: &self.params[c],
                                 obstacles: &self.obstacles[self.offsets[f]..self.offsets[f + 1]],
                                 movement: &self.movements[f],
+                                noise_field: self.field_keys[f],
                             }
                         })
                     };
@@ -229,7 +290,7 @@ impl PreparedJob {
                         finished.push((slot, map(s)));
                         progress(1);
                     };
-                    let o = law.fly_lanes(isa, &job, &mut next, &mut done);
+                    let o = law.fly_lanes(isa, job, &mut next, &mut done);
                     let mut r = results.lock().unwrap_or_else(|e| e.into_inner());
                     for (slot, res) in finished {
                         r[slot] = res;
@@ -240,7 +301,6 @@ impl PreparedJob {
                 });
             }
         });
-        occ.into_inner().unwrap_or_else(|e| e.into_inner())
     }
 
     /// Flies episodes `first..first + out.len()` (candidate-major) into `out` on the current
@@ -350,8 +410,10 @@ pub struct CpuEvaluator {
     pool: Option<rayon::ThreadPool>,
     isa: Option<LaneIsa>,
     occupancy: Occupancy,
-    /// Episodes a lane evaluator flew one at a time (disturbed jobs, fields of unequal size).
+    /// Episodes a lane evaluator flew one at a time (fields of unequal size).
     scalar_episodes: u64,
+    /// Episodes a lane evaluator flew in lanes.
+    lane_episodes: u64,
     cancel: Option<Arc<AtomicBool>>,
 }
 
@@ -433,6 +495,7 @@ impl CpuEvaluator {
             isa,
             occupancy: Occupancy::default(),
             scalar_episodes: 0,
+            lane_episodes: 0,
             cancel: None,
         })
     }
@@ -488,8 +551,12 @@ impl Evaluator for CpuEvaluator {
     ) -> Result<Vec<EpisodeResult>> {
         let mut prep = PreparedJob::new(job);
         prep.cancel = self.cancel.clone();
-        if self.isa.is_some() && !prep.lanes_fit() {
-            self.scalar_episodes += job.episodes();
+        if self.isa.is_some() {
+            if prep.lanes_fit() {
+                self.lane_episodes += job.episodes();
+            } else {
+                self.scalar_episodes += job.episodes();
+            }
         }
         let mut out = vec![EpisodeResult::default(); job.episodes() as usize];
         let law = &*self.law;
@@ -524,12 +591,10 @@ impl Evaluator for CpuEvaluator {
         if let Some(f) = self.lane_occupancy() {
             parts.push(format!("lane occupancy {:.1} %", 100.0 * f));
         }
-        if self.scalar_episodes > 0 {
-            parts.push(format!(
-                "{} disturbed or uneven-field episodes flown one at a time",
-                self.scalar_episodes
-            ));
-        }
+        parts.push(format!(
+            "{} episodes in lanes, {} one at a time (fields of unequal size)",
+            self.lane_episodes, self.scalar_episodes
+        ));
         (!parts.is_empty()).then(|| parts.join(", "))
     }
 }

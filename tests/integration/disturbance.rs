@@ -1,6 +1,7 @@
 //! Disturbances (docs/model.md 9): every switch at zero flies bit for bit as without the block;
 //! the noise is a function of (seed, field, step, UAV, stream), not of evaluation order, thread
-//! count or lanes; position noise does not raise the success rate; links that never deliver
+//! count or lanes; the SIMD lanes fly disturbed episodes bit for bit as the scalar path, for
+//! every controller; position noise does not raise the success rate; links that never deliver
 //! break the formation; the binary flies and sweeps a disturbed scenario.
 
 use crate::support::{read_text, swarmfield, text};
@@ -8,7 +9,8 @@ use swarmfield::control::law::Memory;
 use swarmfield::model::Weights;
 use swarmfield::real::{Real, V2};
 use swarmfield::scenario::fields::{generate, Field};
-use swarmfield::scenario::{Scenario, SettingKey, Settings};
+use swarmfield::scenario::{Preset, Scenario, SettingKey, Settings};
+use swarmfield::sim::lanes::LaneIsa;
 use swarmfield::sim::{Observer, Outcome};
 use swarmfield::study::fly;
 use swarmfield::tune::cpu::{CpuEvaluator, ISA_ENV};
@@ -178,6 +180,94 @@ fn the_noise_depends_on_seed_and_field_not_on_order_threads_or_lanes() {
     assert_ne!(plain, scalar);
     let other = set(&sc, &[("disturbance.seed", 18.into())]);
     assert_ne!(evaluate(&mut ev, &other, &c, &f), scalar);
+}
+
+#[test]
+fn disturbed_lanes_give_the_scalar_records_bit_for_bit_for_every_isa_and_controller() {
+    let base = all_on(&Scenario::default_paper());
+    // Values the lanes read lane by lane (a sigma at zero, detections and links that never
+    // fail), and switches that split the job into lane groups of their own (no delay, no
+    // gust).
+    let variants: &[&[(&str, f64)]] = &[
+        &[],
+        &[
+            ("sensing.position_sigma", 0.0),
+            ("sensing.bearing_sigma", 0.3),
+        ],
+        &[("sensing.detection_probability", 1.0), ("comm.loss", 0.0)],
+        &[
+            ("sensing.range_sigma", 0.0),
+            ("actuation.noise", 0.0),
+            ("wind.mean_x", 0.0),
+            ("sensing.detection_probability", 0.5),
+        ],
+        &[("comm.delay_steps", 0.0)],
+        &[("wind.gust_sigma", 0.0), ("comm.loss", 0.6)],
+    ];
+    let mut candidates = Vec::new();
+    for (v, pairs) in variants.iter().enumerate() {
+        for (w, weights) in [Weights::OPTIMAL, Weights::NON_OPTIMAL]
+            .into_iter()
+            .enumerate()
+        {
+            let mut c = Candidate::new((2 * v + w) as u64, weights);
+            for &(k, x) in pairs.iter() {
+                c.settings.push(SettingKey::parse(k).unwrap(), x);
+            }
+            candidates.push(c);
+        }
+    }
+    // Standing and moving obstacles (lanes of one group fly both).
+    let mut f = fields(&base, 8, 4);
+    let mut moving = base.field_spec();
+    moving.obstacle_speed = [0.3, 1.0];
+    f.extend(
+        (0..3).map(|i| {
+            generate(&moving, 9, i, &base.starts(), &base.targets()).expect("moving field")
+        }),
+    );
+    let bits = |r: &[EpisodeResult]| -> Vec<u32> { bytemuck::cast_slice(r).to_vec() };
+    for preset in [
+        Preset::IapfOptimal,
+        Preset::Cbf,
+        Preset::Orca,
+        Preset::Flocking,
+    ] {
+        let sc = base.clone().with_preset(preset);
+        let want = evaluate(
+            &mut CpuEvaluator::scalar(Some(1)).unwrap(),
+            &sc,
+            &candidates,
+            &f,
+        );
+        let outcomes: std::collections::BTreeSet<_> = want.iter().map(|r| r.outcome).collect();
+        assert!(
+            outcomes.len() >= 2,
+            "{}: the job should end in several ways: {outcomes:?}",
+            preset.name()
+        );
+        for isa in LaneIsa::supported() {
+            for threads in [1, 2] {
+                let mut ev = CpuEvaluator::with_isa(Some(threads), Some(isa)).unwrap();
+                let got = evaluate(&mut ev, &sc, &candidates, &f);
+                assert!(
+                    bits(&got) == bits(&want),
+                    "{} in {} x{} lanes on {threads} thread(s)",
+                    preset.name(),
+                    isa.name(),
+                    isa.lanes()
+                );
+                let note = ev.lane_note().unwrap_or_default();
+                assert!(
+                    note.contains(&format!(
+                        "{} episodes in lanes, 0 one at a time",
+                        want.len()
+                    )),
+                    "{note}"
+                );
+            }
+        }
+    }
 }
 
 /// The Wilson 95 % interval's upper end for `k` successes of `n`.
